@@ -1,0 +1,5 @@
+"""Entry point for ``python -m k2gen``."""
+
+from k2gen.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,141 @@
+"""The SIL campaign behind ``make sil-test``: every plant x scenario, C against its reference."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from k2gen.controllers.reference import ReferenceController
+from k2gen.ffi import CController
+from k2gen.metrics import step_metrics, tracking_metrics
+from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
+from k2gen.plant import Perturbations, Plant
+from k2gen.report import StepRow, TrackingRow, plot_trajectory, step_table, tracking_table
+from k2gen.scenarios import Scenario, all_scenarios
+from k2gen.sil import Trajectory, run_closed_loop
+
+#: the perturbed plant of the robustness requirement: noise, delay, current lag, dead zone off
+PERTURBED = Perturbations(noise_sigma_bar=0.05, delay_samples=2, current_lag_s=3e-3,
+                          dead_zone_factor=1.1, seed=1)
+
+
+@dataclass(frozen=True)
+class PlantCase:
+    """A named plant configuration of the campaign."""
+
+    name: str
+    make: Callable[[], Plant]
+
+
+PLANT_CASES = (
+    PlantCase("single", lambda: Plant(SINGLE_MODEL)),
+    PlantCase("three-region", lambda: Plant(THREE_REGION_MODEL)),
+    PlantCase("single perturbed", lambda: Plant(SINGLE_MODEL, PERTURBED)),
+)
+
+
+def trajectories_identical(a: Trajectory, b: Trajectory) -> bool:
+    """True when two runs agree bit for bit in pressure, command and status."""
+    return (a.p_bar.tobytes() == b.p_bar.tobytes() and a.u_ma.tobytes() == b.u_ma.tobytes()
+            and a.status.tobytes() == b.status.tobytes())
+
+
+def replay(controller: CController | ReferenceController, traj: Trajectory) -> np.ndarray:
+    """Commands of ``controller`` fed the measurements and references of ``traj``."""
+    controller.reset()
+    return np.array([controller.step(float(pm), float(r))[0]
+                     for pm, r in zip(traj.p_meas_bar, traj.r_bar, strict=True)])
+
+
+@dataclass
+class CampaignResult:
+    """What the campaign measured; ``report_md`` is the text written to disk."""
+
+    step_rows: list[StepRow] = field(default_factory=list)
+    tracking_rows: list[TrackingRow] = field(default_factory=list)
+    bit_exact: dict[str, bool] = field(default_factory=dict)
+    f32_max_du_ma: dict[str, float] = field(default_factory=dict)
+    plots: list[Path] = field(default_factory=list)
+    report_md: str = ""
+
+
+def _record(result: CampaignResult, label: str, case: str, sc: Scenario, tr: Trajectory,
+            model_for_limit) -> None:
+    p_max = SINGLE_MODEL.limits.p_max_bar
+    if sc.name.startswith("step "):
+        seg = sc.steps[0]
+        m = step_metrics(tr.p_bar, seg, sc.ts_s, p_max)
+        level = int(round(seg.to_bar / p_max * 100))
+        limit_ms = time_optimal_rise_s(model_for_limit, seg.to_bar) * 1e3
+        result.step_rows.append(StepRow(label, case, level, m, limit_ms))
+    else:
+        result.tracking_rows.append(
+            TrackingRow(label, case, sc.name, tracking_metrics(tr.p_bar, tr.r_bar, tr.u_ma,
+                                                               p_max)))
+
+
+def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
+                 scenarios: Sequence[Scenario] | None = None,
+                 plant_cases: Sequence[PlantCase] = PLANT_CASES) -> CampaignResult:
+    """Closed loop of ``prefix`` (C) and its Python reference on every plant and scenario.
+
+    The float64 C build must equal the reference bit for bit; the float32 twin is fed
+    the same measurements and references and its largest command difference is kept.
+    Writes ``report.md`` and one PNG per run into ``out_dir`` when given.
+    """
+    scenarios = list(scenarios or all_scenarios())
+    c64 = CController(prefix)
+    ref = ReferenceController(prefix)
+    c32 = CController(f"{prefix}_f32")
+    result = CampaignResult()
+    for case in plant_cases:
+        model = case.make().model
+        for sc in scenarios:
+            tr = run_closed_loop(c64, case.make(), sc)
+            tr_ref = run_closed_loop(ref, case.make(), sc)
+            key = f"{case.name} / {sc.name}"
+            result.bit_exact[key] = trajectories_identical(tr, tr_ref)
+            result.f32_max_du_ma[key] = float(np.max(np.abs(replay(c32, tr) - tr.u_ma)))
+            _record(result, prefix, case.name, sc, tr, model)
+            if out_dir is not None:
+                name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
+                result.plots.append(plot_trajectory(tr, out_dir / f"{name}.png",
+                                                    f"{prefix} on {case.name}: {sc.name}"))
+    result.report_md = campaign_markdown(prefix, result)
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "report.md").write_text(result.report_md, encoding="utf-8")
+    return result
+
+
+def campaign_markdown(prefix: str, result: CampaignResult) -> str:
+    """The SIL report: step metrics, tracking metrics, bit-exactness and float32 deviation."""
+    n_exact = sum(result.bit_exact.values())
+    worst_key = max(result.f32_max_du_ma, key=result.f32_max_du_ma.get)
+    lines = [
+        f"# SIL report: {prefix}",
+        "",
+        "Closed loop of the generated C (float64) against the reference plants, with the "
+        "Python reference (the same CasADi function) run alongside. Physical limit: "
+        "10-90 % rise with u held at U_max (SPEC.md section 2). Thesis: Table 4, adaptive MPC.",
+        "The perturbed plant: noise sigma 0.05 bar, 2-sample delay, 3 ms current lag, "
+        "dead zone +10 %.",
+        "",
+        "## Steps from 0",
+        "",
+        step_table(result.step_rows),
+        "## Ramps, stairs, step sequence",
+        "",
+        tracking_table(result.tracking_rows),
+        "## Bit-exactness and float32",
+        "",
+        f"- float64 C equals the Python reference bit for bit in {n_exact} of "
+        f"{len(result.bit_exact)} runs.",
+        f"- float32 twin, fed the same inputs: largest command difference "
+        f"{result.f32_max_du_ma[worst_key]:.3g} mA ({worst_key}).",
+        "",
+    ]
+    return "\n".join(lines)

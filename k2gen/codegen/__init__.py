@@ -1,0 +1,1 @@
+"""From a ControllerSpec to the files of ``generated/<prefix>/``: emit, context, render, write."""

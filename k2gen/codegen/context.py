@@ -1,0 +1,121 @@
+"""Plain dicts for the templates: every number and name is computed here, none in Jinja."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from k2gen import __version__
+from k2gen.controllers.spec import ControllerSpec
+from k2gen.errors import K2GenError
+
+
+def c_literal(value: float, real: str) -> str:
+    """A C literal of ``value`` in the shortest form that reads back exactly.
+
+    Examples
+    --------
+    >>> c_literal(0.1, "double"), c_literal(0.1, "float")
+    ('0.1', '1.e-01f')
+    """
+    if not math.isfinite(value):
+        raise K2GenError("constant", "a finite number", value)
+    if real == "float":
+        as_f32 = np.float32(value)
+        if not np.isfinite(as_f32):
+            raise K2GenError("constant", "a number that fits in float32", value)
+        return np.format_float_scientific(as_f32, unique=True, trim="0") + "f"
+    return repr(float(value))
+
+
+def _comment_lines(text: str, width: int = 92) -> list[str]:
+    return textwrap.wrap(text, width=width)
+
+
+def header_context(spec: ControllerSpec) -> dict[str, Any]:
+    """Everything ``<prefix>.h``, ``<prefix>.c`` and ``<prefix>.cdef`` print."""
+    real = spec.real
+    lim = spec.limits
+    calib = [
+        {
+            "name": f.name,
+            "unit": f.unit,
+            "doc": f.doc,
+            "allowed": f.allowed(),
+            "default": c_literal(f.default, real),
+            "lo": repr(f.lo),
+            "hi": repr(f.hi),
+        }
+        for f in spec.calib
+    ]
+    n_calib = len(spec.calib)
+    outputs = [{"name": s.name, "unit": s.unit, "doc": s.doc} for s in spec.outputs]
+    return {
+        "prefix": spec.prefix,
+        "PREFIX": spec.prefix.upper(),
+        "real": real,
+        "real_doc": "IEEE-754 binary32" if real == "float" else "IEEE-754 binary64",
+        "k2gen_version": __version__,
+        "casadi_version": ca.__version__,
+        "summary_lines": _comment_lines(spec.summary),
+        "u_max": c_literal(lim.u_max_ma, real),
+        "p_max": c_literal(lim.p_max_bar, real),
+        "ts": c_literal(lim.ts_s, real),
+        "u_max_doc": repr(lim.u_max_ma),
+        "p_max_doc": repr(lim.p_max_bar),
+        "ts_doc": repr(lim.ts_s),
+        "calib": calib,
+        "cross_checks": [cc.describe() for cc in spec.cross_checks],
+        "state": [{"name": s.name, "unit": s.unit, "doc": s.doc, "index": i,
+                   "NAME": s.name.upper()} for i, s in enumerate(spec.state)],
+        "n_state": len(spec.state),
+        "outputs": outputs,
+        "status_bits": [{"bit": b.bit, "name": b.name, "doc": b.doc} for b in spec.status_bits],
+        "n_calib": n_calib,
+        "arg_p_meas": 1 + n_calib,
+        "arg_p_ref": 2 + n_calib,
+        "n_step_args": 3 + n_calib,
+        "n_step_res": 3 + len(outputs),
+        "out_res": [{"name": s["name"], "index": 3 + i} for i, s in enumerate(outputs)],
+    }
+
+
+_A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
+
+
+def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
+    """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions."""
+    dtype, size = _A2L_TYPES[spec.real]
+    units = sorted({f.unit for f in spec.calib} | {s.unit for s in spec.outputs} | {"mA"})
+    cm_name = {u: f"{spec.prefix}_cm_{i}" for i, u in enumerate(units)}
+    lim = spec.limits
+    big = 1e30
+    characteristics = [
+        {"name": f"{spec.prefix}_calib_default.{f.name}", "doc": f.doc, "unit": f.unit,
+         "conversion": cm_name[f.unit], "lo": repr(f.lo), "hi": repr(f.hi)}
+        for f in spec.calib
+    ]
+    measurements = [
+        {"name": f"{spec.prefix}_out_inst.u", "doc": "valve current command", "dtype": dtype,
+         "conversion": cm_name["mA"], "lo": "0.0", "hi": repr(lim.u_max_ma)},
+        {"name": f"{spec.prefix}_out_inst.status", "doc": "status bits (see header)",
+         "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
+    ] + [
+        {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
+         "conversion": cm_name[s.unit], "lo": repr(-big), "hi": repr(big)}
+        for s in spec.outputs
+    ]
+    return {
+        "prefix": spec.prefix,
+        "k2gen_version": __version__,
+        "casadi_version": ca.__version__,
+        "dtype": dtype,
+        "size": size,
+        "compu_methods": [{"name": cm_name[u], "unit": u} for u in units],
+        "characteristics": characteristics,
+        "measurements": measurements,
+    }

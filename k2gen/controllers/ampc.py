@@ -1,0 +1,170 @@
+"""k2_ampc: adaptive one-step MPC with a normalized-gradient estimator (thesis chapter 4)."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal, StatusBit
+from k2gen.model import SINGLE_MODEL, Limits
+from k2gen.symbolic.deadzone import dead_zone_inverse
+from k2gen.symbolic.estimators import ProjectionBox, normalized_gradient
+from k2gen.symbolic.guards import guarded_reference, measurement_ok
+from k2gen.symbolic.logic import all_of, clamp, select
+from k2gen.symbolic.mpc import one_step_move
+
+_NOMINAL = SINGLE_MODEL.regions[0]
+
+SUMMARY = (
+    "Adaptive one-step MPC (thesis ch. 4): normalized-gradient estimate of the first-order "
+    "model, explicit saturated solution of (2.26) with explicit integral action, then the "
+    "dead-zone inverse. Tuned default, not the thesis settings (4.22): with alpha(0) = "
+    "-8.49e-3, beta(0) = 0.0406 and Q_int = 0 the estimate starts far from the valve and the "
+    "steps overshoot by 30-45 % (settling > 290 ms), and R = 1e-4 makes the law dead-beat so "
+    "that a 3-region plant (8x the gain at high pressure) limit-cycles. The default starts "
+    "the estimate at the identified single model, keeps gamma = 0.05 (section 4.3.4), "
+    "softens the move with R = 300 and removes steady-state error with Q_int = 3e12; "
+    "docs/tuning.md has the comparison."
+)
+
+STATUS_BITS = (
+    StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
+              "p_meas_max_bar]: the model prediction was used and nothing was learned"),
+    StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
+              "reference kept)"),
+    StatusBit(2, "CALIB_INVALID", "a calibration field is outside its range: u = 0 mA and "
+              "the state is left unchanged"),
+)
+
+STATE = (
+    Signal("pole_hat", "-", "estimated pole of the first-order model (= -alpha)"),
+    Signal("gain_hat", "bar/mA", "estimated input gain (= beta)"),
+    Signal("p_prev", "bar", "pressure used at the previous sample"),
+    Signal("w_prev", "mA", "virtual input (current above the dead zone) applied last"),
+    Signal("integral", "bar*s", "integral of the tracking error (2.30)"),
+    Signal("r_prev", "bar", "last reference used"),
+    Signal("prev_valid", "-", "1 when the previous measurement was accepted"),
+)
+
+OUTPUTS = (
+    Signal("w", "mA", "virtual input before the dead-zone inverse"),
+    Signal("pole_hat", "-", "estimated pole after this sample"),
+    Signal("gain_hat", "bar/mA", "estimated gain after this sample"),
+    Signal("integral", "bar*s", "integral state after this sample"),
+    Signal("p_used", "bar", "pressure the law used (measurement or model prediction)"),
+    Signal("pred_error", "bar", "one-step prediction error of the estimator"),
+)
+
+PRESETS = {
+    # thesis (4.22), for comparison only: see SUMMARY for why it is not the default
+    "thesis": {
+        "pole_init": 8.4937e-3, "gain_init_bar_per_ma": 0.040574, "q_p": 1e8, "q_int": 0.0,
+        "r_w": 1e-4, "gamma": 0.01, "est_deadband_bar": 0.0, "pole_min": 1e-3,
+        "gain_max_bar_per_ma": 0.1,
+    },
+}
+
+
+def calibration_table(limits: Limits) -> tuple[CalibField, ...]:
+    """Calibration fields of k2_ampc with their defaults and ranges."""
+    u_max, p_max = limits.u_max_ma, limits.p_max_bar
+    f = CalibField
+    return (
+        f("u_dz_ma", _NOMINAL.u_dz_ma, 0.0, u_max, "mA", "valve dead zone", hi_open=True),
+        f("gamma", 0.05, 0.0, 1.0, "-", "adaptation gain (4.14)", lo_open=True),
+        f("eps_norm", 1e-6, 0.0, 1.0, "-", "regularisation of the normalisation (4.14)",
+          lo_open=True),
+        f("est_deadband_bar", 0.1, 0.0, p_max, "bar", "no learning below this prediction error"),
+        f("pole_init", _NOMINAL.pole, 0.0, 1.0, "-", "initial pole estimate (= -alpha(0))",
+          lo_open=True, hi_open=True),
+        f("gain_init_bar_per_ma", _NOMINAL.gain_bar_per_ma, 0.0, 1.0, "bar/mA",
+          "initial gain estimate (= beta(0))", lo_open=True),
+        f("pole_min", 0.5, 0.0, 1.0, "-", "projection: smallest pole", lo_open=True,
+          hi_open=True),
+        f("pole_max", 0.9995, 0.0, 1.0, "-", "projection: largest pole (< 1: stable model)",
+          lo_open=True, hi_open=True),
+        f("gain_min_bar_per_ma", 1e-5, 0.0, 1.0, "bar/mA", "projection: smallest gain",
+          lo_open=True),
+        f("gain_max_bar_per_ma", 1e-2, 0.0, 1.0, "bar/mA", "projection: largest gain",
+          lo_open=True),
+        f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
+        f("r_w", 300.0, 0.0, 1e12, "1/mA^2", "input weight R"),
+        f("q_int", 3e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
+        f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
+          lo_open=True),
+        f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
+        f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
+          "plausible measurement: highest"),
+    )
+
+
+CROSS_CHECKS = (
+    CrossCheck("pole_min", "pole_max"),
+    CrossCheck("pole_min", "pole_init", strict=False),
+    CrossCheck("pole_init", "pole_max", strict=False),
+    CrossCheck("gain_min_bar_per_ma", "gain_max_bar_per_ma"),
+    CrossCheck("gain_min_bar_per_ma", "gain_init_bar_per_ma", strict=False),
+    CrossCheck("gain_init_bar_per_ma", "gain_max_bar_per_ma", strict=False),
+)
+
+
+def _calib_ok(calib_fields: tuple[CalibField, ...], c: dict[str, ca.SX]) -> ca.SX:
+    checks = [f.symbolic_check(c[f.name]) for f in calib_fields]
+    for cc in CROSS_CHECKS:
+        lo, hi = c[cc.lower], c[cc.upper]
+        checks.append(lo < hi if cc.strict else lo <= hi)
+    return all_of(checks)
+
+
+def build_functions(prefix: str, limits: Limits) -> tuple[ca.Function, ca.Function]:
+    """The CasADi ``step`` and ``init`` functions of k2_ampc."""
+    fields = calibration_table(limits)
+    c = {f.name: ca.SX.sym(f.name) for f in fields}
+    x = ca.SX.sym("x", len(STATE))
+    p_meas, p_ref = ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
+    pole, gain, p_prev, w_prev, q, r_prev, prev_valid = ca.vertsplit(x)
+
+    calib_ok = _calib_ok(fields, c)
+    meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
+    r, ref_changed = guarded_reference(p_ref, r_prev, limits.p_max_bar)
+    p_used = select(meas_ok, p_meas, pole * p_prev + gain * w_prev)
+
+    box = ProjectionBox(c["pole_min"], c["pole_max"], c["gain_min_bar_per_ma"],
+                        c["gain_max_bar_per_ma"])
+    est = normalized_gradient(pole, gain, p_prev, w_prev, p_used,
+                              ca.logic_and(meas_ok, prev_valid), c["gamma"], c["eps_norm"],
+                              c["est_deadband_bar"], box, limits)
+
+    q_limit = c["q_int_max_bar_s"]
+    q_cand = select(meas_ok, clamp(q + limits.ts_s * (r - p_used), -q_limit, q_limit), q)
+    w_max = limits.u_max_ma - c["u_dz_ma"]
+    move = one_step_move(est.pole, est.gain_bar_per_ma, p_used, r, q_cand, c["q_p"],
+                         c["q_int"], c["r_w"], w_max, limits.ts_s)
+    q_next = select(move.unsaturated, q_cand, q)
+    u = dead_zone_inverse(move.w_ma, c["u_dz_ma"], limits.u_max_ma)
+
+    x_new = ca.vertcat(est.pole, est.gain_bar_per_ma, p_used, move.w_ma, q_next, r, meas_ok)
+    x_next = select(calib_ok, x_new, x)
+    status = ca.logic_not(meas_ok) + 2.0 * ref_changed + 4.0 * ca.logic_not(calib_ok)
+    diagnostics = [move.w_ma, est.pole, est.gain_bar_per_ma, q_next, p_used, est.error_bar]
+    outs = [select(calib_ok, u, 0.0), status, *[select(calib_ok, v, 0.0) for v in diagnostics]]
+    calib_syms = [c[f.name] for f in fields]
+    step = ca.Function(f"{prefix}_casadi_step", [x, *calib_syms, p_meas, p_ref],
+                       [x_next, *outs],
+                       ["x", *[f.name for f in fields], "p_meas", "p_ref"],
+                       ["x_next", "u", "status", *[s.name for s in OUTPUTS]])
+    x0 = ca.vertcat(c["pole_init"], c["gain_init_bar_per_ma"], 0.0, 0.0, 0.0, 0.0, 0.0)
+    init = ca.Function(f"{prefix}_casadi_init", calib_syms, [x0],
+                       [f.name for f in fields], ["x0"])
+    return step, init
+
+
+def make_spec(prefix: str = "k2_ampc", real: str = "double",
+              limits: Limits | None = None) -> ControllerSpec:
+    """The spec of k2_ampc (``real="double"``) or its float32 twin (``real="float"``)."""
+    limits = limits or SINGLE_MODEL.limits
+    step, init = build_functions(prefix, limits)
+    return ControllerSpec(
+        prefix=prefix, real=real, limits=limits, calib=calibration_table(limits),
+        cross_checks=CROSS_CHECKS, state=STATE, outputs=OUTPUTS, status_bits=STATUS_BITS,
+        step=step, init=init, summary=SUMMARY, presets=PRESETS,
+    )

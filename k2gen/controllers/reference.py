@@ -1,0 +1,51 @@
+"""The Python reference: the controller's own CasADi function, evaluated by CasADi."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from k2gen.controllers.registry import get_spec
+
+
+class ReferenceController:
+    """Same interface as :class:`k2gen.ffi.CController`, evaluated in Python.
+
+    The double build of the generated C must equal this bit for bit.
+
+    Examples
+    --------
+    >>> ref = ReferenceController("k2_ampc")
+    >>> u_ma, status = ref.step(0.0, 10.5)
+    >>> (round(u_ma, 3), status)
+    (1000.0, 0)
+    """
+
+    def __init__(self, prefix: str, calibration: Mapping[str, float] | None = None) -> None:
+        self.spec = get_spec(prefix)
+        self.calibration = self.spec.calibration(calibration)
+        self._calib_args = [self.calibration[n] for n in self.spec.calib_names]
+        self._out_names = ("u", "status", *[s.name for s in self.spec.outputs])
+        self.reset()
+
+    def reset(self) -> None:
+        """Reset the state from the calibration, as ``<prefix>_init`` does."""
+        self._x = np.asarray(self.spec.init(*self._calib_args), dtype=float).ravel()
+        self._last: dict[str, float] = {}
+
+    def step(self, p_meas_bar: float, p_ref_bar: float) -> tuple[float, int]:
+        """One sample: returns the command in mA and the status bits."""
+        res = self.spec.step(self._x, *self._calib_args, p_meas_bar, p_ref_bar)
+        self._x = np.asarray(res[0], dtype=float).ravel()
+        self._last = {n: float(v) for n, v in zip(self._out_names, res[1:], strict=True)}
+        return self._last["u"], int(self._last["status"])
+
+    def outputs(self) -> dict[str, float]:
+        """All outputs of the last step."""
+        return dict(self._last)
+
+    @property
+    def state(self) -> list[float]:
+        """The state vector after the last call."""
+        return list(self._x)

@@ -1,0 +1,200 @@
+"""What a generated controller is made of: calibration table, state, outputs, functions."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from k2gen.errors import K2GenError
+from k2gen.model import Limits
+
+REAL_TYPES = ("double", "float")
+
+
+@dataclass(frozen=True)
+class CalibField:
+    """One calibration scalar: default, allowed interval, unit and meaning.
+
+    The interval is closed unless ``lo_open``/``hi_open`` say otherwise; the same
+    table drives the Python validation, the C range check (status bit 2), the
+    header comments and the A2L limits.
+    """
+
+    name: str
+    default: float
+    lo: float
+    hi: float
+    unit: str
+    doc: str
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def allowed(self) -> str:
+        """The interval in words, e.g. ``0 < gamma <= 1``."""
+        lo_op = "<" if self.lo_open else "<="
+        hi_op = "<" if self.hi_open else "<="
+        return f"{self.lo!r} {lo_op} {self.name} {hi_op} {self.hi!r}"
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` is finite and inside the interval."""
+        if not math.isfinite(value):
+            return False
+        above = value > self.lo if self.lo_open else value >= self.lo
+        below = value < self.hi if self.hi_open else value <= self.hi
+        return above and below
+
+    def symbolic_check(self, sym: ca.SX) -> ca.SX:
+        """The same test as :meth:`contains`, as a 0/1 SX expression (NaN gives 0)."""
+        above = sym > self.lo if self.lo_open else sym >= self.lo
+        below = sym < self.hi if self.hi_open else sym <= self.hi
+        return ca.logic_and(above, below)
+
+
+@dataclass(frozen=True)
+class CrossCheck:
+    """An order relation between two calibration fields: ``lower < upper`` (or <=)."""
+
+    lower: str
+    upper: str
+    strict: bool = True
+
+    def describe(self) -> str:
+        """The relation in words."""
+        return f"{self.lower} {'<' if self.strict else '<='} {self.upper}"
+
+    def holds(self, values: Mapping[str, float]) -> bool:
+        """Whether the relation holds for plain numbers."""
+        lo, hi = values[self.lower], values[self.upper]
+        return lo < hi if self.strict else lo <= hi
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named scalar of the state or of the output struct."""
+
+    name: str
+    unit: str
+    doc: str
+
+
+@dataclass(frozen=True)
+class StatusBit:
+    """One bit of ``out.status``."""
+
+    bit: int
+    name: str
+    doc: str
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Everything codegen, SIL and the docs need to know about one controller.
+
+    Attributes
+    ----------
+    prefix : str
+        C prefix of every exported symbol, and the folder name in ``generated/``.
+    real : str
+        ``"double"`` or ``"float"``: the C type of every real number.
+    limits : Limits
+        U_max, P_max and Ts the controller was generated for.
+    calib : tuple of CalibField
+        Calibration scalars, in the order of the C struct.
+    cross_checks : tuple of CrossCheck
+        Relations between calibration fields.
+    state : tuple of Signal
+        Persistent memory, in the order of the state vector.
+    outputs : tuple of Signal
+        Fields of the output struct after ``u`` and ``status``.
+    status_bits : tuple of StatusBit
+        Meaning of each bit of ``out.status``.
+    step, init : casadi.Function
+        ``step(x, calib..., p_meas, p_ref) -> (x_next, u, status, outputs...)`` and
+        ``init(calib...) -> x0``.
+    summary : str
+        One paragraph for the header comment: what the controller does and why its
+        default calibration is what it is.
+    """
+
+    prefix: str
+    real: str
+    limits: Limits
+    calib: tuple[CalibField, ...]
+    cross_checks: tuple[CrossCheck, ...]
+    state: tuple[Signal, ...]
+    outputs: tuple[Signal, ...]
+    status_bits: tuple[StatusBit, ...]
+    step: ca.Function
+    init: ca.Function
+    summary: str
+    presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+
+    @property
+    def calib_names(self) -> tuple[str, ...]:
+        """Names of the calibration fields, in struct order."""
+        return tuple(f.name for f in self.calib)
+
+    def default_calibration(self) -> dict[str, float]:
+        """The default calibration as a plain dict."""
+        return {f.name: f.default for f in self.calib}
+
+    def calibration(self, overrides: Mapping[str, float] | None = None,
+                    preset: str | None = None) -> dict[str, float]:
+        """A validated calibration: defaults, then a named preset, then ``overrides``.
+
+        Raises
+        ------
+        K2GenError
+            For an unknown preset or field, a value outside its interval, or a
+            broken relation between two fields; nothing is changed.
+
+        Examples
+        --------
+        >>> from k2gen.controllers import get_spec
+        >>> spec = get_spec("k2_ampc")
+        >>> spec.calibration({"gamma": 0.1})["gamma"]
+        0.1
+        """
+        values = self.default_calibration()
+        if preset is not None:
+            if preset not in self.presets:
+                raise K2GenError("preset", f"one of {sorted(self.presets)}", preset)
+            values.update(self.presets[preset])
+        for name, value in (overrides or {}).items():
+            if name not in values:
+                raise K2GenError(name, f"a calibration field of {self.prefix}: "
+                                 f"{', '.join(self.calib_names)}", value)
+            values[name] = value
+        return validate_calibration(self, values)
+
+
+def validate_calibration(spec: ControllerSpec, values: Mapping[str, float]) -> dict[str, float]:
+    """Check every field against its interval and every cross relation.
+
+    Raises
+    ------
+    K2GenError
+        Naming the first offending field and its allowed range.
+    """
+    out: dict[str, float] = {}
+    for f in spec.calib:
+        if f.name not in values:
+            raise K2GenError(f.name, "present in the calibration", None)
+        raw = values[f.name]
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise K2GenError(f.name, f"a number, {f.allowed()}", raw)
+        value = float(raw)
+        if not f.contains(value):
+            raise K2GenError(f.name, f.allowed(), value)
+        out[f.name] = value
+    for check in spec.cross_checks:
+        if not check.holds(out):
+            raise K2GenError(check.upper, check.describe(), out[check.upper])
+    unknown = set(values) - set(out)
+    if unknown:
+        name = sorted(unknown)[0]
+        raise K2GenError(name, f"a calibration field of {spec.prefix}", values[name])
+    return out

@@ -1,0 +1,28 @@
+"""The one exception type k2gen raises for a bad spec, calibration or option."""
+
+from __future__ import annotations
+
+
+class K2GenError(ValueError):
+    """A value given to k2gen is outside what it accepts.
+
+    Parameters
+    ----------
+    field : str
+        Name of the offending field, as the user wrote it (``"gamma"``, ``"u_dz_ma"``).
+    allowed : str
+        The allowed range or set, in words (``"0 < gamma <= 1"``).
+    got : object
+        The value that was given.
+
+    Examples
+    --------
+    >>> str(K2GenError("gamma", "0 < gamma <= 1", 3.0))
+    'gamma = 3.0 is invalid: allowed 0 < gamma <= 1'
+    """
+
+    def __init__(self, field: str, allowed: str, got: object) -> None:
+        self.field = field
+        self.allowed = allowed
+        self.got = got
+        super().__init__(f"{field} = {got!r} is invalid: allowed {allowed}")

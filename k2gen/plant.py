@@ -1,0 +1,142 @@
+"""Reference plants in numpy: the Hammerstein models with the perturbations of a real valve."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from k2gen.errors import K2GenError
+from k2gen.model import FirstOrderRegion, HammersteinModel
+
+
+@dataclass(frozen=True)
+class Perturbations:
+    """What makes a real actuator differ from its model; all off by default.
+
+    Attributes
+    ----------
+    noise_sigma_bar : float
+        Standard deviation of white measurement noise, bar.
+    quant_step_bar : float
+        Sensor quantization step, bar (0: none).
+    delay_samples : int
+        Transport delay between the command and the valve, samples.
+    current_lag_s : float
+        Time constant of the first-order lag of the solenoid current, s.
+    hysteresis_ma : float
+        Width of the hysteresis (play) band on the current, mA.
+    time_constant_factor, gain_factor, dead_zone_factor : float
+        Drift of the plant against its model: time constant, steady-state gain and
+        dead zone are multiplied by these.
+    seed : int
+        Seed of the noise generator, so that every run is repeatable.
+    """
+
+    noise_sigma_bar: float = 0.0
+    quant_step_bar: float = 0.0
+    delay_samples: int = 0
+    current_lag_s: float = 0.0
+    hysteresis_ma: float = 0.0
+    time_constant_factor: float = 1.0
+    gain_factor: float = 1.0
+    dead_zone_factor: float = 1.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("noise_sigma_bar", "quant_step_bar", "current_lag_s", "hysteresis_ma"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise K2GenError(name, "a finite number >= 0", value)
+        for name in ("time_constant_factor", "gain_factor", "dead_zone_factor"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.1 <= value <= 10.0):
+                raise K2GenError(name, "0.1 <= factor <= 10", value)
+        if not (isinstance(self.delay_samples, int) and 0 <= self.delay_samples <= 1000):
+            raise K2GenError("delay_samples", "an integer 0..1000", self.delay_samples)
+
+
+def drifted_region(reg: FirstOrderRegion, pert: Perturbations, ts_s: float) -> FirstOrderRegion:
+    """The region with the drift factors of ``pert`` applied."""
+    tau_s = -ts_s / math.log(reg.pole) * pert.time_constant_factor
+    pole = math.exp(-ts_s / tau_s)
+    steady_gain = reg.gain_bar_per_ma / (1.0 - reg.pole) * pert.gain_factor
+    return replace(
+        reg,
+        pole=pole,
+        gain_bar_per_ma=steady_gain * (1.0 - pole),
+        u_dz_ma=reg.u_dz_ma * pert.dead_zone_factor,
+    )
+
+
+@dataclass
+class Plant:
+    """A Hammerstein plant with perturbations, stepped once per sampling period.
+
+    Parameters
+    ----------
+    model : HammersteinModel
+        The nominal model.
+    pert : Perturbations
+        Perturbations, all off by default.
+
+    Examples
+    --------
+    >>> from k2gen.model import SINGLE_MODEL
+    >>> plant = Plant(SINGLE_MODEL)
+    >>> p_meas = plant.measure()
+    >>> plant.step(1000.0)
+    >>> round(plant.p_bar, 4)
+    0.2547
+    """
+
+    model: HammersteinModel
+    pert: Perturbations = field(default_factory=Perturbations)
+
+    def __post_init__(self) -> None:
+        ts_s = self.model.limits.ts_s
+        self._regions = [drifted_region(r, self.pert, ts_s) for r in self.model.regions]
+        self._rng = np.random.default_rng(self.pert.seed)
+        self._lag_pole = math.exp(-ts_s / self.pert.current_lag_s) if self.pert.current_lag_s else 0.0
+        self.reset()
+
+    def reset(self, p0_bar: float = 0.0) -> None:
+        """Start again from pressure ``p0_bar`` with the valve closed."""
+        self.p_bar = float(p0_bar)
+        self._queue: deque[float] = deque([0.0] * self.pert.delay_samples)
+        self._i_lagged_ma = 0.0
+        self._i_valve_ma = 0.0
+        self._rng = np.random.default_rng(self.pert.seed)
+
+    def _region(self) -> FirstOrderRegion:
+        for reg in self._regions:
+            if self.p_bar < reg.p_upper_bar:
+                return reg
+        return self._regions[-1]
+
+    def measure(self) -> float:
+        """The sensor reading of the present pressure, bar (noise, then quantization)."""
+        p = self.p_bar
+        if self.pert.noise_sigma_bar:
+            p += self.pert.noise_sigma_bar * float(self._rng.standard_normal())
+        if self.pert.quant_step_bar:
+            p = self.pert.quant_step_bar * round(p / self.pert.quant_step_bar)
+        return p
+
+    def step(self, u_ma: float) -> None:
+        """Apply the command ``u_ma`` for one sampling period."""
+        u_max = self.model.limits.u_max_ma
+        u = min(max(float(u_ma), 0.0), u_max)  # the driver stage cannot do more
+        if self.pert.delay_samples:
+            self._queue.append(u)
+            u = self._queue.popleft()
+        self._i_lagged_ma = self._lag_pole * self._i_lagged_ma + (1.0 - self._lag_pole) * u
+        half_band = 0.5 * self.pert.hysteresis_ma
+        # play operator: the valve follows only once the current leaves the band
+        self._i_valve_ma = min(max(self._i_valve_ma, self._i_lagged_ma - half_band),
+                               self._i_lagged_ma + half_band)
+        reg = self._region()
+        w = max(0.0, self._i_valve_ma - reg.u_dz_ma)
+        self.p_bar = reg.pole * self.p_bar + reg.gain_bar_per_ma * w

@@ -1,0 +1,94 @@
+"""Tables and PNG plots from closed-loop trajectories."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from k2gen.metrics import StepMetrics, TrackingMetrics  # noqa: E402
+from k2gen.sil import Trajectory  # noqa: E402
+
+#: Thesis Table 4, adaptive MPC, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
+THESIS_AMPC = {25: (7.4, 77.49, 350.0), 50: (9.5, 108.38, 273.4), 75: (6.95, 262.2, 385.74)}
+
+
+@dataclass(frozen=True)
+class StepRow:
+    """One line of the step table."""
+
+    controller: str
+    plant: str
+    level_pct: int
+    metrics: StepMetrics
+    optimal_rise_ms: float
+
+
+@dataclass(frozen=True)
+class TrackingRow:
+    """One line of the tracking table."""
+
+    controller: str
+    plant: str
+    scenario: str
+    metrics: TrackingMetrics
+
+
+def _fmt(value: float, digits: int = 1) -> str:
+    return "n/a" if math.isnan(value) else f"{value:.{digits}f}"
+
+
+def step_table(rows: Sequence[StepRow]) -> str:
+    """Markdown table of the steps, with the physical limit and the thesis beside them."""
+    head = ("| controller | plant | step % P_max | overshoot % (≤ 10) | T_r ms (≤ 120) "
+            "| time-optimal T_r ms | T_s ms (≤ 120) | e_ss % P_max | thesis AMPC ŝ % / T_r / T_s |\n"
+            "|---|---|---|---|---|---|---|---|---|\n")
+    lines = []
+    for r in rows:
+        m = r.metrics
+        th = THESIS_AMPC.get(r.level_pct)
+        thesis = f"{th[0]} / {th[1]} / {th[2]}" if th else "–"
+        lines.append(f"| {r.controller} | {r.plant} | {r.level_pct} | {_fmt(m.overshoot_pct)} "
+                     f"| {_fmt(m.rise_ms, 0)} | {_fmt(r.optimal_rise_ms, 0)} "
+                     f"| {_fmt(m.settle_ms, 0)} | {_fmt(m.ess_pct_pmax, 3)} | {thesis} |")
+    return head + "\n".join(lines) + "\n"
+
+
+def tracking_table(rows: Sequence[TrackingRow]) -> str:
+    """Markdown table of the whole-run tracking errors."""
+    head = ("| controller | plant | scenario | RMS error % P_max | max error % P_max "
+            "| overshoot % | u range mA | p max bar |\n|---|---|---|---|---|---|---|---|\n")
+    lines = [f"| {r.controller} | {r.plant} | {r.scenario} | {r.metrics.rms_pct_pmax:.2f} "
+             f"| {r.metrics.max_err_pct_pmax:.2f} | {r.metrics.overshoot_pct:.1f} "
+             f"| {r.metrics.u_min_ma:.0f}..{r.metrics.u_max_ma:.0f} "
+             f"| {r.metrics.p_max_seen_bar:.2f} |" for r in rows]
+    return head + "\n".join(lines) + "\n"
+
+
+def plot_trajectory(traj: Trajectory, path: Path, title: str) -> Path:
+    """Pressure, reference and command over time, in one PNG."""
+    fig, (ax_p, ax_u) = plt.subplots(2, 1, figsize=(8, 5), sharex=True,
+                                     gridspec_kw={"height_ratios": [2, 1]})
+    ax_p.plot(traj.t_s, traj.r_bar, "k--", lw=1, label="reference")
+    ax_p.plot(traj.t_s, traj.p_meas_bar, color="0.7", lw=0.6, label="measured")
+    ax_p.plot(traj.t_s, traj.p_bar, "C0", lw=1.2, label="pressure")
+    ax_p.set_ylabel("p [bar]")
+    ax_p.legend(loc="upper right", fontsize=8)
+    ax_p.grid(alpha=0.3)
+    ax_p.set_title(title, fontsize=10)
+    ax_u.plot(traj.t_s, traj.u_ma, "C3", lw=1)
+    ax_u.set_ylabel("u [mA]")
+    ax_u.set_xlabel("t [s]")
+    ax_u.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # no metadata: the same run gives the same bytes
+    fig.savefig(path, dpi=90, metadata={"Software": None})
+    plt.close(fig)
+    return path

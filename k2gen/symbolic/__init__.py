@@ -1,0 +1,1 @@
+"""CasADi builders, one concern each: guards, dead zone, estimators, control laws."""

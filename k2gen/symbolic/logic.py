@@ -1,0 +1,32 @@
+"""Branch-free SX helpers that never let a NaN from the branch not taken through."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+
+def select(cond: ca.SX, if_true: ca.SX, if_false: ca.SX) -> ca.SX:
+    """``cond ? if_true : if_false`` as CasADi emits it: two ternaries and a sum.
+
+    The branch not taken is multiplied by nothing: ``(c ? x : 0)`` is 0 even when
+    ``x`` is NaN, so a rejected input cannot poison the result.
+    """
+    return ca.if_else(cond, if_true, if_false)
+
+
+def clamp(x: ca.SX, lo: ca.SX | float, hi: ca.SX | float) -> ca.SX:
+    """``min(max(x, lo), hi)``; a NaN ``x`` gives ``lo`` (C99 fmax ignores NaN)."""
+    return ca.fmin(ca.fmax(x, lo), hi)
+
+
+def in_range(x: ca.SX, lo: ca.SX | float, hi: ca.SX | float) -> ca.SX:
+    """1 when ``lo <= x <= hi``, else 0; NaN and out-of-range infinities give 0."""
+    return ca.logic_and(x >= lo, x <= hi)
+
+
+def all_of(conds: list[ca.SX]) -> ca.SX:
+    """Logical and of a list of 0/1 expressions."""
+    out = conds[0]
+    for c in conds[1:]:
+        out = ca.logic_and(out, c)
+    return out
