@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -79,7 +79,8 @@ def _record(result: CampaignResult, label: str, case: str, sc: Scenario, tr: Tra
 
 def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
                  scenarios: Sequence[Scenario] | None = None,
-                 plant_cases: Sequence[PlantCase] = PLANT_CASES) -> CampaignResult:
+                 plant_cases: Sequence[PlantCase] = PLANT_CASES,
+                 calibration: Mapping[str, float] | None = None) -> CampaignResult:
     """Closed loop of ``prefix`` (C) and its Python reference on every plant and scenario.
 
     The float64 C build must equal the reference bit for bit; the float32 twin is fed
@@ -87,9 +88,9 @@ def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
     Writes ``report.md`` and one PNG per run into ``out_dir`` when given.
     """
     scenarios = list(scenarios or all_scenarios())
-    c64 = CController(prefix)
-    ref = ReferenceController(prefix)
-    c32 = CController(f"{prefix}_f32")
+    c64 = CController(prefix, calibration)
+    ref = ReferenceController(prefix, calibration)
+    c32 = CController(f"{prefix}_f32", calibration)
     result = CampaignResult()
     for case in plant_cases:
         model = case.make().model

@@ -33,7 +33,7 @@ typedef float k2_ampc_f32_real;
 /* out.status bits; 0 means nominal */
 #define K2_AMPC_F32_STATUS_MEAS_REJECTED (1u << 0) /* p_meas was NaN, +-Inf or outside [p_meas_min_bar, p_meas_max_bar]: the model prediction was used and nothing was learned */
 #define K2_AMPC_F32_STATUS_REF_CLAMPED (1u << 1) /* p_ref was outside [0, P_max] (clamped) or NaN (last reference kept) */
-#define K2_AMPC_F32_STATUS_CALIB_INVALID (1u << 2) /* a calibration field is outside its range: u = 0 mA and the state is left unchanged */
+#define K2_AMPC_F32_STATUS_CALIB_INVALID (1u << 2) /* a calibration field the step uses is outside its range or a relation is broken: u = 0 mA, estimates and integral frozen */
 
 /* Calibration: change in the ECU without regenerating. Each field is checked against
  * its range every step (status bit CALIB_INVALID). Relations checked as well:
@@ -59,6 +59,7 @@ typedef struct {
     k2_ampc_f32_real r_w; /* 1/mA^2, 0.0 <= r_w <= 1000000000000.0: input weight R */
     k2_ampc_f32_real q_int; /* 1/(bar*s)^2, 0.0 <= q_int <= 1e+16: integral weight Q_int (2.32) */
     k2_ampc_f32_real q_int_max_bar_s; /* bar*s, 0.0 < q_int_max_bar_s <= 1000.0: clamp of the integral state */
+    k2_ampc_f32_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed, integral cleared */
     k2_ampc_f32_real p_meas_min_bar; /* bar, -42.0 <= p_meas_min_bar <= 0.0: plausible measurement: lowest */
     k2_ampc_f32_real p_meas_max_bar; /* bar, 21.0 <= p_meas_max_bar <= 84.0: plausible measurement: highest */
 } k2_ampc_f32_calib;

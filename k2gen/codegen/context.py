@@ -53,6 +53,11 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         for f in spec.calib
     ]
     n_calib = len(spec.calib)
+    n_step_calib = len(spec.step_calib_names)
+    tests = []
+    for t in spec.step_tests:
+        rhs = f"c->{t.bound}" if isinstance(t.bound, str) else c_literal(t.bound, real)
+        tests.append(f"(c->{t.field} {t.op} {rhs})")
     outputs = [{"name": s.name, "unit": s.unit, "doc": s.doc} for s in spec.outputs]
     return {
         "prefix": spec.prefix,
@@ -76,11 +81,17 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         "outputs": outputs,
         "status_bits": [{"bit": b.bit, "name": b.name, "doc": b.doc} for b in spec.status_bits],
         "n_calib": n_calib,
-        "arg_p_meas": 1 + n_calib,
-        "arg_p_ref": 2 + n_calib,
-        "n_step_args": 3 + n_calib,
-        "n_step_res": 3 + len(outputs),
-        "out_res": [{"name": s["name"], "index": 3 + i} for i, s in enumerate(outputs)],
+        "step_calib": [{"name": n, "index": 1 + i} for i, n in enumerate(spec.step_calib_names)],
+        "calib_test_expr": " &&\n            ".join(tests),
+        "arg_calib_ok": 1 + n_step_calib,
+        "arg_p_meas": 2 + n_step_calib,
+        "arg_p_ref": 3 + n_step_calib,
+        "n_step_args": 4 + n_step_calib,
+        "one": c_literal(1.0, real),
+        "zero": c_literal(0.0, real),
+        "n_step_res": 3 + len(spec.step_outputs),
+        "out_res": [{"name": o.name, "index": 3 + i} for i, o in enumerate(spec.step_outputs)],
+        "out_from_state": [{"name": o, "STATE": st.upper()} for o, st in spec.outputs_from_state],
     }
 
 

@@ -19,16 +19,17 @@ _FLOAT_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?)(?![\w.])")
 _LIBM_DOUBLE = re.compile(r"\b(fmax|fmin|fabs|sqrt|floor|ceil|exp|log|sin|cos|tanh|pow)\(")
 
 
-def casadi_source_name(spec: ControllerSpec) -> str:
-    """File name of the CasADi part, e.g. ``k2_ampc_casadi.c``."""
-    return f"{spec.prefix}_casadi.c"
+#: the static C functions CasADi names after the order they were added in
+STEP_FUNCTION, INIT_FUNCTION = "casadi_f0", "casadi_f1"
 
 
 def emit_casadi_c(spec: ControllerSpec) -> str:
-    """The C source of ``spec.step`` and ``spec.init``, ready to write.
+    """The C of ``spec.step`` and ``spec.init`` as static functions, to go into ``<prefix>.c``.
 
-    Symbols are prefixed by CasADi with the file stem (``<prefix>_casadi_``), so every
-    exported name starts with the controller prefix.
+    CasADi's public entry points and their introspection API (checkout, sparsity,
+    names...) are dropped: the rendered ``<prefix>_step``/``<prefix>_init`` call the
+    static functions directly, so the compiler can inline them and the only exported
+    symbols are the contract's. Internal symbols carry the ``<prefix>_casadi_`` prefix.
     """
     options = {
         "with_header": False,
@@ -40,14 +41,39 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
         "main": False,
         "indent": 2,
     }
-    gen = ca.CodeGenerator(casadi_source_name(spec), options)
+    gen = ca.CodeGenerator(f"{spec.prefix}_casadi.c", options)
     gen.add(spec.step)
     gen.add(spec.init)
-    code = gen.dump()
+    code = _strip_public_api(gen.dump())
     code = _silence_unused_work_arguments(code)
+    code = _drop_null_checks(code)
+    code = _HELPER_DEF.sub(r"static \1", code)
     if spec.real == "float":
         code = to_float32(code)
     return code
+
+
+_EXTERN_C_OPEN = '#ifdef __cplusplus\nextern "C" {\n#endif\n'
+_EXTERN_C_CLOSE = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+
+
+def _strip_public_api(code: str) -> str:
+    """Drop every ``CASADI_SYMBOL_EXPORT`` function, the sparsity tables only they read,
+    and the ``extern "C"`` guards (the controller header has its own)."""
+    code = code.replace(_EXTERN_C_OPEN, "").replace(_EXTERN_C_CLOSE, "")
+    kept: list[str] = []
+    skipping = False
+    for line in code.split("\n"):
+        if skipping:
+            skipping = line != "}"
+            continue
+        if line.startswith("CASADI_SYMBOL_EXPORT"):
+            skipping = not line.rstrip().endswith("}")
+            continue
+        if line.startswith("static const casadi_int casadi_s"):
+            continue
+        kept.append(line)
+    return re.sub(r"\n{3,}", "\n\n", "\n".join(kept))
 
 
 def _silence_unused_work_arguments(code: str) -> str:
@@ -59,9 +85,24 @@ def _silence_unused_work_arguments(code: str) -> str:
         r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
         r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n)"
     )
-    code = signature.sub(r"\1  (void)iw; (void)w; (void)mem;\n", code)
-    release = re.compile(r"(_release\(int mem\) \{\n)")
-    return release.sub(r"\1  (void)mem;\n", code)
+    return signature.sub(r"\1  (void)iw; (void)w; (void)mem;\n", code)
+
+
+# CasADi's scalar helpers (casadi_fmin, casadi_sq, ...) are global; static lets the
+# compiler inline them even in a -fPIC build, and keeps them out of the exported symbols
+_HELPER_DEF = re.compile(r"^(casadi_real casadi_\w+\()", re.MULTILINE)
+_ARG_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_RES_WRITE = re.compile(r"if \(res\[(\d+)\]!=0\) (res\[\1\]\[\d+\]=)")
+
+
+def _drop_null_checks(code: str) -> str:
+    """Read inputs and write outputs without CasADi's NULL-pointer tests.
+
+    CasADi lets a caller pass NULL for an unused argument; the only caller here is the
+    rendered ``<prefix>_step``/``<prefix>_init``, which always passes every pointer, so
+    the tests are dead branches that cost a load, a compare and a jump per scalar.
+    """
+    return _RES_WRITE.sub(r"\2", _ARG_READ.sub(r"arg[\1][\2]", code))
 
 
 def _float32_literal(match: re.Match[str]) -> str:

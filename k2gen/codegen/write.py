@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from k2gen.codegen.context import a2l_context, header_context
-from k2gen.codegen.emit import casadi_source_name, emit_casadi_c
+from k2gen.codegen.emit import INIT_FUNCTION, STEP_FUNCTION, emit_casadi_c
 from k2gen.codegen.manifest import manifest_json
 from k2gen.codegen.render import render
 from k2gen.controllers import get_spec
@@ -15,13 +15,14 @@ from k2gen.controllers.spec import ControllerSpec
 def controller_files(spec: ControllerSpec) -> dict[str, str]:
     """File name -> text of everything in ``generated/<prefix>/``."""
     ctx = header_context(spec)
+    source_ctx = {**ctx, "casadi_code": emit_casadi_c(spec), "step_function": STEP_FUNCTION,
+                  "init_function": INIT_FUNCTION}
     p = spec.prefix
     return {
         f"{p}.h": render("k2_ctrl.h.jinja", ctx),
-        f"{p}.c": render("k2_ctrl.c.jinja", ctx),
+        f"{p}.c": render("k2_ctrl.c.jinja", source_ctx),
         f"{p}.cdef": render("k2_ctrl.cdef.jinja", ctx),
         f"{p}.a2l": render("k2_ctrl.a2l.jinja", a2l_context(spec)),
-        casadi_source_name(spec): emit_casadi_c(spec),
     }
 
 
@@ -47,19 +48,11 @@ def write_tree(out_dir: Path, files: dict[str, str]) -> list[Path]:
     return written
 
 
-def diff_tree(out_dir: Path, files: dict[str, str]) -> list[str]:
-    """Relative paths whose bytes on disk differ from ``files`` (or are missing/extra)."""
-    differing = []
-    for rel, text in sorted(files.items()):
-        path = out_dir / rel
-        if not path.is_file() or path.read_bytes() != text.encode("utf-8"):
-            differing.append(rel)
-    prefixes = {rel.split("/")[0] for rel in files if "/" in rel}
-    for prefix in sorted(prefixes):
-        folder = out_dir / prefix
-        if folder.is_dir():
-            for path in sorted(folder.iterdir()):
-                rel = f"{prefix}/{path.name}"
-                if rel not in files:
-                    differing.append(rel)
-    return differing
+def diff_dirs(fresh: Path, committed: Path) -> list[str]:
+    """Relative paths whose bytes differ between two trees, or that only one of them has."""
+    def files_below(root: Path) -> dict[str, bytes]:
+        return {p.relative_to(root).as_posix(): p.read_bytes()
+                for p in sorted(root.rglob("*")) if p.is_file()}
+
+    a, b = files_below(fresh), files_below(committed)
+    return sorted(rel for rel in set(a) | set(b) if a.get(rel) != b.get(rel))

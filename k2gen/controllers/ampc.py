@@ -9,7 +9,7 @@ from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.estimators import ProjectionBox, normalized_gradient
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
-from k2gen.symbolic.logic import all_of, clamp, select
+from k2gen.symbolic.logic import both, clamp, negate, select
 from k2gen.symbolic.mpc import one_step_move
 
 _NOMINAL = SINGLE_MODEL.regions[0]
@@ -31,8 +31,8 @@ STATUS_BITS = (
               "p_meas_max_bar]: the model prediction was used and nothing was learned"),
     StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
               "reference kept)"),
-    StatusBit(2, "CALIB_INVALID", "a calibration field is outside its range: u = 0 mA and "
-              "the state is left unchanged"),
+    StatusBit(2, "CALIB_INVALID", "a calibration field the step uses is outside its range or "
+              "a relation is broken: u = 0 mA, estimates and integral frozen"),
 )
 
 STATE = (
@@ -91,6 +91,8 @@ def calibration_table(limits: Limits) -> tuple[CalibField, ...]:
         f("q_int", 3e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
         f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
           lo_open=True),
+        f("r_open_bar", 0.0, 0.0, 0.1 * p_max, "bar",
+          "clutch open at or below this reference: valve closed, integral cleared"),
         f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
         f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
           "plausible measurement: highest"),
@@ -107,12 +109,12 @@ CROSS_CHECKS = (
 )
 
 
-def _calib_ok(calib_fields: tuple[CalibField, ...], c: dict[str, ca.SX]) -> ca.SX:
-    checks = [f.symbolic_check(c[f.name]) for f in calib_fields]
-    for cc in CROSS_CHECKS:
-        lo, hi = c[cc.lower], c[cc.upper]
-        checks.append(lo < hi if cc.strict else lo <= hi)
-    return all_of(checks)
+#: used by init only: init projects them into the box, so step need not check them
+INIT_ONLY = ("pole_init", "gain_init_bar_per_ma")
+
+#: output fields that are the state after the step
+OUTPUTS_FROM_STATE = (("w", "w_prev"), ("pole_hat", "pole_hat"), ("gain_hat", "gain_hat"),
+                      ("integral", "integral"), ("p_used", "p_prev"))
 
 
 def build_functions(prefix: str, limits: Limits) -> tuple[ca.Function, ca.Function]:
@@ -123,36 +125,51 @@ def build_functions(prefix: str, limits: Limits) -> tuple[ca.Function, ca.Functi
     p_meas, p_ref = ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
     pole, gain, p_prev, w_prev, q, r_prev, prev_valid = ca.vertsplit(x)
 
-    calib_ok = _calib_ok(fields, c)
+    calib_ok = ca.SX.sym("calib_ok")
     meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
-    r, ref_changed = guarded_reference(p_ref, r_prev, limits.p_max_bar)
+    r, ref_ok = guarded_reference(p_ref, r_prev, limits.p_max_bar)
     p_used = select(meas_ok, p_meas, pole * p_prev + gain * w_prev)
 
     box = ProjectionBox(c["pole_min"], c["pole_max"], c["gain_min_bar_per_ma"],
                         c["gain_max_bar_per_ma"])
     est = normalized_gradient(pole, gain, p_prev, w_prev, p_used,
-                              ca.logic_and(meas_ok, prev_valid), c["gamma"], c["eps_norm"],
+                              both(meas_ok, prev_valid), c["gamma"], c["eps_norm"],
                               c["est_deadband_bar"], box, limits)
 
     q_limit = c["q_int_max_bar_s"]
-    q_cand = select(meas_ok, clamp(q + limits.ts_s * (r - p_used), -q_limit, q_limit), q)
+    # a rejected measurement adds nothing (p_used is then the finite model prediction)
+    q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
     w_max = limits.u_max_ma - c["u_dz_ma"]
     move = one_step_move(est.pole, est.gain_bar_per_ma, p_used, r, q_cand, c["q_p"],
                          c["q_int"], c["r_w"], w_max, limits.ts_s)
-    q_next = select(move.unsaturated, q_cand, q)
-    u = dead_zone_inverse(move.w_ma, c["u_dz_ma"], limits.u_max_ma)
+    # a reference at or below r_open_bar means "clutch open": valve closed, integral
+    # cleared (a dead zone calibrated too high would otherwise hold a residual pressure)
+    closing = c["r_open_bar"] >= r
+    q_next = ca.if_else(closing, 0.0, select(move.unsaturated, q_cand, q))
+    w_applied = ca.if_else(both(calib_ok, negate(closing)), move.w_ma, 0.0)
+    u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
 
-    x_new = ca.vertcat(est.pole, est.gain_bar_per_ma, p_used, move.w_ma, q_next, r, meas_ok)
-    x_next = select(calib_ok, x_new, x)
-    status = ca.logic_not(meas_ok) + 2.0 * ref_changed + 4.0 * ca.logic_not(calib_ok)
-    diagnostics = [move.w_ma, est.pole, est.gain_bar_per_ma, q_next, p_used, est.error_bar]
-    outs = [select(calib_ok, u, 0.0), status, *[select(calib_ok, v, 0.0) for v in diagnostics]]
+    # invalid calibration: estimates and integral frozen, the valve closed (so the last
+    # move is 0); pressure, reference and validity history keep tracking the inputs,
+    # which depend on the state alone and stay finite whatever the calibration
+    x_next = ca.vertcat(select(calib_ok, est.pole, pole),
+                        select(calib_ok, est.gain_bar_per_ma, gain), p_used, w_applied,
+                        select(calib_ok, q_next, q), r, meas_ok)
+    # bit i set when check i failed: 1 meas, 2 ref, 4 calib, each check a 0/1 value
+    status = 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
+    # pred_error is not masked: with CALIB_INVALID set it is not meaningful
+    outs = [u, status, est.error_bar]
     calib_syms = [c[f.name] for f in fields]
-    step = ca.Function(f"{prefix}_casadi_step", [x, *calib_syms, p_meas, p_ref],
+    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
+    step = ca.Function(f"{prefix}_casadi_step",
+                       [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
                        [x_next, *outs],
-                       ["x", *[f.name for f in fields], "p_meas", "p_ref"],
-                       ["x_next", "u", "status", *[s.name for s in OUTPUTS]])
-    x0 = ca.vertcat(c["pole_init"], c["gain_init_bar_per_ma"], 0.0, 0.0, 0.0, 0.0, 0.0)
+                       ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
+                       ["x_next", "u", "status", "pred_error"])
+    # a bad initial estimate (NaN too) starts at the box edge, never outside it
+    x0 = ca.vertcat(clamp(c["pole_init"], c["pole_min"], c["pole_max"]),
+                    clamp(c["gain_init_bar_per_ma"], c["gain_min_bar_per_ma"],
+                          c["gain_max_bar_per_ma"]), 0.0, 0.0, 0.0, 0.0, 0.0)
     init = ca.Function(f"{prefix}_casadi_init", calib_syms, [x0],
                        [f.name for f in fields], ["x0"])
     return step, init
@@ -166,5 +183,6 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double",
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=calibration_table(limits),
         cross_checks=CROSS_CHECKS, state=STATE, outputs=OUTPUTS, status_bits=STATUS_BITS,
-        step=step, init=init, summary=SUMMARY, presets=PRESETS,
+        step=step, init=init, summary=SUMMARY, outputs_from_state=OUTPUTS_FROM_STATE,
+        init_only=INIT_ONLY, presets=PRESETS,
     )

@@ -46,11 +46,6 @@ class CalibField:
         below = value < self.hi if self.hi_open else value <= self.hi
         return above and below
 
-    def symbolic_check(self, sym: ca.SX) -> ca.SX:
-        """The same test as :meth:`contains`, as a 0/1 SX expression (NaN gives 0)."""
-        above = sym > self.lo if self.lo_open else sym >= self.lo
-        below = sym < self.hi if self.hi_open else sym <= self.hi
-        return ca.logic_and(above, below)
 
 
 @dataclass(frozen=True)
@@ -69,6 +64,44 @@ class CrossCheck:
         """Whether the relation holds for plain numbers."""
         lo, hi = values[self.lower], values[self.upper]
         return lo < hi if self.strict else lo <= hi
+
+
+_OPS = {"<": lambda a, b: a < b, "<=": lambda a, b: a <= b,
+        ">": lambda a, b: a > b, ">=": lambda a, b: a >= b}
+
+
+@dataclass(frozen=True)
+class CalibTest:
+    """One comparison of the per-step calibration check: ``field op bound``.
+
+    ``bound`` is a number or the name of another field. NaN fails every test, in
+    Python as in C, so the rendered C check and :meth:`holds` agree exactly.
+    """
+
+    field: str
+    op: str
+    bound: str | float
+
+    def holds(self, values: Mapping[str, float]) -> bool:
+        """Whether the comparison holds for plain numbers."""
+        rhs = values[self.bound] if isinstance(self.bound, str) else self.bound
+        return bool(_OPS[self.op](values[self.field], rhs))
+
+
+def calib_tests(fields: tuple[CalibField, ...], cross: tuple[CrossCheck, ...],
+                skip: tuple[str, ...] = ()) -> tuple[CalibTest, ...]:
+    """The comparisons that make up a calibration check, fields in ``skip`` left out."""
+    tests = []
+    for f in fields:
+        if f.name in skip:
+            continue
+        tests.append(CalibTest(f.name, ">" if f.lo_open else ">=", f.lo))
+        tests.append(CalibTest(f.name, "<" if f.hi_open else "<=", f.hi))
+    for cc in cross:
+        if cc.lower in skip or cc.upper in skip:
+            continue
+        tests.append(CalibTest(cc.lower, "<" if cc.strict else "<=", cc.upper))
+    return tuple(tests)
 
 
 @dataclass(frozen=True)
@@ -112,11 +145,20 @@ class ControllerSpec:
     status_bits : tuple of StatusBit
         Meaning of each bit of ``out.status``.
     step, init : casadi.Function
-        ``step(x, calib..., p_meas, p_ref) -> (x_next, u, status, outputs...)`` and
-        ``init(calib...) -> x0``.
+        ``step(x, calib..., calib_ok, p_meas, p_ref) -> (x_next, u, status, outputs...)``
+        and ``init(calib...) -> x0``. ``calib_ok`` is 1 when every test of
+        ``step_tests`` holds: the C contract layer computes it with plain comparisons
+        (cheap, readable C) and the Python reference with :meth:`calib_ok`.
     summary : str
         One paragraph for the header comment: what the controller does and why its
         default calibration is what it is.
+    outputs_from_state : tuple of (str, str)
+        Output fields that are copies of a state entry after the step: (output, state).
+        The step function does not return them a second time.
+    init_only : tuple of str
+        Calibration fields only init reads; init projects them, step does not check them.
+    presets : mapping
+        Named calibrations for comparison (e.g. the thesis settings).
     """
 
     prefix: str
@@ -130,7 +172,29 @@ class ControllerSpec:
     step: ca.Function
     init: ca.Function
     summary: str
+    outputs_from_state: tuple[tuple[str, str], ...] = ()
+    init_only: tuple[str, ...] = ()
     presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+
+    @property
+    def step_tests(self) -> tuple[CalibTest, ...]:
+        """The calibration check run every step (fields used by init only are left out)."""
+        return calib_tests(self.calib, self.cross_checks, self.init_only)
+
+    @property
+    def step_calib_names(self) -> tuple[str, ...]:
+        """Calibration fields the step function takes, in order."""
+        return tuple(n for n in self.calib_names if n not in self.init_only)
+
+    def calib_ok(self, values: Mapping[str, float]) -> bool:
+        """The per-step calibration check on plain numbers, as the C computes it."""
+        return all(t.holds(values) for t in self.step_tests)
+
+    @property
+    def step_outputs(self) -> tuple[Signal, ...]:
+        """Outputs the step function returns itself (after ``u`` and ``status``)."""
+        copied = {o for o, _ in self.outputs_from_state}
+        return tuple(s for s in self.outputs if s.name not in copied)
 
     @property
     def calib_names(self) -> tuple[str, ...]:

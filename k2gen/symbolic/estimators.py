@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from k2gen.model import Limits
-from k2gen.symbolic.logic import clamp, select
+from k2gen.symbolic.logic import both, clamp, select
 
 
 @dataclass(frozen=True)
@@ -60,14 +60,15 @@ def normalized_gradient(
     psi_w = w_prev_ma / w_scale
     gain_n = gain_bar_per_ma * (w_scale / p_scale)
     error_n = p_now_bar / p_scale - (pole * psi_p + gain_n * psi_w)
+    learn = both(may_learn, ca.fabs(error_n) * p_scale > deadband_bar)
     step = gamma * error_n / (psi_p * psi_p + psi_w * psi_w + eps_norm)
-    learn = ca.logic_and(may_learn, ca.fabs(error_n) * p_scale > deadband_bar)
     pole_new = clamp(pole + step * psi_p, box.pole_min, box.pole_max)
-    gain_new = clamp((gain_n + step * psi_w) * (p_scale / w_scale),
+    gain_new = clamp(gain_bar_per_ma + step * psi_w * (p_scale / w_scale),
                      box.gain_min_bar_per_ma, box.gain_max_bar_per_ma)
+    # a select, not a 0/1 factor: the C compiler then skips the update when not learning
     return ModelEstimate(
         pole=select(learn, pole_new, pole),
         gain_bar_per_ma=select(learn, gain_new, gain_bar_per_ma),
-        error_bar=select(may_learn, error_n * p_scale, 0.0),
+        error_bar=may_learn * (error_n * p_scale),
         learned=learn,
     )

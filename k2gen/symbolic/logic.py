@@ -21,12 +21,26 @@ def clamp(x: ca.SX, lo: ca.SX | float, hi: ca.SX | float) -> ca.SX:
 
 def in_range(x: ca.SX, lo: ca.SX | float, hi: ca.SX | float) -> ca.SX:
     """1 when ``lo <= x <= hi``, else 0; NaN and out-of-range infinities give 0."""
-    return ca.logic_and(x >= lo, x <= hi)
+    return both(x >= lo, x <= hi)
+
+
+def both(a: ca.SX, b: ca.SX) -> ca.SX:
+    """Logical and of two 0/1 expressions, as a product.
+
+    Exact for 0/1 values and one multiply in C, where ``&&`` on reals costs two
+    NaN-aware compares, branches and a conversion back to real.
+    """
+    return a * b
+
+
+def negate(a: ca.SX) -> ca.SX:
+    """Logical not of a 0/1 expression, as ``1 - a`` (exact, one subtraction)."""
+    return 1.0 - a
 
 
 def all_of(conds: list[ca.SX]) -> ca.SX:
-    """Logical and of a list of 0/1 expressions."""
+    """Logical and of a list of 0/1 expressions (a product, see :func:`both`)."""
     out = conds[0]
     for c in conds[1:]:
-        out = ca.logic_and(out, c)
+        out = both(out, c)
     return out

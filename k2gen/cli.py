@@ -1,0 +1,148 @@
+"""``python -m k2gen ...``: what the Makefile calls. Errors are one line and exit 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+from k2gen.build import GENERATED_DIR, build_shared
+from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.errors import K2GenError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error on one line."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"k2gen: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def _parse_calibration(prefix: str, pairs: list[str], file: str | None,
+                       preset: str | None) -> dict[str, float]:
+    values: dict[str, float] = {}
+    if file:
+        try:
+            loaded = json.loads(Path(file).read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise K2GenError("--calib-file", "a readable JSON object of field: number",
+                             file) from exc
+        if not isinstance(loaded, dict):
+            raise K2GenError("--calib-file", "a JSON object of field: number", file)
+        values.update(loaded)
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        if not sep:
+            raise K2GenError("--calib", "FIELD=NUMBER", pair)
+        try:
+            values[name] = float(text)
+        except ValueError as exc:
+            raise K2GenError(name, "a number", text) from exc
+    return get_spec(prefix).calibration(values, preset=preset)
+
+
+def _cmd_codegen(args: argparse.Namespace) -> int:
+    from k2gen.codegen.write import all_files, write_tree
+
+    out = Path(args.out)
+    files = all_files(args.controllers)
+    write_tree(out, files)
+    print(f"k2gen: wrote {len(files)} files to {out}")
+    return 0
+
+
+def _cmd_codegen_check(args: argparse.Namespace) -> int:
+    from k2gen.codegen.write import all_files, diff_dirs, write_tree
+
+    files = all_files(args.controllers)
+    with tempfile.TemporaryDirectory() as tmp:
+        write_tree(Path(tmp), files)
+        differing = diff_dirs(Path(tmp), Path(args.out))
+    if differing:
+        print("k2gen: generated/ differs from a fresh codegen in: " + ", ".join(differing),
+              file=sys.stderr)
+        return 1
+    print(f"k2gen: generated/ is up to date ({len(files)} files)")
+    return 0
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    for prefix in args.controllers:
+        print(f"k2gen: built {build_shared(prefix, Path(args.generated))}")
+    return 0
+
+
+def _cmd_sil(args: argparse.Namespace) -> int:
+    from k2gen.campaign import run_campaign
+
+    calibration = _parse_calibration(args.controller, args.calib, args.calib_file, args.preset)
+    result = run_campaign(args.controller, Path(args.out), calibration=calibration)
+    print(result.report_md)
+    print(f"k2gen: report and {len(result.plots)} plots in {args.out}")
+    if not all(result.bit_exact.values()):
+        bad = [k for k, ok in result.bit_exact.items() if not ok]
+        print(f"k2gen: float64 C differs from the reference in: {', '.join(bad)}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from k2gen.bench import run_bench
+
+    print(run_bench(Path(args.out)))
+    return 0
+
+
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m k2gen``."""
+    parser = _Parser(prog="k2gen", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    names = sorted(CONTROLLERS)
+
+    def with_controllers(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--controllers", nargs="+", default=names, choices=names)
+
+    p = sub.add_parser("codegen", help="generate the C of every controller")
+    with_controllers(p)
+    p.add_argument("--out", default=str(GENERATED_DIR))
+    p.set_defaults(func=_cmd_codegen)
+
+    p = sub.add_parser("codegen-check", help="fail when generated/ differs from a fresh codegen")
+    with_controllers(p)
+    p.add_argument("--out", default=str(GENERATED_DIR))
+    p.set_defaults(func=_cmd_codegen_check)
+
+    p = sub.add_parser("build", help="build the host shared libraries")
+    with_controllers(p)
+    p.add_argument("--generated", default=str(GENERATED_DIR))
+    p.set_defaults(func=_cmd_build)
+
+    p = sub.add_parser("sil", help="closed loop against the reference plants, report and plots")
+    p.add_argument("--controller", default="k2_ampc",
+                   choices=[n for n in names if not n.endswith("_f32")])
+    p.add_argument("--out", default="out/sil")
+    p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER")
+    p.add_argument("--calib-file", default=None, metavar="JSON")
+    p.add_argument("--preset", default=None)
+    p.set_defaults(func=_cmd_sil)
+
+    p = sub.add_parser("bench", help="instructions per step under callgrind, against baseline")
+    p.add_argument("--out", default="docs/bench.md")
+    p.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit code."""
+    args = make_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except K2GenError as exc:
+        print(f"k2gen: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
