@@ -1,4 +1,4 @@
-"""Instructions per step under callgrind: generated controllers against the hand-written baseline."""
+"""Instructions per step under callgrind: generated controllers against a hand-written baseline."""
 
 from __future__ import annotations
 

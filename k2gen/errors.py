@@ -19,6 +19,7 @@ class K2GenError(ValueError):
     --------
     >>> str(K2GenError("gamma", "0 < gamma <= 1", 3.0))
     'gamma = 3.0 is invalid: allowed 0 < gamma <= 1'
+
     """
 
     def __init__(self, field: str, allowed: str, got: object) -> None:

@@ -27,6 +27,7 @@ class CController:
     --------
     >>> ctrl = CController("k2_ampc")            # doctest: +SKIP
     >>> u_ma, status = ctrl.step(0.0, 10.5)      # doctest: +SKIP
+
     """
 
     def __init__(self, prefix: str, calibration: Mapping[str, float] | None = None,

@@ -20,6 +20,7 @@ class Limits:
         Largest clutch pressure, bar.
     ts_s : float
         Sampling period of the controller task, s.
+
     """
 
     u_max_ma: float = 1000.0
@@ -50,6 +51,7 @@ class FirstOrderRegion:
         Input gain of the linear part, bar per mA per sample.
     p_upper_bar : float
         The region holds for ``p < p_upper_bar`` (``inf`` for the last one).
+
     """
 
     u_dz_ma: float
@@ -82,6 +84,7 @@ class HammersteinModel:
         Ordered by ``p_upper_bar``; the last has ``p_upper_bar = inf``.
     limits : Limits
         Actuator range and sampling period the poles were identified at.
+
     """
 
     name: str
@@ -132,6 +135,7 @@ def time_optimal_rise_s(model: HammersteinModel, p_target_bar: float) -> float:
     --------
     >>> round(time_optimal_rise_s(SINGLE_MODEL, 0.25 * 42.0) * 1e3)
     37
+
     """
     lim = model.limits
     p, k, k10 = 0.0, 0, None

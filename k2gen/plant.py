@@ -33,6 +33,7 @@ class Perturbations:
         dead zone are multiplied by these.
     seed : int
         Seed of the noise generator, so that every run is repeatable.
+
     """
 
     noise_sigma_bar: float = 0.0
@@ -90,6 +91,7 @@ class Plant:
     >>> plant.step(1000.0)
     >>> round(plant.p_bar, 4)
     0.2547
+
     """
 
     model: HammersteinModel
@@ -99,7 +101,8 @@ class Plant:
         ts_s = self.model.limits.ts_s
         self._regions = [drifted_region(r, self.pert, ts_s) for r in self.model.regions]
         self._rng = np.random.default_rng(self.pert.seed)
-        self._lag_pole = math.exp(-ts_s / self.pert.current_lag_s) if self.pert.current_lag_s else 0.0
+        lag_s = self.pert.current_lag_s
+        self._lag_pole = math.exp(-ts_s / lag_s) if lag_s else 0.0
         self.reset()
 
     def reset(self, p0_bar: float = 0.0) -> None:

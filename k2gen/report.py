@@ -47,7 +47,8 @@ def _fmt(value: float, digits: int = 1) -> str:
 def step_table(rows: Sequence[StepRow]) -> str:
     """Markdown table of the steps, with the physical limit and the thesis beside them."""
     head = ("| controller | plant | step % P_max | overshoot % (≤ 10) | T_r ms (≤ 120) "
-            "| time-optimal T_r ms | T_s ms (≤ 120) | e_ss % P_max | thesis AMPC ŝ % / T_r / T_s |\n"
+            "| time-optimal T_r ms | T_s ms (≤ 120) | e_ss % P_max "
+            "| thesis AMPC ŝ % / T_r / T_s |\n"
             "|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:

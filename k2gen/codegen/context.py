@@ -21,11 +21,13 @@ def c_literal(value: float, real: str) -> str:
     --------
     >>> c_literal(0.1, "double"), c_literal(0.1, "float")
     ('0.1', '1.e-01f')
+
     """
     if not math.isfinite(value):
         raise K2GenError("constant", "a finite number", value)
     if real == "float":
-        as_f32 = np.float32(value)
+        with np.errstate(over="ignore"):
+            as_f32 = np.float32(value)
         if not np.isfinite(as_f32):
             raise K2GenError("constant", "a number that fits in float32", value)
         return np.format_float_scientific(as_f32, unique=True, trim="0") + "f"

@@ -58,8 +58,11 @@ _EXTERN_C_CLOSE = '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
 
 
 def _strip_public_api(code: str) -> str:
-    """Drop every ``CASADI_SYMBOL_EXPORT`` function, the sparsity tables only they read,
-    and the ``extern "C"`` guards (the controller header has its own)."""
+    """Drop CasADi's exported API, and what only it needed.
+
+    That is every ``CASADI_SYMBOL_EXPORT`` function, the sparsity tables, and the
+    ``extern "C"`` guards (the controller header has its own).
+    """
     code = code.replace(_EXTERN_C_OPEN, "").replace(_EXTERN_C_CLOSE, "")
     kept: list[str] = []
     skipping = False
@@ -106,7 +109,8 @@ def _drop_null_checks(code: str) -> str:
 
 
 def _float32_literal(match: re.Match[str]) -> str:
-    value = np.float32(float(match.group(1)))
+    with np.errstate(over="ignore"):
+        value = np.float32(float(match.group(1)))
     if not np.isfinite(value):
         raise ValueError(f"constant {match.group(1)} does not fit in float32")
     text = np.format_float_scientific(value, unique=True, trim="0")

@@ -37,5 +37,6 @@ def render(template_name: str, context: dict[str, Any]) -> str:
     ------
     jinja2.UndefinedError
         When the template asks for a name the context does not have.
+
     """
     return _environment().get_template(template_name).render(**context)

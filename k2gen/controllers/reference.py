@@ -20,6 +20,7 @@ class ReferenceController:
     >>> u_ma, status = ref.step(0.0, 10.5)
     >>> (round(u_ma, 3), status)
     (1000.0, 0)
+
     """
 
     def __init__(self, prefix: str, calibration: Mapping[str, float] | None = None) -> None:

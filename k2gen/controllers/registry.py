@@ -24,6 +24,7 @@ def get_spec(prefix: str) -> ControllerSpec:
     ------
     K2GenError
         When ``prefix`` is not a known controller.
+
     """
     if prefix not in CONTROLLERS:
         raise K2GenError("controller", f"one of {sorted(CONTROLLERS)}", prefix)

@@ -159,6 +159,7 @@ class ControllerSpec:
         Calibration fields only init reads; init projects them, step does not check them.
     presets : mapping
         Named calibrations for comparison (e.g. the thesis settings).
+
     """
 
     prefix: str
@@ -221,6 +222,7 @@ class ControllerSpec:
         >>> spec = get_spec("k2_ampc")
         >>> spec.calibration({"gamma": 0.1})["gamma"]
         0.1
+
         """
         values = self.default_calibration()
         if preset is not None:
@@ -242,6 +244,7 @@ def validate_calibration(spec: ControllerSpec, values: Mapping[str, float]) -> d
     ------
     K2GenError
         Naming the first offending field and its allowed range.
+
     """
     out: dict[str, float] = {}
     for f in spec.calib:

@@ -1,0 +1,58 @@
+# k2gen: every target is a thin call of `python -m k2gen ...` inside .venv.
+# The first use creates .venv and installs k2gen with its test extras (pip), and the
+# Debian tools a target needs (apt-get, as root or through sudo).
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
+DEBIAN_TOOLS := gcc valgrind
+GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
+
+.PHONY: venv tools codegen codegen-check build sil-test test bench lint clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+# the C compiler and valgrind (instruction counts) come from Debian's packages
+tools:
+	@missing=""; for t in $(DEBIAN_TOOLS); do command -v $$t >/dev/null || missing="$$missing $$t"; done; \
+	if [ -n "$$missing" ]; then \
+		echo "installing$$missing"; \
+		$(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q $$missing; \
+	fi
+
+codegen: $(STAMP)
+	$(PY) -m k2gen codegen
+
+codegen-check: $(STAMP)
+	$(PY) -m k2gen codegen-check
+
+# regenerate only when a generator source is newer than the committed output
+generated/MANIFEST.json: $(GENERATED_INPUTS) | $(STAMP)
+	$(PY) -m k2gen codegen
+	@touch $@
+
+build: generated/MANIFEST.json tools
+	$(PY) -m k2gen build
+
+sil-test: build
+	$(PY) -m k2gen sil --out out/sil
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check k2gen tests
+
+test: $(STAMP) tools lint
+	$(PY) -m pytest -q tests
+
+bench: build
+	$(PY) -m k2gen bench --out docs/bench.md
+
+clean:
+	rm -rf build out .pytest_cache .ruff_cache

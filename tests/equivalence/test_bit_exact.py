@@ -1,0 +1,73 @@
+"""The generated C against its own CasADi function, bit for bit, on random and edge inputs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from k2gen.controllers.reference import ReferenceController
+from k2gen.ffi import CController
+
+EDGE = [0.0, -0.0, 42.0, 46.2, 46.200000001, -2.1, -2.1000001, 1e300, -1e300,
+        math.nan, math.inf, -math.inf, 5e-324, 21.0]
+
+
+def _inputs(seed: int, n: int) -> list[tuple[float, float]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        kind = rng.integers(0, 4)
+        if kind == 0:
+            out.append((float(rng.choice(EDGE)), float(rng.uniform(0, 42))))
+        elif kind == 1:
+            out.append((float(rng.uniform(-1, 44)), float(rng.choice(EDGE))))
+        else:
+            out.append((float(rng.uniform(-1, 44)), float(rng.uniform(-1, 44))))
+    return out
+
+
+def _same(a: float, b: float) -> bool:
+    return np.float64(a).tobytes() == np.float64(b).tobytes()
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_step_equals_casadi_bit_for_bit(seed: int) -> None:
+    c, ref = CController("k2_ampc"), ReferenceController("k2_ampc")
+    for p_meas, p_ref in _inputs(seed, 3000):
+        uc, sc = c.step(p_meas, p_ref)
+        ur, sr = ref.step(p_meas, p_ref)
+        assert _same(uc, ur) and sc == sr, (p_meas, p_ref)
+        assert all(_same(a, b) for a, b in zip(c.state, ref.state, strict=True))
+        oc, orf = c.outputs(), ref.outputs()
+        assert all(_same(oc[k], orf[k]) for k in orf)
+
+
+def test_init_equals_casadi_for_initial_estimates_outside_the_box() -> None:
+    for pole_init, gain_init in [(0.2, 5e-6), (0.99999, 0.5), (math.nan, math.nan)]:
+        cal = {"pole_init": pole_init, "gain_init_bar_per_ma": gain_init}
+        c, ref = CController("k2_ampc"), ReferenceController("k2_ampc")
+        c.set_calibration(cal, validate=False)
+        ref.set_calibration(cal, validate=False)
+        c.reset()
+        ref.reset()
+        assert c.state == ref.state
+        assert 0.5 <= c.state[0] <= 0.9995 and 1e-5 <= c.state[1] <= 1e-2
+
+
+@pytest.mark.parametrize("field,value", [("gamma", math.nan), ("gamma", 2.0),
+                                         ("pole_max", 0.4), ("q_p", -1.0),
+                                         ("u_dz_ma", math.inf)])
+def test_invalid_calibration_equals_casadi(field: str, value: float) -> None:
+    c, ref = CController("k2_ampc"), ReferenceController("k2_ampc")
+    for ctrl in (c, ref):
+        ctrl.step(1.0, 10.0)
+        ctrl.set_calibration({field: value}, validate=False)
+    for p_meas, p_ref in _inputs(7, 300):
+        uc, sc = c.step(p_meas, p_ref)
+        ur, sr = ref.step(p_meas, p_ref)
+        assert _same(uc, ur) and sc == sr
+        assert uc == 0.0 and sc & 4
+        assert c.state == ref.state or all(_same(a, b) for a, b in
+                                           zip(c.state, ref.state, strict=True))

@@ -1,0 +1,109 @@
+"""Closed loop of the generated C against the reference plants: SPEC.md section 3 where
+physically reachable, bit-exactness against the Python reference, float32 deviation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from k2gen.campaign import run_campaign
+from k2gen.ffi import CController
+from k2gen.metrics import step_metrics
+from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
+from k2gen.plant import Perturbations, Plant
+from k2gen.scenarios import step
+from k2gen.sil import run_closed_loop
+
+P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
+#: one LSB of a 12-bit current driver over U_max: a float32 difference below it cannot
+#: reach the valve (the measured difference is about 30x smaller)
+F32_BOUND_MA = U_MAX / 4096
+
+
+@pytest.fixture(scope="module")
+def campaign():
+    return run_campaign("k2_ampc")
+
+
+def _rows(campaign, plant):
+    return {r.level_pct: r for r in campaign.step_rows if r.plant == plant}
+
+
+def test_float64_c_equals_reference_in_every_run(campaign) -> None:
+    assert len(campaign.bit_exact) == 21
+    assert all(campaign.bit_exact.values()), campaign.bit_exact
+
+
+def test_float32_twin_stays_within_one_driver_lsb(campaign) -> None:
+    worst = max(campaign.f32_max_du_ma.values())
+    assert 0.0 < worst <= F32_BOUND_MA
+
+
+@pytest.mark.parametrize("level", [25, 50])
+def test_single_model_meets_the_requirements(campaign, level: int) -> None:
+    m = _rows(campaign, "single")[level].metrics
+    assert m.overshoot_pct <= 10.0
+    assert m.rise_ms <= 120.0
+    assert m.settle_ms <= 120.0
+    assert m.ess_pct_pmax <= 0.1
+
+
+def test_single_model_75_within_one_and_a_half_time_optimal(campaign) -> None:
+    row = _rows(campaign, "single")[75]
+    assert row.optimal_rise_ms == pytest.approx(173.0)
+    assert row.metrics.rise_ms <= 1.5 * row.optimal_rise_ms
+    assert row.metrics.overshoot_pct <= 10.0
+    assert row.metrics.ess_pct_pmax <= 0.1
+
+
+@pytest.mark.parametrize("level", [25, 50, 75])
+def test_three_region_plant_meets_every_requirement(level: int) -> None:
+    sc = step(level / 100)
+    traj = run_closed_loop(CController("k2_ampc"), Plant(THREE_REGION_MODEL), sc)
+    m = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, P_MAX)
+    assert m.overshoot_pct <= 10.0
+    assert m.rise_ms <= 120.0
+    assert m.settle_ms <= 120.0
+    assert m.ess_pct_pmax <= 0.1
+    assert np.all((traj.u_ma >= 0.0) & (traj.u_ma <= U_MAX))
+    assert np.all((traj.p_bar >= 0.0) & (traj.p_bar <= P_MAX))
+
+
+@pytest.mark.parametrize("dead_zone_factor", [0.9, 1.1])
+@pytest.mark.parametrize("level", [25, 50, 75])
+def test_perturbed_plant_no_overshoot_no_offset(level: int, dead_zone_factor: float) -> None:
+    pert = Perturbations(noise_sigma_bar=0.05, delay_samples=2, current_lag_s=3e-3,
+                         dead_zone_factor=dead_zone_factor, seed=level)
+    sc = step(level / 100)
+    traj = run_closed_loop(CController("k2_ampc"), Plant(SINGLE_MODEL, pert), sc)
+    m = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, P_MAX)
+    assert m.overshoot_pct <= 10.0
+    mean_error = np.mean(traj.r_bar[-200:] - traj.p_bar[-200:])
+    assert abs(mean_error) <= 0.005 * P_MAX
+
+
+@pytest.mark.parametrize("model,level", [(SINGLE_MODEL, 0.5), (THREE_REGION_MODEL, 0.25)])
+def test_sixty_seconds_with_noise_no_drift_no_bursting(model, level: float) -> None:
+    ctrl = CController("k2_ampc")
+    cal = ctrl.calibration
+    plant = Plant(model, Perturbations(noise_sigma_bar=0.05, seed=11))
+    r = level * P_MAX
+    n = int(60.0 / LIMITS.ts_s)
+    settle = int(1.0 / LIMITS.ts_s)
+    poles, gains, errors = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        u, _ = ctrl.step(plant.measure(), r)
+        out = ctrl.outputs()
+        poles[k], gains[k] = out["pole_hat"], out["gain_hat"]
+        errors[k] = plant.p_bar - r
+        plant.step(u)
+    assert np.all((poles >= cal["pole_min"]) & (poles <= cal["pole_max"]))
+    assert np.all((gains >= cal["gain_min_bar_per_ma"]) & (gains <= cal["gain_max_bar_per_ma"]))
+    assert np.all(np.isfinite(poles)) and np.all(np.isfinite(gains))
+    assert np.max(np.abs(errors[settle:])) <= 0.02 * P_MAX
+
+
+def test_time_optimal_rise_is_what_the_spec_says() -> None:
+    got = [round(time_optimal_rise_s(m, f * P_MAX) * 1e3)
+           for m in (SINGLE_MODEL, THREE_REGION_MODEL) for f in (0.25, 0.5, 0.75)]
+    assert got == [37, 90, 173, 11, 25, 37]

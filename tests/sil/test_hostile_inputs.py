@@ -1,0 +1,83 @@
+"""Property: whatever the inputs, the command is finite and in range, the status bits say
+exactly which input was bad, and the loop recovers once good inputs return."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from k2gen.ffi import CController
+from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.plant import Plant
+
+P_MAX, U_MAX, TS = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
+CTRL = CController("k2_ampc")
+P_LO, P_HI = CTRL.calibration["p_meas_min_bar"], CTRL.calibration["p_meas_max_bar"]
+
+bad_measurement = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300]),
+    st.floats(max_value=P_LO, exclude_max=True, allow_nan=False, allow_infinity=False),
+    st.floats(min_value=P_HI, exclude_min=True, allow_nan=False, allow_infinity=False),
+)
+bad_reference = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf]),
+    st.floats(max_value=0.0, exclude_max=True, allow_nan=False, allow_infinity=False),
+    st.floats(min_value=P_MAX, exclude_min=True, allow_nan=False, allow_infinity=False),
+)
+good_reference = st.floats(min_value=0.0, max_value=P_MAX)
+segment = st.tuples(
+    st.integers(min_value=1, max_value=400),  # duration, samples
+    st.one_of(st.none(), bad_measurement),  # None: the real sensor reading
+    st.one_of(good_reference, bad_reference),
+)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(segments=st.lists(segment, min_size=1, max_size=8),
+       final_frac=st.floats(min_value=0.25, max_value=0.75),
+       three_region=st.booleans())
+def test_hostile_sequences(segments, final_frac: float, three_region: bool) -> None:
+    plant = Plant(THREE_REGION_MODEL if three_region else SINGLE_MODEL)
+    CTRL.reset()
+    for n, p_bad, r in segments:
+        r_bad = not (0.0 <= r <= P_MAX)
+        for _ in range(n):
+            reading = plant.measure()
+            p_meas = reading if p_bad is None else p_bad
+            u, status = CTRL.step(p_meas, r)
+            assert math.isfinite(u) and 0.0 <= u <= U_MAX
+            assert bool(status & 1) == (p_bad is not None)
+            assert bool(status & 2) == r_bad
+            assert not status & 4
+            plant.step(u)
+    # good inputs again: back within 5 % of the reference within 300 ms
+    r_final = final_frac * P_MAX
+    errors = []
+    for k in range(int(0.4 / TS)):
+        u, status = CTRL.step(plant.measure(), r_final)
+        assert status == 0
+        plant.step(u)
+        if k >= int(0.3 / TS):
+            errors.append(abs(plant.p_bar - r_final))
+    assert np.max(errors) <= 0.05 * r_final
+
+
+@settings(max_examples=40, deadline=None)
+@given(field=st.sampled_from(CTRL.spec.step_calib_names),
+       value=st.one_of(st.sampled_from([math.nan, math.inf, -math.inf]),
+                       st.floats(allow_nan=False)),
+       p_meas=st.floats(), p_ref=st.floats())
+def test_any_calibration_value_gives_a_safe_command(field: str, value: float, p_meas: float,
+                                                    p_ref: float) -> None:
+    ctrl = CController("k2_ampc")
+    ctrl.set_calibration({field: value}, validate=False)
+    ok = ctrl.spec.calib_ok(ctrl.calibration)
+    for _ in range(3):
+        u, status = ctrl.step(p_meas, p_ref)
+        assert math.isfinite(u) and 0.0 <= u <= U_MAX
+        assert bool(status & 4) == (not ok)
+        if not ok:
+            assert u == 0.0

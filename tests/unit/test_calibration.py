@@ -1,0 +1,59 @@
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from k2gen.controllers import get_spec
+from k2gen.errors import K2GenError
+
+SPEC = get_spec("k2_ampc")
+
+
+def test_defaults_are_valid_and_match_the_c_default() -> None:
+    from k2gen.ffi import CController
+
+    ctrl = CController("k2_ampc")
+    c_default = ctrl.lib.k2_ampc_calib_default
+    for name, value in SPEC.default_calibration().items():
+        assert getattr(c_default, name) == value
+    assert SPEC.calib_ok(SPEC.default_calibration())
+
+
+@pytest.mark.parametrize("field,value", [
+    ("gamma", 0.0), ("gamma", 1.5), ("gamma", math.nan), ("u_dz_ma", 1000.0),
+    ("pole_max", 1.0), ("q_p", -1.0), ("r_w", math.inf), ("eps_norm", 0.0),
+    ("p_meas_max_bar", 10.0),
+])
+def test_out_of_range_field_is_refused_with_its_name_and_range(field, value) -> None:
+    with pytest.raises(K2GenError) as exc:
+        SPEC.calibration({field: value})
+    assert exc.value.field == field
+    assert field in str(exc.value) and "allowed" in str(exc.value)
+
+
+def test_broken_relation_is_refused() -> None:
+    with pytest.raises(K2GenError, match="pole_min < pole_max"):
+        SPEC.calibration({"pole_min": 0.9, "pole_max": 0.8, "pole_init": 0.85})
+
+
+def test_unknown_field_and_preset_are_refused() -> None:
+    with pytest.raises(K2GenError, match="gama"):
+        SPEC.calibration({"gama": 0.1})
+    with pytest.raises(K2GenError, match="preset"):
+        SPEC.calibration(preset="nope")
+
+
+def test_non_number_is_refused() -> None:
+    with pytest.raises(K2GenError, match="a number"):
+        SPEC.calibration({"gamma": "0.1"})
+
+
+def test_thesis_preset_is_a_valid_calibration() -> None:
+    cal = SPEC.calibration(preset="thesis")
+    assert cal["q_p"] == 1e8 and cal["r_w"] == 1e-4 and cal["q_int"] == 0.0
+
+
+def test_unknown_controller_is_refused() -> None:
+    with pytest.raises(K2GenError, match="controller"):
+        get_spec("k2_nope")

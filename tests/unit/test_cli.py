@@ -1,0 +1,48 @@
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from k2gen.cli import main
+
+
+def _run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "k2gen", *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("sil", "--calib", "gamma=3"), "gamma"),
+    (("sil", "--calib", "gama=0.1"), "gama"),
+    (("sil", "--calib", "gamma"), "--calib"),
+    (("sil", "--preset", "nope"), "preset"),
+    (("frobnicate",), "invalid choice"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
+    res = _run(*args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0]
+
+
+def test_bad_calibration_file_is_one_line(tmp_path, capsys) -> None:
+    bad = tmp_path / "cal.json"
+    bad.write_text(json.dumps({"r_w": -5}))
+    assert main(["sil", "--calib-file", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "r_w" in err[0]
+    bad.write_text("{not json")
+    assert main(["sil", "--calib-file", str(bad)]) == 2
+
+
+def test_codegen_check_passes_on_the_committed_tree() -> None:
+    assert main(["codegen-check"]) == 0
+
+
+def test_codegen_check_fails_on_a_changed_byte(tmp_path) -> None:
+    assert main(["codegen", "--out", str(tmp_path)]) == 0
+    header = tmp_path / "k2_ampc" / "k2_ampc.h"
+    header.write_text(header.read_text() + " ")
+    assert main(["codegen-check", "--out", str(tmp_path)]) == 1
