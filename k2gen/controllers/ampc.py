@@ -16,14 +16,15 @@ _NOMINAL = SINGLE_MODEL.regions[0]
 
 SUMMARY = (
     "Adaptive one-step MPC (thesis ch. 4): normalized-gradient estimate of the first-order "
-    "model, explicit saturated solution of (2.26) with explicit integral action, then the "
-    "dead-zone inverse. Tuned default, not the thesis settings (4.22): with alpha(0) = "
-    "-8.49e-3, beta(0) = 0.0406 and Q_int = 0 the estimate starts far from the valve and the "
-    "steps overshoot by 30-45 % (settling > 290 ms), and R = 1e-4 makes the law dead-beat so "
-    "that a 3-region plant (8x the gain at high pressure) limit-cycles. The default starts "
-    "the estimate at the identified single model, keeps gamma = 0.05 (section 4.3.4), "
-    "softens the move with R = 300 and removes steady-state error with Q_int = 3e12; "
-    "docs/tuning.md has the comparison."
+    "model with projection, explicit saturated solution of (2.26) with explicit integral "
+    "action, then the dead-zone inverse. Tuned default, not the thesis settings (4.22): their "
+    "initial estimate alpha(0) = -8.49e-3, beta(0) = 0.0406 is far from the valve, so steps "
+    "overshoot by 13-63 % and settle in 240-670 ms; started at the identified model instead, "
+    "R = 1e-4 still makes the move dead-beat, and 0.05 bar of sensor noise reaches the valve "
+    "as about 350 mA of command noise across the dead zone, while Q_int = 0 leaves an offset "
+    "when the dead zone is off. The default starts at the identified single model, keeps "
+    "gamma = 0.05 (section 4.3.4), softens the move with R = 300 and removes the offset with "
+    "Q_int = 3e12; docs/tuning.md has the numbers."
 )
 
 STATUS_BITS = (

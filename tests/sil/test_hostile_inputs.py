@@ -81,3 +81,24 @@ def test_any_calibration_value_gives_a_safe_command(field: str, value: float, p_
         assert bool(status & 4) == (not ok)
         if not ok:
             assert u == 0.0
+
+
+def test_nothing_is_learned_from_a_rejected_measurement() -> None:
+    ctrl = CController("k2_ampc")
+    plant = Plant(SINGLE_MODEL)
+    for _ in range(30):  # transient: the estimator is learning
+        u, _ = ctrl.step(plant.measure(), 20.0)
+        plant.step(u)
+    before = ctrl.outputs()
+    u, status = ctrl.step(math.nan, 20.0)
+    after_bad = ctrl.outputs()
+    assert status == 1
+    assert (after_bad["pole_hat"], after_bad["gain_hat"]) == (before["pole_hat"],
+                                                             before["gain_hat"])
+    # the first good sample after a rejection has no valid regressor: still nothing learned
+    plant.step(u)
+    ctrl.step(plant.measure() + 3.0, 20.0)
+    after_first_good = ctrl.outputs()
+    assert (after_first_good["pole_hat"], after_first_good["gain_hat"]) == (
+        before["pole_hat"], before["gain_hat"])
+    assert after_first_good["pred_error"] == 0.0
