@@ -8,7 +8,14 @@ from pathlib import Path
 
 from k2gen.errors import K2GenError
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
+
+def _project_root() -> Path:
+    """The checkout k2gen runs from, or the working directory when k2gen is installed."""
+    checkout = Path(__file__).resolve().parent.parent
+    return checkout if (checkout / "pyproject.toml").is_file() else Path.cwd()
+
+
+REPO_ROOT = _project_root()
 GENERATED_DIR = REPO_ROOT / "generated"
 BUILD_DIR = REPO_ROOT / "build"
 

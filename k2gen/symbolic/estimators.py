@@ -22,7 +22,6 @@ class ModelEstimate:
     pole: ca.SX
     gain_bar_per_ma: ca.SX
     error_bar: ca.SX
-    learned: ca.SX
 
 
 @dataclass(frozen=True)
@@ -70,5 +69,4 @@ def normalized_gradient(
         pole=select(learn, pole_new, pole),
         gain_bar_per_ma=select(learn, gain_new, gain_bar_per_ma),
         error_bar=may_learn * (error_n * p_scale),
-        learned=learn,
     )

@@ -37,10 +37,3 @@ def negate(a: ca.SX) -> ca.SX:
     """Logical not of a 0/1 expression, as ``1 - a`` (exact, one subtraction)."""
     return 1.0 - a
 
-
-def all_of(conds: list[ca.SX]) -> ca.SX:
-    """Logical and of a list of 0/1 expressions (a product, see :func:`both`)."""
-    out = conds[0]
-    for c in conds[1:]:
-        out = both(out, c)
-    return out

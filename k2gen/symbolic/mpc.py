@@ -27,10 +27,9 @@ from k2gen.symbolic.logic import clamp, in_range
 
 @dataclass(frozen=True)
 class OneStepMove:
-    """The saturated move, the unsaturated optimum and whether they agree."""
+    """The saturated move and whether the unsaturated optimum was inside the bounds."""
 
     w_ma: ca.SX
-    w_free_ma: ca.SX
     unsaturated: ca.SX
 
 
@@ -52,6 +51,5 @@ def one_step_move(
     w_free = numerator / (gain_bar_per_ma * gain_bar_per_ma * q_p_eff + r_w)
     return OneStepMove(
         w_ma=clamp(w_free, 0.0, w_max_ma),
-        w_free_ma=w_free,
         unsaturated=in_range(w_free, 0.0, w_max_ma),
     )
