@@ -1,9 +1,10 @@
-"""Compiler flags in one place, and the host shared library of a generated controller."""
+"""Compiler flags in one place, the host shared library, and the cross builds for the ECU."""
 
 from __future__ import annotations
 
 import shutil
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 from k2gen.errors import K2GenError
@@ -24,6 +25,63 @@ BUILD_DIR = REPO_ROOT / "build"
 COMMON_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math")
 WARNING_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Werror")
 SHARED_FLAGS = ("-fPIC", "-shared")
+#: what an ECU integrator's build enforces on every generated controller
+STRICT_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror")
+#: and on the float32 twins: any promotion to double is an error
+FLOAT32_FLAGS = ("-Wdouble-promotion",)
+#: cross builds also report stack use per function and the call graph (.su, .ci files)
+CROSS_FLAGS = ("-ffunction-sections", "-fdata-sections", "-fstack-usage",
+               "-fcallgraph-info=su", "-g")
+
+
+@dataclass(frozen=True)
+class CrossTarget:
+    """A Cortex-M the controllers are cross-built for, and the QEMU machine that runs it."""
+
+    name: str
+    cpu_flags: tuple[str, ...]
+    qemu_machine: str
+    qemu_cpu: str
+
+
+#: C real type -> target: float32 twins on a Cortex-M4F, float64 builds on a Cortex-M7 with
+#: a double-precision FPU
+CROSS_TARGETS = {
+    "float": CrossTarget("cortex-m4f", ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
+                                        "-mfpu=fpv4-sp-d16"), "mps2-an386", "cortex-m4"),
+    "double": CrossTarget("cortex-m7", ("-mcpu=cortex-m7", "-mthumb", "-mfloat-abi=hard",
+                                        "-mfpu=fpv5-d16"), "mps2-an500", "cortex-m7"),
+}
+CROSS_CC = "arm-none-eabi-gcc"
+
+
+def strict_flags(real: str) -> tuple[str, ...]:
+    """Warnings the integrator builds a controller of this real type with."""
+    return STRICT_FLAGS + (FLOAT32_FLAGS if real == "float" else ())
+
+
+def require_tool(name: str, debian_package: str) -> str:
+    """The path of a tool, or a clear error naming the Debian package that brings it."""
+    path = shutil.which(name)
+    if path is None:
+        raise K2GenError(name, f"installed (Debian package {debian_package}; make tools)", None)
+    return path
+
+
+def cross_compile(prefix: str, real: str, out_dir: Path,
+                  generated_dir: Path = GENERATED_DIR) -> Path:
+    """Cross-compile ``generated/<prefix>/<prefix>.c`` for its target; the object's path.
+
+    The ``.su`` (stack per function) and ``.ci`` (call graph) files land beside it.
+    """
+    target = CROSS_TARGETS[real]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    obj = out_dir / f"{prefix}.o"
+    cmd = [require_tool(CROSS_CC, "gcc-arm-none-eabi"), *COMMON_FLAGS, *target.cpu_flags,
+           *CROSS_FLAGS, *strict_flags(real), "-c", str(generated_dir / prefix / f"{prefix}.c"),
+           "-o", str(obj)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
+    return obj
 
 
 def compiler() -> str:

@@ -97,6 +97,28 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
     }
 
 
+def a2l_number(value: float) -> str:
+    """A number as a2ltool writes it: ``0``, ``1000``, ``4.2``, ``1e12``, ``-1e30``.
+
+    Then an address update from the ELF leaves every other byte of the file as it was.
+
+    Examples
+    --------
+    >>> [a2l_number(v) for v in (0.0, 1000.0, 4.2, 1e12, -1e30)]
+    ['0', '1000', '4.2', '1e12', '-1e30']
+
+    """
+    if not math.isfinite(value):
+        raise K2GenError("A2L limit", "a finite number", value)
+    if value == int(value) and abs(value) < 1e10:
+        return str(int(value))
+    if abs(value) >= 1e10 or "e" in repr(value):
+        text = np.format_float_scientific(value, unique=True, trim="-")
+        mantissa, exponent = text.split("e")
+        return f"{mantissa}e{int(exponent)}"
+    return repr(value)
+
+
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 
@@ -109,17 +131,17 @@ def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
     big = 1e30
     characteristics = [
         {"name": f"{spec.prefix}_calib_default.{f.name}", "doc": f.doc, "unit": f.unit,
-         "conversion": cm_name[f.unit], "lo": repr(f.lo), "hi": repr(f.hi)}
+         "conversion": cm_name[f.unit], "lo": a2l_number(f.lo), "hi": a2l_number(f.hi)}
         for f in spec.calib
     ]
     measurements = [
         {"name": f"{spec.prefix}_out_inst.u", "doc": "valve current command", "dtype": dtype,
-         "conversion": cm_name["mA"], "lo": "0.0", "hi": repr(lim.u_max_ma)},
+         "conversion": cm_name["mA"], "lo": "0", "hi": a2l_number(lim.u_max_ma)},
         {"name": f"{spec.prefix}_out_inst.status", "doc": "status bits (see header)",
          "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
     ] + [
         {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
-         "conversion": cm_name[s.unit], "lo": repr(-big), "hi": repr(big)}
+         "conversion": cm_name[s.unit], "lo": a2l_number(-big), "hi": a2l_number(big)}
         for s in spec.outputs
     ]
     return {

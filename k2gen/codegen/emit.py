@@ -19,8 +19,14 @@ _FLOAT_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?)(?![\w.])")
 _LIBM_DOUBLE = re.compile(r"\b(fmax|fmin|fabs|sqrt|floor|ceil|exp|log|sin|cos|tanh|pow)\(")
 
 
-#: the static C functions CasADi names after the order they were added in
-STEP_FUNCTION, INIT_FUNCTION = "casadi_f0", "casadi_f1"
+def step_function(spec: ControllerSpec) -> str:
+    """The static C function of ``spec.step`` (CasADi numbers them in the order added)."""
+    return f"{spec.prefix}_casadi_f0"
+
+
+def init_function(spec: ControllerSpec) -> str:
+    """The static C function of ``spec.init``."""
+    return f"{spec.prefix}_casadi_f1"
 
 
 def emit_casadi_c(spec: ControllerSpec) -> str:
@@ -48,6 +54,9 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
     code = _silence_unused_work_arguments(code)
     code = _drop_null_checks(code)
     code = _HELPER_DEF.sub(r"static \1", code)
+    code = _explicit_truth_tests(code)
+    code = _one_declaration_per_line(code)
+    code = _prefix_static_names(code, spec.prefix)
     if spec.real == "float":
         code = to_float32(code)
     return code
@@ -106,6 +115,55 @@ def _drop_null_checks(code: str) -> str:
     the tests are dead branches that cost a load, a compare and a jump per scalar.
     """
     return _RES_WRITE.sub(r"\2", _ARG_READ.sub(r"arg[\1][\2]", code))
+
+
+_REAL_AS_CONDITION = re.compile(r"\((a\d+)\?(a\d+):0\)")
+_REAL_NEGATION = re.compile(r"=\(!(a\d+)\);")
+_COMPARISON = re.compile(r"=\((a\d+)(<=|<|==|!=|>=|>)(a\d+)\);")
+
+
+def _explicit_truth_tests(code: str) -> str:
+    """Keep booleans and reals apart, as ``-Wconversion`` (clang) and MISRA C want.
+
+    CasADi keeps 0/1 truth values in reals: ``a=(x<y);``, ``a=(!c);``, ``(c?x:0)``. They
+    become ``a=((x<y)?1.:0.);``, ``a=((c==0.)?1.:0.);`` and ``((c!=0.)?x:0.)``: the same
+    values, NaN included (NaN is true, as NaN != 0), so the C still equals the CasADi
+    evaluation bit for bit, but no real is a condition and no truth value a real.
+    """
+    code = _REAL_AS_CONDITION.sub(r"((\1!=0.)?\2:0.)", code)
+    code = _REAL_NEGATION.sub(r"=((\1==0.)?1.:0.);", code)
+    return _COMPARISON.sub(r"=((\1\2\3)?1.:0.);", code)
+
+
+_DECLARATIONS = re.compile(r"^(\s*)casadi_real (a\d+(?:, a\d+)+);$", re.MULTILINE)
+_PREFIX_BLOCK = re.compile(r"/\* How to prefix internal symbols \*/\n#ifdef CASADI_CODEGEN_PREFIX\n"
+                           r".*?#endif\n", re.DOTALL)
+_EXPORT_BLOCK = re.compile(r"/\* Symbol visibility in DLLs \*/\n#ifndef CASADI_SYMBOL_EXPORT\n"
+                           r".*?\n#endif\n", re.DOTALL)
+_PREFIX_DEFINE = re.compile(r"^#define casadi_\w+ CASADI_PREFIX\(\w+\)\n", re.MULTILINE)
+
+
+def _one_declaration_per_line(code: str) -> str:
+    """``casadi_real a0, a1;`` as one declaration a line (MISRA C rule 12.3)."""
+    def split(m: re.Match[str]) -> str:
+        return "\n".join(f"{m.group(1)}casadi_real {name};" for name in m.group(2).split(", "))
+    return _DECLARATIONS.sub(split, code)
+
+
+_STATIC_FUNCTION = re.compile(r"^static \w+ (casadi_\w+)\(", re.MULTILINE)
+
+
+def _prefix_static_names(code: str, prefix: str) -> str:
+    """Give CasADi's static functions the controller prefix, without its macros.
+
+    CasADi prefixes them by token pasting (MISRA C rule 20.10); the names are written out
+    here instead, so that they stay unique across controllers (rule 5.9).
+    """
+    code = _EXPORT_BLOCK.sub("", _PREFIX_BLOCK.sub("", code))
+    code = _PREFIX_DEFINE.sub("", code).replace("/* Add prefix to internal symbols */\n", "")
+    for name in sorted(set(_STATIC_FUNCTION.findall(code)), key=len, reverse=True):
+        code = re.sub(rf"\b{name}\b", f"{prefix}_{name}", code)
+    return code
 
 
 def _float32_literal(match: re.Match[str]) -> str:

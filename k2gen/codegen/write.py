@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from k2gen.codegen.context import a2l_context, header_context
-from k2gen.codegen.emit import INIT_FUNCTION, STEP_FUNCTION, emit_casadi_c
+from k2gen.codegen.emit import emit_casadi_c, init_function, step_function
 from k2gen.codegen.manifest import manifest_json
 from k2gen.codegen.render import render
 from k2gen.controllers import get_spec
@@ -15,8 +15,8 @@ from k2gen.controllers.spec import ControllerSpec
 def controller_files(spec: ControllerSpec) -> dict[str, str]:
     """File name -> text of everything in ``generated/<prefix>/``."""
     ctx = header_context(spec)
-    source_ctx = {**ctx, "casadi_code": emit_casadi_c(spec), "step_function": STEP_FUNCTION,
-                  "init_function": INIT_FUNCTION}
+    source_ctx = {**ctx, "casadi_code": emit_casadi_c(spec),
+                  "step_function": step_function(spec), "init_function": init_function(spec)}
     p = spec.prefix
     return {
         f"{p}.h": render("k2_ctrl.h.jinja", ctx),

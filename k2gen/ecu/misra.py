@@ -1,0 +1,85 @@
+"""cppcheck's MISRA C:2012 addon over the generated C, against the committed deviations."""
+
+from __future__ import annotations
+
+import fnmatch
+import re
+import subprocess
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import tomllib
+
+from k2gen.build import GENERATED_DIR, REPO_ROOT, require_tool
+from k2gen.errors import K2GenError
+
+DEVIATIONS_FILE = REPO_ROOT / "c_harness" / "misra_deviations.toml"
+_FINDING = re.compile(r"^(?P<file>[^:]+):(?P<line>\d+):(?P<id>[\w.-]+)$")
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One cppcheck finding: file (relative to the repository), line, rule or check id."""
+
+    file: str
+    line: int
+    rule: str
+
+
+@dataclass(frozen=True)
+class Deviation:
+    """A justified exception: a rule, the files it applies to, and why."""
+
+    rule: str
+    files: str
+    why: str
+
+    def covers(self, f: Finding) -> bool:
+        """Whether this deviation justifies the finding."""
+        return f.rule == self.rule and fnmatch.fnmatch(f.file, self.files)
+
+
+def load_deviations(path: Path = DEVIATIONS_FILE) -> list[Deviation]:
+    """The committed deviation list; every entry must say why."""
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    out = []
+    for entry in doc.get("deviation", []):
+        if not entry.get("why", "").strip():
+            raise K2GenError(f"deviation {entry.get('rule')}", "a justification (why)", entry)
+        out.append(Deviation(entry["rule"], entry["files"], entry["why"]))
+    return out
+
+
+def run_cppcheck(sources: list[Path]) -> list[Finding]:
+    """Cppcheck with the MISRA addon; every finding (MISRA rules and cppcheck's own)."""
+    tool = require_tool("cppcheck", "cppcheck")
+    cmd = [tool, "--addon=misra", "--std=c99", "--enable=style", "--quiet",
+           "--template={file}:{line}:{id}", *map(str, sources)]
+    res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
+    findings = []
+    for line in res.stderr.splitlines():
+        m = _FINDING.match(line.strip())
+        if m:
+            rel = Path(m["file"]).resolve().relative_to(REPO_ROOT).as_posix()
+            findings.append(Finding(rel, int(m["line"]), m["id"].replace("misra-c2012-", "")))
+    return findings
+
+
+@dataclass(frozen=True)
+class MisraResult:
+    """Per-rule counts, and the findings no deviation covers."""
+
+    counts: dict[str, int]
+    undeviated: list[Finding]
+    deviations: list[Deviation]
+
+
+def check_misra(prefixes: list[str]) -> MisraResult:
+    """Run cppcheck over every generated controller and sort out the findings."""
+    sources = [GENERATED_DIR / p / f"{p}.c" for p in prefixes]
+    findings = run_cppcheck(sources)
+    deviations = load_deviations()
+    undeviated = [f for f in findings if not any(d.covers(f) for d in deviations)]
+    counts = dict(sorted(Counter(f.rule for f in findings).items()))
+    return MisraResult(counts, undeviated, deviations)
