@@ -7,10 +7,13 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
-DEBIAN_TOOLS := gcc valgrind
+# command:Debian package, installed when the command is missing
+DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-none-eabi \
+	qemu-system-arm:qemu-system-arm cppcheck:cppcheck
+NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
-.PHONY: venv tools codegen codegen-check build sil-test test bench lint clean
+.PHONY: venv tools codegen codegen-check build sil-test test bench ecu lint clean
 
 venv: $(STAMP)
 
@@ -20,12 +23,16 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# the C compiler and valgrind (instruction counts) come from Debian's packages
+# compilers, valgrind (instruction counts), the Cortex-M toolchain, QEMU and cppcheck come
+# from Debian's packages
 tools:
-	@missing=""; for t in $(DEBIAN_TOOLS); do command -v $$t >/dev/null || missing="$$missing $$t"; done; \
+	@missing=""; for pair in $(DEBIAN_TOOLS); do \
+		command -v $${pair%%:*} >/dev/null || missing="$$missing $${pair#*:}"; done; \
+	[ -d $(NEWLIB) ] || missing="$$missing libnewlib-arm-none-eabi"; \
 	if [ -n "$$missing" ]; then \
 		echo "installing$$missing"; \
-		$(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q $$missing; \
+		$(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive \
+			$(SUDO) apt-get install -y -q --no-install-recommends $$missing; \
 	fi
 
 codegen: $(STAMP)
@@ -50,6 +57,9 @@ lint: $(STAMP)
 
 test: $(STAMP) tools lint
 	$(PY) -m pytest -q tests
+
+ecu: build
+	$(PY) -m k2gen ecu --out docs/ecu-report.md
 
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md

@@ -92,6 +92,16 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ecu(args: argparse.Namespace) -> int:
+    from k2gen.ecu.run import run_ecu
+
+    result = run_ecu(args.controllers, Path(args.out))
+    print(result.report_md)
+    for failure in result.failures:
+        print(f"k2gen: ecu: {failure}", file=sys.stderr)
+    return 1 if result.failures else 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from k2gen.bench import run_bench
 
@@ -131,6 +141,11 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--calib-file", default=None, metavar="JSON")
     p.add_argument("--preset", default=None)
     p.set_defaults(func=_cmd_sil)
+
+    p = sub.add_parser("ecu", help="strict and cross builds, PIL on QEMU, MISRA, A2L, budgets")
+    with_controllers(p)
+    p.add_argument("--out", default="docs/ecu-report.md")
+    p.set_defaults(func=_cmd_ecu)
 
     p = sub.add_parser("bench", help="instructions per step under callgrind, against baseline")
     p.add_argument("--out", default="docs/bench.md")

@@ -7,6 +7,7 @@ from pathlib import Path
 from k2gen.codegen.context import a2l_context, header_context
 from k2gen.codegen.emit import emit_casadi_c, init_function, step_function
 from k2gen.codegen.manifest import manifest_json
+from k2gen.codegen.readme import readme_context
 from k2gen.codegen.render import render
 from k2gen.controllers import get_spec
 from k2gen.controllers.spec import ControllerSpec
@@ -32,6 +33,7 @@ def all_files(prefixes: list[str]) -> dict[str, str]:
     for prefix in prefixes:
         for name, text in controller_files(get_spec(prefix)).items():
             files[f"{prefix}/{name}"] = text
+    files["README.md"] = render("README.md.jinja", readme_context(prefixes))
     files["MANIFEST.json"] = manifest_json(files, prefixes)
     return files
 

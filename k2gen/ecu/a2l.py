@@ -48,20 +48,27 @@ def update_from_elf(a2l: Path, elf: Path, out: Path) -> UpdateResult:
     subprocess.run([a2ltool(), str(a2l), "--elffile", str(elf), "--update", "ADDRESSES",
                     "--update-mode", "STRICT", "--output", str(out)], check=True,
                    capture_output=True, text=True)
-    before = a2l.read_text().rstrip("\n").split("\n")
-    after = _TOOL_BANNER.sub("", out.read_text()).rstrip("\n").split("\n")
+    return diff_update(a2l.read_text(), out.read_text())
+
+
+def diff_update(before_text: str, after_text: str) -> UpdateResult:
+    """Line by line: which lines only had their address filled, and what else changed.
+
+    a2ltool's own banner comment at the top of its output is not a change.
+    """
+    before = before_text.rstrip("\n").split("\n")
+    after = _TOOL_BANNER.sub("", after_text).rstrip("\n").split("\n")
     filled = zero = 0
     other = []
     if len(before) != len(after):
         other.append(f"line count {len(before)} -> {len(after)}")
     for old, new in zip(before, after, strict=False):
         if old == new:
+            if _ADDRESS_LINE.match(old) and _ADDRESS.search(old).group(0) == "0x0":
+                zero += 1
             continue
         if _ADDRESS_LINE.match(old) and _ADDRESS.sub("ADDR", old) == _ADDRESS.sub("ADDR", new):
-            if _ADDRESS.search(new).group(0) in ("0x0", "0x00000000"):
-                zero += 1
-            else:
-                filled += 1
+            filled += 1
         else:
             other.append(f"{old.strip()!r} -> {new.strip()!r}")
     return UpdateResult(filled, zero, other)

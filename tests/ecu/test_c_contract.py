@@ -1,5 +1,6 @@
-"""What an integrator checks first: it compiles strictly, it owns no writable memory, it
-exports only prefixed symbols, it calls no allocator or I/O, it fits its instruction budget."""
+"""What an integrator checks first on the host: it compiles strictly with gcc and clang, owns
+no writable memory, exports only prefixed symbols, calls no allocator or I/O, and fits its
+instruction budget against the hand-written baseline."""
 
 from __future__ import annotations
 
@@ -9,55 +10,38 @@ from pathlib import Path
 import pytest
 
 from k2gen.bench import RATIO_TARGET, measure
-from k2gen.build import COMMON_FLAGS, GENERATED_DIR, WARNING_FLAGS, compiler
-from k2gen.controllers import CONTROLLERS
+from k2gen.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
+from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.ecu.static_checks import symbol_findings, symbols
 from tests.conftest import need_tool
 
 PREFIXES = sorted(CONTROLLERS)
-#: instructions per step at -O2 on x86-64 under callgrind (measured 427 and 423): a
+#: instructions per step at -O2 on x86-64 under callgrind (measured 432 and 427): a
 #: regression of more than ~5 % fails here before it reaches the ECU budget
-INSTRUCTION_BUDGET = {"k2_ampc": 450, "k2_ampc_f32": 445}
+INSTRUCTION_BUDGET = {"k2_ampc": 455, "k2_ampc_f32": 450}
 
 
-def _object(prefix: str, tmp_path: Path) -> Path:
-    src = GENERATED_DIR / prefix / f"{prefix}.c"
-    obj = tmp_path / f"{prefix}.o"
-    extra = ["-Wdouble-promotion"] if prefix.endswith("_f32") else []
-    subprocess.run([compiler(), *COMMON_FLAGS, *WARNING_FLAGS, *extra, "-c", str(src),
-                    "-o", str(obj)], check=True, capture_output=True, text=True)
+def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
+    need_tool(cc)
+    obj = tmp_path / f"{prefix}.{cc}.o"
+    subprocess.run([cc, *COMMON_FLAGS, *strict_flags(get_spec(prefix).real), "-c",
+                    str(GENERATED_DIR / prefix / f"{prefix}.c"), "-o", str(obj)],
+                   check=True, capture_output=True, text=True)
     return obj
 
 
-def _symbols(obj: Path) -> list[tuple[str, str]]:
-    out = subprocess.run(["nm", str(obj)], check=True, capture_output=True, text=True).stdout
-    rows = []
-    for line in out.splitlines():
-        parts = line.split()
-        rows.append((parts[-2], parts[-1]))
-    return rows
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+@pytest.mark.parametrize("prefix", PREFIXES)
+def test_strict_build_with_gcc_and_clang(prefix: str, cc: str, tmp_path: Path) -> None:
+    assert _object(prefix, tmp_path, cc).stat().st_size > 0
 
 
 @pytest.mark.parametrize("prefix", PREFIXES)
-def test_compiles_with_warnings_as_errors(prefix: str, tmp_path: Path) -> None:
-    assert _object(prefix, tmp_path).stat().st_size > 0
-
-
-@pytest.mark.parametrize("prefix", PREFIXES)
-def test_no_writable_globals_and_only_prefixed_exports(prefix: str, tmp_path: Path) -> None:
-    need_tool("nm")
-    symbols = _symbols(_object(prefix, tmp_path))
-    writable = [name for kind, name in symbols if kind in "BbDdCcGgSs"]
-    assert writable == []
-    exported = [name for kind, name in symbols if kind in "TRD"]
-    assert sorted(exported) == sorted([f"{prefix}_calib_default", f"{prefix}_init",
-                                       f"{prefix}_step"])
-
-
-@pytest.mark.parametrize("prefix", PREFIXES)
-def test_calls_no_allocator_and_no_io(prefix: str, tmp_path: Path) -> None:
-    undefined = {name for kind, name in _symbols(_object(prefix, tmp_path)) if kind == "U"}
-    allowed = {"fmin", "fmax", "fabs", "fminf", "fmaxf", "fabsf"}
-    assert undefined <= allowed, undefined - allowed
+def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
+    syms = symbols(_object(prefix, tmp_path), nm="nm")
+    assert symbol_findings(prefix, get_spec(prefix).real, syms) == []
+    exported = sorted(s.name for s in syms if s.kind in "TRD")
+    assert exported == sorted([f"{prefix}_calib_default", f"{prefix}_init", f"{prefix}_step"])
 
 
 def test_float32_twin_has_no_double_literal_or_call() -> None:
@@ -66,8 +50,8 @@ def test_float32_twin_has_no_double_literal_or_call() -> None:
                      if not line.lstrip().startswith(("/*", "*", "#")))
     for double_call in ("fmin(", "fmax(", "fabs(", "sqrt("):
         assert f" {double_call}" not in code and f"({double_call}" not in code
-    assert "typedef float k2_ampc_f32_real;" in (GENERATED_DIR / "k2_ampc_f32" /
-                                                 "k2_ampc_f32.h").read_text()
+    header = (GENERATED_DIR / "k2_ampc_f32" / "k2_ampc_f32.h").read_text()
+    assert "typedef float k2_ampc_f32_real;" in header
 
 
 @pytest.mark.parametrize("prefix", PREFIXES)

@@ -1,0 +1,49 @@
+"""Context of ``generated/README.md``, the integrator's page: API, units, calibration, budgets."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+
+from k2gen import __version__
+from k2gen.budgets import BUDGETS
+from k2gen.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
+from k2gen.controllers import get_spec
+
+
+def readme_context(prefixes: list[str]) -> dict[str, Any]:
+    """Everything the integrator README prints, for every generated controller."""
+    controllers = []
+    for prefix in prefixes:
+        spec = get_spec(prefix)
+        budget = BUDGETS[prefix]
+        target = CROSS_TARGETS[spec.real]
+        controllers.append({
+            "prefix": prefix,
+            "real": spec.real,
+            "summary": spec.summary,
+            "target": target.name,
+            "qemu": target.qemu_machine,
+            "cross_flags": " ".join(COMMON_FLAGS + target.cpu_flags),
+            "budget": budget,
+            "ram_bytes": len(spec.state) * (4 if spec.real == "float" else 8),
+            "status_bits": spec.status_bits,
+            "calib": [{"name": f.name, "unit": f.unit, "allowed": f.allowed(),
+                       "default": repr(f.default), "doc": f.doc,
+                       "init_only": f.name in spec.init_only} for f in spec.calib],
+            "cross_checks": [cc.describe() for cc in spec.cross_checks],
+            "outputs": spec.outputs,
+        })
+    first = get_spec(prefixes[0])
+    return {
+        "k2gen_version": __version__,
+        "casadi_version": ca.__version__,
+        "ts": repr(first.limits.ts_s),
+        "u_max": repr(first.limits.u_max_ma),
+        "p_max": repr(first.limits.p_max_bar),
+        "strict_flags": " ".join(COMMON_FLAGS + STRICT_FLAGS),
+        "float32_flags": " ".join(FLOAT32_FLAGS),
+        "cross_extra": " ".join(CROSS_FLAGS),
+        "controllers": controllers,
+    }

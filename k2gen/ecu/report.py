@@ -1,0 +1,68 @@
+"""The ECU report: builds, sizes, stack, instructions on target, MISRA counts, A2L."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from k2gen.budgets import BUDGETS
+from k2gen.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, STRICT_FLAGS
+
+if TYPE_CHECKING:
+    from k2gen.ecu.run import EcuResult
+
+
+def _yes(ok: bool) -> str:
+    return "pass" if ok else "FAIL"
+
+
+def ecu_markdown(result: EcuResult) -> str:
+    """The report text (deterministic: instruction counts come from the emulator)."""
+    lines = [
+        "# ECU report",
+        "",
+        "Written by `make ecu`. Instructions are counted on QEMU with `-icount shift=0` "
+        "(SysTick, calibrated against a loop of known length): exact and repeatable. Stack: "
+        "static = own frames from `-fstack-usage`/`-fcallgraph-info` (libm leaves not "
+        "included), measured = stack painting over the PIL run (libm included).",
+        "",
+        f"Host strict builds: `{' '.join(COMMON_FLAGS + STRICT_FLAGS)}` "
+        "(plus `-Wdouble-promotion` on the `_f32` twins), with gcc and clang.",
+        "",
+        "| controller | target | cross flags |",
+        "|---|---|---|",
+    ]
+    for c in result.controllers:
+        t = next(t for t in CROSS_TARGETS.values() if t.name == c.target)
+        lines.append(f"| {c.prefix} | {c.target} (QEMU {t.qemu_machine}) "
+                     f"| `{' '.join(COMMON_FLAGS + t.cpu_flags + CROSS_FLAGS)}` |")
+    lines += ["", "## Results against the budgets", "",
+              "| controller | strict gcc / clang / arm | symbols | recursion | code bytes "
+              "| stack static / measured bytes | instr/step mean / max | PIL hash = host "
+              "| A2L check / update | verdict |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for c in result.controllers:
+        b = BUDGETS[c.prefix]
+        builds = " / ".join(_yes(ok) for ok in c.strict_builds.values())
+        p = c.pil
+        assert p is not None and c.a2l_update is not None
+        a2l_ok = not c.a2l_update.other_changes and not c.a2l_update.addresses_left_zero
+        lines.append(
+            f"| {c.prefix} | {builds} | {_yes(not c.symbol_findings)} | {_yes(not c.cycles)} "
+            f"| {c.size['text'] + c.size['data']} (≤ {b.code_bytes}) "
+            f"| {c.static_stack_bytes} / {p.controller_stack_bytes} (≤ {b.stack_bytes}) "
+            f"| {p.instructions_per_step:.0f} / {p.max_instructions_per_step:.0f} "
+            f"(≤ {b.mean_instructions_per_step} / {b.max_instructions_per_step}) "
+            f"| {p.hash_hex} {_yes(p.hash_matches)} "
+            f"| {_yes(c.a2l_check[0])} / {c.a2l_update.addresses_filled} addresses, "
+            f"{_yes(a2l_ok)} | {'pass' if not c.failures else 'FAIL'} |")
+    lines += ["", "Stack frames reached outside the controller (libm): "
+              + ", ".join(sorted({e for c in result.controllers for e in c.stack_externals}))
+              + ".", "", "## MISRA C:2012 (cppcheck addon)", "",
+              "| rule | findings | deviated |", "|---|---|---|"]
+    undeviated = {f.rule for f in result.misra.undeviated}
+    for rule, count in result.misra.counts.items():
+        lines.append(f"| {rule} | {count} | {'no' if rule in undeviated else 'yes'} |")
+    lines += ["", "Deviations and their reasons: `c_harness/misra_deviations.toml`.", ""]
+    if result.failures:
+        lines += ["## Failures", "", *[f"- {f}" for f in result.failures], ""]
+    return "\n".join(lines)

@@ -1,0 +1,129 @@
+"""``make ecu``: every integrator check over every generated controller, and the report."""
+
+from __future__ import annotations
+
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from k2gen.budgets import BUDGETS, Budget
+from k2gen.build import (
+    BUILD_DIR,
+    COMMON_FLAGS,
+    CROSS_TARGETS,
+    GENERATED_DIR,
+    cross_compile,
+    require_tool,
+    strict_flags,
+)
+from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.ecu import a2l, misra, pil, static_checks
+from k2gen.ecu.report import ecu_markdown
+
+HOST_COMPILERS = (("gcc", "gcc"), ("clang", "clang"))
+
+
+@dataclass
+class ControllerResult:
+    """Everything measured for one controller; ``failures`` empty means it passes."""
+
+    prefix: str
+    target: str
+    strict_builds: dict[str, bool] = field(default_factory=dict)
+    symbol_findings: list[str] = field(default_factory=list)
+    cycles: list[list[str]] = field(default_factory=list)
+    static_stack_bytes: int = 0
+    stack_externals: list[str] = field(default_factory=list)
+    size: dict[str, int] = field(default_factory=dict)
+    pil: pil.PilResult | None = None
+    a2l_check: tuple[bool, str] = (False, "")
+    a2l_update: a2l.UpdateResult | None = None
+    failures: list[str] = field(default_factory=list)
+
+
+def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> bool:
+    real = get_spec(prefix).real
+    cmd = [require_tool(cc, package), *COMMON_FLAGS, *strict_flags(real), "-c",
+           str(GENERATED_DIR / prefix / f"{prefix}.c"), "-o", str(out_dir / f"{prefix}.{cc}.o")]
+    return subprocess.run(cmd, capture_output=True, text=True).returncode == 0
+
+
+def _check_budget(r: ControllerResult, budget: Budget) -> None:
+    assert r.pil is not None
+    checks = [
+        ("mean instructions per step", r.pil.instructions_per_step,
+         budget.mean_instructions_per_step),
+        ("max instructions per step", r.pil.max_instructions_per_step,
+         budget.max_instructions_per_step),
+        ("code bytes", r.size["text"] + r.size["data"], budget.code_bytes),
+        ("stack bytes (measured)", r.pil.controller_stack_bytes, budget.stack_bytes),
+        ("stack bytes (static)", r.static_stack_bytes, budget.stack_bytes),
+    ]
+    for what, got, limit in checks:
+        if got > limit:
+            r.failures.append(f"{what}: {got:.0f} > budget {limit}")
+
+
+def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResult:
+    """Strict builds, cross build, symbols, call graph, size, PIL, A2L, budget."""
+    real = get_spec(prefix).real
+    out_dir = build_dir / "ecu" / prefix
+    out_dir.mkdir(parents=True, exist_ok=True)
+    r = ControllerResult(prefix, CROSS_TARGETS[real].name)
+    for cc, package in HOST_COMPILERS:
+        r.strict_builds[cc] = _strict_host_build(cc, package, prefix, out_dir)
+    obj = cross_compile(prefix, real, out_dir / "cross")
+    r.strict_builds["arm-none-eabi-gcc"] = True  # cross_compile uses the strict flags
+    r.symbol_findings = static_checks.symbol_findings(prefix, real, static_checks.symbols(obj))
+    graph = static_checks.call_graph(obj.with_suffix(".ci"))
+    r.cycles = graph.cycles()
+    depths = [graph.worst_stack(f"{prefix}_{fn}") for fn in ("init", "step")]
+    r.static_stack_bytes = max(d for d, _ in depths)
+    r.stack_externals = sorted({e for _, ext in depths for e in ext})
+    r.size = static_checks.code_size(obj)
+    r.pil = pil.run_pil(prefix, build_dir)
+    a2l_file = GENERATED_DIR / prefix / f"{prefix}.a2l"
+    r.a2l_check = a2l.strict_check(a2l_file)
+    elf = build_dir / "pil" / prefix / f"{prefix}_{r.target}.elf"
+    r.a2l_update = a2l.update_from_elf(a2l_file, elf, out_dir / f"{prefix}.updated.a2l")
+
+    r.failures += [f"strict build with {cc} failed" for cc, ok in r.strict_builds.items()
+                   if not ok]
+    r.failures += r.symbol_findings
+    r.failures += [f"recursion: {' -> '.join(c)}" for c in r.cycles]
+    if not r.pil.hash_matches:
+        r.failures.append(f"PIL hash {r.pil.hash_hex} differs from host {r.pil.host_hash_hex}")
+    if not r.a2l_check[0]:
+        r.failures.append(f"a2ltool --strict --check: {r.a2l_check[1]}")
+    if r.a2l_update.other_changes or r.a2l_update.addresses_left_zero:
+        r.failures.append(f"A2L update changed more than addresses: {r.a2l_update}")
+    _check_budget(r, BUDGETS[prefix])
+    return r
+
+
+@dataclass
+class EcuResult:
+    """All controllers, MISRA over all of them, and the report text."""
+
+    controllers: list[ControllerResult]
+    misra: misra.MisraResult
+    report_md: str = ""
+
+    @property
+    def failures(self) -> list[str]:
+        """Every failure, prefixed with the controller it concerns."""
+        out = [f"{c.prefix}: {f}" for c in self.controllers for f in c.failures]
+        out += [f"MISRA finding not in the deviation list: {f.file}:{f.line} rule {f.rule}"
+                for f in self.misra.undeviated]
+        return out
+
+
+def run_ecu(prefixes: list[str] | None = None, report_path: Path | None = None) -> EcuResult:
+    """Run every check; write the report when ``report_path`` is given."""
+    prefixes = prefixes or sorted(CONTROLLERS)
+    result = EcuResult([check_controller(p) for p in prefixes], misra.check_misra(prefixes))
+    result.report_md = ecu_markdown(result)
+    if report_path is not None:
+        report_path.parent.mkdir(parents=True, exist_ok=True)
+        report_path.write_text(result.report_md, encoding="utf-8")
+    return result

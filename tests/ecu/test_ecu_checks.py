@@ -1,0 +1,102 @@
+"""make ecu: cross builds, PIL on QEMU, MISRA and A2L, on every generated controller; and the
+checks themselves catch what they are for."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from k2gen.budgets import BUDGETS
+from k2gen.controllers import CONTROLLERS
+from k2gen.ecu import a2l
+from k2gen.ecu.misra import Deviation, Finding, load_deviations
+from k2gen.ecu.static_checks import CallGraph, Symbol, call_graph, symbol_findings
+from tests.conftest import need_tool
+
+TOOLS = ("arm-none-eabi-gcc", "qemu-system-arm", "cppcheck", "clang")
+
+
+@pytest.fixture(scope="module")
+def ecu(tmp_path_factory):
+    for tool in TOOLS:
+        need_tool(tool)
+    from k2gen.ecu.run import run_ecu
+
+    return run_ecu(report_path=tmp_path_factory.mktemp("ecu") / "ecu-report.md")
+
+
+def test_every_controller_passes_every_check(ecu) -> None:
+    assert sorted(c.prefix for c in ecu.controllers) == sorted(CONTROLLERS)
+    assert ecu.failures == []
+
+
+def test_pil_hash_equals_host_and_counts_are_within_budget(ecu) -> None:
+    for c in ecu.controllers:
+        b = BUDGETS[c.prefix]
+        assert c.pil.hash_matches and c.pil.steps > 4000
+        assert 100 < c.pil.instructions_per_step <= b.mean_instructions_per_step
+        assert c.pil.max_instructions_per_step <= b.max_instructions_per_step
+        assert 0 < c.pil.controller_stack_bytes <= b.stack_bytes
+
+
+def test_float32_objects_have_no_double_helpers_and_nothing_is_recursive(ecu) -> None:
+    for c in ecu.controllers:
+        assert c.symbol_findings == [] and c.cycles == []
+        assert c.size["data"] == 0 and c.size["bss"] == 0
+
+
+def test_a2l_is_strict_clean_and_the_update_fills_only_addresses(ecu) -> None:
+    for c in ecu.controllers:
+        assert c.a2l_check[0]
+        assert c.a2l_update.other_changes == [] and c.a2l_update.addresses_left_zero == 0
+        assert c.a2l_update.addresses_filled > 20
+
+
+def test_misra_findings_are_all_deviated_and_counted(ecu) -> None:
+    assert ecu.misra.undeviated == []
+    assert sum(ecu.misra.counts.values()) > 0
+    assert "| rule | findings | deviated |" in ecu.report_md
+
+
+def test_symbol_check_catches_what_it_is_for() -> None:
+    bad = [Symbol("D", "k2_ampc_f32_counter"), Symbol("T", "helper"), Symbol("U", "malloc"),
+           Symbol("U", "__aeabi_dadd"), Symbol("U", "sin")]
+    findings = symbol_findings("k2_ampc_f32", "float", bad)
+    assert len(findings) == 5
+    assert symbol_findings("k2_ampc", "double", [Symbol("U", "__aeabi_dadd")]) == []
+
+
+def test_call_graph_finds_recursion_and_the_deepest_path(tmp_path: Path) -> None:
+    ci = tmp_path / "x.ci"
+    ci.write_text('graph: { title: "x.c"\n'
+                  'node: { title: "a" label: "a\\nx.c:1:1\\n16 bytes (static)" }\n'
+                  'node: { title: "b" label: "b\\nx.c:2:1\\n32 bytes (static)" }\n'
+                  'edge: { sourcename: "a" targetname: "b" label: "x.c:1:5" }\n'
+                  'edge: { sourcename: "b" targetname: "fminf" label: "x.c:2:5" }\n}\n')
+    graph = call_graph(ci)
+    assert graph.worst_stack("a") == (48, ["fminf"])
+    assert graph.cycles() == []
+    loop = CallGraph({"a": 8, "b": 8}, {"a": {"b"}, "b": {"a"}})
+    assert loop.cycles() == [["a", "b", "a"]]
+
+
+def test_deviations_all_have_reasons_and_match_by_rule_and_file() -> None:
+    devs = load_deviations()
+    assert devs and all(d.why.strip() for d in devs)
+    d = Deviation("2.5", "generated/*/*.h", "why")
+    assert d.covers(Finding("generated/k2_ampc/k2_ampc.h", 3, "2.5"))
+    assert not d.covers(Finding("generated/k2_ampc/k2_ampc.c", 3, "2.5"))
+    assert not d.covers(Finding("generated/k2_ampc/k2_ampc.h", 3, "10.4"))
+
+
+def test_a2l_update_diff_accepts_addresses_only() -> None:
+    before = "  VALUE 0x0 s 0 cm 0 1000\n  ECU_ADDRESS 0x0\n  PHYS_UNIT \"mA\"\n"
+    good = "/* a2ltool 3.4.2 */\n" + before.replace("0x0", "0x2000001C")
+    assert a2l.diff_update(before, good) == a2l.UpdateResult(2, 0, [])
+    changed_limit = good.replace(" 0 1000", " 0 999")
+    assert a2l.diff_update(before, changed_limit).other_changes
+    left_zero = "  VALUE 0x0 s 0 cm 0 1000\n  ECU_ADDRESS 0x1234\n  PHYS_UNIT \"mA\"\n"
+    assert a2l.diff_update(before, left_zero).addresses_left_zero == 1
+    assert a2l.diff_update(before, left_zero).addresses_filled == 1
+    assert a2l.diff_update(before, before + "extra\n").other_changes
