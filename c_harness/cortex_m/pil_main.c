@@ -88,15 +88,17 @@ static void print_u32(const char *label, uint32_t value, int hex)
 int main(void)
 {
     uint32_t hash = 2166136261u, ticks_total = 0u, ticks_max = 0u, t0, dt, k;
+    uint32_t spin_ticks, empty_ticks;
 
     pil_ticks_start();
     t0 = pil_ticks();
     pil_spin(PIL_SPIN_N);
+    spin_ticks = pil_ticks_since(t0);
     print_u32("spin_instructions=", 2u * PIL_SPIN_N, 0);
-    print_u32("spin_ticks=", pil_ticks_since(t0), 0);
+    print_u32("spin_ticks=", spin_ticks, 0);
     t0 = pil_ticks();
-    dt = pil_ticks_since(t0);
-    print_u32("empty_ticks=", dt, 0);
+    empty_ticks = pil_ticks_since(t0);
+    print_u32("empty_ticks=", empty_ticks, 0);
 
 #ifdef PIL_TARGET
     uint32_t sp_at_call;
@@ -118,6 +120,13 @@ int main(void)
     print_u32("hash=", hash, 1);
     print_u32("step_ticks_total=", ticks_total, 0);
     print_u32("step_ticks_max=", ticks_max, 0);
+    if (spin_ticks > 0u) {
+        /* instructions per step x100: step ticks (less the reading overhead) converted
+         * with the instructions-per-tick ratio of the calibration loop */
+        uint64_t step_ticks = (uint64_t)ticks_total - (uint64_t)empty_ticks * PIL_N;
+        uint64_t x100 = step_ticks * (2u * PIL_SPIN_N) * 100u / ((uint64_t)spin_ticks * PIL_N);
+        print_u32("instructions_per_step_x100=", (uint32_t)x100, 0);
+    }
 #ifdef PIL_TARGET
     /* the call frames below main's: the controller and the libm functions it calls */
     print_u32("controller_stack_bytes=", sp_at_call - stack_low_water(), 0);

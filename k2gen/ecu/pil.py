@@ -168,16 +168,14 @@ def run_pil(prefix: str, build_dir: Path = BUILD_DIR) -> PilResult:
                           text=True)
     host_out = _parse(host.stdout)
     per_tick = int(target_out["spin_instructions"]) / int(target_out["spin_ticks"])
-    steps = int(target_out["steps"])
     overhead = int(target_out["empty_ticks"])
-    total = int(target_out["step_ticks_total"]) - overhead * steps
     return PilResult(
         prefix=prefix,
         target=CROSS_TARGETS[get_spec(prefix).real].name,
-        steps=steps,
+        steps=int(target_out["steps"]),
         hash_hex=target_out["hash"],
         host_hash_hex=host_out["hash"],
-        instructions_per_step=total * per_tick / steps,
+        instructions_per_step=int(target_out["instructions_per_step_x100"]) / 100.0,
         max_instructions_per_step=(int(target_out["step_ticks_max"]) - overhead) * per_tick,
         controller_stack_bytes=int(target_out["controller_stack_bytes"]),
     )
