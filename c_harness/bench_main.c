@@ -17,8 +17,10 @@
 
 typedef PFX(_real) real;
 
+#ifdef BENCH_WITH_BASELINE
 void PFX(_baseline_step)(PFX(_state) *s, const PFX(_calib) *c, real p_meas, real p_ref,
                          PFX(_out) *out);
+#endif
 
 static double reference_bar(int k, double p_max_bar)
 {
@@ -51,8 +53,13 @@ int main(int argc, char **argv)
         lcg = (lcg * 1664525ul + 1013904223ul) & 0xfffffffful;
         noise = 0.1 * ((double)(lcg >> 8) / 16777216.0 - 0.5);
         if (use_baseline) {
+#ifdef BENCH_WITH_BASELINE
             PFX(_baseline_step)(&state, calib, (real)(p_bar + noise),
                                 (real)reference_bar(k, p_max), &out);
+#else
+            fprintf(stderr, "no hand-written baseline of this controller\n");
+            return 2;
+#endif
         } else {
             PFX(_step)(&state, calib, (real)(p_bar + noise), (real)reference_bar(k, p_max), &out);
         }

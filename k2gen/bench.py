@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from k2gen.build import BUILD_DIR, COMMON_FLAGS, GENERATED_DIR, REPO_ROOT, WARNING_FLAGS, compiler
-from k2gen.controllers import get_spec
+from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.errors import K2GenError
 from k2gen.model import SINGLE_MODEL
 
@@ -18,17 +18,29 @@ HARNESS_DIR = REPO_ROOT / "c_harness"
 BENCH_STEPS = 4000  #: four 1 s holds: 25, 50, 75, 0 % P_max
 RATIO_TARGET = 1.5  #: generated / hand-written, instructions per step (issue 2)
 
-#: controller prefix -> hand-written baseline source in c_harness/
+#: controller prefix -> hand-written baseline source in c_harness/ (the same law)
 BASELINES = {"k2_ampc": "k2_ampc_baseline.c", "k2_ampc_f32": "k2_ampc_baseline.c"}
+#: what the others are compared with: the hand-written k2_ampc of their real type
+REFERENCE_BASELINE = {"double": "k2_ampc", "float": "k2_ampc_f32"}
 
 
 @dataclass(frozen=True)
 class BenchRow:
-    """Instructions per call of the generated step and of the baseline, same binary, same run."""
+    """Instructions per call of a generated step and of a hand-written baseline, same run.
+
+    ``baseline_of`` names the controller whose hand-written law the baseline is: the
+    controller itself where one exists (the 1.5x target applies), else k2_ampc.
+    """
 
     prefix: str
     generated: float
     baseline: float
+    baseline_of: str
+
+    @property
+    def same_law(self) -> bool:
+        """Whether the baseline implements this very controller."""
+        return self.baseline_of == self.prefix
 
     @property
     def ratio(self) -> float:
@@ -47,8 +59,10 @@ def build_bench(prefix: str, build_dir: Path = BUILD_DIR) -> Path:
                f'-DK2B_HEADER="{prefix}.h"']
     if spec.real == "float":
         defines.append("-DK2B_F32")
-    sources = [*sorted(folder.glob("*.c")), HARNESS_DIR / BASELINES[prefix],
-               HARNESS_DIR / "bench_main.c"]
+    sources = [*sorted(folder.glob("*.c")), HARNESS_DIR / "bench_main.c"]
+    if prefix in BASELINES:
+        defines.append("-DBENCH_WITH_BASELINE")
+        sources.append(HARNESS_DIR / BASELINES[prefix])
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, "-g", f"-I{folder}", *defines,
            *map(str, sources), "-o", str(out), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
@@ -72,16 +86,20 @@ def callgrind_instructions(binary: Path, function: str, args: list[str]) -> int:
     return int(match.group(1))
 
 
-def measure(prefix: str, n_steps: int = BENCH_STEPS) -> BenchRow:
-    """Instructions per step of ``<prefix>_step`` and ``<prefix>_baseline_step``."""
-    binary = build_bench(prefix)
+def _per_step(prefix: str, mode: str, n_steps: int) -> float:
     reg = SINGLE_MODEL.regions[0]
     plant = [repr(reg.pole), repr(reg.gain_bar_per_ma), repr(reg.u_dz_ma),
              repr(SINGLE_MODEL.limits.p_max_bar)]
-    gen = callgrind_instructions(binary, f"{prefix}_step", [str(n_steps), "gen", *plant])
-    base = callgrind_instructions(binary, f"{prefix}_baseline_step",
-                                  [str(n_steps), "base", *plant])
-    return BenchRow(prefix, gen / n_steps, base / n_steps)
+    function = f"{prefix}_step" if mode == "gen" else f"{prefix}_baseline_step"
+    return callgrind_instructions(build_bench(prefix), function,
+                                  [str(n_steps), mode, *plant]) / n_steps
+
+
+def measure(prefix: str, n_steps: int = BENCH_STEPS) -> BenchRow:
+    """Instructions per step of ``<prefix>_step`` and of its (or k2_ampc's) baseline."""
+    base_of = prefix if prefix in BASELINES else REFERENCE_BASELINE[get_spec(prefix).real]
+    return BenchRow(prefix, _per_step(prefix, "gen", n_steps),
+                    _per_step(base_of, "base", n_steps), base_of)
 
 
 def bench_markdown(rows: list[BenchRow]) -> str:
@@ -97,20 +115,27 @@ def bench_markdown(rows: list[BenchRow]) -> str:
         "counts do not depend on machine load. Target: generated / baseline "
         f"<= {RATIO_TARGET}.",
         "",
-        "| controller | generated instr/step | baseline instr/step | ratio | target |",
-        "|---|---|---|---|---|",
+        "Controllers without a hand-written twin (the other estimators) are set against the "
+        "hand-written k2_ampc of their precision: the ratio then shows what the estimator "
+        "costs beyond the normalized gradient, and the target does not apply.",
+        "",
+        "| controller | generated instr/step | baseline | baseline instr/step | ratio | target |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
-        verdict = "met" if r.ratio <= RATIO_TARGET else "MISSED"
-        lines.append(f"| {r.prefix} | {r.generated:.1f} | {r.baseline:.1f} | {r.ratio:.2f} "
-                     f"| <= {RATIO_TARGET} ({verdict}) |")
+        if r.same_law:
+            target = f"<= {RATIO_TARGET} ({'met' if r.ratio <= RATIO_TARGET else 'MISSED'})"
+        else:
+            target = "n/a (other law)"
+        lines.append(f"| {r.prefix} | {r.generated:.1f} | hand-written {r.baseline_of} "
+                     f"| {r.baseline:.1f} | {r.ratio:.2f} | {target} |")
     lines += ["", "Reproduce: `make bench` (writes this file).", ""]
     return "\n".join(lines)
 
 
-def run_bench(out_file: Path, prefixes: tuple[str, ...] = ("k2_ampc", "k2_ampc_f32")) -> str:
-    """Measure every controller, write ``out_file``, return its text."""
-    text = bench_markdown([measure(p) for p in prefixes])
+def run_bench(out_file: Path, prefixes: tuple[str, ...] | None = None) -> str:
+    """Measure every controller (default: all generated), write ``out_file``, return the text."""
+    text = bench_markdown([measure(p) for p in (prefixes or sorted(CONTROLLERS))])
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text(text, encoding="utf-8")
     return text

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Budget:
-    """Limits for one controller on its target."""
+    """Limits for one controller on its target (positional: mean, max, code, stack)."""
 
     mean_instructions_per_step: int
     max_instructions_per_step: int
@@ -21,8 +21,12 @@ class Budget:
 
 
 BUDGETS = {
-    "k2_ampc": Budget(mean_instructions_per_step=440, max_instructions_per_step=500,
-                      code_bytes=2800, stack_bytes=260),
-    "k2_ampc_f32": Budget(mean_instructions_per_step=580, max_instructions_per_step=800,
-                          code_bytes=2300, stack_bytes=180),
+    "k2_ampc": Budget(395, 440, 2700, 190),
+    "k2_ampc_f32": Budget(575, 760, 2250, 130),
+    "k2_ampc_ug": Budget(385, 400, 2600, 180),
+    "k2_ampc_ug_f32": Budget(560, 760, 2150, 130),
+    "k2_ampc_kf": Budget(540, 580, 3550, 275),
+    "k2_ampc_kf_f32": Budget(900, 1150, 3100, 170),
+    "k2_ampc_ff": Budget(525, 580, 3450, 265),
+    "k2_ampc_ff_f32": Budget(870, 1150, 3000, 180),
 }

@@ -21,8 +21,9 @@ GENERATED_DIR = REPO_ROOT / "generated"
 BUILD_DIR = REPO_ROOT / "build"
 
 #: what every build of generated C uses: strict C99, no contraction, no fast-math, so
-#: that the double build equals the CasADi reference bit for bit
-COMMON_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math")
+#: that the double build equals the CasADi reference bit for bit; errno is never read,
+#: so sqrt can be the FPU instruction (its result is correctly rounded either way)
+COMMON_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno")
 WARNING_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Werror")
 SHARED_FLAGS = ("-fPIC", "-shared")
 #: what an ECU integrator's build enforces on every generated controller

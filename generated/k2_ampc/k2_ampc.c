@@ -272,7 +272,7 @@ static int k2_ampc_casadi_f1(const casadi_real** arg, casadi_real** res, casadi_
 const k2_ampc_calib k2_ampc_calib_default = {
     389.9676, /* u_dz_ma */
     0.05, /* gamma */
-    1e-06, /* eps_norm */
+    0.01, /* eps_norm */
     0.1, /* est_deadband_bar */
     0.9939, /* pole_init */
     0.00041746, /* gain_init_bar_per_ma */
@@ -365,7 +365,6 @@ void k2_ampc_step(k2_ampc_state *s, const k2_ampc_calib *c,
         k2_ampc_real x_next[K2_AMPC_NX]; /* written by k2_ampc_casadi_f0 */
         k2_ampc_real status;                  /* written by k2_ampc_casadi_f0 */
         k2_ampc_real calib_ok = k2_ampc_calib_ok(cal);
-        int i;
         arg[0] = s->x;
         arg[1] = &cal->u_dz_ma;
         arg[2] = &cal->gamma;
@@ -390,9 +389,13 @@ void k2_ampc_step(k2_ampc_state *s, const k2_ampc_calib *c,
         res[2] = &status;
         res[3] = &out->pred_error;
         (void)k2_ampc_casadi_f0(arg, res, NULL, NULL, 0);
-        for (i = 0; i < K2_AMPC_NX; ++i) {
-            s->x[i] = x_next[i];
-        }
+        s->x[0] = x_next[0];
+        s->x[1] = x_next[1];
+        s->x[2] = x_next[2];
+        s->x[3] = x_next[3];
+        s->x[4] = x_next[4];
+        s->x[5] = x_next[5];
+        s->x[6] = x_next[6];
         out->status = (uint32_t)status;
         out->w = x_next[K2_AMPC_X_W_PREV];
         out->pole_hat = x_next[K2_AMPC_X_POLE_HAT];

@@ -49,7 +49,7 @@ typedef double k2_ampc_real;
 typedef struct {
     k2_ampc_real u_dz_ma; /* mA, 0.0 <= u_dz_ma < 1000.0: valve dead zone */
     k2_ampc_real gamma; /* -, 0.0 < gamma <= 1.0: adaptation gain (4.14) */
-    k2_ampc_real eps_norm; /* -, 0.0 < eps_norm <= 1.0: regularisation of the normalisation (4.14) */
+    k2_ampc_real eps_norm; /* -, 0.0 < eps_norm <= 1.0: regularisation of (4.14): below a regressor norm of about sqrt(eps) (0.1 of full scale) the update fades instead of amplifying noise */
     k2_ampc_real est_deadband_bar; /* bar, 0.0 <= est_deadband_bar <= 42.0: no learning below this prediction error */
     k2_ampc_real pole_init; /* -, 0.0 < pole_init < 1.0: initial pole estimate (= -alpha(0)) */
     k2_ampc_real gain_init_bar_per_ma; /* bar/mA, 0.0 < gain_init_bar_per_ma <= 1.0: initial gain estimate (= beta(0)) */

@@ -272,7 +272,7 @@ static int k2_ampc_f32_casadi_f1(const casadi_real** arg, casadi_real** res, cas
 const k2_ampc_f32_calib k2_ampc_f32_calib_default = {
     3.899676e+02f, /* u_dz_ma */
     5.0e-02f, /* gamma */
-    1.0e-06f, /* eps_norm */
+    1.0e-02f, /* eps_norm */
     1.0e-01f, /* est_deadband_bar */
     9.939e-01f, /* pole_init */
     4.1746e-04f, /* gain_init_bar_per_ma */
@@ -365,7 +365,6 @@ void k2_ampc_f32_step(k2_ampc_f32_state *s, const k2_ampc_f32_calib *c,
         k2_ampc_f32_real x_next[K2_AMPC_F32_NX]; /* written by k2_ampc_f32_casadi_f0 */
         k2_ampc_f32_real status;                  /* written by k2_ampc_f32_casadi_f0 */
         k2_ampc_f32_real calib_ok = k2_ampc_f32_calib_ok(cal);
-        int i;
         arg[0] = s->x;
         arg[1] = &cal->u_dz_ma;
         arg[2] = &cal->gamma;
@@ -390,9 +389,13 @@ void k2_ampc_f32_step(k2_ampc_f32_state *s, const k2_ampc_f32_calib *c,
         res[2] = &status;
         res[3] = &out->pred_error;
         (void)k2_ampc_f32_casadi_f0(arg, res, NULL, NULL, 0);
-        for (i = 0; i < K2_AMPC_F32_NX; ++i) {
-            s->x[i] = x_next[i];
-        }
+        s->x[0] = x_next[0];
+        s->x[1] = x_next[1];
+        s->x[2] = x_next[2];
+        s->x[3] = x_next[3];
+        s->x[4] = x_next[4];
+        s->x[5] = x_next[5];
+        s->x[6] = x_next[6];
         out->status = (uint32_t)status;
         out->w = x_next[K2_AMPC_F32_X_W_PREV];
         out->pole_hat = x_next[K2_AMPC_F32_X_POLE_HAT];

@@ -1,20 +1,27 @@
-"""k2_ampc: adaptive one-step MPC with a normalized-gradient estimator (thesis chapter 4)."""
+"""k2_ampc and its siblings: adaptive one-step MPC with one of the four estimators (ch. 4)."""
 
 from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
 from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal, StatusBit
 from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
-from k2gen.symbolic.estimators import ProjectionBox, normalized_gradient
+from k2gen.symbolic.estimators import (
+    Covariance,
+    ProjectionBox,
+    apply_correction,
+    bound_covariance,
+    regression,
+)
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
 from k2gen.symbolic.logic import both, clamp, negate, select
 from k2gen.symbolic.mpc import one_step_move
 
 _NOMINAL = SINGLE_MODEL.regions[0]
 
-SUMMARY = (
+SUMMARY_NG = (
     "Adaptive one-step MPC (thesis ch. 4): normalized-gradient estimate of the first-order "
     "model with projection, explicit saturated solution of (2.26) with explicit integral "
     "action, then the dead-zone inverse. Tuned default, not the thesis settings (4.22): their "
@@ -25,6 +32,14 @@ SUMMARY = (
     "when the dead zone is off. The default starts at the identified single model, keeps "
     "gamma = 0.05 (section 4.3.4), softens the move with R = 300 and removes the offset with "
     "Q_int = 3e12; docs/tuning.md has the numbers."
+)
+
+SUMMARY_OTHER = (
+    "Adaptive one-step MPC as k2_ampc (explicit saturated solution of (2.26) with explicit "
+    "integral action, dead-zone inverse, the same guards), with the {title} estimate of the "
+    "first-order model instead of the normalized gradient: projected into the same box{cov}. "
+    "Law calibration as k2_ampc; the estimator defaults are tuned on the reference plants "
+    "(docs/estimators.md has the study)."
 )
 
 STATUS_BITS = (
@@ -65,15 +80,13 @@ PRESETS = {
 }
 
 
-def calibration_table(limits: Limits) -> tuple[CalibField, ...]:
-    """Calibration fields of k2_ampc with their defaults and ranges."""
+def calibration_table(limits: Limits, option: EstimatorOption) -> tuple[CalibField, ...]:
+    """Calibration fields with their defaults and ranges: estimator's, then the common ones."""
     u_max, p_max = limits.u_max_ma, limits.p_max_bar
     f = CalibField
     return (
         f("u_dz_ma", _NOMINAL.u_dz_ma, 0.0, u_max, "mA", "valve dead zone", hi_open=True),
-        f("gamma", 0.05, 0.0, 1.0, "-", "adaptation gain (4.14)", lo_open=True),
-        f("eps_norm", 1e-6, 0.0, 1.0, "-", "regularisation of the normalisation (4.14)",
-          lo_open=True),
+        *option.fields,
         f("est_deadband_bar", 0.1, 0.0, p_max, "bar", "no learning below this prediction error"),
         f("pole_init", _NOMINAL.pole, 0.0, 1.0, "-", "initial pole estimate (= -alpha(0))",
           lo_open=True, hi_open=True),
@@ -111,37 +124,70 @@ CROSS_CHECKS = (
 
 
 #: used by init only: init projects them into the box, so step need not check them
-INIT_ONLY = ("pole_init", "gain_init_bar_per_ma")
+INIT_ONLY = ("pole_init", "gain_init_bar_per_ma", "cov_init")
 
 #: output fields that are the state after the step
 OUTPUTS_FROM_STATE = (("w", "w_prev"), ("pole_hat", "pole_hat"), ("gain_hat", "gain_hat"),
                       ("integral", "integral"), ("p_used", "p_prev"))
 
 
-def build_functions(prefix: str, limits: Limits) -> tuple[ca.Function, ca.Function]:
-    """The CasADi ``step`` and ``init`` functions of k2_ampc."""
-    fields = calibration_table(limits)
+def _estimate(option: EstimatorOption, x: list[ca.SX], p_used: ca.SX, may_learn: ca.SX,
+              c: dict[str, ca.SX], limits: Limits) -> tuple[list[ca.SX], ca.SX]:
+    """The estimator's next state entries (pole, gain, covariance...) and its error, bar.
+
+    Nothing is learned when ``may_learn`` is 0 (a rejected measurement now or at the
+    previous sample) or when the prediction error is within the dead band: sensor noise
+    alone must not move the estimate (no drift, no bursting, no covariance wind-up).
+    """
+    pole, gain, p_prev, w_prev = x[0], x[1], x[2], x[3]
+    reg = regression(pole, gain, p_prev, w_prev, p_used, limits)
+    learn = both(may_learn, ca.fabs(reg.error_n) * limits.p_max_bar > c["est_deadband_bar"])
+    cov = Covariance(*x[7:10]) if option.has_covariance else None
+    d_pole, d_gain, cov_new = option.update(reg, cov, c)
+    box = ProjectionBox(c["pole_min"], c["pole_max"], c["gain_min_bar_per_ma"],
+                        c["gain_max_bar_per_ma"])
+    pole_new, gain_new = apply_correction(pole, gain, d_pole, d_gain, box, limits)
+    # a select, not a 0/1 factor: the C compiler then skips the update when not learning
+    entries = [select(learn, pole_new, pole), select(learn, gain_new, gain)]
+    if cov is not None:
+        bounded = bound_covariance(cov_new, c["cov_min"], c["cov_max"])
+        entries += [select(learn, new, old) for new, old in
+                    zip((bounded.p11, bounded.p12, bounded.p22), x[7:10], strict=True)]
+    return entries, may_learn * (reg.error_n * limits.p_max_bar)
+
+
+def _initial_state(option: EstimatorOption, c: dict[str, ca.SX]) -> ca.SX:
+    """A bad initial estimate (NaN too) starts at the box edge, never outside it."""
+    x0 = [clamp(c["pole_init"], c["pole_min"], c["pole_max"]),
+          clamp(c["gain_init_bar_per_ma"], c["gain_min_bar_per_ma"], c["gain_max_bar_per_ma"]),
+          0.0, 0.0, 0.0, 0.0, 0.0]
+    if option.has_covariance:
+        p0 = clamp(c["cov_init"], c["cov_min"], c["cov_max"])
+        x0 += [p0, 0.0, p0]
+    return ca.vertcat(*x0)
+
+
+def build_functions(prefix: str, limits: Limits,
+                    option: EstimatorOption) -> tuple[ca.Function, ca.Function]:
+    """The CasADi ``step`` and ``init`` functions."""
+    fields = calibration_table(limits, option)
     c = {f.name: ca.SX.sym(f.name) for f in fields}
-    x = ca.SX.sym("x", len(STATE))
+    x = ca.SX.sym("x", len(STATE) + len(option.state))
     p_meas, p_ref = ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
-    pole, gain, p_prev, w_prev, q, r_prev, prev_valid = ca.vertsplit(x)
+    xs = ca.vertsplit(x)
+    pole, gain, p_prev, w_prev, q, r_prev, prev_valid = xs[:7]
 
     calib_ok = ca.SX.sym("calib_ok")
     meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
     r, ref_ok = guarded_reference(p_ref, r_prev, limits.p_max_bar)
     p_used = select(meas_ok, p_meas, pole * p_prev + gain * w_prev)
-
-    box = ProjectionBox(c["pole_min"], c["pole_max"], c["gain_min_bar_per_ma"],
-                        c["gain_max_bar_per_ma"])
-    est = normalized_gradient(pole, gain, p_prev, w_prev, p_used,
-                              both(meas_ok, prev_valid), c["gamma"], c["eps_norm"],
-                              c["est_deadband_bar"], box, limits)
+    est_next, error_bar = _estimate(option, xs, p_used, both(meas_ok, prev_valid), c, limits)
 
     q_limit = c["q_int_max_bar_s"]
     # a rejected measurement adds nothing (p_used is then the finite model prediction)
     q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
     w_max = limits.u_max_ma - c["u_dz_ma"]
-    move = one_step_move(est.pole, est.gain_bar_per_ma, p_used, r, q_cand, c["q_p"],
+    move = one_step_move(est_next[0], est_next[1], p_used, r, q_cand, c["q_p"],
                          c["q_int"], c["r_w"], w_max, limits.ts_s)
     # a reference at or below r_open_bar means "clutch open": valve closed, integral
     # cleared (a dead zone calibrated too high would otherwise hold a residual pressure)
@@ -153,37 +199,44 @@ def build_functions(prefix: str, limits: Limits) -> tuple[ca.Function, ca.Functi
     # invalid calibration: estimates and integral frozen, the valve closed (so the last
     # move is 0); pressure, reference and validity history keep tracking the inputs,
     # which depend on the state alone and stay finite whatever the calibration
-    x_next = ca.vertcat(select(calib_ok, est.pole, pole),
-                        select(calib_ok, est.gain_bar_per_ma, gain), p_used, w_applied,
-                        select(calib_ok, q_next, q), r, meas_ok)
+    frozen = [select(calib_ok, new, old) for new, old in zip(est_next, xs[:2] + xs[7:],
+                                                              strict=True)]
+    x_next = ca.vertcat(*frozen[:2], p_used, w_applied, select(calib_ok, q_next, q), r,
+                        meas_ok, *frozen[2:])
     # bit i set when check i failed: 1 meas, 2 ref, 4 calib, each check a 0/1 value
     status = 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
-    # pred_error is not masked: with CALIB_INVALID set it is not meaningful
-    outs = [u, status, est.error_bar]
-    calib_syms = [c[f.name] for f in fields]
     step_names = [f.name for f in fields if f.name not in INIT_ONLY]
+    # pred_error is not masked: with CALIB_INVALID set it is not meaningful
     step = ca.Function(f"{prefix}_casadi_step",
                        [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
-                       [x_next, *outs],
+                       [x_next, u, status, error_bar],
                        ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
                        ["x_next", "u", "status", "pred_error"])
-    # a bad initial estimate (NaN too) starts at the box edge, never outside it
-    x0 = ca.vertcat(clamp(c["pole_init"], c["pole_min"], c["pole_max"]),
-                    clamp(c["gain_init_bar_per_ma"], c["gain_min_bar_per_ma"],
-                          c["gain_max_bar_per_ma"]), 0.0, 0.0, 0.0, 0.0, 0.0)
-    init = ca.Function(f"{prefix}_casadi_init", calib_syms, [x0],
-                       [f.name for f in fields], ["x0"])
+    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields],
+                       [_initial_state(option, c)], [f.name for f in fields], ["x0"])
     return step, init
 
 
-def make_spec(prefix: str = "k2_ampc", real: str = "double",
+def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "ng",
               limits: Limits | None = None) -> ControllerSpec:
-    """The spec of k2_ampc (``real="double"``) or its float32 twin (``real="float"``)."""
+    """The spec of an adaptive MPC.
+
+    ``real`` is ``"double"`` or ``"float"`` (the twin), ``estimator`` one of ``ng``, ``ug``,
+    ``kf``, ``ff``.
+    """
     limits = limits or SINGLE_MODEL.limits
-    step, init = build_functions(prefix, limits)
+    option = ESTIMATORS[estimator]
+    step, init = build_functions(prefix, limits, option)
+    fields = calibration_table(limits, option)
+    summary = SUMMARY_NG if estimator == "ng" else SUMMARY_OTHER.format(
+        title=option.title,
+        cov=", with a covariance kept symmetric, positive definite and within "
+            "[cov_min, cov_max]" if option.has_covariance else "")
     return ControllerSpec(
-        prefix=prefix, real=real, limits=limits, calib=calibration_table(limits),
-        cross_checks=CROSS_CHECKS, state=STATE, outputs=OUTPUTS, status_bits=STATUS_BITS,
-        step=step, init=init, summary=SUMMARY, outputs_from_state=OUTPUTS_FROM_STATE,
-        init_only=INIT_ONLY, presets=PRESETS,
+        prefix=prefix, real=real, limits=limits, calib=fields,
+        cross_checks=CROSS_CHECKS + option.cross_checks, state=STATE + option.state,
+        outputs=OUTPUTS, status_bits=STATUS_BITS, step=step, init=init, summary=summary,
+        outputs_from_state=OUTPUTS_FROM_STATE,
+        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
+        presets=PRESETS if estimator == "ng" else {},
     )

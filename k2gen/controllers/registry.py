@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from functools import cache
+from functools import cache, partial
 
 from k2gen.controllers import ampc
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 
-#: prefix -> (builder, C real type)
-CONTROLLERS: dict[str, tuple[Callable[..., ControllerSpec], str]] = {
-    "k2_ampc": (ampc.make_spec, "double"),
-    "k2_ampc_f32": (ampc.make_spec, "float"),
-}
+#: prefix -> (builder, C real type); every controller has a float32 twin ``<prefix>_f32``
+CONTROLLERS: dict[str, tuple[Callable[..., ControllerSpec], str]] = {}
+for _prefix, _estimator in (("k2_ampc", "ng"), ("k2_ampc_ug", "ug"), ("k2_ampc_kf", "kf"),
+                            ("k2_ampc_ff", "ff")):
+    CONTROLLERS[_prefix] = (partial(ampc.make_spec, estimator=_estimator), "double")
+    CONTROLLERS[f"{_prefix}_f32"] = (partial(ampc.make_spec, estimator=_estimator), "float")
 
 
 @cache

@@ -16,9 +16,11 @@ from k2gen.ecu.static_checks import symbol_findings, symbols
 from tests.conftest import need_tool
 
 PREFIXES = sorted(CONTROLLERS)
-#: instructions per step at -O2 on x86-64 under callgrind (measured 432 and 427): a
-#: regression of more than ~5 % fails here before it reaches the ECU budget
-INSTRUCTION_BUDGET = {"k2_ampc": 455, "k2_ampc_f32": 450}
+#: instructions per step at -O2 on x86-64 under callgrind (docs/bench.md has the measured
+#: figures): a regression of more than ~5 % fails here before it reaches the ECU budget
+INSTRUCTION_BUDGET = {"k2_ampc": 447, "k2_ampc_f32": 445, "k2_ampc_ug": 435,
+                      "k2_ampc_ug_f32": 430, "k2_ampc_kf": 640, "k2_ampc_kf_f32": 640,
+                      "k2_ampc_ff": 625, "k2_ampc_ff_f32": 627}
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
@@ -59,4 +61,5 @@ def test_instructions_per_step_within_budget_and_target(prefix: str) -> None:
     need_tool("valgrind")
     row = measure(prefix)
     assert row.generated <= INSTRUCTION_BUDGET[prefix]
-    assert row.ratio <= RATIO_TARGET
+    if row.same_law:
+        assert row.ratio <= RATIO_TARGET

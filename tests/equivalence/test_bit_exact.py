@@ -32,9 +32,13 @@ def _same(a: float, b: float) -> bool:
     return np.float64(a).tobytes() == np.float64(b).tobytes()
 
 
+DOUBLE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff"]
+
+
+@pytest.mark.parametrize("prefix", DOUBLE)
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_step_equals_casadi_bit_for_bit(seed: int) -> None:
-    c, ref = CController("k2_ampc"), ReferenceController("k2_ampc")
+def test_step_equals_casadi_bit_for_bit(prefix: str, seed: int) -> None:
+    c, ref = CController(prefix), ReferenceController(prefix)
     for p_meas, p_ref in _inputs(seed, 3000):
         uc, sc = c.step(p_meas, p_ref)
         ur, sr = ref.step(p_meas, p_ref)
@@ -56,11 +60,11 @@ def test_init_equals_casadi_for_initial_estimates_outside_the_box() -> None:
         assert 0.5 <= c.state[0] <= 0.9995 and 1e-5 <= c.state[1] <= 1e-2
 
 
-@pytest.mark.parametrize("field,value", [("gamma", math.nan), ("gamma", 2.0),
-                                         ("pole_max", 0.4), ("q_p", -1.0),
-                                         ("u_dz_ma", math.inf)])
-def test_invalid_calibration_equals_casadi(field: str, value: float) -> None:
-    c, ref = CController("k2_ampc"), ReferenceController("k2_ampc")
+@pytest.mark.parametrize("prefix", DOUBLE)
+@pytest.mark.parametrize("field,value", [("est_deadband_bar", math.nan), ("pole_max", 0.4),
+                                         ("q_p", -1.0), ("u_dz_ma", math.inf)])
+def test_invalid_calibration_equals_casadi(prefix: str, field: str, value: float) -> None:
+    c, ref = CController(prefix), ReferenceController(prefix)
     for ctrl in (c, ref):
         ctrl.step(1.0, 10.0)
         ctrl.set_calibration({field: value}, validate=False)

@@ -42,7 +42,7 @@ def test_codegen_is_deterministic_within_a_process() -> None:
     assert all_files(prefixes) == all_files(prefixes)
 
 
-@pytest.mark.parametrize("prefix", ["k2_ampc", "k2_ampc_f32"])
+@pytest.mark.parametrize("prefix", sorted(CONTROLLERS))
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_closed_loop_equals_stored_trajectory(prefix: str, name: str) -> None:
     model, pert, scenario = RUNS[name]

@@ -16,6 +16,25 @@ from k2gen.plant import Plant
 P_MAX, U_MAX, TS = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
 CTRL = CController("k2_ampc")
 P_LO, P_HI = CTRL.calibration["p_meas_min_bar"], CTRL.calibration["p_meas_max_bar"]
+ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff"]
+CONTROLLERS = {p: CController(p) for p in ADAPTIVE + [p + "_f32" for p in ADAPTIVE]}
+
+
+def received(prefix: str, value: float) -> float:
+    """The value the controller computes with: a float32 twin rounds its inputs."""
+    if not prefix.endswith("_f32"):
+        return value
+    with np.errstate(over="ignore"):
+        return float(np.float32(value))
+
+
+def is_bad_measurement(prefix: str, p: float) -> bool:
+    lo, hi = received(prefix, P_LO), received(prefix, P_HI)
+    return not (lo <= received(prefix, p) <= hi)
+
+
+def is_bad_reference(prefix: str, r: float) -> bool:
+    return not (0.0 <= received(prefix, r) <= received(prefix, P_MAX))
 
 bad_measurement = st.one_of(
     st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300]),
@@ -35,46 +54,50 @@ segment = st.tuples(
 )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=160, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(segments=st.lists(segment, min_size=1, max_size=8),
        final_frac=st.floats(min_value=0.25, max_value=0.75),
-       three_region=st.booleans())
-def test_hostile_sequences(segments, final_frac: float, three_region: bool) -> None:
+       three_region=st.booleans(), prefix=st.sampled_from(sorted(CONTROLLERS)))
+def test_hostile_sequences(segments, final_frac: float, three_region: bool,
+                           prefix: str) -> None:
     plant = Plant(THREE_REGION_MODEL if three_region else SINGLE_MODEL)
-    CTRL.reset()
+    ctrl = CONTROLLERS[prefix]
+    ctrl.reset()
     for n, p_bad, r in segments:
-        r_bad = not (0.0 <= r <= P_MAX)
         for _ in range(n):
             reading = plant.measure()
             p_meas = reading if p_bad is None else p_bad
-            u, status = CTRL.step(p_meas, r)
+            u, status = ctrl.step(p_meas, r)
             assert math.isfinite(u) and 0.0 <= u <= U_MAX
-            assert bool(status & 1) == (p_bad is not None)
-            assert bool(status & 2) == r_bad
+            assert bool(status & 1) == is_bad_measurement(prefix, p_meas)
+            assert bool(status & 2) == is_bad_reference(prefix, r)
             assert not status & 4
             plant.step(u)
     # good inputs again: back within 5 % of the reference within 300 ms
     r_final = final_frac * P_MAX
     errors = []
     for k in range(int(0.4 / TS)):
-        u, status = CTRL.step(plant.measure(), r_final)
+        u, status = ctrl.step(plant.measure(), r_final)
         assert status == 0
         plant.step(u)
         if k >= int(0.3 / TS):
             errors.append(abs(plant.p_bar - r_final))
     assert np.max(errors) <= 0.05 * r_final
+    assert all(math.isfinite(v) for v in ctrl.state)
 
 
-@settings(max_examples=40, deadline=None)
-@given(field=st.sampled_from(CTRL.spec.step_calib_names),
+@settings(max_examples=120, deadline=None)
+@given(data=st.data(), prefix=st.sampled_from(sorted(CONTROLLERS)),
        value=st.one_of(st.sampled_from([math.nan, math.inf, -math.inf]),
                        st.floats(allow_nan=False)),
        p_meas=st.floats(), p_ref=st.floats())
-def test_any_calibration_value_gives_a_safe_command(field: str, value: float, p_meas: float,
-                                                    p_ref: float) -> None:
-    ctrl = CController("k2_ampc")
+def test_any_calibration_value_gives_a_safe_command(data, prefix: str, value: float,
+                                                    p_meas: float, p_ref: float) -> None:
+    ctrl = CController(prefix)
+    field = data.draw(st.sampled_from(ctrl.spec.step_calib_names))
     ctrl.set_calibration({field: value}, validate=False)
-    ok = ctrl.spec.calib_ok(ctrl.calibration)
+    # the C check compares the struct's values with bounds of the same real type
+    ok = ctrl.spec.calib_ok({k: received(prefix, v) for k, v in ctrl.calibration.items()})
     for _ in range(3):
         u, status = ctrl.step(p_meas, p_ref)
         assert math.isfinite(u) and 0.0 <= u <= U_MAX
