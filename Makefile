@@ -13,7 +13,7 @@ DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-
 NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
-.PHONY: venv tools codegen codegen-check build sil-test test bench ecu lint clean
+.PHONY: venv tools codegen codegen-check build sil-test test bench ecu study lint clean
 
 venv: $(STAMP)
 
@@ -60,6 +60,9 @@ test: $(STAMP) tools lint
 
 ecu: build
 	$(PY) -m k2gen ecu --out docs/ecu-report.md
+
+study: build
+	$(PY) -m k2gen study --out docs/estimators.md --img docs/img
 
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md

@@ -80,13 +80,19 @@ def _cmd_build(args: argparse.Namespace) -> int:
 def _cmd_sil(args: argparse.Namespace) -> int:
     from k2gen.campaign import run_campaign
 
-    calibration = _parse_calibration(args.controller, args.calib, args.calib_file, args.preset)
-    result = run_campaign(args.controller, Path(args.out), calibration=calibration)
-    print(result.report_md)
-    print(f"k2gen: report and {len(result.plots)} plots in {args.out}")
-    if not all(result.bit_exact.values()):
-        bad = [k for k, ok in result.bit_exact.items() if not ok]
-        print(f"k2gen: float64 C differs from the reference in: {', '.join(bad)}",
+    if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
+        raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
+                         "or --preset", " ".join(args.controllers))
+    failed = []
+    for prefix in args.controllers:
+        calibration = _parse_calibration(prefix, args.calib, args.calib_file, args.preset)
+        out = Path(args.out) / prefix
+        result = run_campaign(prefix, out, calibration=calibration)
+        print(result.report_md)
+        print(f"k2gen: report and {len(result.plots)} plots in {out}")
+        failed += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
+    if failed:
+        print(f"k2gen: float64 C differs from the reference in: {', '.join(failed)}",
               file=sys.stderr)
         return 1
     return 0
@@ -100,6 +106,14 @@ def _cmd_ecu(args: argparse.Namespace) -> int:
     for failure in result.failures:
         print(f"k2gen: ecu: {failure}", file=sys.stderr)
     return 1 if result.failures else 0
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from k2gen.study_report import run_study
+
+    run_study(Path(args.out), Path(args.img))
+    print(f"k2gen: estimator study written to {args.out}")
+    return 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -134,8 +148,9 @@ def make_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("sil", help="closed loop against the reference plants, report and plots")
-    p.add_argument("--controller", default="k2_ampc",
-                   choices=[n for n in names if not n.endswith("_f32")])
+    doubles = [n for n in names if not n.endswith("_f32")]
+    p.add_argument("--controllers", nargs="+", default=doubles, choices=doubles,
+                   help="float64 controllers; each runs with its float32 twin")
     p.add_argument("--out", default="out/sil")
     p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER")
     p.add_argument("--calib-file", default=None, metavar="JSON")
@@ -146,6 +161,11 @@ def make_parser() -> argparse.ArgumentParser:
     with_controllers(p)
     p.add_argument("--out", default="docs/ecu-report.md")
     p.set_defaults(func=_cmd_ecu)
+
+    p = sub.add_parser("study", help="the estimator study, written to docs/estimators.md")
+    p.add_argument("--out", default="docs/estimators.md")
+    p.add_argument("--img", default="docs/img")
+    p.set_defaults(func=_cmd_study)
 
     p = sub.add_parser("bench", help="instructions per step under callgrind, against baseline")
     p.add_argument("--out", default="docs/bench.md")

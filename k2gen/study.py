@@ -26,7 +26,7 @@ NOISE = Perturbations(noise_sigma_bar=0.05, seed=5)
 PREFIXES = {"ng": "k2_ampc", "ug": "k2_ampc_ug", "kf": "k2_ampc_kf", "ff": "k2_ampc_ff"}
 #: the settings the thesis compares (figures 25-33), run without projection
 THESIS_VARIANTS = {
-    "ng": [{"gamma": g} for g in (0.1, 0.5, 1.0)],
+    "ng": [{"gamma": g, "eps_norm": 1e-6} for g in (0.1, 0.5, 1.0)],
     "ug": [{"gamma": g} for g in (0.1, 0.5, 1.0)],
     "kf": [{"r1_pole": r, "r1_gain": r} for r in (0.0, 0.01, 100.0)],
     "ff": [{"lambda_ff": lam} for lam in (0.98, 0.995, 1.0)],

@@ -351,9 +351,9 @@ const k2_ampc_kf_calib k2_ampc_kf_calib_default = {
     1e-06, /* r1_pole */
     1e-06, /* r1_gain */
     1.0, /* r2 */
-    0.1, /* cov_init */
+    1.0, /* cov_init */
     0.0001, /* cov_min */
-    1.0, /* cov_max */
+    10.0, /* cov_max */
     0.1, /* est_deadband_bar */
     0.9939, /* pole_init */
     0.00041746, /* gain_init_bar_per_ma */

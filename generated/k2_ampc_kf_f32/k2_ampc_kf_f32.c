@@ -351,9 +351,9 @@ const k2_ampc_kf_f32_calib k2_ampc_kf_f32_calib_default = {
     1.0e-06f, /* r1_pole */
     1.0e-06f, /* r1_gain */
     1.0e+00f, /* r2 */
-    1.0e-01f, /* cov_init */
+    1.0e+00f, /* cov_init */
     1.0e-04f, /* cov_min */
-    1.0e+00f, /* cov_max */
+    1.0e+01f, /* cov_max */
     1.0e-01f, /* est_deadband_bar */
     9.939e-01f, /* pole_init */
     4.1746e-04f, /* gain_init_bar_per_ma */

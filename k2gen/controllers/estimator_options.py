@@ -89,7 +89,8 @@ ESTIMATORS = {
          F("r1_gain", 1e-6, 0.0, 1.0, "-", "process noise of the gain, R1 (full scale)"),
          F("r2", 1.0, 0.0, 1e6, "-", "measurement noise R2 (the thesis keeps R2 = 1)",
            lo_open=True),
-         *_covariance_fields(0.1, 1e-4, 1.0)),
+         # with R2 = 1 the covariance sets the step size: 1 learns in about 2 s of steps
+         *_covariance_fields(1.0, 1e-4, 10.0)),
         _COVARIANCE_CHECKS, True, _kf),
     "ff": EstimatorOption(
         "ff", "forgetting factor (4.17)-(4.18)",

@@ -14,10 +14,11 @@ def _run(*args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("args,needle", [
-    (("sil", "--calib", "gamma=3"), "gamma"),
-    (("sil", "--calib", "gama=0.1"), "gama"),
-    (("sil", "--calib", "gamma"), "--calib"),
-    (("sil", "--preset", "nope"), "preset"),
+    (("sil", "--controllers", "k2_ampc", "--calib", "gamma=3"), "gamma"),
+    (("sil", "--controllers", "k2_ampc", "--calib", "gama=0.1"), "gama"),
+    (("sil", "--controllers", "k2_ampc", "--calib", "gamma"), "--calib"),
+    (("sil", "--controllers", "k2_ampc", "--preset", "nope"), "preset"),
+    (("sil", "--calib", "gamma=0.1"), "--controllers"),
     (("frobnicate",), "invalid choice"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
@@ -30,11 +31,11 @@ def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
 def test_bad_calibration_file_is_one_line(tmp_path, capsys) -> None:
     bad = tmp_path / "cal.json"
     bad.write_text(json.dumps({"r_w": -5}))
-    assert main(["sil", "--calib-file", str(bad)]) == 2
+    assert main(["sil", "--controllers", "k2_ampc", "--calib-file", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "r_w" in err[0]
     bad.write_text("{not json")
-    assert main(["sil", "--calib-file", str(bad)]) == 2
+    assert main(["sil", "--controllers", "k2_ampc", "--calib-file", str(bad)]) == 2
 
 
 def test_codegen_check_passes_on_the_committed_tree() -> None:
