@@ -4,22 +4,25 @@ from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.controllers.adaptive import (
+    CROSS_CHECKS,
+    INIT_ONLY,
+    OUTPUTS,
+    OUTPUTS_FROM_STATE,
+    STATE,
+    STATUS_BITS,
+    estimate,
+    estimator_fields,
+    guard_fields,
+    guarded_inputs,
+    initial_state,
+)
 from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
-from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal, StatusBit
+from k2gen.controllers.spec import CalibField, ControllerSpec
 from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
-from k2gen.symbolic.estimators import (
-    Covariance,
-    ProjectionBox,
-    apply_correction,
-    bound_covariance,
-    regression,
-)
-from k2gen.symbolic.guards import guarded_reference, measurement_ok
 from k2gen.symbolic.logic import both, clamp, negate, select
 from k2gen.symbolic.mpc import one_step_move
-
-_NOMINAL = SINGLE_MODEL.regions[0]
 
 SUMMARY_NG = (
     "Adaptive one-step MPC (thesis ch. 4): normalized-gradient estimate of the first-order "
@@ -42,34 +45,6 @@ SUMMARY_OTHER = (
     "(docs/estimators.md has the study)."
 )
 
-STATUS_BITS = (
-    StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
-              "p_meas_max_bar]: the model prediction was used and nothing was learned"),
-    StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
-              "reference kept)"),
-    StatusBit(2, "CALIB_INVALID", "a calibration field the step uses is outside its range or "
-              "a relation is broken: u = 0 mA, estimates and integral frozen"),
-)
-
-STATE = (
-    Signal("pole_hat", "-", "estimated pole of the first-order model (= -alpha)"),
-    Signal("gain_hat", "bar/mA", "estimated input gain (= beta)"),
-    Signal("p_prev", "bar", "pressure used at the previous sample"),
-    Signal("w_prev", "mA", "virtual input (current above the dead zone) applied last"),
-    Signal("integral", "bar*s", "integral of the tracking error (2.30)"),
-    Signal("r_prev", "bar", "last reference used"),
-    Signal("prev_valid", "-", "1 when the previous measurement was accepted"),
-)
-
-OUTPUTS = (
-    Signal("w", "mA", "virtual input before the dead-zone inverse"),
-    Signal("pole_hat", "-", "estimated pole after this sample"),
-    Signal("gain_hat", "bar/mA", "estimated gain after this sample"),
-    Signal("integral", "bar*s", "integral state after this sample"),
-    Signal("p_used", "bar", "pressure the law used (measurement or model prediction)"),
-    Signal("pred_error", "bar", "one-step prediction error of the estimator"),
-)
-
 PRESETS = {
     # thesis (4.22), for comparison only: see SUMMARY for why it is not the default
     "thesis": {
@@ -81,90 +56,17 @@ PRESETS = {
 
 
 def calibration_table(limits: Limits, option: EstimatorOption) -> tuple[CalibField, ...]:
-    """Calibration fields with their defaults and ranges: estimator's, then the common ones."""
-    u_max, p_max = limits.u_max_ma, limits.p_max_bar
+    """Calibration fields: the estimator's, the one-step law's, the guards'."""
     f = CalibField
     return (
-        f("u_dz_ma", _NOMINAL.u_dz_ma, 0.0, u_max, "mA", "valve dead zone", hi_open=True),
-        *option.fields,
-        f("est_deadband_bar", 0.1, 0.0, p_max, "bar", "no learning below this prediction error"),
-        f("pole_init", _NOMINAL.pole, 0.0, 1.0, "-", "initial pole estimate (= -alpha(0))",
-          lo_open=True, hi_open=True),
-        f("gain_init_bar_per_ma", _NOMINAL.gain_bar_per_ma, 0.0, 1.0, "bar/mA",
-          "initial gain estimate (= beta(0))", lo_open=True),
-        f("pole_min", 0.5, 0.0, 1.0, "-", "projection: smallest pole", lo_open=True,
-          hi_open=True),
-        f("pole_max", 0.9995, 0.0, 1.0, "-", "projection: largest pole (< 1: stable model)",
-          lo_open=True, hi_open=True),
-        f("gain_min_bar_per_ma", 1e-5, 0.0, 1.0, "bar/mA", "projection: smallest gain",
-          lo_open=True),
-        f("gain_max_bar_per_ma", 1e-2, 0.0, 1.0, "bar/mA", "projection: largest gain",
-          lo_open=True),
+        *estimator_fields(limits, option),
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
         f("r_w", 300.0, 0.0, 1e12, "1/mA^2", "input weight R"),
         f("q_int", 3e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
         f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
           lo_open=True),
-        f("r_open_bar", 0.0, 0.0, 0.1 * p_max, "bar",
-          "clutch open at or below this reference: valve closed, integral cleared"),
-        f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
-        f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
-          "plausible measurement: highest"),
+        *guard_fields(limits),
     )
-
-
-CROSS_CHECKS = (
-    CrossCheck("pole_min", "pole_max"),
-    CrossCheck("pole_min", "pole_init", strict=False),
-    CrossCheck("pole_init", "pole_max", strict=False),
-    CrossCheck("gain_min_bar_per_ma", "gain_max_bar_per_ma"),
-    CrossCheck("gain_min_bar_per_ma", "gain_init_bar_per_ma", strict=False),
-    CrossCheck("gain_init_bar_per_ma", "gain_max_bar_per_ma", strict=False),
-)
-
-
-#: used by init only: init projects them into the box, so step need not check them
-INIT_ONLY = ("pole_init", "gain_init_bar_per_ma", "cov_init")
-
-#: output fields that are the state after the step
-OUTPUTS_FROM_STATE = (("w", "w_prev"), ("pole_hat", "pole_hat"), ("gain_hat", "gain_hat"),
-                      ("integral", "integral"), ("p_used", "p_prev"))
-
-
-def _estimate(option: EstimatorOption, x: list[ca.SX], p_used: ca.SX, may_learn: ca.SX,
-              c: dict[str, ca.SX], limits: Limits) -> tuple[list[ca.SX], ca.SX]:
-    """The estimator's next state entries (pole, gain, covariance...) and its error, bar.
-
-    Nothing is learned when ``may_learn`` is 0 (a rejected measurement now or at the
-    previous sample) or when the prediction error is within the dead band: sensor noise
-    alone must not move the estimate (no drift, no bursting, no covariance wind-up).
-    """
-    pole, gain, p_prev, w_prev = x[0], x[1], x[2], x[3]
-    reg = regression(pole, gain, p_prev, w_prev, p_used, limits)
-    learn = both(may_learn, ca.fabs(reg.error_n) * limits.p_max_bar > c["est_deadband_bar"])
-    cov = Covariance(*x[7:10]) if option.has_covariance else None
-    d_pole, d_gain, cov_new = option.update(reg, cov, c)
-    box = ProjectionBox(c["pole_min"], c["pole_max"], c["gain_min_bar_per_ma"],
-                        c["gain_max_bar_per_ma"])
-    pole_new, gain_new = apply_correction(pole, gain, d_pole, d_gain, box, limits)
-    # a select, not a 0/1 factor: the C compiler then skips the update when not learning
-    entries = [select(learn, pole_new, pole), select(learn, gain_new, gain)]
-    if cov is not None:
-        bounded = bound_covariance(cov_new, c["cov_min"], c["cov_max"])
-        entries += [select(learn, new, old) for new, old in
-                    zip((bounded.p11, bounded.p12, bounded.p22), x[7:10], strict=True)]
-    return entries, may_learn * (reg.error_n * limits.p_max_bar)
-
-
-def _initial_state(option: EstimatorOption, c: dict[str, ca.SX]) -> ca.SX:
-    """A bad initial estimate (NaN too) starts at the box edge, never outside it."""
-    x0 = [clamp(c["pole_init"], c["pole_min"], c["pole_max"]),
-          clamp(c["gain_init_bar_per_ma"], c["gain_min_bar_per_ma"], c["gain_max_bar_per_ma"]),
-          0.0, 0.0, 0.0, 0.0, 0.0]
-    if option.has_covariance:
-        p0 = clamp(c["cov_init"], c["cov_min"], c["cov_max"])
-        x0 += [p0, 0.0, p0]
-    return ca.vertcat(*x0)
 
 
 def build_functions(prefix: str, limits: Limits,
@@ -178,10 +80,8 @@ def build_functions(prefix: str, limits: Limits,
     pole, gain, p_prev, w_prev, q, r_prev, prev_valid = xs[:7]
 
     calib_ok = ca.SX.sym("calib_ok")
-    meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
-    r, ref_ok = guarded_reference(p_ref, r_prev, limits.p_max_bar)
-    p_used = select(meas_ok, p_meas, pole * p_prev + gain * w_prev)
-    est_next, error_bar = _estimate(option, xs, p_used, both(meas_ok, prev_valid), c, limits)
+    meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
+    est_next, error_bar = estimate(option, xs, p_used, both(meas_ok, prev_valid), c, limits)
 
     q_limit = c["q_int_max_bar_s"]
     # a rejected measurement adds nothing (p_used is then the finite model prediction)
@@ -213,7 +113,7 @@ def build_functions(prefix: str, limits: Limits,
                        ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
                        ["x_next", "u", "status", "pred_error"])
     init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields],
-                       [_initial_state(option, c)], [f.name for f in fields], ["x0"])
+                       [initial_state(option, c)], [f.name for f in fields], ["x0"])
     return step, init
 
 

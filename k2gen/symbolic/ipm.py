@@ -1,0 +1,110 @@
+"""A QP solver with a fixed number of primal-dual interior-point iterations (Mehrotra).
+
+For ``min 1/2 x'Hx + g'x  s.t.  G x <= h`` (slacks ``s = h - G x >= 0``, multipliers
+``lam >= 0``), each iteration solves the reduced Newton system
+``(H + G' diag(lam/s) G) dx = ...`` with a dense Cholesky factor (the problem has a handful of
+variables), once for the affine predictor and once for the centred corrector, and takes the
+largest step that keeps ``s, lam`` positive (fraction to the boundary 0.99). There is no
+convergence test and no branch: every sample costs the same. Two safeguards keep a fixed
+iteration count harmless once converged: the centring target never falls below ``mu_floor``
+and ``s, lam`` never below ``positive_floor``, so no ratio overflows, in float32 either.
+
+The primal iterate is warm-started from the previous sample's solution; slacks and
+multipliers start from a point safely inside (``s = max(h - Gx, 1)``, ``lam = 1``), as
+interior-point methods need.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+STEP_TO_BOUNDARY = 0.99
+
+
+def cholesky(K: ca.SX) -> ca.SX:
+    """Lower-triangular ``L`` with ``L L' = K`` (K symmetric positive definite, small)."""
+    n = K.shape[0]
+    L = ca.SX.zeros(n, n)
+    for j in range(n):
+        diag = K[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
+        L[j, j] = ca.sqrt(diag)
+        for i in range(j + 1, n):
+            L[i, j] = (K[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
+    return L
+
+
+def solve_cholesky(L: ca.SX, b: ca.SX) -> ca.SX:
+    """``x`` with ``L L' x = b``: forward then backward substitution."""
+    n = L.shape[0]
+    y: list[ca.SX] = []
+    for i in range(n):
+        y.append((b[i] - sum((L[i, k] * y[k] for k in range(i)), ca.SX(0))) / L[i, i])
+    x: list[ca.SX | None] = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((L[k, i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i, i]
+    return ca.vertcat(*x)
+
+
+@dataclass(frozen=True)
+class IpmSettings:
+    """Numerical safeguards (constants of the generated code)."""
+
+    mu_floor: float
+    positive_floor: float
+
+
+def _max_step(v: ca.SX, inv_v: ca.SX, dv: ca.SX) -> ca.SX:
+    """Largest ``a <= 1`` with ``v + a dv >= 0`` for ``v > 0``: ``1 / max(1, max(-dv / v))``.
+
+    No branch and no division by a step component: ``v`` is kept positive by the floor.
+    """
+    worst = ca.SX(1.0)
+    for i in range(v.shape[0]):
+        worst = ca.fmax(worst, -dv[i] * inv_v[i])
+    return 1.0 / worst
+
+
+def ipm_start(G: ca.SX, h: ca.SX, x_warm: ca.SX) -> ca.SX:
+    """Initial iterate (x, s, lam): the warm primal point, slacks and multipliers inside."""
+    s0 = ca.fmax(h - ca.mtimes(G, x_warm), 1.0)
+    return ca.vertcat(x_warm, s0, ca.DM.ones(h.shape[0]))
+
+
+def ipm_iteration(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX,
+                  settings: IpmSettings) -> ca.SX:
+    """One Mehrotra predictor-corrector iteration on the packed iterate (x, s, lam)."""
+    n, m = H.shape[0], G.shape[0]
+    x, s, lam = it[:n], it[n:n + m], it[n + m:]
+    r_d = ca.mtimes(H, x) + g + ca.mtimes(G.T, lam)
+    r_p = ca.mtimes(G, x) + s - h
+    mu = ca.dot(s, lam) / m
+    inv_s, inv_lam = 1.0 / s, 1.0 / lam
+    d = lam * inv_s
+    L = cholesky(H + ca.mtimes(G.T, ca.mtimes(ca.diag(d), G)))
+
+    def direction(r_c: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+        # (H + G'DG) dx = -r_d - G'(D r_p - r_c / s); then dlam, ds
+        dx = solve_cholesky(L, -r_d - ca.mtimes(G.T, d * r_p - r_c * inv_s))
+        dlam = d * (ca.mtimes(G, dx) + r_p) - r_c * inv_s
+        ds = -(r_c + s * dlam) * inv_lam
+        return dx, ds, dlam
+
+    dx_a, ds_a, dlam_a = direction(s * lam)
+    a_aff = ca.fmin(_max_step(s, inv_s, ds_a), _max_step(lam, inv_lam, dlam_a))
+    mu_aff = ca.dot(s + a_aff * ds_a, lam + a_aff * dlam_a) / m
+    sigma = (mu_aff / mu) ** 3
+    target = ca.fmax(sigma * mu, settings.mu_floor)
+    dx, ds, dlam = direction(s * lam + ds_a * dlam_a - target)
+    a = STEP_TO_BOUNDARY * ca.fmin(_max_step(s, inv_s, ds), _max_step(lam, inv_lam, dlam))
+    floor = settings.positive_floor
+    return ca.vertcat(x + a * dx, ca.fmax(s + a * ds, floor), ca.fmax(lam + a * dlam, floor))
+
+
+def inequality_form(A: ca.SX, lower: ca.SX, upper: ca.SX,
+                    upper_rows: list[int], lower_rows: list[int]) -> tuple[ca.SX, ca.SX]:
+    """``G x <= h`` from ``l <= A x <= u``, keeping only the finite sides named."""
+    G = ca.vertcat(*[A[i, :] for i in upper_rows], *[-A[i, :] for i in lower_rows])
+    h = ca.vertcat(*[upper[i] for i in upper_rows], *[-lower[i] for i in lower_rows])
+    return G, h

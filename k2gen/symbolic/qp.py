@@ -1,0 +1,128 @@
+"""The condensed QP of the constrained horizon MPC (thesis 2.20-2.25, 2.32, 2.35, SPEC 5.1).
+
+Decision ``z = (w_0 .. w_{Hc-1}, s)``: the virtual input over the control horizon (the tail
+up to ``Hp`` holds ``w_{Hc-1}``, rule 2 after (2.26)) and one slack ``s >= 0`` that softens
+every output constraint, so the problem is always feasible. Everything is in full-scale
+units (``w / U_max``, ``p / P_max``) so that the solver sees a well-scaled problem. The QP is
+written in OSQP's form ``min 1/2 z'Hz + g'z  s.t.  l <= A z <= u`` with the rows
+
+- ``Hc`` input bounds ``0 <= w_j <= w_max``;
+- ``Hc`` slew bounds ``dw_min <= w_j - w_{j-1} <= dw_max`` (``w_{-1}`` the last move);
+- output bounds ``p_i - s <= ceiling``, the overshoot ceiling above the reference (at most
+  ``P_max``), at ``i = 1 .. Hc`` and ``i = Hp`` only. That is exact, not an approximation:
+  between two moves, and over the held tail, the first-order model with ``0 < pole < 1``
+  (which the estimator's projection guarantees) moves monotonically, so the largest
+  predicted pressure of the horizon is always at one of these samples;
+- one slack row ``0 <= s``.
+
+The cost is ``Q_p sum (r - p_i)^2 + Q_int sum q_i^2 + R sum w_j^2 + R_dw sum dw_j^2
++ rho_s (s^2 + s)``: ``Q_int > 0`` is the explicit integral action (2.32) with
+``q_i = q_{i-1} + Ts (r - p_i)``; ``R_dw > 0`` with ``R = 0`` the implicit one through the
+increments (2.35). Both are calibration weights of one QP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from k2gen.model import Limits
+
+#: an output row has no lower bound: this stands for minus infinity in the projection
+UNBOUNDED = 1e20
+
+
+@dataclass(frozen=True)
+class Horizons:
+    """Prediction and control horizon, samples (a generation-time choice)."""
+
+    hp: int
+    hc: int
+
+    @property
+    def n(self) -> int:
+        """Decision variables."""
+        return self.hc + 1
+
+    @property
+    def output_samples(self) -> list[int]:
+        """Prediction steps (1-based) with an output constraint: 1..Hc and Hp."""
+        return sorted(set(range(1, self.hc + 1)) | {self.hp})
+
+    @property
+    def m(self) -> int:
+        """Constraint rows."""
+        return 2 * self.hc + len(self.output_samples) + 1
+
+
+@dataclass(frozen=True)
+class QpWeights:
+    """Cost weights and constraint settings (calibration inputs, physical units)."""
+
+    q_p: ca.SX
+    q_int: ca.SX
+    r_w: ca.SX
+    r_dw: ca.SX
+    rho_slack: ca.SX
+    overshoot_frac: ca.SX
+    dw_max_ma: ca.SX
+
+
+@dataclass(frozen=True)
+class Qp:
+    """QP data as SX: ``H`` (n x n), ``g`` (n), ``A`` (m x n), ``l``, ``u`` (m)."""
+
+    H: ca.SX
+    g: ca.SX
+    A: ca.SX
+    lower: ca.SX
+    upper: ca.SX
+
+
+def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: ca.SX,
+                 q_bar_s: ca.SX, r_bar: ca.SX, w_max_ma: ca.SX, weights: QpWeights,
+                 horizons: Horizons, limits: Limits) -> Qp:
+    """Build the QP of one sample from the estimated model and the present state."""
+    P, U, ts = limits.p_max_bar, limits.u_max_ma, limits.ts_s
+    hp, hc = horizons.hp, horizons.hc
+    z = ca.SX.sym("z", horizons.n)
+    w, s = z[:hc], z[hc]
+    gain_n = gain_bar_per_ma * (U / P)
+    r_n, q_n = r_bar / P, q_bar_s / P
+    p_i, q_i = p_bar / P, q_n
+    cost = 0
+    outputs = []
+    for i in range(hp):
+        p_i = pole * p_i + gain_n * w[min(i, hc - 1)]
+        q_i = q_i + ts * (r_n - p_i)
+        if i + 1 in horizons.output_samples:
+            outputs.append(p_i - s)
+        cost += weights.q_p * (P * P) * (r_n - p_i) ** 2 + weights.q_int * (P * P) * q_i ** 2
+    w_before = ca.vertcat(w_prev_ma / U, w[:-1])
+    for j in range(hc):
+        cost += (weights.r_w * (U * U)) * w[j] ** 2
+        cost += (weights.r_dw * (U * U)) * (w[j] - w_before[j]) ** 2
+    cost += weights.rho_slack * (P * P) * (s * s + s)
+    # the cost is scaled to a unit Hessian diagonal on average, so one rho suits all
+    rows = ca.vertcat(w, w - w_before, *outputs, s)
+    grad = ca.gradient(cost, z)
+    H = ca.jacobian(grad, z)
+    scale = horizons.n / ca.trace(H)
+    zero = ca.DM.zeros(horizons.n)
+    A = ca.jacobian(rows, z)
+    offset = ca.substitute(rows, z, zero)
+    ceiling = ca.fmin(r_n * (1.0 + weights.overshoot_frac), 1.0)
+    dw = weights.dw_max_ma / U
+    n_out = len(outputs)
+    lower = ca.vertcat(ca.DM.zeros(hc), -dw * ca.DM.ones(hc), -UNBOUNDED * ca.DM.ones(n_out),
+                       0.0)
+    upper = ca.vertcat((w_max_ma / U) * ca.DM.ones(hc), dw * ca.DM.ones(hc),
+                       ceiling * ca.DM.ones(n_out), UNBOUNDED)
+    return Qp(
+        H=ca.substitute(H, z, zero) * scale,
+        g=ca.substitute(grad, z, zero) * scale,
+        A=A,
+        lower=lower - offset,
+        upper=upper - offset,
+    )
