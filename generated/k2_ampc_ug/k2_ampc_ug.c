@@ -5,7 +5,7 @@
 
 #include "k2_ampc_ug.h"
 
-/* ---- CasADi part: static functions k2_ampc_ug_casadi_f0 (step) and k2_ampc_ug_casadi_f1 (init) ---- */
+/* ---- CasADi part: static functions k2_ampc_ug_casadi_f0 (step), k2_ampc_ug_casadi_f1 (init) ---- */
 
 #include <math.h>
 

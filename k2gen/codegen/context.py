@@ -93,6 +93,7 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         "zero": c_literal(0.0, real),
         "n_step_res": 3 + len(spec.step_outputs),
         "out_res": [{"name": o.name, "index": 3 + i} for i, o in enumerate(spec.step_outputs)],
+        "solver": _solver_context(spec),
         "out_from_state": [{"name": o, "STATE": st.upper()} for o, st in spec.outputs_from_state],
     }
 
@@ -117,6 +118,23 @@ def a2l_number(value: float) -> str:
         mantissa, exponent = text.split("e")
         return f"{mantissa}e{int(exponent)}"
     return repr(value)
+
+
+def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
+    """Sizes and argument layout of a staged step (prepare, iterate x N, finish)."""
+    st = spec.solver
+    if st is None:
+        return None
+    finish_calib = list(st.finish_calib)
+    return {
+        "n_qp": st.prepare.size1_out(0),
+        "n_carry": st.prepare.size1_out(1),
+        "n_it": st.prepare.size1_out(2),
+        "n_iter": st.n_iter,
+        "finish_calib": [{"name": n, "index": 3 + i} for i, n in enumerate(finish_calib)],
+        "finish_calib_ok": 3 + len(finish_calib),
+        "n_finish_args": 4 + len(finish_calib),
+    }
 
 
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}

@@ -19,14 +19,23 @@ _FLOAT_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?)(?![\w.])")
 _LIBM_DOUBLE = re.compile(r"\b(fmax|fmin|fabs|sqrt|floor|ceil|exp|log|sin|cos|tanh|pow)\(")
 
 
-def step_function(spec: ControllerSpec) -> str:
-    """The static C function of ``spec.step`` (CasADi numbers them in the order added)."""
-    return f"{spec.prefix}_casadi_f0"
+def casadi_functions(spec: ControllerSpec) -> list[tuple[str, ca.Function]]:
+    """(role, function) in the order they are generated.
+
+    ``step`` and ``init``, or for a controller with an iterative solver ``prepare``,
+    ``iterate``, ``finish`` and ``init``.
+    """
+    if spec.solver is None:
+        return [("step", spec.step), ("init", spec.init)]
+    st = spec.solver
+    return [("prepare", st.prepare), ("iterate", st.iterate), ("finish", st.finish),
+            ("init", spec.init)]
 
 
-def init_function(spec: ControllerSpec) -> str:
-    """The static C function of ``spec.init``."""
-    return f"{spec.prefix}_casadi_f1"
+def static_names(spec: ControllerSpec) -> dict[str, str]:
+    """Role -> name of its static C function (CasADi numbers them in the order added)."""
+    return {role: f"{spec.prefix}_casadi_f{i}"
+            for i, (role, _) in enumerate(casadi_functions(spec))}
 
 
 def emit_casadi_c(spec: ControllerSpec) -> str:
@@ -48,8 +57,8 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
         "indent": 2,
     }
     gen = ca.CodeGenerator(f"{spec.prefix}_casadi.c", options)
-    gen.add(spec.step)
-    gen.add(spec.init)
+    for _, function in casadi_functions(spec):
+        gen.add(function)
     code = _strip_public_api(gen.dump())
     code = _silence_unused_work_arguments(code)
     code = _drop_null_checks(code)
@@ -74,15 +83,17 @@ def _strip_public_api(code: str) -> str:
     """
     code = code.replace(_EXTERN_C_OPEN, "").replace(_EXTERN_C_CLOSE, "")
     kept: list[str] = []
-    skipping = False
+    end = None  # the line that ends the block being dropped
     for line in code.split("\n"):
-        if skipping:
-            skipping = line != "}"
+        if end is not None:
+            if line == "}" if end == "}" else line.rstrip().endswith(end):
+                end = None
             continue
         if line.startswith("CASADI_SYMBOL_EXPORT"):
-            skipping = not line.rstrip().endswith("}")
+            end = None if line.rstrip().endswith("}") else "}"
             continue
         if line.startswith("static const casadi_int casadi_s"):
+            end = None if line.rstrip().endswith(";") else "};"
             continue
         kept.append(line)
     return re.sub(r"\n{3,}", "\n\n", "\n".join(kept))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from k2gen.codegen.context import a2l_context, header_context
-from k2gen.codegen.emit import emit_casadi_c, init_function, step_function
+from k2gen.codegen.emit import emit_casadi_c, static_names
 from k2gen.codegen.manifest import manifest_json
 from k2gen.codegen.readme import readme_context
 from k2gen.codegen.render import render
@@ -16,8 +16,7 @@ from k2gen.controllers.spec import ControllerSpec
 def controller_files(spec: ControllerSpec) -> dict[str, str]:
     """File name -> text of everything in ``generated/<prefix>/``."""
     ctx = header_context(spec)
-    source_ctx = {**ctx, "casadi_code": emit_casadi_c(spec),
-                  "step_function": step_function(spec), "init_function": init_function(spec)}
+    source_ctx = {**ctx, "casadi_code": emit_casadi_c(spec), "fn": static_names(spec)}
     p = spec.prefix
     return {
         f"{p}.h": render("k2_ctrl.h.jinja", ctx),

@@ -17,6 +17,7 @@ for _prefix, _estimator in (("k2_ampc", "ng"), ("k2_ampc_ug", "ug"), ("k2_ampc_k
     CONTROLLERS[f"{_prefix}_f32"] = (partial(ampc.make_spec, estimator=_estimator), "float")
 
 
+
 @cache
 def get_spec(prefix: str) -> ControllerSpec:
     """The spec of the controller ``prefix`` (built once per process).

@@ -123,6 +123,22 @@ class StatusBit:
 
 
 @dataclass(frozen=True)
+class SolverStages:
+    """A step made of three CasADi functions, the middle one called a fixed number of times.
+
+    ``prepare(x, calib..., calib_ok, p_meas, p_ref) -> (qp, carry, iterate)``,
+    ``iterate(qp, it) -> it`` (``n_iter`` times), and
+    ``finish(x, carry, it, <finish_calib>..., calib_ok) -> (x_next, u, status, pred_error)``.
+    """
+
+    prepare: ca.Function
+    iterate: ca.Function
+    n_iter: int
+    finish: ca.Function
+    finish_calib: tuple[str, ...] | list[str]
+
+
+@dataclass(frozen=True)
 class ControllerSpec:
     """Everything codegen, SIL and the docs need to know about one controller.
 
@@ -157,6 +173,9 @@ class ControllerSpec:
         The step function does not return them a second time.
     init_only : tuple of str
         Calibration fields only init reads; init projects them, step does not check them.
+    solver : SolverStages or None
+        For controllers with an iterative solver: the stages the C step is made of.
+        ``step`` is then their composition, evaluated by the Python reference.
     presets : mapping
         Named calibrations for comparison (e.g. the thesis settings).
 
@@ -176,6 +195,7 @@ class ControllerSpec:
     outputs_from_state: tuple[tuple[str, str], ...] = ()
     init_only: tuple[str, ...] = ()
     presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    solver: SolverStages | None = None
 
     @property
     def step_tests(self) -> tuple[CalibTest, ...]:

@@ -71,13 +71,27 @@ class QpWeights:
 
 @dataclass(frozen=True)
 class Qp:
-    """QP data as SX: ``H`` (n x n), ``g`` (n), ``A`` (m x n), ``l``, ``u`` (m)."""
+    """QP data as SX: ``H`` (n x n), ``g`` (n), ``A`` (m x n), ``l``, ``u`` (m).
+
+    The variables are scaled, ``z = col_scale * z_scaled``, so that ``H`` has a unit
+    diagonal; ``A`` rows are scaled to a unit largest entry. Solvers work on the scaled
+    problem; :meth:`unscale` gives the decision back.
+    """
 
     H: ca.SX
     g: ca.SX
     A: ca.SX
     lower: ca.SX
     upper: ca.SX
+    col_scale: ca.SX
+
+    def unscale(self, z_scaled: ca.SX) -> ca.SX:
+        """The decision in full-scale units."""
+        return self.col_scale * z_scaled
+
+    def scale(self, z: ca.SX) -> ca.SX:
+        """The inverse of :meth:`unscale` (for a warm start)."""
+        return z / self.col_scale
 
 
 def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: ca.SX,
@@ -104,12 +118,11 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
         cost += (weights.r_w * (U * U)) * w[j] ** 2
         cost += (weights.r_dw * (U * U)) * (w[j] - w_before[j]) ** 2
     cost += weights.rho_slack * (P * P) * (s * s + s)
-    # the cost is scaled to a unit Hessian diagonal on average, so one rho suits all
     rows = ca.vertcat(w, w - w_before, *outputs, s)
     grad = ca.gradient(cost, z)
-    H = ca.jacobian(grad, z)
-    scale = horizons.n / ca.trace(H)
     zero = ca.DM.zeros(horizons.n)
+    H = ca.substitute(ca.jacobian(grad, z), z, zero)
+    g = ca.substitute(grad, z, zero)
     A = ca.jacobian(rows, z)
     offset = ca.substitute(rows, z, zero)
     ceiling = ca.fmin(r_n * (1.0 + weights.overshoot_frac), 1.0)
@@ -119,10 +132,30 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
                        0.0)
     upper = ca.vertcat((w_max_ma / U) * ca.DM.ones(hc), dw * ca.DM.ones(hc),
                        ceiling * ca.DM.ones(n_out), UNBOUNDED)
-    return Qp(
-        H=ca.substitute(H, z, zero) * scale,
-        g=ca.substitute(grad, z, zero) * scale,
-        A=A,
-        lower=lower - offset,
-        upper=upper - offset,
-    )
+    return _scaled(H, g, A, lower - offset, upper - offset, hc)
+
+
+def _scaled(H: ca.SX, g: ca.SX, A: ca.SX, lower: ca.SX, upper: ca.SX, hc: int) -> Qp:
+    """Scale the cost, the variables and the rows so that every number is of order one.
+
+    The cost is divided by the moves' mean Hessian diagonal (which leaves the solution
+    alone); then Jacobi scaling gives every variable a unit diagonal, which mostly rescales
+    the slack, whose weight is many decades above the moves'; then every row of ``A`` gets
+    a unit norm. Unscaled, a float32 factorisation would lose the moves entirely.
+    """
+    n = H.shape[0]
+    cost_scale = hc / sum(H[i, i] for i in range(hc))
+    H, g = H * cost_scale, g * cost_scale
+    col = ca.vertcat(*[1.0 / ca.sqrt(H[i, i]) for i in range(n)])
+    Dc = ca.diag(col)
+    Hs = ca.mtimes(Dc, ca.mtimes(H, Dc))
+    As = ca.mtimes(A, Dc)
+    row_lo, row_hi, rows = [], [], []
+    for i in range(As.shape[0]):
+        entries = [As[i, j] for j in range(n) if not As[i, j].is_zero()]
+        norm = entries[0] if len(entries) == 1 else ca.sqrt(sum(e * e for e in entries))
+        inv = 1.0 / ca.fabs(norm)
+        rows.append(As[i, :] * inv)
+        row_lo.append(ca.if_else(lower[i] <= -UNBOUNDED, lower[i], lower[i] * inv))
+        row_hi.append(ca.if_else(upper[i] >= UNBOUNDED, upper[i], upper[i] * inv))
+    return Qp(Hs, col * g, ca.vertcat(*rows), ca.vertcat(*row_lo), ca.vertcat(*row_hi), col)

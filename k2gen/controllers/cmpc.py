@@ -1,0 +1,194 @@
+"""k2_cmpc: adaptive constrained horizon MPC, its QP solved on the ECU (SPEC.md 5.1).
+
+The estimate of k2_ampc feeds, every sample, the condensed QP of
+:mod:`k2gen.symbolic.qp` (input, slew-rate and soft overshoot constraints, explicit and/or
+implicit integral action), solved by a fixed number of interior-point iterations
+(:mod:`k2gen.symbolic.ipm`) warm-started from the previous solution; the first move goes
+through the dead-zone inverse. In C the step is three CasADi functions: ``prepare`` (guards,
+estimator, QP), ``iterate`` (one solver iteration, called a fixed number of times in a loop)
+and ``finish`` (first move, dead-zone inverse, state).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from k2gen.controllers.adaptive import (
+    CROSS_CHECKS,
+    INIT_ONLY,
+    OUTPUTS,
+    OUTPUTS_FROM_STATE,
+    STATE,
+    STATUS_BITS,
+    estimate,
+    estimator_fields,
+    guard_fields,
+    guarded_inputs,
+    initial_state,
+)
+from k2gen.controllers.estimator_options import ESTIMATORS
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages
+from k2gen.model import SINGLE_MODEL, Limits
+from k2gen.symbolic.deadzone import dead_zone_inverse
+from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
+from k2gen.symbolic.logic import both, clamp, in_range, negate, select
+from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
+
+DEFAULT_HORIZONS = Horizons(hp=20, hc=2)
+CLOSED_VALVE_MA = 0.5
+#: interior-point iterations per sample: 8 reach 0.02 mA on random cold-started QPs, 10
+#: leave a margin (docs/cmpc.md has the validation against OSQP and DAQP)
+N_ITERATIONS = 10
+IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
+                "float": IpmSettings(mu_floor=1e-6, positive_floor=1e-4)}
+
+SUMMARY = (
+    "Adaptive constrained horizon MPC (SPEC 5.1): the normalized-gradient estimate of "
+    "k2_ampc, then every sample the condensed QP over Hp = {hp}, Hc = {hc} with input, "
+    "slew-rate and soft overshoot constraints and integral action, solved by {n} "
+    "interior-point iterations warm-started from the previous solution, then the dead-zone "
+    "inverse. The overshoot ceiling is a constraint on the predicted pressure, so it holds "
+    "where the one-step law of k2_ampc overshoots (a longer current lag and delay)."
+)
+
+
+def law_fields() -> tuple[CalibField, ...]:
+    """Weights and constraint settings of the QP."""
+    f = CalibField
+    return (
+        f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
+        f("r_w", 0.0, 0.0, 1e12, "1/mA^2", "input weight R"),
+        f("r_dw", 30.0, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
+        f("q_int", 1e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
+        f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
+          lo_open=True),
+        f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
+          lo_open=True),
+        f("overshoot_frac", 0.05, 0.0, 1.0, "-", "pressure ceiling above the reference"),
+        f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
+    )
+
+
+def _rows(h: Horizons) -> tuple[list[int], list[int]]:
+    """Rows of ``l <= Az <= u`` with a finite upper / lower side."""
+    n_out = len(h.output_samples)
+    upper = list(range(2 * h.hc + n_out))
+    lower = list(range(2 * h.hc)) + [2 * h.hc + n_out]
+    return upper, lower
+
+
+def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
+    """prepare, iterate, finish and init as CasADi functions."""
+    option = ESTIMATORS["ng"]
+    fields = (*estimator_fields(limits, option), *law_fields(), *guard_fields(limits))
+    c = {f.name: ca.SX.sym(f.name) for f in fields}
+    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
+    n = horizons.n
+    x = ca.SX.sym("x", len(STATE) + n)
+    xs = ca.vertsplit(x)
+    calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
+    step_inputs = [x, *[c[k] for k in step_names], calib_ok, p_meas, p_ref]
+    step_input_names = ["x", *step_names, "calib_ok", "p_meas", "p_ref"]
+
+    # prepare: guards, estimator, integral candidate, QP, warm start
+    meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
+    (pole, gain), error_bar = estimate(option, xs, p_used, both(meas_ok, xs[6]), c, limits)
+    q, q_limit = xs[4], c["q_int_max_bar_s"]
+    q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
+    w_max = limits.u_max_ma - c["u_dz_ma"]
+    weights = QpWeights(c["q_p"], c["q_int"], c["r_w"], c["r_dw"], c["rho_slack"],
+                        c["overshoot_frac"], c["dw_max_ma"])
+    qp = condensed_qp(pole, gain, p_used, xs[3], q_cand, r, w_max, weights, horizons, limits)
+    G, h = inequality_form(qp.A, qp.lower, qp.upper, *_rows(horizons))
+    qp_vec = ca.vertcat(ca.reshape(qp.H, -1, 1), qp.g, ca.vertcat(*G.nonzeros()), h)
+    carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar,
+                       qp.col_scale)
+    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*xs[len(STATE):])))
+    # dense: the iterations read every entry, structural zeros included
+    prepare = ca.Function(f"{prefix}_prepare", step_inputs,
+                          [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
+                          step_input_names, ["qp", "carry", "iterate"])
+
+    # iterate: one interior-point iteration on the packed data
+    m = G.shape[0]
+    qp_in = ca.SX.sym("qp", qp_vec.shape[0])
+    it_in = ca.SX.sym("it", n + 2 * m)
+    H_in = ca.reshape(qp_in[:n * n], n, n)
+    g_in = qp_in[n * n:n * n + n]
+    nnz = G.nnz()
+    G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
+    h_in = qp_in[n * n + n + nnz:]
+    iterate = ca.Function(f"{prefix}_iterate", [qp_in, it_in],
+                          [ca.densify(ipm_iteration(H_in, g_in, G_in, h_in, it_in,
+                                                    IPM_SETTINGS[real]))],
+                          ["qp", "it"], ["it_next"])
+
+    # finish: first move, integral, clutch open, dead-zone inverse, next state
+    carry_in = ca.SX.sym("carry", carry.shape[0])
+    pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
+        ca.vertsplit(carry_in[:8])
+    solution = it_in[:n] * carry_in[8:8 + n]  # back to full-scale units
+    w_max_ma = limits.u_max_ma - c["u_dz_ma"]
+    # the solver lands on a closed valve only to within its accuracy: a move below half a
+    # mA is that residue, and opening the valve to the dead zone for it would make the
+    # current chatter between 0 and u_dz
+    w0 = clamp(solution[0] * limits.u_max_ma, 0.0, w_max_ma)
+    w0 = ca.if_else(w0 > CLOSED_VALVE_MA, w0, 0.0)
+    # mA: the first move counts as saturated within this of a bound; wider than the
+    # solver's accuracy in float32, so that both precisions freeze the integral alike
+    margin = 1.0
+    unsaturated = in_range(w0, margin, w_max_ma - margin)
+    closing = c["r_open_bar"] >= r_n
+    q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand_n, xs[4]))
+    w_applied = ca.if_else(both(calib_ok, negate(closing)), w0, 0.0)
+    u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
+    warm = [select(calib_ok, solution[i], xs[len(STATE) + i]) for i in range(n)]
+    x_next = ca.vertcat(select(calib_ok, pole_n, xs[0]), select(calib_ok, gain_n, xs[1]),
+                        p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
+                        *warm)
+    status = 7.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok
+    finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar")]
+    finish = ca.Function(f"{prefix}_finish",
+                         [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
+                         [x_next, u, status, error_n],
+                         ["x", "carry", "it", *finish_names, "calib_ok"],
+                         ["x_next", "u", "status", "pred_error"])
+    x0 = ca.vertcat(initial_state(option, c), ca.DM.zeros(n))
+    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
+                       [f.name for f in fields], ["x0"])
+    return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
+
+
+def composed_step(prefix: str, stages: SolverStages, n_calib_step: int) -> ca.Function:
+    """The whole step as one MX function calling the stages: the Python reference."""
+    prep_in = [ca.MX.sym(stages.prepare.name_in(i), stages.prepare.sparsity_in(i))
+               for i in range(stages.prepare.n_in())]
+    qp_vec, carry, it = stages.prepare(*prep_in)
+    for _ in range(stages.n_iter):
+        it = stages.iterate(qp_vec, it)
+    names = [stages.prepare.name_in(i) for i in range(stages.prepare.n_in())]
+    by_name = dict(zip(names, prep_in, strict=True))
+    finish_args = [by_name["x"], carry, it, *[by_name[k] for k in stages.finish_calib],
+                   by_name["calib_ok"]]
+    outs = stages.finish(*finish_args)
+    return ca.Function(f"{prefix}_casadi_step", prep_in, list(outs), names,
+                       ["x_next", "u", "status", "pred_error"])
+
+
+def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons | None = None,
+              limits: Limits | None = None) -> ControllerSpec:
+    """The spec of k2_cmpc (``real="float"``: its twin) for the given horizons."""
+    limits = limits or SINGLE_MODEL.limits
+    horizons = horizons or DEFAULT_HORIZONS
+    fields, stages, init = build_stages(prefix, limits, horizons, real)
+    warm_state = tuple(Signal(f"qp_warm_{i}", "-", f"previous QP solution, entry {i}")
+                       for i in range(horizons.n))
+    return ControllerSpec(
+        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=CROSS_CHECKS,
+        state=STATE + warm_state, outputs=OUTPUTS, status_bits=STATUS_BITS,
+        step=composed_step(prefix, stages, len(fields)), init=init,
+        summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
+        outputs_from_state=OUTPUTS_FROM_STATE,
+        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
+        solver=stages,
+    )
