@@ -43,6 +43,15 @@ def trajectories_identical(a: Trajectory, b: Trajectory) -> bool:
             and a.status.tobytes() == b.status.tobytes())
 
 
+def effective_current(u_ma: np.ndarray, u_dz_ma: float) -> np.ndarray:
+    """The part of the command above the calibrated dead zone, mA.
+
+    Commands at or below the dead zone all leave the valve shut: 0 mA and 389 mA are
+    the same to the clutch, so float32 and float64 are compared on this, not on ``u``.
+    """
+    return np.maximum(u_ma - u_dz_ma, 0.0)
+
+
 def replay(controller: CController | ReferenceController, traj: Trajectory) -> np.ndarray:
     """Commands of ``controller`` fed the measurements and references of ``traj``."""
     controller.reset()
@@ -57,7 +66,7 @@ class CampaignResult:
     step_rows: list[StepRow] = field(default_factory=list)
     tracking_rows: list[TrackingRow] = field(default_factory=list)
     bit_exact: dict[str, bool] = field(default_factory=dict)
-    f32_max_du_ma: dict[str, float] = field(default_factory=dict)
+    f32_max_dw_ma: dict[str, float] = field(default_factory=dict)
     plots: list[Path] = field(default_factory=list)
     report_md: str = ""
 
@@ -92,6 +101,7 @@ def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
     ref = ReferenceController(prefix, calibration)
     c32 = CController(f"{prefix}_f32", calibration)
     result = CampaignResult()
+    u_dz = c64.calibration["u_dz_ma"]
     for case in plant_cases:
         model = case.make().model
         for sc in scenarios:
@@ -99,7 +109,8 @@ def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
             tr_ref = run_closed_loop(ref, case.make(), sc)
             key = f"{case.name} / {sc.name}"
             result.bit_exact[key] = trajectories_identical(tr, tr_ref)
-            result.f32_max_du_ma[key] = float(np.max(np.abs(replay(c32, tr) - tr.u_ma)))
+            result.f32_max_dw_ma[key] = float(np.max(np.abs(
+                effective_current(replay(c32, tr), u_dz) - effective_current(tr.u_ma, u_dz))))
             _record(result, prefix, case.name, sc, tr, model)
             if out_dir is not None:
                 name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
@@ -115,7 +126,7 @@ def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
 def campaign_markdown(prefix: str, result: CampaignResult) -> str:
     """The SIL report: step metrics, tracking metrics, bit-exactness and float32 deviation."""
     n_exact = sum(result.bit_exact.values())
-    worst_key = max(result.f32_max_du_ma, key=result.f32_max_du_ma.get)
+    worst_key = max(result.f32_max_dw_ma, key=result.f32_max_dw_ma.get)
     lines = [
         f"# SIL report: {prefix}",
         "",
@@ -135,8 +146,8 @@ def campaign_markdown(prefix: str, result: CampaignResult) -> str:
         "",
         f"- float64 C equals the Python reference bit for bit in {n_exact} of "
         f"{len(result.bit_exact)} runs.",
-        f"- float32 twin, fed the same inputs: largest command difference "
-        f"{result.f32_max_du_ma[worst_key]:.3g} mA ({worst_key}).",
+        f"- float32 twin, fed the same inputs: largest difference of the current above the "
+        f"dead zone {result.f32_max_dw_ma[worst_key]:.3g} mA ({worst_key}).",
         "",
     ]
     return "\n".join(lines)

@@ -39,8 +39,9 @@ CLOSED_VALVE_MA = 0.5
 #: interior-point iterations per sample: 8 reach 0.02 mA on random cold-started QPs, 10
 #: leave a margin (docs/cmpc.md has the validation against OSQP and DAQP)
 N_ITERATIONS = 10
+#: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
-                "float": IpmSettings(mu_floor=1e-6, positive_floor=1e-4)}
+                "float": IpmSettings(mu_floor=1e-9, positive_floor=1e-12)}
 
 SUMMARY = (
     "Adaptive constrained horizon MPC (SPEC 5.1): the normalized-gradient estimate of "

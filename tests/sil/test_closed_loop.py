@@ -16,7 +16,8 @@ from k2gen.sil import run_closed_loop
 
 P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
 ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff"]
-#: float32 against float64 on the same inputs. Rounding alone stays below one LSB of a
+#: float32 against float64 on the same inputs, compared on the current above the dead zone
+#: (0 mA and u_dz both leave the valve shut). Rounding alone stays below one LSB of a
 #: 12-bit current driver (U_max / 4096 = 0.24 mA; k2_ampc measures 0.008 mA). Where
 #: rounding flips a dead-band or saturation decision by one sample, the estimate differs by
 #: one update, which shows as at most a few tenths of a mA (0.57 mA worst, k2_ampc_ug on the
@@ -39,7 +40,7 @@ def test_float64_c_equals_reference_in_every_run(campaign) -> None:
 
 
 def test_float32_twin_stays_within_one_driver_lsb(campaign) -> None:
-    worst = max(campaign.f32_max_du_ma.values())
+    worst = max(campaign.f32_max_dw_ma.values())
     assert 0.0 < worst <= F32_BOUND_MA
 
 
