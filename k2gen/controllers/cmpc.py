@@ -32,9 +32,11 @@ from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
 from k2gen.symbolic.logic import both, clamp, in_range, negate, select
-from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
+from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 
-DEFAULT_HORIZONS = Horizons(hp=20, hc=2)
+DEFAULT_HORIZONS = Horizons(hp=20, hc=2, every_output=True)
+#: longest transport delay the actuator model can be calibrated to, samples
+MAX_DELAY = 8
 CLOSED_VALVE_MA = 0.5
 #: interior-point iterations per sample: 8 reach 0.02 mA on random cold-started QPs, 10
 #: leave a margin (docs/cmpc.md has the validation against OSQP and DAQP)
@@ -59,7 +61,7 @@ def law_fields() -> tuple[CalibField, ...]:
     return (
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
         f("r_w", 0.0, 0.0, 1e12, "1/mA^2", "input weight R"),
-        f("r_dw", 30.0, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
+        f("r_dw", 3e4, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
         f("q_int", 1e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
         f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
           lo_open=True),
@@ -67,7 +69,18 @@ def law_fields() -> tuple[CalibField, ...]:
           lo_open=True),
         f("overshoot_frac", 0.05, 0.0, 1.0, "-", "pressure ceiling above the reference"),
         f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
+        f("model_delay_samples", 0.0, 0.0, float(MAX_DELAY), "samples",
+          "transport delay of the valve the prediction assumes (rounded to a whole sample)"),
+        f("model_lag_s", 0.0, 0.0, 0.1, "s", "time constant of the solenoid current lag the "
+          "prediction assumes (0: none)"),
     )
+
+
+def actuator_state() -> tuple[Signal, ...]:
+    """The moves still on their way to the valve, and the lagged input acting on it."""
+    past = tuple(Signal(f"w_past_{i + 1}", "mA", f"move of {i + 1} samples ago")
+                 for i in range(MAX_DELAY))
+    return (*past, Signal("w_acting", "mA", "lagged virtual input acting on the valve"))
 
 
 def _rows(h: Horizons) -> tuple[list[int], list[int]]:
@@ -85,26 +98,36 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     c = {f.name: ca.SX.sym(f.name) for f in fields}
     step_names = [f.name for f in fields if f.name not in INIT_ONLY]
     n = horizons.n
-    x = ca.SX.sym("x", len(STATE) + n)
+    n_act = MAX_DELAY + 1
+    x = ca.SX.sym("x", len(STATE) + n_act + n)
     xs = ca.vertsplit(x)
+    past, acting = xs[len(STATE):len(STATE) + MAX_DELAY], xs[len(STATE) + MAX_DELAY]
+    warm_prev = xs[len(STATE) + n_act:]
     calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
     step_inputs = [x, *[c[k] for k in step_names], calib_ok, p_meas, p_ref]
     step_input_names = ["x", *step_names, "calib_ok", "p_meas", "p_ref"]
 
-    # prepare: guards, estimator, integral candidate, QP, warm start
-    meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
-    (pole, gain), error_bar = estimate(option, xs, p_used, both(meas_ok, xs[6]), c, limits)
+    # prepare: guards, estimator (on the input that acted), integral candidate, QP, start
+    x_acting = [*xs[:3], acting, *xs[4:]]
+    meas_ok, r, ref_ok, p_used = guarded_inputs(x_acting, c, p_meas, p_ref, limits)
+    (pole, gain), error_bar = estimate(option, x_acting, p_used, both(meas_ok, xs[6]), c,
+                                       limits)
+    lag_pole = ca.exp(-limits.ts_s / ca.fmax(c["model_lag_s"], 1e-9))
+    delay = c["model_delay_samples"]
+    onehot = [both(delay > d - 0.5, delay <= d + 0.5) for d in range(MAX_DELAY + 1)]
+    actuator = Actuator(lag_pole, onehot, past, acting)
     q, q_limit = xs[4], c["q_int_max_bar_s"]
     q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
     w_max = limits.u_max_ma - c["u_dz_ma"]
     weights = QpWeights(c["q_p"], c["q_int"], c["r_w"], c["r_dw"], c["rho_slack"],
                         c["overshoot_frac"], c["dw_max_ma"])
-    qp = condensed_qp(pole, gain, p_used, xs[3], q_cand, r, w_max, weights, horizons, limits)
+    qp = condensed_qp(pole, gain, p_used, xs[3], q_cand, r, w_max, weights, horizons, limits,
+                      actuator)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *_rows(horizons))
     qp_vec = ca.vertcat(ca.reshape(qp.H, -1, 1), qp.g, ca.vertcat(*G.nonzeros()), h)
     carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar,
-                       qp.col_scale)
-    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*xs[len(STATE):])))
+                       qp.col_scale, lag_pole, *onehot)
+    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm_prev)))
     # dense: the iterations read every entry, structural zeros included
     prepare = ca.Function(f"{prefix}_prepare", step_inputs,
                           [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
@@ -129,6 +152,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
         ca.vertsplit(carry_in[:8])
     solution = it_in[:n] * carry_in[8:8 + n]  # back to full-scale units
+    lag_n, onehot_n = carry_in[8 + n], ca.vertsplit(carry_in[9 + n:])
     w_max_ma = limits.u_max_ma - c["u_dz_ma"]
     # the solver lands on a closed valve only to within its accuracy: a move below half a
     # mA is that residue, and opening the valve to the dead zone for it would make the
@@ -143,10 +167,14 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand_n, xs[4]))
     w_applied = ca.if_else(both(calib_ok, negate(closing)), w0, 0.0)
     u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
-    warm = [select(calib_ok, solution[i], xs[len(STATE) + i]) for i in range(n)]
+    warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
+    # the move that reaches the valve now (d samples old), then the current lag
+    moves = [w_applied, *past]
+    arriving = sum(weight * moves[d] for d, weight in enumerate(onehot_n))
+    acting_next = lag_n * acting + (1.0 - lag_n) * arriving
     x_next = ca.vertcat(select(calib_ok, pole_n, xs[0]), select(calib_ok, gain_n, xs[1]),
                         p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
-                        *warm)
+                        w_applied, *past[:-1], acting_next, *warm)
     status = 7.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok
     finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar")]
     finish = ca.Function(f"{prefix}_finish",
@@ -154,7 +182,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
                          [x_next, u, status, error_n],
                          ["x", "carry", "it", *finish_names, "calib_ok"],
                          ["x_next", "u", "status", "pred_error"])
-    x0 = ca.vertcat(initial_state(option, c), ca.DM.zeros(n))
+    x0 = ca.vertcat(initial_state(option, c), ca.DM.zeros(n_act + n))
     init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
                        [f.name for f in fields], ["x0"])
     return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
@@ -186,7 +214,7 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
                        for i in range(horizons.n))
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=CROSS_CHECKS,
-        state=STATE + warm_state, outputs=OUTPUTS, status_bits=STATUS_BITS,
+        state=STATE + actuator_state() + warm_state, outputs=OUTPUTS, status_bits=STATUS_BITS,
         step=composed_step(prefix, stages, len(fields)), init=init,
         summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
         outputs_from_state=OUTPUTS_FROM_STATE,

@@ -35,10 +35,16 @@ UNBOUNDED = 1e20
 
 @dataclass(frozen=True)
 class Horizons:
-    """Prediction and control horizon, samples (a generation-time choice)."""
+    """Prediction and control horizon, samples (a generation-time choice).
+
+    ``every_output``: constrain the pressure at every predicted sample. Needed when the
+    prediction includes an actuator lag, with which the predicted pressure need not move
+    monotonically between moves.
+    """
 
     hp: int
     hc: int
+    every_output: bool = False
 
     @property
     def n(self) -> int:
@@ -47,7 +53,9 @@ class Horizons:
 
     @property
     def output_samples(self) -> list[int]:
-        """Prediction steps (1-based) with an output constraint: 1..Hc and Hp."""
+        """Prediction steps (1-based) with an output constraint: 1..Hc and Hp, or all."""
+        if self.every_output:
+            return list(range(1, self.hp + 1))
         return sorted(set(range(1, self.hc + 1)) | {self.hp})
 
     @property
@@ -67,6 +75,31 @@ class QpWeights:
     rho_slack: ca.SX
     overshoot_frac: ca.SX
     dw_max_ma: ca.SX
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """Transport delay and current lag between a move and the valve, as the QP predicts.
+
+    ``delay_weights`` is one-hot over the delays 0..D (a calibrated delay picks one, no
+    branch), ``past_moves_ma`` holds ``w(k-1) .. w(k-D)`` and ``acting_ma`` the lagged input
+    that acted over the last sample.
+    """
+
+    lag_pole: ca.SX
+    delay_weights: list[ca.SX]
+    past_moves_ma: list[ca.SX]
+    acting_ma: ca.SX
+
+    def delayed_move(self, i: int, future: ca.SX, u_max_ma: float) -> ca.SX:
+        """``w(k + i - d)`` in full-scale units: a past move or one of the decisions."""
+        out = 0
+        for d, weight in enumerate(self.delay_weights):
+            t = i - d
+            source = future[min(t, future.shape[0] - 1)] if t >= 0 else \
+                self.past_moves_ma[-t - 1] / u_max_ma
+            out += weight * source
+        return out
 
 
 @dataclass(frozen=True)
@@ -96,8 +129,12 @@ class Qp:
 
 def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: ca.SX,
                  q_bar_s: ca.SX, r_bar: ca.SX, w_max_ma: ca.SX, weights: QpWeights,
-                 horizons: Horizons, limits: Limits) -> Qp:
-    """Build the QP of one sample from the estimated model and the present state."""
+                 horizons: Horizons, limits: Limits, actuator: Actuator | None = None) -> Qp:
+    """Build the QP of one sample from the estimated model and the present state.
+
+    With an ``actuator``, the pressure is driven by the delayed, lagged move:
+    ``v(k+i) = a_l v(k+i-1) + (1 - a_l) w(k+i-d)``, ``p(k+i+1) = pole p(k+i) + gain v(k+i)``.
+    """
     P, U, ts = limits.p_max_bar, limits.u_max_ma, limits.ts_s
     hp, hc = horizons.hp, horizons.hc
     z = ca.SX.sym("z", horizons.n)
@@ -105,10 +142,16 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
     gain_n = gain_bar_per_ma * (U / P)
     r_n, q_n = r_bar / P, q_bar_s / P
     p_i, q_i = p_bar / P, q_n
+    v_i = actuator.acting_ma / U if actuator is not None else None
     cost = 0
     outputs = []
     for i in range(hp):
-        p_i = pole * p_i + gain_n * w[min(i, hc - 1)]
+        if actuator is None:
+            p_i = pole * p_i + gain_n * w[min(i, hc - 1)]
+        else:
+            lag = actuator.lag_pole
+            v_i = lag * v_i + (1.0 - lag) * actuator.delayed_move(i, w, U)
+            p_i = pole * p_i + gain_n * v_i
         q_i = q_i + ts * (r_n - p_i)
         if i + 1 in horizons.output_samples:
             outputs.append(p_i - s)

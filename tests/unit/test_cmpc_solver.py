@@ -15,14 +15,14 @@ from k2gen.plant import Plant
 from k2gen.scenarios import stairs, step_sequence
 from k2gen.sil import run_closed_loop
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
-from k2gen.symbolic.qp import QpWeights, condensed_qp
+from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
 
 osqp = pytest.importorskip("osqp")
 sparse = pytest.importorskip("scipy.sparse")
 
 
 def _qp_functions():
-    h = DEFAULT_HORIZONS
+    h = Horizons(DEFAULT_HORIZONS.hp, DEFAULT_HORIZONS.hc)  # no actuator: monotone rows
     par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
     qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
                       h, LIMITS)
@@ -51,7 +51,7 @@ def test_interior_point_matches_osqp_on_random_instances() -> None:
                    up.ravel(), eps_abs=1e-10, eps_rel=1e-10, max_iter=400000, verbose=False,
                    polishing=True)
         exact = prob.solve(raise_error=True).x
-        it = np.asarray(f_start(par, weights, np.zeros(DEFAULT_HORIZONS.n))).ravel()
+        it = np.asarray(f_start(par, weights, np.zeros(Horizons(20, 2).n))).ravel()
         for _ in range(N_ITERATIONS):
             it = np.asarray(f_it(par, weights, it)).ravel()
         errors.append(abs(it[0] - exact[0]))
@@ -70,16 +70,25 @@ def cmpc_dir(tmp_path_factory):
     return out
 
 
-def test_staged_c_equals_the_reference_bit_for_bit(cmpc_dir, monkeypatch) -> None:
-    from k2gen.campaign import trajectories_identical
-    from k2gen.controllers import reference, registry
-    from k2gen.ffi import CController
+@pytest.fixture()
+def cmpc_spec(monkeypatch):
+    """k2_cmpc is not registered yet: hand its spec to the loaders."""
+    import k2gen.ffi as ffi
+    from k2gen.controllers import reference
 
     spec = make_spec()
-    monkeypatch.setattr(registry, "get_spec", lambda prefix: spec)
-    monkeypatch.setattr(reference, "get_spec", lambda prefix: spec)
-    import k2gen.ffi as ffi
-    monkeypatch.setattr(ffi, "get_spec", lambda prefix: spec)
+    for module in (reference, ffi):
+        original = module.get_spec
+        monkeypatch.setattr(module, "get_spec",
+                            lambda prefix, o=original: spec if prefix == "k2_cmpc" else o(prefix))
+    return spec
+
+
+def test_staged_c_equals_the_reference_bit_for_bit(cmpc_dir, cmpc_spec) -> None:
+    from k2gen.campaign import trajectories_identical
+    from k2gen.controllers import reference
+    from k2gen.ffi import CController
+
     c = CController("k2_cmpc", generated_dir=cmpc_dir)
     ref = reference.ReferenceController("k2_cmpc")
     for model, sc in ((SINGLE_MODEL, step_sequence()), (THREE_REGION_MODEL, stairs())):
@@ -87,3 +96,23 @@ def test_staged_c_equals_the_reference_bit_for_bit(cmpc_dir, monkeypatch) -> Non
         b = run_closed_loop(ref, Plant(model), sc)
         assert trajectories_identical(a, b)
         assert np.all((a.u_ma >= 0.0) & (a.u_ma <= LIMITS.u_max_ma))
+
+
+def test_holds_the_overshoot_where_the_one_step_law_does_not(cmpc_dir, cmpc_spec) -> None:
+    from k2gen.ffi import CController
+    from k2gen.metrics import step_metrics
+    from k2gen.plant import Perturbations
+    from k2gen.scenarios import step
+
+    slow_valve = Perturbations(current_lag_s=0.01, delay_samples=5)
+    cmpc = CController("k2_cmpc", {"model_delay_samples": 5.0, "model_lag_s": 0.01},
+                       generated_dir=cmpc_dir)
+    ampc_ = CController("k2_ampc")
+    sc = step(0.25)
+    over = {}
+    for name, ctrl in (("ampc", ampc_), ("cmpc", cmpc)):
+        traj = run_closed_loop(ctrl, Plant(SINGLE_MODEL, slow_valve), sc)
+        over[name] = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
+    assert over["ampc"].overshoot_pct > 10.0
+    assert over["cmpc"].overshoot_pct <= 10.0
+    assert over["cmpc"].ess_pct_pmax <= 0.1
