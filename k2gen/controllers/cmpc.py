@@ -27,23 +27,23 @@ from k2gen.controllers.adaptive import (
     initial_state,
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
-from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
 from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
 from k2gen.symbolic.logic import both, clamp, in_range, negate, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 
-DEFAULT_HORIZONS = Horizons(hp=20, hc=2, every_output=True)
+DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 #: longest transport delay the actuator model can be calibrated to, samples
 MAX_DELAY = 8
 CLOSED_VALVE_MA = 0.5
 #: interior-point iterations per sample: 8 reach 0.02 mA on random cold-started QPs, 10
 #: leave a margin (docs/cmpc.md has the validation against OSQP and DAQP)
-N_ITERATIONS = 10
+N_ITERATIONS = 12
 #: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
-                "float": IpmSettings(mu_floor=1e-9, positive_floor=1e-12)}
+                "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
 
 SUMMARY = (
     "Adaptive constrained horizon MPC (SPEC 5.1): the normalized-gradient estimate of "
@@ -151,13 +151,19 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     carry_in = ca.SX.sym("carry", carry.shape[0])
     pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
         ca.vertsplit(carry_in[:8])
-    solution = it_in[:n] * carry_in[8:8 + n]  # back to full-scale units
+    raw = it_in[:n] * carry_in[8:8 + n]  # back to full-scale units
+    # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
+    # warm start: the last move is held and the next sample starts cold
+    solver_ok = ca.SX(1.0)
+    for i in range(n):
+        solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
+    solution = ca.vertcat(*[select(solver_ok, raw[i], 0.0) for i in range(n)])
     lag_n, onehot_n = carry_in[8 + n], ca.vertsplit(carry_in[9 + n:])
     w_max_ma = limits.u_max_ma - c["u_dz_ma"]
     # the solver lands on a closed valve only to within its accuracy: a move below half a
     # mA is that residue, and opening the valve to the dead zone for it would make the
     # current chatter between 0 and u_dz
-    w0 = clamp(solution[0] * limits.u_max_ma, 0.0, w_max_ma)
+    w0 = clamp(select(solver_ok, solution[0] * limits.u_max_ma, xs[3]), 0.0, w_max_ma)
     w0 = ca.if_else(w0 > CLOSED_VALVE_MA, w0, 0.0)
     # mA: the first move counts as saturated within this of a bound; wider than the
     # solver's accuracy in float32, so that both precisions freeze the integral alike
@@ -175,7 +181,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     x_next = ca.vertcat(select(calib_ok, pole_n, xs[0]), select(calib_ok, gain_n, xs[1]),
                         p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
                         w_applied, *past[:-1], acting_next, *warm)
-    status = 7.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok
+    status = 15.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok - 8.0 * solver_ok
     finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar")]
     finish = ca.Function(f"{prefix}_finish",
                          [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
@@ -214,7 +220,10 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
                        for i in range(horizons.n))
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=CROSS_CHECKS,
-        state=STATE + actuator_state() + warm_state, outputs=OUTPUTS, status_bits=STATUS_BITS,
+        state=STATE + actuator_state() + warm_state, outputs=OUTPUTS,
+        status_bits=STATUS_BITS + (StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
+                                             "non-finite iterate: the last move is held and "
+                                             "the next sample starts cold"),),
         step=composed_step(prefix, stages, len(fields)), init=init,
         summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
         outputs_from_state=OUTPUTS_FROM_STATE,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache, partial
 
-from k2gen.controllers import ampc
+from k2gen.controllers import ampc, cmpc
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 
@@ -15,6 +15,8 @@ for _prefix, _estimator in (("k2_ampc", "ng"), ("k2_ampc_ug", "ug"), ("k2_ampc_k
                             ("k2_ampc_ff", "ff")):
     CONTROLLERS[_prefix] = (partial(ampc.make_spec, estimator=_estimator), "double")
     CONTROLLERS[f"{_prefix}_f32"] = (partial(ampc.make_spec, estimator=_estimator), "float")
+CONTROLLERS["k2_cmpc"] = (cmpc.make_spec, "double")
+CONTROLLERS["k2_cmpc_f32"] = (cmpc.make_spec, "float")
 
 
 

@@ -10,8 +10,8 @@ from pathlib import Path
 from k2gen.build import require_tool
 
 #: undefined symbols a controller may use: the libm functions CasADi's min/max/abs/sqrt call
-ALLOWED_EXTERNALS = frozenset({"fmin", "fmax", "fabs", "sqrt", "fminf", "fmaxf", "fabsf",
-                               "sqrtf"})
+ALLOWED_EXTERNALS = frozenset({"fmin", "fmax", "fabs", "sqrt", "exp", "fminf", "fmaxf",
+                               "fabsf", "sqrtf", "expf"})
 #: allocation, I/O and process control: none of it belongs in a 1 ms task
 FORBIDDEN = re.compile(r"^(malloc|calloc|realloc|free|printf|fprintf|sprintf|snprintf|puts|"
                        r"putchar|fputs|fwrite|fopen|exit|abort|_sbrk|__errno)$")

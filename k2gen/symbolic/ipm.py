@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 STEP_TO_BOUNDARY = 0.99
+PIVOT_FLOOR = 1e-7
 
 
 def cholesky(K: ca.SX) -> ca.SX:
@@ -29,7 +30,9 @@ def cholesky(K: ca.SX) -> ca.SX:
     L = ca.SX.zeros(n, n)
     for j in range(n):
         diag = K[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
-        L[j, j] = ca.sqrt(diag)
+        # rounding can drive a pivot of an ill-conditioned K (near convergence, in float32)
+        # to zero or below: a floor keeps the factor finite
+        L[j, j] = ca.sqrt(ca.fmax(diag, PIVOT_FLOOR * K[j, j]))
         for i in range(j + 1, n):
             L[i, j] = (K[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
     return L

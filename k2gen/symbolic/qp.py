@@ -31,20 +31,24 @@ from k2gen.model import Limits
 
 #: an output row has no lower bound: this stands for minus infinity in the projection
 UNBOUNDED = 1e20
+#: where a lagged prediction is constrained: every sample while a move still acts through
+#: the delay and the lag, then every few samples
+LAGGED_OUTPUT_SAMPLES = (1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25, 30, 40, 50)
 
 
 @dataclass(frozen=True)
 class Horizons:
     """Prediction and control horizon, samples (a generation-time choice).
 
-    ``every_output``: constrain the pressure at every predicted sample. Needed when the
-    prediction includes an actuator lag, with which the predicted pressure need not move
-    monotonically between moves.
+    ``lagged_outputs``: the prediction includes an actuator lag, with which the predicted
+    pressure need not move monotonically between moves; the pressure is then constrained
+    at the samples of :data:`LAGGED_OUTPUT_SAMPLES` (dense early, where a lagged response
+    peaks, sparse late) instead of only after each move and at the end.
     """
 
     hp: int
     hc: int
-    every_output: bool = False
+    lagged_outputs: bool = False
 
     @property
     def n(self) -> int:
@@ -53,9 +57,9 @@ class Horizons:
 
     @property
     def output_samples(self) -> list[int]:
-        """Prediction steps (1-based) with an output constraint: 1..Hc and Hp, or all."""
-        if self.every_output:
-            return list(range(1, self.hp + 1))
+        """Prediction steps (1-based) with an output constraint."""
+        if self.lagged_outputs:
+            return sorted({i for i in LAGGED_OUTPUT_SAMPLES if i <= self.hp} | {self.hp})
         return sorted(set(range(1, self.hc + 1)) | {self.hp})
 
     @property

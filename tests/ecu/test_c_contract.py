@@ -20,7 +20,8 @@ PREFIXES = sorted(CONTROLLERS)
 #: figures): a regression of more than ~5 % fails here before it reaches the ECU budget
 INSTRUCTION_BUDGET = {"k2_ampc": 447, "k2_ampc_f32": 445, "k2_ampc_ug": 435,
                       "k2_ampc_ug_f32": 430, "k2_ampc_kf": 640, "k2_ampc_kf_f32": 640,
-                      "k2_ampc_ff": 625, "k2_ampc_ff_f32": 627}
+                      "k2_ampc_ff": 625, "k2_ampc_ff_f32": 627, "k2_cmpc": 60000,
+                      "k2_cmpc_f32": 60600}
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:

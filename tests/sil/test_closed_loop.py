@@ -15,7 +15,7 @@ from k2gen.scenarios import step
 from k2gen.sil import run_closed_loop
 
 P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
-ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff"]
+ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc"]
 #: float32 against float64 on the same inputs, compared on the current above the dead zone
 #: (0 mA and u_dz both leave the valve shut). Rounding alone stays below one LSB of a
 #: 12-bit current driver (U_max / 4096 = 0.24 mA; k2_ampc measures 0.008 mA). Where
