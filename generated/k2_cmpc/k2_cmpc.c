@@ -5937,7 +5937,7 @@ static int k2_cmpc_casadi_f1(const casadi_real** arg, casadi_real** res, casadi_
   return 0;
 }
 
-/* k2_cmpc_finish:(x[19],carry[21],it[43],u_dz_ma,r_open_bar,calib_ok)->(x_next[19],u,status,pred_error) */
+/* k2_cmpc_finish:(x[19],carry[21],it[43],u_dz_ma,dw_max_ma,r_open_bar,calib_ok)->(x_next[19],u,status,pred_error) */
 static int k2_cmpc_casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   (void)iw; (void)w; (void)mem;
   casadi_real a00;
@@ -5963,7 +5963,7 @@ static int k2_cmpc_casadi_f2(const casadi_real** arg, casadi_real** res, casadi_
   casadi_real a20;
   casadi_real a21;
   casadi_real a22;
-  a00=arg[5][0];
+  a00=arg[6][0];
   a01=arg[1][0];
   a01=((a00!=0.)?a01:0.);
   a02=((a00==0.)?1.:0.);
@@ -5982,7 +5982,7 @@ static int k2_cmpc_casadi_f2(const casadi_real** arg, casadi_real** res, casadi_
   res[0][2]=a01;
   a01=1.;
   a02=arg[1][3];
-  a03=arg[4][0];
+  a03=arg[5][0];
   a03=((a02<=a03)?1.:0.);
   a04=(a01-a03);
   a04=(a00*a04);
@@ -6019,46 +6019,54 @@ static int k2_cmpc_casadi_f2(const casadi_real** arg, casadi_real** res, casadi_
   a09=(a09+a12);
   a12=0.;
   a09=k2_cmpc_casadi_fmax(a09,a12);
-  a13=arg[3][0];
-  a14=(a06-a13);
-  a09=k2_cmpc_casadi_fmin(a09,a14);
+  a14=arg[3][0];
+  a15=(a06-a14);
+  a09=k2_cmpc_casadi_fmin(a09,a15);
   a05=((a05<a09)?1.:0.);
-  a15=((a05!=0.)?a09:0.);
-  a16=((a04!=0.)?a15:0.);
-  res[0][3]=a16;
+  a16=((a05!=0.)?a09:0.);
+  a17=((a04!=0.)?a16:0.);
+  res[0][3]=a17;
   a03=((a03==0.)?1.:0.);
-  a17=((a01<=a15)?1.:0.);
-  a14=(a14-a01);
-  a15=((a15<=a14)?1.:0.);
-  a17=(a17*a15);
-  a15=arg[1][6];
-  a15=((a17!=0.)?a15:0.);
-  a17=((a17==0.)?1.:0.);
-  a14=arg[0][4];
-  a17=((a17!=0.)?a14:0.);
-  a15=(a15+a17);
-  a03=((a03!=0.)?a15:0.);
+  a18=((a01<=a16)?1.:0.);
+  a15=(a15-a01);
+  a15=((a16<=a15)?1.:0.);
+  a18=(a18*a15);
+  a15=arg[4][0];
+  a15=(a15-a01);
+  a19=(-a15);
+  a16=(a16-a13);
+  a19=((a19<=a16)?1.:0.);
+  a16=((a16<=a15)?1.:0.);
+  a19=(a19*a16);
+  a18=(a18*a19);
+  a19=arg[1][6];
+  a19=((a18!=0.)?a19:0.);
+  a18=((a18==0.)?1.:0.);
+  a16=arg[0][4];
+  a18=((a18!=0.)?a16:0.);
+  a19=(a19+a18);
+  a03=((a03!=0.)?a19:0.);
   a03=((a00!=0.)?a03:0.);
-  a15=((a00==0.)?1.:0.);
-  a15=((a15!=0.)?a14:0.);
-  a03=(a03+a15);
+  a19=((a00==0.)?1.:0.);
+  a19=((a19!=0.)?a16:0.);
+  a03=(a03+a19);
   res[0][4]=a03;
   res[0][5]=a02;
   a02=arg[1][4];
   res[0][6]=a02;
-  res[0][7]=a16;
+  res[0][7]=a17;
   a03=arg[0][7];
   res[0][8]=a03;
-  a15=arg[0][8];
-  res[0][9]=a15;
-  a14=arg[0][9];
-  res[0][10]=a14;
-  a17=arg[0][10];
-  res[0][11]=a17;
-  a18=arg[0][11];
-  res[0][12]=a18;
-  a19=arg[0][12];
-  res[0][13]=a19;
+  a19=arg[0][8];
+  res[0][9]=a19;
+  a16=arg[0][9];
+  res[0][10]=a16;
+  a18=arg[0][10];
+  res[0][11]=a18;
+  a15=arg[0][11];
+  res[0][12]=a15;
+  a13=arg[0][12];
+  res[0][13]=a13;
   a20=arg[0][13];
   res[0][14]=a20;
   a21=arg[1][11];
@@ -6073,19 +6081,19 @@ static int k2_cmpc_casadi_f2(const casadi_real** arg, casadi_real** res, casadi_
   a05=(a05*a03);
   a04=(a04+a05);
   a05=arg[1][14];
-  a05=(a05*a15);
+  a05=(a05*a19);
   a04=(a04+a05);
   a05=arg[1][15];
-  a05=(a05*a14);
+  a05=(a05*a16);
   a04=(a04+a05);
   a05=arg[1][16];
-  a05=(a05*a17);
-  a04=(a04+a05);
-  a05=arg[1][17];
   a05=(a05*a18);
   a04=(a04+a05);
+  a05=arg[1][17];
+  a05=(a05*a15);
+  a04=(a04+a05);
   a05=arg[1][18];
-  a05=(a05*a19);
+  a05=(a05*a13);
   a04=(a04+a05);
   a05=arg[1][19];
   a05=(a05*a20);
@@ -6118,10 +6126,10 @@ static int k2_cmpc_casadi_f2(const casadi_real** arg, casadi_real** res, casadi_
   a10=((a10!=0.)?a07:0.);
   a11=(a11+a10);
   res[0][18]=a11;
-  a12=((a12<a16)?1.:0.);
-  a16=(a16+a13);
-  a16=k2_cmpc_casadi_fmin(a16,a06);
-  a12=((a12!=0.)?a16:0.);
+  a12=((a12<a17)?1.:0.);
+  a17=(a17+a14);
+  a17=k2_cmpc_casadi_fmin(a17,a06);
+  a12=((a12!=0.)?a17:0.);
   res[1][0]=a12;
   a12=15.;
   a12=(a12-a02);
@@ -6194,7 +6202,7 @@ const k2_cmpc_calib k2_cmpc_calib_default = {
     0.01, /* gain_max_bar_per_ma */
     100000000.0, /* q_p */
     0.0, /* r_w */
-    30000.0, /* r_dw */
+    300000.0, /* r_dw */
     1000000000000.0, /* q_int */
     0.5, /* q_int_max_bar_s */
     10000000000.0, /* rho_slack */
@@ -6301,7 +6309,7 @@ void k2_cmpc_step(k2_cmpc_state *s, const k2_cmpc_calib *c,
         k2_cmpc_real x_next[K2_CMPC_NX]; /* written by k2_cmpc_casadi_f2 */
         k2_cmpc_real status;                  /* written by k2_cmpc_casadi_f2 */
         k2_cmpc_real calib_ok = k2_cmpc_calib_ok(cal);
-        const k2_cmpc_real *farg[6];
+        const k2_cmpc_real *farg[7];
         int k;
         arg[0] = s->x;
         arg[1] = &cal->u_dz_ma;
@@ -6345,8 +6353,9 @@ void k2_cmpc_step(k2_cmpc_state *s, const k2_cmpc_calib *c,
         farg[1] = s->carry;
         farg[2] = s->iterate[0];
         farg[3] = &cal->u_dz_ma;
-        farg[4] = &cal->r_open_bar;
-        farg[5] = &calib_ok;
+        farg[4] = &cal->dw_max_ma;
+        farg[5] = &cal->r_open_bar;
+        farg[6] = &calib_ok;
         res[0] = x_next;
         res[1] = &out->u;
         res[2] = &status;

@@ -61,7 +61,7 @@ def law_fields() -> tuple[CalibField, ...]:
     return (
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
         f("r_w", 0.0, 0.0, 1e12, "1/mA^2", "input weight R"),
-        f("r_dw", 3e4, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
+        f("r_dw", 3e5, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
         f("q_int", 1e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
         f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
           lo_open=True),
@@ -168,7 +168,10 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     # mA: the first move counts as saturated within this of a bound; wider than the
     # solver's accuracy in float32, so that both precisions freeze the integral alike
     margin = 1.0
-    unsaturated = in_range(w0, margin, w_max_ma - margin)
+    # conditional integration: frozen while the first move sits on its range or slew bound
+    slew = c["dw_max_ma"] - margin
+    unsaturated = both(in_range(w0, margin, w_max_ma - margin),
+                       in_range(w0 - xs[3], -slew, slew))
     closing = c["r_open_bar"] >= r_n
     q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand_n, xs[4]))
     w_applied = ca.if_else(both(calib_ok, negate(closing)), w0, 0.0)
@@ -182,7 +185,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
                         p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
                         w_applied, *past[:-1], acting_next, *warm)
     status = 15.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok - 8.0 * solver_ok
-    finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar")]
+    finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar", "dw_max_ma")]
     finish = ca.Function(f"{prefix}_finish",
                          [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
                          [x_next, u, status, error_n],

@@ -105,14 +105,18 @@ def test_holds_the_overshoot_where_the_one_step_law_does_not(cmpc_dir, cmpc_spec
     from k2gen.scenarios import step
 
     slow_valve = Perturbations(current_lag_s=0.01, delay_samples=5)
-    cmpc = CController("k2_cmpc", {"model_delay_samples": 5.0, "model_lag_s": 0.01},
-                       generated_dir=cmpc_dir)
+    # calibrated to that valve: its delay and lag, and a livelier move (r_dw) that the
+    # better prediction allows
+    cmpc = CController("k2_cmpc", {"model_delay_samples": 5.0, "model_lag_s": 0.01,
+                                   "r_dw": 3e4}, generated_dir=cmpc_dir)
     ampc_ = CController("k2_ampc")
-    sc = step(0.25)
-    over = {}
-    for name, ctrl in (("ampc", ampc_), ("cmpc", cmpc)):
-        traj = run_closed_loop(ctrl, Plant(SINGLE_MODEL, slow_valve), sc)
-        over[name] = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
-    assert over["ampc"].overshoot_pct > 10.0
-    assert over["cmpc"].overshoot_pct <= 10.0
-    assert over["cmpc"].ess_pct_pmax <= 0.1
+    for level in (0.25, 0.5):
+        sc = step(level)
+        over = {}
+        for name, ctrl in (("ampc", ampc_), ("cmpc", cmpc)):
+            traj = run_closed_loop(ctrl, Plant(SINGLE_MODEL, slow_valve), sc)
+            over[name] = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
+        if level == 0.25:  # where the one-step law fails on this valve (22 %)
+            assert over["ampc"].overshoot_pct > 10.0
+        assert over["cmpc"].overshoot_pct <= 10.0
+        assert over["cmpc"].settle_ms <= 250.0 and over["cmpc"].ess_pct_pmax <= 0.1
