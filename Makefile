@@ -13,7 +13,8 @@ DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-
 NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
-.PHONY: venv tools codegen codegen-check build sil-test test bench ecu study lint clean
+.PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
+	lint clean
 
 venv: $(STAMP)
 
@@ -63,6 +64,9 @@ ecu: build
 
 study: build
 	$(PY) -m k2gen study --out docs/estimators.md --img docs/img
+
+cmpc-validation: build
+	$(PY) -m k2gen cmpc-validation --out docs/cmpc.md
 
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md

@@ -116,6 +116,15 @@ def _cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_cmpc_validation(args: argparse.Namespace) -> int:
+    from k2gen.qp_validation import validation_markdown
+
+    text = validation_markdown()
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from k2gen.bench import run_bench
 
@@ -166,6 +175,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="docs/estimators.md")
     p.add_argument("--img", default="docs/img")
     p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("cmpc-validation", help="k2_cmpc's QP solver against OSQP and DAQP")
+    p.add_argument("--out", default="docs/cmpc.md")
+    p.set_defaults(func=_cmd_cmpc_validation)
 
     p = sub.add_parser("bench", help="instructions per step under callgrind, against baseline")
     p.add_argument("--out", default="docs/bench.md")

@@ -6203,10 +6203,10 @@ const k2_cmpc_calib k2_cmpc_calib_default = {
     100000000.0, /* q_p */
     0.0, /* r_w */
     300000.0, /* r_dw */
-    1000000000000.0, /* q_int */
+    3000000000000.0, /* q_int */
     0.5, /* q_int_max_bar_s */
     10000000000.0, /* rho_slack */
-    0.05, /* overshoot_frac */
+    0.04, /* overshoot_frac */
     100.0, /* dw_max_ma */
     0.0, /* model_delay_samples */
     0.0, /* model_lag_s */

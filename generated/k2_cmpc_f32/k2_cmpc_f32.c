@@ -6202,10 +6202,10 @@ const k2_cmpc_f32_calib k2_cmpc_f32_calib_default = {
     1.0e+08f, /* q_p */
     0.0e+00f, /* r_w */
     3.0e+05f, /* r_dw */
-    1.0e+12f, /* q_int */
+    3.0e+12f, /* q_int */
     5.0e-01f, /* q_int_max_bar_s */
     1.0e+10f, /* rho_slack */
-    5.0e-02f, /* overshoot_frac */
+    4.0e-02f, /* overshoot_frac */
     1.0e+02f, /* dw_max_ma */
     0.0e+00f, /* model_delay_samples */
     0.0e+00f, /* model_lag_s */

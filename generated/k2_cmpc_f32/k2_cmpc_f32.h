@@ -60,7 +60,7 @@ typedef struct {
     k2_cmpc_f32_real q_int; /* 1/(bar*s)^2, 0.0 <= q_int <= 1e+16: integral weight Q_int (2.32) */
     k2_cmpc_f32_real q_int_max_bar_s; /* bar*s, 0.0 < q_int_max_bar_s <= 1000.0: clamp of the integral state */
     k2_cmpc_f32_real rho_slack; /* 1/bar^2, 0.0 < rho_slack <= 1e+16: penalty of the output-constraint slack */
-    k2_cmpc_f32_real overshoot_frac; /* -, 0.0 <= overshoot_frac <= 1.0: pressure ceiling above the reference */
+    k2_cmpc_f32_real overshoot_frac; /* -, 0.0 <= overshoot_frac <= 1.0: pressure ceiling above the reference (inside the 5 % settling band, so that riding it counts as settled) */
     k2_cmpc_f32_real dw_max_ma; /* mA, 0.0 < dw_max_ma <= 1000.0: slew-rate bound per sample */
     k2_cmpc_f32_real model_delay_samples; /* samples, 0.0 <= model_delay_samples <= 8.0: transport delay of the valve the prediction assumes (rounded to a whole sample) */
     k2_cmpc_f32_real model_lag_s; /* s, 0.0 <= model_lag_s <= 0.1: time constant of the solenoid current lag the prediction assumes (0: none) */

@@ -38,8 +38,9 @@ DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 #: longest transport delay the actuator model can be calibrated to, samples
 MAX_DELAY = 8
 CLOSED_VALVE_MA = 0.5
-#: interior-point iterations per sample: 8 reach 0.02 mA on random cold-started QPs, 10
-#: leave a margin (docs/cmpc.md has the validation against OSQP and DAQP)
+#: interior-point iterations per sample: with 12, the first move on 1444 QPs recorded in
+#: closed loop is within 0.001 mA of DAQP and OSQP (docs/cmpc.md); fewer left the float32
+#: twin tenths of a mA off near changes of the active set
 N_ITERATIONS = 12
 #: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
@@ -62,12 +63,13 @@ def law_fields() -> tuple[CalibField, ...]:
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
         f("r_w", 0.0, 0.0, 1e12, "1/mA^2", "input weight R"),
         f("r_dw", 3e5, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
-        f("q_int", 1e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
+        f("q_int", 3e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
         f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
           lo_open=True),
         f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
           lo_open=True),
-        f("overshoot_frac", 0.05, 0.0, 1.0, "-", "pressure ceiling above the reference"),
+        f("overshoot_frac", 0.04, 0.0, 1.0, "-", "pressure ceiling above the reference "
+          "(inside the 5 % settling band, so that riding it counts as settled)"),
         f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
         f("model_delay_samples", 0.0, 0.0, float(MAX_DELAY), "samples",
           "transport delay of the valve the prediction assumes (rounded to a whole sample)"),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from k2gen.ffi import CController
@@ -60,6 +60,9 @@ segment = st.tuples(
        three_region=st.booleans(), prefix=st.sampled_from(sorted(CONTROLLERS)))
 def test_hostile_sequences(segments, final_frac: float, three_region: bool,
                            prefix: str) -> None:
+    # a "bad" value that a float32 twin rounds onto a bound of the plausible range is a
+    # plausible stuck sensor to it, not a bad input: that is another test
+    assume(all(p_bad is None or is_bad_measurement(prefix, p_bad) for _, p_bad, _ in segments))
     plant = Plant(THREE_REGION_MODEL if three_region else SINGLE_MODEL)
     ctrl = CONTROLLERS[prefix]
     ctrl.reset()

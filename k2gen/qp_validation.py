@@ -1,0 +1,216 @@
+"""k2_cmpc's fixed-iteration QP solver against OSQP and DAQP run to tight tolerance.
+
+QP instances are recorded from closed-loop runs of the controller (the same prepare stage the
+C runs), plus constructed edge cases (slew bound active, pressure ceiling active, ceiling
+out of reach so that the slack is used). On each, the first move of the generated solver is
+compared with the exact one; then the closed loop with the exact QP solution replaces the
+iterations and its metrics are compared with the generated solver's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from k2gen.controllers import get_spec
+from k2gen.controllers.cmpc import DEFAULT_HORIZONS, _rows
+from k2gen.metrics import StepMetrics, step_metrics
+from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.plant import Perturbations, Plant
+from k2gen.scenarios import ramp, stairs, step, step_sequence
+from k2gen.symbolic.ipm import inequality_form
+from k2gen.symbolic.qp import QpWeights, condensed_qp
+
+PREFIX = "k2_cmpc"
+FIRST_MOVE_TOLERANCE_MA = 0.001 * LIMITS.u_max_ma
+
+
+@cache
+def g_sparsity() -> ca.Sparsity:
+    """Sparsity of the inequality matrix G, as packed by the prepare stage."""
+    par, wt = ca.SX.sym("p", 7), ca.SX.sym("w", 7)
+    from k2gen.symbolic.qp import Actuator  # the lag/delay terms set G's pattern too
+
+    act = Actuator(ca.SX.sym("lag"), list(ca.vertsplit(ca.SX.sym("oh", 9))),
+                   list(ca.vertsplit(ca.SX.sym("past", 8))), ca.SX.sym("v"))
+    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
+                      DEFAULT_HORIZONS, LIMITS, act)
+    G, _ = inequality_form(qp.A, qp.lower, qp.upper, *_rows(DEFAULT_HORIZONS))
+    return G.sparsity()
+
+
+def unpack(qp_vec: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """H, g, G (dense), h of one recorded instance (scaled units)."""
+    n = DEFAULT_HORIZONS.n
+    sp = g_sparsity()
+    H = qp_vec[:n * n].reshape(n, n, order="F")
+    g = qp_vec[n * n:n * n + n]
+    G = np.asarray(ca.DM(sp, qp_vec[n * n + n:n * n + n + sp.nnz()]).full())
+    h = qp_vec[n * n + n + sp.nnz():]
+    return H, g, G, h
+
+
+def solve_exact(H, g, G, h) -> tuple[np.ndarray, np.ndarray]:
+    """The same QP by DAQP and by OSQP (eps 1e-10, polished)."""
+    import daqp
+    import osqp
+    from scipy import sparse
+
+    x_daqp, _, flag, _ = daqp.solve(H, g, G, h, np.full(len(h), -1e30))
+    if flag < 1:
+        raise RuntimeError(f"DAQP exit flag {flag}")
+    prob = osqp.OSQP()
+    prob.setup(sparse.csc_matrix(np.triu(H)), g, sparse.csc_matrix(G), np.full(len(h), -np.inf),
+               h, eps_abs=1e-10, eps_rel=1e-10, max_iter=1_000_000, polishing=True,
+               verbose=False)
+    return np.asarray(x_daqp), prob.solve(raise_error=True).x
+
+
+@dataclass
+class Stepper:
+    """The controller's stages evaluated in Python, with an optional exact QP solve."""
+
+    exact: bool = False
+
+    def __post_init__(self) -> None:
+        self.spec = get_spec(PREFIX)
+        cal = self.spec.default_calibration()
+        self.calib = [cal[n] for n in self.spec.step_calib_names]
+        self.finish_calib = [cal[n] for n in self.spec.solver.finish_calib]
+        self.init_args = [cal[n] for n in self.spec.calib_names]
+        #: (qp, generated first move mA, mA per scaled unit of the first move)
+        self.instances: list[tuple[np.ndarray, float, float]] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial state."""
+        self.x = np.asarray(self.spec.init(*self.init_args)).ravel()
+
+    def step(self, p_meas: float, p_ref: float) -> tuple[float, int]:
+        """One sample; records (qp, generated first move, exact-or-not first move)."""
+        st = self.spec.solver
+        qp, carry, it = (np.asarray(v).ravel()
+                         for v in st.prepare(self.x, *self.calib, 1.0, p_meas, p_ref))
+        for _ in range(st.n_iter):
+            it = np.asarray(st.iterate(qp, it)).ravel()
+        n = DEFAULT_HORIZONS.n
+        scale0 = carry[8] * LIMITS.u_max_ma
+        generated = it[0] * scale0
+        if self.exact:
+            x_exact, _ = solve_exact(*unpack(qp))
+            it = it.copy()
+            it[:n] = x_exact
+        self.instances.append((qp, generated, scale0))
+        x_next, u, status, _ = st.finish(self.x, carry, it, *self.finish_calib, 1.0)
+        self.x = np.asarray(x_next).ravel()
+        return float(u), int(status)
+
+
+RUNS = [(SINGLE_MODEL, None, step_sequence()), (THREE_REGION_MODEL, None, stairs()),
+        (SINGLE_MODEL, Perturbations(noise_sigma_bar=0.05, seed=2), ramp()),
+        (THREE_REGION_MODEL, Perturbations(noise_sigma_bar=0.05, seed=3), step_sequence())]
+
+
+Instance = tuple[np.ndarray, float, float]
+
+
+def recorded_instances(every: int = 10) -> list[Instance]:
+    """QP instances from closed-loop runs of k2_cmpc, every ``every``-th sample."""
+    from k2gen.sil import run_closed_loop
+
+    out = []
+    for model, pert, sc in RUNS:
+        stepper = Stepper()
+        run_closed_loop(stepper, Plant(model, pert) if pert else Plant(model), sc)
+        out += stepper.instances[::every]
+    return out
+
+
+def edge_instances() -> dict[str, Instance]:
+    """Constructed cases: slew bound active, ceiling active, ceiling out of reach."""
+    stepper = Stepper()
+    cases = {}
+    # a jump from rest to 75 %: the first move wants U_max, the slew bound allows 100 mA
+    stepper.reset()
+    stepper.step(0.0, 0.75 * LIMITS.p_max_bar)
+    cases["slew bound active"] = stepper.instances[-1]
+    # just below the ceiling with the valve open: the ceiling caps the move
+    stepper.reset()
+    stepper.x[2], stepper.x[3] = 10.9, 300.0
+    stepper.step(10.95, 10.5)
+    cases["pressure ceiling active"] = stepper.instances[-1]
+    # far above the ceiling: no move can reach it in time, the slack carries it
+    stepper.reset()
+    stepper.step(30.0, 10.0)
+    cases["ceiling out of reach (slack used)"] = stepper.instances[-1]
+    return cases
+
+
+def first_move_errors(instances: list[Instance]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """|generated - DAQP| and |generated - OSQP| first moves in mA, and DAQP's slack."""
+    err_daqp, err_osqp, slack = [], [], []
+    for qp, generated_ma, ma_per_unit in instances:
+        x_daqp, x_osqp = solve_exact(*unpack(qp))
+        err_daqp.append(abs(generated_ma - x_daqp[0] * ma_per_unit))
+        err_osqp.append(abs(generated_ma - x_osqp[0] * ma_per_unit))
+        slack.append(x_daqp[-1])
+    return np.asarray(err_daqp), np.asarray(err_osqp), np.asarray(slack)
+
+
+def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMetrics,
+                                                                        StepMetrics]:
+    """Step metrics of the closed loop with the generated solver and with the exact QP."""
+    from k2gen.sil import run_closed_loop
+
+    sc = step(level)
+    out = []
+    for exact in (False, True):
+        traj = run_closed_loop(Stepper(exact=exact), Plant(model), sc)
+        out.append(step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar))
+    return out[0], out[1]
+
+
+def validation_markdown() -> str:
+    """Run the whole validation and return docs/cmpc.md."""
+    from k2gen.controllers.cmpc import N_ITERATIONS
+
+    instances = recorded_instances()
+    err_daqp, err_osqp, _ = first_move_errors(instances)
+    edges = edge_instances()
+    lines = [
+        "# k2_cmpc: the generated QP solver against OSQP and DAQP",
+        "",
+        "Reproduce with `make cmpc-validation` (writes this page). Formulation: "
+        "`k2gen/symbolic/qp.py`; solver: `k2gen/symbolic/ipm.py`, "
+        f"{N_ITERATIONS} interior-point iterations per sample, warm-started; OSQP "
+        "(eps 1e-10, polished) and DAQP solve the same scaled QP exactly.",
+        "",
+        f"## {len(instances)} QP instances recorded from closed-loop runs",
+        "",
+        "| reference solver | largest first-move difference mA | 99th percentile mA "
+        "| median mA | tolerance mA |",
+        "|---|---|---|---|---|",
+    ]
+    for name, err in (("DAQP", err_daqp), ("OSQP", err_osqp)):
+        lines.append(f"| {name} | {err.max():.3g} | {np.quantile(err, 0.99):.3g} "
+                     f"| {np.median(err):.3g} | {FIRST_MOVE_TOLERANCE_MA:g} |")
+    lines += ["", "## Constructed edge cases", "",
+              "| case | first move mA | slack (DAQP) | difference to DAQP mA |",
+              "|---|---|---|---|"]
+    for name, inst in edges.items():
+        e_d, _, slack = first_move_errors([inst])
+        lines.append(f"| {name} | {inst[1]:.3f} | {slack[0]:.4g} | {e_d[0]:.3g} |")
+    lines += ["", "## Closed loop: generated solver against the exact QP solution", "",
+              "| plant | step % | overshoot % generated / exact | T_r ms | T_s ms |",
+              "|---|---|---|---|---|"]
+    for model in (SINGLE_MODEL, THREE_REGION_MODEL):
+        for level in (0.25, 0.5, 0.75):
+            gen, ex = closed_loop_against_exact(level, model)
+            lines.append(f"| {model.name} | {level * 100:.0f} | {gen.overshoot_pct:.3f} / "
+                         f"{ex.overshoot_pct:.3f} | {gen.rise_ms:.0f} / {ex.rise_ms:.0f} "
+                         f"| {gen.settle_ms:.0f} / {ex.settle_ms:.0f} |")
+    lines.append("")
+    return "\n".join(lines)

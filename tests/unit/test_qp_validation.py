@@ -1,0 +1,49 @@
+"""k2_cmpc's generated QP solver matches OSQP and DAQP on recorded and constructed
+instances, and its closed loop matches the closed loop with the exact QP solution."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("osqp")
+pytest.importorskip("daqp")
+
+from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL  # noqa: E402
+from k2gen.qp_validation import (  # noqa: E402
+    FIRST_MOVE_TOLERANCE_MA,
+    closed_loop_against_exact,
+    edge_instances,
+    first_move_errors,
+    recorded_instances,
+)
+
+
+def test_first_move_matches_osqp_and_daqp_on_recorded_instances() -> None:
+    instances = recorded_instances()
+    assert len(instances) >= 1000
+    err_daqp, err_osqp, _ = first_move_errors(instances)
+    assert err_daqp.max() <= FIRST_MOVE_TOLERANCE_MA
+    assert err_osqp.max() <= FIRST_MOVE_TOLERANCE_MA
+
+
+def test_edge_cases_slew_ceiling_and_slack() -> None:
+    cases = edge_instances()
+    for inst in cases.values():
+        err, _, _ = first_move_errors([inst])
+        assert err[0] <= FIRST_MOVE_TOLERANCE_MA
+    assert cases["slew bound active"][1] == pytest.approx(100.0, abs=1e-3)  # dw_max from rest
+    _, _, slack = first_move_errors([cases["ceiling out of reach (slack used)"]])
+    assert slack[0] > 0.1
+    _, _, slack = first_move_errors([cases["pressure ceiling active"]])
+    assert slack[0] >= 0.0
+
+
+@pytest.mark.parametrize("model", [SINGLE_MODEL, THREE_REGION_MODEL])
+@pytest.mark.parametrize("level", [0.25, 0.5, 0.75])
+def test_closed_loop_matches_the_exact_qp(model, level: float) -> None:
+    gen, exact = closed_loop_against_exact(level, model)
+    assert abs(gen.overshoot_pct - exact.overshoot_pct) <= 0.5
+    assert abs(gen.rise_ms - exact.rise_ms) <= 2.0
+    assert abs(gen.settle_ms - exact.settle_ms) <= 2.0
+    assert np.isfinite(gen.settle_ms)
