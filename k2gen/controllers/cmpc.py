@@ -199,7 +199,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
 
 
-def composed_step(prefix: str, stages: SolverStages, n_calib_step: int) -> ca.Function:
+def composed_step(prefix: str, stages: SolverStages) -> ca.Function:
     """The whole step as one MX function calling the stages: the Python reference."""
     prep_in = [ca.MX.sym(stages.prepare.name_in(i), stages.prepare.sparsity_in(i))
                for i in range(stages.prepare.n_in())]
@@ -229,7 +229,7 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
         status_bits=STATUS_BITS + (StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
                                              "non-finite iterate: the last move is held and "
                                              "the next sample starts cold"),),
-        step=composed_step(prefix, stages, len(fields)), init=init,
+        step=composed_step(prefix, stages), init=init,
         summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
         outputs_from_state=OUTPUTS_FROM_STATE,
         init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),

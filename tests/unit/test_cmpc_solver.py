@@ -1,6 +1,7 @@
-"""The constrained MPC's QP and its fixed-iteration interior-point solver (k2_cmpc, in
-progress: not yet a generated controller), against OSQP run to tight tolerance, and its
-staged C (prepare, iterate x N, finish) against the CasADi reference, bit for bit."""
+"""The constrained MPC's QP and its fixed-iteration interior-point solver (k2_cmpc) against
+OSQP run to tight tolerance on random cold-started instances, its staged C (prepare,
+iterate x N, finish) against the CasADi reference bit for bit, and the slow-valve scenario
+where it holds the overshoot that the one-step law cannot."""
 
 from __future__ import annotations
 
@@ -8,8 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from k2gen.codegen.write import controller_files, write_tree
-from k2gen.controllers.cmpc import DEFAULT_HORIZONS, N_ITERATIONS, make_spec
+from k2gen.controllers.cmpc import DEFAULT_HORIZONS, N_ITERATIONS
 from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.plant import Plant
 from k2gen.scenarios import stairs, step_sequence
@@ -62,35 +62,13 @@ def test_interior_point_matches_osqp_on_random_instances() -> None:
     assert np.quantile(errors, 0.95) < 1e-3
 
 
-@pytest.fixture(scope="module")
-def cmpc_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("generated")
-    write_tree(out, {f"k2_cmpc/{name}": text
-                     for name, text in controller_files(make_spec()).items()})
-    return out
-
-
-@pytest.fixture()
-def cmpc_spec(monkeypatch):
-    """k2_cmpc is not registered yet: hand its spec to the loaders."""
-    import k2gen.ffi as ffi
-    from k2gen.controllers import reference
-
-    spec = make_spec()
-    for module in (reference, ffi):
-        original = module.get_spec
-        monkeypatch.setattr(module, "get_spec",
-                            lambda prefix, o=original: spec if prefix == "k2_cmpc" else o(prefix))
-    return spec
-
-
-def test_staged_c_equals_the_reference_bit_for_bit(cmpc_dir, cmpc_spec) -> None:
+def test_staged_c_equals_the_reference_bit_for_bit() -> None:
     from k2gen.campaign import trajectories_identical
-    from k2gen.controllers import reference
+    from k2gen.controllers.reference import ReferenceController
     from k2gen.ffi import CController
 
-    c = CController("k2_cmpc", generated_dir=cmpc_dir)
-    ref = reference.ReferenceController("k2_cmpc")
+    c = CController("k2_cmpc")
+    ref = ReferenceController("k2_cmpc")
     for model, sc in ((SINGLE_MODEL, step_sequence()), (THREE_REGION_MODEL, stairs())):
         a = run_closed_loop(c, Plant(model), sc)
         b = run_closed_loop(ref, Plant(model), sc)
@@ -98,7 +76,7 @@ def test_staged_c_equals_the_reference_bit_for_bit(cmpc_dir, cmpc_spec) -> None:
         assert np.all((a.u_ma >= 0.0) & (a.u_ma <= LIMITS.u_max_ma))
 
 
-def test_holds_the_overshoot_where_the_one_step_law_does_not(cmpc_dir, cmpc_spec) -> None:
+def test_holds_the_overshoot_where_the_one_step_law_does_not() -> None:
     from k2gen.ffi import CController
     from k2gen.metrics import step_metrics
     from k2gen.plant import Perturbations
@@ -108,7 +86,7 @@ def test_holds_the_overshoot_where_the_one_step_law_does_not(cmpc_dir, cmpc_spec
     # calibrated to that valve: its delay and lag, and a livelier move (r_dw) that the
     # better prediction allows
     cmpc = CController("k2_cmpc", {"model_delay_samples": 5.0, "model_lag_s": 0.01,
-                                   "r_dw": 3e4}, generated_dir=cmpc_dir)
+                                   "r_dw": 3e4})
     ampc_ = CController("k2_ampc")
     for level in (0.25, 0.5):
         sc = step(level)
