@@ -83,7 +83,7 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
         raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
                          "or --preset", " ".join(args.controllers))
-    failed = []
+    failed, rows = [], []
     for prefix in args.controllers:
         calibration = _parse_calibration(prefix, args.calib, args.calib_file, args.preset)
         out = Path(args.out) / prefix
@@ -91,6 +91,13 @@ def _cmd_sil(args: argparse.Namespace) -> int:
         print(result.report_md)
         print(f"k2gen: report and {len(result.plots)} plots in {out}")
         failed += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
+        rows += [r for r in result.step_rows if r.plant != "single perturbed"]
+    from k2gen.report import step_table
+
+    summary = ("# SIL summary: every controller, steps from 0\n\n"
+               + step_table(sorted(rows, key=lambda r: (r.plant, r.level_pct, r.controller))))
+    (Path(args.out) / "summary.md").write_text(summary, encoding="utf-8")
+    print(summary)
     if failed:
         print(f"k2gen: float64 C differs from the reference in: {', '.join(failed)}",
               file=sys.stderr)

@@ -15,8 +15,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 from k2gen.metrics import StepMetrics, TrackingMetrics  # noqa: E402
 from k2gen.sil import Trajectory  # noqa: E402
 
-#: Thesis Table 4, adaptive MPC, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
+#: Thesis Tables 1 and 4, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
 THESIS_AMPC = {25: (7.4, 77.49, 350.0), 50: (9.5, 108.38, 273.4), 75: (6.95, 262.2, 385.74)}
+THESIS_MULTI_MPC = {25: (4.7, 111.0, 111.0), 50: (3.19, 192.0, 192.0), 75: (2.7, 581.0, 581.0)}
+
+
+def thesis_reference(controller: str) -> tuple[str, dict[int, tuple[float, float, float]]]:
+    """The thesis's result to set a controller against: its family's architecture."""
+    if controller.startswith("k2_cmpc"):
+        return "multi-MPC (Table 1)", THESIS_MULTI_MPC
+    return "adaptive MPC (Table 4)", THESIS_AMPC
 
 
 @dataclass(frozen=True)
@@ -48,13 +56,14 @@ def step_table(rows: Sequence[StepRow]) -> str:
     """Markdown table of the steps, with the physical limit and the thesis beside them."""
     head = ("| controller | plant | step % P_max | overshoot % (≤ 10) | T_r ms (≤ 120) "
             "| time-optimal T_r ms | T_s ms (≤ 120) | e_ss % P_max "
-            "| thesis AMPC ŝ % / T_r / T_s |\n"
+            "| thesis ŝ % / T_r / T_s |\n"
             "|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:
         m = r.metrics
-        th = THESIS_AMPC.get(r.level_pct)
-        thesis = f"{th[0]} / {th[1]} / {th[2]}" if th else "–"
+        name, table = thesis_reference(r.controller)
+        th = table.get(r.level_pct)
+        thesis = f"{th[0]} / {th[1]} / {th[2]} ({name})" if th else "–"
         lines.append(f"| {r.controller} | {r.plant} | {r.level_pct} | {_fmt(m.overshoot_pct)} "
                      f"| {_fmt(m.rise_ms, 0)} | {_fmt(r.optimal_rise_ms, 0)} "
                      f"| {_fmt(m.settle_ms, 0)} | {_fmt(m.ess_pct_pmax, 3)} | {thesis} |")
