@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	lint clean
+	qp-bench lint clean
 
 venv: $(STAMP)
 
@@ -67,6 +67,9 @@ study: build
 
 cmpc-validation: build
 	$(PY) -m k2gen cmpc-validation --out docs/cmpc.md
+
+qp-bench: build
+	$(PY) -m k2gen qp-bench --out docs/qp-bench.md
 
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md

@@ -48,16 +48,17 @@ class BenchRow:
         return self.generated / self.baseline
 
 
-def build_bench(prefix: str, build_dir: Path = BUILD_DIR) -> Path:
+def build_bench(prefix: str, build_dir: Path = BUILD_DIR, generated_dir: Path = GENERATED_DIR,
+                real: str | None = None) -> Path:
     """Compile the bench driver with the generated controller and its baseline, at -O2."""
-    spec = get_spec(prefix)
-    folder = GENERATED_DIR / prefix
+    real = real or get_spec(prefix).real
+    folder = generated_dir / prefix
     out = build_dir / "bench" / f"bench_{prefix}"
     out.parent.mkdir(parents=True, exist_ok=True)
     defines = [f"-DBENCH_PREFIX={prefix}", f'-DBENCH_HEADER="{prefix}.h"',
                f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
                f'-DK2B_HEADER="{prefix}.h"']
-    if spec.real == "float":
+    if real == "float":
         defines.append("-DK2B_F32")
     sources = [*sorted(folder.glob("*.c")), HARNESS_DIR / "bench_main.c"]
     if prefix in BASELINES:
@@ -86,20 +87,21 @@ def callgrind_instructions(binary: Path, function: str, args: list[str]) -> int:
     return int(match.group(1))
 
 
-def _per_step(prefix: str, mode: str, n_steps: int) -> float:
+def per_step(prefix: str, mode: str, n_steps: int, binary: Path | None = None) -> float:
+    """Instructions per call of the generated (``gen``) or hand-written (``base``) step."""
     reg = SINGLE_MODEL.regions[0]
     plant = [repr(reg.pole), repr(reg.gain_bar_per_ma), repr(reg.u_dz_ma),
              repr(SINGLE_MODEL.limits.p_max_bar)]
     function = f"{prefix}_step" if mode == "gen" else f"{prefix}_baseline_step"
-    return callgrind_instructions(build_bench(prefix), function,
+    return callgrind_instructions(binary or build_bench(prefix), function,
                                   [str(n_steps), mode, *plant]) / n_steps
 
 
 def measure(prefix: str, n_steps: int = BENCH_STEPS) -> BenchRow:
     """Instructions per step of ``<prefix>_step`` and of its (or k2_ampc's) baseline."""
     base_of = prefix if prefix in BASELINES else REFERENCE_BASELINE[get_spec(prefix).real]
-    return BenchRow(prefix, _per_step(prefix, "gen", n_steps),
-                    _per_step(base_of, "base", n_steps), base_of)
+    return BenchRow(prefix, per_step(prefix, "gen", n_steps),
+                    per_step(base_of, "base", n_steps), base_of)
 
 
 def bench_markdown(rows: list[BenchRow]) -> str:

@@ -17,19 +17,20 @@ import numpy as np
 
 from k2gen.controllers import get_spec
 from k2gen.controllers.cmpc import DEFAULT_HORIZONS, _rows
+from k2gen.controllers.spec import ControllerSpec
 from k2gen.metrics import StepMetrics, step_metrics
 from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.plant import Perturbations, Plant
 from k2gen.scenarios import ramp, stairs, step, step_sequence
 from k2gen.symbolic.ipm import inequality_form
-from k2gen.symbolic.qp import QpWeights, condensed_qp
+from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
 
 PREFIX = "k2_cmpc"
 FIRST_MOVE_TOLERANCE_MA = 0.001 * LIMITS.u_max_ma
 
 
 @cache
-def g_sparsity() -> ca.Sparsity:
+def g_sparsity(horizons: Horizons = DEFAULT_HORIZONS) -> ca.Sparsity:
     """Sparsity of the inequality matrix G, as packed by the prepare stage."""
     par, wt = ca.SX.sym("p", 7), ca.SX.sym("w", 7)
     from k2gen.symbolic.qp import Actuator  # the lag/delay terms set G's pattern too
@@ -37,15 +38,16 @@ def g_sparsity() -> ca.Sparsity:
     act = Actuator(ca.SX.sym("lag"), list(ca.vertsplit(ca.SX.sym("oh", 9))),
                    list(ca.vertsplit(ca.SX.sym("past", 8))), ca.SX.sym("v"))
     qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
-                      DEFAULT_HORIZONS, LIMITS, act)
-    G, _ = inequality_form(qp.A, qp.lower, qp.upper, *_rows(DEFAULT_HORIZONS))
+                      horizons, LIMITS, act)
+    G, _ = inequality_form(qp.A, qp.lower, qp.upper, *_rows(horizons))
     return G.sparsity()
 
 
-def unpack(qp_vec: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def unpack(qp_vec: np.ndarray, horizons: Horizons = DEFAULT_HORIZONS
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """H, g, G (dense), h of one recorded instance (scaled units)."""
-    n = DEFAULT_HORIZONS.n
-    sp = g_sparsity()
+    n = horizons.n
+    sp = g_sparsity(horizons)
     H = qp_vec[:n * n].reshape(n, n, order="F")
     g = qp_vec[n * n:n * n + n]
     G = np.asarray(ca.DM(sp, qp_vec[n * n + n:n * n + n + sp.nnz()]).full())
@@ -74,9 +76,10 @@ class Stepper:
     """The controller's stages evaluated in Python, with an optional exact QP solve."""
 
     exact: bool = False
+    spec: ControllerSpec | None = None
 
     def __post_init__(self) -> None:
-        self.spec = get_spec(PREFIX)
+        self.spec = self.spec or get_spec(PREFIX)
         cal = self.spec.default_calibration()
         self.calib = [cal[n] for n in self.spec.step_calib_names]
         self.finish_calib = [cal[n] for n in self.spec.solver.finish_calib]

@@ -1,0 +1,240 @@
+"""k2_cmpc against OSQP's generated code and DAQP, instructions per step, one run (issue 5).
+
+For each prediction horizon a k2_cmpc is generated (Hc = 2), run in closed loop, and the QP
+of every sample recorded. OSQP's own code generator (embedded mode 2: matrices updated every
+sample, warm-started) and DAQP's C sources then solve that same sequence; callgrind counts
+the instructions of one k2_cmpc step (estimator and QP construction included) and of one
+OSQP or DAQP solve (the QP given). OSQP runs at the loosest tolerance that keeps its first
+move within the same 0.1 % of U_max as k2_cmpc's; DAQP is exact.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tarfile
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from k2gen.bench import BENCH_STEPS, HARNESS_DIR, build_bench, callgrind_instructions, per_step
+from k2gen.build import BUILD_DIR, COMMON_FLAGS, compiler
+from k2gen.codegen.write import controller_files, write_tree
+from k2gen.controllers import cmpc
+from k2gen.model import SINGLE_MODEL
+from k2gen.plant import Plant
+from k2gen.qp_validation import FIRST_MOVE_TOLERANCE_MA, Stepper, g_sparsity, solve_exact, unpack
+from k2gen.scenarios import step_sequence
+from k2gen.sil import run_closed_loop
+from k2gen.symbolic.qp import Horizons
+
+HP_VALUES = (5, 10, 20, 50)
+N_INSTANCES = 1000
+OUT = BUILD_DIR / "qp_bench"
+QP_HARNESS = HARNESS_DIR / "qp_bench"
+
+
+def horizons(hp: int) -> Horizons:
+    """The horizons of the bench variant."""
+    return Horizons(hp, 2, lagged_outputs=True)
+
+
+def qp_sequence(hp: int) -> list[tuple[np.ndarray, float, float]]:
+    """QP instances of a closed-loop run of the Hp variant (every 4th sample)."""
+    stepper = Stepper(spec=cmpc.make_spec(horizons=horizons(hp)))
+    run_closed_loop(stepper, Plant(SINGLE_MODEL), step_sequence())
+    return stepper.instances[::4][:N_INSTANCES]
+
+
+def _c_array(name: str, ctype: str, rows: list[np.ndarray]) -> str:
+    body = ",\n".join("{" + ", ".join(repr(float(v)) for v in r) + "}" for r in rows)
+    return f"static const {ctype} {name}[SEQ_N][{len(rows[0])}] = {{\n{body}\n}};\n"
+
+
+def p_pattern(hp: int, seq) -> list[tuple[int, int]]:
+    """Entries of triu(H) that are nonzero in some instance, in CSC order (OSQP's P)."""
+    h = horizons(hp)
+    used = np.zeros((h.n, h.n), dtype=bool)
+    for qp, _, _ in seq:
+        used |= np.triu(unpack(qp, h)[0]) != 0.0
+    return [(i, j) for j in range(h.n) for i in range(j + 1) if used[i, j]]
+
+
+def write_sequence_header(folder: Path, hp: int, seq) -> None:
+    """The sequence as C arrays: OSQP's CSC values and DAQP's dense row-major data."""
+    h = horizons(hp)
+    sp = g_sparsity(h)
+    n = h.n
+    upper = p_pattern(hp, seq)
+    px, ax, q, u, hd, ad = [], [], [], [], [], []
+    for qp, _, _ in seq:
+        H, g, G, hv = unpack(qp, h)
+        px.append(np.array([H[i, j] for i, j in upper]))
+        ax.append(qp[n * n + n:n * n + n + sp.nnz()])
+        q.append(g)
+        u.append(hv)
+        hd.append(H.ravel())
+        ad.append(G.ravel())  # row-major
+    text = (f"#define SEQ_N {len(seq)}\n#define SEQ_NV {n}\n#define SEQ_M {len(u[0])}\n"
+            f"#define SEQ_NP {len(px[0])}\n#define SEQ_NA {len(ax[0])}\n"
+            + _c_array("seq_px", "OSQPFloat", px) + _c_array("seq_ax", "OSQPFloat", ax)
+            + _c_array("seq_q", "double", q) + _c_array("seq_u", "double", u)
+            + _c_array("seq_hd", "double", hd) + _c_array("seq_ad", "double", ad))
+    (folder / "qp_sequence.h").write_text(text)
+
+
+def _osqp_problem(hp: int, seq, eps: float):
+    import osqp
+    from scipy import sparse
+
+    h = horizons(hp)
+    sp = g_sparsity(h)
+    H, g, G, hv = unpack(seq[0][0], h)
+    colind, row = sp.colind(), sp.row()
+    A = sparse.csc_matrix((seq[0][0][h.n * h.n + h.n:h.n * h.n + h.n + sp.nnz()], row, colind),
+                          shape=(sp.size1(), sp.size2()))
+    pattern = p_pattern(hp, seq)
+    rows_p, cols_p = zip(*pattern, strict=True)
+    P = sparse.csc_matrix((np.array([H[i, j] for i, j in pattern]), (rows_p, cols_p)),
+                          shape=(h.n, h.n))
+    prob = osqp.OSQP()
+    prob.setup(P, g, A,
+               np.full(len(hv), -np.inf), hv, eps_abs=eps, eps_rel=eps, verbose=False,
+               polishing=False, warm_starting=True)
+    return prob
+
+
+def osqp_tolerance(hp: int, seq) -> tuple[float, float]:
+    """Loosest eps (decades) at which OSQP's first move stays within the tolerance."""
+    h = horizons(hp)
+    exact = [solve_exact(*unpack(qp, h))[0][0] * scale for qp, _, scale in seq]
+    pattern = p_pattern(hp, seq)
+    for eps in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        prob = _osqp_problem(hp, seq, eps)
+        worst = 0.0
+        sp = g_sparsity(h)
+        for (qp, _, scale), x_exact in zip(seq, exact, strict=True):
+            H, g, _, hv = unpack(qp, h)
+            prob.update(Px=np.array([H[i, j] for i, j in pattern]),
+                        Ax=qp[h.n * h.n + h.n:h.n * h.n + h.n + sp.nnz()], q=g, u=hv)
+            worst = max(worst, abs(prob.solve().x[0] * scale - x_exact))
+        if worst <= FIRST_MOVE_TOLERANCE_MA:
+            return eps, worst
+    raise RuntimeError("OSQP does not reach the tolerance at eps 1e-7")
+
+
+def osqp_instructions(hp: int, seq, eps: float) -> float:
+    """Instructions per solve of OSQP's generated code on the sequence."""
+    folder = OUT / f"hp{hp}" / "osqp"
+    _osqp_problem(hp, seq, eps).codegen(str(folder), prefix="bq_", parameters="matrices",
+                                         force_rewrite=True)
+    write_sequence_header(folder, hp, seq)
+    sources = [*sorted((folder / "src").glob("*.c")), folder / "bq_workspace.c",
+               QP_HARNESS / "osqp_driver.c"]
+    exe = folder / "osqp_bench"
+    subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{folder / 'inc/public'}",
+                    f"-I{folder / 'inc/private'}", *map(str, sources), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True, text=True)
+    return callgrind_instructions(exe, "bench_osqp_solve", []) / len(seq)
+
+
+def daqp_sources() -> Path:
+    """DAQP's C sources, from its source distribution (downloaded once, never committed)."""
+    target = OUT / "daqp"
+    if not (target / "csrc").is_dir():
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps",
+                            "--no-binary", ":all:", "-q", "-d", tmp, "daqp"], check=True,
+                           capture_output=True, text=True)
+            archive = next(Path(tmp).glob("daqp-*.tar.gz"))
+            with tarfile.open(archive) as tar:
+                root = tar.getnames()[0].split("/")[0]
+                tar.extractall(tmp, filter="data")
+            target.mkdir(parents=True, exist_ok=True)
+            subprocess.run(["cp", "-r", str(Path(tmp) / root / "csrc"), str(target)], check=True)
+    return target / "csrc"
+
+
+def daqp_instructions(hp: int, seq) -> float:
+    """Instructions per solve of DAQP's C code on the sequence."""
+    folder = OUT / f"hp{hp}" / "daqp"
+    folder.mkdir(parents=True, exist_ok=True)
+    write_sequence_header(folder, hp, seq)
+    src = daqp_sources()
+    exe = folder / "daqp_bench"
+    header = (folder / "qp_sequence.h").read_text().replace("OSQPFloat", "double")
+    (folder / "qp_sequence.h").write_text(header)
+    subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{src / 'include'}",
+                    *map(str, sorted((src / "src").glob("*.c"))), str(QP_HARNESS / "daqp_driver.c"),
+                    "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
+    return callgrind_instructions(exe, "bench_daqp_solve", []) / len(seq)
+
+
+def cmpc_instructions(hp: int, real: str) -> tuple[float, int]:
+    """Instructions per k2_cmpc step (whole controller) and the object's code bytes."""
+    prefix = "k2_cmpc" if real == "double" else "k2_cmpc_f32"
+    folder = OUT / f"hp{hp}" / "generated"
+    spec = cmpc.make_spec(prefix=prefix, real=real, horizons=horizons(hp))
+    write_tree(folder, {f"{prefix}/{k}": v for k, v in controller_files(spec).items()})
+    binary = build_bench(prefix, OUT / f"hp{hp}", folder, real)
+    obj = folder / prefix / f"{prefix}.o"
+    subprocess.run([compiler(), *COMMON_FLAGS, "-c", str(folder / prefix / f"{prefix}.c"), "-o",
+                    str(obj)], check=True, capture_output=True)
+    size = subprocess.run(["size", str(obj)], check=True, capture_output=True, text=True)
+    text_bytes = int(size.stdout.splitlines()[1].split()[0])
+    return per_step(prefix, "gen", BENCH_STEPS, binary), text_bytes
+
+
+@dataclass(frozen=True)
+class QpBenchRow:
+    """One horizon: instructions of k2_cmpc (double, float) and of the QP solvers."""
+
+    hp: int
+    cmpc: float
+    cmpc_f32: float
+    code_bytes: int
+    osqp: float
+    osqp_eps: float
+    daqp: float
+
+
+def run_qp_bench(hps: tuple[int, ...] = HP_VALUES) -> list[QpBenchRow]:
+    """Measure every horizon."""
+    rows = []
+    for hp in hps:
+        seq = qp_sequence(hp)
+        eps, _ = osqp_tolerance(hp, seq)
+        c64, code = cmpc_instructions(hp, "double")
+        c32, _ = cmpc_instructions(hp, "float")
+        rows.append(QpBenchRow(hp, c64, c32, code, osqp_instructions(hp, seq, eps), eps,
+                               daqp_instructions(hp, seq)))
+    return rows
+
+
+def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
+    """The bench page: one row per horizon, ratios measured in the same run."""
+    lines = [
+        "# Bench: k2_cmpc against OSQP's generated code and DAQP",
+        "",
+        "Written by `make qp-bench` (valgrind callgrind, x86-64, "
+        f"`{' '.join(COMMON_FLAGS)}`). For each Hp a k2_cmpc (Hc = 2) is generated and run "
+        f"in closed loop; {N_INSTANCES} of its QPs are recorded and solved by OSQP's code "
+        "generation (embedded mode 2, matrices updated and warm-started every sample, the "
+        "loosest eps that keeps the first move within 0.1 % of U_max) and by DAQP's C "
+        "sources (exact). k2_cmpc counts a whole step (guards, estimator, QP construction, "
+        "solver, dead-zone inverse); OSQP and DAQP count the solve alone.",
+        "",
+        "| Hp | k2_cmpc instr/step | k2_cmpc_f32 instr/step | k2_cmpc code bytes "
+        "| OSQP instr/solve (eps) | DAQP instr/solve | OSQP / k2_cmpc | target |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ratio = r.osqp / r.cmpc
+        target = (f"≥ 5 ({'met' if ratio >= 5 else 'MISSED'})" if r.hp == 20 else "–")
+        lines.append(f"| {r.hp} | {r.cmpc:.0f} | {r.cmpc_f32:.0f} | {r.code_bytes} "
+                     f"| {r.osqp:.0f} ({r.osqp_eps:g}) | {r.daqp:.0f} | {ratio:.2f} | {target} |")
+    lines += ["", "Reproduce: `make qp-bench` (downloads DAQP's source distribution once into "
+              "build/, nothing of it is committed).", ""]
+    return "\n".join(lines)
