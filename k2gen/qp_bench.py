@@ -43,7 +43,7 @@ def horizons(hp: int) -> Horizons:
 
 def qp_sequence(hp: int) -> list[tuple[np.ndarray, float, float]]:
     """QP instances of a closed-loop run of the Hp variant (every 4th sample)."""
-    stepper = Stepper(spec=cmpc.make_spec(horizons=horizons(hp)))
+    stepper = Stepper(spec=cmpc.make_spec(horizons=horizons(hp)), horizons=horizons(hp))
     run_closed_loop(stepper, Plant(SINGLE_MODEL), step_sequence())
     return stepper.instances[::4][:N_INSTANCES]
 
@@ -62,8 +62,12 @@ def p_pattern(hp: int, seq) -> list[tuple[int, int]]:
     return [(i, j) for j in range(h.n) for i in range(j + 1) if used[i, j]]
 
 
-def write_sequence_header(folder: Path, hp: int, seq) -> None:
-    """The sequence as C arrays: OSQP's CSC values and DAQP's dense row-major data."""
+def write_sequence_header(folder: Path, hp: int, seq, matrix_float: str) -> None:
+    """The sequence as C arrays: OSQP's CSC values and DAQP's dense row-major data.
+
+    ``matrix_float`` is the C type of OSQP's matrix values (``OSQPFloat`` where OSQP's
+    headers are included, ``double`` for DAQP).
+    """
     h = horizons(hp)
     sp = g_sparsity(h)
     n = h.n
@@ -79,7 +83,7 @@ def write_sequence_header(folder: Path, hp: int, seq) -> None:
         ad.append(G.ravel())  # row-major
     text = (f"#define SEQ_N {len(seq)}\n#define SEQ_NV {n}\n#define SEQ_M {len(u[0])}\n"
             f"#define SEQ_NP {len(px[0])}\n#define SEQ_NA {len(ax[0])}\n"
-            + _c_array("seq_px", "OSQPFloat", px) + _c_array("seq_ax", "OSQPFloat", ax)
+            + _c_array("seq_px", matrix_float, px) + _c_array("seq_ax", matrix_float, ax)
             + _c_array("seq_q", "double", q) + _c_array("seq_u", "double", u)
             + _c_array("seq_hd", "double", hd) + _c_array("seq_ad", "double", ad))
     (folder / "qp_sequence.h").write_text(text)
@@ -130,7 +134,7 @@ def osqp_instructions(hp: int, seq, eps: float) -> float:
     folder = OUT / f"hp{hp}" / "osqp"
     _osqp_problem(hp, seq, eps).codegen(str(folder), prefix="bq_", parameters="matrices",
                                          force_rewrite=True)
-    write_sequence_header(folder, hp, seq)
+    write_sequence_header(folder, hp, seq, "OSQPFloat")
     sources = [*sorted((folder / "src").glob("*.c")), folder / "bq_workspace.c",
                QP_HARNESS / "osqp_driver.c"]
     exe = folder / "osqp_bench"
@@ -161,11 +165,9 @@ def daqp_instructions(hp: int, seq) -> float:
     """Instructions per solve of DAQP's C code on the sequence."""
     folder = OUT / f"hp{hp}" / "daqp"
     folder.mkdir(parents=True, exist_ok=True)
-    write_sequence_header(folder, hp, seq)
+    write_sequence_header(folder, hp, seq, "double")
     src = daqp_sources()
     exe = folder / "daqp_bench"
-    header = (folder / "qp_sequence.h").read_text().replace("OSQPFloat", "double")
-    (folder / "qp_sequence.h").write_text(header)
     subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{src / 'include'}",
                     *map(str, sorted((src / "src").glob("*.c"))), str(QP_HARNESS / "daqp_driver.c"),
                     "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from k2gen.controllers import get_spec
-from k2gen.controllers.cmpc import DEFAULT_HORIZONS, _rows
+from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS, _rows
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.metrics import StepMetrics, step_metrics
 from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
@@ -77,6 +77,7 @@ class Stepper:
 
     exact: bool = False
     spec: ControllerSpec | None = None
+    horizons: Horizons = DEFAULT_HORIZONS
 
     def __post_init__(self) -> None:
         self.spec = self.spec or get_spec(PREFIX)
@@ -93,17 +94,17 @@ class Stepper:
         self.x = np.asarray(self.spec.init(*self.init_args)).ravel()
 
     def step(self, p_meas: float, p_ref: float) -> tuple[float, int]:
-        """One sample; records (qp, generated first move, exact-or-not first move)."""
+        """One sample; records (qp, generated first move mA, mA per scaled unit)."""
         st = self.spec.solver
         qp, carry, it = (np.asarray(v).ravel()
                          for v in st.prepare(self.x, *self.calib, 1.0, p_meas, p_ref))
         for _ in range(st.n_iter):
             it = np.asarray(st.iterate(qp, it)).ravel()
-        n = DEFAULT_HORIZONS.n
-        scale0 = carry[8] * LIMITS.u_max_ma
+        n = self.horizons.n
+        scale0 = carry[CARRY_HEAD] * LIMITS.u_max_ma
         generated = it[0] * scale0
         if self.exact:
-            x_exact, _ = solve_exact(*unpack(qp))
+            x_exact, _ = solve_exact(*unpack(qp, self.horizons))
             it = it.copy()
             it[:n] = x_exact
         self.instances.append((qp, generated, scale0))

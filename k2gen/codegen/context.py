@@ -20,7 +20,7 @@ def c_literal(value: float, real: str) -> str:
     Examples
     --------
     >>> c_literal(0.1, "double"), c_literal(0.1, "float")
-    ('0.1', '1.e-01f')
+    ('0.1', '1.0e-01f')
 
     """
     if not math.isfinite(value):

@@ -10,8 +10,8 @@ from __future__ import annotations
 import re
 
 import casadi as ca
-import numpy as np
 
+from k2gen.codegen.context import c_literal
 from k2gen.controllers.spec import ControllerSpec
 
 # a decimal literal with a point, as CasADi prints them (1.0000000000000000e-03, 42., 0.)
@@ -178,12 +178,7 @@ def _prefix_static_names(code: str, prefix: str) -> str:
 
 
 def _float32_literal(match: re.Match[str]) -> str:
-    with np.errstate(over="ignore"):
-        value = np.float32(float(match.group(1)))
-    if not np.isfinite(value):
-        raise ValueError(f"constant {match.group(1)} does not fit in float32")
-    text = np.format_float_scientific(value, unique=True, trim="0")
-    return f"{text}f"
+    return c_literal(float(match.group(1)), "float")
 
 
 def to_float32(code: str) -> str:

@@ -37,6 +37,9 @@ from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 #: longest transport delay the actuator model can be calibrated to, samples
 MAX_DELAY = 8
+#: the carry vector prepare hands to finish: CARRY_HEAD scalars, then the n column scales
+#: of the QP, the lag pole and the delay one-hot
+CARRY_HEAD = 8
 CLOSED_VALVE_MA = 0.5
 #: interior-point iterations per sample: with 12, the first move on 1444 QPs recorded in
 #: closed loop is within 0.001 mA of DAQP and OSQP (docs/cmpc.md); fewer left the float32
@@ -152,15 +155,15 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     # finish: first move, integral, clutch open, dead-zone inverse, next state
     carry_in = ca.SX.sym("carry", carry.shape[0])
     pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
-        ca.vertsplit(carry_in[:8])
-    raw = it_in[:n] * carry_in[8:8 + n]  # back to full-scale units
+        ca.vertsplit(carry_in[:CARRY_HEAD])
+    raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
     # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
     # warm start: the last move is held and the next sample starts cold
     solver_ok = ca.SX(1.0)
     for i in range(n):
         solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
     solution = ca.vertcat(*[select(solver_ok, raw[i], 0.0) for i in range(n)])
-    lag_n, onehot_n = carry_in[8 + n], ca.vertsplit(carry_in[9 + n:])
+    lag_n, onehot_n = carry_in[CARRY_HEAD + n], ca.vertsplit(carry_in[CARRY_HEAD + 1 + n:])
     w_max_ma = limits.u_max_ma - c["u_dz_ma"]
     # the solver lands on a closed valve only to within its accuracy: a move below half a
     # mA is that residue, and opening the valve to the dead zone for it would make the
