@@ -21,14 +21,14 @@ class Budget:
 
 
 BUDGETS = {
-    "k2_ampc": Budget(395, 440, 2700, 190),
-    "k2_ampc_f32": Budget(575, 760, 2250, 130),
-    "k2_ampc_ug": Budget(385, 400, 2600, 180),
-    "k2_ampc_ug_f32": Budget(560, 760, 2150, 130),
-    "k2_ampc_kf": Budget(540, 580, 3550, 275),
-    "k2_ampc_kf_f32": Budget(900, 1150, 3100, 170),
-    "k2_ampc_ff": Budget(525, 580, 3450, 265),
-    "k2_ampc_ff_f32": Budget(870, 1150, 3000, 180),
-    "k2_cmpc": Budget(45000, 45000, 33000, 2650),
-    "k2_cmpc_f32": Budget(99500, 99800, 33800, 1620),
+    "k2_ampc": Budget(430, 485, 2950, 190),
+    "k2_ampc_f32": Budget(430, 485, 2400, 130),
+    "k2_ampc_ug": Budget(420, 440, 2870, 180),
+    "k2_ampc_ug_f32": Budget(415, 440, 2330, 130),
+    "k2_ampc_kf": Budget(600, 615, 3950, 275),
+    "k2_ampc_kf_f32": Budget(585, 615, 3250, 170),
+    "k2_ampc_ff": Budget(590, 615, 3900, 265),
+    "k2_ampc_ff_f32": Budget(570, 615, 3150, 180),
+    "k2_cmpc": Budget(35300, 35600, 30200, 2950),
+    "k2_cmpc_f32": Budget(35300, 35600, 28700, 1460),
 }

@@ -31,7 +31,6 @@ from k2gen.sil import run_closed_loop
 from k2gen.symbolic.qp import Horizons
 
 HP_VALUES = (5, 10, 20, 50)
-N_INSTANCES = 1000
 OUT = BUILD_DIR / "qp_bench"
 QP_HARNESS = HARNESS_DIR / "qp_bench"
 
@@ -41,11 +40,14 @@ def horizons(hp: int) -> Horizons:
     return Horizons(hp, 2, lagged_outputs=True)
 
 
-def qp_sequence(hp: int) -> list[tuple[np.ndarray, float, float]]:
-    """QP instances of a closed-loop run of the Hp variant (every 4th sample)."""
+def qp_sequence(hp: int, every: int = 4) -> list[tuple[np.ndarray, float, float]]:
+    """QP instances of a closed-loop run of the Hp variant, every ``every``-th sample.
+
+    The run is the 25/50/75/0 % step sequence (4000 samples): the default records 1000.
+    """
     stepper = Stepper(spec=cmpc.make_spec(horizons=horizons(hp)), horizons=horizons(hp))
     run_closed_loop(stepper, Plant(SINGLE_MODEL), step_sequence())
-    return stepper.instances[::4][:N_INSTANCES]
+    return stepper.instances[::every]
 
 
 def _c_array(name: str, ctype: str, rows: list[np.ndarray]) -> str:
@@ -110,10 +112,18 @@ def _osqp_problem(hp: int, seq, eps: float):
     return prob
 
 
-def osqp_tolerance(hp: int, seq) -> tuple[float, float]:
-    """Loosest eps (decades) at which OSQP's first move stays within the tolerance."""
+def exact_first_moves(hp: int, seq) -> np.ndarray:
+    """DAQP's first move of every instance, mA."""
     h = horizons(hp)
-    exact = [solve_exact(*unpack(qp, h))[0][0] * scale for qp, _, scale in seq]
+    return np.array([solve_exact(*unpack(qp, h))[0][0] * scale for qp, _, scale in seq])
+
+
+def osqp_tolerance(hp: int, seq, exact: np.ndarray) -> tuple[float, float]:
+    """Loosest eps (decades) at which OSQP's first move stays within the tolerance.
+
+    Returns the eps and OSQP's largest first-move error there, mA.
+    """
+    h = horizons(hp)
     pattern = p_pattern(hp, seq)
     for eps in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         prob = _osqp_problem(hp, seq, eps)
@@ -123,7 +133,9 @@ def osqp_tolerance(hp: int, seq) -> tuple[float, float]:
             H, g, _, hv = unpack(qp, h)
             prob.update(Px=np.array([H[i, j] for i, j in pattern]),
                         Ax=qp[h.n * h.n + h.n:h.n * h.n + h.n + sp.nnz()], q=g, u=hv)
-            worst = max(worst, abs(prob.solve().x[0] * scale - x_exact))
+            # an inaccurate solve at a loose eps is what this search measures, not an error
+            result = prob.solve(raise_error=False)
+            worst = max(worst, abs(result.x[0] * scale - x_exact))
         if worst <= FIRST_MOVE_TOLERANCE_MA:
             return eps, worst
     raise RuntimeError("OSQP does not reach the tolerance at eps 1e-7")
@@ -191,14 +203,20 @@ def cmpc_instructions(hp: int, real: str) -> tuple[float, int]:
 
 @dataclass(frozen=True)
 class QpBenchRow:
-    """One horizon: instructions of k2_cmpc (double, float) and of the QP solvers."""
+    """One horizon: instructions of k2_cmpc (double, float) and of the QP solvers.
+
+    ``cmpc_error_ma`` and ``osqp_error_ma`` are their largest first-move differences from
+    DAQP's exact solution on the sequence.
+    """
 
     hp: int
     cmpc: float
     cmpc_f32: float
     code_bytes: int
+    cmpc_error_ma: float
     osqp: float
     osqp_eps: float
+    osqp_error_ma: float
     daqp: float
 
 
@@ -207,10 +225,13 @@ def run_qp_bench(hps: tuple[int, ...] = HP_VALUES) -> list[QpBenchRow]:
     rows = []
     for hp in hps:
         seq = qp_sequence(hp)
-        eps, _ = osqp_tolerance(hp, seq)
+        exact = exact_first_moves(hp, seq)
+        cmpc_error = float(np.max(np.abs(np.array([gen for _, gen, _ in seq]) - exact)))
+        eps, osqp_error = osqp_tolerance(hp, seq, exact)
         c64, code = cmpc_instructions(hp, "double")
         c32, _ = cmpc_instructions(hp, "float")
-        rows.append(QpBenchRow(hp, c64, c32, code, osqp_instructions(hp, seq, eps), eps,
+        rows.append(QpBenchRow(hp, c64, c32, code, cmpc_error,
+                               osqp_instructions(hp, seq, eps), eps, osqp_error,
                                daqp_instructions(hp, seq)))
     return rows
 
@@ -222,21 +243,23 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "",
         "Written by `make qp-bench` (valgrind callgrind, x86-64, "
         f"`{' '.join(COMMON_FLAGS)}`). For each Hp a k2_cmpc (Hc = 2) is generated and run "
-        f"in closed loop; {N_INSTANCES} of its QPs are recorded and solved by OSQP's code "
+        "in closed loop; every 4th of its QPs (1000) is recorded and solved by OSQP's code "
         "generation (embedded mode 2, matrices updated and warm-started every sample, the "
         "loosest eps that keeps the first move within 0.1 % of U_max) and by DAQP's C "
         "sources (exact). k2_cmpc counts a whole step (guards, estimator, QP construction, "
         "solver, dead-zone inverse); OSQP and DAQP count the solve alone.",
         "",
         "| Hp | k2_cmpc instr/step | k2_cmpc_f32 instr/step | k2_cmpc code bytes "
-        "| OSQP instr/solve (eps) | DAQP instr/solve | OSQP / k2_cmpc | target |",
-        "|---|---|---|---|---|---|---|---|",
+        "| k2_cmpc first-move error mA | OSQP instr/solve (eps) | OSQP first-move error mA "
+        "| DAQP instr/solve | OSQP / k2_cmpc | target |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         ratio = r.osqp / r.cmpc
         target = (f"≥ 5 ({'met' if ratio >= 5 else 'MISSED'})" if r.hp == 20 else "–")
         lines.append(f"| {r.hp} | {r.cmpc:.0f} | {r.cmpc_f32:.0f} | {r.code_bytes} "
-                     f"| {r.osqp:.0f} ({r.osqp_eps:g}) | {r.daqp:.0f} | {ratio:.2f} | {target} |")
+                     f"| {r.cmpc_error_ma:.2g} | {r.osqp:.0f} ({r.osqp_eps:g}) "
+                     f"| {r.osqp_error_ma:.2g} | {r.daqp:.0f} | {ratio:.2f} | {target} |")
     lines += ["", "Reproduce: `make qp-bench` (downloads DAQP's source distribution once into "
               "build/, nothing of it is committed).", ""]
     return "\n".join(lines)

@@ -9,19 +9,19 @@ iterations and its metrics are compared with the generated solver's.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 
 import casadi as ca
 import numpy as np
 
 from k2gen.controllers import get_spec
-from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS, _rows
+from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.metrics import StepMetrics, step_metrics
-from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.plant import Perturbations, Plant
-from k2gen.scenarios import ramp, stairs, step, step_sequence
+from k2gen.scenarios import Scenario, ramp, stairs, step, step_sequence
 from k2gen.symbolic.ipm import inequality_form
 from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
 
@@ -39,7 +39,7 @@ def g_sparsity(horizons: Horizons = DEFAULT_HORIZONS) -> ca.Sparsity:
                    list(ca.vertsplit(ca.SX.sym("past", 8))), ca.SX.sym("v"))
     qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
                       horizons, LIMITS, act)
-    G, _ = inequality_form(qp.A, qp.lower, qp.upper, *_rows(horizons))
+    G, _ = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     return G.sparsity()
 
 
@@ -78,10 +78,12 @@ class Stepper:
     exact: bool = False
     spec: ControllerSpec | None = None
     horizons: Horizons = DEFAULT_HORIZONS
+    #: calibration values that differ from the defaults
+    calibration: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.spec = self.spec or get_spec(PREFIX)
-        cal = self.spec.default_calibration()
+        cal = {**self.spec.default_calibration(), **self.calibration}
         self.calib = [cal[n] for n in self.spec.step_calib_names]
         self.finish_calib = [cal[n] for n in self.spec.solver.finish_calib]
         self.init_args = [cal[n] for n in self.spec.calib_names]
@@ -113,10 +115,33 @@ class Stepper:
         return float(u), int(status)
 
 
-RUNS = [(SINGLE_MODEL, None, step_sequence()), (THREE_REGION_MODEL, None, stairs()),
-        (SINGLE_MODEL, Perturbations(noise_sigma_bar=0.05, seed=2), ramp()),
-        (THREE_REGION_MODEL, Perturbations(noise_sigma_bar=0.05, seed=3), step_sequence())]
+#: the slow valve of the overshoot scenario, and k2_cmpc calibrated to it: the actuator
+#: model's delay and lag make the lagged output rows matter
+SLOW_VALVE = Perturbations(current_lag_s=0.01, delay_samples=5)
+SLOW_VALVE_CALIBRATION = {"model_delay_samples": 5.0, "model_lag_s": 0.01, "r_dw": 3e4}
 
+
+@dataclass(frozen=True)
+class RecordedRun:
+    """A closed-loop run whose QPs are recorded."""
+
+    label: str
+    model: HammersteinModel
+    perturbations: Perturbations | None
+    scenario: Scenario
+    calibration: dict[str, float] = field(default_factory=dict)
+
+
+RUNS = [
+    RecordedRun("single model, 25/50/75 % steps", SINGLE_MODEL, None, step_sequence()),
+    RecordedRun("three-region model, stairs", THREE_REGION_MODEL, None, stairs()),
+    RecordedRun("single model, ramp, 0.05 bar noise", SINGLE_MODEL,
+                Perturbations(noise_sigma_bar=0.05, seed=2), ramp()),
+    RecordedRun("three-region model, steps, 0.05 bar noise", THREE_REGION_MODEL,
+                Perturbations(noise_sigma_bar=0.05, seed=3), step_sequence()),
+    RecordedRun("slow valve (10 ms lag, 5-sample delay), steps, calibrated to it",
+                SINGLE_MODEL, SLOW_VALVE, step_sequence(), SLOW_VALVE_CALIBRATION),
+]
 
 Instance = tuple[np.ndarray, float, float]
 
@@ -126,9 +151,10 @@ def recorded_instances(every: int = 10) -> list[Instance]:
     from k2gen.sil import run_closed_loop
 
     out = []
-    for model, pert, sc in RUNS:
-        stepper = Stepper()
-        run_closed_loop(stepper, Plant(model, pert) if pert else Plant(model), sc)
+    for run in RUNS:
+        stepper = Stepper(calibration=run.calibration)
+        plant = Plant(run.model, run.perturbations) if run.perturbations else Plant(run.model)
+        run_closed_loop(stepper, plant, run.scenario)
         out += stepper.instances[::every]
     return out
 
@@ -193,6 +219,8 @@ def validation_markdown() -> str:
         "(eps 1e-10, polished) and DAQP solve the same scaled QP exactly.",
         "",
         f"## {len(instances)} QP instances recorded from closed-loop runs",
+        "",
+        "Every 10th sample of: " + "; ".join(run.label for run in RUNS) + ".",
         "",
         "| reference solver | largest first-move difference mA | 99th percentile mA "
         "| median mA | tolerance mA |",

@@ -29,21 +29,11 @@ static casadi_real k2_ampc_kf_casadi_fabs(casadi_real x) {
 }
 
 static casadi_real k2_ampc_kf_casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
-#endif
+  return ((x > y) || (y != y)) ? x : y;
 }
 
 static casadi_real k2_ampc_kf_casadi_fmin(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return fmin(x, y);
-#endif
+  return ((x < y) || (y != y)) ? x : y;
 }
 
 static casadi_real k2_ampc_kf_casadi_sq(casadi_real x) { return x*x;}

@@ -4,7 +4,7 @@
  *
  * Adaptive constrained horizon MPC (SPEC 5.1): the normalized-gradient estimate of k2_ampc,
  * then every sample the condensed QP over Hp = 20, Hc = 2 with input, slew-rate and soft
- * overshoot constraints and integral action, solved by 12 interior-point iterations warm-
+ * overshoot constraints and integral action, solved by 10 interior-point iterations warm-
  * started from the previous solution, then the dead-zone inverse. The overshoot ceiling is a
  * constraint on the predicted pressure, so it holds where the one-step law of k2_ampc
  * overshoots (a longer current lag and delay).
@@ -94,9 +94,9 @@ typedef struct {
     k2_cmpc_real x[K2_CMPC_NX];
     /* the QP solver's work arrays: rewritten every step, kept here so that the step needs
      * little stack and stays reentrant */
-    k2_cmpc_real qp[75];
+    k2_cmpc_real qp[71];
     k2_cmpc_real carry[21];
-    k2_cmpc_real iterate[2][43];
+    k2_cmpc_real iterate[2][39];
 } k2_cmpc_state;
 
 typedef struct {

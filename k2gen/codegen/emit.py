@@ -63,6 +63,7 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
     code = _silence_unused_work_arguments(code)
     code = _drop_null_checks(code)
     code = _HELPER_DEF.sub(r"static \1", code)
+    code = _inline_min_max(code)
     code = _explicit_truth_tests(code)
     code = _one_declaration_per_line(code)
     code = _prefix_static_names(code, spec.prefix)
@@ -126,6 +127,27 @@ def _drop_null_checks(code: str) -> str:
     the tests are dead branches that cost a load, a compare and a jump per scalar.
     """
     return _RES_WRITE.sub(r"\2", _ARG_READ.sub(r"arg[\1][\2]", code))
+
+
+_MIN_MAX_HELPER = re.compile(
+    r"(casadi_real casadi_(fmax|fmin)\(casadi_real x, casadi_real y\) \{\n)"
+    r"/\* Pre-c99 compatibility \*/\n#if __STDC_VERSION__ < 199901L\n.*?\n#endif\n\}",
+    re.DOTALL)
+
+
+def _inline_min_max(code: str) -> str:
+    """``casadi_fmax``/``casadi_fmin`` as a comparison instead of a libm call.
+
+    Without ``-ffinite-math-only`` a compiler must call ``fmax`` (x86-64, Cortex-M4F: no
+    instruction has its NaN rule), and the interior-point solver makes hundreds of these
+    calls per step. The comparison keeps ``fmax``'s result for every input: the larger
+    value, ``y`` on a tie (as glibc, so signed zeros agree with the CasADi evaluation), and
+    the other operand where one is NaN (``y != y`` is the NaN test).
+    """
+    def body(m: re.Match[str]) -> str:
+        op = ">" if m.group(2) == "fmax" else "<"
+        return f"{m.group(1)}  return ((x {op} y) || (y != y)) ? x : y;\n}}"
+    return _MIN_MAX_HELPER.sub(body, code)
 
 
 _REAL_AS_CONDITION = re.compile(r"\((a\d+)\?(a\d+):0\)")

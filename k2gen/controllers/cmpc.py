@@ -41,10 +41,11 @@ MAX_DELAY = 8
 #: of the QP, the lag pole and the delay one-hot
 CARRY_HEAD = 8
 CLOSED_VALVE_MA = 0.5
-#: interior-point iterations per sample: with 12, the first move on 1444 QPs recorded in
-#: closed loop is within 0.001 mA of DAQP and OSQP (docs/cmpc.md); fewer left the float32
-#: twin tenths of a mA off near changes of the active set
-N_ITERATIONS = 12
+#: interior-point iterations per sample: with 10 and the central warm start, the first move
+#: on the QPs recorded in closed loop is within 0.2 mA of DAQP and OSQP (docs/cmpc.md), in
+#: float32 too. 9 left 1.1 mA where the slack takes over, and a cold start needs 12 for
+#: the same accuracy
+N_ITERATIONS = 10
 #: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
                 "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
@@ -88,14 +89,6 @@ def actuator_state() -> tuple[Signal, ...]:
     return (*past, Signal("w_acting", "mA", "lagged virtual input acting on the valve"))
 
 
-def _rows(h: Horizons) -> tuple[list[int], list[int]]:
-    """Rows of ``l <= Az <= u`` with a finite upper / lower side."""
-    n_out = len(h.output_samples)
-    upper = list(range(2 * h.hc + n_out))
-    lower = list(range(2 * h.hc)) + [2 * h.hc + n_out]
-    return upper, lower
-
-
 def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     """prepare, iterate, finish and init as CasADi functions."""
     option = ESTIMATORS["ng"]
@@ -128,7 +121,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
                         c["overshoot_frac"], c["dw_max_ma"])
     qp = condensed_qp(pole, gain, p_used, xs[3], q_cand, r, w_max, weights, horizons, limits,
                       actuator)
-    G, h = inequality_form(qp.A, qp.lower, qp.upper, *_rows(horizons))
+    G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     qp_vec = ca.vertcat(ca.reshape(qp.H, -1, 1), qp.g, ca.vertcat(*G.nonzeros()), h)
     carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar,
                        qp.col_scale, lag_pole, *onehot)

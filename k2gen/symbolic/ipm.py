@@ -9,9 +9,14 @@ convergence test and no branch: every sample costs the same. Two safeguards keep
 iteration count harmless once converged: the centring target never falls below ``mu_floor``
 and ``s, lam`` never below ``positive_floor``, so no ratio overflows, in float32 either.
 
-The primal iterate is warm-started from the previous sample's solution; slacks and
-multipliers start from a point safely inside (``s = max(h - Gx, 1)``, ``lam = 1``), as
-interior-point methods need.
+The primal iterate is warm-started from the previous sample's solution. Slacks and
+multipliers start on the central path of that point for a moderate ``mu``: ``s = max(h - Gx,
+START_SLACK_FLOOR)``, ``lam = START_MU / s``. Rows the warm point has active then start with
+a large multiplier and rows it leaves slack with a small one, which saves about three
+iterations against ``s = max(h - Gx, 1), lam = 1`` on QPs recorded in closed loop; the floor
+keeps the start far enough from the boundary that a row which becomes active (a new
+reference) is still reached. Warm-starting ``s`` and ``lam`` from the previous solution
+instead is worse: they sit on the boundary, where an interior-point method stalls.
 """
 
 from __future__ import annotations
@@ -22,6 +27,9 @@ import casadi as ca
 
 STEP_TO_BOUNDARY = 0.99
 PIVOT_FLOOR = 1e-7
+#: the start's centring parameter and slack floor (scaled units; the rows have unit norm)
+START_MU = 0.1
+START_SLACK_FLOOR = 0.1
 
 
 def cholesky(K: ca.SX) -> ca.SX:
@@ -70,9 +78,9 @@ def _max_step(v: ca.SX, inv_v: ca.SX, dv: ca.SX) -> ca.SX:
 
 
 def ipm_start(G: ca.SX, h: ca.SX, x_warm: ca.SX) -> ca.SX:
-    """Initial iterate (x, s, lam): the warm primal point, slacks and multipliers inside."""
-    s0 = ca.fmax(h - ca.mtimes(G, x_warm), 1.0)
-    return ca.vertcat(x_warm, s0, ca.DM.ones(h.shape[0]))
+    """Initial iterate (x, s, lam): the warm primal point, ``s, lam`` on its central path."""
+    s0 = ca.fmax(h - ca.mtimes(G, x_warm), START_SLACK_FLOOR)
+    return ca.vertcat(x_warm, s0, START_MU / s0)
 
 
 def ipm_iteration(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX,
@@ -88,11 +96,12 @@ def ipm_iteration(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX,
     L = cholesky(H + ca.mtimes(G.T, ca.mtimes(ca.diag(d), G)))
 
     def direction(r_c: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-        # (H + G'DG) dx = -r_d - G'(D r_p - r_c / s); then dlam, ds
-        dx = solve_cholesky(L, -r_d - ca.mtimes(G.T, d * r_p - r_c * inv_s))
-        dlam = d * (ca.mtimes(G, dx) + r_p) - r_c * inv_s
-        ds = -(r_c + s * dlam) * inv_lam
-        return dx, ds, dlam
+        # (H + G'DG) dx = -r_d - G'(D r_p - r_c / s); then G dx + ds = -r_p and
+        # lam ds + s dlam = -r_c give ds and dlam
+        rc_over_s = r_c * inv_s
+        dx = solve_cholesky(L, -r_d - ca.mtimes(G.T, d * r_p - rc_over_s))
+        t = ca.mtimes(G, dx) + r_p
+        return dx, -t, d * t - rc_over_s
 
     dx_a, ds_a, dlam_a = direction(s * lam)
     a_aff = ca.fmin(_max_step(s, inv_s, ds_a), _max_step(lam, inv_lam, dlam_a))

@@ -6,8 +6,10 @@ every output constraint, so the problem is always feasible. Everything is in ful
 units (``w / U_max``, ``p / P_max``) so that the solver sees a well-scaled problem. The QP is
 written in OSQP's form ``min 1/2 z'Hz + g'z  s.t.  l <= A z <= u`` with the rows
 
-- ``Hc`` input bounds ``0 <= w_j <= w_max``;
-- ``Hc`` slew bounds ``dw_min <= w_j - w_{j-1} <= dw_max`` (``w_{-1}`` the last move);
+- one box on the first move, ``max(0, w_{-1} - dw) <= w_0 <= min(w_max, w_{-1} + dw)``: its
+  range and slew bounds in one row, since ``w_{-1}`` (the last move) is known;
+- ``Hc - 1`` input bounds ``0 <= w_j <= w_max`` and ``Hc - 1`` slew bounds
+  ``-dw <= w_j - w_{j-1} <= dw`` for the later moves;
 - output bounds ``p_i - s <= ceiling``, the overshoot ceiling above the reference (at most
   ``P_max``), at ``i = 1 .. Hc`` and ``i = Hp`` only. That is exact, not an approximation:
   between two moves, and over the held tail, the first-order model with ``0 < pole < 1``
@@ -63,9 +65,21 @@ class Horizons:
         return sorted(set(range(1, self.hc + 1)) | {self.hp})
 
     @property
+    def two_sided_rows(self) -> int:
+        """Rows with both bounds finite: the first move's box, then range and slew rows."""
+        return 2 * self.hc - 1
+
+    @property
     def m(self) -> int:
-        """Constraint rows."""
-        return 2 * self.hc + len(self.output_samples) + 1
+        """Rows of ``l <= Az <= u``."""
+        return self.two_sided_rows + len(self.output_samples) + 1
+
+    def inequality_rows(self) -> tuple[list[int], list[int]]:
+        """Rows of ``l <= Az <= u`` with a finite upper side, and with a finite lower side."""
+        n_out = len(self.output_samples)
+        upper = list(range(self.two_sided_rows + n_out))
+        lower = list(range(self.two_sided_rows)) + [self.two_sided_rows + n_out]
+        return upper, lower
 
 
 @dataclass(frozen=True)
@@ -95,14 +109,26 @@ class Actuator:
     past_moves_ma: list[ca.SX]
     acting_ma: ca.SX
 
-    def delayed_move(self, i: int, future: ca.SX, u_max_ma: float) -> ca.SX:
-        """``w(k + i - d)`` in full-scale units: a past move or one of the decisions."""
-        out = 0
-        for d, weight in enumerate(self.delay_weights):
-            t = i - d
-            source = future[min(t, future.shape[0] - 1)] if t >= 0 else \
-                self.past_moves_ma[-t - 1] / u_max_ma
-            out += weight * source
+    def delay_line(self, horizons: Horizons, u_max_ma: float
+                   ) -> list[tuple[ca.SX, list[ca.SX]]]:
+        """The move reaching the lag at each prediction step ``i``, ``w(k + i - d)``.
+
+        Per step: its free part (past moves still in the delay line, full scale) and its
+        coefficient on each decision ``w_0 .. w_{Hc-1}``. The one-hot picks ``w_{i-d}``,
+        the held last move once ``i - d >= Hc - 1``, and a past move while ``i < d``.
+        """
+        weights, hc = self.delay_weights, horizons.hc
+        held = [ca.SX(0)]  # held[t]: sum of the weights of the delays below t
+        for weight in weights:
+            held.append(held[-1] + weight)
+        out = []
+        for i in range(horizons.hp):
+            free = sum((weights[d] * self.past_moves_ma[d - i - 1]
+                        for d in range(i + 1, len(weights))), ca.SX(0)) / u_max_ma
+            coefs = [weights[i - j] if 0 <= i - j < len(weights) else ca.SX(0)
+                     for j in range(hc - 1)]
+            coefs.append(held[min(max(i - hc + 2, 0), len(weights))])
+            out.append((free, coefs))
         return out
 
 
@@ -131,6 +157,34 @@ class Qp:
         return z / self.col_scale
 
 
+def _predictions(pole: ca.SX, gain_n: ca.SX, p_n: ca.SX, horizons: Horizons,
+                 u_max_ma: float, actuator: Actuator | None) -> list[list[ca.SX]]:
+    """Predicted pressure (full scale) at steps 1..Hp, as free response and sensitivities.
+
+    Entry 0 of each step is the free response, entry ``1 + j`` the sensitivity to the move
+    ``w_j``. The prediction is linear in the moves, so each part is a recursion of its own; written
+    out this way the QP costs about half the operations of differentiating the cost.
+    """
+    hc = horizons.hc
+    p = [p_n] + [ca.SX(0)] * hc
+    if actuator is not None:
+        v = [actuator.acting_ma / u_max_ma] + [ca.SX(0)] * hc
+        line = actuator.delay_line(horizons, u_max_ma)
+    out = []
+    for i in range(horizons.hp):
+        if actuator is None:
+            held = min(i, hc - 1)
+            inputs = [ca.SX(0)] + [ca.SX(1.0 if j == held else 0.0) for j in range(hc)]
+            p = [pole * p[k] + gain_n * inputs[k] for k in range(hc + 1)]
+        else:
+            free, coefs = line[i]
+            lag = actuator.lag_pole
+            v = [lag * v[k] + (1.0 - lag) * c for k, c in enumerate([free, *coefs])]
+            p = [pole * p[k] + gain_n * v[k] for k in range(hc + 1)]
+        out.append(p)
+    return out
+
+
 def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: ca.SX,
                  q_bar_s: ca.SX, r_bar: ca.SX, w_max_ma: ca.SX, weights: QpWeights,
                  horizons: Horizons, limits: Limits, actuator: Actuator | None = None) -> Qp:
@@ -138,48 +192,74 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
 
     With an ``actuator``, the pressure is driven by the delayed, lagged move:
     ``v(k+i) = a_l v(k+i-1) + (1 - a_l) w(k+i-d)``, ``p(k+i+1) = pole p(k+i) + gain v(k+i)``.
+    ``H`` and ``g`` are the Hessian and the gradient at zero of the cost above, written out
+    from the linear prediction (``tests/unit/test_cmpc_solver.py`` differentiates the cost
+    itself and compares).
     """
     P, U, ts = limits.p_max_bar, limits.u_max_ma, limits.ts_s
-    hp, hc = horizons.hp, horizons.hc
-    z = ca.SX.sym("z", horizons.n)
-    w, s = z[:hc], z[hc]
-    gain_n = gain_bar_per_ma * (U / P)
-    r_n, q_n = r_bar / P, q_bar_s / P
-    p_i, q_i = p_bar / P, q_n
-    v_i = actuator.acting_ma / U if actuator is not None else None
-    cost = 0
-    outputs = []
-    for i in range(hp):
-        if actuator is None:
-            p_i = pole * p_i + gain_n * w[min(i, hc - 1)]
-        else:
-            lag = actuator.lag_pole
-            v_i = lag * v_i + (1.0 - lag) * actuator.delayed_move(i, w, U)
-            p_i = pole * p_i + gain_n * v_i
-        q_i = q_i + ts * (r_n - p_i)
+    hc, n = horizons.hc, horizons.n
+    r_n = r_bar / P
+    w_q, w_int = 2.0 * weights.q_p * (P * P), 2.0 * weights.q_int * (P * P)
+    H = [[ca.SX(0)] * n for _ in range(n)]
+    g = [ca.SX(0)] * n
+    q = [q_bar_s / P] + [ca.SX(0)] * hc  # integral state: free part, then per move
+    out_rows, out_free = [], []
+    for i, p in enumerate(_predictions(pole, gain_bar_per_ma * (U / P), p_bar / P,
+                                       horizons, U, actuator)):
+        q = [q[0] + ts * (r_n - p[0])] + [q[k] - ts * p[k] for k in range(1, hc + 1)]
+        err = p[0] - r_n
+        for j in range(hc):
+            g[j] += w_q * err * p[1 + j] + w_int * q[0] * q[1 + j]
+            for k in range(j + 1):
+                H[j][k] += w_q * p[1 + j] * p[1 + k] + w_int * q[1 + j] * q[1 + k]
         if i + 1 in horizons.output_samples:
-            outputs.append(p_i - s)
-        cost += weights.q_p * (P * P) * (r_n - p_i) ** 2 + weights.q_int * (P * P) * q_i ** 2
-    w_before = ca.vertcat(w_prev_ma / U, w[:-1])
+            out_rows.append([*p[1:], ca.SX(-1.0)])
+            out_free.append(p[0])
+    r_w, r_dw = 2.0 * weights.r_w * (U * U), 2.0 * weights.r_dw * (U * U)
+    w_last = w_prev_ma / U
     for j in range(hc):
-        cost += (weights.r_w * (U * U)) * w[j] ** 2
-        cost += (weights.r_dw * (U * U)) * (w[j] - w_before[j]) ** 2
-    cost += weights.rho_slack * (P * P) * (s * s + s)
-    rows = ca.vertcat(w, w - w_before, *outputs, s)
-    grad = ca.gradient(cost, z)
-    zero = ca.DM.zeros(horizons.n)
-    H = ca.substitute(ca.jacobian(grad, z), z, zero)
-    g = ca.substitute(grad, z, zero)
-    A = ca.jacobian(rows, z)
-    offset = ca.substitute(rows, z, zero)
+        H[j][j] += r_w + r_dw * (2.0 if j + 1 < hc else 1.0)
+        if j > 0:
+            H[j][j - 1] -= r_dw
+    g[0] -= r_dw * w_last
+    H[hc][hc] = 2.0 * weights.rho_slack * (P * P)
+    g[hc] = weights.rho_slack * (P * P)
+    Hm = ca.SX(n, n)
+    for j in range(n):
+        for k in range(j + 1):
+            Hm[j, k] = H[j][k]
+            Hm[k, j] = H[j][k]
+    unit = [{j: 1.0} for j in range(n)]
+    slew = [{j: 1.0, j - 1: -1.0} for j in range(1, hc)]
+    outputs = [dict(enumerate(row)) for row in out_rows]
+    A = _sparse_rows([*unit[:hc], *slew, *outputs, unit[hc]], n)
     ceiling = ca.fmin(r_n * (1.0 + weights.overshoot_frac), 1.0)
-    dw = weights.dw_max_ma / U
-    n_out = len(outputs)
-    lower = ca.vertcat(ca.DM.zeros(hc), -dw * ca.DM.ones(hc), -UNBOUNDED * ca.DM.ones(n_out),
-                       0.0)
-    upper = ca.vertcat((w_max_ma / U) * ca.DM.ones(hc), dw * ca.DM.ones(hc),
-                       ceiling * ca.DM.ones(n_out), UNBOUNDED)
-    return _scaled(H, g, A, lower - offset, upper - offset, hc)
+    dw, w_max = weights.dw_max_ma / U, w_max_ma / U
+    n_later = hc - 1
+    # a recalibrated dead zone can put the last move above the new range by more than a
+    # slew step: the range wins, so that the box is never empty
+    first_hi = ca.fmin(w_last + dw, w_max)
+    first_lo = ca.fmin(ca.fmax(w_last - dw, 0.0), first_hi)
+    free = ca.vertcat(*out_free)
+    lower = ca.vertcat(first_lo, ca.DM.zeros(n_later), -dw * ca.DM.ones(n_later),
+                       -UNBOUNDED * ca.DM.ones(len(out_free)), 0.0)
+    upper = ca.vertcat(first_hi, w_max * ca.DM.ones(n_later), dw * ca.DM.ones(n_later),
+                       ceiling - free, UNBOUNDED)
+    return _scaled(Hm, ca.vertcat(*g), A, lower, upper, hc)
+
+
+def _sparse_rows(rows: list[dict[int, ca.SX | float]], n: int) -> ca.SX:
+    """A matrix from its rows (column -> entry), keeping symbolic zeros structural.
+
+    The solver's cost follows the pattern of ``A``: an entry that is zero for every
+    calibration (a move that has not reached the valve yet) must not be stored.
+    """
+    A = ca.SX(len(rows), n)
+    for i, row in enumerate(rows):
+        for j, entry in row.items():
+            if not ca.SX(entry).is_zero():
+                A[i, j] = entry
+    return A
 
 
 def _scaled(H: ca.SX, g: ca.SX, A: ca.SX, lower: ca.SX, upper: ca.SX, hc: int) -> Qp:

@@ -1,4 +1,5 @@
-"""The constrained MPC's QP and its fixed-iteration interior-point solver (k2_cmpc) against
+"""The constrained MPC's QP (against the horizon cost differentiated directly) and its
+fixed-iteration interior-point solver (k2_cmpc) against
 OSQP run to tight tolerance on random cold-started instances, its staged C (prepare,
 iterate x N, finish) against the CasADi reference bit for bit, and the slow-valve scenario
 where it holds the overshoot that the one-step law cannot."""
@@ -15,7 +16,7 @@ from k2gen.plant import Plant
 from k2gen.scenarios import stairs, step_sequence
 from k2gen.sil import run_closed_loop
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
-from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
+from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 
 osqp = pytest.importorskip("osqp")
 sparse = pytest.importorskip("scipy.sparse")
@@ -26,15 +27,100 @@ def _qp_functions():
     par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
     qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
                       h, LIMITS)
-    n_out = len(h.output_samples)
-    G, hv = inequality_form(qp.A, qp.lower, qp.upper, list(range(2 * h.hc + n_out)),
-                            list(range(2 * h.hc)) + [2 * h.hc + n_out])
+    G, hv = inequality_form(qp.A, qp.lower, qp.upper, *h.inequality_rows())
     x_warm = ca.SX.sym("xw", h.n)
     it = ca.SX.sym("it", h.n + 2 * G.shape[0])
     settings = IpmSettings(mu_floor=1e-10, positive_floor=1e-14)
     return (ca.Function("qp", [par, wt], [qp.H, qp.g, qp.A, qp.lower, qp.upper]),
             ca.Function("start", [par, wt, x_warm], [ipm_start(G, hv, x_warm)]),
             ca.Function("it", [par, wt, it], [ipm_iteration(qp.H, qp.g, G, hv, it, settings)]))
+
+
+def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons):
+    """H, g, A and the finite row bounds by differentiating the horizon cost and rows.
+
+    The oracle of the written-out QP: it simulates the delay line and the lag sample by
+    sample on symbolic moves, as the docstring of ``condensed_qp`` states the model.
+    """
+    P, U, ts = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
+    pole, gain, p_bar, w_prev, q_bar_s, r_bar, w_max = (par[i] for i in range(7))
+    q_p, q_int, r_w, r_dw, rho, over, dw = (wt[i] for i in range(7))
+    z = ca.SX.sym("z", h.n)
+    w, s = z[:h.hc], z[h.hc]
+    r_n, p_i, q_i, v_i = r_bar / P, p_bar / P, q_bar_s / P, act.acting_ma / U
+    cost, outputs = 0, []
+    for i in range(h.hp):
+        move = 0
+        for d, weight in enumerate(act.delay_weights):
+            source = w[min(i - d, h.hc - 1)] if i >= d else act.past_moves_ma[d - i - 1] / U
+            move += weight * source
+        v_i = act.lag_pole * v_i + (1.0 - act.lag_pole) * move
+        p_i = pole * p_i + gain * (U / P) * v_i
+        q_i = q_i + ts * (r_n - p_i)
+        if i + 1 in h.output_samples:
+            outputs.append(p_i - s)
+        cost += q_p * P * P * (r_n - p_i) ** 2 + q_int * P * P * q_i ** 2
+    before = ca.vertcat(w_prev / U, w[:-1])
+    cost += r_w * U * U * ca.sumsqr(w) + r_dw * U * U * ca.sumsqr(w - before)
+    cost += rho * P * P * (s * s + s)
+    rows = ca.vertcat(w[0], w[1:], (w - before)[1:], *outputs, s)
+    grad = ca.gradient(cost, z)
+    zero = ca.DM.zeros(h.n)
+    offset = ca.substitute(rows, z, zero)
+    ceiling = ca.fmin(r_n * (1.0 + over), 1.0)
+    hi0 = ca.fmin(w_prev / U + dw / U, w_max / U)
+    lo0 = ca.fmin(ca.fmax(w_prev / U - dw / U, 0.0), hi0)
+    n_later, n_out = h.hc - 1, len(outputs)
+    upper = ca.vertcat(hi0, w_max / U * ca.DM.ones(n_later), dw / U * ca.DM.ones(n_later),
+                       ceiling * ca.DM.ones(n_out)) - offset[:-1]
+    lower = ca.vertcat(lo0, ca.DM.zeros(n_later), -dw / U * ca.DM.ones(n_later)) \
+        - offset[:2 * h.hc - 1]
+    return (ca.substitute(ca.jacobian(grad, z), z, zero), ca.substitute(grad, z, zero),
+            ca.jacobian(rows, z), ca.vertcat(upper, lower, offset[-1]))
+
+
+def _scale_like_the_qp(H, g, A, bounds, hc: int):
+    """The scaling of ``symbolic.qp._scaled``, in numpy: cost, then columns, then rows."""
+    c = hc / np.trace(H[:hc, :hc])
+    col = 1.0 / np.sqrt(c * np.diag(H))
+    As = A * col
+    norms = np.linalg.norm(As, axis=1)
+    return (c * H * np.outer(col, col), c * col * g.ravel(), As / norms[:, None],
+            bounds.ravel() / norms)
+
+
+def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
+    h = DEFAULT_HORIZONS
+    par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
+    lag, onehot, past, acting = (ca.SX.sym("lag"), ca.SX.sym("oh", 9), ca.SX.sym("past", 8),
+                                 ca.SX.sym("acting"))
+    act = Actuator(lag, list(ca.vertsplit(onehot)), list(ca.vertsplit(past)), acting)
+    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
+                      h, LIMITS, act)
+    upper_rows, lower_rows = h.inequality_rows()
+    inputs = [par, wt, lag, onehot, past, acting]
+    ours = ca.Function("ours", inputs, [qp.H, qp.g, qp.A, *inequality_form(
+        qp.A, qp.lower, qp.upper, upper_rows, lower_rows)])
+    ref = ca.Function("ref", inputs, list(_horizon_cost_qp(par, wt, act, h)))
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        args = [[rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
+                 rng.uniform(0, 600), rng.uniform(-0.05, 0.05), rng.uniform(0, 31.5), 610.0],
+                [1e8, 3e12, rng.uniform(0, 10), rng.uniform(0, 3e5), 1e10, 0.04, 100.0],
+                rng.uniform(0.0, 0.95), np.eye(9)[rng.integers(0, 9)], rng.uniform(0, 600, 8),
+                rng.uniform(0, 600)]
+        H, g, A, _, hv = (np.asarray(v) for v in ours(*args))
+        H_ref, g_ref, A_ref, bounds_ref = (np.asarray(v) for v in ref(*args))
+        # h stacks the upper sides, then the lower sides negated
+        h_ref = np.concatenate([bounds_ref.ravel()[:len(upper_rows)],
+                                -bounds_ref.ravel()[len(upper_rows):]])
+        A_rows = np.vstack([A_ref[upper_rows], -A_ref[lower_rows]])
+        Hs, gs, _, hs = _scale_like_the_qp(H_ref, g_ref, A_rows, h_ref, h.hc)
+        As = _scale_like_the_qp(H_ref, g_ref, A_ref, np.zeros(len(A_ref)), h.hc)[2]
+        np.testing.assert_allclose(H, Hs, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(g.ravel(), gs, rtol=1e-9, atol=1e-9 * np.abs(gs).max())
+        np.testing.assert_allclose(A, As, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(hv.ravel(), hs, rtol=1e-9, atol=1e-12)
 
 
 def test_interior_point_matches_osqp_on_random_instances() -> None:
@@ -56,10 +142,9 @@ def test_interior_point_matches_osqp_on_random_instances() -> None:
             it = np.asarray(f_it(par, weights, it)).ravel()
         errors.append(abs(it[0] - exact[0]))
     # first move (scaled units, about full scale), cold-started random instances: the
-    # median is ~1e-8; the tail (about 1e-3 on 1 % of them) is what issue 5's validation on
-    # recorded, warm-started instances still has to settle
-    assert np.median(errors) < 1e-6
-    assert np.quantile(errors, 0.95) < 1e-3
+    # median is ~1e-10, the worst ~1e-4, so every one is within 0.1 % of U_max
+    assert np.median(errors) < 1e-8
+    assert max(errors) < 1e-3
 
 
 def test_staged_c_equals_the_reference_bit_for_bit() -> None:

@@ -1,0 +1,35 @@
+"""Issue 5's target, measured in one run: a k2_cmpc step (Hp = 20) costs at most a fifth of
+the instructions of OSQP's generated code solving the same QPs, at a first move at least as
+close to the exact solution. Instruction counts under callgrind do not depend on load."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import need_tool
+
+pytest.importorskip("osqp")
+pytest.importorskip("daqp")
+
+from k2gen.qp_bench import (  # noqa: E402
+    cmpc_instructions,
+    exact_first_moves,
+    osqp_instructions,
+    osqp_tolerance,
+    qp_sequence,
+)
+
+HP = 20
+
+
+def test_five_times_fewer_instructions_than_osqp_codegen_at_hp20() -> None:
+    need_tool("valgrind")
+    seq = qp_sequence(HP, every=16)  # 250 QPs spread over the whole step sequence
+    exact = exact_first_moves(HP, seq)
+    eps, osqp_error_ma = osqp_tolerance(HP, seq, exact)
+    cmpc_error_ma = np.max(np.abs(np.array([generated for _, generated, _ in seq]) - exact))
+    assert cmpc_error_ma <= osqp_error_ma
+    osqp = osqp_instructions(HP, seq, eps)
+    cmpc, _ = cmpc_instructions(HP, "double")
+    assert osqp / cmpc >= 5.0
