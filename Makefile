@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench lint clean
+	qp-bench alqr-check lint clean
 
 venv: $(STAMP)
 
@@ -57,7 +57,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check k2gen tests
 
 test: $(STAMP) tools lint
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q tests --doctest-modules k2gen
 
 ecu: build
 	$(PY) -m k2gen ecu --out docs/ecu-report.md
@@ -67,6 +67,9 @@ study: build
 
 cmpc-validation: build
 	$(PY) -m k2gen cmpc-validation --out docs/cmpc.md
+
+alqr-check: build
+	$(PY) -m k2gen alqr-check --out docs/alqr.md
 
 qp-bench: build
 	$(PY) -m k2gen qp-bench --out docs/qp-bench.md

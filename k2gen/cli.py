@@ -132,6 +132,15 @@ def _cmd_cmpc_validation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_alqr_check(args: argparse.Namespace) -> int:
+    from k2gen.alqr_report import alqr_markdown
+
+    text = alqr_markdown()
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
 def _cmd_qp_bench(args: argparse.Namespace) -> int:
     from k2gen.qp_bench import qp_bench_markdown, run_qp_bench
 
@@ -195,6 +204,10 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("cmpc-validation", help="k2_cmpc's QP solver against OSQP and DAQP")
     p.add_argument("--out", default="docs/cmpc.md")
     p.set_defaults(func=_cmd_cmpc_validation)
+
+    p = sub.add_parser("alqr-check", help="k2_alqr's Riccati solve against scipy's DARE")
+    p.add_argument("--out", default="docs/alqr.md")
+    p.set_defaults(func=_cmd_alqr_check)
 
     p = sub.add_parser("qp-bench", help="k2_cmpc against OSQP's generated code and DAQP")
     p.add_argument("--out", default="docs/qp-bench.md")

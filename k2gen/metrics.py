@@ -37,7 +37,7 @@ def step_metrics(p_bar: np.ndarray, seg: StepSegment, ts_s: float, p_max_bar: fl
     --------
     >>> seg = StepSegment(0, 100, 0.0, 1.0)
     >>> m = step_metrics(np.minimum(np.arange(100) / 10.0, 1.0), seg, 1e-3, 42.0)
-    >>> (m.overshoot_pct, m.rise_ms)
+    >>> (float(m.overshoot_pct), float(m.rise_ms))
     (0.0, 8.0)
 
     """

@@ -15,15 +15,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 from k2gen.metrics import StepMetrics, TrackingMetrics  # noqa: E402
 from k2gen.sil import Trajectory  # noqa: E402
 
-#: Thesis Tables 1 and 4, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
+#: Thesis Tables 1, 3 and 4, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
 THESIS_AMPC = {25: (7.4, 77.49, 350.0), 50: (9.5, 108.38, 273.4), 75: (6.95, 262.2, 385.74)}
 THESIS_MULTI_MPC = {25: (4.7, 111.0, 111.0), 50: (3.19, 192.0, 192.0), 75: (2.7, 581.0, 581.0)}
+#: Table 3 (Table 4 prints 281.86 ms for the 50 % settling time; Table 3 is taken)
+THESIS_ALQR = {25: (9.6, 117.63, 373.84), 50: (12.0, 125.24, 181.86),
+               75: (26.66, 282.5, 743.87)}
 
 
 def thesis_reference(controller: str) -> tuple[str, dict[int, tuple[float, float, float]]]:
     """The thesis's result to set a controller against: its family's architecture."""
     if controller.startswith("k2_cmpc"):
         return "multi-MPC (Table 1)", THESIS_MULTI_MPC
+    if controller.startswith("k2_alqr"):
+        return "adaptive LQR (Table 3)", THESIS_ALQR
     return "adaptive MPC (Table 4)", THESIS_AMPC
 
 

@@ -140,6 +140,18 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 
+def a2l_string(text: str) -> str:
+    r"""A description as a2ltool writes it inside ``"..."``: backslash, quotes escaped.
+
+    Examples
+    --------
+    >>> print(a2l_string('the model\'s "steady" state'))
+    the model\'s \"steady\" state
+
+    """
+    return text.replace("\\", "\\\\").replace('"', '\\"').replace("'", "\\'")
+
+
 def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
     """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions."""
     dtype, size = _A2L_TYPES[spec.real]
@@ -148,7 +160,8 @@ def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
     lim = spec.limits
     big = 1e30
     characteristics = [
-        {"name": f"{spec.prefix}_calib_default.{f.name}", "doc": f.doc, "unit": f.unit,
+        {"name": f"{spec.prefix}_calib_default.{f.name}", "doc": a2l_string(f.doc),
+         "unit": f.unit,
          "conversion": cm_name[f.unit], "lo": a2l_number(f.lo), "hi": a2l_number(f.hi)}
         for f in spec.calib
     ]
@@ -158,7 +171,7 @@ def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
         {"name": f"{spec.prefix}_out_inst.status", "doc": "status bits (see header)",
          "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
     ] + [
-        {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
+        {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": a2l_string(s.doc), "dtype": dtype,
          "conversion": cm_name[s.unit], "lo": a2l_number(-big), "hi": a2l_number(big)}
         for s in spec.outputs
     ]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache, partial
 
-from k2gen.controllers import ampc, cmpc
+from k2gen.controllers import alqr, ampc, cmpc
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 
@@ -17,6 +17,8 @@ for _prefix, _estimator in (("k2_ampc", "ng"), ("k2_ampc_ug", "ug"), ("k2_ampc_k
     CONTROLLERS[f"{_prefix}_f32"] = (partial(ampc.make_spec, estimator=_estimator), "float")
 CONTROLLERS["k2_cmpc"] = (cmpc.make_spec, "double")
 CONTROLLERS["k2_cmpc_f32"] = (cmpc.make_spec, "float")
+CONTROLLERS["k2_alqr"] = (alqr.make_spec, "double")
+CONTROLLERS["k2_alqr_f32"] = (alqr.make_spec, "float")
 
 
 

@@ -32,7 +32,7 @@ def _same(a: float, b: float) -> bool:
     return np.float64(a).tobytes() == np.float64(b).tobytes()
 
 
-DOUBLE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc"]
+DOUBLE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
 
 
 @pytest.mark.parametrize("prefix", DOUBLE)
@@ -62,7 +62,7 @@ def test_init_equals_casadi_for_initial_estimates_outside_the_box() -> None:
 
 @pytest.mark.parametrize("prefix", DOUBLE)
 @pytest.mark.parametrize("field,value", [("est_deadband_bar", math.nan), ("pole_max", 0.4),
-                                         ("q_p", -1.0), ("u_dz_ma", math.inf)])
+                                         ("r_w", -1.0), ("u_dz_ma", math.inf)])
 def test_invalid_calibration_equals_casadi(prefix: str, field: str, value: float) -> None:
     c, ref = CController(prefix), ReferenceController(prefix)
     for ctrl in (c, ref):

@@ -15,7 +15,7 @@ from k2gen.scenarios import step
 from k2gen.sil import run_closed_loop
 
 P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
-ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc"]
+ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
 #: float32 against float64 on the same inputs, compared on the current above the dead zone
 #: (0 mA and u_dz both leave the valve shut). Rounding alone stays below one LSB of a
 #: 12-bit current driver (U_max / 4096 = 0.24 mA; k2_ampc measures 0.008 mA). Where
@@ -110,11 +110,16 @@ def test_sixty_seconds_with_noise_no_drift_no_bursting(prefix: str, model, level
     poles, gains = states[:, 0], states[:, 1]
     assert np.all((poles >= cal["pole_min"]) & (poles <= cal["pole_max"]))
     assert np.all((gains >= cal["gain_min_bar_per_ma"]) & (gains <= cal["gain_max_bar_per_ma"]))
-    if states.shape[1] == 10:  # the covariance: bounded, symmetric positive definite
+    names = [s.name for s in ctrl.spec.state]
+    if "cov_min" in cal:  # the covariance: bounded, symmetric positive definite
         p11, p12, p22 = states[:, 7], states[:, 8], states[:, 9]
         for diag in (p11, p22):
             assert np.all((diag >= np.float32(cal["cov_min"])) & (diag <= cal["cov_max"]))
         assert np.all(p11 * p22 - p12 * p12 > 0.0)
+    if "ric_s_pp" in names:  # the Riccati solution: positive definite, never reset
+        s_pp, s_pq, s_qq = (states[:, names.index(n)] for n in ("ric_s_pp", "ric_s_pq",
+                                                                  "ric_s_qq"))
+        assert np.all((s_pp > 0.0) & (s_pp * s_qq - s_pq * s_pq > 0.0))
     assert np.max(np.abs(errors[settle:])) <= 0.02 * P_MAX
 
 

@@ -16,7 +16,7 @@ from k2gen.plant import Plant
 P_MAX, U_MAX, TS = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
 CTRL = CController("k2_ampc")
 P_LO, P_HI = CTRL.calibration["p_meas_min_bar"], CTRL.calibration["p_meas_max_bar"]
-ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc"]
+ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
 CONTROLLERS = {p: CController(p) for p in ADAPTIVE + [p + "_f32" for p in ADAPTIVE]}
 
 
@@ -74,7 +74,7 @@ def test_hostile_sequences(segments, final_frac: float, three_region: bool,
             assert math.isfinite(u) and 0.0 <= u <= U_MAX
             assert bool(status & 1) == is_bad_measurement(prefix, p_meas)
             assert bool(status & 2) == is_bad_reference(prefix, r)
-            assert not status & 12  # no calibration fault, no solver breakdown (k2_cmpc)
+            assert not status & 12  # no calibration fault, no solver breakdown (bit 3)
             plant.step(u)
     # good inputs again: back within 5 % of the reference within 300 ms
     r_final = final_frac * P_MAX

@@ -1,0 +1,191 @@
+"""k2_alqr: adaptive LQR with integral action, its Riccati equation solved on the ECU (ch. 5).
+
+The normalized-gradient estimate of k2_ampc gives, every sample, the first-order model; it
+is augmented with the integral of the tracking error (5.3) and the infinite-horizon LQR gain
+(5.5)-(5.6) follows from the Riccati solution of :mod:`k2gen.symbolic.riccati`:
+``N_DOUBLINGS`` doublings, that is ``2^N_DOUBLINGS`` Riccati iterations, applied to the
+previous sample's solution. The move is
+
+    w = f w_ss(r) - K_p (p - f r) - K_q q,     w_ss(r) = (1 - pole) r / gain,
+
+``f`` the reference feed-forward fraction (``f = 0`` is the thesis's ``u = -K x`` (5.7),
+``f = 1`` regulates the deviation from the model's steady state, so that the integral only
+has to remove the model's error), then saturation with the integral frozen while saturated
+(anti-windup), and the dead-zone inverse. The Riccati equation runs in full-scale units
+(``p / P_max``, ``q / P_max``, ``w / U_max``) with the cost divided by ``R``, so that its
+numbers stay of order one in float32 too.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from k2gen.controllers.adaptive import (
+    CROSS_CHECKS,
+    INIT_ONLY,
+    OUTPUTS,
+    OUTPUTS_FROM_STATE,
+    STATE,
+    STATUS_BITS,
+    estimate,
+    estimator_fields,
+    guard_fields,
+    guarded_inputs,
+    initial_state,
+)
+from k2gen.controllers.estimator_options import ESTIMATORS
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
+from k2gen.model import SINGLE_MODEL, Limits
+from k2gen.symbolic.deadzone import dead_zone_inverse
+from k2gen.symbolic.logic import both, clamp, in_range, negate, select
+from k2gen.symbolic.riccati import lqr_gain, riccati_solution
+
+#: doublings per sample, 2^8 = 256 Riccati iterations, warm-started. With the default
+#: weights the gain is back within 1e-6 of the DARE's one or two samples after the model
+#: jumps anywhere in the projection box (worst corner, gain_min with pole_max: closed-loop
+#: radius 0.996, 8 samples); with the thesis weights (radius 0.99984) 130 samples.
+#: docs/alqr.md has the measurements
+N_DOUBLINGS = 8
+#: doublings of init, which starts from zero: converged for any calibration in range
+INIT_DOUBLINGS = 24
+
+RICCATI_STATE = (
+    Signal("ric_s_pp", "-", "Riccati solution, pressure entry (full-scale units, / R)"),
+    Signal("ric_s_pq", "-", "Riccati solution, cross entry"),
+    Signal("ric_s_qq", "-", "Riccati solution, integral entry"),
+)
+
+SOLVER_BIT = StatusBit(3, "RICCATI_FAILED", "the Riccati solution or the gain was not "
+                       "finite: the last move is held and the next sample starts cold")
+
+SUMMARY = (
+    "Adaptive LQR with integral action (thesis ch. 5): the normalized-gradient estimate of "
+    "k2_ampc, the model augmented with the integral state (5.3), the infinite-horizon gain "
+    "(5.5)-(5.6) from {n} doublings ({iters} Riccati iterations) of the Riccati equation "
+    "warm-started from the previous sample, a reference feed-forward, saturation with the "
+    "integral frozen while saturated, then the dead-zone inverse. Tuned default, not the "
+    "thesis settings (5.8): with Q_x = 10, Q_int = 5, R = 1 in bar, bar*s and mA the "
+    "integral mode has a 7 s time constant; the preset \"thesis\" keeps them for "
+    "comparison (docs/alqr.md)."
+)
+
+PRESETS = {
+    # thesis (5.8): Q_x = 10, Q_int = 5, R = 1, gamma = 0.1, the law u = -K x (5.7)
+    "thesis": {"q_x": 10.0, "q_int": 5.0, "r_w": 1.0, "gamma": 0.1, "ff_frac": 0.0},
+}
+
+
+def law_fields() -> tuple[CalibField, ...]:
+    """Weights of the LQR and the shape of the law."""
+    f = CalibField
+    return (
+        f("q_x", 3e3, 0.0, 1e12, "1/bar^2", "pressure weight Q_x (5.5)"),
+        f("q_int", 1e7, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (5.5); > 0, or the "
+          "integral mode is not detectable and the Riccati equation has no stabilizing "
+          "solution", lo_open=True),
+        f("r_w", 1.0, 0.0, 1e12, "1/mA^2", "input weight R (5.5)", lo_open=True),
+        f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
+          lo_open=True),
+        f("ff_frac", 1.0, 0.0, 1.0, "-", "reference feed-forward: 1 regulates the deviation "
+          "from the model's steady state, 0 is the thesis's u = -K x (5.7)"),
+    )
+
+
+def augmented_model(pole: ca.SX, gain_bar_per_ma: ca.SX, limits: Limits
+                    ) -> tuple[ca.SX, ca.SX]:
+    """``A``, ``B`` of (5.3) in full-scale units: pressure, then the integral state."""
+    A = ca.vertcat(ca.horzcat(pole, 0.0), ca.horzcat(-limits.ts_s, 1.0))
+    B = ca.vertcat(gain_bar_per_ma * (limits.u_max_ma / limits.p_max_bar), 0.0)
+    return A, B
+
+
+def cost_weights(c: dict[str, ca.SX], limits: Limits) -> ca.SX:
+    """``Q / R`` in full-scale units (the Riccati equation is solved with ``R = 1``)."""
+    P, U = limits.p_max_bar, limits.u_max_ma
+    per_r = (P * P) / (c["r_w"] * (U * U))
+    return ca.diag(ca.vertcat(c["q_x"] * per_r, c["q_int"] * per_r))
+
+
+def packed(S: ca.SX) -> list[ca.SX]:
+    """The three entries of a symmetric 2x2 as stored in the state."""
+    return [S[0, 0], S[0, 1], S[1, 1]]
+
+
+def unpacked(entries: list[ca.SX]) -> ca.SX:
+    """A symmetric 2x2 from its three stored entries."""
+    return ca.vertcat(ca.horzcat(entries[0], entries[1]), ca.horzcat(entries[1], entries[2]))
+
+
+def build_functions(prefix: str, limits: Limits) -> tuple[tuple[CalibField, ...],
+                                                          ca.Function, ca.Function]:
+    """The calibration table and the CasADi ``step`` and ``init`` functions."""
+    option = ESTIMATORS["ng"]
+    fields = (*estimator_fields(limits, option), *law_fields(), *guard_fields(limits))
+    c = {f.name: ca.SX.sym(f.name) for f in fields}
+    x = ca.SX.sym("x", len(STATE) + len(RICCATI_STATE))
+    xs = ca.vertsplit(x)
+    calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
+
+    meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
+    (pole, gain), error_bar = estimate(option, xs, p_used, both(meas_ok, xs[6]), c, limits)
+    q, q_limit = xs[4], c["q_int_max_bar_s"]
+    q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
+
+    A, B = augmented_model(pole, gain, limits)
+    S = riccati_solution(A, B, cost_weights(c, limits), ca.SX(1.0),
+                         unpacked(xs[len(STATE):]), N_DOUBLINGS)
+    K = lqr_gain(A, B, ca.SX(1.0), S) * (limits.u_max_ma / limits.p_max_bar)  # mA/bar
+    ff = c["ff_frac"]
+    w_ss = (1.0 - pole) * r / gain
+    w_free = ff * w_ss - K[0] * (p_used - ff * r) - K[1] * q_cand
+    ok = in_range(w_free, -1e9, 1e9)  # NaN and infinities fail
+    for entry in packed(S):
+        ok = both(ok, in_range(entry, -1e30, 1e30))
+    w_max = limits.u_max_ma - c["u_dz_ma"]
+    w = select(ok, clamp(w_free, 0.0, w_max), clamp(xs[3], 0.0, w_max))
+    unsaturated = both(ok, in_range(w_free, 0.0, w_max))
+    closing = c["r_open_bar"] >= r
+    q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand, q))
+    w_applied = ca.if_else(both(calib_ok, negate(closing)), w, 0.0)
+    u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
+
+    # invalid calibration: estimates, integral and Riccati solution frozen, valve closed
+    keep = [select(calib_ok, new, old) for new, old in zip((pole, gain), xs[:2], strict=True)]
+    s_next = [select(both(calib_ok, ok), new, select(calib_ok, 0.0, old))
+              for new, old in zip(packed(S), xs[len(STATE):], strict=True)]
+    x_next = ca.vertcat(*keep, p_used, w_applied, select(calib_ok, q_next, q), r, meas_ok,
+                        *s_next)
+    status = 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * select(calib_ok, ok, 1.0)
+    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
+    step = ca.Function(f"{prefix}_casadi_step",
+                       [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
+                       [x_next, u, status, error_bar],
+                       ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
+                       ["x_next", "u", "status", "pred_error"])
+
+    x0 = initial_state(option, c)
+    A0, B0 = augmented_model(x0[0], x0[1], limits)
+    S0 = riccati_solution(A0, B0, cost_weights(c, limits), ca.SX(1.0), ca.SX.zeros(2, 2),
+                          INIT_DOUBLINGS)
+    # a calibration out of range (R = 0) gives no solution: start cold, the step then
+    # holds the valve closed until the calibration is valid
+    s0 = [select(in_range(e, -1e30, 1e30), e, 0.0) for e in packed(S0)]
+    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields],
+                       [ca.vertcat(x0, *s0)], [f.name for f in fields], ["x0"])
+    return fields, step, init
+
+
+def make_spec(prefix: str = "k2_alqr", real: str = "double",
+              limits: Limits | None = None) -> ControllerSpec:
+    """The spec of k2_alqr (``real="float"``: its twin)."""
+    limits = limits or SINGLE_MODEL.limits
+    fields, step, init = build_functions(prefix, limits)
+    return ControllerSpec(
+        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=CROSS_CHECKS,
+        state=STATE + RICCATI_STATE, outputs=OUTPUTS, status_bits=STATUS_BITS + (SOLVER_BIT,),
+        step=step, init=init,
+        summary=SUMMARY.format(n=N_DOUBLINGS, iters=2 ** N_DOUBLINGS),
+        outputs_from_state=OUTPUTS_FROM_STATE,
+        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
+        presets=PRESETS,
+    )
