@@ -82,6 +82,24 @@ class Reconvergence:
     spectral_radius: float  #: of the new model's closed loop
 
 
+def _samples_to_tolerance(spec, x: np.ndarray, step_args: list[float],
+                          cal: Mapping[str, float], max_samples: int
+                          ) -> tuple[np.ndarray, int | None, float]:
+    """Step at a constant operating point until the gain is within the tolerance.
+
+    Returns the state, the samples it took (None: not within ``max_samples``) and the
+    error after the first sample.
+    """
+    first = None
+    for k in range(max_samples):
+        x = np.asarray(spec.step(x, *step_args, 1.0, 10.0, 10.0)[0]).ravel()
+        error = relative_gain_error(x, cal)
+        first = error if first is None else first
+        if error <= GAIN_TOLERANCE:
+            return x, k + 1, first
+    return x, None, first
+
+
 def reconvergence(pole_from: float, gain_from: float, pole_to: float, gain_to: float,
                   overrides: Mapping[str, float] | None = None, max_samples: int = 2000,
                   prefix: str = PREFIX) -> Reconvergence:
@@ -96,15 +114,27 @@ def reconvergence(pole_from: float, gain_from: float, pole_to: float, gain_to: f
                             "pole_init": pole_from, "gain_init_bar_per_ma": gain_from})
     step_args = [cal[n] for n in spec.step_calib_names]
     x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    # from init (zero) a slow loop takes far longer than the jump afterwards
+    x, settled, _ = _samples_to_tolerance(spec, x, step_args, cal, 10 * max_samples)
+    if settled is None:
+        raise RuntimeError("the gain did not converge on the first model")
     x[0], x[1] = pole_to, gain_to
-    errors = []
-    for k in range(max_samples):
-        x = np.asarray(spec.step(x, *step_args, 1.0, 10.0, 10.0)[0]).ravel()
-        errors.append(relative_gain_error(x, cal))
-        if errors[-1] <= GAIN_TOLERANCE:
-            return Reconvergence(k + 1, errors[0],
-                                 closed_loop_spectral_radius(pole_to, gain_to, cal))
-    return Reconvergence(None, errors[0], closed_loop_spectral_radius(pole_to, gain_to, cal))
+    _, samples, first = _samples_to_tolerance(spec, x, step_args, cal, max_samples)
+    return Reconvergence(samples, first, closed_loop_spectral_radius(pole_to, gain_to, cal))
+
+
+def cold_start(pole: float, gain_bar_per_ma: float,
+               overrides: Mapping[str, float] | None = None, max_samples: int = 2000,
+               prefix: str = PREFIX) -> Reconvergence:
+    """Samples from init (Riccati solution zero) until the gain is the DARE's."""
+    spec = get_spec(prefix)
+    cal = spec.calibration({**(overrides or {}), "est_deadband_bar": spec.limits.p_max_bar,
+                            "pole_init": pole, "gain_init_bar_per_ma": gain_bar_per_ma})
+    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    _, samples, first = _samples_to_tolerance(spec, x, [cal[n] for n in spec.step_calib_names],
+                                              cal, max_samples)
+    return Reconvergence(samples, first, closed_loop_spectral_radius(pole, gain_bar_per_ma,
+                                                                     cal))
 
 
 def plain_iterations(pole_from: float, gain_from: float, pole_to: float, gain_to: float,

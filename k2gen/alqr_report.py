@@ -5,6 +5,8 @@ from __future__ import annotations
 from k2gen.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
+    closed_loop_spectral_radius,
+    cold_start,
     plain_iterations,
     reconvergence,
     settled_gain,
@@ -13,7 +15,7 @@ from k2gen.bench import BENCH_STEPS, per_step
 from k2gen.budgets import BUDGETS
 from k2gen.campaign import run_campaign
 from k2gen.controllers import get_spec
-from k2gen.controllers.alqr import INIT_DOUBLINGS, N_DOUBLINGS
+from k2gen.controllers.alqr import N_DOUBLINGS
 from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.plant import Perturbations, Plant
 from k2gen.report import step_table
@@ -58,11 +60,33 @@ def _reconvergence_lines() -> list[str]:
     for name, overrides in weights.items():
         cal = spec.calibration(overrides)
         for label, before, after in MODEL_STEPS:
+            radius_before = closed_loop_spectral_radius(*before, cal)
+            if radius_before > 1.0 - 1e-6:
+                lines.append(f"| {name} | {label} | – | not run: the first model's loop "
+                             f"(radius {radius_before:.8f}) does not converge in practice "
+                             "| – | – |")
+                continue
             r = reconvergence(*before, *after, overrides)
             plain = plain_iterations(*before, *after, cal)
             samples = "> 2000" if r.samples is None else str(r.samples)
             lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {samples} "
                          f"| {r.first_error:.2g} | {plain} |")
+    return lines
+
+
+def _cold_start_lines() -> list[str]:
+    spec = get_spec("k2_alqr")
+    lines = ["| weights | model | closed-loop radius | samples to 1e-6 | error after one sample |",
+             "|---|---|---|---|---|"]
+    for name, overrides in (("default", {}), ("thesis (5.8)", spec.presets["thesis"])):
+        for label, (pole, gain) in (("single model", (SINGLE.pole, SINGLE.gain_bar_per_ma)),
+                                    ("upper region", (REGIONS[2].pole,
+                                                      REGIONS[2].gain_bar_per_ma)),
+                                    ("slowest box corner", (0.9995, 1e-5))):
+            r = cold_start(pole, gain, overrides)
+            samples = "> 2000" if r.samples is None else str(r.samples)
+            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {samples} "
+                         f"| {r.first_error:.2g} |")
     return lines
 
 
@@ -98,9 +122,9 @@ def alqr_markdown() -> str:
         f"number of iterations: every sample runs {N_DOUBLINGS} doublings "
         f"({2 ** N_DOUBLINGS} Riccati iterations) and applies the result to the previous "
         "sample's solution (the warm start). No loop depends on the data and there is no "
-        f"branch; init starts from zero with {INIT_DOUBLINGS} doublings, so the first "
-        "sample's gain is "
-        "already the DARE's.",
+        "branch. In C the doubling is one small function called in a loop. Init leaves the "
+        "solution at zero: the first sample's iterations already give the DARE's gain "
+        "(cold starts below).",
         "",
         "Cost per step (whole controller: guards, estimator, Riccati, law, dead-zone inverse): "
         f"{x86['k2_alqr']:.0f} x86-64 instructions (float32 twin {x86['k2_alqr_f32']:.0f}) "
@@ -125,6 +149,12 @@ def alqr_markdown() -> str:
         "closed-loop radius of 0.9998, which is why they re-converge slowly.",
         "",
         *_reconvergence_lines(),
+        "",
+        "## Cold start",
+        "",
+        "From init (Riccati solution zero), estimate held:",
+        "",
+        *_cold_start_lines(),
         "",
         "## Steps from 0 against the thesis's adaptive LQR (Table 3)",
         "",

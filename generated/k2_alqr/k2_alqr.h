@@ -79,6 +79,10 @@ typedef struct {
 #define K2_ALQR_X_RIC_S_QQ 9 /* -: Riccati solution, integral entry */
 typedef struct {
     k2_alqr_real x[K2_ALQR_NX];
+    /* the solver's work arrays: rewritten every step, kept here so that the step needs
+     * little stack and stays reentrant */
+    k2_alqr_real carry[8];
+    k2_alqr_real iterate[2][10];
 } k2_alqr_state;
 
 typedef struct {

@@ -79,6 +79,10 @@ typedef struct {
 #define K2_ALQR_F32_X_RIC_S_QQ 9 /* -: Riccati solution, integral entry */
 typedef struct {
     k2_alqr_f32_real x[K2_ALQR_F32_NX];
+    /* the solver's work arrays: rewritten every step, kept here so that the step needs
+     * little stack and stays reentrant */
+    k2_alqr_f32_real carry[8];
+    k2_alqr_f32_real iterate[2][10];
 } k2_alqr_f32_state;
 
 typedef struct {

@@ -92,7 +92,7 @@ typedef struct {
 #define K2_CMPC_X_QP_WARM_2 18 /* -: previous QP solution, entry 2 */
 typedef struct {
     k2_cmpc_real x[K2_CMPC_NX];
-    /* the QP solver's work arrays: rewritten every step, kept here so that the step needs
+    /* the solver's work arrays: rewritten every step, kept here so that the step needs
      * little stack and stays reentrant */
     k2_cmpc_real qp[71];
     k2_cmpc_real carry[21];

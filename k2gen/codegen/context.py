@@ -125,11 +125,20 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
     st = spec.solver
     if st is None:
         return None
+    # CasADi writes a sparse output compressed: the buffers between the stages would then
+    # not line up with the entries the next stage reads
+    for fn in (st.prepare, st.iterate):
+        for i in range(fn.n_out()):
+            if not fn.sparsity_out(i).is_dense():
+                raise K2GenError(f"{fn.name()} output {fn.name_out(i)}", "a dense vector "
+                                 "(ca.densify it)", f"{fn.nnz_out(i)} of {fn.numel_out(i)} "
+                                 "entries stored")
     finish_calib = list(st.finish_calib)
+    first = 1 if st.has_data else 0  # prepare's outputs: [data,] carry, iterate
     return {
-        "n_qp": st.prepare.size1_out(0),
-        "n_carry": st.prepare.size1_out(1),
-        "n_it": st.prepare.size1_out(2),
+        "n_qp": st.prepare.size1_out(0) if st.has_data else 0,
+        "n_carry": st.prepare.size1_out(first),
+        "n_it": st.prepare.size1_out(first + 1),
         "n_iter": st.n_iter,
         "finish_calib": [{"name": n, "index": 3 + i} for i, n in enumerate(finish_calib)],
         "finish_calib_ok": 3 + len(finish_calib),

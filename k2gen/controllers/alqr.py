@@ -34,11 +34,17 @@ from k2gen.controllers.adaptive import (
     initial_state,
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
-from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
 from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.logic import both, clamp, in_range, negate, select
-from k2gen.symbolic.riccati import lqr_gain, riccati_solution
+from k2gen.symbolic.riccati import (
+    doubling_step,
+    lqr_gain,
+    pack,
+    riccati_map,
+    unpack,
+)
 
 #: doublings per sample, 2^8 = 256 Riccati iterations, warm-started. With the default
 #: weights the gain is back within 1e-6 of the DARE's one or two samples after the model
@@ -46,9 +52,6 @@ from k2gen.symbolic.riccati import lqr_gain, riccati_solution
 #: radius 0.996, 8 samples); with the thesis weights (radius 0.99984) 130 samples.
 #: docs/alqr.md has the measurements
 N_DOUBLINGS = 8
-#: doublings of init, which starts from zero: converged for any calibration in range
-INIT_DOUBLINGS = 24
-
 RICCATI_STATE = (
     Signal("ric_s_pp", "-", "Riccati solution, pressure entry (full-scale units, / R)"),
     Signal("ric_s_pq", "-", "Riccati solution, cross entry"),
@@ -106,86 +109,128 @@ def cost_weights(c: dict[str, ca.SX], limits: Limits) -> ca.SX:
     return ca.diag(ca.vertcat(c["q_x"] * per_r, c["q_int"] * per_r))
 
 
-def packed(S: ca.SX) -> list[ca.SX]:
+def solution_entries(S: ca.SX) -> list[ca.SX]:
     """The three entries of a symmetric 2x2 as stored in the state."""
     return [S[0, 0], S[0, 1], S[1, 1]]
 
 
-def unpacked(entries: list[ca.SX]) -> ca.SX:
+def solution_matrix(entries: list[ca.SX]) -> ca.SX:
     """A symmetric 2x2 from its three stored entries."""
     return ca.vertcat(ca.horzcat(entries[0], entries[1]), ca.horzcat(entries[1], entries[2]))
 
 
-def build_functions(prefix: str, limits: Limits) -> tuple[tuple[CalibField, ...],
-                                                          ca.Function, ca.Function]:
-    """The calibration table and the CasADi ``step`` and ``init`` functions."""
+#: what prepare hands to finish
+CARRY = ("pole", "gain", "p_used", "r", "meas_ok", "ref_ok", "q_cand", "error_bar")
+#: calibration fields finish reads
+FINISH_CALIB = ("u_dz_ma", "ff_frac", "r_open_bar")
+
+
+def build_stages(prefix: str, limits: Limits
+                 ) -> tuple[tuple[CalibField, ...], SolverStages, ca.Function]:
+    """The calibration table, the staged step (prepare, doubling x N, finish) and init.
+
+    In C the doubling is one small function called ``N_DOUBLINGS`` times in a loop, not
+    unrolled: a third of the code for a few percent more instructions.
+    """
     option = ESTIMATORS["ng"]
     fields = (*estimator_fields(limits, option), *law_fields(), *guard_fields(limits))
     c = {f.name: ca.SX.sym(f.name) for f in fields}
+    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
     x = ca.SX.sym("x", len(STATE) + len(RICCATI_STATE))
     xs = ca.vertsplit(x)
     calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
 
+    # prepare: guards, estimator, integral candidate, the doubling's starting point
     meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
     (pole, gain), error_bar = estimate(option, xs, p_used, both(meas_ok, xs[6]), c, limits)
     q, q_limit = xs[4], c["q_int_max_bar_s"]
     q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
-
     A, B = augmented_model(pole, gain, limits)
-    S = riccati_solution(A, B, cost_weights(c, limits), ca.SX(1.0),
-                         unpacked(xs[len(STATE):]), N_DOUBLINGS)
+    start = pack(A, ca.mtimes(B, B.T), cost_weights(c, limits))
+    carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar)
+    prepare = ca.Function(f"{prefix}_prepare",
+                          [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
+                          [ca.densify(carry), ca.densify(start)],
+                          ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
+                          ["carry", "iterate"])
+
+    it = ca.SX.sym("it", start.shape[0])
+    # dense: the C buffers hold every entry, structural zeros (A's upper right) included
+    iterate = ca.Function(f"{prefix}_iterate", [it],
+                          [ca.densify(pack(*doubling_step(*unpack(it))))], ["it"], ["it_next"])
+
+    carry_in, it_in = ca.SX.sym("carry", len(CARRY)), ca.SX.sym("it", start.shape[0])
+    fin = dict(zip(CARRY, ca.vertsplit(carry_in), strict=True))
+    x_next, u, status = _finish(xs, fin, unpack(it_in), c, calib_ok, limits)
+    finish = ca.Function(f"{prefix}_finish",
+                         [x, carry_in, it_in, *[c[n] for n in FINISH_CALIB], calib_ok],
+                         [x_next, u, status, fin["error_bar"]],
+                         ["x", "carry", "it", *FINISH_CALIB, "calib_ok"],
+                         ["x_next", "u", "status", "pred_error"])
+    stages = SolverStages(prepare, iterate, N_DOUBLINGS, finish, FINISH_CALIB)
+    return fields, stages, _init(prefix, fields, c)
+
+
+def _finish(xs: list[ca.SX], fin: dict[str, ca.SX], doubled: tuple[ca.SX, ca.SX, ca.SX],
+            c: dict[str, ca.SX], calib_ok: ca.SX, limits: Limits
+            ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Warm start, gain, law, anti-windup, dead-zone inverse and the next state."""
+    pole, gain, r, q_cand = fin["pole"], fin["gain"], fin["r"], fin["q_cand"]
+    A, B = augmented_model(pole, gain, limits)
+    S = riccati_map(*doubled, solution_matrix(xs[len(STATE):]))
     K = lqr_gain(A, B, ca.SX(1.0), S) * (limits.u_max_ma / limits.p_max_bar)  # mA/bar
     ff = c["ff_frac"]
     w_ss = (1.0 - pole) * r / gain
-    w_free = ff * w_ss - K[0] * (p_used - ff * r) - K[1] * q_cand
+    w_free = ff * w_ss - K[0] * (fin["p_used"] - ff * r) - K[1] * q_cand
     ok = in_range(w_free, -1e9, 1e9)  # NaN and infinities fail
-    for entry in packed(S):
+    for entry in solution_entries(S):
         ok = both(ok, in_range(entry, -1e30, 1e30))
     w_max = limits.u_max_ma - c["u_dz_ma"]
     w = select(ok, clamp(w_free, 0.0, w_max), clamp(xs[3], 0.0, w_max))
     unsaturated = both(ok, in_range(w_free, 0.0, w_max))
     closing = c["r_open_bar"] >= r
+    q = xs[4]
     q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand, q))
     w_applied = ca.if_else(both(calib_ok, negate(closing)), w, 0.0)
     u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
-
-    # invalid calibration: estimates, integral and Riccati solution frozen, valve closed
+    # invalid calibration: estimates, integral and Riccati solution frozen, valve closed;
+    # a failed solution restarts cold
     keep = [select(calib_ok, new, old) for new, old in zip((pole, gain), xs[:2], strict=True)]
     s_next = [select(both(calib_ok, ok), new, select(calib_ok, 0.0, old))
-              for new, old in zip(packed(S), xs[len(STATE):], strict=True)]
-    x_next = ca.vertcat(*keep, p_used, w_applied, select(calib_ok, q_next, q), r, meas_ok,
-                        *s_next)
-    status = 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * select(calib_ok, ok, 1.0)
-    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
-    step = ca.Function(f"{prefix}_casadi_step",
-                       [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
-                       [x_next, u, status, error_bar],
-                       ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
-                       ["x_next", "u", "status", "pred_error"])
+              for new, old in zip(solution_entries(S), xs[len(STATE):], strict=True)]
+    x_next = ca.vertcat(*keep, fin["p_used"], w_applied, select(calib_ok, q_next, q), r,
+                        fin["meas_ok"], *s_next)
+    status = (15.0 - fin["meas_ok"] - 2.0 * fin["ref_ok"] - 4.0 * calib_ok
+              - 8.0 * select(calib_ok, ok, 1.0))
+    return x_next, u, status
 
-    x0 = initial_state(option, c)
-    A0, B0 = augmented_model(x0[0], x0[1], limits)
-    S0 = riccati_solution(A0, B0, cost_weights(c, limits), ca.SX(1.0), ca.SX.zeros(2, 2),
-                          INIT_DOUBLINGS)
-    # a calibration out of range (R = 0) gives no solution: start cold, the step then
-    # holds the valve closed until the calibration is valid
-    s0 = [select(in_range(e, -1e30, 1e30), e, 0.0) for e in packed(S0)]
-    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields],
-                       [ca.vertcat(x0, *s0)], [f.name for f in fields], ["x0"])
-    return fields, step, init
+
+def _init(prefix: str, fields: tuple[CalibField, ...], c: dict[str, ca.SX]) -> ca.Function:
+    """The initial state: the estimate in the box, the Riccati solution cold (zero).
+
+    The first sample's doublings then give ``F^(2^N)(0)``, the gain of a 256-step horizon:
+    with the default weights at most 2e-6 from the DARE's, and within 1e-6 from the second
+    sample on (docs/alqr.md). Solving it here, unrolled, would triple the code for a
+    single call.
+    """
+    x0 = initial_state(ESTIMATORS["ng"], c)
+    return ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields],
+                       [ca.vertcat(x0, ca.DM.zeros(len(RICCATI_STATE)))],
+                       [f.name for f in fields], ["x0"])
 
 
 def make_spec(prefix: str = "k2_alqr", real: str = "double",
               limits: Limits | None = None) -> ControllerSpec:
     """The spec of k2_alqr (``real="float"``: its twin)."""
     limits = limits or SINGLE_MODEL.limits
-    fields, step, init = build_functions(prefix, limits)
+    fields, stages, init = build_stages(prefix, limits)
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=CROSS_CHECKS,
         state=STATE + RICCATI_STATE, outputs=OUTPUTS, status_bits=STATUS_BITS + (SOLVER_BIT,),
-        step=step, init=init,
+        step=stages.composed_step(prefix), init=init,
         summary=SUMMARY.format(n=N_DOUBLINGS, iters=2 ** N_DOUBLINGS),
         outputs_from_state=OUTPUTS_FROM_STATE,
         init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
         presets=PRESETS,
+        solver=stages,
     )

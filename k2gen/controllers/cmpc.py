@@ -195,22 +195,6 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
 
 
-def composed_step(prefix: str, stages: SolverStages) -> ca.Function:
-    """The whole step as one MX function calling the stages: the Python reference."""
-    prep_in = [ca.MX.sym(stages.prepare.name_in(i), stages.prepare.sparsity_in(i))
-               for i in range(stages.prepare.n_in())]
-    qp_vec, carry, it = stages.prepare(*prep_in)
-    for _ in range(stages.n_iter):
-        it = stages.iterate(qp_vec, it)
-    names = [stages.prepare.name_in(i) for i in range(stages.prepare.n_in())]
-    by_name = dict(zip(names, prep_in, strict=True))
-    finish_args = [by_name["x"], carry, it, *[by_name[k] for k in stages.finish_calib],
-                   by_name["calib_ok"]]
-    outs = stages.finish(*finish_args)
-    return ca.Function(f"{prefix}_casadi_step", prep_in, list(outs), names,
-                       ["x_next", "u", "status", "pred_error"])
-
-
 def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons | None = None,
               limits: Limits | None = None) -> ControllerSpec:
     """The spec of k2_cmpc (``real="float"``: its twin) for the given horizons."""
@@ -225,7 +209,7 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
         status_bits=STATUS_BITS + (StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
                                              "non-finite iterate: the last move is held and "
                                              "the next sample starts cold"),),
-        step=composed_step(prefix, stages), init=init,
+        step=stages.composed_step(prefix), init=init,
         summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
         outputs_from_state=OUTPUTS_FROM_STATE,
         init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),

@@ -126,9 +126,11 @@ class StatusBit:
 class SolverStages:
     """A step made of three CasADi functions, the middle one called a fixed number of times.
 
-    ``prepare(x, calib..., calib_ok, p_meas, p_ref) -> (qp, carry, iterate)``,
-    ``iterate(qp, it) -> it`` (``n_iter`` times), and
+    ``prepare(x, calib..., calib_ok, p_meas, p_ref) -> ([data,] carry, iterate)``,
+    ``iterate([data,] it) -> it`` (``n_iter`` times), and
     ``finish(x, carry, it, <finish_calib>..., calib_ok) -> (x_next, u, status, pred_error)``.
+    ``data`` is what every iteration reads and none changes (k2_cmpc's QP); an iteration
+    that carries all it needs in its iterate (k2_alqr's doubling) has none.
     """
 
     prepare: ca.Function
@@ -136,6 +138,28 @@ class SolverStages:
     n_iter: int
     finish: ca.Function
     finish_calib: tuple[str, ...] | list[str]
+
+    @property
+    def has_data(self) -> bool:
+        """Whether the iterations read a constant data vector."""
+        return self.iterate.n_in() == 2
+
+    def composed_step(self, prefix: str) -> ca.Function:
+        """The whole step as one MX function calling the stages: the Python reference."""
+        prep_in = [ca.MX.sym(self.prepare.name_in(i), self.prepare.sparsity_in(i))
+                   for i in range(self.prepare.n_in())]
+        prepared = self.prepare(*prep_in)
+        data = prepared[:-2]
+        carry, it = prepared[-2], prepared[-1]
+        for _ in range(self.n_iter):
+            it = self.iterate(*data, it)
+        names = [self.prepare.name_in(i) for i in range(self.prepare.n_in())]
+        by_name = dict(zip(names, prep_in, strict=True))
+        finish_args = [by_name["x"], carry, it, *[by_name[k] for k in self.finish_calib],
+                       by_name["calib_ok"]]
+        outs = self.finish(*finish_args)
+        return ca.Function(f"{prefix}_casadi_step", prep_in, list(outs), names,
+                           ["x_next", "u", "status", "pred_error"])
 
 
 @dataclass(frozen=True)

@@ -26,28 +26,56 @@ def _inverse_2x2(M: ca.SX) -> ca.SX:
     return adj / det
 
 
-def _symmetric(M: ca.SX) -> ca.SX:
-    """``(M + M') / 2``: the iterates are symmetric; rounding must not make them drift."""
-    return 0.5 * (M + M.T)
+def _symmetric_from_upper(M: ca.SX) -> ca.SX:
+    """The symmetric matrix with ``M``'s upper triangle.
+
+    Used where ``M`` is symmetric in exact arithmetic (``W G``, ``H W``, ``A' P A``): the
+    lower entries are then never computed, and rounding cannot make the iterates drift
+    apart from symmetric.
+    """
+    return ca.vertcat(ca.horzcat(M[0, 0], M[0, 1]), ca.horzcat(M[0, 1], M[1, 1]))
+
+
+def _congruence(A: ca.SX, P: ca.SX) -> ca.SX:
+    """``A' P A`` for a symmetric ``P``, upper triangle only."""
+    return _symmetric_from_upper(ca.mtimes(A.T, ca.mtimes(P, A)))
+
+
+def doubling_step(A: ca.SX, G: ca.SX, H: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """One doubling: ``F_{k+1} = F_k o F_k`` for ``F_k(X) = H + A'X(I+GX)^-1 A``.
+
+    With ``W = (I + G H)^-1``: ``A <- A W A``, ``G <- G + A (W G) A'``,
+    ``H <- H + A' (H W) A``; ``W G`` and ``H W`` are symmetric (push-through identity).
+    """
+    W = _inverse_2x2(ca.SX.eye(2) + ca.mtimes(G, H))
+    return (ca.mtimes(A, ca.mtimes(W, A)),
+            G + _congruence(A.T, _symmetric_from_upper(ca.mtimes(W, G))),
+            H + _congruence(A, _symmetric_from_upper(ca.mtimes(H, W))))
 
 
 def doubling(A: ca.SX, G: ca.SX, H: ca.SX, n_doublings: int) -> tuple[ca.SX, ca.SX, ca.SX]:
     """``(A_k, G_k, H_k)`` after ``n_doublings`` doublings of ``X -> H + A'X(I+GX)^-1 A``."""
-    eye = ca.SX.eye(A.shape[0])
     for _ in range(n_doublings):
-        W = _inverse_2x2(eye + ca.mtimes(G, H))
-        WA = ca.mtimes(W, A)
-        A, G, H = (ca.mtimes(A, WA),
-                   _symmetric(G + ca.mtimes(A, ca.mtimes(W, ca.mtimes(G, A.T)))),
-                   _symmetric(H + ca.mtimes(A.T, ca.mtimes(H, WA))))
+        A, G, H = doubling_step(A, G, H)
     return A, G, H
 
 
 def riccati_map(A: ca.SX, G: ca.SX, H: ca.SX, X: ca.SX) -> ca.SX:
     """``H + A' X (I + G X)^-1 A``: one (composed) Riccati step applied to ``X``."""
-    eye = ca.SX.eye(A.shape[0])
-    return _symmetric(H + ca.mtimes(A.T, ca.mtimes(X, ca.mtimes(
-        _inverse_2x2(eye + ca.mtimes(G, X)), A))))
+    XW = _symmetric_from_upper(ca.mtimes(X, _inverse_2x2(ca.SX.eye(2) + ca.mtimes(G, X))))
+    return H + _congruence(A, XW)
+
+
+def pack(A: ca.SX, G: ca.SX, H: ca.SX) -> ca.SX:
+    """``(A, G, H)`` as 10 numbers: A column-major, then the upper triangles of G and H."""
+    return ca.vertcat(ca.vec(A), G[0, 0], G[0, 1], G[1, 1], H[0, 0], H[0, 1], H[1, 1])
+
+
+def unpack(v: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The inverse of :func:`pack`."""
+    def sym(a: ca.SX, b: ca.SX, c: ca.SX) -> ca.SX:
+        return ca.vertcat(ca.horzcat(a, b), ca.horzcat(b, c))
+    return ca.reshape(v[:4], 2, 2), sym(v[4], v[5], v[6]), sym(v[7], v[8], v[9])
 
 
 def riccati_solution(A: ca.SX, B: ca.SX, Q: ca.SX, R: ca.SX, S_warm: ca.SX,

@@ -11,18 +11,21 @@ import scipy.linalg as sl
 from k2gen.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
+    cold_start,
     plain_iterations,
     reconvergence,
     settled_gain,
 )
 from k2gen.controllers import get_spec
-from k2gen.controllers.alqr import INIT_DOUBLINGS, N_DOUBLINGS, PRESETS
+from k2gen.controllers.alqr import N_DOUBLINGS, PRESETS
 from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.plant import Perturbations, Plant
 from k2gen.scenarios import ramp, stairs, step_sequence
 from k2gen.symbolic.riccati import lqr_gain, riccati_solution
 
 SINGLE = SINGLE_MODEL.regions[0]
+#: doublings from zero that converge anywhere in the projection box, any weights in range
+FROM_ZERO_DOUBLINGS = 24
 UPPER = THREE_REGION_MODEL.regions[2]
 
 
@@ -34,7 +37,7 @@ def _solver(n_doublings: int) -> ca.Function:
 
 
 def test_doubling_from_zero_equals_scipy_over_the_projection_box() -> None:
-    solve = _solver(INIT_DOUBLINGS)
+    solve = _solver(FROM_ZERO_DOUBLINGS)
     rng = np.random.default_rng(4)
     for _ in range(200):
         pole, gain_n = rng.uniform(0.5, 0.9995), 10 ** rng.uniform(-5, -2) * 1000 / 42
@@ -91,6 +94,16 @@ def test_default_reconverges_within_a_few_samples_of_a_model_step(start, end) ->
     assert result.samples is not None and result.samples <= 10
     if result.spectral_radius < 0.99:
         assert result.samples <= 2
+
+
+def test_cold_start_has_the_dare_gain_within_two_samples() -> None:
+    # init leaves the Riccati solution at zero: the first sample's 256 iterations give the
+    # DARE's gain to a few 1e-6 with the default weights (the single model's loop, radius
+    # 0.972, is the slowest of the reference plants), the second to 1e-6
+    for region in (SINGLE, *THREE_REGION_MODEL.regions):
+        result = cold_start(region.pole, region.gain_bar_per_ma)
+        assert result.samples is not None and result.samples <= 2
+        assert result.first_error <= 5e-6
 
 
 def test_thesis_weights_reconverge_slowly() -> None:
