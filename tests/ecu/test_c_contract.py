@@ -50,6 +50,15 @@ def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
     assert exported == sorted([f"{prefix}_calib_default", f"{prefix}_init", f"{prefix}_step"])
 
 
+@pytest.mark.parametrize("prefix", PREFIXES)
+def test_readme_ram_figure_is_the_struct_size(prefix: str) -> None:
+    from k2gen.codegen.readme import state_bytes
+    from k2gen.ffi import CController
+
+    ctrl = CController(prefix)
+    assert state_bytes(get_spec(prefix)) == ctrl.ffi.sizeof(f"{prefix}_state")
+
+
 def test_float32_twin_has_no_double_literal_or_call() -> None:
     text = (GENERATED_DIR / "k2_ampc_f32" / "k2_ampc_f32.c").read_text()
     code = "\n".join(line for line in text.splitlines()
