@@ -130,7 +130,7 @@ def build_stages(prefix: str, limits: Limits
     """The calibration table, the staged step (prepare, doubling x N, finish) and init.
 
     In C the doubling is one small function called ``N_DOUBLINGS`` times in a loop, not
-    unrolled: a third of the code for a few percent more instructions.
+    unrolled: 4 KB of code instead of about 13 KB, for 14 % more instructions (Cortex-M7).
     """
     option = ESTIMATORS["ng"]
     fields = (*estimator_fields(limits, option), *law_fields(), *guard_fields(limits))
