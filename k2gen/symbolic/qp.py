@@ -196,56 +196,81 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
     from the linear prediction (``tests/unit/test_cmpc_solver.py`` differentiates the cost
     itself and compares).
     """
-    P, U, ts = limits.p_max_bar, limits.u_max_ma, limits.ts_s
+    P, U = limits.p_max_bar, limits.u_max_ma
+    n = horizons.n
+    r_n, w_last = r_bar / P, w_prev_ma / U  # one node each: CasADi does not merge repeats
+    predictions = _predictions(pole, gain_bar_per_ma * (U / P), p_bar / P, horizons, U,
+                               actuator)
+    H, g = _tracking_cost(predictions, r_n, q_bar_s / P, weights, horizons, limits)
+    _add_move_cost(H, g, w_last, weights, horizons, limits)
+    Hm = ca.SX(n, n)
+    for j in range(n):
+        for k in range(j + 1):
+            Hm[j, k] = H[j][k]
+            Hm[k, j] = H[j][k]
+    outputs = [predictions[i - 1] for i in horizons.output_samples]
+    unit = [{j: 1.0} for j in range(n)]
+    slew = [{j: 1.0, j - 1: -1.0} for j in range(1, horizons.hc)]
+    rows = [dict(enumerate([*p[1:], ca.SX(-1.0)])) for p in outputs]
+    A = _sparse_rows([*unit[:horizons.hc], *slew, *rows, unit[horizons.hc]], n)
+    lower, upper = _row_bounds(r_n, w_last, w_max_ma / U,
+                               ca.vertcat(*[p[0] for p in outputs]), weights, horizons, U)
+    return _scaled(Hm, ca.vertcat(*g), A, lower, upper, horizons.hc)
+
+
+def _tracking_cost(predictions: list[list[ca.SX]], r_n: ca.SX, q_n: ca.SX,
+                   weights: QpWeights, horizons: Horizons, limits: Limits
+                   ) -> tuple[list[list[ca.SX]], list[ca.SX]]:
+    """Lower triangle of ``H`` and ``g`` of the pressure and integral terms, and the slack's.
+
+    ``q_i = q_{i-1} + Ts (r - p_i)`` splits like the prediction: free part, per move.
+    """
+    P, ts = limits.p_max_bar, limits.ts_s
     hc, n = horizons.hc, horizons.n
-    r_n = r_bar / P
     w_q, w_int = 2.0 * weights.q_p * (P * P), 2.0 * weights.q_int * (P * P)
     H = [[ca.SX(0)] * n for _ in range(n)]
     g = [ca.SX(0)] * n
-    q = [q_bar_s / P] + [ca.SX(0)] * hc  # integral state: free part, then per move
-    out_rows, out_free = [], []
-    for i, p in enumerate(_predictions(pole, gain_bar_per_ma * (U / P), p_bar / P,
-                                       horizons, U, actuator)):
+    q = [q_n] + [ca.SX(0)] * hc
+    for p in predictions:
         q = [q[0] + ts * (r_n - p[0])] + [q[k] - ts * p[k] for k in range(1, hc + 1)]
         err = p[0] - r_n
         for j in range(hc):
             g[j] += w_q * err * p[1 + j] + w_int * q[0] * q[1 + j]
             for k in range(j + 1):
                 H[j][k] += w_q * p[1 + j] * p[1 + k] + w_int * q[1 + j] * q[1 + k]
-        if i + 1 in horizons.output_samples:
-            out_rows.append([*p[1:], ca.SX(-1.0)])
-            out_free.append(p[0])
+    H[hc][hc] = 2.0 * weights.rho_slack * (P * P)
+    g[hc] = weights.rho_slack * (P * P)
+    return H, g
+
+
+def _add_move_cost(H: list[list[ca.SX]], g: list[ca.SX], w_last: ca.SX, weights: QpWeights,
+                   horizons: Horizons, limits: Limits) -> None:
+    """Add ``R sum w_j^2 + R_dw sum (w_j - w_{j-1})^2`` (``w_{-1}`` the last move)."""
+    U = limits.u_max_ma
+    hc = horizons.hc
     r_w, r_dw = 2.0 * weights.r_w * (U * U), 2.0 * weights.r_dw * (U * U)
-    w_last = w_prev_ma / U
     for j in range(hc):
         H[j][j] += r_w + r_dw * (2.0 if j + 1 < hc else 1.0)
         if j > 0:
             H[j][j - 1] -= r_dw
     g[0] -= r_dw * w_last
-    H[hc][hc] = 2.0 * weights.rho_slack * (P * P)
-    g[hc] = weights.rho_slack * (P * P)
-    Hm = ca.SX(n, n)
-    for j in range(n):
-        for k in range(j + 1):
-            Hm[j, k] = H[j][k]
-            Hm[k, j] = H[j][k]
-    unit = [{j: 1.0} for j in range(n)]
-    slew = [{j: 1.0, j - 1: -1.0} for j in range(1, hc)]
-    outputs = [dict(enumerate(row)) for row in out_rows]
-    A = _sparse_rows([*unit[:hc], *slew, *outputs, unit[hc]], n)
+
+
+def _row_bounds(r_n: ca.SX, w_last: ca.SX, w_max: ca.SX, free: ca.SX, weights: QpWeights,
+                horizons: Horizons, u_max_ma: float) -> tuple[ca.SX, ca.SX]:
+    """``l`` and ``u`` of the rows, full scale; ``free`` is the free response at the rows."""
     ceiling = ca.fmin(r_n * (1.0 + weights.overshoot_frac), 1.0)
-    dw, w_max = weights.dw_max_ma / U, w_max_ma / U
-    n_later = hc - 1
+    dw = weights.dw_max_ma / u_max_ma
+    n_later, n_out = horizons.hc - 1, free.shape[0]
     # a recalibrated dead zone can put the last move above the new range by more than a
     # slew step: the range wins, so that the box is never empty
     first_hi = ca.fmin(w_last + dw, w_max)
     first_lo = ca.fmin(ca.fmax(w_last - dw, 0.0), first_hi)
-    free = ca.vertcat(*out_free)
     lower = ca.vertcat(first_lo, ca.DM.zeros(n_later), -dw * ca.DM.ones(n_later),
-                       -UNBOUNDED * ca.DM.ones(len(out_free)), 0.0)
+                       -UNBOUNDED * ca.DM.ones(n_out), 0.0)
     upper = ca.vertcat(first_hi, w_max * ca.DM.ones(n_later), dw * ca.DM.ones(n_later),
                        ceiling - free, UNBOUNDED)
-    return _scaled(Hm, ca.vertcat(*g), A, lower, upper, hc)
+    return lower, upper
 
 
 def _sparse_rows(rows: list[dict[int, ca.SX | float]], n: int) -> ca.SX:
