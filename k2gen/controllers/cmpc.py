@@ -99,17 +99,45 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     n_act = MAX_DELAY + 1
     x = ca.SX.sym("x", len(STATE) + n_act + n)
     xs = ca.vertsplit(x)
-    past, acting = xs[len(STATE):len(STATE) + MAX_DELAY], xs[len(STATE) + MAX_DELAY]
-    warm_prev = xs[len(STATE) + n_act:]
     calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
     step_inputs = [x, *[c[k] for k in step_names], calib_ok, p_meas, p_ref]
     step_input_names = ["x", *step_names, "calib_ok", "p_meas", "p_ref"]
 
-    # prepare: guards, estimator (on the input that acted), integral candidate, QP, start
+    qp_vec, carry, it0, G = _prepare_outputs(xs, c, p_meas, p_ref, limits, horizons)
+    # dense: the iterations read every entry, structural zeros included
+    prepare = ca.Function(f"{prefix}_prepare", step_inputs,
+                          [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
+                          step_input_names, ["qp", "carry", "iterate"])
+    iterate = _iterate_function(prefix, G, qp_vec.shape[0], n, real)
+
+    carry_in = ca.SX.sym("carry", carry.shape[0])
+    it_in = ca.SX.sym("it", iterate.size1_in(1))
+    x_next, u, status, error_n = _finish_outputs(xs, carry_in, it_in, c, calib_ok, limits, n)
+    finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar", "dw_max_ma")]
+    finish = ca.Function(f"{prefix}_finish",
+                         [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
+                         [x_next, u, status, error_n],
+                         ["x", "carry", "it", *finish_names, "calib_ok"],
+                         ["x_next", "u", "status", "pred_error"])
+    x0 = ca.vertcat(initial_state(option, c), ca.DM.zeros(n_act + n))
+    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
+                       [f.name for f in fields], ["x0"])
+    return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
+
+
+def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
+                     limits: Limits, horizons: Horizons
+                     ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """Guards, estimator (on the input that acted), integral candidate, QP, start.
+
+    Returns the packed QP, the carry to finish, the solver's starting point and ``G``.
+    """
+    past, acting = xs[len(STATE):len(STATE) + MAX_DELAY], xs[len(STATE) + MAX_DELAY]
+    warm_prev = xs[len(STATE) + MAX_DELAY + 1:]
     x_acting = [*xs[:3], acting, *xs[4:]]
     meas_ok, r, ref_ok, p_used = guarded_inputs(x_acting, c, p_meas, p_ref, limits)
-    (pole, gain), error_bar = estimate(option, x_acting, p_used, both(meas_ok, xs[6]), c,
-                                       limits)
+    (pole, gain), error_bar = estimate(ESTIMATORS["ng"], x_acting, p_used,
+                                       both(meas_ok, xs[6]), c, limits)
     lag_pole = ca.exp(-limits.ts_s / ca.fmax(c["model_lag_s"], 1e-9))
     delay = c["model_delay_samples"]
     onehot = [both(delay > d - 0.5, delay <= d + 0.5) for d in range(MAX_DELAY + 1)]
@@ -126,27 +154,31 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar,
                        qp.col_scale, lag_pole, *onehot)
     it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm_prev)))
-    # dense: the iterations read every entry, structural zeros included
-    prepare = ca.Function(f"{prefix}_prepare", step_inputs,
-                          [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
-                          step_input_names, ["qp", "carry", "iterate"])
+    return qp_vec, carry, it0, G
 
-    # iterate: one interior-point iteration on the packed data
+
+def _iterate_function(prefix: str, G: ca.SX, n_qp: int, n: int, real: str) -> ca.Function:
+    """One interior-point iteration on the packed QP (``G``'s pattern, its values packed)."""
     m = G.shape[0]
-    qp_in = ca.SX.sym("qp", qp_vec.shape[0])
+    qp_in = ca.SX.sym("qp", n_qp)
     it_in = ca.SX.sym("it", n + 2 * m)
     H_in = ca.reshape(qp_in[:n * n], n, n)
     g_in = qp_in[n * n:n * n + n]
     nnz = G.nnz()
     G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
     h_in = qp_in[n * n + n + nnz:]
-    iterate = ca.Function(f"{prefix}_iterate", [qp_in, it_in],
-                          [ca.densify(ipm_iteration(H_in, g_in, G_in, h_in, it_in,
-                                                    IPM_SETTINGS[real]))],
-                          ["qp", "it"], ["it_next"])
+    return ca.Function(f"{prefix}_iterate", [qp_in, it_in],
+                       [ca.densify(ipm_iteration(H_in, g_in, G_in, h_in, it_in,
+                                                 IPM_SETTINGS[real]))],
+                       ["qp", "it"], ["it_next"])
 
-    # finish: first move, integral, clutch open, dead-zone inverse, next state
-    carry_in = ca.SX.sym("carry", carry.shape[0])
+
+def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str, ca.SX],
+                    calib_ok: ca.SX, limits: Limits, n: int
+                    ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """First move, integral, clutch open, dead-zone inverse, next state."""
+    past, acting = xs[len(STATE):len(STATE) + MAX_DELAY], xs[len(STATE) + MAX_DELAY]
+    warm_prev = xs[len(STATE) + MAX_DELAY + 1:]
     pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
         ca.vertsplit(carry_in[:CARRY_HEAD])
     raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
@@ -183,16 +215,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
                         p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
                         w_applied, *past[:-1], acting_next, *warm)
     status = 15.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok - 8.0 * solver_ok
-    finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar", "dw_max_ma")]
-    finish = ca.Function(f"{prefix}_finish",
-                         [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
-                         [x_next, u, status, error_n],
-                         ["x", "carry", "it", *finish_names, "calib_ok"],
-                         ["x_next", "u", "status", "pred_error"])
-    x0 = ca.vertcat(initial_state(option, c), ca.DM.zeros(n_act + n))
-    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
-                       [f.name for f in fields], ["x0"])
-    return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
+    return x_next, u, status, error_n
 
 
 def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons | None = None,
