@@ -103,15 +103,9 @@ def _step_lines() -> list[str]:
     return out
 
 
-def alqr_markdown() -> str:
-    """Run every check and return the page."""
+def _method_lines() -> list[str]:
     x86 = {p: per_step(p, "gen", BENCH_STEPS) for p in ("k2_alqr", "k2_alqr_f32")}
-    lines = [
-        "# k2_alqr: adaptive LQR with its Riccati equation solved on the ECU",
-        "",
-        "Reproduce with `make alqr-check` (writes this page). Law: `k2gen/controllers/alqr.py`;"
-        " Riccati solve: `k2gen/symbolic/riccati.py`.",
-        "",
+    return [
         "## How the Riccati equation fits a 1 ms task",
         "",
         "The model of the estimator, augmented with the integral state (5.3), is a 2x2 system "
@@ -123,8 +117,8 @@ def alqr_markdown() -> str:
         f"({2 ** N_DOUBLINGS} Riccati iterations) and applies the result to the previous "
         "sample's solution (the warm start). No loop depends on the data and there is no "
         "branch. In C the doubling is one small function called in a loop. Init leaves the "
-        "solution at zero: the first sample's iterations already give the DARE's gain "
-        "(cold starts below).",
+        "solution at zero: with the default weights the first sample's iterations give the "
+        "DARE's gain to a few 1e-6, the second to 1e-6 (cold start below).",
         "",
         "Cost per step (whole controller: guards, estimator, Riccati, law, dead-zone inverse): "
         f"{x86['k2_alqr']:.0f} x86-64 instructions (float32 twin {x86['k2_alqr_f32']:.0f}) "
@@ -133,6 +127,18 @@ def alqr_markdown() -> str:
         f"{BUDGETS['k2_alqr_f32'].mean_instructions_per_step} (Cortex-M4F, float32) "
         "instructions per step (measured values in `docs/ecu-report.md`).",
         "",
+    ]
+
+
+def alqr_markdown() -> str:
+    """Run every check and return the page."""
+    lines = [
+        "# k2_alqr: adaptive LQR with its Riccati equation solved on the ECU",
+        "",
+        "Reproduce with `make alqr-check` (writes this page). Law: `k2gen/controllers/alqr.py`;"
+        " Riccati solve: `k2gen/symbolic/riccati.py`.",
+        "",
+        *_method_lines(),
         "## Settled gain against scipy.linalg.solve_discrete_are",
         "",
         "At the end of each closed-loop run of the generated C, the gain that the Riccati "
