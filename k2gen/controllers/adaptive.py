@@ -7,6 +7,7 @@ import casadi as ca
 from k2gen.controllers.estimator_options import EstimatorOption
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
 from k2gen.model import SINGLE_MODEL, Limits
+from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.estimators import (
     Covariance,
     ProjectionBox,
@@ -15,7 +16,7 @@ from k2gen.symbolic.estimators import (
     regression,
 )
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
-from k2gen.symbolic.logic import both, clamp, select
+from k2gen.symbolic.logic import both, clamp, negate, select
 
 NOMINAL = SINGLE_MODEL.regions[0]
 
@@ -138,6 +139,40 @@ def estimate(option: EstimatorOption, x: list[ca.SX], p_used: ca.SX, may_learn: 
         entries += [select(learn, new, old) for new, old in
                     zip((bounded.p11, bounded.p12, bounded.p22), x[7:10], strict=True)]
     return entries, may_learn * (reg.error_n * limits.p_max_bar)
+
+
+def integral_candidate(q: ca.SX, meas_ok: ca.SX, r: ca.SX, p_used: ca.SX,
+                       c: dict[str, ca.SX], limits: Limits) -> ca.SX:
+    """The integral (2.30) after this sample's error, clamped to ``+-q_int_max_bar_s``.
+
+    A rejected measurement adds nothing (``p_used`` is then the finite model prediction).
+    """
+    q_limit = c["q_int_max_bar_s"]
+    return clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
+
+
+def valve_command(w_ma: ca.SX, unsaturated: ca.SX, q_cand: ca.SX, q: ca.SX, r: ca.SX,
+                  c: dict[str, ca.SX], calib_ok: ca.SX, limits: Limits
+                  ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The move applied, the next integral and the valve current, from a law's move.
+
+    The integral is frozen while the move is saturated (conditional integration). A
+    reference at or below ``r_open_bar`` means "clutch open": valve closed, integral cleared
+    (a dead zone calibrated too high would otherwise hold a residual pressure). An invalid
+    calibration closes the valve. Then the dead-zone inverse.
+    """
+    closing = c["r_open_bar"] >= r
+    q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand, q))
+    w_applied = ca.if_else(both(calib_ok, negate(closing)), w_ma, 0.0)
+    return w_applied, q_next, dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
+
+
+def status_word(meas_ok: ca.SX, ref_ok: ca.SX, calib_ok: ca.SX,
+                solver_ok: ca.SX | None = None) -> ca.SX:
+    """Bit i set when check i failed (1 meas, 2 ref, 4 calib, 8 solver), each a 0/1 value."""
+    if solver_ok is None:
+        return 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
+    return 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * solver_ok
 
 
 def initial_state(option: EstimatorOption, c: dict[str, ca.SX]) -> ca.SX:

@@ -32,12 +32,14 @@ from k2gen.controllers.adaptive import (
     guard_fields,
     guarded_inputs,
     initial_state,
+    integral_candidate,
+    status_word,
+    valve_command,
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
 from k2gen.model import SINGLE_MODEL, Limits
-from k2gen.symbolic.deadzone import dead_zone_inverse
-from k2gen.symbolic.logic import both, clamp, in_range, negate, select
+from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.riccati import (
     doubling_step,
     lqr_gain,
@@ -143,8 +145,7 @@ def build_stages(prefix: str, limits: Limits
     # prepare: guards, estimator, integral candidate, the doubling's starting point
     meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
     (pole, gain), error_bar = estimate(option, xs, p_used, both(meas_ok, xs[6]), c, limits)
-    q, q_limit = xs[4], c["q_int_max_bar_s"]
-    q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
+    q_cand = integral_candidate(xs[4], meas_ok, r, p_used, c, limits)
     A, B = augmented_model(pole, gain, limits)
     start = pack(A, ca.mtimes(B, B.T), cost_weights(c, limits))
     carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar)
@@ -188,11 +189,8 @@ def _finish(xs: list[ca.SX], fin: dict[str, ca.SX], doubled: tuple[ca.SX, ca.SX,
     w_max = limits.u_max_ma - c["u_dz_ma"]
     w = select(ok, clamp(w_free, 0.0, w_max), clamp(xs[3], 0.0, w_max))
     unsaturated = both(ok, in_range(w_free, 0.0, w_max))
-    closing = c["r_open_bar"] >= r
     q = xs[4]
-    q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand, q))
-    w_applied = ca.if_else(both(calib_ok, negate(closing)), w, 0.0)
-    u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
+    w_applied, q_next, u = valve_command(w, unsaturated, q_cand, q, r, c, calib_ok, limits)
     # invalid calibration: estimates, integral and Riccati solution frozen, valve closed;
     # a failed solution restarts cold
     keep = [select(calib_ok, new, old) for new, old in zip((pole, gain), xs[:2], strict=True)]
@@ -200,8 +198,7 @@ def _finish(xs: list[ca.SX], fin: dict[str, ca.SX], doubled: tuple[ca.SX, ca.SX,
               for new, old in zip(solution_entries(S), xs[len(STATE):], strict=True)]
     x_next = ca.vertcat(*keep, fin["p_used"], w_applied, select(calib_ok, q_next, q), r,
                         fin["meas_ok"], *s_next)
-    status = (15.0 - fin["meas_ok"] - 2.0 * fin["ref_ok"] - 4.0 * calib_ok
-              - 8.0 * select(calib_ok, ok, 1.0))
+    status = status_word(fin["meas_ok"], fin["ref_ok"], calib_ok, select(calib_ok, ok, 1.0))
     return x_next, u, status
 
 

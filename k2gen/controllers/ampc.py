@@ -16,12 +16,14 @@ from k2gen.controllers.adaptive import (
     guard_fields,
     guarded_inputs,
     initial_state,
+    integral_candidate,
+    status_word,
+    valve_command,
 )
 from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
 from k2gen.controllers.spec import CalibField, ControllerSpec
 from k2gen.model import SINGLE_MODEL, Limits
-from k2gen.symbolic.deadzone import dead_zone_inverse
-from k2gen.symbolic.logic import both, clamp, negate, select
+from k2gen.symbolic.logic import both, select
 from k2gen.symbolic.mpc import one_step_move
 
 SUMMARY_NG = (
@@ -83,18 +85,12 @@ def build_functions(prefix: str, limits: Limits,
     meas_ok, r, ref_ok, p_used = guarded_inputs(xs, c, p_meas, p_ref, limits)
     est_next, error_bar = estimate(option, xs, p_used, both(meas_ok, prev_valid), c, limits)
 
-    q_limit = c["q_int_max_bar_s"]
-    # a rejected measurement adds nothing (p_used is then the finite model prediction)
-    q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
+    q_cand = integral_candidate(q, meas_ok, r, p_used, c, limits)
     w_max = limits.u_max_ma - c["u_dz_ma"]
     move = one_step_move(est_next[0], est_next[1], p_used, r, q_cand, c["q_p"],
                          c["q_int"], c["r_w"], w_max, limits.ts_s)
-    # a reference at or below r_open_bar means "clutch open": valve closed, integral
-    # cleared (a dead zone calibrated too high would otherwise hold a residual pressure)
-    closing = c["r_open_bar"] >= r
-    q_next = ca.if_else(closing, 0.0, select(move.unsaturated, q_cand, q))
-    w_applied = ca.if_else(both(calib_ok, negate(closing)), move.w_ma, 0.0)
-    u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
+    w_applied, q_next, u = valve_command(move.w_ma, move.unsaturated, q_cand, q, r, c,
+                                         calib_ok, limits)
 
     # invalid calibration: estimates and integral frozen, the valve closed (so the last
     # move is 0); pressure, reference and validity history keep tracking the inputs,
@@ -103,8 +99,7 @@ def build_functions(prefix: str, limits: Limits,
                                                               strict=True)]
     x_next = ca.vertcat(*frozen[:2], p_used, w_applied, select(calib_ok, q_next, q), r,
                         meas_ok, *frozen[2:])
-    # bit i set when check i failed: 1 meas, 2 ref, 4 calib, each check a 0/1 value
-    status = 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
+    status = status_word(meas_ok, ref_ok, calib_ok)
     step_names = [f.name for f in fields if f.name not in INIT_ONLY]
     # pred_error is not masked: with CALIB_INVALID set it is not meaningful
     step = ca.Function(f"{prefix}_casadi_step",

@@ -25,13 +25,15 @@ from k2gen.controllers.adaptive import (
     guard_fields,
     guarded_inputs,
     initial_state,
+    integral_candidate,
+    status_word,
+    valve_command,
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
 from k2gen.model import SINGLE_MODEL, Limits
-from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
-from k2gen.symbolic.logic import both, clamp, in_range, negate, select
+from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
@@ -142,8 +144,7 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref:
     delay = c["model_delay_samples"]
     onehot = [both(delay > d - 0.5, delay <= d + 0.5) for d in range(MAX_DELAY + 1)]
     actuator = Actuator(lag_pole, onehot, past, acting)
-    q, q_limit = xs[4], c["q_int_max_bar_s"]
-    q_cand = clamp(q + meas_ok * (limits.ts_s * (r - p_used)), -q_limit, q_limit)
+    q_cand = integral_candidate(xs[4], meas_ok, r, p_used, c, limits)
     w_max = limits.u_max_ma - c["u_dz_ma"]
     weights = QpWeights(c["q_p"], c["q_int"], c["r_w"], c["r_dw"], c["rho_slack"],
                         c["overshoot_frac"], c["dw_max_ma"])
@@ -202,10 +203,8 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
     slew = c["dw_max_ma"] - margin
     unsaturated = both(in_range(w0, margin, w_max_ma - margin),
                        in_range(w0 - xs[3], -slew, slew))
-    closing = c["r_open_bar"] >= r_n
-    q_next = ca.if_else(closing, 0.0, select(unsaturated, q_cand_n, xs[4]))
-    w_applied = ca.if_else(both(calib_ok, negate(closing)), w0, 0.0)
-    u = dead_zone_inverse(w_applied, c["u_dz_ma"], limits.u_max_ma)
+    w_applied, q_next, u = valve_command(w0, unsaturated, q_cand_n, xs[4], r_n, c, calib_ok,
+                                         limits)
     warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
     # the move that reaches the valve now (d samples old), then the current lag
     moves = [w_applied, *past]
@@ -214,7 +213,7 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
     x_next = ca.vertcat(select(calib_ok, pole_n, xs[0]), select(calib_ok, gain_n, xs[1]),
                         p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
                         w_applied, *past[:-1], acting_next, *warm)
-    status = 15.0 - meas_ok_n - 2.0 * ref_ok_n - 4.0 * calib_ok - 8.0 * solver_ok
+    status = status_word(meas_ok_n, ref_ok_n, calib_ok, solver_ok)
     return x_next, u, status, error_n
 
 
