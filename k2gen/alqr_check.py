@@ -42,20 +42,23 @@ def weights(calibration: Mapping[str, float], limits: Limits = LIMITS) -> np.nda
     return np.diag([calibration["q_x"] * per_r, calibration["q_int"] * per_r])
 
 
+def _gain_row(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """``(B'SB + 1)^-1 B'SA`` (5.6) with ``R = 1``, as a row."""
+    return np.linalg.solve(B.T @ S @ B + 1.0, B.T @ S @ A).ravel()
+
+
 def dare_gain(pole: float, gain_bar_per_ma: float, calibration: Mapping[str, float],
               limits: Limits = LIMITS) -> np.ndarray:
     """The LQR gain row of scipy's DARE solution for the model, full-scale units."""
     A, B = augmented(pole, gain_bar_per_ma, limits)
-    S = sl.solve_discrete_are(A, B, weights(calibration, limits), np.eye(1))
-    return np.linalg.solve(B.T @ S @ B + 1.0, B.T @ S @ A).ravel()
+    return _gain_row(A, B, sl.solve_discrete_are(A, B, weights(calibration, limits), np.eye(1)))
 
 
 def state_gain(x: np.ndarray, limits: Limits = LIMITS) -> np.ndarray:
     """The gain row a state stands for: its Riccati entries and its estimate."""
     s_pp, s_pq, s_qq = x[len(STATE):len(STATE) + 3]
     S = np.array([[s_pp, s_pq], [s_pq, s_qq]])
-    A, B = augmented(x[0], x[1], limits)
-    return np.linalg.solve(B.T @ S @ B + 1.0, B.T @ S @ A).ravel()
+    return _gain_row(*augmented(x[0], x[1], limits), S)
 
 
 def relative_gain_error(x: np.ndarray, calibration: Mapping[str, float],
@@ -100,20 +103,28 @@ def _samples_to_tolerance(spec, x: np.ndarray, step_args: list[float],
     return x, None, first
 
 
+def _held_start(pole: float, gain_bar_per_ma: float, overrides: Mapping[str, float] | None,
+                prefix: str):
+    """Spec, calibration, step arguments and init state with the estimate held at a model.
+
+    The estimator is switched off (dead band at P_max), so the estimate stays where it is
+    put; the step function is the one the C equals bit for bit.
+    """
+    spec = get_spec(prefix)
+    cal = spec.calibration({**(overrides or {}), "est_deadband_bar": spec.limits.p_max_bar,
+                            "pole_init": pole, "gain_init_bar_per_ma": gain_bar_per_ma})
+    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    return spec, cal, [cal[n] for n in spec.step_calib_names], x
+
+
 def reconvergence(pole_from: float, gain_from: float, pole_to: float, gain_to: float,
                   overrides: Mapping[str, float] | None = None, max_samples: int = 2000,
                   prefix: str = PREFIX) -> Reconvergence:
     """Converge on one model, jump the estimate to another, count samples to the new gain.
 
-    The estimator is switched off (dead band at P_max) so that the estimate stays where
-    it was put; pressure and reference are constant. This is the step function the C
-    equals bit for bit.
+    Pressure and reference are constant, the estimate held (:func:`_held_start`).
     """
-    spec = get_spec(prefix)
-    cal = spec.calibration({**(overrides or {}), "est_deadband_bar": spec.limits.p_max_bar,
-                            "pole_init": pole_from, "gain_init_bar_per_ma": gain_from})
-    step_args = [cal[n] for n in spec.step_calib_names]
-    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    spec, cal, step_args, x = _held_start(pole_from, gain_from, overrides, prefix)
     # from init (zero) a slow loop takes far longer than the jump afterwards
     x, settled, _ = _samples_to_tolerance(spec, x, step_args, cal, 10 * max_samples)
     if settled is None:
@@ -127,14 +138,10 @@ def cold_start(pole: float, gain_bar_per_ma: float,
                overrides: Mapping[str, float] | None = None, max_samples: int = 2000,
                prefix: str = PREFIX) -> Reconvergence:
     """Samples from init (Riccati solution zero) until the gain is the DARE's."""
-    spec = get_spec(prefix)
-    cal = spec.calibration({**(overrides or {}), "est_deadband_bar": spec.limits.p_max_bar,
-                            "pole_init": pole, "gain_init_bar_per_ma": gain_bar_per_ma})
-    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
-    _, samples, first = _samples_to_tolerance(spec, x, [cal[n] for n in spec.step_calib_names],
-                                              cal, max_samples)
-    return Reconvergence(samples, first, closed_loop_spectral_radius(pole, gain_bar_per_ma,
-                                                                     cal))
+    spec, cal, step_args, x = _held_start(pole, gain_bar_per_ma, overrides, prefix)
+    _, samples, first = _samples_to_tolerance(spec, x, step_args, cal, max_samples)
+    return Reconvergence(samples, first,
+                         closed_loop_spectral_radius(pole, gain_bar_per_ma, cal))
 
 
 def plain_iterations(pole_from: float, gain_from: float, pole_to: float, gain_to: float,
@@ -151,8 +158,7 @@ def plain_iterations(pole_from: float, gain_from: float, pole_to: float, gain_to
     G = B @ B.T
     for k in range(1, max_iterations + 1):
         S = Q + A.T @ S @ np.linalg.solve(np.eye(2) + G @ S, A)
-        K = np.linalg.solve(B.T @ S @ B + 1.0, B.T @ S @ A).ravel()
-        if np.linalg.norm(K - exact) <= GAIN_TOLERANCE * np.linalg.norm(exact):
+        if np.linalg.norm(_gain_row(A, B, S) - exact) <= GAIN_TOLERANCE * np.linalg.norm(exact):
             return k
     raise RuntimeError("plain Riccati iterations did not converge")
 

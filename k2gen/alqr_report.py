@@ -5,6 +5,7 @@ from __future__ import annotations
 from k2gen.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
+    Reconvergence,
     closed_loop_spectral_radius,
     cold_start,
     plain_iterations,
@@ -37,6 +38,11 @@ MODEL_STEPS = [
 ]
 
 
+def _samples(result: Reconvergence) -> str:
+    """Samples to the tolerance, or that it was not reached within the 2000 tried."""
+    return "> 2000" if result.samples is None else str(result.samples)
+
+
 def _settled_lines() -> list[str]:
     lines = ["| controller | run | relative gain error | tolerance |", "|---|---|---|---|"]
     runs = [("single model, steps", Plant(SINGLE_MODEL), step_sequence()),
@@ -45,7 +51,6 @@ def _settled_lines() -> list[str]:
              Plant(THREE_REGION_MODEL, Perturbations(noise_sigma_bar=0.05, seed=8)), ramp())]
     for prefix, tol in (("k2_alqr", GAIN_TOLERANCE), ("k2_alqr_f32", F32_GAIN_TOLERANCE)):
         for label, plant, sc in runs:
-            plant.reset()
             result = settled_gain(prefix, label, plant, sc)
             lines.append(f"| {prefix} | {label} | {result.relative_error:.2g} | {tol:g} |")
     return lines
@@ -68,8 +73,7 @@ def _reconvergence_lines() -> list[str]:
                 continue
             r = reconvergence(*before, *after, overrides)
             plain = plain_iterations(*before, *after, cal)
-            samples = "> 2000" if r.samples is None else str(r.samples)
-            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {samples} "
+            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {_samples(r)} "
                          f"| {r.first_error:.2g} | {plain} |")
     return lines
 
@@ -84,8 +88,7 @@ def _cold_start_lines() -> list[str]:
                                                       REGIONS[2].gain_bar_per_ma)),
                                     ("slowest box corner", (0.9995, 1e-5))):
             r = cold_start(pole, gain, overrides)
-            samples = "> 2000" if r.samples is None else str(r.samples)
-            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {samples} "
+            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {_samples(r)} "
                          f"| {r.first_error:.2g} |")
     return lines
 

@@ -146,6 +146,15 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
     }
 
 
+def state_bytes(spec: ControllerSpec) -> int:
+    """``sizeof(<prefix>_state)``: the state and the solver arrays the header declares."""
+    solver = _solver_context(spec)
+    reals = len(spec.state)
+    if solver is not None:
+        reals += solver["n_qp"] + solver["n_carry"] + 2 * solver["n_it"]
+    return reals * (4 if spec.real == "float" else 8)
+
+
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 

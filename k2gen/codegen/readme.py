@@ -9,18 +9,8 @@ import casadi as ca
 from k2gen import __version__
 from k2gen.budgets import BUDGETS
 from k2gen.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
+from k2gen.codegen.context import state_bytes
 from k2gen.controllers import get_spec
-from k2gen.controllers.spec import ControllerSpec
-
-
-def state_bytes(spec: ControllerSpec) -> int:
-    """``sizeof(<prefix>_state)``: the state, and a staged solver's work arrays."""
-    reals = len(spec.state)
-    st = spec.solver
-    if st is not None:
-        reals += sum(st.prepare.numel_out(i) for i in range(st.prepare.n_out()))
-        reals += st.prepare.numel_out(st.prepare.n_out() - 1)  # the iterate, twice
-    return reals * (4 if spec.real == "float" else 8)
 
 
 def readme_context(prefixes: list[str]) -> dict[str, Any]:

@@ -127,6 +127,12 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
 
 
+def _split_extra_state(xs: list[ca.SX]) -> tuple[list[ca.SX], ca.SX, list[ca.SX]]:
+    """The state after the shared part: moves in the delay line, acting input, warm start."""
+    extra = xs[len(STATE):]
+    return extra[:MAX_DELAY], extra[MAX_DELAY], extra[MAX_DELAY + 1:]
+
+
 def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
                      limits: Limits, horizons: Horizons
                      ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
@@ -134,8 +140,7 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref:
 
     Returns the packed QP, the carry to finish, the solver's starting point and ``G``.
     """
-    past, acting = xs[len(STATE):len(STATE) + MAX_DELAY], xs[len(STATE) + MAX_DELAY]
-    warm_prev = xs[len(STATE) + MAX_DELAY + 1:]
+    past, acting, warm_prev = _split_extra_state(xs)
     x_acting = [*xs[:3], acting, *xs[4:]]
     meas_ok, r, ref_ok, p_used = guarded_inputs(x_acting, c, p_meas, p_ref, limits)
     (pole, gain), error_bar = estimate(ESTIMATORS["ng"], x_acting, p_used,
@@ -178,8 +183,7 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
                     calib_ok: ca.SX, limits: Limits, n: int
                     ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
     """First move, integral, clutch open, dead-zone inverse, next state."""
-    past, acting = xs[len(STATE):len(STATE) + MAX_DELAY], xs[len(STATE) + MAX_DELAY]
-    warm_prev = xs[len(STATE) + MAX_DELAY + 1:]
+    past, acting, warm_prev = _split_extra_state(xs)
     pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
         ca.vertsplit(carry_in[:CARRY_HEAD])
     raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units

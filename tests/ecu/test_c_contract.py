@@ -52,7 +52,7 @@ def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("prefix", PREFIXES)
 def test_readme_ram_figure_is_the_struct_size(prefix: str) -> None:
-    from k2gen.codegen.readme import state_bytes
+    from k2gen.codegen.context import state_bytes
     from k2gen.ffi import CController
 
     ctrl = CController(prefix)
