@@ -53,8 +53,10 @@ build: generated/MANIFEST.json tools
 sil-test: build
 	$(PY) -m k2gen sil --out out/sil
 
+# ruff, and the layer contracts of pyproject.toml (DESIGN.md section 3)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check k2gen tests
+	$(VENV)/bin/lint-imports
 
 test: $(STAMP) tools lint
 	$(PY) -m pytest -q tests --doctest-modules k2gen

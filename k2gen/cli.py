@@ -8,9 +8,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from k2gen.build import GENERATED_DIR, build_shared
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.errors import K2GenError
+from k2gen.native.build import GENERATED_DIR, build_shared
 
 EXIT_USAGE = 2
 
@@ -78,7 +78,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_sil(args: argparse.Namespace) -> int:
-    from k2gen.campaign import run_campaign
+    from k2gen.sil.suite import run_sil_suite
 
     if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
         raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
@@ -87,12 +87,12 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     for prefix in args.controllers:
         calibration = _parse_calibration(prefix, args.calib, args.calib_file, args.preset)
         out = Path(args.out) / prefix
-        result = run_campaign(prefix, out, calibration=calibration)
+        result = run_sil_suite(prefix, out, calibration=calibration)
         print(result.report_md)
         print(f"k2gen: report and {len(result.plots)} plots in {out}")
         failed += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
         rows += [r for r in result.step_rows if r.plant != "single perturbed"]
-    from k2gen.report import step_table
+    from k2gen.sil.report import step_table
 
     summary = ("# SIL summary: every controller, steps from 0\n\n"
                + step_table(sorted(rows, key=lambda r: (r.plant, r.level_pct, r.controller))))
@@ -116,7 +116,7 @@ def _cmd_ecu(args: argparse.Namespace) -> int:
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from k2gen.study_report import run_study
+    from k2gen.studies.estimators_report import run_study
 
     run_study(Path(args.out), Path(args.img))
     print(f"k2gen: estimator study written to {args.out}")
@@ -124,7 +124,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
 
 def _cmd_cmpc_validation(args: argparse.Namespace) -> int:
-    from k2gen.qp_validation import validation_markdown
+    from k2gen.studies.qp_validation import validation_markdown
 
     text = validation_markdown()
     Path(args.out).write_text(text, encoding="utf-8")
@@ -133,7 +133,7 @@ def _cmd_cmpc_validation(args: argparse.Namespace) -> int:
 
 
 def _cmd_alqr_check(args: argparse.Namespace) -> int:
-    from k2gen.alqr_report import alqr_markdown
+    from k2gen.studies.alqr_report import alqr_markdown
 
     text = alqr_markdown()
     Path(args.out).write_text(text, encoding="utf-8")
@@ -142,7 +142,7 @@ def _cmd_alqr_check(args: argparse.Namespace) -> int:
 
 
 def _cmd_qp_bench(args: argparse.Namespace) -> int:
-    from k2gen.qp_bench import qp_bench_markdown, run_qp_bench
+    from k2gen.studies.qp_bench import qp_bench_markdown, run_qp_bench
 
     text = qp_bench_markdown(run_qp_bench())
     Path(args.out).write_text(text, encoding="utf-8")
@@ -151,7 +151,7 @@ def _cmd_qp_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from k2gen.bench import run_bench
+    from k2gen.studies.bench import run_bench
 
     print(run_bench(Path(args.out)))
     return 0

@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from k2gen.build import build_shared
+from k2gen.native.build import build_shared
 
 
 @pytest.fixture(scope="session", autouse=True)

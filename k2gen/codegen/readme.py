@@ -8,9 +8,9 @@ import casadi as ca
 
 from k2gen import __version__
 from k2gen.budgets import BUDGETS
-from k2gen.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
 from k2gen.codegen.context import state_bytes
 from k2gen.controllers import get_spec
+from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
 
 
 def readme_context(prefixes: list[str]) -> dict[str, Any]:

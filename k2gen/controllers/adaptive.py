@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.actuator.model import SINGLE_MODEL, Limits
 from k2gen.controllers.estimator_options import EstimatorOption
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
-from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.deadzone import dead_zone_inverse
 from k2gen.symbolic.estimators import (
     Covariance,

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.actuator.model import SINGLE_MODEL, Limits
 from k2gen.controllers.adaptive import (
     CROSS_CHECKS,
     INIT_ONLY,
@@ -38,7 +39,6 @@ from k2gen.controllers.adaptive import (
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
-from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.riccati import (
     doubling_step,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.actuator.model import SINGLE_MODEL, Limits
 from k2gen.controllers.adaptive import (
     CROSS_CHECKS,
     INIT_ONLY,
@@ -22,7 +23,6 @@ from k2gen.controllers.adaptive import (
 )
 from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
 from k2gen.controllers.spec import CalibField, ControllerSpec
-from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.logic import both, select
 from k2gen.symbolic.mpc import one_step_move
 

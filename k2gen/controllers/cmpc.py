@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.actuator.model import SINGLE_MODEL, Limits
 from k2gen.controllers.adaptive import (
     CROSS_CHECKS,
     INIT_ONLY,
@@ -31,7 +32,6 @@ from k2gen.controllers.adaptive import (
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
-from k2gen.model import SINGLE_MODEL, Limits
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp

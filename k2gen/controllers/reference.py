@@ -10,7 +10,7 @@ from k2gen.controllers.registry import get_spec
 
 
 class ReferenceController:
-    """Same interface as :class:`k2gen.ffi.CController`, evaluated in Python.
+    """Same interface as :class:`k2gen.native.ffi.CController`, evaluated in Python.
 
     The double build of the generated C must equal this bit for bit.
 

@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from k2gen.actuator.model import Limits
 from k2gen.errors import K2GenError
-from k2gen.model import Limits
 
 REAL_TYPES = ("double", "float")
 

@@ -11,7 +11,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from k2gen.build import require_tool
+from k2gen.native.build import require_tool
 
 _ADDRESS_LINE = re.compile(r"^\s*(VALUE 0x[0-9A-Fa-f]+ |ECU_ADDRESS 0x[0-9A-Fa-f]+$)")
 _ADDRESS = re.compile(r"0x[0-9A-Fa-f]+")

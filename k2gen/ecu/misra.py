@@ -11,8 +11,8 @@ from pathlib import Path
 
 import tomllib
 
-from k2gen.build import GENERATED_DIR, REPO_ROOT, require_tool
 from k2gen.errors import K2GenError
+from k2gen.native.build import GENERATED_DIR, REPO_ROOT, require_tool
 
 DEVIATIONS_FILE = REPO_ROOT / "c_harness" / "misra_deviations.toml"
 _FINDING = re.compile(r"^(?P<file>[^:]+):(?P<line>\d+):(?P<id>[\w.-]+)$")

@@ -17,7 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from k2gen.build import (
+from k2gen.actuator.model import SINGLE_MODEL
+from k2gen.actuator.plant import Plant
+from k2gen.codegen.context import c_literal
+from k2gen.controllers import get_spec
+from k2gen.controllers.reference import ReferenceController
+from k2gen.errors import K2GenError
+from k2gen.native.build import (
     BUILD_DIR,
     COMMON_FLAGS,
     CROSS_CC,
@@ -29,15 +35,9 @@ from k2gen.build import (
     require_tool,
     strict_flags,
 )
-from k2gen.campaign import PERTURBED
-from k2gen.codegen.context import c_literal
-from k2gen.controllers import get_spec
-from k2gen.controllers.reference import ReferenceController
-from k2gen.errors import K2GenError
-from k2gen.model import SINGLE_MODEL
-from k2gen.plant import Plant
-from k2gen.scenarios import step_sequence
-from k2gen.sil import run_closed_loop
+from k2gen.sil.loop import run_closed_loop
+from k2gen.sil.scenarios import step_sequence
+from k2gen.sil.suite import PERTURBED
 
 HARNESS = REPO_ROOT / "c_harness" / "cortex_m"
 QEMU = "qemu-system-arm"

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from k2gen.budgets import BUDGETS
-from k2gen.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, STRICT_FLAGS
-
-if TYPE_CHECKING:
-    from k2gen.ecu.run import EcuResult
+from k2gen.ecu.results import EcuResult
+from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, STRICT_FLAGS
 
 
 def _yes(ok: bool) -> str:

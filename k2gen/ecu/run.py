@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import subprocess
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from k2gen.budgets import BUDGETS, Budget
-from k2gen.build import (
+from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.ecu import a2l, misra, pil, static_checks
+from k2gen.ecu.report import ecu_markdown
+from k2gen.ecu.results import ControllerResult, EcuResult
+from k2gen.native.build import (
     BUILD_DIR,
     COMMON_FLAGS,
     CROSS_TARGETS,
@@ -16,29 +19,8 @@ from k2gen.build import (
     require_tool,
     strict_flags,
 )
-from k2gen.controllers import CONTROLLERS, get_spec
-from k2gen.ecu import a2l, misra, pil, static_checks
-from k2gen.ecu.report import ecu_markdown
 
 HOST_COMPILERS = (("gcc", "gcc"), ("clang", "clang"))
-
-
-@dataclass
-class ControllerResult:
-    """Everything measured for one controller; ``failures`` empty means it passes."""
-
-    prefix: str
-    target: str
-    strict_builds: dict[str, bool] = field(default_factory=dict)
-    symbol_findings: list[str] = field(default_factory=list)
-    cycles: list[list[str]] = field(default_factory=list)
-    static_stack_bytes: int = 0
-    stack_externals: list[str] = field(default_factory=list)
-    size: dict[str, int] = field(default_factory=dict)
-    pil: pil.PilResult | None = None
-    a2l_check: tuple[bool, str] = (False, "")
-    a2l_update: a2l.UpdateResult | None = None
-    failures: list[str] = field(default_factory=list)
 
 
 def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> bool:
@@ -99,23 +81,6 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
         r.failures.append(f"A2L update changed more than addresses: {r.a2l_update}")
     _check_budget(r, BUDGETS[prefix])
     return r
-
-
-@dataclass
-class EcuResult:
-    """All controllers, MISRA over all of them, and the report text."""
-
-    controllers: list[ControllerResult]
-    misra: misra.MisraResult
-    report_md: str = ""
-
-    @property
-    def failures(self) -> list[str]:
-        """Every failure, prefixed with the controller it concerns."""
-        out = [f"{c.prefix}: {f}" for c in self.controllers for f in c.failures]
-        out += [f"MISRA finding not in the deviation list: {f.file}:{f.line} rule {f.rule}"
-                for f in self.misra.undeviated]
-        return out
 
 
 def run_ecu(prefixes: list[str] | None = None, report_path: Path | None = None) -> EcuResult:

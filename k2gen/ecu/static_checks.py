@@ -7,7 +7,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from k2gen.build import require_tool
+from k2gen.native.build import require_tool
 
 #: undefined symbols a controller may use: the libm functions CasADi's min/max/abs/sqrt call
 ALLOWED_EXTERNALS = frozenset({"fmin", "fmax", "fabs", "sqrt", "exp", "fminf", "fmaxf",

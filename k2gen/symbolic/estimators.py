@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.model import Limits
+from k2gen.actuator.model import Limits
 from k2gen.symbolic.logic import clamp
 
 #: the off-diagonal covariance is kept within this fraction of sqrt(p11 p22): the 2x2

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.model import Limits
+from k2gen.actuator.model import Limits
 
 #: an output row has no lower bound: this stands for minus infinity in the projection
 UNBOUNDED = 1e20

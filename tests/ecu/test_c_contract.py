@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from k2gen.bench import RATIO_TARGET, measure
-from k2gen.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.ecu.static_checks import symbol_findings, symbols
+from k2gen.native.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
+from k2gen.studies.bench import RATIO_TARGET, measure
 from tests.conftest import need_tool
 
 PREFIXES = sorted(CONTROLLERS)
@@ -53,7 +53,7 @@ def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
 @pytest.mark.parametrize("prefix", PREFIXES)
 def test_readme_ram_figure_is_the_struct_size(prefix: str) -> None:
     from k2gen.codegen.context import state_bytes
-    from k2gen.ffi import CController
+    from k2gen.native.ffi import CController
 
     ctrl = CController(prefix)
     assert state_bytes(get_spec(prefix)) == ctrl.ffi.sizeof(f"{prefix}_state")

@@ -12,7 +12,7 @@ from tests.conftest import need_tool
 pytest.importorskip("osqp")
 pytest.importorskip("daqp")
 
-from k2gen.qp_bench import (  # noqa: E402
+from k2gen.studies.qp_bench import (  # noqa: E402
     cmpc_instructions,
     exact_first_moves,
     osqp_instructions,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from k2gen.controllers.reference import ReferenceController
-from k2gen.ffi import CController
+from k2gen.native.ffi import CController
 
 EDGE = [0.0, -0.0, 42.0, 46.2, 46.200000001, -2.1, -2.1000001, 1e300, -1e300,
         math.nan, math.inf, -math.inf, 5e-324, 21.0]

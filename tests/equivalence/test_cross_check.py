@@ -9,14 +9,14 @@ import cffi
 import numpy as np
 import pytest
 
-from k2gen.bench import HARNESS_DIR
-from k2gen.build import BUILD_DIR, COMMON_FLAGS, GENERATED_DIR, SHARED_FLAGS, compiler
-from k2gen.campaign import PERTURBED
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.actuator.plant import Plant
 from k2gen.controllers.reference import ReferenceController
-from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL
-from k2gen.plant import Plant
-from k2gen.scenarios import stairs, step, step_sequence
-from k2gen.sil import run_closed_loop
+from k2gen.native.build import BUILD_DIR, COMMON_FLAGS, GENERATED_DIR, SHARED_FLAGS, compiler
+from k2gen.sil.loop import run_closed_loop
+from k2gen.sil.scenarios import stairs, step, step_sequence
+from k2gen.sil.suite import PERTURBED
+from k2gen.studies.bench import HARNESS_DIR
 from tests.equivalence.independent_ampc import IndependentAmpc
 
 CASES = [(SINGLE_MODEL, None, step(0.5)), (THREE_REGION_MODEL, None, stairs()),

@@ -13,15 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from k2gen.build import GENERATED_DIR
-from k2gen.campaign import PERTURBED
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.actuator.plant import Plant
 from k2gen.codegen.write import all_files, diff_dirs, write_tree
 from k2gen.controllers import CONTROLLERS
-from k2gen.ffi import CController
-from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL
-from k2gen.plant import Plant
-from k2gen.scenarios import stairs, step, step_sequence
-from k2gen.sil import run_closed_loop
+from k2gen.native.build import GENERATED_DIR
+from k2gen.native.ffi import CController
+from k2gen.sil.loop import run_closed_loop
+from k2gen.sil.scenarios import stairs, step, step_sequence
+from k2gen.sil.suite import PERTURBED
 
 DATA = Path(__file__).parent / "data"
 RUNS = {

@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from k2gen.campaign import run_campaign
-from k2gen.ffi import CController
-from k2gen.metrics import step_metrics
-from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
-from k2gen.plant import Perturbations, Plant
-from k2gen.scenarios import step
-from k2gen.sil import run_closed_loop
+from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
+from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.native.ffi import CController
+from k2gen.sil.loop import run_closed_loop
+from k2gen.sil.metrics import step_metrics
+from k2gen.sil.scenarios import step
+from k2gen.sil.suite import run_sil_suite
 
 P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
 ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
@@ -26,35 +26,35 @@ F32_BOUND_MA = 1.0
 
 
 @pytest.fixture(scope="module", params=ADAPTIVE)
-def campaign(request):
-    return run_campaign(request.param)
+def suite(request):
+    return run_sil_suite(request.param)
 
 
-def _rows(campaign, plant):
-    return {r.level_pct: r for r in campaign.step_rows if r.plant == plant}
+def _rows(suite, plant):
+    return {r.level_pct: r for r in suite.step_rows if r.plant == plant}
 
 
-def test_float64_c_equals_reference_in_every_run(campaign) -> None:
-    assert len(campaign.bit_exact) == 21
-    assert all(campaign.bit_exact.values()), campaign.bit_exact
+def test_float64_c_equals_reference_in_every_run(suite) -> None:
+    assert len(suite.bit_exact) == 21
+    assert all(suite.bit_exact.values()), suite.bit_exact
 
 
-def test_float32_twin_stays_within_one_driver_lsb(campaign) -> None:
-    worst = max(campaign.f32_max_dw_ma.values())
+def test_float32_twin_stays_within_one_driver_lsb(suite) -> None:
+    worst = max(suite.f32_max_dw_ma.values())
     assert 0.0 < worst <= F32_BOUND_MA
 
 
 @pytest.mark.parametrize("level", [25, 50])
-def test_single_model_meets_the_requirements(campaign, level: int) -> None:
-    m = _rows(campaign, "single")[level].metrics
+def test_single_model_meets_the_requirements(suite, level: int) -> None:
+    m = _rows(suite, "single")[level].metrics
     assert m.overshoot_pct <= 10.0
     assert m.rise_ms <= 120.0
     assert m.settle_ms <= 120.0
     assert m.ess_pct_pmax <= 0.1
 
 
-def test_single_model_75_within_one_and_a_half_time_optimal(campaign) -> None:
-    row = _rows(campaign, "single")[75]
+def test_single_model_75_within_one_and_a_half_time_optimal(suite) -> None:
+    row = _rows(suite, "single")[75]
     assert row.optimal_rise_ms == pytest.approx(173.0)
     assert row.metrics.rise_ms <= 1.5 * row.optimal_rise_ms
     assert row.metrics.overshoot_pct <= 10.0

@@ -9,9 +9,9 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from k2gen.ffi import CController
-from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
-from k2gen.plant import Plant
+from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.actuator.plant import Plant
+from k2gen.native.ffi import CController
 
 P_MAX, U_MAX, TS = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
 CTRL = CController("k2_ampc")

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from k2gen.alqr_check import (
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.controllers import get_spec
+from k2gen.controllers.alqr import N_DOUBLINGS, PRESETS
+from k2gen.sil.scenarios import ramp, stairs, step_sequence
+from k2gen.studies.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
     cold_start,
@@ -16,11 +21,6 @@ from k2gen.alqr_check import (
     reconvergence,
     settled_gain,
 )
-from k2gen.controllers import get_spec
-from k2gen.controllers.alqr import N_DOUBLINGS, PRESETS
-from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL
-from k2gen.plant import Perturbations, Plant
-from k2gen.scenarios import ramp, stairs, step_sequence
 from k2gen.symbolic.riccati import lqr_gain, riccati_solution
 
 SINGLE = SINGLE_MODEL.regions[0]
@@ -125,7 +125,7 @@ def test_plain_iterations_would_lag_by_tens_of_samples() -> None:
 
 @pytest.mark.parametrize("prefix, r_w", [("k2_alqr", 1e-320), ("k2_alqr_f32", 1e-40)])
 def test_overflowing_weights_hold_the_move_and_recover(prefix: str, r_w: float) -> None:
-    from k2gen.ffi import CController
+    from k2gen.native.ffi import CController
 
     # a valid but extreme R overflows Q / R: the solution is not finite, bit 3 says so,
     # the last move is held, and the controller recovers once R is sane again

@@ -11,7 +11,7 @@ SPEC = get_spec("k2_ampc")
 
 
 def test_defaults_are_valid_and_match_the_c_default() -> None:
-    from k2gen.ffi import CController
+    from k2gen.native.ffi import CController
 
     ctrl = CController("k2_ampc")
     c_default = ctrl.lib.k2_ampc_calib_default

@@ -10,11 +10,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.actuator.plant import Plant
 from k2gen.controllers.cmpc import DEFAULT_HORIZONS, N_ITERATIONS
-from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
-from k2gen.plant import Plant
-from k2gen.scenarios import stairs, step_sequence
-from k2gen.sil import run_closed_loop
+from k2gen.sil.loop import run_closed_loop
+from k2gen.sil.scenarios import stairs, step_sequence
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 
@@ -148,9 +148,9 @@ def test_interior_point_matches_osqp_on_random_instances() -> None:
 
 
 def test_staged_c_equals_the_reference_bit_for_bit() -> None:
-    from k2gen.campaign import trajectories_identical
     from k2gen.controllers.reference import ReferenceController
-    from k2gen.ffi import CController
+    from k2gen.native.ffi import CController
+    from k2gen.sil.suite import trajectories_identical
 
     c = CController("k2_cmpc")
     ref = ReferenceController("k2_cmpc")
@@ -162,10 +162,10 @@ def test_staged_c_equals_the_reference_bit_for_bit() -> None:
 
 
 def test_holds_the_overshoot_where_the_one_step_law_does_not() -> None:
-    from k2gen.ffi import CController
-    from k2gen.metrics import step_metrics
-    from k2gen.plant import Perturbations
-    from k2gen.scenarios import step
+    from k2gen.actuator.plant import Perturbations
+    from k2gen.native.ffi import CController
+    from k2gen.sil.metrics import step_metrics
+    from k2gen.sil.scenarios import step
 
     slow_valve = Perturbations(current_lag_s=0.01, delay_samples=5)
     # calibrated to that valve: its delay and lag, and a livelier move (r_dw) that the

@@ -7,10 +7,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from k2gen.actuator.model import SINGLE_MODEL
+from k2gen.actuator.plant import Plant
 from k2gen.controllers import get_spec
-from k2gen.model import SINGLE_MODEL
-from k2gen.plant import Plant
-from k2gen.study import PREFIXES, DataSet, run_estimator
+from k2gen.studies.estimators import PREFIXES, DataSet, run_estimator
 from k2gen.symbolic.estimators import CORRELATION_LIMIT, Covariance, bound_covariance
 
 TRUE = SINGLE_MODEL.regions[0]

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from k2gen.metrics import step_metrics, tracking_metrics
-from k2gen.scenarios import StepSegment, all_scenarios, fast_ramp, ramp, stairs, step
+from k2gen.sil.metrics import step_metrics, tracking_metrics
+from k2gen.sil.scenarios import StepSegment, all_scenarios, fast_ramp, ramp, stairs, step
 
 
 def test_first_order_step_metrics() -> None:

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from k2gen.errors import K2GenError
-from k2gen.model import (
+from k2gen.actuator.model import (
     LIMITS,
     SINGLE_MODEL,
     THREE_REGION_MODEL,
@@ -14,7 +13,8 @@ from k2gen.model import (
     HammersteinModel,
     Limits,
 )
-from k2gen.plant import Perturbations, Plant
+from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.errors import K2GenError
 
 
 def test_steady_pressures_match_the_spec() -> None:

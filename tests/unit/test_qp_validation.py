@@ -9,8 +9,8 @@ import pytest
 pytest.importorskip("osqp")
 pytest.importorskip("daqp")
 
-from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL  # noqa: E402
-from k2gen.qp_validation import (  # noqa: E402
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL  # noqa: E402
+from k2gen.studies.qp_validation import (  # noqa: E402
     FIRST_MOVE_TOLERANCE_MA,
     closed_loop_against_exact,
     edge_instances,

@@ -9,10 +9,17 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from k2gen.build import BUILD_DIR, COMMON_FLAGS, GENERATED_DIR, REPO_ROOT, WARNING_FLAGS, compiler
+from k2gen.actuator.model import SINGLE_MODEL
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.errors import K2GenError
-from k2gen.model import SINGLE_MODEL
+from k2gen.native.build import (
+    BUILD_DIR,
+    COMMON_FLAGS,
+    GENERATED_DIR,
+    REPO_ROOT,
+    WARNING_FLAGS,
+    compiler,
+)
 
 HARNESS_DIR = REPO_ROOT / "c_harness"
 BENCH_STEPS = 4000  #: four 1 s holds: 25, 50, 75, 0 % P_max

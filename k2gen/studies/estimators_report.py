@@ -11,10 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from k2gen.campaign import run_campaign  # noqa: E402
+from k2gen.actuator.model import LIMITS  # noqa: E402
 from k2gen.controllers.estimator_options import ESTIMATORS  # noqa: E402
-from k2gen.model import LIMITS  # noqa: E402
-from k2gen.study import (  # noqa: E402
+from k2gen.sil.suite import run_sil_suite  # noqa: E402
+from k2gen.studies.estimators import (  # noqa: E402
     PREFIXES,
     THESIS_VARIANTS,
     DataSet,
@@ -72,7 +72,7 @@ def _closed_loop_rows() -> list[str]:
             "| 75 % ŝ / T_s / e_ss | ramp RMS % | stairs RMS % | fast ramp RMS % |",
             "|---|---|---|---|---|---|---|---|"]
     for key, prefix in PREFIXES.items():
-        result = run_campaign(prefix)
+        result = run_sil_suite(prefix)
         for plant in ("single", "three-region", "single perturbed"):
             steps = {r.level_pct: r.metrics for r in result.step_rows if r.plant == plant}
             track = {r.scenario: r.metrics for r in result.tracking_rows if r.plant == plant}

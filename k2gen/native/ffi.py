@@ -7,8 +7,8 @@ from pathlib import Path
 
 import cffi
 
-from k2gen.build import GENERATED_DIR, build_shared
 from k2gen.controllers import get_spec
+from k2gen.native.build import GENERATED_DIR, build_shared
 
 
 class CController:

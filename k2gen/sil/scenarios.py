@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from k2gen.actuator.model import LIMITS, Limits
 from k2gen.errors import K2GenError
-from k2gen.model import LIMITS, Limits
 
 
 @dataclass(frozen=True)

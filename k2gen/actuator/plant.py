@@ -8,8 +8,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from k2gen.actuator.model import FirstOrderRegion, HammersteinModel
 from k2gen.errors import K2GenError
-from k2gen.model import FirstOrderRegion, HammersteinModel
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ class Plant:
 
     Examples
     --------
-    >>> from k2gen.model import SINGLE_MODEL
+    >>> from k2gen.actuator.model import SINGLE_MODEL
     >>> plant = Plant(SINGLE_MODEL)
     >>> p_meas = plant.measure()
     >>> plant.step(1000.0)

@@ -19,15 +19,27 @@ from pathlib import Path
 
 import numpy as np
 
-from k2gen.bench import BENCH_STEPS, HARNESS_DIR, build_bench, callgrind_instructions, per_step
-from k2gen.build import BUILD_DIR, COMMON_FLAGS, compiler
+from k2gen.actuator.model import SINGLE_MODEL
+from k2gen.actuator.plant import Plant
 from k2gen.codegen.write import controller_files, write_tree
 from k2gen.controllers import cmpc
-from k2gen.model import SINGLE_MODEL
-from k2gen.plant import Plant
-from k2gen.qp_validation import FIRST_MOVE_TOLERANCE_MA, Stepper, g_sparsity, solve_exact, unpack
-from k2gen.scenarios import step_sequence
-from k2gen.sil import run_closed_loop
+from k2gen.native.build import BUILD_DIR, COMMON_FLAGS, compiler
+from k2gen.sil.loop import run_closed_loop
+from k2gen.sil.scenarios import step_sequence
+from k2gen.studies.bench import (
+    BENCH_STEPS,
+    HARNESS_DIR,
+    build_bench,
+    callgrind_instructions,
+    per_step,
+)
+from k2gen.studies.qp_validation import (
+    FIRST_MOVE_TOLERANCE_MA,
+    Stepper,
+    g_sparsity,
+    solve_exact,
+    unpack,
+)
 from k2gen.symbolic.qp import Horizons
 
 HP_VALUES = (5, 10, 20, 50)

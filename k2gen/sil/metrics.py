@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from k2gen.scenarios import StepSegment
+from k2gen.sil.scenarios import StepSegment
 
 SETTLING_BAND = 0.05  #: settling band, fraction of the step size
 SS_WINDOW_S = 0.1  #: the steady-state error is the mean error over the last 100 ms of a hold

@@ -7,8 +7,8 @@ from typing import Protocol
 
 import numpy as np
 
-from k2gen.plant import Plant
-from k2gen.scenarios import Scenario
+from k2gen.actuator.plant import Plant
+from k2gen.sil.scenarios import Scenario
 
 
 class Controller(Protocol):

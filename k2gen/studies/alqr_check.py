@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
+from k2gen.actuator.model import LIMITS, Limits
 from k2gen.controllers import get_spec
 from k2gen.controllers.adaptive import STATE
-from k2gen.model import LIMITS, Limits
 
 GAIN_TOLERANCE = 1e-6  #: relative, on the gain row (K_p, K_q)
 #: the float32 twin carries its solution to float32 precision (~1e-7, amplified a little
@@ -174,8 +174,8 @@ class SettledGain:
 
 def settled_gain(prefix: str, run: str, plant, scenario) -> SettledGain:
     """Run the generated C in closed loop, then compare its gain with scipy's."""
-    from k2gen.ffi import CController
-    from k2gen.sil import run_closed_loop
+    from k2gen.native.ffi import CController
+    from k2gen.sil.loop import run_closed_loop
 
     ctrl = CController(prefix)
     run_closed_loop(ctrl, plant, scenario)

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
+from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
 from k2gen.controllers.estimator_options import ESTIMATORS
-from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
-from k2gen.plant import Perturbations, Plant
 from k2gen.symbolic.estimators import (
     Covariance,
     ProjectionBox,

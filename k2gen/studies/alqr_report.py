@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-from k2gen.alqr_check import (
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
+from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.budgets import BUDGETS
+from k2gen.controllers import get_spec
+from k2gen.controllers.alqr import N_DOUBLINGS
+from k2gen.sil.report import step_table
+from k2gen.sil.scenarios import STEP_LEVELS, ramp, stairs, step, step_sequence
+from k2gen.sil.suite import run_sil_suite
+from k2gen.studies.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
     Reconvergence,
@@ -12,15 +20,7 @@ from k2gen.alqr_check import (
     reconvergence,
     settled_gain,
 )
-from k2gen.bench import BENCH_STEPS, per_step
-from k2gen.budgets import BUDGETS
-from k2gen.campaign import run_campaign
-from k2gen.controllers import get_spec
-from k2gen.controllers.alqr import N_DOUBLINGS
-from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL
-from k2gen.plant import Perturbations, Plant
-from k2gen.report import step_table
-from k2gen.scenarios import STEP_LEVELS, ramp, stairs, step, step_sequence
+from k2gen.studies.bench import BENCH_STEPS, per_step
 
 SINGLE = SINGLE_MODEL.regions[0]
 REGIONS = THREE_REGION_MODEL.regions
@@ -99,7 +99,7 @@ def _step_lines() -> list[str]:
     for name, overrides in (("default", {}), ("thesis (5.8)", spec.presets["thesis"]),
                             ("thesis weights with the feed-forward",
                              {**spec.presets["thesis"], "ff_frac": 1.0})):
-        result = run_campaign("k2_alqr", scenarios=[step(f) for f in STEP_LEVELS],
+        result = run_sil_suite("k2_alqr", scenarios=[step(f) for f in STEP_LEVELS],
                               calibration=overrides)
         rows = [r for r in result.step_rows if r.plant != "single perturbed"]
         out += [f"### {name}", "", step_table(rows), ""]

@@ -12,7 +12,7 @@ from k2gen.errors import K2GenError
 
 def _project_root() -> Path:
     """The checkout k2gen runs from, or the working directory when k2gen is installed."""
-    checkout = Path(__file__).resolve().parent.parent
+    checkout = Path(__file__).resolve().parents[2]
     return checkout if (checkout / "pyproject.toml").is_file() else Path.cwd()
 
 

@@ -15,13 +15,13 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
+from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
 from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS
 from k2gen.controllers.spec import ControllerSpec
-from k2gen.metrics import StepMetrics, step_metrics
-from k2gen.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
-from k2gen.plant import Perturbations, Plant
-from k2gen.scenarios import Scenario, ramp, stairs, step, step_sequence
+from k2gen.sil.metrics import StepMetrics, step_metrics
+from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
 from k2gen.symbolic.ipm import inequality_form
 from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
 
@@ -148,7 +148,7 @@ Instance = tuple[np.ndarray, float, float]
 
 def recorded_instances(every: int = 10) -> list[Instance]:
     """QP instances from closed-loop runs of k2_cmpc, every ``every``-th sample."""
-    from k2gen.sil import run_closed_loop
+    from k2gen.sil.loop import run_closed_loop
 
     out = []
     for run in RUNS:
@@ -193,7 +193,7 @@ def first_move_errors(instances: list[Instance]) -> tuple[np.ndarray, np.ndarray
 def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMetrics,
                                                                         StepMetrics]:
     """Step metrics of the closed loop with the generated solver and with the exact QP."""
-    from k2gen.sil import run_closed_loop
+    from k2gen.sil.loop import run_closed_loop
 
     sc = step(level)
     out = []

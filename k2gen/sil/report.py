@@ -12,8 +12,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from k2gen.metrics import StepMetrics, TrackingMetrics  # noqa: E402
-from k2gen.sil import Trajectory  # noqa: E402
+from k2gen.sil.loop import Trajectory  # noqa: E402
+from k2gen.sil.metrics import StepMetrics, TrackingMetrics  # noqa: E402
 
 #: Thesis Tables 1, 3 and 4, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
 THESIS_AMPC = {25: (7.4, 77.49, 350.0), 50: (9.5, 108.38, 273.4), 75: (6.95, 262.2, 385.74)}

@@ -1,4 +1,4 @@
-"""The SIL campaign behind ``make sil-test``: every plant x scenario, C against its reference."""
+"""The SIL suite behind ``make sil-test``: every plant x scenario, C against its reference."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
+from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers.reference import ReferenceController
-from k2gen.ffi import CController
-from k2gen.metrics import step_metrics, tracking_metrics
-from k2gen.model import SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
-from k2gen.plant import Perturbations, Plant
-from k2gen.report import StepRow, TrackingRow, plot_trajectory, step_table, tracking_table
-from k2gen.scenarios import Scenario, all_scenarios
-from k2gen.sil import Trajectory, run_closed_loop
+from k2gen.native.ffi import CController
+from k2gen.sil.loop import Trajectory, run_closed_loop
+from k2gen.sil.metrics import step_metrics, tracking_metrics
+from k2gen.sil.report import StepRow, TrackingRow, plot_trajectory, step_table, tracking_table
+from k2gen.sil.scenarios import Scenario, all_scenarios
 
 #: the perturbed plant of the robustness requirement: noise, delay, current lag, dead zone off
 PERTURBED = Perturbations(noise_sigma_bar=0.05, delay_samples=2, current_lag_s=3e-3,
@@ -24,7 +24,7 @@ PERTURBED = Perturbations(noise_sigma_bar=0.05, delay_samples=2, current_lag_s=3
 
 @dataclass(frozen=True)
 class PlantCase:
-    """A named plant configuration of the campaign."""
+    """A named plant configuration of the suite."""
 
     name: str
     make: Callable[[], Plant]
@@ -60,8 +60,8 @@ def replay(controller: CController | ReferenceController, traj: Trajectory) -> n
 
 
 @dataclass
-class CampaignResult:
-    """What the campaign measured; ``report_md`` is the text written to disk."""
+class SuiteResult:
+    """What the suite measured; ``report_md`` is the text written to disk."""
 
     step_rows: list[StepRow] = field(default_factory=list)
     tracking_rows: list[TrackingRow] = field(default_factory=list)
@@ -71,7 +71,7 @@ class CampaignResult:
     report_md: str = ""
 
 
-def _record(result: CampaignResult, label: str, case: str, sc: Scenario, tr: Trajectory,
+def _record(result: SuiteResult, label: str, case: str, sc: Scenario, tr: Trajectory,
             model_for_limit) -> None:
     p_max = SINGLE_MODEL.limits.p_max_bar
     if sc.name.startswith("step "):
@@ -86,10 +86,10 @@ def _record(result: CampaignResult, label: str, case: str, sc: Scenario, tr: Tra
                                                                p_max)))
 
 
-def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
+def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
                  scenarios: Sequence[Scenario] | None = None,
                  plant_cases: Sequence[PlantCase] = PLANT_CASES,
-                 calibration: Mapping[str, float] | None = None) -> CampaignResult:
+                 calibration: Mapping[str, float] | None = None) -> SuiteResult:
     """Closed loop of ``prefix`` (C) and its Python reference on every plant and scenario.
 
     The float64 C build must equal the reference bit for bit; the float32 twin is fed
@@ -100,7 +100,7 @@ def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
     c64 = CController(prefix, calibration)
     ref = ReferenceController(prefix, calibration)
     c32 = CController(f"{prefix}_f32", calibration)
-    result = CampaignResult()
+    result = SuiteResult()
     u_dz = c64.calibration["u_dz_ma"]
     for case in plant_cases:
         model = case.make().model
@@ -116,14 +116,14 @@ def run_campaign(prefix: str = "k2_ampc", out_dir: Path | None = None,
                 name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
                 result.plots.append(plot_trajectory(tr, out_dir / f"{name}.png",
                                                     f"{prefix} on {case.name}: {sc.name}"))
-    result.report_md = campaign_markdown(prefix, result)
+    result.report_md = suite_markdown(prefix, result)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "report.md").write_text(result.report_md, encoding="utf-8")
     return result
 
 
-def campaign_markdown(prefix: str, result: CampaignResult) -> str:
+def suite_markdown(prefix: str, result: SuiteResult) -> str:
     """The SIL report: step metrics, tracking metrics, bit-exactness and float32 deviation."""
     n_exact = sum(result.bit_exact.values())
     worst_key = max(result.f32_max_dw_ma, key=result.f32_max_dw_ma.get)

@@ -1,0 +1,43 @@
+"""What ``make ecu`` measured: one record per controller and the whole run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from k2gen.ecu import a2l, misra, pil
+
+
+@dataclass
+class ControllerResult:
+    """Everything measured for one controller; ``failures`` empty means it passes."""
+
+    prefix: str
+    target: str
+    strict_builds: dict[str, bool] = field(default_factory=dict)
+    symbol_findings: list[str] = field(default_factory=list)
+    cycles: list[list[str]] = field(default_factory=list)
+    static_stack_bytes: int = 0
+    stack_externals: list[str] = field(default_factory=list)
+    size: dict[str, int] = field(default_factory=dict)
+    pil: pil.PilResult | None = None
+    a2l_check: tuple[bool, str] = (False, "")
+    a2l_update: a2l.UpdateResult | None = None
+    failures: list[str] = field(default_factory=list)
+
+
+
+@dataclass
+class EcuResult:
+    """All controllers, MISRA over all of them, and the report text."""
+
+    controllers: list[ControllerResult]
+    misra: misra.MisraResult
+    report_md: str = ""
+
+    @property
+    def failures(self) -> list[str]:
+        """Every failure, prefixed with the controller it concerns."""
+        out = [f"{c.prefix}: {f}" for c in self.controllers for f in c.failures]
+        out += [f"MISRA finding not in the deviation list: {f.file}:{f.line} rule {f.rule}"
+                for f in self.misra.undeviated]
+        return out

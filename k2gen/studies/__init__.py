@@ -1,0 +1,1 @@
+"""The studies behind ``docs/*.md``, one module (or module and report) per document."""
