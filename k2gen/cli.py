@@ -13,6 +13,8 @@ from k2gen.errors import K2GenError
 from k2gen.native.build import GENERATED_DIR, build_shared
 
 EXIT_USAGE = 2
+#: identify: the fit is below --min-fit (nothing written unless --force)
+EXIT_POOR_FIT = 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -44,6 +46,40 @@ def _parse_calibration(prefix: str, pairs: list[str], file: str | None,
         except ValueError as exc:
             raise K2GenError(name, "a number", text) from exc
     return get_spec(prefix).calibration(values, preset=preset)
+
+
+def _parse_bands(text: str | None) -> tuple[float, ...]:
+    if not text:
+        return ()
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise K2GenError("--bands", "comma-separated pressures in bar, e.g. 5.25,21",
+                         text) from None
+
+
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from k2gen.actuator.fit_report import figures_markdown
+    from k2gen.actuator.identification import run_identification, write_outputs
+    from k2gen.actuator.identify import IdentifySettings
+
+    out = Path(args.out)
+    settings = IdentifySettings(regions=args.regions, bands=_parse_bands(args.bands),
+                                u_max_ma=args.u_max, p_max_bar=args.p_max,
+                                name=args.name or out.stem,
+                                max_delay_samples=args.max_delay)
+    names = {"time": args.time, "input": args.input, "output": args.output}
+    result = run_identification(args.log, args.validate, settings, names)
+    print(figures_markdown(result.model, result.figures))
+    judged = result.judged
+    if judged.nrmse_pct < args.min_fit and not args.force:
+        print(f"k2gen: identify: fit {judged.nrmse_pct:.1f} % on {judged.source} is below "
+              f"--min-fit {args.min_fit:g} %: nothing written (--force writes it anyway)",
+              file=sys.stderr)
+        return EXIT_POOR_FIT
+    write_outputs(result, out, Path(args.report) if args.report else None)
+    print(f"k2gen: wrote {out}" + (f" and the report in {args.report}" if args.report else ""))
+    return 0
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:
@@ -165,6 +201,25 @@ def make_parser() -> argparse.ArgumentParser:
 
     def with_controllers(p: argparse.ArgumentParser) -> None:
         p.add_argument("--controllers", nargs="+", default=names, choices=names)
+
+    p = sub.add_parser("identify", help="fit the actuator model to a log: the model file")
+    p.add_argument("log", help="identification log, .csv or .mf4")
+    p.add_argument("--validate", default=None, metavar="LOG", help="validation log")
+    p.add_argument("--out", required=True, metavar="TOML", help="model file to write")
+    p.add_argument("--report", default=None, metavar="DIR", help="report.md and plots")
+    p.add_argument("--regions", type=int, default=1, help="pressure regions, chosen by fit")
+    p.add_argument("--bands", default=None, metavar="P1,P2",
+                   help="fixed region boundaries in bar (instead of --regions)")
+    p.add_argument("--time", default="t_s")
+    p.add_argument("--input", default="u_ma")
+    p.add_argument("--output", default="p_bar")
+    p.add_argument("--u-max", type=float, default=1000.0, help="current full scale, mA")
+    p.add_argument("--p-max", type=float, default=42.0, help="pressure full scale, bar")
+    p.add_argument("--max-delay", type=int, default=10, help="longest delay searched, samples")
+    p.add_argument("--name", default=None, help="model name (default: the file's stem)")
+    p.add_argument("--min-fit", type=float, default=70.0, help="least validation NRMSE, %%")
+    p.add_argument("--force", action="store_true", help="write even below --min-fit")
+    p.set_defaults(func=_cmd_identify)
 
     p = sub.add_parser("codegen", help="generate the C of every controller")
     with_controllers(p)

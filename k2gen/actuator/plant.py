@@ -103,12 +103,16 @@ class Plant:
         self._rng = np.random.default_rng(self.pert.seed)
         lag_s = self.pert.current_lag_s
         self._lag_pole = math.exp(-ts_s / lag_s) if lag_s else 0.0
+        # the model's own delay and lag (SPEC.md section 8) come before the perturbation's
+        self._delay = self.model.delay_samples + self.pert.delay_samples
+        self._model_lag_pole = self.model.lag_pole
         self.reset()
 
     def reset(self, p0_bar: float = 0.0) -> None:
         """Start again from pressure ``p0_bar`` with the valve closed."""
         self.p_bar = float(p0_bar)
-        self._queue: deque[float] = deque([0.0] * self.pert.delay_samples)
+        self._queue: deque[float] = deque([0.0] * self._delay)
+        self._i_model_ma = 0.0
         self._i_lagged_ma = 0.0
         self._i_valve_ma = 0.0
         self._rng = np.random.default_rng(self.pert.seed)
@@ -132,9 +136,13 @@ class Plant:
         """Apply the command ``u_ma`` for one sampling period."""
         u_max = self.model.limits.u_max_ma
         u = min(max(float(u_ma), 0.0), u_max)  # the driver stage cannot do more
-        if self.pert.delay_samples:
+        if self._delay:
             self._queue.append(u)
             u = self._queue.popleft()
+        if self._model_lag_pole:
+            self._i_model_ma = (self._model_lag_pole * self._i_model_ma
+                                + (1.0 - self._model_lag_pole) * u)
+            u = self._i_model_ma
         self._i_lagged_ma = self._lag_pole * self._i_lagged_ma + (1.0 - self._lag_pole) * u
         half_band = 0.5 * self.pert.hysteresis_ma
         # play operator: the valve follows only once the current leaves the band
