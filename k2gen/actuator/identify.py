@@ -90,8 +90,9 @@ class _Fit:
 
 
 def _unpack(params: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Dead zones, poles, gains and the lag's pole (the lag is fitted as its discrete pole:
-    its time constant has no gradient at 0).
+    """Dead zones, poles, gains and the lag's pole.
+
+    The lag is fitted as its discrete pole: its time constant has no gradient at 0.
     """
     return params[:n], params[n:2 * n], params[2 * n:3 * n], float(params[3 * n])
 
