@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 from k2gen.native.build import GENERATED_DIR, build_shared
 
@@ -25,7 +26,7 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_USAGE)
 
 
-def _parse_calibration(prefix: str, pairs: list[str], file: str | None,
+def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None,
                        preset: str | None) -> dict[str, float]:
     values: dict[str, float] = {}
     if file:
@@ -45,7 +46,7 @@ def _parse_calibration(prefix: str, pairs: list[str], file: str | None,
             values[name] = float(text)
         except ValueError as exc:
             raise K2GenError(name, "a number", text) from exc
-    return get_spec(prefix).calibration(values, preset=preset)
+    return spec.calibration(values, preset=preset)
 
 
 def _parse_bands(text: str | None) -> tuple[float, ...]:
@@ -85,8 +86,16 @@ def _cmd_identify(args: argparse.Namespace) -> int:
 def _cmd_codegen(args: argparse.Namespace) -> int:
     from k2gen.codegen.write import all_files, write_tree
 
+    if args.model and args.out == str(GENERATED_DIR):
+        raise K2GenError("--out", "a folder other than generated/ with --model (generated/ "
+                         "holds the built-in controllers)", args.out)
     out = Path(args.out)
-    files = all_files(args.controllers)
+    specs = None
+    if args.model:
+        from k2gen.controllers.for_model import specs_for_model_file
+
+        specs = specs_for_model_file(args.model, args.controllers)[1]
+    files = all_files(args.controllers, specs)
     write_tree(out, files)
     print(f"k2gen: wrote {len(files)} files to {out}")
     return 0
@@ -119,15 +128,24 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
         raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
                          "or --preset", " ".join(args.controllers))
+    from k2gen.sil.suite import PLANT_CASES, Generated, generated_for_model
+
+    generated, plants = Generated(), PLANT_CASES
+    if args.model:
+        generated, plants = generated_for_model(args.model, args.controllers)
     failed, rows = [], []
     for prefix in args.controllers:
-        calibration = _parse_calibration(prefix, args.calib, args.calib_file, args.preset)
+        spec = generated.specs.get(prefix) or get_spec(prefix)
+        calibration = _parse_calibration(spec, args.calib, args.calib_file, args.preset)
         out = Path(args.out) / prefix
-        result = run_sil_suite(prefix, out, calibration=calibration)
+        result = run_sil_suite(prefix, out, plant_cases=plants, calibration=calibration,
+                               generated=generated,
+                               mdf_dir=Path(args.mdf) / prefix if args.mdf else None)
         print(result.report_md)
-        print(f"k2gen: report and {len(result.plots)} plots in {out}")
+        print(f"k2gen: report and {len(result.plots)} plots in {out}"
+              + (f", {len(result.mdf_files)} MDF4 files in {args.mdf}" if args.mdf else ""))
         failed += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
-        rows += [r for r in result.step_rows if r.plant != "single perturbed"]
+        rows += [r for r in result.step_rows if not r.plant.endswith("perturbed")]
     from k2gen.sil.report import step_table
 
     summary = ("# SIL summary: every controller, steps from 0\n\n"
@@ -224,6 +242,8 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("codegen", help="generate the C of every controller")
     with_controllers(p)
     p.add_argument("--out", default=str(GENERATED_DIR))
+    p.add_argument("--model", default=None, metavar="TOML",
+                   help="generate for this actuator model file (SPEC section 8)")
     p.set_defaults(func=_cmd_codegen)
 
     p = sub.add_parser("codegen-check", help="fail when generated/ differs from a fresh codegen")
@@ -244,6 +264,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER")
     p.add_argument("--calib-file", default=None, metavar="JSON")
     p.add_argument("--preset", default=None)
+    p.add_argument("--model", default=None, metavar="TOML",
+                   help="plant and controllers for this actuator model file")
+    p.add_argument("--mdf", default=None, metavar="DIR",
+                   help="also write every run as MDF4, channels named as in the A2L")
     p.set_defaults(func=_cmd_sil)
 
     p = sub.add_parser("ecu", help="strict and cross builds, PIL on QEMU, MISRA, A2L, budgets")

@@ -69,6 +69,7 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         "k2gen_version": __version__,
         "casadi_version": ca.__version__,
         "summary_lines": _comment_lines(spec.summary),
+        "actuator": spec.actuator,
         "u_max": c_literal(lim.u_max_ma, real),
         "p_max": c_literal(lim.p_max_bar, real),
         "ts": c_literal(lim.ts_s, real),
@@ -195,6 +196,7 @@ def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
     ]
     return {
         "prefix": spec.prefix,
+        "actuator": spec.actuator,
         "k2gen_version": __version__,
         "casadi_version": ca.__version__,
         "dtype": dtype,

@@ -8,16 +8,15 @@ import json
 import casadi as ca
 
 from k2gen import __version__
-from k2gen.controllers import get_spec
+from k2gen.controllers.spec import ControllerSpec
 
 
 def _sha256(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def spec_hash(prefix: str) -> str:
+def spec_hash(spec: ControllerSpec) -> str:
     """Hash of what defines a controller: its CasADi functions and calibration table."""
-    spec = get_spec(prefix)
     parts = [spec.real, repr(spec.limits), str(spec.step), str(spec.init)]
     parts += [repr(f) for f in spec.calib] + [repr(c) for c in spec.cross_checks]
     parts.append(spec.step.serialize())
@@ -25,12 +24,18 @@ def spec_hash(prefix: str) -> str:
     return _sha256("\n".join(parts))
 
 
-def manifest_json(files: dict[str, str], prefixes: list[str]) -> str:
+def _entry(spec: ControllerSpec) -> dict[str, str]:
+    entry = {"real": spec.real, "spec_sha256": spec_hash(spec)}
+    if spec.actuator:
+        entry["actuator"] = spec.actuator
+    return entry
+
+
+def manifest_json(files: dict[str, str], specs: list[ControllerSpec]) -> str:
     """The manifest text: sorted keys, no timestamps, trailing newline."""
     doc = {
         "tools": {"k2gen": __version__, "casadi": ca.__version__},
-        "controllers": {p: {"real": get_spec(p).real, "spec_sha256": spec_hash(p)}
-                        for p in prefixes},
+        "controllers": {s.prefix: _entry(s) for s in specs},
         "files": {rel: _sha256(text) for rel, text in sorted(files.items())},
     }
     return json.dumps(doc, indent=2, sort_keys=True) + "\n"

@@ -9,15 +9,15 @@ import casadi as ca
 from k2gen import __version__
 from k2gen.budgets import BUDGETS
 from k2gen.codegen.context import state_bytes
-from k2gen.controllers import get_spec
+from k2gen.controllers.spec import ControllerSpec
 from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
 
 
-def readme_context(prefixes: list[str]) -> dict[str, Any]:
+def readme_context(specs: list[ControllerSpec]) -> dict[str, Any]:
     """Everything the integrator README prints, for every generated controller."""
     controllers = []
-    for prefix in prefixes:
-        spec = get_spec(prefix)
+    for spec in specs:
+        prefix = spec.prefix
         budget = BUDGETS[prefix]
         target = CROSS_TARGETS[spec.real]
         controllers.append({
@@ -36,10 +36,11 @@ def readme_context(prefixes: list[str]) -> dict[str, Any]:
             "cross_checks": [cc.describe() for cc in spec.cross_checks],
             "outputs": spec.outputs,
         })
-    first = get_spec(prefixes[0])
+    first = specs[0]
     return {
         "k2gen_version": __version__,
         "casadi_version": ca.__version__,
+        "actuator": first.actuator,
         "ts": repr(first.limits.ts_s),
         "u_max": repr(first.limits.u_max_ma),
         "p_max": repr(first.limits.p_max_bar),

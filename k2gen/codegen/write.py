@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 from k2gen.codegen.context import a2l_context, header_context
@@ -26,14 +27,20 @@ def controller_files(spec: ControllerSpec) -> dict[str, str]:
     }
 
 
-def all_files(prefixes: list[str]) -> dict[str, str]:
-    """Relative path -> text of every generated file, MANIFEST.json included."""
+def all_files(prefixes: list[str],
+              specs: Mapping[str, ControllerSpec] | None = None) -> dict[str, str]:
+    """Relative path -> text of every generated file, MANIFEST.json included.
+
+    ``specs`` gives the spec of each prefix (``codegen --model``); by default the built-in
+    ones.
+    """
+    chosen = [specs[p] if specs else get_spec(p) for p in prefixes]
     files: dict[str, str] = {}
-    for prefix in prefixes:
-        for name, text in controller_files(get_spec(prefix)).items():
-            files[f"{prefix}/{name}"] = text
-    files["README.md"] = render("README.md.jinja", readme_context(prefixes))
-    files["MANIFEST.json"] = manifest_json(files, prefixes)
+    for spec in chosen:
+        for name, text in controller_files(spec).items():
+            files[f"{spec.prefix}/{name}"] = text
+    files["README.md"] = render("README.md.jinja", readme_context(chosen))
+    files["MANIFEST.json"] = manifest_json(files, chosen)
     return files
 
 

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from k2gen.controllers.registry import get_spec
+from k2gen.controllers.spec import ControllerSpec
 
 
 class ReferenceController:
@@ -23,8 +24,9 @@ class ReferenceController:
 
     """
 
-    def __init__(self, prefix: str, calibration: Mapping[str, float] | None = None) -> None:
-        self.spec = get_spec(prefix)
+    def __init__(self, prefix: str, calibration: Mapping[str, float] | None = None,
+                 spec: ControllerSpec | None = None) -> None:
+        self.spec = spec or get_spec(prefix)
         self.set_calibration(self.spec.calibration(calibration))
         self._out_names = ("u", "status", *[s.name for s in self.spec.step_outputs])
         names = [s.name for s in self.spec.state]

@@ -202,6 +202,9 @@ class ControllerSpec:
         ``step`` is then their composition, evaluated by the Python reference.
     presets : mapping
         Named calibrations for comparison (e.g. the thesis settings).
+    actuator : str
+        The model file the defaults were derived from, with its SHA-256 (empty for the
+        built-in calibration).
 
     """
 
@@ -220,6 +223,7 @@ class ControllerSpec:
     init_only: tuple[str, ...] = ()
     presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     solver: SolverStages | None = None
+    actuator: str = ""
 
     @property
     def step_tests(self) -> tuple[CalibTest, ...]:

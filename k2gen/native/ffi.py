@@ -8,7 +8,8 @@ from pathlib import Path
 import cffi
 
 from k2gen.controllers import get_spec
-from k2gen.native.build import GENERATED_DIR, build_shared
+from k2gen.controllers.spec import ControllerSpec
+from k2gen.native.build import BUILD_DIR, GENERATED_DIR, build_shared
 
 
 class CController:
@@ -22,6 +23,9 @@ class CController:
         Calibration values; missing fields take the default. Validated first.
     generated_dir : Path
         Where the generated folders are.
+    spec : ControllerSpec, optional
+        The spec the folder was generated from (``codegen --model``); the built-in one of
+        ``prefix`` by default.
 
     Examples
     --------
@@ -31,13 +35,17 @@ class CController:
     """
 
     def __init__(self, prefix: str, calibration: Mapping[str, float] | None = None,
-                 generated_dir: Path = GENERATED_DIR) -> None:
-        self.spec = get_spec(prefix)
+                 generated_dir: Path = GENERATED_DIR, spec: ControllerSpec | None = None
+                 ) -> None:
+        self.spec = spec or get_spec(prefix)
         self.calibration = self.spec.calibration(calibration)
         self.ffi = cffi.FFI()
         cdef_path = generated_dir / prefix / f"{prefix}.cdef"
         self.ffi.cdef(cdef_path.read_text(encoding="utf-8"))
-        self.lib = self.ffi.dlopen(str(build_shared(prefix, generated_dir)))
+        # another folder's libraries are built beside it, never over the built-in ones
+        build_dir = (BUILD_DIR if generated_dir == GENERATED_DIR
+                     else generated_dir.parent / f"{generated_dir.name}-build")
+        self.lib = self.ffi.dlopen(str(build_shared(prefix, generated_dir, build_dir)))
         self._state = self.ffi.new(f"{prefix}_state *")
         self._calib = self.ffi.new(f"{prefix}_calib *")
         self._out = self.ffi.new(f"{prefix}_out *")

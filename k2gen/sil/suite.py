@@ -8,9 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
+from k2gen.actuator.logs import write_mdf
+from k2gen.actuator.model import (
+    SINGLE_MODEL,
+    THREE_REGION_MODEL,
+    HammersteinModel,
+    time_optimal_rise_s,
+)
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers.reference import ReferenceController
+from k2gen.controllers.spec import ControllerSpec
+from k2gen.native.build import BUILD_DIR, GENERATED_DIR
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import Trajectory, run_closed_loop
 from k2gen.sil.metrics import step_metrics, tracking_metrics
@@ -35,6 +43,41 @@ PLANT_CASES = (
     PlantCase("three-region", lambda: Plant(THREE_REGION_MODEL)),
     PlantCase("single perturbed", lambda: Plant(SINGLE_MODEL, PERTURBED)),
 )
+
+
+def model_plant_cases(model: HammersteinModel) -> tuple[PlantCase, ...]:
+    """The plants of ``k2gen sil --model``: the model itself, and perturbed as above."""
+    return (PlantCase(model.name, lambda: Plant(model)),
+            PlantCase(f"{model.name} perturbed", lambda: Plant(model, PERTURBED)))
+
+
+def recorded_outputs(controller: CController, traj: Trajectory) -> dict[str, np.ndarray]:
+    """Every output field of ``controller`` over ``traj``, by its A2L measurement name."""
+    controller.reset()
+    rows = []
+    for pm, r in zip(traj.p_meas_bar, traj.r_bar, strict=True):
+        controller.step(float(pm), float(r))
+        rows.append(controller.outputs())
+    prefix = controller.spec.prefix
+    return {f"{prefix}_out_inst.{name}": np.array([row[name] for row in rows],
+                                                  dtype=np.uint32 if name == "status" else float)
+            for name in rows[0]}
+
+
+def write_run_mdf(path: Path, controller: CController, traj: Trajectory) -> Path:
+    """One closed-loop run as MDF4, the controller's measurements by their A2L names.
+
+    Beside them: the measured and the true pressure and the reference, in bar.
+    """
+    units = {f"{controller.spec.prefix}_out_inst.{s.name}": s.unit
+             for s in controller.spec.outputs}
+    units[f"{controller.spec.prefix}_out_inst.u"] = "mA"
+    channels = {"p_meas_bar": traj.p_meas_bar, "p_ref_bar": traj.r_bar, "p_bar": traj.p_bar,
+                **recorded_outputs(controller, traj)}
+    units.update(p_meas_bar="bar", p_ref_bar="bar", p_bar="bar")
+    return write_mdf(path, traj.t_s, channels, units,
+                     comment=f"k2gen SIL: {controller.spec.prefix} on {traj.plant}, "
+                             f"{traj.scenario}")
 
 
 def trajectories_identical(a: Trajectory, b: Trajectory) -> bool:
@@ -68,12 +111,13 @@ class SuiteResult:
     bit_exact: dict[str, bool] = field(default_factory=dict)
     f32_max_dw_ma: dict[str, float] = field(default_factory=dict)
     plots: list[Path] = field(default_factory=list)
+    mdf_files: list[Path] = field(default_factory=list)
     report_md: str = ""
 
 
 def _record(result: SuiteResult, label: str, case: str, sc: Scenario, tr: Trajectory,
-            model_for_limit) -> None:
-    p_max = SINGLE_MODEL.limits.p_max_bar
+            model_for_limit: HammersteinModel) -> None:
+    p_max = model_for_limit.limits.p_max_bar
     if sc.name.startswith("step "):
         seg = sc.steps[0]
         m = step_metrics(tr.p_bar, seg, sc.ts_s, p_max)
@@ -86,20 +130,52 @@ def _record(result: SuiteResult, label: str, case: str, sc: Scenario, tr: Trajec
                                                                p_max)))
 
 
+@dataclass(frozen=True)
+class Generated:
+    """Where the controllers come from: built-in ``generated/``, or a ``--model`` folder.
+
+    ``specs`` are the specs a ``--model`` folder was generated from.
+    """
+
+    directory: Path = GENERATED_DIR
+    specs: Mapping[str, ControllerSpec] = field(default_factory=dict)
+
+
+def generated_for_model(model_path: str | Path, prefixes: Sequence[str]
+                        ) -> tuple[Generated, tuple[PlantCase, ...]]:
+    """Generate ``prefixes`` and their float32 twins for a model file, below ``build/``.
+
+    Returns where they are, with their specs, and the plants of that model.
+    """
+    from k2gen.codegen.write import all_files, write_tree
+    from k2gen.controllers.for_model import specs_for_model_file
+
+    with_twins = [q for p in prefixes for q in (p, f"{p}_f32")]
+    model, specs = specs_for_model_file(model_path, with_twins)
+    directory = BUILD_DIR / f"model-{model.name}" / "generated"
+    write_tree(directory, all_files(with_twins, specs))
+    return Generated(directory, specs), model_plant_cases(model)
+
+
 def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
-                 scenarios: Sequence[Scenario] | None = None,
-                 plant_cases: Sequence[PlantCase] = PLANT_CASES,
-                 calibration: Mapping[str, float] | None = None) -> SuiteResult:
+                  scenarios: Sequence[Scenario] | None = None,
+                  plant_cases: Sequence[PlantCase] = PLANT_CASES,
+                  calibration: Mapping[str, float] | None = None,
+                  generated: Generated = Generated(), mdf_dir: Path | None = None
+                  ) -> SuiteResult:
     """Closed loop of ``prefix`` (C) and its Python reference on every plant and scenario.
 
     The float64 C build must equal the reference bit for bit; the float32 twin is fed
     the same measurements and references and its largest command difference is kept.
-    Writes ``report.md`` and one PNG per run into ``out_dir`` when given.
+    Writes ``report.md`` and one PNG per run into ``out_dir`` when given, and every run
+    as an ``.mf4`` into ``mdf_dir``.
     """
-    scenarios = list(scenarios or all_scenarios())
-    c64 = CController(prefix, calibration)
-    ref = ReferenceController(prefix, calibration)
-    c32 = CController(f"{prefix}_f32", calibration)
+    def controller(p: str) -> CController:
+        return CController(p, calibration, generated.directory, generated.specs.get(p))
+
+    c64, c32 = controller(prefix), controller(f"{prefix}_f32")
+    ref = ReferenceController(prefix, calibration, generated.specs.get(prefix))
+    scenarios = list(scenarios or all_scenarios(c64.spec.limits))
     result = SuiteResult()
     u_dz = c64.calibration["u_dz_ma"]
     for case in plant_cases:
@@ -112,8 +188,10 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
             result.f32_max_dw_ma[key] = float(np.max(np.abs(
                 effective_current(replay(c32, tr), u_dz) - effective_current(tr.u_ma, u_dz))))
             _record(result, prefix, case.name, sc, tr, model)
+            name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
+            if mdf_dir is not None:
+                result.mdf_files.append(write_run_mdf(mdf_dir / f"{name}.mf4", c64, tr))
             if out_dir is not None:
-                name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
                 result.plots.append(plot_trajectory(tr, out_dir / f"{name}.png",
                                                     f"{prefix} on {case.name}: {sc.name}"))
     result.report_md = suite_markdown(prefix, result)
