@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench alqr-check lint clean
+	qp-bench alqr-check identification lint clean
 
 venv: $(STAMP)
 
@@ -69,6 +69,9 @@ study: build
 
 cmpc-validation: build
 	$(PY) -m k2gen cmpc-validation --out docs/cmpc.md
+
+identification: $(STAMP)
+	$(PY) -m k2gen identification --out docs/identification.md --img docs/img
 
 alqr-check: build
 	$(PY) -m k2gen alqr-check --out docs/alqr.md

@@ -186,6 +186,15 @@ def _cmd_cmpc_validation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identification(args: argparse.Namespace) -> int:
+    from k2gen.studies.identification import identification_markdown
+
+    text = identification_markdown(Path(args.img))
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
 def _cmd_alqr_check(args: argparse.Namespace) -> int:
     from k2gen.studies.alqr_report import alqr_markdown
 
@@ -283,6 +292,11 @@ def make_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("cmpc-validation", help="k2_cmpc's QP solver against OSQP and DAQP")
     p.add_argument("--out", default="docs/cmpc.md")
     p.set_defaults(func=_cmd_cmpc_validation)
+
+    p = sub.add_parser("identification", help="identify on logs of known valves: the doc page")
+    p.add_argument("--out", default="docs/identification.md")
+    p.add_argument("--img", default="docs/img")
+    p.set_defaults(func=_cmd_identification)
 
     p = sub.add_parser("alqr-check", help="k2_alqr's Riccati solve against scipy's DARE")
     p.add_argument("--out", default="docs/alqr.md")
