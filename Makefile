@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench alqr-check identification lint clean
+	qp-bench alqr-check identification mmpc lint clean
 
 venv: $(STAMP)
 
@@ -72,6 +72,9 @@ cmpc-validation: build
 
 identification: $(STAMP)
 	$(PY) -m k2gen identification --out docs/identification.md --img docs/img
+
+mmpc: $(STAMP)
+	$(PY) -m k2gen mmpc --out docs/mmpc.md --img docs/img
 
 alqr-check: build
 	$(PY) -m k2gen alqr-check --out docs/alqr.md

@@ -195,6 +195,15 @@ def _cmd_identification(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_mmpc(args: argparse.Namespace) -> int:
+    from k2gen.studies.mmpc import mmpc_markdown
+
+    text = mmpc_markdown(Path(args.img))
+    Path(args.out).write_text(text, encoding="utf-8")
+    print(text)
+    return 0
+
+
 def _cmd_alqr_check(args: argparse.Namespace) -> int:
     from k2gen.studies.alqr_report import alqr_markdown
 
@@ -297,6 +306,11 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="docs/identification.md")
     p.add_argument("--img", default="docs/img")
     p.set_defaults(func=_cmd_identification)
+
+    p = sub.add_parser("mmpc", help="the thesis's multi-MPC bank, exact, beside Table 1")
+    p.add_argument("--out", default="docs/mmpc.md")
+    p.add_argument("--img", default="docs/img")
+    p.set_defaults(func=_cmd_mmpc)
 
     p = sub.add_parser("alqr-check", help="k2_alqr's Riccati solve against scipy's DARE")
     p.add_argument("--out", default="docs/alqr.md")

@@ -1,0 +1,144 @@
+"""The thesis's multi-MPC (chapter 3, SPEC.md section 5.2): its 11 controllers and the switch.
+
+Each controller is an MPC in the MATLAB MPC Toolbox form (3.6) on one of the three models of
+the three-region valve: the moves are increments ``dw`` of the virtual input ``w`` (the
+current above the model's dead zone), which gives implicit integral action together with an
+output-disturbance estimate, and the dead-zone inverse of that model turns ``w`` into a
+current.
+
+How the thesis's text is read (*defined here*, SPEC.md says the project owns these):
+
+- ``dw_min`` is the lower bound on the increment per sample, in mA; the thesis gives no
+  upper bound, so increments are bounded above only by the range of ``w``;
+- the output bounds are ``0 <= p <= P_max``; the upper one is soft (a slack with a large
+  weight, as the MPC Toolbox makes output constraints by default), so a QP is always feasible;
+- row 11's w_max is printed as "-0.087": that is its ``dw_min`` slipped into the w_max slot
+  (row 11 has no dw_min of its own, and -0.087 is row 4's dw_min). Row 11 is built on model 1,
+  so its ``w_max`` is model 1's, 662.91 mA, like rows 1-3;
+- every controller estimates the output disturbance ``d`` (the model's error) with a
+  first-order filter of gain ``DISTURBANCE_GAIN`` per sample, and keeps predicting its own
+  state from the applied current even while inactive (section 3.2.2): a switch then starts
+  from a prediction that already matches the measurement, which is what makes it bumpless.
+
+The switch (*defined here*): controller 11 while the reference is at or below
+``R_OPEN_BAR``; otherwise the model is chosen by the measured pressure (the three-region
+model's bands, 12.5 % and 50 % of P_max, each with a hysteresis of ``P_HYSTERESIS_BAR``), and
+within a model by the reference: controllers 1-3 split the reference at 25 % and 50 % of
+P_max, controllers 4-9 at 25, 35, 45, 55 and 65 %, each with ``R_HYSTERESIS_BAR``. The larger
+the target, the larger the ``|dw_min|`` of the chosen controller, so a high target is reached
+with a controller that can also take the current back down quickly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
+
+P_MAX_BAR = THREE_REGION_MODEL.limits.p_max_bar
+U_MAX_MA = THREE_REGION_MODEL.limits.u_max_ma
+DISTURBANCE_GAIN = 0.2
+R_OPEN_BAR = 0.1
+P_HYSTERESIS_BAR = 0.5
+R_HYSTERESIS_BAR = 0.25
+#: output-constraint slack weight, per bar^2 (the moves' weights are of order 1..15)
+SLACK_WEIGHT = 1e6
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """One controller of the bank (a row of SPEC.md section 5.2).
+
+    Attributes
+    ----------
+    number : int
+        1..11 as in the thesis.
+    model : int
+        0, 1, 2: the region of the three-region model it is built on.
+    q_p, r : float
+        Weights on the pressure error (1/bar^2) and the increment (1/mA^2).
+    w_max_ma, dw_min_ma : float
+        Largest virtual input, and the lower bound of its increment per sample.
+    hp : int
+        Prediction and control horizon, samples (Hp = Hc).
+
+    """
+
+    number: int
+    model: int
+    q_p: float
+    r: float
+    w_max_ma: float
+    dw_min_ma: float
+    hp: int
+
+    @property
+    def region(self) -> FirstOrderRegion:
+        """The model this controller predicts with."""
+        return THREE_REGION_MODEL.regions[self.model]
+
+
+#: the thesis's bank, (3.7)-(3.17)
+THESIS_BANK = (
+    MpcSettings(1, 0, 0.55, 1.0, 662.91, -0.04, 150),
+    MpcSettings(2, 0, 10.0, 12.0, 662.91, -0.075, 150),
+    MpcSettings(3, 0, 10.0, 12.0, 662.91, -0.075, 150),
+    MpcSettings(4, 1, 10.0, 12.0, 632.31, -0.087, 150),
+    MpcSettings(5, 1, 10.0, 11.8, 632.31, -0.1, 150),
+    MpcSettings(6, 1, 10.0, 12.5, 632.31, -0.115, 150),
+    MpcSettings(7, 1, 10.0, 12.8, 632.31, -0.14, 150),
+    MpcSettings(8, 1, 10.0, 15.0, 632.31, -0.14, 150),
+    MpcSettings(9, 1, 10.0, 15.0, 632.31, -0.17, 150),
+    MpcSettings(10, 2, 0.0415, 6.7281, 578.83, -2.8, 20),
+    MpcSettings(11, 0, 0.55, 1.0, 662.91, -0.087, 150),
+)
+
+#: reference thresholds within a model's group, fractions of P_max, and the group's members
+GROUPS = {
+    0: ((0.25, 0.5), (1, 2, 3)),
+    1: ((0.25, 0.35, 0.45, 0.55, 0.65), (4, 5, 6, 7, 8, 9)),
+    2: ((), (10,)),
+}
+REGION_BOUNDS_BAR = tuple(r.p_upper_bar for r in THREE_REGION_MODEL.regions[:-1])
+
+
+def hysteretic_index(value: float, thresholds: tuple[float, ...], previous: int,
+                     band: float) -> int:
+    """The band ``value`` lies in, moving off ``previous`` only past a threshold by ``band``.
+
+    Examples
+    --------
+    >>> hysteretic_index(5.4, (5.25, 21.0), 0, 0.5), hysteretic_index(5.8, (5.25, 21.0), 0, 0.5)
+    (0, 1)
+
+    """
+    index = min(max(previous, 0), len(thresholds))
+    while index < len(thresholds) and value >= thresholds[index] + band:
+        index += 1
+    while index > 0 and value < thresholds[index - 1] - band:
+        index -= 1
+    return index
+
+
+@dataclass
+class SwitchState:
+    """What the switch remembers: the model band and the reference band within it."""
+
+    model: int = 0
+    sub: int = 0
+    active: int = 11
+    samples_since_switch: int = 0
+
+
+def select_controller(state: SwitchState, p_meas_bar: float, r_bar: float) -> int:
+    """Update ``state`` for this sample and return the active controller's number (1..11)."""
+    state.model = hysteretic_index(p_meas_bar, REGION_BOUNDS_BAR, state.model,
+                                   P_HYSTERESIS_BAR)
+    thresholds, members = GROUPS[state.model]
+    bar = tuple(t * P_MAX_BAR for t in thresholds)
+    state.sub = hysteretic_index(r_bar, bar, min(state.sub, len(members) - 1),
+                                 R_HYSTERESIS_BAR)
+    active = 11 if r_bar <= R_OPEN_BAR else members[state.sub]
+    state.samples_since_switch = 0 if active != state.active else state.samples_since_switch + 1
+    state.active = active
+    return active

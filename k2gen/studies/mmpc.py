@@ -1,0 +1,118 @@
+"""``make mmpc``: docs/mmpc.md, the thesis's multi-MPC bank run exactly, beside Table 1."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from k2gen.actuator.model import THREE_REGION_MODEL, time_optimal_rise_s  # noqa: E402
+from k2gen.actuator.plant import Plant  # noqa: E402
+from k2gen.controllers import mmpc_table  # noqa: E402
+from k2gen.controllers.mmpc_bank import ExactBank  # noqa: E402
+from k2gen.sil.loop import Trajectory, run_closed_loop  # noqa: E402
+from k2gen.sil.metrics import StepMetrics, step_metrics  # noqa: E402
+from k2gen.sil.scenarios import STEP_LEVELS, step  # noqa: E402
+
+#: Table 1 of the thesis: overshoot %, rise ms, settling ms
+THESIS_TABLE_1 = {25: (4.7, 111.0, 111.0), 50: (3.19, 192.0, 192.0), 75: (2.7, 581.0, 581.0)}
+
+
+def run_table_1(bank: ExactBank | None = None
+                ) -> tuple[dict[int, tuple[StepMetrics, Trajectory, list[int]]], float]:
+    """The three steps on the three-region plant; returns the runs and the wall time, s."""
+    bank = bank or ExactBank()
+    runs = {}
+    t0 = time.perf_counter()
+    for level in STEP_LEVELS:
+        sc = step(level)
+        tr = run_closed_loop(bank, Plant(THREE_REGION_MODEL), sc)
+        runs[round(level * 100)] = (step_metrics(tr.p_bar, sc.steps[0], sc.ts_s,
+                                                 THREE_REGION_MODEL.limits.p_max_bar),
+                                    tr, list(bank.active_log))
+    return runs, time.perf_counter() - t0
+
+
+def plot_run(tr: Trajectory, active: list[int], path: Path, title: str) -> Path:
+    """Pressure and reference, command, and the active controller over time."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 1, 1]})
+    axes[0].plot(tr.t_s, tr.r_bar, "k--", lw=1, label="reference")
+    axes[0].plot(tr.t_s, tr.p_bar, lw=1.2, label="pressure")
+    for bound in mmpc_table.REGION_BOUNDS_BAR:
+        axes[0].axhline(bound, color="0.8", lw=0.8)
+    axes[0].set_ylabel("bar")
+    axes[0].legend(loc="lower right")
+    axes[0].set_title(title)
+    axes[1].plot(tr.t_s, tr.u_ma, lw=1)
+    axes[1].set_ylabel("u, mA")
+    axes[2].step(tr.t_s, active, where="post", lw=1.2, color="C3")
+    axes[2].set_ylabel("active #")
+    axes[2].set_yticks(range(1, 12))
+    axes[2].set_xlabel("time, s")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def mmpc_markdown(img_dir: Path) -> str:
+    """The page; one plot per step goes to ``img_dir``."""
+    runs, wall_s = run_table_1()
+    rows = []
+    for level, (m, tr, active) in runs.items():
+        plot_run(tr, active, img_dir / f"mmpc_step{level}.png",
+                 f"exact multi-MPC bank, step to {level} % P_max")
+        th = THESIS_TABLE_1[level]
+        limit = time_optimal_rise_s(THREE_REGION_MODEL, level / 100 * 42.0) * 1e3
+        used = " -> ".join(str(a) for i, a in enumerate(active) if i == 0 or a != active[i - 1])
+        settle = "not settled" if np.isnan(m.settle_ms) else f"{m.settle_ms:.0f}"
+        rows.append(f"| {level} | {m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {settle} "
+                    f"| {th[0]} / {th[1]:.0f} / {th[2]:.0f} | {m.ess_pct_pmax:.2f} | "
+                    f"{limit:.0f} | {used} |")
+    doc = mmpc_table.__doc__.split("\n\n", 1)[1]
+    lines = [
+        "# The thesis's multi-MPC (chapter 3): the exact bank", "",
+        "Reproduce with `make mmpc` (this page and `docs/img/mmpc_*.png`). The bank is "
+        "`k2gen/controllers/mmpc_bank.py`: the 11 controllers of SPEC.md section 5.2, each "
+        "a condensed QP over its full horizon (Hp = Hc = 150, 20 for the 10th) in the "
+        "increments of the virtual input, solved exactly by DAQP every sample; the table and "
+        "the switch are `k2gen/controllers/mmpc_table.py`.", "",
+        "## How the thesis's text is read", "", doc.strip(), "",
+        "## Table 1 reproduced (three-region plant, steps from 0)", "",
+        "| step % P_max | bank: overshoot % / T_r ms / T_s ms | thesis Table 1 | e_ss % P_max "
+        "| time-optimal T_r ms | controllers used |", "|---|---|---|---|---|---|", *rows, "",
+        f"Wall time of the whole table on this machine: **{wall_s:.1f} s** (3 runs of 1 s "
+        f"simulated, 3 x 1000 exact QP solves of up to 151 variables), against the thesis's "
+        "about 24 hours.", "",
+        "At 25 % the bank lands near Table 1 (overshoot within 0.2 points, faster rise). At "
+        "50 % and 75 % it does not: the pressure passes 21 bar, the switch hands over to "
+        "controller 10, and controller 10's printed weights (Q_p = 0.0415 on bar^2 against "
+        "R = 6.73 on mA^2, over 20 samples) make its moves so small that the current above "
+        "the target is taken back at about 0.01 mA per sample: the overshoot stays and the "
+        "pressure does not settle within the run. The thesis's 581 ms rise at 75 % points the "
+        "same way, a slow controller near the top. What the text leaves open and would change "
+        "these rows: the sampling period (not given; 1 ms here), the MPC Toolbox's scale "
+        "factors (with the weights on signals scaled by U_max and P_max instead, every step "
+        "overshoots 17-37 %: Δw_min then limits a far more aggressive rise), the observer, "
+        "and the switching logic, which the thesis does not state.", "",
+        *[f"![step {lv} %](img/mmpc_step{lv}.png)" for lv in runs], "",
+        "## Not yet here", "",
+        "The generated fixed-step `k2_mmpc` (blocked moves, the project's fixed-iteration "
+        "solver) and the retuned default bank of issue 12 are still to come; this page gives "
+        "the exact reference they will be measured against.", "",
+    ]
+    return "\n".join(lines)
+
+
+def active_changes(active: list[int]) -> np.ndarray:
+    """Sample indices at which the active controller changed."""
+    return np.flatnonzero(np.diff(np.asarray(active))) + 1
