@@ -31,7 +31,7 @@ with a controller that can also take the current back down quickly.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
 
@@ -92,6 +92,26 @@ THESIS_BANK = (
     MpcSettings(10, 2, 0.0415, 6.7281, 578.83, -2.8, 20),
     MpcSettings(11, 0, 0.55, 1.0, 662.91, -0.087, 150),
 )
+
+
+
+def _retuned(s: MpcSettings) -> MpcSettings:
+    if s.number <= 3:
+        return replace(s, dw_min_ma=-0.5)
+    if s.number <= 9:
+        return replace(s, r=2.0 * s.r, dw_min_ma=-20.0)
+    if s.number == 10:
+        return replace(s, q_p=10.0, r=0.02, dw_min_ma=-20.0)
+    return s
+
+
+#: the bank retuned to meet SPEC.md section 3 on the three-region plant (docs/mmpc.md):
+#: with the thesis's dw_min, the current can come down by only 0.04-0.17 mA per sample, so a
+#: controller that hands over above its target's region leaves an overshoot that the next one
+#: (controller 10, whose printed weights barely act) cannot take back. Here the medium
+#: controllers may come down by 20 mA per sample at twice the move weight, and controller 10
+#: tracks with the medium group's pressure weight; the low group's descent is 0.5 mA/sample.
+RETUNED_BANK = tuple(_retuned(s) for s in THESIS_BANK)
 
 #: reference thresholds within a model's group, fractions of P_max, and the group's members
 GROUPS = {

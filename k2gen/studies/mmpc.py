@@ -64,13 +64,11 @@ def plot_run(tr: Trajectory, active: list[int], path: Path, title: str) -> Path:
     return path
 
 
-def mmpc_markdown(img_dir: Path) -> str:
-    """The page; one plot per step goes to ``img_dir``."""
-    runs, wall_s = run_table_1()
+def _table_rows(runs, img_dir: Path, tag: str, title: str) -> list[str]:
     rows = []
     for level, (m, tr, active) in runs.items():
-        plot_run(tr, active, img_dir / f"mmpc_step{level}.png",
-                 f"exact multi-MPC bank, step to {level} % P_max")
+        plot_run(tr, active, img_dir / f"mmpc_{tag}_step{level}.png",
+                 f"{title}, step to {level} % P_max")
         th = THESIS_TABLE_1[level]
         limit = time_optimal_rise_s(THREE_REGION_MODEL, level / 100 * 42.0) * 1e3
         used = " -> ".join(str(a) for i, a in enumerate(active) if i == 0 or a != active[i - 1])
@@ -78,6 +76,17 @@ def mmpc_markdown(img_dir: Path) -> str:
         rows.append(f"| {level} | {m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {settle} "
                     f"| {th[0]} / {th[1]:.0f} / {th[2]:.0f} | {m.ess_pct_pmax:.2f} | "
                     f"{limit:.0f} | {used} |")
+    return rows
+
+
+def mmpc_markdown(img_dir: Path) -> str:
+    """The page; one plot per step and bank goes to ``img_dir``."""
+    runs, wall_s = run_table_1()
+    rows = _table_rows(runs, img_dir, "thesis", "exact multi-MPC bank, thesis weights")
+    retuned, _ = run_table_1(ExactBank(mmpc_table.RETUNED_BANK))
+    retuned_rows = _table_rows(retuned, img_dir, "retuned", "exact multi-MPC bank, retuned")
+    changed = [(a, b) for a, b in zip(mmpc_table.THESIS_BANK, mmpc_table.RETUNED_BANK,
+                                      strict=True) if a != b]
     doc = mmpc_table.__doc__.split("\n\n", 1)[1]
     lines = [
         "# The thesis's multi-MPC (chapter 3): the exact bank", "",
@@ -104,11 +113,20 @@ def mmpc_markdown(img_dir: Path) -> str:
         "factors (with the weights on signals scaled by U_max and P_max instead, every step "
         "overshoots 17-37 %: Δw_min then limits a far more aggressive rise), the observer, "
         "and the switching logic, which the thesis does not state.", "",
-        *[f"![step {lv} %](img/mmpc_step{lv}.png)" for lv in runs], "",
+        *[f"![step {lv} %](img/mmpc_thesis_step{lv}.png)" for lv in runs], "",
+        "## A retuned bank that meets SPEC.md section 3", "",
+        "`RETUNED_BANK` in `k2gen/controllers/mmpc_table.py`, same switch, same horizons. "
+        "Changed rows (thesis -> retuned, Q_p / R / dw_min):", "",
+        *[f"- controller {a.number}: {a.q_p:g} / {a.r:g} / {a.dw_min_ma:g} -> {b.q_p:g} / "
+          f"{b.r:g} / {b.dw_min_ma:g}" for a, b in changed], "",
+        "| step % P_max | bank: overshoot % / T_r ms / T_s ms | thesis Table 1 | e_ss % P_max "
+        "| time-optimal T_r ms | controllers used |", "|---|---|---|---|---|---|",
+        *retuned_rows, "",
+        *[f"![step {lv} %](img/mmpc_retuned_step{lv}.png)" for lv in retuned], "",
         "## Not yet here", "",
         "The generated fixed-step `k2_mmpc` (blocked moves, the project's fixed-iteration "
-        "solver) and the retuned default bank of issue 12 are still to come; this page gives "
-        "the exact reference they will be measured against.", "",
+        "solver, float32 twin, ECU budget) is still to come; this page gives the exact "
+        "reference it will be measured against.", "",
     ]
     return "\n".join(lines)
 

@@ -10,6 +10,7 @@ from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers.mmpc_bank import ExactBank
 from k2gen.controllers.mmpc_table import (
     P_HYSTERESIS_BAR,
+    RETUNED_BANK,
     THESIS_BANK,
     SwitchState,
     hysteretic_index,
@@ -19,7 +20,7 @@ from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.scenarios import ramp, stairs, step
 
-BY_NUMBER = {s.number: s for s in THESIS_BANK}
+BANKS = {"thesis": THESIS_BANK, "retuned": RETUNED_BANK}
 
 
 def test_hysteresis_holds_the_band_until_the_threshold_is_passed_by_the_band() -> None:
@@ -58,7 +59,7 @@ def _w_moves(bank: ExactBank, u: np.ndarray) -> list[tuple[int, float, float]]:
     """Per sample: the active controller, its virtual-input increment and its dw_min."""
     out = []
     for k in range(1, len(u)):
-        s = BY_NUMBER[bank.active_log[k]]
+        s = bank.mpcs[bank.active_log[k]].settings
         dz = s.region.u_dz_ma
         w_prev = max(u[k - 1] - dz, 0.0)
         w_now = max(u[k] - dz, 0.0) if u[k] > 0.0 else 0.0
@@ -66,12 +67,12 @@ def _w_moves(bank: ExactBank, u: np.ndarray) -> list[tuple[int, float, float]]:
     return out
 
 
-@pytest.fixture(scope="module")
-def switched_runs():
+@pytest.fixture(scope="module", params=sorted(BANKS))
+def switched_runs(request):
     noisy = Perturbations(noise_sigma_bar=0.05, seed=2)
     runs = {}
     for sc in (stairs(), ramp()):
-        bank = ExactBank()
+        bank = ExactBank(BANKS[request.param])
         tr = run_closed_loop(bank, Plant(THREE_REGION_MODEL, noisy), sc)
         runs[sc.name] = (bank, tr)
     return runs
@@ -115,4 +116,14 @@ def test_table_1_at_25_percent_is_reproduced() -> None:
     m = step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, 42.0)
     assert m.overshoot_pct == pytest.approx(4.7, abs=1.0)
     assert m.rise_ms <= 111.0 and m.settle_ms <= 120.0
+    assert abs(m.ess_pct_pmax) < 0.01
+
+
+@pytest.mark.parametrize("level", [0.25, 0.5, 0.75])
+def test_retuned_bank_meets_the_requirements(level) -> None:
+    sc = step(level)
+    tr = run_closed_loop(ExactBank(RETUNED_BANK), Plant(THREE_REGION_MODEL), sc)
+    m = step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, 42.0)
+    assert m.overshoot_pct <= 10.0
+    assert m.rise_ms <= 120.0 and m.settle_ms <= 120.0
     assert abs(m.ess_pct_pmax) < 0.01
