@@ -32,7 +32,13 @@ from k2gen.controllers.adaptive import (
 )
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
-from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
+from k2gen.symbolic.ipm import (
+    IpmSettings,
+    inequality_form,
+    ipm_start,
+    iteration_function,
+    pack_qp,
+)
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 
@@ -110,7 +116,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
     prepare = ca.Function(f"{prefix}_prepare", step_inputs,
                           [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
                           step_input_names, ["qp", "carry", "iterate"])
-    iterate = _iterate_function(prefix, G, qp_vec.shape[0], n, real)
+    iterate = iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0], n, IPM_SETTINGS[real])
 
     carry_in = ca.SX.sym("carry", carry.shape[0])
     it_in = ca.SX.sym("it", iterate.size1_in(1))
@@ -156,27 +162,11 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref:
     qp = condensed_qp(pole, gain, p_used, xs[3], q_cand, r, w_max, weights, horizons, limits,
                       actuator)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
-    qp_vec = ca.vertcat(ca.reshape(qp.H, -1, 1), qp.g, ca.vertcat(*G.nonzeros()), h)
+    qp_vec = pack_qp(qp.H, qp.g, G, h)
     carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar,
                        qp.col_scale, lag_pole, *onehot)
     it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm_prev)))
     return qp_vec, carry, it0, G
-
-
-def _iterate_function(prefix: str, G: ca.SX, n_qp: int, n: int, real: str) -> ca.Function:
-    """One interior-point iteration on the packed QP (``G``'s pattern, its values packed)."""
-    m = G.shape[0]
-    qp_in = ca.SX.sym("qp", n_qp)
-    it_in = ca.SX.sym("it", n + 2 * m)
-    H_in = ca.reshape(qp_in[:n * n], n, n)
-    g_in = qp_in[n * n:n * n + n]
-    nnz = G.nnz()
-    G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
-    h_in = qp_in[n * n + n + nnz:]
-    return ca.Function(f"{prefix}_iterate", [qp_in, it_in],
-                       [ca.densify(ipm_iteration(H_in, g_in, G_in, h_in, it_in,
-                                                 IPM_SETTINGS[real]))],
-                       ["qp", "it"], ["it_next"])
 
 
 def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str, ca.SX],

@@ -120,3 +120,28 @@ def inequality_form(A: ca.SX, lower: ca.SX, upper: ca.SX,
     G = ca.vertcat(*[A[i, :] for i in upper_rows], *[-A[i, :] for i in lower_rows])
     h = ca.vertcat(*[upper[i] for i in upper_rows], *[-lower[i] for i in lower_rows])
     return G, h
+
+
+def iteration_function(name: str, G: ca.SX, n_qp: int, n: int,
+                       settings: IpmSettings) -> ca.Function:
+    """One iteration as a CasADi function of the packed QP and the iterate.
+
+    The packed QP is ``H`` (n x n, column-major), ``g``, the stored entries of ``G`` (its
+    pattern is fixed at generation) and ``h``; the iterate is ``(x, s, lam)``.
+    """
+    m = G.shape[0]
+    qp_in = ca.SX.sym("qp", n_qp)
+    it_in = ca.SX.sym("it", n + 2 * m)
+    H_in = ca.reshape(qp_in[:n * n], n, n)
+    g_in = qp_in[n * n:n * n + n]
+    nnz = G.nnz()
+    G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
+    h_in = qp_in[n * n + n + nnz:]
+    return ca.Function(name, [qp_in, it_in],
+                       [ca.densify(ipm_iteration(H_in, g_in, G_in, h_in, it_in, settings))],
+                       ["qp", "it"], ["it_next"])
+
+
+def pack_qp(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX) -> ca.SX:
+    """The packed QP that :func:`iteration_function` reads."""
+    return ca.vertcat(ca.reshape(H, -1, 1), g, ca.vertcat(*G.nonzeros()), h)

@@ -30,9 +30,8 @@ from dataclasses import dataclass
 import casadi as ca
 
 from k2gen.actuator.model import Limits
+from k2gen.symbolic.qp_scaling import UNBOUNDED, Qp, scaled_qp, sparse_rows
 
-#: an output row has no lower bound: this stands for minus infinity in the projection
-UNBOUNDED = 1e20
 #: where a lagged prediction is constrained: every sample while a move still acts through
 #: the delay and the lag, then every few samples
 LAGGED_OUTPUT_SAMPLES = (1, 2, 3, 4, 5, 6, 8, 10, 13, 16, 20, 25, 30, 40, 50)
@@ -132,31 +131,6 @@ class Actuator:
         return out
 
 
-@dataclass(frozen=True)
-class Qp:
-    """QP data as SX: ``H`` (n x n), ``g`` (n), ``A`` (m x n), ``l``, ``u`` (m).
-
-    The variables are scaled, ``z = col_scale * z_scaled``, so that ``H`` has a unit
-    diagonal; ``A`` rows are scaled to a unit largest entry. Solvers work on the scaled
-    problem; :meth:`unscale` gives the decision back.
-    """
-
-    H: ca.SX
-    g: ca.SX
-    A: ca.SX
-    lower: ca.SX
-    upper: ca.SX
-    col_scale: ca.SX
-
-    def unscale(self, z_scaled: ca.SX) -> ca.SX:
-        """The decision in full-scale units."""
-        return self.col_scale * z_scaled
-
-    def scale(self, z: ca.SX) -> ca.SX:
-        """The inverse of :meth:`unscale` (for a warm start)."""
-        return z / self.col_scale
-
-
 def _predictions(pole: ca.SX, gain_n: ca.SX, p_n: ca.SX, horizons: Horizons,
                  u_max_ma: float, actuator: Actuator | None) -> list[list[ca.SX]]:
     """Predicted pressure (full scale) at steps 1..Hp, as free response and sensitivities.
@@ -212,10 +186,10 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
     unit = [{j: 1.0} for j in range(n)]
     slew = [{j: 1.0, j - 1: -1.0} for j in range(1, horizons.hc)]
     rows = [dict(enumerate([*p[1:], ca.SX(-1.0)])) for p in outputs]
-    A = _sparse_rows([*unit[:horizons.hc], *slew, *rows, unit[horizons.hc]], n)
+    A = sparse_rows([*unit[:horizons.hc], *slew, *rows, unit[horizons.hc]], n)
     lower, upper = _row_bounds(r_n, w_last, w_max_ma / U,
                                ca.vertcat(*[p[0] for p in outputs]), weights, horizons, U)
-    return _scaled(Hm, ca.vertcat(*g), A, lower, upper, horizons.hc)
+    return scaled_qp(Hm, ca.vertcat(*g), A, lower, upper, horizons.hc)
 
 
 def _tracking_cost(predictions: list[list[ca.SX]], r_n: ca.SX, q_n: ca.SX,
@@ -271,43 +245,3 @@ def _row_bounds(r_n: ca.SX, w_last: ca.SX, w_max: ca.SX, free: ca.SX, weights: Q
     upper = ca.vertcat(first_hi, w_max * ca.DM.ones(n_later), dw * ca.DM.ones(n_later),
                        ceiling - free, UNBOUNDED)
     return lower, upper
-
-
-def _sparse_rows(rows: list[dict[int, ca.SX | float]], n: int) -> ca.SX:
-    """A matrix from its rows (column -> entry), keeping symbolic zeros structural.
-
-    The solver's cost follows the pattern of ``A``: an entry that is zero for every
-    calibration (a move that has not reached the valve yet) must not be stored.
-    """
-    A = ca.SX(len(rows), n)
-    for i, row in enumerate(rows):
-        for j, entry in row.items():
-            if not ca.SX(entry).is_zero():
-                A[i, j] = entry
-    return A
-
-
-def _scaled(H: ca.SX, g: ca.SX, A: ca.SX, lower: ca.SX, upper: ca.SX, hc: int) -> Qp:
-    """Scale the cost, the variables and the rows so that every number is of order one.
-
-    The cost is divided by the moves' mean Hessian diagonal (which leaves the solution
-    alone); then Jacobi scaling gives every variable a unit diagonal, which mostly rescales
-    the slack, whose weight is many decades above the moves'; then every row of ``A`` gets
-    a unit norm. Unscaled, a float32 factorisation would lose the moves entirely.
-    """
-    n = H.shape[0]
-    cost_scale = hc / sum(H[i, i] for i in range(hc))
-    H, g = H * cost_scale, g * cost_scale
-    col = ca.vertcat(*[1.0 / ca.sqrt(H[i, i]) for i in range(n)])
-    Dc = ca.diag(col)
-    Hs = ca.mtimes(Dc, ca.mtimes(H, Dc))
-    As = ca.mtimes(A, Dc)
-    row_lo, row_hi, rows = [], [], []
-    for i in range(As.shape[0]):
-        entries = [As[i, j] for j in range(n) if not As[i, j].is_zero()]
-        norm = entries[0] if len(entries) == 1 else ca.sqrt(sum(e * e for e in entries))
-        inv = 1.0 / ca.fabs(norm)
-        rows.append(As[i, :] * inv)
-        row_lo.append(ca.if_else(lower[i] <= -UNBOUNDED, lower[i], lower[i] * inv))
-        row_hi.append(ca.if_else(upper[i] >= UNBOUNDED, upper[i], upper[i] * inv))
-    return Qp(Hs, col * g, ca.vertcat(*rows), ca.vertcat(*row_lo), ca.vertcat(*row_hi), col)

@@ -80,7 +80,7 @@ def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons):
 
 
 def _scale_like_the_qp(H, g, A, bounds, hc: int):
-    """The scaling of ``symbolic.qp._scaled``, in numpy: cost, then columns, then rows."""
+    """The scaling of ``symbolic.qp_scaling.scaled_qp``, in numpy: cost, then columns, then rows."""
     c = hc / np.trace(H[:hc, :hc])
     col = 1.0 / np.sqrt(c * np.diag(H))
     As = A * col
