@@ -122,43 +122,54 @@ GROUPS = {
 REGION_BOUNDS_BAR = tuple(r.p_upper_bar for r in THREE_REGION_MODEL.regions[:-1])
 
 
-def hysteretic_index(value: float, thresholds: tuple[float, ...], previous: int,
-                     band: float) -> int:
-    """The band ``value`` lies in, moving off ``previous`` only past a threshold by ``band``.
+#: every reference threshold of every group, bar, in increasing order (one latch each)
+R_THRESHOLDS_BAR = tuple(sorted({t * P_MAX_BAR for th, _ in GROUPS.values() for t in th}))
+
+
+def latch(value: float, threshold: float, band: float, previous: float) -> float:
+    """A hysteretic comparison: 1 above ``threshold + band``, 0 below ``threshold - band``.
+
+    In between it keeps what it was. Written with comparisons only, so that the generated
+    step computes exactly this.
 
     Examples
     --------
-    >>> hysteretic_index(5.4, (5.25, 21.0), 0, 0.5), hysteretic_index(5.8, (5.25, 21.0), 0, 0.5)
-    (0, 1)
+    >>> latch(5.6, 5.25, 0.5, 0.0), latch(5.8, 5.25, 0.5, 0.0), latch(4.8, 5.25, 0.5, 1.0)
+    (0.0, 1.0, 1.0)
 
     """
-    index = min(max(previous, 0), len(thresholds))
-    while index < len(thresholds) and value >= thresholds[index] + band:
-        index += 1
-    while index > 0 and value < thresholds[index - 1] - band:
-        index -= 1
-    return index
+    if value >= threshold + band:
+        return 1.0
+    if value < threshold - band:
+        return 0.0
+    return previous
+
+
+def group_members(model: int, r_latches: tuple[float, ...]) -> int:
+    """The controller of ``model``'s group that the reference latches select."""
+    thresholds, members = GROUPS[model]
+    index = sum(r_latches[R_THRESHOLDS_BAR.index(t * P_MAX_BAR)] for t in thresholds)
+    return members[int(index)]
 
 
 @dataclass
 class SwitchState:
-    """What the switch remembers: the model band and the reference band within it."""
+    """What the switch remembers: one latch per pressure and per reference threshold."""
 
-    model: int = 0
-    sub: int = 0
+    p_latches: tuple[float, ...] = (0.0,) * len(REGION_BOUNDS_BAR)
+    r_latches: tuple[float, ...] = (0.0,) * len(R_THRESHOLDS_BAR)
     active: int = 11
     samples_since_switch: int = 0
 
 
-def select_controller(state: SwitchState, p_meas_bar: float, r_bar: float) -> int:
+def select_controller(state: SwitchState, p_bar: float, r_bar: float) -> int:
     """Update ``state`` for this sample and return the active controller's number (1..11)."""
-    state.model = hysteretic_index(p_meas_bar, REGION_BOUNDS_BAR, state.model,
-                                   P_HYSTERESIS_BAR)
-    thresholds, members = GROUPS[state.model]
-    bar = tuple(t * P_MAX_BAR for t in thresholds)
-    state.sub = hysteretic_index(r_bar, bar, min(state.sub, len(members) - 1),
-                                 R_HYSTERESIS_BAR)
-    active = 11 if r_bar <= R_OPEN_BAR else members[state.sub]
+    state.p_latches = tuple(latch(p_bar, t, P_HYSTERESIS_BAR, old)
+                            for t, old in zip(REGION_BOUNDS_BAR, state.p_latches, strict=True))
+    state.r_latches = tuple(latch(r_bar, t, R_HYSTERESIS_BAR, old)
+                            for t, old in zip(R_THRESHOLDS_BAR, state.r_latches, strict=True))
+    model = int(sum(state.p_latches))
+    active = 11 if r_bar <= R_OPEN_BAR else group_members(model, state.r_latches)
     state.samples_since_switch = 0 if active != state.active else state.samples_since_switch + 1
     state.active = active
     return active

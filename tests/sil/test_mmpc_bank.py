@@ -13,7 +13,7 @@ from k2gen.controllers.mmpc_table import (
     RETUNED_BANK,
     THESIS_BANK,
     SwitchState,
-    hysteretic_index,
+    latch,
     select_controller,
 )
 from k2gen.sil.loop import run_closed_loop
@@ -23,13 +23,14 @@ from k2gen.sil.scenarios import ramp, stairs, step
 BANKS = {"thesis": THESIS_BANK, "retuned": RETUNED_BANK}
 
 
-def test_hysteresis_holds_the_band_until_the_threshold_is_passed_by_the_band() -> None:
-    t = (5.25, 21.0)
-    assert hysteretic_index(5.7, t, 0, 0.5) == 0
-    assert hysteretic_index(5.76, t, 0, 0.5) == 1
-    assert hysteretic_index(4.8, t, 1, 0.5) == 1
-    assert hysteretic_index(4.7, t, 1, 0.5) == 0
-    assert hysteretic_index(30.0, t, 0, 0.5) == 2
+def test_a_latch_holds_until_the_threshold_is_passed_by_the_band() -> None:
+    assert latch(5.7, 5.25, 0.5, 0.0) == 0.0
+    assert latch(5.76, 5.25, 0.5, 0.0) == 1.0
+    assert latch(4.8, 5.25, 0.5, 1.0) == 1.0
+    assert latch(4.7, 5.25, 0.5, 1.0) == 0.0
+    state = SwitchState()
+    select_controller(state, 30.0, 31.5)
+    assert state.p_latches == (1.0, 1.0) and state.active == 10
 
 
 @pytest.mark.parametrize("p,r,expected", [
