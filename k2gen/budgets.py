@@ -33,4 +33,7 @@ BUDGETS = {
     "k2_cmpc_f32": Budget(35300, 35600, 28700, 1460),
     "k2_alqr": Budget(1860, 1900, 4500, 200),
     "k2_alqr_f32": Budget(1870, 1900, 4150, 100),
+    # issue 12 asks at most 60k instructions per step on the M4F emulator
+    "k2_mmpc": Budget(36900, 37000, 35400, 2900),
+    "k2_mmpc_f32": Budget(36600, 36700, 33100, 1550),
 }

@@ -103,13 +103,22 @@ def _strip_public_api(code: str) -> str:
 def _silence_unused_work_arguments(code: str) -> str:
     """Mark the work arguments CasADi passes but an SX function never reads as used.
 
-    ``-Wextra -Werror`` would reject the file otherwise; the cast is the C idiom.
+    ``-Wextra -Werror`` would reject the file otherwise; the cast is the C idiom. A function
+    whose result depends on no input (a constant initial state) does not read ``arg``
+    either.
     """
     signature = re.compile(
         r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
         r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n)"
     )
-    return signature.sub(r"\1  (void)iw; (void)w; (void)mem;\n", code)
+
+    def silence(match: re.Match[str]) -> str:
+        body_end = code.find("\n}\n", match.end())
+        unused_arg = "arg[" not in code[match.end():body_end]
+        return (match.group(1) + "  " + ("(void)arg; " if unused_arg else "")
+                + "(void)iw; (void)w; (void)mem;\n")
+
+    return signature.sub(silence, code)
 
 
 # CasADi's scalar helpers (casadi_fmin, casadi_sq, ...) are global; static lets the

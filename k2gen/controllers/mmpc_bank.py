@@ -26,55 +26,66 @@ from k2gen.controllers.mmpc_table import (
 
 @dataclass
 class CondensedMpc:
-    """One controller's QP in ``dw`` (plus one slack), built once from its fixed model.
+    """One controller's QP, built once from its fixed model.
 
-    ``y = y_free + Phi dw`` predicts the pressure at steps 1..Hp; ``w = w_prev + T dw``.
+    The decision is one increment per block, held over the block (so the input ramps), and
+    one slack: ``w = w_prev + T v``, ``y = y_free + Phi v``. Blocks of one sample each
+    (``starts`` None) are the thesis's problem itself, Hc = Hp.
     """
 
     settings: MpcSettings
+    #: block starts of the increments (None: one block per sample)
+    starts: tuple[int, ...] | None = None
     phi: np.ndarray = field(init=False)
-    tri: np.ndarray = field(init=False)
     hessian: np.ndarray = field(init=False)
     G: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
-        s, n = self.settings, self.settings.hp
+        s, hp = self.settings, self.settings.hp
+        starts = list(self.starts) if self.starts is not None else list(range(hp))
+        ends = [*starts[1:], hp]
+        lengths = np.array([e - b for b, e in zip(starts, ends, strict=True)])
+        n = len(starts)
         a, b = s.region.pole, s.region.gain_bar_per_ma
-        # the weights act on bar and mA as printed: weighing scaled signals (y / P_max,
-        # w / U_max), as the MPC Toolbox does with scale factors, overshoots 17-37 %
-        self._q_p, self._r = s.q_p, s.r
         # gamma[i, j]: effect of w_j on y at step i+1 (0-based i, j)
-        gamma = np.zeros((n, n))
-        for i in range(n):
+        gamma = np.zeros((hp, hp))
+        for i in range(hp):
             for j in range(i + 1):
                 gamma[i, j] = a ** (i - j) * b
-        self.tri = np.tril(np.ones((n, n)))
-        self.phi = gamma @ self.tri
+        # tri[j, m]: how many increments of block m the input of step j has received
+        tri = np.array([[float(np.clip(j - st + 1, 0, ln)) for st, ln in
+                         zip(starts, lengths, strict=True)] for j in range(hp)])
+        self.phi = gamma @ tri
+        self._ends = np.array(ends)
         h = np.zeros((n + 1, n + 1))
-        h[:n, :n] = 2.0 * (self._q_p * self.phi.T @ self.phi + self._r * np.eye(n))
+        h[:n, :n] = 2.0 * (s.q_p * self.phi.T @ self.phi + s.r * np.diag(lengths))
         h[n, n] = 2.0 * SLACK_WEIGHT
         self.hessian = h
-        # rows: w <= w_hi, -w <= 0, -dw <= -dw_min, y - slack <= P_max, -slack <= 0
-        eye = np.eye(n)
+        # rows at the block ends, where a ramp has its extremes: w <= w_hi, -w <= 0,
+        # -v <= -dw_min, y - slack <= P_max; then -slack <= 0
+        at_ends = tri[self._ends - 1]
+        self._y_rows = self._ends - 1
         zero = np.zeros((n, 1))
-        self.G = np.block([[self.tri, zero], [-self.tri, zero], [-eye, zero],
-                           [self.phi, -np.ones((n, 1))], [np.zeros((1, n)), -np.ones((1, 1))]])
-        self._free_x = np.array([a ** (i + 1) for i in range(n)])
+        self.G = np.block([[at_ends, zero], [-at_ends, zero], [-np.eye(n), zero],
+                           [self.phi[self._y_rows], -np.ones((n, 1))],
+                           [np.zeros((1, n)), -np.ones((1, 1))]])
+        self._free_x = np.array([a ** (i + 1) for i in range(hp)])
         self._free_w = gamma.sum(axis=1)
 
     def first_move(self, x_hat: float, d_hat: float, w_prev: float, r_bar: float) -> float:
-        """Solve the QP of this sample; return the first increment ``dw_0``, mA."""
+        """Solve the QP of this sample; return the first increment, mA."""
         import daqp
 
-        s, n = self.settings, self.settings.hp
+        s, n = self.settings, len(self._ends)
         y_free = self._free_x * x_hat + self._free_w * w_prev + d_hat
         f = np.zeros(n + 1)
-        f[:n] = -2.0 * self._q_p * self.phi.T @ (r_bar - y_free)
-        # the fastest descent dw_min allows: w may start above w_max after a switch
-        steps = np.arange(1, n + 1)
-        w_hi = np.maximum(s.w_max_ma, w_prev + steps * s.dw_min_ma) - w_prev
+        f[:n] = -2.0 * s.q_p * self.phi.T @ (r_bar - y_free)
+        f[n] = SLACK_WEIGHT  # rho (s^2 + s): an exact penalty, as in the generated QP
+        # no lower than the fastest descent dw_min allows: w may start above w_max after a
+        # switch
+        w_hi = np.maximum(s.w_max_ma, w_prev + self._ends * s.dw_min_ma) - w_prev
         h = np.concatenate([w_hi, np.full(n, w_prev), np.full(n, -s.dw_min_ma),
-                            P_MAX_BAR - y_free, [0.0]])
+                            P_MAX_BAR - y_free[self._y_rows], [0.0]])
         x, _, flag, _ = daqp.solve(self.hessian, f, self.G, h, np.full(len(h), -1e30))
         if flag < 1:
             raise RuntimeError(f"DAQP exit flag {flag} in controller {s.number}")
@@ -104,12 +115,18 @@ class ExactBank:
     switching : bool
         ``False`` keeps the controller that the first sample above ``R_OPEN_BAR`` selects:
         the same run without a switch, for the bumpless test.
+    n_blocks : int, optional
+        Block the moves as the generated ``k2_mmpc`` does (None: a move every sample).
 
     """
 
     def __init__(self, bank: tuple[MpcSettings, ...] = THESIS_BANK,
-                 switching: bool = True) -> None:
-        self.mpcs = {s.number: CondensedMpc(s) for s in bank}
+                 switching: bool = True, n_blocks: int | None = None) -> None:
+        from k2gen.symbolic.blocked_mpc import Blocks
+
+        self.mpcs = {s.number: CondensedMpc(s, None if n_blocks is None else
+                                            Blocks.spread(s.hp, n_blocks).starts)
+                     for s in bank}
         self.switching = switching
         self.reset()
 

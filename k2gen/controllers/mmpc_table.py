@@ -102,7 +102,7 @@ def _retuned(s: MpcSettings) -> MpcSettings:
         return replace(s, r=2.0 * s.r, dw_min_ma=-20.0)
     if s.number == 10:
         return replace(s, q_p=10.0, r=0.02, dw_min_ma=-20.0)
-    return s
+    return replace(s, dw_min_ma=-50.0)  # 11, the release
 
 
 #: the bank retuned to meet SPEC.md section 3 on the three-region plant (docs/mmpc.md):
@@ -110,7 +110,8 @@ def _retuned(s: MpcSettings) -> MpcSettings:
 #: controller that hands over above its target's region leaves an overshoot that the next one
 #: (controller 10, whose printed weights barely act) cannot take back. Here the medium
 #: controllers may come down by 20 mA per sample at twice the move weight, and controller 10
-#: tracks with the medium group's pressure weight; the low group's descent is 0.5 mA/sample.
+#: tracks with the medium group's pressure weight; the low group's descent is 0.5 mA/sample;
+#: controller 11 releases at 50 mA/sample (at 0.087 it takes 7 s to empty the clutch).
 RETUNED_BANK = tuple(_retuned(s) for s in THESIS_BANK)
 
 #: reference thresholds within a model's group, fractions of P_max, and the group's members

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache, partial
 
-from k2gen.controllers import alqr, ampc, cmpc
+from k2gen.controllers import alqr, ampc, cmpc, mmpc
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 
@@ -19,6 +19,8 @@ CONTROLLERS["k2_cmpc"] = (cmpc.make_spec, "double")
 CONTROLLERS["k2_cmpc_f32"] = (cmpc.make_spec, "float")
 CONTROLLERS["k2_alqr"] = (alqr.make_spec, "double")
 CONTROLLERS["k2_alqr_f32"] = (alqr.make_spec, "float")
+CONTROLLERS["k2_mmpc"] = (mmpc.make_spec, "double")
+CONTROLLERS["k2_mmpc_f32"] = (mmpc.make_spec, "float")
 
 
 

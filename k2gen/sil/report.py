@@ -25,7 +25,7 @@ THESIS_ALQR = {25: (9.6, 117.63, 373.84), 50: (12.0, 125.24, 181.86),
 
 def thesis_reference(controller: str) -> tuple[str, dict[int, tuple[float, float, float]]]:
     """The thesis's result to set a controller against: its family's architecture."""
-    if controller.startswith("k2_cmpc"):
+    if controller.startswith(("k2_cmpc", "k2_mmpc")):
         return "multi-MPC (Table 1)", THESIS_MULTI_MPC
     if controller.startswith("k2_alqr"):
         return "adaptive LQR (Table 3)", THESIS_ALQR

@@ -177,7 +177,9 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
     ref = ReferenceController(prefix, calibration, generated.specs.get(prefix))
     scenarios = list(scenarios or all_scenarios(c64.spec.limits))
     result = SuiteResult()
-    u_dz = c64.calibration["u_dz_ma"]
+    # the multi-MPC has a dead zone per model: below the smallest, every model's valve is shut
+    u_dz = c64.calibration.get("u_dz_ma",
+                               min(r.u_dz_ma for r in THREE_REGION_MODEL.regions))
     for case in plant_cases:
         model = case.make().model
         for sc in scenarios:

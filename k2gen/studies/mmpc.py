@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 
 from k2gen.actuator.model import THREE_REGION_MODEL, time_optimal_rise_s  # noqa: E402
 from k2gen.actuator.plant import Plant  # noqa: E402
+from k2gen.budgets import BUDGETS  # noqa: E402
 from k2gen.controllers import mmpc_table  # noqa: E402
 from k2gen.controllers.mmpc_bank import ExactBank  # noqa: E402
 from k2gen.sil.loop import Trajectory, run_closed_loop  # noqa: E402
@@ -95,6 +96,17 @@ def mmpc_markdown(img_dir: Path) -> str:
         "a condensed QP over its full horizon (Hp = Hc = 150, 20 for the 10th) in the "
         "increments of the virtual input, solved exactly by DAQP every sample; the table and "
         "the switch are `k2gen/controllers/mmpc_table.py`.", "",
+        "## The thesis's two objections, measured", "",
+        f"- *The simulation took about 24 hours*: the exact bank below (11 QPs of up to 151 "
+        f"variables, every sample, solved by DAQP) runs the whole of Table 1 in "
+        f"**{wall_s:.1f} s** on this machine.",
+        "- *It can not be implemented on a real vehicle's hardware*: the generated `k2_mmpc` "
+        "(below) keeps every controller's estimate and solves the active QP in a fixed "
+        "number of operations; `make ecu` runs its float32 twin on an emulated Cortex-M4F "
+        "within a budget of "
+        f"{BUDGETS['k2_mmpc_f32'].max_instructions_per_step:,} "
+        "instructions per step (the measured mean and maximum are in `docs/ecu-report.md`): "
+        "about 0.2 ms of a 1 ms task at 168 MHz.", "",
         "## How the thesis's text is read", "", doc.strip(), "",
         "## Table 1 reproduced (three-region plant, steps from 0)", "",
         "| step % P_max | bank: overshoot % / T_r ms / T_s ms | thesis Table 1 | e_ss % P_max "
@@ -123,14 +135,120 @@ def mmpc_markdown(img_dir: Path) -> str:
         "| time-optimal T_r ms | controllers used |", "|---|---|---|---|---|---|",
         *retuned_rows, "",
         *[f"![step {lv} %](img/mmpc_retuned_step{lv}.png)" for lv in retuned], "",
-        "## Not yet here", "",
-        "The generated fixed-step `k2_mmpc` (blocked moves, the project's fixed-iteration "
-        "solver, float32 twin, ECU budget) is still to come; this page gives the exact "
-        "reference it will be measured against.", "",
+        *ecu_form_section(retuned, img_dir), "",
     ]
     return "\n".join(lines)
 
 
-def active_changes(active: list[int]) -> np.ndarray:
-    """Sample indices at which the active controller changed."""
-    return np.flatnonzero(np.diff(np.asarray(active))) + 1
+def _effective(u_ma: np.ndarray) -> np.ndarray:
+    # below the smallest dead zone every model's valve is shut
+    return np.maximum(u_ma - min(r.u_dz_ma for r in THREE_REGION_MODEL.regions), 0.0)
+
+
+def _blocks_rows(levels=(0.25, 0.5, 0.75)) -> list[str]:
+    """Per block count: x86 instructions per step (callgrind) and the Table 1 metrics."""
+    import tempfile
+
+    from k2gen.codegen.write import all_files, write_tree
+    from k2gen.controllers import mmpc
+    from k2gen.controllers.reference import ReferenceController
+    from k2gen.studies.bench import BENCH_STEPS, build_bench, per_step
+    from k2gen.symbolic.blocked_mpc import Blocks
+
+    rows = []
+    for n in (1, 2, 3, 4, 5):
+        spec = mmpc.make_spec("k2_mmpc", "double", n_blocks=n)
+        with tempfile.TemporaryDirectory() as tmp:
+            gen, build = Path(tmp) / "generated", Path(tmp) / "build"
+            write_tree(gen, all_files(["k2_mmpc"], {"k2_mmpc": spec}))
+            binary = build_bench("k2_mmpc", build, gen, "double")
+            instructions = per_step("k2_mmpc", "gen", BENCH_STEPS, binary)
+        cells = []
+        for level in levels:
+            sc = step(level)
+            tr = run_closed_loop(ReferenceController("k2_mmpc", spec=spec),
+                                 Plant(THREE_REGION_MODEL), sc)
+            m = step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, THREE_REGION_MODEL.limits.p_max_bar)
+            cells.append(f"{m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {m.settle_ms:.0f}")
+        default = " (default)" if n == mmpc.N_BLOCKS else ""
+        rows.append(f"| {n}{default} | {Blocks.spread(150, n).starts} | {instructions:,.0f} | "
+                    + " | ".join(cells) + " |")
+    return rows
+
+
+def ecu_form_section(exact_runs, img_dir: Path) -> list[str]:
+    """The generated k2_mmpc against the exact retuned bank, and the cost of the blocks."""
+    from k2gen.controllers import mmpc
+    from k2gen.native.ffi import CController
+
+    generated, gen_wall_s = {}, 0.0
+    rows, worst_ma = [], 0.0
+    for level in STEP_LEVELS:
+        sc = step(level)
+        t0 = time.perf_counter()
+        tr = run_closed_loop(CController("k2_mmpc"), Plant(THREE_REGION_MODEL), sc)
+        gen_wall_s += time.perf_counter() - t0
+        lv = round(level * 100)
+        m = step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, THREE_REGION_MODEL.limits.p_max_bar)
+        generated[lv] = m
+        ex, ex_tr, _ = exact_runs[lv]
+        # the exact bank fed what the generated one measured: the difference of the commands
+        bank = ExactBank(mmpc_table.RETUNED_BANK)
+        bank.reset()
+        u_exact = np.array([bank.step(float(pm), float(r))[0]
+                            for pm, r in zip(tr.p_meas_bar, tr.r_bar, strict=True)])
+        diff = float(np.max(np.abs(_effective(u_exact) - _effective(tr.u_ma))))
+        worst_ma = max(worst_ma, diff)
+        rows.append(f"| {lv} | {m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {m.settle_ms:.0f} | "
+                    f"{ex.overshoot_pct:.2f} / {ex.rise_ms:.0f} / {ex.settle_ms:.0f} | "
+                    f"{m.overshoot_pct - ex.overshoot_pct:+.2f} pp / "
+                    f"{100 * (m.rise_ms / ex.rise_ms - 1):+.1f} % / "
+                    f"{100 * (m.settle_ms / ex.settle_ms - 1):+.1f} % | {diff:.2f} |")
+        plot_run(tr, [int(a) for a in _active_of(tr)], img_dir / f"mmpc_generated_step{lv}.png",
+                 f"generated k2_mmpc, step to {lv} % P_max")
+    budget = BUDGETS["k2_mmpc_f32"]
+    return [
+        "## The generated bank, `k2_mmpc` (fixed-step C)", "",
+        f"`k2gen/controllers/mmpc.py`: every controller's estimate every sample, the switch, "
+        f"and the active controller's QP over Hp = 150 (20 for controller 10) with "
+        f"{mmpc.N_BLOCKS} blocked increments and one slack "
+        "(`k2gen/symbolic/blocked_mpc.py`), solved by "
+        f"{mmpc.N_ITERATIONS} interior-point iterations (k2_cmpc's solver), then the "
+        "dead-zone inverse of the active model. Default calibration: the retuned bank; "
+        "`--preset thesis` the thesis's. Float64 C equals its CasADi reference bit for bit "
+        "(`make sil-test`), the float32 twin stays within a few hundredths of a mA of it.", "",
+        "### Against the exact retuned bank (Table 1 steps, three-region plant)", "",
+        "| step % P_max | generated: overshoot % / T_r ms / T_s ms | exact bank | difference "
+        "(target 1 pp / 10 % / 10 %) | largest command difference, mA |",
+        "|---|---|---|---|---|", *rows, "",
+        "The command difference is the exact bank's command fed the same measurements and "
+        "references, on the current above the smallest dead zone.", "",
+        f"Wall time of the three generated runs (C through cffi): **{gen_wall_s:.2f} s**.",
+        "", "### Blocks: cost and closed loop", "",
+        "x86 instructions per step (`valgrind --tool=callgrind`, the `make bench` loop), and "
+        "the Table 1 steps with the CasADi reference of each layout:", "",
+        "| blocks | block starts (Hp = 150) | instr/step x86 | 25 % | 50 % | 75 % |",
+        "|---|---|---|---|---|---|", *_blocks_rows(), "",
+        "With held-input blocks (the input constant between starts) every layout rose 20-25 % "
+        "faster than the exact bank: a block could then take the current down by only one "
+        "`dw_min` step. Blocking the increments keeps the thesis's per-sample descent.", "",
+        f"On target: `make ecu` runs k2_mmpc_f32 on the emulated Cortex-M4F; its budget is "
+        f"{budget.max_instructions_per_step:,} instructions per step "
+        "(`docs/ecu-report.md` has the measured figure), against the 60,000 asked.", "",
+        *[f"![generated step {lv} %](img/mmpc_generated_step{lv}.png)" for lv in generated],
+    ]
+
+
+def _active_of(tr: Trajectory) -> list[int]:
+    """The active controller of each sample of a generated run (replayed for its outputs)."""
+    from k2gen.native.ffi import CController
+
+    ctrl = CController("k2_mmpc")
+    ctrl.reset()
+    out = []
+    for pm, r in zip(tr.p_meas_bar, tr.r_bar, strict=True):
+        ctrl.step(float(pm), float(r))
+        out.append(int(ctrl.outputs()["active"]))
+    return out
+
+

@@ -24,7 +24,8 @@ INSTRUCTION_BUDGET = {"k2_ampc": 415, "k2_ampc_f32": 415, "k2_ampc_ug": 395,
                       # a fifth of OSQP's generated code on the same QPs at Hp = 20
                       # (170k per solve, docs/qp-bench.md): the issue-5 target
                       "k2_cmpc": 34000, "k2_cmpc_f32": 34600,
-                      "k2_alqr": 2450, "k2_alqr_f32": 2450}
+                      "k2_alqr": 2450, "k2_alqr_f32": 2450,
+                      "k2_mmpc": 35500, "k2_mmpc_f32": 36600}
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:

@@ -16,8 +16,8 @@ from k2gen.native.ffi import CController
 P_MAX, U_MAX, TS = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
 CTRL = CController("k2_ampc")
 P_LO, P_HI = CTRL.calibration["p_meas_min_bar"], CTRL.calibration["p_meas_max_bar"]
-ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
-CONTROLLERS = {p: CController(p) for p in ADAPTIVE + [p + "_f32" for p in ADAPTIVE]}
+SHIPPED = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr", "k2_mmpc"]
+CONTROLLERS = {p: CController(p) for p in SHIPPED + [p + "_f32" for p in SHIPPED]}
 
 
 def received(prefix: str, value: float) -> float:
@@ -63,6 +63,8 @@ def test_hostile_sequences(segments, final_frac: float, three_region: bool,
     # a "bad" value that a float32 twin rounds onto a bound of the plausible range is a
     # plausible stuck sensor to it, not a bad input: that is another test
     assume(all(p_bad is None or is_bad_measurement(prefix, p_bad) for _, p_bad, _ in segments))
+    # the multi-MPC bank is built on the three-region valve's models
+    three_region = three_region or prefix.startswith("k2_mmpc")
     plant = Plant(THREE_REGION_MODEL if three_region else SINGLE_MODEL)
     ctrl = CONTROLLERS[prefix]
     ctrl.reset()
