@@ -84,3 +84,20 @@ def test_a_switch_never_moves_the_command_past_the_active_dw_bound(switched) -> 
         w_prev = max(u_prev - s.region.u_dz_ma, 0.0)
         # the solver reaches a bound to within its accuracy: a hundredth of a mA
         assert out["w"] - w_prev >= s.dw_min_ma - 0.01, (k, out, w_prev)
+
+
+def test_sil_suite_is_bit_exact_and_the_twin_within_a_milliamp() -> None:
+    from k2gen.sil.suite import run_sil_suite
+
+    suite = run_sil_suite("k2_mmpc")
+    assert len(suite.bit_exact) == 21 and all(suite.bit_exact.values()), suite.bit_exact
+    assert 0.0 < max(suite.f32_max_dw_ma.values()) <= 1.0
+
+
+def test_active_controller_and_time_since_switch_are_a2l_measurements() -> None:
+    from k2gen.native.build import GENERATED_DIR
+
+    for prefix in ("k2_mmpc", "k2_mmpc_f32"):
+        a2l = (GENERATED_DIR / prefix / f"{prefix}.a2l").read_text()
+        for name in ("active", "since_switch_s"):
+            assert f"/begin MEASUREMENT {prefix}_out_inst.{name} " in a2l
