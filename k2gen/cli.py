@@ -201,37 +201,28 @@ def _cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_cmpc_validation(args: argparse.Namespace) -> int:
-    from k2gen.studies.qp_validation import validation_markdown
-
-    text = validation_markdown()
-    Path(args.out).write_text(text, encoding="utf-8")
-    print(text)
-    return 0
-
-
-def _cmd_identification(args: argparse.Namespace) -> int:
-    from k2gen.studies.identification import identification_markdown
-
-    text = identification_markdown(Path(args.img))
-    Path(args.out).write_text(text, encoding="utf-8")
-    print(text)
-    return 0
+#: ``make <page>``: subcommand -> (help, module and function that return the page, the page,
+#: whether the function takes the image folder)
+DOC_PAGES = {
+    "cmpc-validation": ("k2_cmpc's QP solver against OSQP and DAQP",
+                        "k2gen.studies.qp_validation:validation_markdown", "docs/cmpc.md", False),
+    "identification": ("identify on logs of known valves",
+                       "k2gen.studies.identification:identification_markdown",
+                       "docs/identification.md", True),
+    "mmpc": ("the thesis's multi-MPC bank, exact, beside Table 1, and k2_mmpc against it",
+             "k2gen.studies.mmpc:mmpc_markdown", "docs/mmpc.md", True),
+    "alqr-check": ("k2_alqr's Riccati solve against scipy's DARE",
+                   "k2gen.studies.alqr_report:alqr_markdown", "docs/alqr.md", False),
+}
 
 
-def _cmd_mmpc(args: argparse.Namespace) -> int:
-    from k2gen.studies.mmpc import mmpc_markdown
+def _cmd_doc_page(args: argparse.Namespace) -> int:
+    import importlib
 
-    text = mmpc_markdown(Path(args.img))
-    Path(args.out).write_text(text, encoding="utf-8")
-    print(text)
-    return 0
-
-
-def _cmd_alqr_check(args: argparse.Namespace) -> int:
-    from k2gen.studies.alqr_report import alqr_markdown
-
-    text = alqr_markdown()
+    _, target, _, with_img = DOC_PAGES[args.command]
+    module, function = target.split(":")
+    page = getattr(importlib.import_module(module), function)
+    text = page(Path(args.img)) if with_img else page()
     Path(args.out).write_text(text, encoding="utf-8")
     print(text)
     return 0
@@ -322,23 +313,12 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--img", default="docs/img")
     p.set_defaults(func=_cmd_study)
 
-    p = sub.add_parser("cmpc-validation", help="k2_cmpc's QP solver against OSQP and DAQP")
-    p.add_argument("--out", default="docs/cmpc.md")
-    p.set_defaults(func=_cmd_cmpc_validation)
-
-    p = sub.add_parser("identification", help="identify on logs of known valves: the doc page")
-    p.add_argument("--out", default="docs/identification.md")
-    p.add_argument("--img", default="docs/img")
-    p.set_defaults(func=_cmd_identification)
-
-    p = sub.add_parser("mmpc", help="the thesis's multi-MPC bank, exact, beside Table 1")
-    p.add_argument("--out", default="docs/mmpc.md")
-    p.add_argument("--img", default="docs/img")
-    p.set_defaults(func=_cmd_mmpc)
-
-    p = sub.add_parser("alqr-check", help="k2_alqr's Riccati solve against scipy's DARE")
-    p.add_argument("--out", default="docs/alqr.md")
-    p.set_defaults(func=_cmd_alqr_check)
+    for command, (text, _, page, with_img) in DOC_PAGES.items():
+        p = sub.add_parser(command, help=f"{text}: writes {page}")
+        p.add_argument("--out", default=page)
+        if with_img:
+            p.add_argument("--img", default="docs/img")
+        p.set_defaults(func=_cmd_doc_page)
 
     p = sub.add_parser("qp-bench", help="k2_cmpc against OSQP's generated code and DAQP")
     p.add_argument("--out", default="docs/qp-bench.md")
