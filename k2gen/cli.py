@@ -18,6 +18,14 @@ EXIT_USAGE = 2
 EXIT_POOR_FIT = 3
 
 
+class _Named(argparse.Action):
+    """``--controllers``: remember that the user named them (``all_controllers`` False)."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:  # noqa: D102
+        setattr(namespace, self.dest, values)
+        namespace.all_controllers = False
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error on one line."""
 
@@ -83,6 +91,26 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _for_the_valve(model_path: str, prefixes: list[str], defaulted: bool) -> list[str]:
+    """The controllers that apply to the valve of ``model_path``.
+
+    When the user named none, those that do not apply (the multi-model bank on a valve
+    without three regions) are left out with a note; a named one is an error instead.
+    """
+    from k2gen.actuator.model import read_model_file
+    from k2gen.controllers.for_model import applicable
+
+    model = read_model_file(model_path)
+    if not defaulted:
+        return prefixes
+    kept = [p for p in prefixes if applicable(p, model)]
+    if len(kept) != len(prefixes):
+        print(f"k2gen: {', '.join(sorted(set(prefixes) - set(kept)))} left out: "
+              f"{Path(model_path).name} has {len(model.regions)} region(s), the multi-model "
+              "bank needs 3", file=sys.stderr)
+    return kept
+
+
 def _cmd_codegen(args: argparse.Namespace) -> int:
     from k2gen.codegen.write import all_files, write_tree
 
@@ -94,6 +122,7 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     if args.model:
         from k2gen.controllers.for_model import specs_for_model_file
 
+        args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
         specs = specs_for_model_file(args.model, args.controllers)[1]
     files = all_files(args.controllers, specs)
     write_tree(out, files)
@@ -155,6 +184,7 @@ def _cmd_sil(args: argparse.Namespace) -> int:
 
     generated, plants = Generated(), PLANT_CASES
     if args.model:
+        args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
         generated, plants = generated_for_model(args.model, args.controllers)
     failed, rows = [], []
     for prefix in args.controllers:
@@ -251,7 +281,9 @@ def make_parser() -> argparse.ArgumentParser:
     names = sorted(CONTROLLERS)
 
     def with_controllers(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--controllers", nargs="+", default=names, choices=names)
+        p.add_argument("--controllers", nargs="+", default=names, choices=names,
+                       action=_Named)
+        p.set_defaults(all_controllers=True)
 
     p = sub.add_parser("identify", help="fit the actuator model to a log: the model file")
     p.add_argument("log", help="identification log, .csv or .mf4")
@@ -291,7 +323,8 @@ def make_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sil", help="closed loop against the reference plants, report and plots")
     doubles = [n for n in names if not n.endswith("_f32")]
-    p.add_argument("--controllers", nargs="+", default=doubles, choices=doubles,
+    p.set_defaults(all_controllers=True)
+    p.add_argument("--controllers", nargs="+", default=doubles, choices=doubles, action=_Named,
                    help="float64 controllers; each runs with its float32 twin")
     p.add_argument("--out", default="out/sil")
     p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER")

@@ -11,7 +11,10 @@ and these derived defaults (the built-in ``make codegen`` output does not use th
 - k2_cmpc's actuator model: the file's delay and current lag;
 - weights that act per sample, rescaled from the 1 ms they were tuned at: the integral
   weights by ``(1 ms / Ts)^2`` (the integral grows by ``Ts * error`` per sample), k2_cmpc's
-  slew bound by ``Ts / 1 ms`` and its move weight by ``(1 ms / Ts)^2``.
+  slew bound by ``Ts / 1 ms`` and its move weight by ``(1 ms / Ts)^2``;
+- k2_mmpc's bank is built on the file's three regions (its low, medium and high pressure
+  models, and the switch's pressure thresholds); a valve with another number of regions has
+  no multi-model bank (:func:`applicable`).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from pathlib import Path
 
 from k2gen.actuator.model import HammersteinModel, read_model_file
 from k2gen.actuator.model_file import file_sha256
+from k2gen.controllers import mmpc
 from k2gen.controllers.registry import CONTROLLERS
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
@@ -75,7 +79,10 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
     if prefix not in CONTROLLERS:
         raise K2GenError("controller", f"one of {sorted(CONTROLLERS)}", prefix)
     builder, real = CONTROLLERS[prefix]
-    spec = builder(prefix=prefix, real=real, limits=model.limits)
+    if prefix.startswith("k2_mmpc"):
+        spec = mmpc.make_spec(prefix, real, model=model)
+    else:
+        spec = builder(prefix=prefix, real=real, limits=model.limits)
     derived = derived_defaults(model)
     fields = []
     for f in spec.calib:
@@ -90,6 +97,11 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
                   summary=f"{spec.summary} Calibrated for the actuator {actuator}.")
     out.calibration()  # the derived defaults must keep every relation between fields
     return out
+
+
+def applicable(prefix: str, model: HammersteinModel) -> bool:
+    """Whether ``prefix`` can be generated for ``model`` (the bank needs three regions)."""
+    return not prefix.startswith("k2_mmpc") or len(model.regions) == 3
 
 
 def specs_for_model_file(path: str | Path, prefixes: list[str]

@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import casadi as ca
 
-from k2gen.actuator.model import THREE_REGION_MODEL, Limits
+from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion, HammersteinModel, Limits
 from k2gen.controllers import mmpc_table as table
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
+from k2gen.errors import K2GenError
 from k2gen.symbolic.blocked_mpc import (
     BlockedInputs,
     Blocks,
@@ -81,6 +82,24 @@ SUMMARY = (
 )
 
 
+class Valve:
+    """The three models the bank is built on, and the switch's thresholds from them."""
+
+    def __init__(self, model: HammersteinModel) -> None:
+        if len(model.regions) != 3:
+            raise K2GenError("k2_mmpc model", "a model with 3 regions (the bank's low, medium "
+                             "and high pressure models)", f"{len(model.regions)} region(s)")
+        self.model = model
+        self.region_bounds_bar = tuple(r.p_upper_bar for r in model.regions[:-1])
+        p_max = model.limits.p_max_bar
+        self.r_thresholds_bar = tuple(sorted({t * p_max for th, _ in table.GROUPS.values()
+                                              for t in th}))
+
+    def region(self, s: table.MpcSettings) -> FirstOrderRegion:
+        """The model controller ``s`` predicts with."""
+        return self.model.regions[s.model]
+
+
 def _combos() -> list[tuple[int, int]]:
     """The distinct (model, horizon) pairs of the bank: one set of constants each."""
     return sorted({(s.model, s.hp) for s in BANK})
@@ -124,16 +143,16 @@ def calibration_table(limits: Limits, bank=table.RETUNED_BANK) -> tuple[CalibFie
     return tuple(fields)
 
 
-def state_signals(n_blocks: int) -> tuple[Signal, ...]:
+def state_signals(n_blocks: int, valve: Valve) -> tuple[Signal, ...]:
     """Every controller's estimate, the switch, the last command, the solver's warm start."""
     est = []
     for k in NUMBERS:
         est += [Signal(f"x_hat_{k}", "bar", f"controller {k}: model pressure"),
                 Signal(f"d_hat_{k}", "bar", f"controller {k}: output disturbance")]
     latches = [Signal(f"p_latch_{i}", "-", f"switch: above pressure threshold {t:g} bar")
-               for i, t in enumerate(table.REGION_BOUNDS_BAR)]
+               for i, t in enumerate(valve.region_bounds_bar)]
     latches += [Signal(f"r_latch_{i}", "-", f"switch: above reference threshold {t:g} bar")
-                for i, t in enumerate(table.R_THRESHOLDS_BAR)]
+                for i, t in enumerate(valve.r_thresholds_bar)]
     return (*est, Signal("u_prev", "mA", "current applied last"),
             Signal("r_prev", "bar", "last reference used"), *latches,
             Signal("active", "-", "active controller, 1..11"),
@@ -146,8 +165,9 @@ def state_signals(n_blocks: int) -> tuple[Signal, ...]:
 class _Layout:
     """Indices of the state vector."""
 
-    def __init__(self, n_blocks: int) -> None:
-        names = [s.name for s in state_signals(n_blocks)]
+    def __init__(self, n_blocks: int, valve: Valve) -> None:
+        names = [s.name for s in state_signals(n_blocks, valve)]
+        self.valve = valve
         self.index = {n: i for i, n in enumerate(names)}
         self.n = len(names)
         self.n_blocks = n_blocks
@@ -155,16 +175,16 @@ class _Layout:
 
 def _switch(xs, c, p_used, r, layout: _Layout):
     """New latches, the active controller as a one-hot over the bank, and its number."""
-    ix = layout.index
+    ix, valve = layout.index, layout.valve
     p_l = [_latch(p_used, t, c["p_hyst_bar"], xs[ix[f"p_latch_{i}"]])
-           for i, t in enumerate(table.REGION_BOUNDS_BAR)]
+           for i, t in enumerate(valve.region_bounds_bar)]
     r_l = [_latch(r, t, c["r_hyst_bar"], xs[ix[f"r_latch_{i}"]])
-           for i, t in enumerate(table.R_THRESHOLDS_BAR)]
+           for i, t in enumerate(valve.r_thresholds_bar)]
     model = sum(p_l, ca.SX(0))
     releasing = r <= c["r_open_bar"]
     onehot = {}
     for model_k, (thresholds, members) in table.GROUPS.items():
-        sub = sum((r_l[table.R_THRESHOLDS_BAR.index(t * table.P_MAX_BAR)]
+        sub = sum((r_l[valve.r_thresholds_bar.index(t * valve.model.limits.p_max_bar)]
                    for t in thresholds), ca.SX(0))
         for pos, k in enumerate(members):
             onehot[k] = both(negate(releasing), both(model == model_k, sub == pos))
@@ -183,12 +203,13 @@ def _pick(weights, values):
     return sum((w * v for w, v in zip(weights, values, strict=True)), ca.SX(0))
 
 
-def build_stages(prefix: str, limits: Limits, blocks_n: int, real: str):
+def build_stages(prefix: str, valve: Valve, blocks_n: int, real: str):
     """prepare, iterate, finish and init as CasADi functions."""
+    limits = valve.model.limits
     fields = calibration_table(limits)
     c = {f.name: ca.SX.sym(f.name) for f in fields}
     names = [f.name for f in fields]
-    layout = _Layout(blocks_n)
+    layout = _Layout(blocks_n, valve)
     x = ca.SX.sym("x", layout.n)
     xs = ca.vertsplit(x)
     calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
@@ -230,15 +251,16 @@ def _prepare(xs, c, p_meas, p_ref, limits: Limits, layout: _Layout):
     d_next = [select(meas_ok, dh + c["d_gain"] * (p_used - xh - dh), dh)
               for xh, dh in zip(x_hat, d_hat, strict=True)]
     u_prev = xs[ix["u_prev"]]
-    w_prev = [ca.fmax(u_prev - s.region.u_dz_ma, 0.0) for s in BANK]
+    regions = [layout.valve.region(s) for s in BANK]
+    w_prev = [ca.fmax(u_prev - reg.u_dz_ma, 0.0) for reg in regions]
     p_l, r_l, onehot, number = _switch(xs, c, p_used, r, layout)
     pick = {key: _pick(onehot, [c[f"{key}_{k}"] for k in NUMBERS])
             for key in ("q_p", "r", "w_max", "dw_min")}
     combos = _combos()
     blocks = [Blocks.spread(hp, layout.n_blocks) for _, hp in combos]
     combo_w = [_pick(onehot, [float((s.model, s.hp) == cm) for s in BANK]) for cm in combos]
-    preds = [prediction(THREE_REGION_MODEL.regions[m].pole,
-                        THREE_REGION_MODEL.regions[m].gain_bar_per_ma, b, U, P)
+    model_regions = layout.valve.model.regions
+    preds = [prediction(model_regions[m].pole, model_regions[m].gain_bar_per_ma, b, U, P)
              for (m, _), b in zip(combos, blocks, strict=True)]
     data = BlockedInputs(_pick(onehot, x_hat), _pick(onehot, d_next), _pick(onehot, w_prev), r,
                          pick["q_p"], pick["r"], pick["w_max"], pick["dw_min"], c["rho_slack"])
@@ -248,7 +270,7 @@ def _prepare(xs, c, p_meas, p_ref, limits: Limits, layout: _Layout):
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *inequality_rows(blocks[0]))
     warm = ca.vertcat(*[xs[ix[f"qp_warm_{i}"]] for i in range(layout.n_blocks + 1)])
     it0 = ipm_start(G, h, qp.scale(warm))
-    u_dz_active = _pick(onehot, [s.region.u_dz_ma for s in BANK])
+    u_dz_active = _pick(onehot, [reg.u_dz_ma for reg in regions])
     carry = ca.vertcat(meas_ok, ref_ok, r, error, number, data.w_prev_ma, u_dz_active,
                        *p_l, *r_l, *d_next, qp.col_scale)
     return pack_qp(qp.H, qp.g, G, h), carry, it0, G
@@ -257,7 +279,7 @@ def _prepare(xs, c, p_meas, p_ref, limits: Limits, layout: _Layout):
 def _finish(xs, carry_in, it_in, calib_ok, limits: Limits, layout: _Layout):
     """First move, dead-zone inverse of the active model, every model moved, next state."""
     ix, U = layout.index, limits.u_max_ma
-    n_p, n_r = len(table.REGION_BOUNDS_BAR), len(table.R_THRESHOLDS_BAR)
+    n_p, n_r = len(layout.valve.region_bounds_bar), len(layout.valve.r_thresholds_bar)
     head = ca.vertsplit(carry_in)
     meas_ok, ref_ok, r, error, number, w_prev, u_dz = head[:7]
     latches = head[7:7 + n_p + n_r]
@@ -276,7 +298,7 @@ def _finish(xs, carry_in, it_in, calib_ok, limits: Limits, layout: _Layout):
     u = dead_zone_inverse(w, u_dz, U)
     x_next = list(xs)
     for k, s, dn in zip(NUMBERS, BANK, d_next, strict=True):
-        reg = s.region
+        reg = layout.valve.region(s)
         x_old = xs[ix[f"x_hat_{k}"]]
         moved = reg.pole * x_old + reg.gain_bar_per_ma * ca.fmax(u - reg.u_dz_ma, 0.0)
         x_next[ix[f"x_hat_{k}"]] = select(calib_ok, moved, x_old)
@@ -301,17 +323,22 @@ def _finish(xs, carry_in, it_in, calib_ok, limits: Limits, layout: _Layout):
 
 
 def make_spec(prefix: str = "k2_mmpc", real: str = "double", n_blocks: int = N_BLOCKS,
-              limits: Limits | None = None) -> ControllerSpec:
-    """The spec of k2_mmpc (``real="float"``: its twin) with ``n_blocks`` blocked moves."""
-    limits = limits or THREE_REGION_MODEL.limits
-    fields, stages, init = build_stages(prefix, limits, n_blocks, real)
+              model: HammersteinModel | None = None) -> ControllerSpec:
+    """The spec of k2_mmpc (``real="float"``: its twin) with ``n_blocks`` blocked moves.
+
+    ``model`` (three regions; the thesis's by default) gives the bank's three models, the
+    switch's pressure thresholds and the limits.
+    """
+    valve = Valve(model or THREE_REGION_MODEL)
+    limits = valve.model.limits
+    fields, stages, init = build_stages(prefix, valve, n_blocks, real)
     thesis = {}
     for s in table.THESIS_BANK:
         thesis.update({f"q_p_{s.number}": s.q_p, f"r_{s.number}": s.r,
                        f"w_max_{s.number}": s.w_max_ma, f"dw_min_{s.number}": s.dw_min_ma})
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=(),
-        state=state_signals(n_blocks), outputs=OUTPUTS, status_bits=STATUS_BITS,
+        state=state_signals(n_blocks, valve), outputs=OUTPUTS, status_bits=STATUS_BITS,
         step=stages.composed_step(prefix), init=init,
         summary=SUMMARY.format(blocks=n_blocks, n=N_ITERATIONS),
         outputs_from_state=OUTPUTS_FROM_STATE, presets={"thesis": thesis}, solver=stages,

@@ -137,3 +137,31 @@ def read_bad_model() -> str:
     from k2gen.actuator.model_file import model_toml
 
     return model_toml(THREE_REGION_MODEL).replace("pole = 0.9711", "pole = 1.02")
+
+
+def test_the_multi_model_bank_follows_the_valve(bench_logs, tmp_path, capsys) -> None:
+    from dataclasses import replace
+
+    from k2gen.actuator.model_file import write_model_file
+
+    one = write_model_file(replace(THREE_REGION_MODEL, name="one",
+                                   regions=THREE_REGION_MODEL.regions[2:]), tmp_path / "one.toml")
+    out = tmp_path / "gen_one"
+    assert main(["codegen", "--model", str(one), "--out", str(out)]) == 0
+    assert "k2_mmpc, k2_mmpc_f32 left out" in capsys.readouterr().err
+    assert (out / "k2_ampc").is_dir() and not (out / "k2_mmpc").exists()
+    assert main(["codegen", "--model", str(one), "--out", str(tmp_path / "g2"),
+                 "--controllers", "k2_mmpc"]) == 2
+    assert "3 regions" in capsys.readouterr().err
+    # a three-region valve of its own: the bank's models and thresholds are the file's
+    shifted = replace(THREE_REGION_MODEL, name="shifted", regions=(
+        replace(THREE_REGION_MODEL.regions[0], p_upper_bar=6.0),
+        replace(THREE_REGION_MODEL.regions[1], p_upper_bar=20.0, u_dz_ma=380.0),
+        THREE_REGION_MODEL.regions[2]))
+    path = write_model_file(shifted, tmp_path / "shifted.toml")
+    gen = tmp_path / "gen_shifted"
+    assert main(["codegen", "--model", str(path), "--out", str(gen),
+                 "--controllers", "k2_mmpc"]) == 0
+    header = (gen / "k2_mmpc" / "k2_mmpc.h").read_text()
+    assert "switch: above pressure threshold 6 bar" in header
+    assert "switch: above pressure threshold 20 bar" in header
