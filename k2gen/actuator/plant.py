@@ -31,6 +31,12 @@ class Perturbations:
     time_constant_factor, gain_factor, dead_zone_factor : float
         Drift of the plant against its model: time constant, steady-state gain and
         dead zone are multiplied by these.
+    blend_width_bar : float
+        Width over which the valve's parameters change from one region to the next, bar
+        (0: at the boundary; real valves change gain smoothly).
+    drift_time_constant_frac, drift_gain_frac : float
+        Slow drift within a run (heating): time constant and steady gain move linearly by
+        these fractions over the first ``DRIFT_S`` of the run, then stay.
     seed : int
         Seed of the noise generator, so that every run is repeatable.
 
@@ -44,10 +50,14 @@ class Perturbations:
     time_constant_factor: float = 1.0
     gain_factor: float = 1.0
     dead_zone_factor: float = 1.0
+    blend_width_bar: float = 0.0
+    drift_time_constant_frac: float = 0.0
+    drift_gain_frac: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("noise_sigma_bar", "quant_step_bar", "current_lag_s", "hysteresis_ma"):
+        for name in ("noise_sigma_bar", "quant_step_bar", "current_lag_s", "hysteresis_ma",
+                     "blend_width_bar"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise K2GenError(name, "a finite number >= 0", value)
@@ -55,21 +65,55 @@ class Perturbations:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0.1 <= value <= 10.0):
                 raise K2GenError(name, "0.1 <= factor <= 10", value)
+        for name in ("drift_time_constant_frac", "drift_gain_frac"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and -0.5 <= value <= 0.5):
+                raise K2GenError(name, "-0.5 <= fraction <= 0.5", value)
         if not (isinstance(self.delay_samples, int) and 0 <= self.delay_samples <= 1000):
             raise K2GenError("delay_samples", "an integer 0..1000", self.delay_samples)
 
 
-def drifted_region(reg: FirstOrderRegion, pert: Perturbations, ts_s: float) -> FirstOrderRegion:
-    """The region with the drift factors of ``pert`` applied."""
-    tau_s = -ts_s / math.log(reg.pole) * pert.time_constant_factor
+#: the drift within a run reaches its full fraction after this long, s (SPEC.md section 7)
+DRIFT_S = 1.5
+
+
+def scaled_region(reg: FirstOrderRegion, time_constant_factor: float, gain_factor: float,
+                  dead_zone_factor: float, ts_s: float) -> FirstOrderRegion:
+    """The region with its time constant, steady gain and dead zone multiplied."""
+    tau_s = -ts_s / math.log(reg.pole) * time_constant_factor
     pole = math.exp(-ts_s / tau_s)
-    steady_gain = reg.gain_bar_per_ma / (1.0 - reg.pole) * pert.gain_factor
-    return replace(
-        reg,
-        pole=pole,
-        gain_bar_per_ma=steady_gain * (1.0 - pole),
-        u_dz_ma=reg.u_dz_ma * pert.dead_zone_factor,
-    )
+    steady_gain = reg.gain_bar_per_ma / (1.0 - reg.pole) * gain_factor
+    return replace(reg, pole=pole, gain_bar_per_ma=steady_gain * (1.0 - pole),
+                   u_dz_ma=reg.u_dz_ma * dead_zone_factor)
+
+
+def drifted_region(reg: FirstOrderRegion, pert: Perturbations, ts_s: float) -> FirstOrderRegion:
+    """The region with the drift factors of ``pert`` applied (at the start of a run)."""
+    return scaled_region(reg, pert.time_constant_factor, pert.gain_factor,
+                         pert.dead_zone_factor, ts_s)
+
+
+def blended(regions: list[FirstOrderRegion], p_bar: float, width_bar: float
+            ) -> tuple[float, float, float]:
+    """Pole, gain and dead zone at ``p_bar``.
+
+    They change linearly over ``width_bar`` around each boundary; with ``width_bar`` 0 they
+    are those of the region that holds, as the model says.
+    """
+    if not width_bar:
+        for reg in regions:
+            if p_bar < reg.p_upper_bar:
+                return reg.pole, reg.gain_bar_per_ma, reg.u_dz_ma
+        reg = regions[-1]
+        return reg.pole, reg.gain_bar_per_ma, reg.u_dz_ma
+    first = regions[0]
+    pole, gain, dz = first.pole, first.gain_bar_per_ma, first.u_dz_ma
+    for lower, upper in zip(regions[:-1], regions[1:], strict=True):
+        share = min(max((p_bar - lower.p_upper_bar) / width_bar + 0.5, 0.0), 1.0)
+        pole += share * (upper.pole - lower.pole)
+        gain += share * (upper.gain_bar_per_ma - lower.gain_bar_per_ma)
+        dz += share * (upper.u_dz_ma - lower.u_dz_ma)
+    return pole, gain, dz
 
 
 @dataclass
@@ -106,6 +150,7 @@ class Plant:
         # the model's own delay and lag (SPEC.md section 8) come before the perturbation's
         self._delay = self.model.delay_samples + self.pert.delay_samples
         self._model_lag_pole = self.model.lag_pole
+        self._drifting = bool(self.pert.drift_time_constant_frac or self.pert.drift_gain_frac)
         self.reset()
 
     def reset(self, p0_bar: float = 0.0) -> None:
@@ -115,13 +160,19 @@ class Plant:
         self._i_model_ma = 0.0
         self._i_lagged_ma = 0.0
         self._i_valve_ma = 0.0
+        self._k = 0
         self._rng = np.random.default_rng(self.pert.seed)
 
-    def _region(self) -> FirstOrderRegion:
-        for reg in self._regions:
-            if self.p_bar < reg.p_upper_bar:
-                return reg
-        return self._regions[-1]
+    def _regions_now(self) -> list[FirstOrderRegion]:
+        """The regions at this sample: with the drift within the run, when there is one."""
+        if not self._drifting:
+            return self._regions
+        ts_s, pert = self.model.limits.ts_s, self.pert
+        frac = min(self._k * ts_s, DRIFT_S) / DRIFT_S
+        tcf = pert.time_constant_factor * (1.0 + pert.drift_time_constant_frac * frac)
+        gf = pert.gain_factor * (1.0 + pert.drift_gain_frac * frac)
+        return [scaled_region(r, tcf, gf, pert.dead_zone_factor, ts_s)
+                for r in self.model.regions]
 
     def measure(self) -> float:
         """The sensor reading of the present pressure, bar (noise, then quantization)."""
@@ -148,6 +199,7 @@ class Plant:
         # play operator: the valve follows only once the current leaves the band
         self._i_valve_ma = min(max(self._i_valve_ma, self._i_lagged_ma - half_band),
                                self._i_lagged_ma + half_band)
-        reg = self._region()
-        w = max(0.0, self._i_valve_ma - reg.u_dz_ma)
-        self.p_bar = reg.pole * self.p_bar + reg.gain_bar_per_ma * w
+        pole, gain, u_dz = blended(self._regions_now(), self.p_bar, self.pert.blend_width_bar)
+        w = max(0.0, self._i_valve_ma - u_dz)
+        self.p_bar = pole * self.p_bar + gain * w
+        self._k += 1

@@ -1,0 +1,127 @@
+"""B instances of one generated controller, stepped by one C call per sample.
+
+The shared library is the generated ``<prefix>.c`` compiled together with
+``c_harness/batch/batch_step.c``, which calls ``<prefix>_step`` on each instance in turn:
+the same state structs and the same step function as on the ECU, each instance with its
+own calibration. Inputs and outputs are numpy arrays, passed without copies.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import cffi
+import numpy as np
+
+from k2gen.controllers import get_spec
+from k2gen.controllers.spec import ControllerSpec
+from k2gen.native.build import (
+    BUILD_DIR,
+    COMMON_FLAGS,
+    GENERATED_DIR,
+    REPO_ROOT,
+    SHARED_FLAGS,
+    WARNING_FLAGS,
+    compiler,
+    controller_sources,
+)
+
+BATCH_SOURCE = REPO_ROOT / "c_harness" / "batch" / "batch_step.c"
+_NUMPY_REAL = {"double": np.float64, "float": np.float32}
+
+
+def build_batch(prefix: str, generated_dir: Path = GENERATED_DIR,
+                build_dir: Path = BUILD_DIR) -> Path:
+    """``lib<prefix>_batch.so``: the generated controller and the batch driver, -O2.
+
+    Rebuilt only when a source is newer than the library.
+    """
+    sources = [*controller_sources(prefix, generated_dir), BATCH_SOURCE]
+    out = build_dir / "batch" / prefix / f"lib{prefix}_batch.so"
+    if out.exists() and all(out.stat().st_mtime >= s.stat().st_mtime for s in sources):
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    defines = [f"-DBATCH_PREFIX={prefix}", f'-DBATCH_HEADER="{prefix}.h"',
+               f"-I{generated_dir / prefix}"]
+    cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, *SHARED_FLAGS, *defines,
+           *map(str, sources), "-o", str(out), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return out
+
+
+class BatchController:
+    """``n`` instances of ``prefix``, each with its own state and calibration.
+
+    Parameters
+    ----------
+    prefix : str
+        Controller prefix.
+    calibrations : sequence of mapping, or int
+        One calibration per instance (missing fields take the default), or a number of
+        instances that all take the default.
+    generated_dir : Path
+        Where the generated folders are.
+    spec : ControllerSpec, optional
+        The spec the folder was generated from (the built-in one by default).
+
+    """
+
+    def __init__(self, prefix: str, calibrations: Sequence[Mapping[str, float]] | int,
+                 generated_dir: Path = GENERATED_DIR, spec: ControllerSpec | None = None
+                 ) -> None:
+        self.spec = spec or get_spec(prefix)
+        if isinstance(calibrations, int):
+            calibrations = [{}] * calibrations
+        self.calibrations = [self.spec.calibration(c) for c in calibrations]
+        self.n = len(self.calibrations)
+        self.ffi = cffi.FFI()
+        cdef = (generated_dir / prefix / f"{prefix}.cdef").read_text(encoding="utf-8")
+        real = f"{prefix}_real"
+        self.ffi.cdef(cdef + f"""
+void {prefix}_batch_init(int n, {prefix}_state *states, const {prefix}_calib *calibs);
+void {prefix}_batch_step(int n, {prefix}_state *states, const {prefix}_calib *calibs,
+                         const {real} *p_meas, const {real} *p_ref, {real} *u,
+                         uint32_t *status);
+""")
+        build_dir = (BUILD_DIR if generated_dir == GENERATED_DIR
+                     else generated_dir.parent / f"{generated_dir.name}-build")
+        self.lib = self.ffi.dlopen(str(build_batch(prefix, generated_dir, build_dir)))
+        self._states = self.ffi.new(f"{prefix}_state[]", self.n)
+        self._calibs = self.ffi.new(f"{prefix}_calib[]", self.n)
+        for i, cal in enumerate(self.calibrations):
+            for name, value in cal.items():
+                setattr(self._calibs[i], name, value)
+        dtype = _NUMPY_REAL[self.spec.real]
+        self._p_meas = np.zeros(self.n, dtype=dtype)
+        self._p_ref = np.zeros(self.n, dtype=dtype)
+        self.u = np.zeros(self.n, dtype=dtype)
+        self.status = np.zeros(self.n, dtype=np.uint32)
+        self._init = getattr(self.lib, f"{prefix}_batch_init")
+        self._step = getattr(self.lib, f"{prefix}_batch_step")
+        cast = self.ffi.cast
+        self._ptrs = [cast(f"{real} *", self.ffi.from_buffer(a)) for a in
+                      (self._p_meas, self._p_ref, self.u)]
+        self._status_ptr = cast("uint32_t *", self.ffi.from_buffer(self.status))
+        self.reset()
+
+    def reset(self) -> None:
+        """Every instance back to its initial state."""
+        self._init(self.n, self._states, self._calibs)
+
+    def step(self, p_meas_bar: np.ndarray, p_ref_bar: np.ndarray) -> tuple[np.ndarray,
+                                                                          np.ndarray]:
+        """One sample of every instance: the commands in mA and the status words.
+
+        The returned arrays are the batch's own buffers, overwritten by the next step.
+        """
+        self._p_meas[:] = p_meas_bar
+        self._p_ref[:] = p_ref_bar
+        self._step(self.n, self._states, self._calibs, self._ptrs[0], self._ptrs[1],
+                   self._ptrs[2], self._status_ptr)
+        return self.u, self.status
+
+    def state(self, i: int) -> list[float]:
+        """The state vector of instance ``i``."""
+        return list(self._states[i].x)
