@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench alqr-check identification mmpc lint clean
+	qp-bench alqr-check identification mmpc campaign lint clean
 
 venv: $(STAMP)
 
@@ -72,6 +72,11 @@ cmpc-validation: build
 
 identification: $(STAMP)
 	$(PY) -m k2gen identification --out docs/identification.md --img docs/img
+
+# about two minutes on 2 cores: k2_ampc and k2_cmpc over 4000 envelope plants x 3 levels
+campaign: build
+	$(PY) -m k2gen campaign --controllers k2_ampc,k2_cmpc --samples 4000 --seed 1 \
+		--out out/campaign
 
 mmpc: $(STAMP)
 	$(PY) -m k2gen mmpc --out docs/mmpc.md --img docs/img

@@ -213,6 +213,27 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from k2gen.campaign.report import plot_maps, summary_markdown
+    from k2gen.campaign.run import run_campaign
+
+    out = Path(args.out)
+    result = run_campaign(args.controllers.split(","), args.samples, args.seed, out,
+                          scheduler=args.scheduler, workers=args.workers,
+                          model_path=args.model, progress=not args.quiet)
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(result.results)
+    text = summary_markdown(table, f"Campaign: {args.samples} samples, seed {args.seed}")
+    (out / "summary.md").write_text(text, encoding="utf-8")
+    maps = plot_maps(table, out)
+    print(text)
+    print(f"k2gen: {result.runs} runs in {result.results} ({result.computed_chunks} chunks "
+          f"computed in {result.wall_s:.1f} s, {result.reused_chunks} kept), "
+          f"{len(maps)} maps in {out}")
+    return 0
+
+
 def _cmd_ecu(args: argparse.Namespace) -> int:
     from k2gen.ecu.run import run_ecu
 
@@ -335,6 +356,20 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--mdf", default=None, metavar="DIR",
                    help="also write every run as MDF4, channels named as in the A2L")
     p.set_defaults(func=_cmd_sil)
+
+    p = sub.add_parser("campaign", help="Monte Carlo over the actuator envelope (SPEC 7)")
+    p.add_argument("--controllers", default="k2_ampc,k2_cmpc",
+                   help="comma-separated prefixes")
+    p.add_argument("--samples", type=int, default=10000, help="envelope samples (plants)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--out", default="out/campaign")
+    p.add_argument("--model", default=None, metavar="TOML")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://HOST:8786 (default: a "
+                        "LocalCluster on this machine)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_campaign)
 
     p = sub.add_parser("ecu", help="strict and cross builds, PIL on QEMU, MISRA, A2L, budgets")
     with_controllers(p)

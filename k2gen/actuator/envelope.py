@@ -41,11 +41,7 @@ class EnvelopeSample:
     index: int
     base: str
     pert: Perturbations
-
-    @property
-    def model(self) -> HammersteinModel:
-        """The base model."""
-        return MODELS[self.base]
+    model: HammersteinModel
 
     def row(self) -> dict[str, float | int | str]:
         """Every parameter, by name: one row of the campaign's results."""
@@ -56,12 +52,13 @@ class EnvelopeSample:
         return out
 
 
-def sample_envelope(n: int, seed: int) -> list[EnvelopeSample]:
+def sample_envelope(n: int, seed: int,
+                    bases: dict[str, HammersteinModel] | None = None) -> list[EnvelopeSample]:
     """``n`` plants of the envelope, the same for the same seed.
 
-    One Latin-hypercube dimension picks the base model and one the delay (0..3 samples),
-    each in equal shares; the others the continuous ranges. Each plant's noise has a seed of
-    its own.
+    One Latin-hypercube dimension picks the base model (the thesis's two, or ``bases``) and
+    one the delay (0..3 samples), each in equal shares; the others the continuous ranges.
+    Each plant's noise has a seed of its own.
 
     Raises
     ------
@@ -76,14 +73,16 @@ def sample_envelope(n: int, seed: int) -> list[EnvelopeSample]:
     """
     if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
         raise K2GenError("samples", "an integer > 0", n)
+    bases = bases or {name: MODELS[name] for name in BASE_MODELS}
+    names = sorted(bases)
     unit = qmc.LatinHypercube(d=2 + len(RANGES), seed=seed).random(n)
     noise_seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=n)
     samples = []
     for i, row in enumerate(unit):
-        base = BASE_MODELS[min(int(row[0] * len(BASE_MODELS)), len(BASE_MODELS) - 1)]
+        base = names[min(int(row[0] * len(names)), len(names) - 1)]
         delay = min(int(row[1] * (MAX_DELAY_SAMPLES + 1)), MAX_DELAY_SAMPLES)
         values = {name: float(lo + (hi - lo) * u) for (name, lo, hi), u in
                   zip(RANGES, row[2:], strict=True)}
         pert = Perturbations(delay_samples=delay, seed=int(noise_seeds[i]), **values)
-        samples.append(EnvelopeSample(i, base, pert))
+        samples.append(EnvelopeSample(i, base, pert, bases[base]))
     return samples

@@ -1,0 +1,103 @@
+"""``k2gen campaign``: envelope samples x levels x controllers, in chunks, on Dask."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from k2gen.actuator.envelope import sample_envelope
+from k2gen.campaign.cluster import dask_client, run_all
+from k2gen.campaign.runner import LEVELS, run_chunk
+from k2gen.campaign.store import RESULTS, chunk_path, merge, write_chunk
+from k2gen.controllers import get_spec
+from k2gen.errors import K2GenError
+from k2gen.native.batch import build_batch
+
+CHUNK_SAMPLES = 256
+
+
+@dataclass
+class CampaignResult:
+    """What a campaign wrote and how long it took."""
+
+    results: Path
+    runs: int
+    computed_chunks: int
+    reused_chunks: int
+    wall_s: float
+    files: list[Path] = field(default_factory=list)
+
+
+def _bases(model_path: str | None):
+    if model_path is None:
+        return None
+    from k2gen.actuator.model import read_model_file
+
+    model = read_model_file(model_path)
+    return {model.name: model}
+
+
+def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,
+              out_dir: str, model_path: str | None) -> tuple[str, int, int]:
+    """Run and write one chunk (what a Dask worker executes); returns its size."""
+    samples = sample_envelope(n_samples, seed, _bases(model_path))
+    part = samples[index * chunk_samples:(index + 1) * chunk_samples]
+    rows = run_chunk(prefix, part, LEVELS)
+    write_chunk(chunk_path(Path(out_dir), prefix, index), rows)
+    return prefix, index, len(rows)
+
+
+def validate(prefixes: list[str], n_samples: int, model_path: str | None) -> None:
+    """Refuse bad input before any work starts (one error naming the field)."""
+    if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples <= 0:
+        raise K2GenError("--samples", "an integer > 0", n_samples)
+    for prefix in prefixes:
+        get_spec(prefix)
+    if model_path is not None:
+        _bases(model_path)
+
+
+def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
+                 scheduler: str | None = None, workers: int | None = None,
+                 model_path: str | None = None, chunk_samples: int = CHUNK_SAMPLES,
+                 progress: bool = True) -> CampaignResult:
+    """Every controller over ``n_samples`` envelope plants x the three levels.
+
+    Chunks already on disk are kept (resume); the merged table goes to
+    ``out_dir/results.parquet``. Results do not depend on the workers or the chunking.
+    """
+    validate(prefixes, n_samples, model_path)
+    if model_path is not None:
+        raise K2GenError("--model", "not yet supported by the campaign: the controllers for "
+                         "a model file run in `k2gen sil --model`", model_path)
+    n_chunks = -(-n_samples // chunk_samples)
+    # the cluster first: an unreachable scheduler is refused before any work
+    with dask_client(scheduler, workers) as client:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        jobs, reused = [], 0
+        for prefix in prefixes:
+            build_batch(prefix)  # once, here: workers of a local cluster then only load it
+            for index in range(n_chunks):
+                if chunk_path(out_dir, prefix, index).exists():
+                    reused += 1
+                else:
+                    jobs.append((prefix, n_samples, seed, index, chunk_samples,
+                                 str(out_dir), model_path))
+        t0 = time.perf_counter()
+        runs = sum(min(chunk_samples, n_samples - job[3] * chunk_samples) for job in jobs)
+        bar = _progress(runs * len(LEVELS), progress)
+        run_all(client, chunk_job, jobs, lambda result: bar.update(result[2]))
+        bar.close()
+        wall = time.perf_counter() - t0
+    paths = [chunk_path(out_dir, p, i) for p in prefixes for i in range(n_chunks)]
+    table = merge(paths, out_dir / RESULTS)
+    return CampaignResult(out_dir / RESULTS, table.num_rows, len(jobs), reused, wall, paths)
+
+
+def _progress(total_runs: int, enabled: bool):
+    """A progress bar in closed-loop runs, with runs/s."""
+    from tqdm import tqdm
+
+    return tqdm(total=total_runs, unit="run", disable=not enabled, desc="campaign",
+                smoothing=0.1)

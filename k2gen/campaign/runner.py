@@ -1,0 +1,59 @@
+"""One chunk of a campaign: its envelope samples x the levels, every run in the batch engine."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from k2gen.actuator.batch_plant import BatchPlant
+from k2gen.actuator.envelope import EnvelopeSample
+from k2gen.campaign.verdict import RUN_S, passes, time_optimal
+from k2gen.native.batch import BatchController
+from k2gen.sil.metrics import step_metrics
+from k2gen.sil.scenarios import step
+
+LEVELS = (0.25, 0.5, 0.75)
+
+
+def run_chunk(prefix: str, samples: list[EnvelopeSample],
+              levels: tuple[float, ...] = LEVELS) -> list[dict]:
+    """One row per sample and level: every plant parameter, the metrics and the verdict.
+
+    The rows depend on the samples alone (each plant has its own noise seed, each
+    controller instance its own state), never on how samples were grouped into chunks.
+    """
+    if not samples:
+        return []
+    ctrl = BatchController(prefix, len(samples))
+    limits = ctrl.spec.limits
+    ts, p_max = limits.ts_s, limits.p_max_bar
+    best = time_optimal(samples, [lv * p_max for lv in levels], ts)
+    rows = []
+    for j, level in enumerate(levels):
+        sc = step(level, limits, hold_s=RUN_S)
+        plant = BatchPlant([(s.model, s.pert) for s in samples])
+        ctrl.reset()
+        p = np.empty((len(sc.r_bar), len(samples)))
+        u_max = np.zeros(len(samples))
+        for k, r in enumerate(sc.r_bar):
+            p[k] = plant.p_bar
+            u, _ = ctrl.step(plant.measure(), np.full(len(samples), r))
+            u_max = np.maximum(u_max, u)
+            plant.step(u)
+        for i, s in enumerate(samples):
+            m = step_metrics(p[:, i], sc.steps[0], ts, p_max)
+            lim = best[i][j]
+            rows.append({
+                **s.row(), "controller": prefix, "level_pct": int(round(level * 100)),
+                "overshoot_pct": float(m.overshoot_pct), "rise_ms": float(m.rise_ms),
+                "settle_ms": float(m.settle_ms), "ess_pct_pmax": float(m.ess_pct_pmax),
+                "optimal_rise_ms": float(lim.optimal_rise_ms),
+                "optimal_t90_ms": float(lim.optimal_t90_ms),
+                "reachable": lim.reachable,
+                "passed": passes(m, lim) if lim.reachable else False,
+                "u_max_seen_ma": float(u_max[i]),
+                "p_max_seen_bar": float(np.max(p[:, i])) if np.all(np.isfinite(p[:, i]))
+                else math.nan,
+            })
+    return rows

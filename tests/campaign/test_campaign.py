@@ -1,0 +1,94 @@
+"""The campaign: results independent of workers and chunking, resume, retries, bad input."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from k2gen.campaign.run import run_campaign
+from k2gen.campaign.store import chunk_path
+from k2gen.cli import main
+
+N, SEED = 96, 7
+
+
+def same(a, b) -> bool:
+    """Tables equal in every column, NaN equal to NaN (a run that never settled)."""
+    import numpy as np
+
+    if a.column_names != b.column_names or a.num_rows != b.num_rows:
+        return False
+    for name in a.column_names:
+        x = a.column(name).to_numpy(zero_copy_only=False)
+        y = b.column(name).to_numpy(zero_copy_only=False)
+        if not np.array_equal(x, y, equal_nan=x.dtype.kind == "f"):
+            return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def two_workers(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("two")
+    run_campaign(["k2_ampc"], N, SEED, out, workers=2, chunk_samples=32, progress=False)
+    return out
+
+
+def test_one_and_two_workers_and_any_chunking_give_identical_results(two_workers, tmp_path):
+    one = tmp_path / "one"
+    run_campaign(["k2_ampc"], N, SEED, one, workers=1, chunk_samples=48, progress=False)
+    a = pq.read_table(two_workers / "results.parquet")
+    b = pq.read_table(one / "results.parquet")
+    assert a.num_rows == 3 * N and same(a, b)
+    assert set(a.column("level_pct").to_pylist()) == {25, 50, 75}
+    assert {"gain_factor", "delay_samples", "overshoot_pct", "passed"} <= set(a.column_names)
+
+
+def test_an_interrupted_campaign_resumes_from_the_chunks_on_disk(two_workers, tmp_path):
+    out = tmp_path / "resume"
+    out.mkdir()
+    # a campaign that stopped after two of its three chunks
+    for index in (0, 2):
+        src = chunk_path(two_workers, "k2_ampc", index)
+        dst = chunk_path(out, "k2_ampc", index)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        dst.write_bytes(src.read_bytes())
+    stamp = {i: os.stat(chunk_path(out, "k2_ampc", i)).st_mtime_ns for i in (0, 2)}
+    result = run_campaign(["k2_ampc"], N, SEED, out, workers=1, chunk_samples=32,
+                          progress=False)
+    assert (result.computed_chunks, result.reused_chunks) == (1, 2)
+    assert {i: os.stat(chunk_path(out, "k2_ampc", i)).st_mtime_ns for i in (0, 2)} == stamp
+    assert same(pq.read_table(out / "results.parquet"),
+                pq.read_table(two_workers / "results.parquet"))
+
+
+def _dies_once(marker: str) -> int:
+    if not os.path.exists(marker):
+        Path(marker).write_text("died", encoding="utf-8")
+        os._exit(1)  # the worker process dies mid-chunk
+    return 42
+
+
+def test_a_chunk_whose_worker_dies_is_retried(tmp_path) -> None:
+    from k2gen.campaign.cluster import dask_client, run_all
+
+    results = []
+    with dask_client(None, 2) as client:
+        run_all(client, _dies_once, [(str(tmp_path / "marker"),)], results.append)
+    assert results == [42]
+
+
+@pytest.mark.parametrize("argv,expect", [
+    (["--controllers", "k2_nope"], "controller"),
+    (["--samples", "0"], "--samples"),
+    (["--model", "missing.toml"], "model file"),
+    (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler"),
+])
+def test_bad_input_is_one_line_and_exit_2_before_any_work(argv, expect, tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["campaign", "--out", str(out), "--quiet", "--samples", "8", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expect in err[0], err
+    assert not (out / "results.parquet").exists()
