@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench alqr-check identification mmpc campaign lint clean
+	qp-bench alqr-check identification mmpc campaign campaign-doc lint clean
 
 venv: $(STAMP)
 
@@ -77,6 +77,9 @@ identification: $(STAMP)
 campaign: build
 	$(PY) -m k2gen campaign --controllers k2_ampc,k2_cmpc --samples 4000 --seed 1 \
 		--out out/campaign
+
+campaign-doc: build
+	$(PY) -m k2gen campaign-doc --out docs/campaign.md --img docs/img
 
 mmpc: $(STAMP)
 	$(PY) -m k2gen mmpc --out docs/mmpc.md --img docs/img

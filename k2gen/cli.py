@@ -220,11 +220,17 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     out = Path(args.out)
     result = run_campaign(args.controllers.split(","), args.samples, args.seed, out,
                           scheduler=args.scheduler, workers=args.workers,
-                          model_path=args.model, progress=not args.quiet)
+                          model_path=args.model, progress=not args.quiet,
+                          soak_s=args.soak_s)
     import pyarrow.parquet as pq
 
     table = pq.read_table(result.results)
     text = summary_markdown(table, f"Campaign: {args.samples} samples, seed {args.seed}")
+    if args.soak_s:
+        from k2gen.campaign.soak import run_soak, soak_markdown
+
+        text += "\n" + soak_markdown([run_soak(p, args.soak_s, args.seed)
+                                      for p in args.controllers.split(",")])
     (out / "summary.md").write_text(text, encoding="utf-8")
     maps = plot_maps(table, out)
     print(text)
@@ -264,6 +270,8 @@ DOC_PAGES = {
              "k2gen.studies.mmpc:mmpc_markdown", "docs/mmpc.md", True),
     "alqr-check": ("k2_alqr's Riccati solve against scipy's DARE",
                    "k2gen.studies.alqr_report:alqr_markdown", "docs/alqr.md", False),
+    "campaign-doc": ("every shipped controller over the envelope, and the soak",
+                     "k2gen.studies.campaign_doc:campaign_page", "docs/campaign.md", True),
 }
 
 
@@ -368,6 +376,8 @@ def make_parser() -> argparse.ArgumentParser:
                    help="an existing Dask scheduler, e.g. tcp://HOST:8786 (default: a "
                         "LocalCluster on this machine)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes")
+    p.add_argument("--soak-s", type=float, default=0.0, metavar="S",
+                   help="also this much simulated operation per controller, 1 %% hostile")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_campaign)
 

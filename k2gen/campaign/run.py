@@ -48,10 +48,13 @@ def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples:
     return prefix, index, len(rows)
 
 
-def validate(prefixes: list[str], n_samples: int, model_path: str | None) -> None:
+def validate(prefixes: list[str], n_samples: int, model_path: str | None,
+             soak_s: float = 0.0) -> None:
     """Refuse bad input before any work starts (one error naming the field)."""
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples <= 0:
         raise K2GenError("--samples", "an integer > 0", n_samples)
+    if not (soak_s >= 0.0 and soak_s < float("inf")):
+        raise K2GenError("--soak-s", "a duration >= 0 s", soak_s)
     for prefix in prefixes:
         get_spec(prefix)
     if model_path is not None:
@@ -61,13 +64,13 @@ def validate(prefixes: list[str], n_samples: int, model_path: str | None) -> Non
 def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
                  scheduler: str | None = None, workers: int | None = None,
                  model_path: str | None = None, chunk_samples: int = CHUNK_SAMPLES,
-                 progress: bool = True) -> CampaignResult:
+                 progress: bool = True, soak_s: float = 0.0) -> CampaignResult:
     """Every controller over ``n_samples`` envelope plants x the three levels.
 
     Chunks already on disk are kept (resume); the merged table goes to
     ``out_dir/results.parquet``. Results do not depend on the workers or the chunking.
     """
-    validate(prefixes, n_samples, model_path)
+    validate(prefixes, n_samples, model_path, soak_s)
     if model_path is not None:
         raise K2GenError("--model", "not yet supported by the campaign: the controllers for "
                          "a model file run in `k2gen sil --model`", model_path)

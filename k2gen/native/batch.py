@@ -125,3 +125,10 @@ void {prefix}_batch_step(int n, {prefix}_state *states, const {prefix}_calib *ca
     def state(self, i: int) -> list[float]:
         """The state vector of instance ``i``."""
         return list(self._states[i].x)
+
+    def states_array(self) -> np.ndarray:
+        """Every instance's state vector, (n, nx), a view of the C structs (no copy)."""
+        dtype = np.dtype(_NUMPY_REAL[self.spec.real])
+        per_instance = self.ffi.sizeof(self._states[0]) // dtype.itemsize
+        flat = np.frombuffer(self.ffi.buffer(self._states), dtype=dtype)
+        return flat.reshape(self.n, per_instance)[:, :len(self.spec.state)]

@@ -144,7 +144,11 @@ def bench_markdown(rows: list[BenchRow]) -> str:
 
 def run_bench(out_file: Path, prefixes: tuple[str, ...] | None = None) -> str:
     """Measure every controller (default: all generated), write ``out_file``, return the text."""
+    from k2gen.studies.batch_bench import batch_bench_markdown
+
     text = bench_markdown([measure(p) for p in (prefixes or sorted(CONTROLLERS))])
+    if prefixes is None:
+        text += "\n" + batch_bench_markdown()
     out_file.parent.mkdir(parents=True, exist_ok=True)
     out_file.write_text(text, encoding="utf-8")
     return text

@@ -92,3 +92,24 @@ def test_bad_input_is_one_line_and_exit_2_before_any_work(argv, expect, tmp_path
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expect in err[0], err
     assert not (out / "results.parquet").exists()
+
+
+@pytest.mark.parametrize("prefix", ["k2_ampc", "k2_cmpc_f32", "k2_mmpc"])
+def test_the_soak_with_hostile_samples_keeps_every_command_safe(prefix: str) -> None:
+    from k2gen.campaign.soak import run_soak
+
+    r = run_soak(prefix, 120.0, seed=3, instances=20)
+    assert r.samples == 120_000 and r.hostile > 0.008 * r.samples
+    assert r.violations == 0 and r.outside_box == 0
+    # every hostile measurement and reference was flagged, and nothing else went wrong
+    assert r.status_counts.get(0, 0) + r.status_counts.get(1, 0) == r.hostile
+    assert set(r.status_counts) <= {0, 1}
+
+
+def test_soak_through_the_cli(tmp_path, capsys) -> None:
+    out = tmp_path / "c"
+    assert main(["campaign", "--controllers", "k2_ampc", "--samples", "16", "--workers", "1",
+                 "--soak-s", "30", "--quiet", "--out", str(out)]) == 0
+    summary = (out / "summary.md").read_text()
+    assert "## Soak" in summary and "| k2_ampc | 0.01 |" in summary
+    assert (out / "k2_ampc_maps.png").stat().st_size > 10_000
