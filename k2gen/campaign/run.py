@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,10 +39,16 @@ def _bases(model_path: str | None):
     return {model.name: model}
 
 
+@functools.lru_cache(maxsize=4)
+def _samples(n_samples: int, seed: int, model_path: str | None):
+    # a worker runs many chunks of one campaign: the envelope is drawn once per process
+    return sample_envelope(n_samples, seed, _bases(model_path))
+
+
 def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,
               out_dir: str, model_path: str | None) -> tuple[str, int, int]:
     """Run and write one chunk (what a Dask worker executes); returns its size."""
-    samples = sample_envelope(n_samples, seed, _bases(model_path))
+    samples = _samples(n_samples, seed, model_path)
     part = samples[index * chunk_samples:(index + 1) * chunk_samples]
     rows = run_chunk(prefix, part, LEVELS)
     write_chunk(chunk_path(Path(out_dir), prefix, index), rows)
