@@ -56,8 +56,9 @@ def summary_markdown(table: pa.Table, title: str = "Campaign") -> str:
     bad[~c["reachable"]] = -np.inf
     worst = np.argsort(-bad, kind="stable")[:WORST]
     lines += ["", f"## The {WORST} worst runs", "",
-              "Each line's JSON is the plant: `Perturbations(**pert)` on the base model "
-              "reproduces it (`k2gen.actuator.plant`).", "",
+              "Each line's JSON is the plant: `python -m k2gen sil --controllers <controller> "
+              "--plant '<JSON>'` runs the SIL on it (1 s steps instead of the campaign's "
+              "1.5 s).", "",
               "| controller | level % | overshoot % | rise ms | settle ms | e_ss % | plant |",
               "|---|---|---|---|---|---|---|"]
     for i in worst:

@@ -135,6 +135,23 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plant_case(text: str):
+    """The plant of a campaign row: ``{"base": ..., "pert": {...}}`` (summary.md's JSON)."""
+    from k2gen.actuator.model import MODELS
+    from k2gen.actuator.plant import Perturbations, Plant
+    from k2gen.sil.suite import PlantCase
+
+    try:
+        doc = json.loads(text)
+        base, pert = MODELS[doc["base"]], Perturbations(**doc["pert"])
+    except (ValueError, KeyError, TypeError) as exc:
+        if isinstance(exc, K2GenError):
+            raise
+        raise K2GenError("--plant", 'JSON {"base": "single" | "three-region", "pert": '
+                         "{Perturbations fields}} as summary.md prints it", text) from None
+    return PlantCase(f"{doc['base']} campaign plant", lambda: Plant(base, pert))
+
+
 #: presets the SIL summary shows beside the default calibration
 SUMMARY_PRESETS = {"k2_mmpc": ("thesis",)}
 
@@ -167,6 +184,8 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     from k2gen.sil.suite import PLANT_CASES, Generated, generated_for_model
 
     generated, plants = Generated(), PLANT_CASES
+    if args.plant:
+        plants = (_plant_case(args.plant),)
     if args.model:
         args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
         generated, plants = generated_for_model(args.model, args.controllers)

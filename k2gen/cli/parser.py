@@ -113,6 +113,8 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
                    help="plant and controllers for this actuator model file")
     p.add_argument("--mdf", default=None, metavar="DIR",
                    help="also write every run as MDF4, channels named as in the A2L")
+    p.add_argument("--plant", default=None, metavar="JSON",
+                   help="run on this plant only: a line of a campaign's summary.md")
     p.set_defaults(func=_cmd_sil)
 
 

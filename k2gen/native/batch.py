@@ -8,6 +8,7 @@ own calibration. Inputs and outputs are numpy arrays, passed without copies.
 
 from __future__ import annotations
 
+import os
 import subprocess
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -45,9 +46,13 @@ def build_batch(prefix: str, generated_dir: Path = GENERATED_DIR,
     out.parent.mkdir(parents=True, exist_ok=True)
     defines = [f"-DBATCH_PREFIX={prefix}", f'-DBATCH_HEADER="{prefix}.h"',
                f"-I{generated_dir / prefix}"]
+    # workers of a cluster may build the same library at once: each builds its own file and
+    # renames it into place, so a library that exists is always complete
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, *SHARED_FLAGS, *defines,
-           *map(str, sources), "-o", str(out), "-lm"]
+           *map(str, sources), "-o", str(tmp), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
+    os.replace(tmp, out)
     return out
 
 

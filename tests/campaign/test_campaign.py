@@ -113,3 +113,22 @@ def test_soak_through_the_cli(tmp_path, capsys) -> None:
     summary = (out / "summary.md").read_text()
     assert "## Soak" in summary and "| k2_ampc | 0.01 |" in summary
     assert (out / "k2_ampc_maps.png").stat().st_size > 10_000
+
+
+def test_a_worst_run_of_the_summary_pastes_into_the_sil(two_workers, tmp_path, capsys) -> None:
+    import re
+
+    from k2gen.campaign.report import summary_markdown
+
+    summary = summary_markdown(pq.read_table(two_workers / "results.parquet"))
+    plant = re.search(r"`(\{\"base\".*?\})`", summary).group(1)
+    out = tmp_path / "sil"
+    assert main(["sil", "--controllers", "k2_ampc", "--plant", plant, "--out", str(out)]) == 0
+    report = (out / "k2_ampc" / "report.md").read_text()
+    assert report.count("campaign plant |") >= 3  # the three steps, on that plant only
+    assert "| k2_ampc | single |" not in report
+    assert main(["sil", "--controllers", "k2_ampc", "--plant", '{"base": "x"}',
+                 "--out", str(out)]) == 2
+    assert main(["sil", "--controllers", "k2_ampc", "--plant",
+                 '{"base": "single", "pert": {"gain_factor": 50}}', "--out", str(out)]) == 2
+    assert "gain_factor" in capsys.readouterr().err.strip().splitlines()[-1]
