@@ -13,7 +13,8 @@ from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.campaign.store import RESULTS, chunk_path, merge, write_chunk
 from k2gen.controllers import get_spec
 from k2gen.errors import K2GenError
-from k2gen.native.batch import build_batch
+from k2gen.native.batch import batch_build_dir, build_batch
+from k2gen.sil.suite import Generated, generated_for_model
 
 CHUNK_SAMPLES = 256
 
@@ -45,12 +46,21 @@ def _samples(n_samples: int, seed: int, model_path: str | None):
     return sample_envelope(n_samples, seed, _bases(model_path))
 
 
+@functools.lru_cache(maxsize=8)
+def _generated(model_path: str | None, prefix: str) -> Generated:
+    # the controllers of a model file, generated once per process (a worker elsewhere
+    # generates and builds them itself)
+    if model_path is None:
+        return Generated()
+    return generated_for_model(model_path, [prefix.removesuffix("_f32")])[0]
+
+
 def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,
               out_dir: str, model_path: str | None) -> tuple[str, int, int]:
     """Run and write one chunk (what a Dask worker executes); returns its size."""
     samples = _samples(n_samples, seed, model_path)
     part = samples[index * chunk_samples:(index + 1) * chunk_samples]
-    rows = run_chunk(prefix, part, LEVELS)
+    rows = run_chunk(prefix, part, LEVELS, _generated(model_path, prefix))
     write_chunk(chunk_path(Path(out_dir), prefix, index), rows)
     return prefix, index, len(rows)
 
@@ -78,16 +88,15 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
     ``out_dir/results.parquet``. Results do not depend on the workers or the chunking.
     """
     validate(prefixes, n_samples, model_path, soak_s)
-    if model_path is not None:
-        raise K2GenError("--model", "not yet supported by the campaign: the controllers for "
-                         "a model file run in `k2gen sil --model`", model_path)
     n_chunks = -(-n_samples // chunk_samples)
     # the cluster first: an unreachable scheduler is refused before any work
     with dask_client(scheduler, workers) as client:
         out_dir.mkdir(parents=True, exist_ok=True)
         jobs, reused = [], 0
         for prefix in prefixes:
-            build_batch(prefix)  # once, here: workers of a local cluster then only load it
+            # once, here: workers of a local cluster then only load it
+            gen = _generated(model_path, prefix)
+            build_batch(prefix, gen.directory, batch_build_dir(gen.directory))
             for index in range(n_chunks):
                 if chunk_path(out_dir, prefix, index).exists():
                     reused += 1

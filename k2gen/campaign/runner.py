@@ -12,20 +12,25 @@ from k2gen.campaign.verdict import RUN_S, passes, time_optimal
 from k2gen.native.batch import BatchController
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.scenarios import step
+from k2gen.sil.suite import Generated
 
 LEVELS = (0.25, 0.5, 0.75)
 
 
 def run_chunk(prefix: str, samples: list[EnvelopeSample],
-              levels: tuple[float, ...] = LEVELS) -> list[dict]:
+              levels: tuple[float, ...] = LEVELS, generated: Generated | None = None
+              ) -> list[dict]:
     """One row per sample and level: every plant parameter, the metrics and the verdict.
 
     The rows depend on the samples alone (each plant has its own noise seed, each
     controller instance its own state), never on how samples were grouped into chunks.
+    ``generated`` says where the controllers come from (a ``--model`` folder).
     """
     if not samples:
         return []
-    ctrl = BatchController(prefix, len(samples))
+    generated = generated or Generated()
+    ctrl = BatchController(prefix, len(samples), generated.directory,
+                           generated.specs.get(prefix))
     limits = ctrl.spec.limits
     ts, p_max = limits.ts_s, limits.p_max_bar
     best = time_optimal(samples, [lv * p_max for lv in levels], ts)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -45,14 +46,23 @@ def all_files(prefixes: list[str],
 
 
 def write_tree(out_dir: Path, files: dict[str, str]) -> list[Path]:
-    """Write ``files`` below ``out_dir`` as UTF-8 with LF endings; return the paths."""
+    """Write ``files`` below ``out_dir`` as UTF-8 with LF endings; return the paths.
+
+    A file whose bytes are already there is left alone (its time too, so nothing is rebuilt),
+    and a changed one is replaced whole, through a temporary file: processes that generate
+    the same folder at once (campaign workers) never see half a file.
+    """
     written = []
     for rel, text in sorted(files.items()):
         path = out_dir / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
+        data = text.encode("utf-8")
         written.append(path)
+        if path.is_file() and path.read_bytes() == data:
+            continue
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
     return written
 
 

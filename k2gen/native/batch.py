@@ -56,6 +56,15 @@ def build_batch(prefix: str, generated_dir: Path = GENERATED_DIR,
     return out
 
 
+def batch_build_dir(generated_dir: Path) -> Path:
+    """Where the batch library of a generated folder is built.
+
+    Beside a ``--model`` folder, never over the built-in libraries.
+    """
+    return (BUILD_DIR if generated_dir == GENERATED_DIR
+            else generated_dir.parent / f"{generated_dir.name}-build")
+
+
 class BatchController:
     """``n`` instances of ``prefix``, each with its own state and calibration.
 
@@ -90,9 +99,8 @@ void {prefix}_batch_step(int n, {prefix}_state *states, const {prefix}_calib *ca
                          const {real} *p_meas, const {real} *p_ref, {real} *u,
                          uint32_t *status);
 """)
-        build_dir = (BUILD_DIR if generated_dir == GENERATED_DIR
-                     else generated_dir.parent / f"{generated_dir.name}-build")
-        self.lib = self.ffi.dlopen(str(build_batch(prefix, generated_dir, build_dir)))
+        self.lib = self.ffi.dlopen(str(build_batch(prefix, generated_dir,
+                                                   batch_build_dir(generated_dir))))
         self._states = self.ffi.new(f"{prefix}_state[]", self.n)
         self._calibs = self.ffi.new(f"{prefix}_calib[]", self.n)
         for i, cal in enumerate(self.calibrations):

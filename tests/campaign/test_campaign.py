@@ -132,3 +132,23 @@ def test_a_worst_run_of_the_summary_pastes_into_the_sil(two_workers, tmp_path, c
     assert main(["sil", "--controllers", "k2_ampc", "--plant",
                  '{"base": "single", "pert": {"gain_factor": 50}}', "--out", str(out)]) == 2
     assert "gain_factor" in capsys.readouterr().err.strip().splitlines()[-1]
+
+
+def test_a_campaign_over_a_model_file(tmp_path) -> None:
+    from dataclasses import replace
+
+    from k2gen.actuator.model import THREE_REGION_MODEL
+    from k2gen.actuator.model_file import write_model_file
+
+    valve = replace(THREE_REGION_MODEL, name="bench-valve", delay_samples=1)
+    path = write_model_file(valve, tmp_path / "bench-valve.toml")
+    out = tmp_path / "c"
+    result = run_campaign(["k2_ampc", "k2_mmpc"], 12, SEED, out, workers=1,
+                          model_path=str(path), progress=False)
+    table = pq.read_table(result.results)
+    assert table.num_rows == 2 * 3 * 12
+    assert set(table.column("base").to_pylist()) == {"bench-valve"}
+    # the controllers were the ones generated for that valve, built beside it
+    from k2gen.native.build import BUILD_DIR
+
+    assert list((BUILD_DIR / "model-bench-valve").glob("generated-build/batch/*/*.so"))
