@@ -13,7 +13,8 @@ from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.campaign.store import RESULTS, chunk_path, merge, write_chunk
 from k2gen.controllers import get_spec
 from k2gen.errors import K2GenError
-from k2gen.native.batch import batch_build_dir, build_batch
+from k2gen.native.batch import build_batch
+from k2gen.native.build import build_dir_for
 from k2gen.sil.suite import Generated, generated_for_model
 
 CHUNK_SAMPLES = 256
@@ -96,7 +97,7 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
         for prefix in prefixes:
             # once, here: workers of a local cluster then only load it
             gen = _generated(model_path, prefix)
-            build_batch(prefix, gen.directory, batch_build_dir(gen.directory))
+            build_batch(prefix, gen.directory, build_dir_for(gen.directory))
             for index in range(n_chunks):
                 if chunk_path(out_dir, prefix, index).exists():
                     reused += 1

@@ -82,14 +82,14 @@ def run_soak(prefix: str, soak_s: float, seed: int = 1, instances: int = 60) -> 
     result = SoakResult(prefix, n * instances * limits.ts_s, n * instances,
                         int(hostile_meas.sum() + hostile_ref.sum()), 0, 0)
     counts = np.zeros(32, dtype=np.int64)
+    bits = np.arange(32, dtype=np.uint32)
     for k in range(n):
         p_meas = np.where(hostile_meas[k], values[picks[0, k]], plant.measure())
         r = np.where(hostile_ref[k], values[picks[1, k]], refs[k])
         u, status = ctrl.step(p_meas, r)
         bad = ~np.isfinite(u) | (u < 0.0) | (u > limits.u_max_ma)
         result.violations += int(bad.sum())
-        for bit in range(32):
-            counts[bit] += int(np.count_nonzero(status & (1 << bit)))
+        counts += ((status[:, None] >> bits) & 1).sum(axis=0, dtype=np.int64)
         if boxes and k % 50 == 0:
             x = ctrl.states_array()
             for index, lo, hi in boxes:

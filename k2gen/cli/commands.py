@@ -144,9 +144,9 @@ def _plant_case(text: str):
     try:
         doc = json.loads(text)
         base, pert = MODELS[doc["base"]], Perturbations(**doc["pert"])
-    except (ValueError, KeyError, TypeError) as exc:
-        if isinstance(exc, K2GenError):
-            raise
+    except K2GenError:
+        raise  # a perturbation out of its range names its own field
+    except (ValueError, KeyError, TypeError):
         raise K2GenError("--plant", 'JSON {"base": "single" | "three-region", "pert": '
                          "{Perturbations fields}} as summary.md prints it", text) from None
     return PlantCase(f"{doc['base']} campaign plant", lambda: Plant(base, pert))

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from k2gen.actuator.model import HammersteinModel, read_model_file
 from k2gen.actuator.model_file import file_sha256
-from k2gen.controllers import mmpc
+from k2gen.controllers import mmpc, mmpc_table
 from k2gen.controllers.registry import CONTROLLERS
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
@@ -101,7 +101,7 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
 
 def applicable(prefix: str, model: HammersteinModel) -> bool:
     """Whether ``prefix`` can be generated for ``model`` (the bank needs three regions)."""
-    return not prefix.startswith("k2_mmpc") or len(model.regions) == 3
+    return not prefix.startswith("k2_mmpc") or len(model.regions) == mmpc_table.N_MODELS
 
 
 def specs_for_model_file(path: str | Path, prefixes: list[str]

@@ -18,10 +18,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion, HammersteinModel, Limits
+from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel, Limits
 from k2gen.controllers import mmpc_table as table
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
-from k2gen.errors import K2GenError
 from k2gen.symbolic.blocked_mpc import (
     BlockedInputs,
     Blocks,
@@ -82,24 +81,6 @@ SUMMARY = (
 )
 
 
-class Valve:
-    """The three models the bank is built on, and the switch's thresholds from them."""
-
-    def __init__(self, model: HammersteinModel) -> None:
-        if len(model.regions) != 3:
-            raise K2GenError("k2_mmpc model", "a model with 3 regions (the bank's low, medium "
-                             "and high pressure models)", f"{len(model.regions)} region(s)")
-        self.model = model
-        self.region_bounds_bar = tuple(r.p_upper_bar for r in model.regions[:-1])
-        p_max = model.limits.p_max_bar
-        self.r_thresholds_bar = tuple(sorted({t * p_max for th, _ in table.GROUPS.values()
-                                              for t in th}))
-
-    def region(self, s: table.MpcSettings) -> FirstOrderRegion:
-        """The model controller ``s`` predicts with."""
-        return self.model.regions[s.model]
-
-
 def _combos() -> list[tuple[int, int]]:
     """The distinct (model, horizon) pairs of the bank: one set of constants each."""
     return sorted({(s.model, s.hp) for s in BANK})
@@ -143,7 +124,7 @@ def calibration_table(limits: Limits, bank=table.RETUNED_BANK) -> tuple[CalibFie
     return tuple(fields)
 
 
-def state_signals(n_blocks: int, valve: Valve) -> tuple[Signal, ...]:
+def state_signals(n_blocks: int, valve: table.Valve) -> tuple[Signal, ...]:
     """Every controller's estimate, the switch, the last command, the solver's warm start."""
     est = []
     for k in NUMBERS:
@@ -165,7 +146,7 @@ def state_signals(n_blocks: int, valve: Valve) -> tuple[Signal, ...]:
 class _Layout:
     """Indices of the state vector."""
 
-    def __init__(self, n_blocks: int, valve: Valve) -> None:
+    def __init__(self, n_blocks: int, valve: table.Valve) -> None:
         names = [s.name for s in state_signals(n_blocks, valve)]
         self.valve = valve
         self.index = {n: i for i, n in enumerate(names)}
@@ -203,7 +184,7 @@ def _pick(weights, values):
     return sum((w * v for w, v in zip(weights, values, strict=True)), ca.SX(0))
 
 
-def build_stages(prefix: str, valve: Valve, blocks_n: int, real: str):
+def build_stages(prefix: str, valve: table.Valve, blocks_n: int, real: str):
     """prepare, iterate, finish and init as CasADi functions."""
     limits = valve.model.limits
     fields = calibration_table(limits)
@@ -329,7 +310,7 @@ def make_spec(prefix: str = "k2_mmpc", real: str = "double", n_blocks: int = N_B
     ``model`` (three regions; the thesis's by default) gives the bank's three models, the
     switch's pressure thresholds and the limits.
     """
-    valve = Valve(model or THREE_REGION_MODEL)
+    valve = table.Valve(model or THREE_REGION_MODEL)
     limits = valve.model.limits
     fields, stages, init = build_stages(prefix, valve, n_blocks, real)
     thesis = {}

@@ -33,7 +33,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
+from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion, HammersteinModel
+from k2gen.errors import K2GenError
 
 P_MAX_BAR = THREE_REGION_MODEL.limits.p_max_bar
 U_MAX_MA = THREE_REGION_MODEL.limits.u_max_ma
@@ -120,11 +121,35 @@ GROUPS = {
     1: ((0.25, 0.35, 0.45, 0.55, 0.65), (4, 5, 6, 7, 8, 9)),
     2: ((), (10,)),
 }
-REGION_BOUNDS_BAR = tuple(r.p_upper_bar for r in THREE_REGION_MODEL.regions[:-1])
 
 
+#: the bank's low, medium and high pressure models
+N_MODELS = 3
+
+
+class Valve:
+    """The three models the bank is built on, and the switch's thresholds from them."""
+
+    def __init__(self, model: HammersteinModel) -> None:
+        if len(model.regions) != N_MODELS:
+            raise K2GenError("k2_mmpc model", "a model with 3 regions (the bank's low, medium "
+                             "and high pressure models)", f"{len(model.regions)} region(s)")
+        self.model = model
+        self.region_bounds_bar = tuple(r.p_upper_bar for r in model.regions[:-1])
+        p_max = model.limits.p_max_bar
+        self.r_thresholds_bar = tuple(sorted({t * p_max for th, _ in GROUPS.values()
+                                              for t in th}))
+
+    def region(self, s: MpcSettings) -> FirstOrderRegion:
+        """The model controller ``s`` predicts with."""
+        return self.model.regions[s.model]
+
+
+_THESIS_VALVE = Valve(THREE_REGION_MODEL)
+#: the switch's pressure thresholds, bar (one latch each)
+REGION_BOUNDS_BAR = _THESIS_VALVE.region_bounds_bar
 #: every reference threshold of every group, bar, in increasing order (one latch each)
-R_THRESHOLDS_BAR = tuple(sorted({t * P_MAX_BAR for th, _ in GROUPS.values() for t in th}))
+R_THRESHOLDS_BAR = _THESIS_VALVE.r_thresholds_bar
 
 
 def latch(value: float, threshold: float, band: float, previous: float) -> float:

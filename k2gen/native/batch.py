@@ -25,6 +25,7 @@ from k2gen.native.build import (
     REPO_ROOT,
     SHARED_FLAGS,
     WARNING_FLAGS,
+    build_dir_for,
     compiler,
     controller_sources,
 )
@@ -54,15 +55,6 @@ def build_batch(prefix: str, generated_dir: Path = GENERATED_DIR,
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     os.replace(tmp, out)
     return out
-
-
-def batch_build_dir(generated_dir: Path) -> Path:
-    """Where the batch library of a generated folder is built.
-
-    Beside a ``--model`` folder, never over the built-in libraries.
-    """
-    return (BUILD_DIR if generated_dir == GENERATED_DIR
-            else generated_dir.parent / f"{generated_dir.name}-build")
 
 
 class BatchController:
@@ -100,7 +92,7 @@ void {prefix}_batch_step(int n, {prefix}_state *states, const {prefix}_calib *ca
                          uint32_t *status);
 """)
         self.lib = self.ffi.dlopen(str(build_batch(prefix, generated_dir,
-                                                   batch_build_dir(generated_dir))))
+                                                   build_dir_for(generated_dir))))
         self._states = self.ffi.new(f"{prefix}_state[]", self.n)
         self._calibs = self.ffi.new(f"{prefix}_calib[]", self.n)
         for i, cal in enumerate(self.calibrations):

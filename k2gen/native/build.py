@@ -103,6 +103,16 @@ def controller_sources(prefix: str, generated_dir: Path = GENERATED_DIR) -> list
     return sources
 
 
+def build_dir_for(generated_dir: Path) -> Path:
+    """Where a generated folder's libraries are built.
+
+    ``build/`` for the built-in ``generated/``; beside any other (a ``--model`` folder), so
+    that its libraries never replace the built-in ones.
+    """
+    return (BUILD_DIR if generated_dir == GENERATED_DIR
+            else generated_dir.parent / f"{generated_dir.name}-build")
+
+
 def build_shared(prefix: str, generated_dir: Path = GENERATED_DIR,
                  build_dir: Path = BUILD_DIR) -> Path:
     """Compile ``generated/<prefix>/*.c`` into ``build/<prefix>/lib<prefix>.so``.

@@ -9,7 +9,7 @@ import cffi
 
 from k2gen.controllers import get_spec
 from k2gen.controllers.spec import ControllerSpec
-from k2gen.native.build import BUILD_DIR, GENERATED_DIR, build_shared
+from k2gen.native.build import GENERATED_DIR, build_dir_for, build_shared
 
 
 class CController:
@@ -42,10 +42,8 @@ class CController:
         self.ffi = cffi.FFI()
         cdef_path = generated_dir / prefix / f"{prefix}.cdef"
         self.ffi.cdef(cdef_path.read_text(encoding="utf-8"))
-        # another folder's libraries are built beside it, never over the built-in ones
-        build_dir = (BUILD_DIR if generated_dir == GENERATED_DIR
-                     else generated_dir.parent / f"{generated_dir.name}-build")
-        self.lib = self.ffi.dlopen(str(build_shared(prefix, generated_dir, build_dir)))
+        self.lib = self.ffi.dlopen(str(build_shared(prefix, generated_dir,
+                                                    build_dir_for(generated_dir))))
         self._state = self.ffi.new(f"{prefix}_state *")
         self._calib = self.ffi.new(f"{prefix}_calib *")
         self._out = self.ffi.new(f"{prefix}_out *")

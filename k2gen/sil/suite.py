@@ -95,6 +95,15 @@ def effective_current(u_ma: np.ndarray, u_dz_ma: float) -> np.ndarray:
     return np.maximum(u_ma - u_dz_ma, 0.0)
 
 
+def closed_below_ma(calibration: Mapping[str, float]) -> float:
+    """The current below which the valve is shut: the calibrated dead zone.
+
+    The multi-MPC has a dead zone per model (of the three-region valve): below the smallest,
+    every model's valve is shut.
+    """
+    return calibration.get("u_dz_ma", min(r.u_dz_ma for r in THREE_REGION_MODEL.regions))
+
+
 def replay(controller: CController | ReferenceController, traj: Trajectory) -> np.ndarray:
     """Commands of ``controller`` fed the measurements and references of ``traj``."""
     controller.reset()
@@ -177,9 +186,7 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
     ref = ReferenceController(prefix, calibration, generated.specs.get(prefix))
     scenarios = list(scenarios or all_scenarios(c64.spec.limits))
     result = SuiteResult()
-    # the multi-MPC has a dead zone per model: below the smallest, every model's valve is shut
-    u_dz = c64.calibration.get("u_dz_ma",
-                               min(r.u_dz_ma for r in THREE_REGION_MODEL.regions))
+    u_dz = closed_below_ma(c64.calibration)
     for case in plant_cases:
         model = case.make().model
         for sc in scenarios:

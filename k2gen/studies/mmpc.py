@@ -140,11 +140,6 @@ def mmpc_markdown(img_dir: Path) -> str:
     return "\n".join(lines)
 
 
-def _effective(u_ma: np.ndarray) -> np.ndarray:
-    # below the smallest dead zone every model's valve is shut
-    return np.maximum(u_ma - min(r.u_dz_ma for r in THREE_REGION_MODEL.regions), 0.0)
-
-
 def _blocks_rows(levels=(0.25, 0.5, 0.75)) -> list[str]:
     """Per block count: x86 instructions per step (callgrind) and the Table 1 metrics."""
     import tempfile
@@ -180,6 +175,7 @@ def ecu_form_section(exact_runs, img_dir: Path) -> list[str]:
     """The generated k2_mmpc against the exact retuned bank, and the cost of the blocks."""
     from k2gen.controllers import mmpc
     from k2gen.native.ffi import CController
+    from k2gen.sil.suite import closed_below_ma, effective_current, recorded_outputs
 
     generated, gen_wall_s = {}, 0.0
     rows, worst_ma = [], 0.0
@@ -197,14 +193,17 @@ def ecu_form_section(exact_runs, img_dir: Path) -> list[str]:
         bank.reset()
         u_exact = np.array([bank.step(float(pm), float(r))[0]
                             for pm, r in zip(tr.p_meas_bar, tr.r_bar, strict=True)])
-        diff = float(np.max(np.abs(_effective(u_exact) - _effective(tr.u_ma))))
+        closed = closed_below_ma({})
+        diff = float(np.max(np.abs(effective_current(u_exact, closed)
+                                   - effective_current(tr.u_ma, closed))))
         worst_ma = max(worst_ma, diff)
         rows.append(f"| {lv} | {m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {m.settle_ms:.0f} | "
                     f"{ex.overshoot_pct:.2f} / {ex.rise_ms:.0f} / {ex.settle_ms:.0f} | "
                     f"{m.overshoot_pct - ex.overshoot_pct:+.2f} pp / "
                     f"{100 * (m.rise_ms / ex.rise_ms - 1):+.1f} % / "
                     f"{100 * (m.settle_ms / ex.settle_ms - 1):+.1f} % | {diff:.2f} |")
-        plot_run(tr, [int(a) for a in _active_of(tr)], img_dir / f"mmpc_generated_step{lv}.png",
+        active = recorded_outputs(CController("k2_mmpc"), tr)["k2_mmpc_out_inst.active"]
+        plot_run(tr, [int(a) for a in active], img_dir / f"mmpc_generated_step{lv}.png",
                  f"generated k2_mmpc, step to {lv} % P_max")
     budget = BUDGETS["k2_mmpc_f32"]
     return [
@@ -237,18 +236,3 @@ def ecu_form_section(exact_runs, img_dir: Path) -> list[str]:
         "(`docs/ecu-report.md` has the measured figure), against the 60,000 asked.", "",
         *[f"![generated step {lv} %](img/mmpc_generated_step{lv}.png)" for lv in generated],
     ]
-
-
-def _active_of(tr: Trajectory) -> list[int]:
-    """The active controller of each sample of a generated run (replayed for its outputs)."""
-    from k2gen.native.ffi import CController
-
-    ctrl = CController("k2_mmpc")
-    ctrl.reset()
-    out = []
-    for pm, r in zip(tr.p_meas_bar, tr.r_bar, strict=True):
-        ctrl.step(float(pm), float(r))
-        out.append(int(ctrl.outputs()["active"]))
-    return out
-
-
