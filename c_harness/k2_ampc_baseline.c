@@ -1,13 +1,14 @@
 /* k2_ampc_baseline.c: the k2_ampc law written by hand, the bench's baseline.
  *
  * Same equations and the same guards as the generated controller (calibration range
- * check, measurement and reference guards, projected normalized-gradient estimator,
- * one-step MPC with integral action, dead-zone inverse), written the way an engineer
- * would for an ECU. It uses the generated header's types so that one bench driver
- * calls both. Build with -DK2B_PREFIX=k2_ampc -DK2B_PREFIX_UPPER=K2_AMPC
- * -DK2B_HEADER='"k2_ampc.h"' (add -DK2B_F32 for the float32 twin).
+ * check, measurement and reference guards, the valve bank of base models x delays x
+ * lags, the projected normalized-gradient correction, the output bias, the prediction
+ * through the delay and the one move over the coincidence horizon), written the way an
+ * engineer would for an ECU: small loops over the hypotheses, inline clamps (no libm
+ * call). It uses the generated header's types so that one bench driver calls both.
+ * Build with -DK2B_PREFIX=k2_ampc -DK2B_PREFIX_UPPER=K2_AMPC -DK2B_HEADER='"k2_ampc.h"'
+ * (add -DK2B_F32 for the float32 twin).
  */
-#include <math.h>
 #include K2B_HEADER
 
 #define K2B_CAT2(a, b) a##b
@@ -16,121 +17,235 @@
 
 typedef K2B(_real) real;
 
-#ifdef K2B_F32
-#define FMIN fminf
-#define FMAX fmaxf
-#define FABS fabsf
-#else
-#define FMIN fmin
-#define FMAX fmax
-#define FABS fabs
-#endif
-
 #define K2B_UP(name) K2B_CAT(K2B_PREFIX_UPPER, name)
 #define U_MAX K2B_UP(_U_MAX_MA)
 #define P_MAX K2B_UP(_P_MAX_BAR)
-#define TS K2B_UP(_TS_S)
+
+#define N_BASES 2
+#define N_DELAYS 4
+#define N_LAGS 3
+#define N_HYP (N_BASES * N_DELAYS * N_LAGS)
+#define HORIZON 3
+/* state layout of the generated header */
+#define X_HEAD 7
+#define X_PAST X_HEAD
+#define X_CUR (X_PAST + N_DELAYS)
+#define X_ERR (X_CUR + N_DELAYS * N_LAGS)
+
+typedef struct {
+    real pole, gain, dz;
+} local_t;
 
 static real clampr(real x, real lo, real hi)
 {
-    return FMIN(FMAX(x, lo), hi);
+    return (x < lo) ? lo : ((x > hi) ? hi : x);
+}
+
+static real max0(real x)
+{
+    return (x > (real)0) ? x : (real)0;
+}
+
+static int in01(real x)
+{
+    return x > (real)0 && x < (real)1;
 }
 
 static int calib_ok(const K2B(_calib) *c)
 {
-    /* the same intervals and relations as the generated range check (the initial
-     * estimates are used by init only, which projects them into the box) */
-    return (c->u_dz_ma >= (real)0 && c->u_dz_ma < U_MAX) &&
-           (c->gamma > (real)0 && c->gamma <= (real)1) &&
+    /* the same intervals and relations as the generated range check */
+    return (c->gamma > (real)0 && c->gamma <= (real)1) &&
            (c->eps_norm > (real)0 && c->eps_norm <= (real)1) &&
            (c->est_deadband_bar >= (real)0 && c->est_deadband_bar <= P_MAX) &&
-           (c->pole_min > (real)0 && c->pole_min < (real)1) &&
-           (c->pole_max > (real)0 && c->pole_max < (real)1) &&
-           (c->gain_min_bar_per_ma > (real)0 && c->gain_min_bar_per_ma <= (real)1) &&
-           (c->gain_max_bar_per_ma > (real)0 && c->gain_max_bar_per_ma <= (real)1) &&
-           (c->q_p > (real)0 && c->q_p <= (real)1e12) &&
-           (c->r_w >= (real)0 && c->r_w <= (real)1e12) &&
-           (c->q_int >= (real)0 && c->q_int <= (real)1e16) &&
-           (c->q_int_max_bar_s > (real)0 && c->q_int_max_bar_s <= (real)1e3) &&
+           (c->pole_offset_max >= (real)0 && c->pole_offset_max <= (real)0.5) &&
+           (c->gain_factor_min > (real)0 && c->gain_factor_min <= (real)1) &&
+           (c->gain_factor_max >= (real)1 && c->gain_factor_max <= (real)10) &&
+           (c->m0_r0_u_dz_ma >= (real)0 && c->m0_r0_u_dz_ma < U_MAX) && in01(c->m0_r0_pole) &&
+           (c->m0_r0_gain_bar_per_ma > (real)0 && c->m0_r0_gain_bar_per_ma <= (real)1) &&
+           (c->m1_r0_u_dz_ma >= (real)0 && c->m1_r0_u_dz_ma < U_MAX) && in01(c->m1_r0_pole) &&
+           (c->m1_r0_gain_bar_per_ma > (real)0 && c->m1_r0_gain_bar_per_ma <= (real)1) &&
+           (c->m1_r0_p_upper_bar > (real)0 && c->m1_r0_p_upper_bar <= P_MAX) &&
+           (c->m1_r1_u_dz_ma >= (real)0 && c->m1_r1_u_dz_ma < U_MAX) && in01(c->m1_r1_pole) &&
+           (c->m1_r1_gain_bar_per_ma > (real)0 && c->m1_r1_gain_bar_per_ma <= (real)1) &&
+           (c->m1_r1_p_upper_bar > (real)0 && c->m1_r1_p_upper_bar <= P_MAX) &&
+           (c->m1_r2_u_dz_ma >= (real)0 && c->m1_r2_u_dz_ma < U_MAX) && in01(c->m1_r2_pole) &&
+           (c->m1_r2_gain_bar_per_ma > (real)0 && c->m1_r2_gain_bar_per_ma <= (real)1) &&
+           (c->lag_pole_1 >= (real)0 && c->lag_pole_1 < (real)1) &&
+           (c->lag_pole_2 >= (real)0 && c->lag_pole_2 < (real)1) &&
+           (c->lag_pole_3 >= (real)0 && c->lag_pole_3 < (real)1) &&
+           (c->blend_width_bar > (real)0 && c->blend_width_bar <= P_MAX) &&
+           (c->select_memory >= (real)0 && c->select_memory < (real)1) &&
+           (c->switch_ratio > (real)0 && c->switch_ratio <= (real)1) &&
+           (c->bias_gain >= (real)0 && c->bias_gain <= (real)1) &&
+           (c->ref_pole >= (real)0 && c->ref_pole < (real)1) &&
+           (c->move_weight >= (real)0 && c->move_weight <= (real)1) &&
            (c->r_open_bar >= (real)0 && c->r_open_bar <= (real)0.1 * P_MAX) &&
            (c->p_meas_min_bar >= -P_MAX && c->p_meas_min_bar <= (real)0) &&
            (c->p_meas_max_bar >= (real)0.5 * P_MAX && c->p_meas_max_bar <= (real)2 * P_MAX) &&
-           (c->pole_min < c->pole_max) && (c->gain_min_bar_per_ma < c->gain_max_bar_per_ma);
+           (c->gain_factor_min < c->gain_factor_max) &&
+           (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar);
+}
+
+/* base b at pressure p: the regions blended over the blend width, the correction applied */
+static local_t local_at(const K2B(_calib) *c, int b, real p, real offset, real factor)
+{
+    local_t l;
+    if (b == 0) {
+        l.pole = c->m0_r0_pole;
+        l.gain = c->m0_r0_gain_bar_per_ma;
+        l.dz = c->m0_r0_u_dz_ma;
+    } else {
+        const real inv = (real)1 / c->blend_width_bar;
+        const real s1 = clampr((p - c->m1_r0_p_upper_bar) * inv + (real)0.5, (real)0, (real)1);
+        const real s2 = clampr((p - c->m1_r1_p_upper_bar) * inv + (real)0.5, (real)0, (real)1);
+        l.pole = c->m1_r0_pole + s1 * (c->m1_r1_pole - c->m1_r0_pole) +
+                 s2 * (c->m1_r2_pole - c->m1_r1_pole);
+        l.gain = c->m1_r0_gain_bar_per_ma +
+                 s1 * (c->m1_r1_gain_bar_per_ma - c->m1_r0_gain_bar_per_ma) +
+                 s2 * (c->m1_r2_gain_bar_per_ma - c->m1_r1_gain_bar_per_ma);
+        l.dz = c->m1_r0_u_dz_ma + s1 * (c->m1_r1_u_dz_ma - c->m1_r0_u_dz_ma) +
+               s2 * (c->m1_r2_u_dz_ma - c->m1_r1_u_dz_ma);
+    }
+    l.pole += offset;
+    l.gain *= factor;
+    return l;
+}
+
+static real model_step(const local_t *l, real p, real i, real bias)
+{
+    return l->pole * p + l->gain * max0(i - l->dz) + bias;
 }
 
 void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real p_ref,
                          K2B(_out) *out)
 {
     real *x = s->x;
-    real pole = x[0], gain = x[1], p_prev = x[2], w_prev = x[3], q = x[4];
-    const int prev_valid = (x[6] != (real)0);
+    real offset = x[0], factor = x[1], bias = x[3];
+    const real p_prev = x[2];
+    const int prev_valid = (x[5] != (real)0);
+    const int used = (int)x[6];
     const int cal_ok = calib_ok(c);
     const int meas_ok = (p_meas >= c->p_meas_min_bar) && (p_meas <= c->p_meas_max_bar);
+    const real lag[N_LAGS] = {c->lag_pole_1, c->lag_pole_2, c->lag_pole_3};
+    real *past = &x[X_PAST];
+    real *cur = &x[X_CUR];
+    real *err = &x[X_ERR];
+    real predicted[N_HYP];
+    local_t prev[N_BASES];
     uint32_t status = 0u;
-    int learn;
-    real r, p, psi_p, psi_w, gain_n, err_n, step, q_cand, qp_eff, w_free, w = (real)0;
-    real w_max, u = (real)0;
+    real r, p, e_used, u;
+    int h, d, l, b, best, sel;
 
     if (p_ref >= (real)0 && p_ref <= P_MAX) {
         r = p_ref;
     } else {
         status |= 2u;
-        r = (p_ref > P_MAX) ? P_MAX : ((p_ref < (real)0) ? (real)0 : x[5]);
+        r = (p_ref > P_MAX) ? P_MAX : ((p_ref < (real)0) ? (real)0 : x[4]);
+    }
+    /* the current that acted over the last sample, per delay and lag */
+    for (d = 0; d < N_DELAYS; d++) {
+        for (l = 0; l < N_LAGS; l++) {
+            real *i = &cur[d * N_LAGS + l];
+            *i = lag[l] * *i + ((real)1 - lag[l]) * past[d];
+        }
+    }
+    for (b = 0; b < N_BASES; b++) {
+        prev[b] = local_at(c, b, p_prev, offset, factor);
+    }
+    for (h = 0; h < N_HYP; h++) {
+        b = h / (N_DELAYS * N_LAGS);
+        predicted[h] = model_step(&prev[b], p_prev, cur[h % (N_DELAYS * N_LAGS)], bias);
     }
     if (meas_ok) {
         p = p_meas;
     } else {
         status |= 1u;
-        p = pole * p_prev + gain * w_prev;
+        p = predicted[used];
+    }
+    if (meas_ok && prev_valid) {
+        for (h = 0; h < N_HYP; h++) {
+            const real e = p - predicted[h];
+            err[h] = c->select_memory * err[h] + e * e;
+        }
+    }
+    best = 0;
+    for (h = 1; h < N_HYP; h++) {
+        if (err[h] < (real)0.999 * err[best]) {
+            best = h;
+        }
+    }
+    sel = (err[best] + (real)1e-4 < c->switch_ratio * (err[used] + (real)1e-4)) ? best : used;
+
+    /* correction and bias, learnt on the hypothesis in use for this sample */
+    e_used = p - predicted[used];
+    if (cal_ok && meas_ok && prev_valid) {
+        if ((e_used < (real)0 ? -e_used : e_used) > c->est_deadband_bar) {
+            const local_t *lu = &prev[used / (N_DELAYS * N_LAGS)];
+            const real w = max0(cur[used % (N_DELAYS * N_LAGS)] - lu->dz);
+            const real psi_p = p_prev / P_MAX;
+            const real psi_w = w / U_MAX;
+            const real k = c->gamma * (e_used / P_MAX) /
+                           (psi_p * psi_p + psi_w * psi_w + c->eps_norm);
+            const real d_gain = k * psi_w * (P_MAX / U_MAX);
+            offset = clampr(offset + k * psi_p, -c->pole_offset_max, c->pole_offset_max);
+            factor = clampr(factor * ((real)1 + d_gain / lu->gain), c->gain_factor_min,
+                            c->gain_factor_max);
+        }
+        bias += c->bias_gain * e_used;
     }
 
-    /* normalized gradient in full-scale units, projection, dead band */
-    psi_p = p_prev / P_MAX;
-    psi_w = w_prev / U_MAX;
-    gain_n = gain * (U_MAX / P_MAX);
-    err_n = p / P_MAX - (pole * psi_p + gain_n * psi_w);
-    if (cal_ok) {
-        learn = meas_ok && prev_valid && (FABS(err_n) * P_MAX > c->est_deadband_bar);
-        if (learn) {
-            step = c->gamma * err_n / (psi_p * psi_p + psi_w * psi_w + c->eps_norm);
-            pole = clampr(pole + step * psi_p, c->pole_min, c->pole_max);
-            gain = clampr(gain + step * psi_w * (P_MAX / U_MAX), c->gain_min_bar_per_ma,
-                          c->gain_max_bar_per_ma);
+    /* the hypothesis now in use, through its delay, then the coincidence move */
+    {
+        const int bs = sel / (N_DELAYS * N_LAGS);
+        const int ds = (sel / N_LAGS) % N_DELAYS;
+        const real lp = lag[sel % N_LAGS];
+        real pp = p, ii = cur[sel % (N_DELAYS * N_LAGS)];
+        real free_p, free_i, forced_p = (real)0, forced_i = (real)0, target, u_free;
+        local_t ln;
+        int j;
+        for (j = 0; j < ds; j++) {
+            ii = lp * ii + ((real)1 - lp) * past[ds - j - 1];
+            ln = local_at(c, bs, pp, offset, factor);
+            pp = model_step(&ln, pp, ii, bias);
         }
-        /* integral with conditional integration, one-step MPC move */
-        q_cand = clampr(meas_ok ? q + TS * (r - p) : q, -c->q_int_max_bar_s,
-                        c->q_int_max_bar_s);
-        qp_eff = c->q_p + c->q_int * (TS * TS);
-        w_free = gain * (qp_eff * (r - pole * p) + c->q_int * TS * q_cand) /
-                 (gain * gain * qp_eff + c->r_w);
-        w_max = U_MAX - c->u_dz_ma;
-        w = clampr(w_free, (real)0, w_max);
-        if (r <= c->r_open_bar) {
-            /* clutch open: valve closed, integral cleared */
-            w = (real)0;
-            q = (real)0;
-        } else if (w_free >= (real)0 && w_free <= w_max) {
-            q = q_cand;
+        ln = local_at(c, bs, pp, offset, factor);
+        free_p = pp;
+        free_i = ii;
+        for (j = 0; j < HORIZON; j++) {
+            free_i = lp * free_i;
+            forced_i = lp * forced_i + ((real)1 - lp);
+            free_p = ln.pole * free_p + ln.gain * (free_i - ln.dz) + bias;
+            forced_p = ln.pole * forced_p + ln.gain * forced_i;
         }
-        u = (w > (real)0) ? FMIN(w + c->u_dz_ma, U_MAX) : (real)0;
-    } else {
-        /* valve closed, estimates and integral frozen */
+        target = r - c->ref_pole * c->ref_pole * c->ref_pole * (r - pp);
+        u_free = (forced_p * (target - free_p) + c->move_weight * past[0]) /
+                 (forced_p * forced_p + c->move_weight);
+        u = clampr(u_free, (real)0, U_MAX);
+        if (!cal_ok || r <= c->r_open_bar) {
+            u = (real)0;
+        }
+        out->p_pred = pp;
+    }
+    if (!cal_ok) {
         status |= 4u;
     }
-
-    x[0] = pole;
-    x[1] = gain;
+    for (d = N_DELAYS - 1; d > 0; d--) {
+        past[d] = past[d - 1];
+    }
+    past[0] = u;
+    x[0] = offset;
+    x[1] = factor;
     x[2] = p;
-    x[3] = w;
-    x[4] = q;
-    x[5] = r;
-    x[6] = meas_ok ? (real)1 : (real)0;
+    x[3] = bias;
+    x[4] = r;
+    x[5] = meas_ok ? (real)1 : (real)0;
+    x[6] = (real)sel;
     out->u = u;
     out->status = status;
-    out->w = w;
-    out->pole_hat = pole;
-    out->gain_hat = gain;
-    out->integral = q;
+    out->pole_offset = offset;
+    out->gain_factor = factor;
+    out->bias_bar = bias;
     out->p_used = p;
-    out->pred_error = (meas_ok && prev_valid) ? err_n * P_MAX : (real)0;
+    out->hypothesis = (real)sel;
+    out->pred_error = (meas_ok && prev_valid) ? e_used : (real)0;
 }

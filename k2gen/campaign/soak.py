@@ -20,9 +20,12 @@ from k2gen.sil.scenarios import fast_ramp, ramp, stairs, step
 
 HOSTILE_SHARE = 0.01
 HOSTILE_VALUES = (np.nan, np.inf, -np.inf, -50.0, 500.0)
-#: state entries that are estimates with a projection box: (entry, lower field, upper field)
+#: state entries that are estimates with a projection box: (entry, lower field, upper field);
+#: a lower field written "-name" is the negative of that field
 BOXES = (("pole_hat", "pole_min", "pole_max"),
-         ("gain_hat", "gain_min_bar_per_ma", "gain_max_bar_per_ma"))
+         ("gain_hat", "gain_min_bar_per_ma", "gain_max_bar_per_ma"),
+         ("pole_offset", "-pole_offset_max", "pole_offset_max"),
+         ("gain_factor", "gain_factor_min", "gain_factor_max"))
 
 
 @dataclass
@@ -93,7 +96,8 @@ def run_soak(prefix: str, soak_s: float, seed: int = 1, instances: int = 60) -> 
         if boxes and k % 50 == 0:
             x = ctrl.states_array()
             for index, lo, hi in boxes:
-                outside = (x[:, index] < real(cal[lo])) | (x[:, index] > real(cal[hi]))
+                low = -real(cal[lo[1:]]) if lo.startswith("-") else real(cal[lo])
+                outside = (x[:, index] < low) | (x[:, index] > real(cal[hi]))
                 result.outside_box += int(np.sum(outside))
         plant.step(np.where(bad, 0.0, u))
     result.status_counts = {bit: int(c) for bit, c in enumerate(counts) if c}

@@ -81,7 +81,7 @@ ESTIMATORS = {
         (), False, _ng),
     "ug": EstimatorOption(
         "ug", "unnormalized gradient (section 4.2.1)",
-        (F("gamma", 0.1, 0.0, 1.0, "-", "adaptation gain, Q = gamma", lo_open=True),),
+        (F("gamma", 0.3, 0.0, 1.0, "-", "adaptation gain, Q = gamma", lo_open=True),),
         (), False, _ug),
     "kf": EstimatorOption(
         "kf", "Kalman filter (4.15)-(4.16)",
@@ -89,12 +89,12 @@ ESTIMATORS = {
          F("r1_gain", 1e-6, 0.0, 1.0, "-", "process noise of the gain, R1 (full scale)"),
          F("r2", 1.0, 0.0, 1e6, "-", "measurement noise R2 (the thesis keeps R2 = 1)",
            lo_open=True),
-         # with R2 = 1 the covariance sets the step size: 1 learns in about 2 s of steps
-         *_covariance_fields(1.0, 1e-4, 10.0)),
+         # with R2 = 1 the covariance sets the step size (docs/robustness.md)
+         *_covariance_fields(2.0, 1e-4, 10.0)),
         _COVARIANCE_CHECKS, True, _kf),
     "ff": EstimatorOption(
         "ff", "forgetting factor (4.17)-(4.18)",
         (F("lambda_ff", 0.995, 0.9, 1.0, "-", "forgetting factor lambda (usually 0.98-0.995)"),
-         *_covariance_fields(0.1, 1e-4, 1.0)),
+         *_covariance_fields(0.5, 1e-4, 5.0)),
         _COVARIANCE_CHECKS, True, _ff),
 }

@@ -12,6 +12,8 @@ and these derived defaults (the built-in ``make codegen`` output does not use th
 - weights that act per sample, rescaled from the 1 ms they were tuned at: the integral
   weights by ``(1 ms / Ts)^2`` (the integral grows by ``Ts * error`` per sample), k2_cmpc's
   slew bound by ``Ts / 1 ms`` and its move weight by ``(1 ms / Ts)^2``;
+- k2_ampc and its siblings: the valve bank's one base model is the file's (its regions,
+  blended, the delays 0-3 samples on top of the file's delay, the lags on top of its lag);
 - k2_mmpc's bank is built on the file's three regions (its low, medium and high pressure
   models, and the switch's pressure thresholds); a valve with another number of regions has
   no multi-model bank (:func:`applicable`).
@@ -81,6 +83,8 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
     builder, real = CONTROLLERS[prefix]
     if prefix.startswith("k2_mmpc"):
         spec = mmpc.make_spec(prefix, real, model=model)
+    elif prefix.startswith("k2_ampc"):
+        spec = builder(prefix=prefix, real=real, limits=model.limits, bases=(model,))
     else:
         spec = builder(prefix=prefix, real=real, limits=model.limits)
     derived = derived_defaults(model)

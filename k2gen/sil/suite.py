@@ -98,10 +98,14 @@ def effective_current(u_ma: np.ndarray, u_dz_ma: float) -> np.ndarray:
 def closed_below_ma(calibration: Mapping[str, float]) -> float:
     """The current below which the valve is shut: the calibrated dead zone.
 
-    The multi-MPC has a dead zone per model (of the three-region valve): below the smallest,
-    every model's valve is shut.
+    The multi-MPC has a dead zone per model (of the three-region valve), the valve bank of
+    the adaptive controllers one per region of each base model: below the smallest, every
+    model's valve is shut.
     """
-    return calibration.get("u_dz_ma", min(r.u_dz_ma for r in THREE_REGION_MODEL.regions))
+    if "u_dz_ma" in calibration:
+        return calibration["u_dz_ma"]
+    bank = [v for k, v in calibration.items() if k.endswith("_u_dz_ma")]
+    return min(bank) if bank else min(r.u_dz_ma for r in THREE_REGION_MODEL.regions)
 
 
 def replay(controller: CController | ReferenceController, traj: Trajectory) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
-from k2gen.controllers import get_spec
+from k2gen.controllers import adaptive
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.symbolic.estimators import (
     Covariance,
@@ -125,11 +125,20 @@ def _convergence_s(err_pole: np.ndarray, err_gain: np.ndarray, ts_s: float) -> f
     return (outside[-1] + 1 if len(outside) else 0) * ts_s
 
 
+def study_calibration(key: str) -> dict[str, float]:
+    """The estimator's defaults, started at the identified single model in its box.
+
+    These are the estimator fields of the controllers that estimate the model itself
+    (k2_cmpc, k2_alqr); k2_ampc and its siblings run the same update on a correction of
+    their valve bank's models, with their own defaults.
+    """
+    return {f.name: f.default for f in adaptive.estimator_fields(LIMITS, ESTIMATORS[key])}
+
+
 def run_estimator(key: str, data: DataSet, projected: bool,
                   overrides: dict[str, float] | None = None) -> EstimatorTrace:
     """One estimator over one data set, from the identified single model."""
-    spec = get_spec(PREFIXES[key])
-    cal = {**spec.default_calibration(), **(overrides or {})}
+    cal = {**study_calibration(key), **(overrides or {})}
     u_dz = cal["u_dz_ma"]
     w = np.maximum(data.u_ma - u_dz, 0.0)
     rows = np.vstack([data.p_meas_bar[:-1], w[:-1], data.p_meas_bar[1:]])

@@ -51,7 +51,7 @@ def test_step_equals_casadi_bit_for_bit(prefix: str, seed: int) -> None:
 def test_init_equals_casadi_for_initial_estimates_outside_the_box() -> None:
     for pole_init, gain_init in [(0.2, 5e-6), (0.99999, 0.5), (math.nan, math.nan)]:
         cal = {"pole_init": pole_init, "gain_init_bar_per_ma": gain_init}
-        c, ref = CController("k2_ampc"), ReferenceController("k2_ampc")
+        c, ref = CController("k2_alqr"), ReferenceController("k2_alqr")
         c.set_calibration(cal, validate=False)
         ref.set_calibration(cal, validate=False)
         c.reset()
@@ -60,9 +60,20 @@ def test_init_equals_casadi_for_initial_estimates_outside_the_box() -> None:
         assert 0.5 <= c.state[0] <= 0.9995 and 1e-5 <= c.state[1] <= 1e-2
 
 
-@pytest.mark.parametrize("prefix", DOUBLE)
-@pytest.mark.parametrize("field,value", [("est_deadband_bar", math.nan), ("pole_max", 0.4),
-                                         ("r_w", -1.0), ("u_dz_ma", math.inf)])
+#: per controller family, fields that exist there, each made invalid in its own way (NaN,
+#: a broken relation, out of range, infinite)
+INVALID = {
+    "k2_ampc": [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0),
+                ("move_weight", -1.0), ("m1_r1_u_dz_ma", math.inf),
+                ("m1_r1_p_upper_bar", 1.0)],
+    "other": [("est_deadband_bar", math.nan), ("pole_max", 0.4), ("r_w", -1.0),
+              ("u_dz_ma", math.inf)],
+}
+INVALID_CASES = [(p, f, v) for p in DOUBLE
+                 for f, v in INVALID["k2_ampc" if p.startswith("k2_ampc") else "other"]]
+
+
+@pytest.mark.parametrize("prefix,field,value", INVALID_CASES)
 def test_invalid_calibration_equals_casadi(prefix: str, field: str, value: float) -> None:
     c, ref = CController(prefix), ReferenceController(prefix)
     for ctrl in (c, ref):

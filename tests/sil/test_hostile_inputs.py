@@ -121,12 +121,11 @@ def test_nothing_is_learned_from_a_rejected_measurement() -> None:
     u, status = ctrl.step(math.nan, 20.0)
     after_bad = ctrl.outputs()
     assert status == 1
-    assert (after_bad["pole_hat"], after_bad["gain_hat"]) == (before["pole_hat"],
-                                                             before["gain_hat"])
+    learnt = ("pole_offset", "gain_factor", "bias_bar")
+    assert [after_bad[k] for k in learnt] == [before[k] for k in learnt]
     # the first good sample after a rejection has no valid regressor: still nothing learned
     plant.step(u)
     ctrl.step(plant.measure() + 3.0, 20.0)
     after_first_good = ctrl.outputs()
-    assert (after_first_good["pole_hat"], after_first_good["gain_hat"]) == (
-        before["pole_hat"], before["gain_hat"])
+    assert [after_first_good[k] for k in learnt] == [before[k] for k in learnt]
     assert after_first_good["pred_error"] == 0.0

@@ -21,9 +21,9 @@ def test_defaults_are_valid_and_match_the_c_default() -> None:
 
 
 @pytest.mark.parametrize("field,value", [
-    ("gamma", 0.0), ("gamma", 1.5), ("gamma", math.nan), ("u_dz_ma", 1000.0),
-    ("pole_max", 1.0), ("q_p", -1.0), ("r_w", math.inf), ("eps_norm", 0.0),
-    ("p_meas_max_bar", 10.0),
+    ("gamma", 0.0), ("gamma", 1.5), ("gamma", math.nan), ("m0_r0_u_dz_ma", 1000.0),
+    ("m1_r2_pole", 1.0), ("move_weight", -1.0), ("ref_pole", math.inf), ("eps_norm", 0.0),
+    ("p_meas_max_bar", 10.0), ("lag_pole_3", 1.0), ("switch_ratio", 0.0),
 ])
 def test_out_of_range_field_is_refused_with_its_name_and_range(field, value) -> None:
     with pytest.raises(K2GenError) as exc:
@@ -33,8 +33,12 @@ def test_out_of_range_field_is_refused_with_its_name_and_range(field, value) -> 
 
 
 def test_broken_relation_is_refused() -> None:
+    with pytest.raises(K2GenError, match="gain_factor_min < gain_factor_max"):
+        SPEC.calibration({"gain_factor_min": 1.0, "gain_factor_max": 1.0})
+    with pytest.raises(K2GenError, match="m1_r0_p_upper_bar < m1_r1_p_upper_bar"):
+        SPEC.calibration({"m1_r0_p_upper_bar": 30.0})
     with pytest.raises(K2GenError, match="pole_min < pole_max"):
-        SPEC.calibration({"pole_min": 0.9, "pole_max": 0.8, "pole_init": 0.85})
+        get_spec("k2_alqr").calibration({"pole_min": 0.9, "pole_max": 0.8, "pole_init": 0.85})
 
 
 def test_unknown_field_and_preset_are_refused() -> None:
@@ -50,8 +54,8 @@ def test_non_number_is_refused() -> None:
 
 
 def test_thesis_preset_is_a_valid_calibration() -> None:
-    cal = SPEC.calibration(preset="thesis")
-    assert cal["q_p"] == 1e8 and cal["r_w"] == 1e-4 and cal["q_int"] == 0.0
+    cal = get_spec("k2_alqr").calibration(preset="thesis")
+    assert cal["q_x"] == 10.0 and cal["r_w"] == 1.0 and cal["ff_frac"] == 0.0
 
 
 def test_unknown_controller_is_refused() -> None:

@@ -161,7 +161,7 @@ def test_staged_c_equals_the_reference_bit_for_bit() -> None:
         assert np.all((a.u_ma >= 0.0) & (a.u_ma <= LIMITS.u_max_ma))
 
 
-def test_holds_the_overshoot_where_the_one_step_law_does_not() -> None:
+def test_holds_the_overshoot_on_a_valve_beyond_the_envelope() -> None:
     from k2gen.actuator.plant import Perturbations
     from k2gen.native.ffi import CController
     from k2gen.sil.metrics import step_metrics
@@ -172,14 +172,11 @@ def test_holds_the_overshoot_where_the_one_step_law_does_not() -> None:
     # better prediction allows
     cmpc = CController("k2_cmpc", {"model_delay_samples": 5.0, "model_lag_s": 0.01,
                                    "r_dw": 3e4})
-    ampc_ = CController("k2_ampc")
+    # (5 samples and 10 ms: beyond SPEC.md section 7, where a dead-beat one-step law
+    # overshot by 22 % at 25 %)
     for level in (0.25, 0.5):
         sc = step(level)
-        over = {}
-        for name, ctrl in (("ampc", ampc_), ("cmpc", cmpc)):
-            traj = run_closed_loop(ctrl, Plant(SINGLE_MODEL, slow_valve), sc)
-            over[name] = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
-        if level == 0.25:  # where the one-step law fails on this valve (22 %)
-            assert over["ampc"].overshoot_pct > 10.0
-        assert over["cmpc"].overshoot_pct <= 10.0
-        assert over["cmpc"].settle_ms <= 250.0 and over["cmpc"].ess_pct_pmax <= 0.1
+        traj = run_closed_loop(cmpc, Plant(SINGLE_MODEL, slow_valve), sc)
+        m = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
+        assert m.overshoot_pct <= 10.0
+        assert m.settle_ms <= 250.0 and m.ess_pct_pmax <= 0.1

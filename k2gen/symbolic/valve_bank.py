@@ -1,0 +1,268 @@
+"""Which valve is this? A bank of base models x transport delays x current lags.
+
+A real valve is never the identified model (SPEC.md section 7): a driver latency and an oil
+line delay the command by a few samples, the solenoid current lags it, and the pressure may
+follow the single model or the three-region one. A law that assumes none of this overshoots
+or cycles as soon as the delay reaches two samples. The bank keeps one hypothesis
+``h = (base b, delay d, lag l)`` per combination and, every sample, the one-step prediction
+of each,
+
+    i_h(k) = c_l i_h(k-1) + (1 - c_l) u(k-1-d)          the current that acted (mA)
+    p_h(k) = a_b p(k-1) + g_b max(i_h(k) - z_b, 0) + bias
+
+with the pole ``a_b``, gain ``g_b`` and dead zone ``z_b`` of base ``b`` at ``p(k-1)``, the
+regions blended linearly over ``blend_width_bar`` around each boundary (:func:`scheduled`):
+a real valve changes its gain smoothly, and a sharp switch in the model makes the law cycle
+at a boundary. Each hypothesis keeps its filtered squared error
+``J_h(k) = rho J_h(k-1) + (p(k) - p_h(k))^2``. The hypothesis in use changes only when
+another explains the recent samples clearly better (``J < switch_ratio * J_in_use``): in
+steady state every hypothesis predicts the same and noise alone cannot make it flip. The
+first hypothesis in use is the most cautious one (the last base, the longest delay and lag).
+
+:func:`predict` then runs the selected hypothesis through its delay: from the measured
+pressure, the moves still on their way give the pressure and the acting current at the
+time the next move starts to act (a Smith predictor on the hypothesis that fits).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from k2gen.symbolic.logic import both, clamp, select
+
+#: transport delays the bank tells apart, in samples (SPEC.md section 7: 0 to 3)
+DELAYS = (0, 1, 2, 3)
+#: a hypothesis is the best only when its error is below this fraction of the best so far
+TIE_MARGIN = 0.999
+#: errors are compared as ``J + floor``: (0.01 bar)^2, a quarter of a 12-bit ADC step
+ERROR_FLOOR_BAR2 = 1e-4
+
+
+@dataclass(frozen=True)
+class Region:
+    """One region of a base model; ``p_upper_bar`` is None for the last one."""
+
+    u_dz_ma: ca.SX
+    pole: ca.SX
+    gain_bar_per_ma: ca.SX
+    p_upper_bar: ca.SX | None
+
+
+@dataclass(frozen=True)
+class Local:
+    """Pole, gain (bar/mA) and dead zone (mA) of a base at one pressure."""
+
+    pole: ca.SX
+    gain: ca.SX
+    u_dz: ca.SX
+
+
+def scheduled(regions: tuple[Region, ...], p_bar: ca.SX, inv_blend: ca.SX) -> Local:
+    """The base's pole, gain and dead zone at ``p_bar``, blended across each boundary.
+
+    Across the boundary between two regions the share of the upper one rises linearly
+    from 0 to 1 over the blend width (``inv_blend`` is its inverse), centred on the
+    boundary, as in :func:`k2gen.actuator.plant.blended`.
+    """
+    first = regions[0]
+    pole, gain, dz = first.pole, first.gain_bar_per_ma, first.u_dz_ma
+    for lower, upper in zip(regions[:-1], regions[1:], strict=True):
+        share = clamp((p_bar - lower.p_upper_bar) * inv_blend + 0.5, 0.0, 1.0)
+        pole = pole + share * (upper.pole - lower.pole)
+        gain = gain + share * (upper.gain_bar_per_ma - lower.gain_bar_per_ma)
+        dz = dz + share * (upper.u_dz_ma - lower.u_dz_ma)
+    return Local(pole, gain, dz)
+
+
+@dataclass(frozen=True)
+class Hypotheses:
+    """The bank's layout: ``n_bases x len(delays) x n_lags``, base slowest.
+
+    ``delays`` are :data:`DELAYS` on top of the delay the model file already has.
+    """
+
+    n_bases: int
+    n_lags: int
+    delays: tuple[int, ...] = DELAYS
+
+    @property
+    def n(self) -> int:
+        """Number of hypotheses."""
+        return self.n_bases * len(self.delays) * self.n_lags
+
+    @property
+    def n_currents(self) -> int:
+        """Number of acting-current states: one per (delay, lag)."""
+        return len(self.delays) * self.n_lags
+
+    @property
+    def n_past(self) -> int:
+        """Length of the delay line: the longest delay, plus the move just sent."""
+        return max(self.delays) + 1
+
+    def split(self, h: int) -> tuple[int, int, int]:
+        """(base, delay index, lag index) of hypothesis ``h``."""
+        per_base = len(self.delays) * self.n_lags
+        return h // per_base, (h % per_base) // self.n_lags, h % self.n_lags
+
+
+@dataclass(frozen=True)
+class BankState:
+    """The bank's state entries."""
+
+    u_past: list[ca.SX]     # u(k-1) .. u(k-1-longest delay), mA
+    currents: list[ca.SX]   # acting current per (delay, lag), mA
+    errors: list[ca.SX]     # filtered squared error per hypothesis, bar^2
+    selected: ca.SX         # index of the hypothesis in use
+
+
+@dataclass(frozen=True)
+class Model:
+    """The first-order model the bank and the laws share: bases, correction, bias."""
+
+    bases: tuple[tuple[Region, ...], ...]
+    inv_blend: ca.SX
+    lag_poles: list[ca.SX]
+    pole_offset: ca.SX
+    gain_factor: ca.SX
+    bias_bar: ca.SX
+
+    def local(self, base: int, p_bar: ca.SX) -> Local:
+        """Base ``base`` at ``p_bar``, with the estimator's correction applied."""
+        raw = scheduled(self.bases[base], p_bar, self.inv_blend)
+        return Local(raw.pole + self.pole_offset, raw.gain * self.gain_factor, raw.u_dz)
+
+    def local_of(self, onehot_base: list[ca.SX], p_bar: ca.SX) -> Local:
+        """The selected base at ``p_bar`` (``onehot_base`` says which)."""
+        if len(self.bases) == 1:
+            return self.local(0, p_bar)
+        parts = [self.local(b, p_bar) for b in range(len(self.bases))]
+        return Local(*(pick(onehot_base, [getattr(q, f) for q in parts])
+                       for f in ("pole", "gain", "u_dz")))
+
+    def step(self, loc: Local, p_bar: ca.SX, current_ma: ca.SX) -> ca.SX:
+        """One sample of the model: ``a p + g max(i - z, 0) + bias``."""
+        return loc.pole * p_bar + loc.gain * ca.fmax(current_ma - loc.u_dz, 0.0) + self.bias_bar
+
+
+def pick(onehot: list[ca.SX], values: list[ca.SX]) -> ca.SX:
+    """``values[i]`` where ``onehot[i]`` is 1 (exactly one is)."""
+    out = onehot[0] * values[0]
+    for w, v in zip(onehot[1:], values[1:], strict=True):
+        out = out + w * v
+    return out
+
+
+@dataclass(frozen=True)
+class Selection:
+    """What the bank's update found this sample."""
+
+    state: BankState
+    onehot_base: list[ca.SX]       # the hypothesis now in use: its base,
+    onehot_delay: list[ca.SX]      # its delay,
+    lag_pole: ca.SX                # its lag pole
+    acting_ma: ca.SX               # and the current acting now under it
+    p_used: ca.SX                  # the measurement, or the prediction when rejected
+    valid: ca.SX                   # 1 when the errors are measured ones
+    error_bar: ca.SX               # one-step error of the hypothesis in use for this sample,
+    used_prev: Local               # its base at p(k-1)
+    used_acting_ma: ca.SX          # and its acting current: what the estimator learns from
+
+
+def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
+           meas_ok: ca.SX, p_prev_bar: ca.SX, prev_valid: ca.SX, rho: ca.SX,
+           switch_ratio: ca.SX) -> Selection:
+    """One sample of the bank: acting currents, errors, the hypothesis in use.
+
+    A rejected measurement (``meas_ok`` 0) is replaced by the prediction of the hypothesis
+    in use; errors are filtered only when this and the previous pressure were measured
+    (``prev_valid``), otherwise they and the hypothesis in use are left alone.
+    """
+    currents = []
+    for d, delay in enumerate(layout.delays):
+        for li, c in enumerate(model.lag_poles):
+            i_old = st.currents[d * layout.n_lags + li]
+            currents.append(c * i_old + (1.0 - c) * st.u_past[delay])
+    prev = [model.local(b, p_prev_bar) for b in range(layout.n_bases)]
+    predicted = []
+    for h in range(layout.n):
+        b, d, li = layout.split(h)
+        predicted.append(model.step(prev[b], p_prev_bar, currents[d * layout.n_lags + li]))
+    in_use = [st.selected == float(h) for h in range(layout.n)]
+    p_used = select(meas_ok, p_meas_bar, pick(in_use, predicted))
+    valid = both(meas_ok, prev_valid)
+    errors = [p_used - q for q in predicted]
+    new_j = [select(valid, rho * j + e * e, j) for j, e in zip(st.errors, errors, strict=True)]
+    best_j, best = new_j[0], ca.SX(0.0)
+    for h in range(1, layout.n):
+        # near-ties go to the lower index: hypotheses that predict alike (a constant
+        # current acts the same through every delay and lag) must not be told apart by
+        # rounding, or the float32 twin would pick another one than float64
+        better = new_j[h] < TIE_MARGIN * best_j
+        best_j, best = select(better, new_j[h], best_j), select(better, float(h), best)
+    j_in_use = pick(in_use, new_j)
+    # errors far below the sensor's resolution say nothing: without the floor, on a
+    # noise-free valve the errors all decay to zero and rounding would pick the hypothesis
+    selected = select(best_j + ERROR_FLOOR_BAR2 < switch_ratio * (j_in_use + ERROR_FLOOR_BAR2),
+                      best, st.selected)
+    onehot = [selected == float(h) for h in range(layout.n)]
+    ob, od, ol = marginals(onehot, layout)
+    cur_onehot = [both(od[d], ol[li]) for d in range(len(layout.delays))
+                  for li in range(layout.n_lags)]
+    # what the estimator learns from: the hypothesis that was in use for this sample
+    ub, ud, ul = marginals(in_use, layout)
+    in_use_current = [both(ud[d], ul[li]) for d in range(len(layout.delays))
+                      for li in range(layout.n_lags)]
+    return Selection(
+        state=BankState(st.u_past, currents, new_j, selected),
+        onehot_base=ob, onehot_delay=od, lag_pole=pick(ol, model.lag_poles),
+        acting_ma=pick(cur_onehot, currents), p_used=p_used, valid=valid,
+        error_bar=pick(in_use, errors),
+        used_prev=Local(*(pick(ub, [getattr(q, f) for q in prev])
+                          for f in ("pole", "gain", "u_dz"))),
+        used_acting_ma=pick(in_use_current, currents))
+
+
+def marginals(onehot: list[ca.SX], layout: Hypotheses
+              ) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX]]:
+    """The one-hot of the base, the delay and the lag of a one-hot hypothesis."""
+    sums: list[dict[int, ca.SX]] = [{}, {}, {}]
+    for h in range(layout.n):
+        for axis, index in enumerate(layout.split(h)):
+            acc = sums[axis].get(index)
+            sums[axis][index] = onehot[h] if acc is None else acc + onehot[h]
+    return tuple([axis[i] for i in sorted(axis)] for axis in sums)
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The selected hypothesis run through its delay."""
+
+    p_bar: ca.SX       # pressure when the next move starts to act
+    current_ma: ca.SX  # acting current then
+    local: Local       # the selected base at that pressure
+
+
+def predict(layout: Hypotheses, sel: Selection, model: Model, p_bar: ca.SX) -> Prediction:
+    """From ``p_bar`` now, the moves still on their way (``u(k-d) .. u(k-1)``)."""
+    p, i = p_bar, sel.acting_ma
+    c = sel.lag_pole
+    for s in range(max(layout.delays)):
+        # the move sent at k - d + s, for the delay d in use (none when d <= s)
+        active = [sel.onehot_delay[di] for di, d in enumerate(layout.delays) if d > s]
+        moves = [sel.state.u_past[d - s - 1] for d in layout.delays if d > s]
+        on = active[0]
+        for a in active[1:]:
+            on = on + a
+        u_in = pick(active, moves)
+        i_next = c * i + (1.0 - c) * u_in
+        p_next = model.step(model.local_of(sel.onehot_base, p), p, i_next)
+        p, i = select(on, p_next, p), select(on, i_next, i)
+    return Prediction(p, i, model.local_of(sel.onehot_base, p))
+
+
+def shifted(u_past: list[ca.SX], u_now: ca.SX) -> list[ca.SX]:
+    """The delay line after sending ``u_now``."""
+    return [u_now, *u_past[:-1]]
