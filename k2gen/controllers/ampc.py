@@ -6,10 +6,12 @@ from collections.abc import Sequence
 
 import casadi as ca
 
-from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel, Limits
+from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
 from k2gen.controllers.adaptive import INIT_ONLY, STATUS_BITS, guard_fields, status_word
 from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
 from k2gen.controllers.front_end import (
+    DEFAULT_BASES,
+    OUTPUTS_FROM_STATE,
     bank_fields,
     estimator_fields,
     front_end,
@@ -18,12 +20,10 @@ from k2gen.controllers.front_end import (
     next_state,
     state_signals,
 )
+from k2gen.controllers.front_end import OUTPUTS as FRONT_OUTPUTS
 from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal
 from k2gen.symbolic.logic import both
 from k2gen.symbolic.pfc import coincidence_move
-
-#: the valve bank's base models when no model file says otherwise: the thesis's two
-DEFAULT_BASES = (SINGLE_MODEL, THREE_REGION_MODEL)
 
 SUMMARY_NG = (
     "Adaptive predictive control of the valve (thesis ch. 4, made robust): a bank of "
@@ -98,18 +98,8 @@ def build_functions(prefix: str, limits: Limits, option: EstimatorOption,
     return step, init
 
 
-OUTPUTS = (
-    Signal("pole_offset", "-", "estimated pole offset after this sample"),
-    Signal("gain_factor", "-", "estimated gain factor after this sample"),
-    Signal("bias_bar", "bar", "output bias after this sample"),
-    Signal("p_used", "bar", "pressure the bank used (measurement or prediction)"),
-    Signal("hypothesis", "-", "bank hypothesis in use"),
-    Signal("pred_error", "bar", "one-step prediction error of the hypothesis in use"),
-    Signal("p_pred", "bar", "pressure predicted for when the move starts to act"),
-)
-OUTPUTS_FROM_STATE = (("pole_offset", "pole_offset"), ("gain_factor", "gain_factor"),
-                      ("bias_bar", "bias_bar"), ("p_used", "p_prev"),
-                      ("hypothesis", "hypothesis"))
+OUTPUTS = (*FRONT_OUTPUTS,
+           Signal("p_pred", "bar", "pressure predicted for when the move starts to act"))
 
 
 def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "ng",

@@ -27,13 +27,34 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.actuator.model import HammersteinModel, Limits
+from k2gen.actuator.model import (
+    SINGLE_MODEL,
+    THREE_REGION_MODEL,
+    HammersteinModel,
+    Limits,
+)
 from k2gen.controllers.estimator_options import EstimatorOption
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal
 from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.estimators import Covariance, bound_covariance, regression
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
 from k2gen.symbolic.logic import both, clamp, select
+
+#: the valve bank's base models when no model file says otherwise: the thesis's two
+DEFAULT_BASES = (SINGLE_MODEL, THREE_REGION_MODEL)
+
+#: what every robust controller reports (entries after ``u`` and ``status``)
+OUTPUTS = (
+    Signal("pole_offset", "-", "estimated pole offset after this sample"),
+    Signal("gain_factor", "-", "estimated gain factor after this sample"),
+    Signal("bias_bar", "bar", "output bias after this sample"),
+    Signal("p_used", "bar", "pressure the bank used (measurement or prediction)"),
+    Signal("hypothesis", "-", "bank hypothesis in use"),
+    Signal("pred_error", "bar", "one-step prediction error of the hypothesis in use"),
+)
+OUTPUTS_FROM_STATE = (("pole_offset", "pole_offset"), ("gain_factor", "gain_factor"),
+                      ("bias_bar", "bias_bar"), ("p_used", "p_prev"),
+                      ("hypothesis", "hypothesis"))
 
 #: time constants of the solenoid current lag the bank tells apart: SPEC.md section 7 has
 #: 0-5 ms; a hypothesis beyond it (8 ms) also stands for a delay and a lag together
@@ -116,7 +137,8 @@ def estimator_fields(option: EstimatorOption, limits: Limits) -> tuple[CalibFiel
     f = CalibField
     return (
         *option.fields,
-        f("est_deadband_bar", 0.1, 0.0, limits.p_max_bar, "bar", "no learning below this prediction error"),
+        f("est_deadband_bar", 0.1, 0.0, limits.p_max_bar, "bar",
+          "no learning below this prediction error"),
         f("pole_offset_max", 0.03, 0.0, 0.5, "-", "projection: largest pole offset (+-)"),
         f("gain_factor_min", 0.5, 0.0, 1.0, "-", "projection: smallest gain factor",
           lo_open=True),
@@ -254,7 +276,7 @@ def initial_state(layout: vb.Hypotheses, option: EstimatorOption, c: dict[str, c
 
 
 def next_state(fe: FrontEnd, u_ma: ca.SX) -> list[ca.SX]:
-    """The state after the sample, with ``u_ma`` sent.
+    """The front end's state after the sample, with ``u_ma`` sent.
 
     With an invalid calibration nothing was learned (correction, bias and covariance kept);
     pressure, reference, validity and the bank keep tracking the inputs.
