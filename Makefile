@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench alqr-check identification mmpc campaign campaign-doc lint clean
+	qp-bench alqr-check identification mmpc campaign campaign-doc robustness lint clean
 
 venv: $(STAMP)
 
@@ -80,6 +80,10 @@ campaign: build
 
 campaign-doc: build
 	$(PY) -m k2gen campaign-doc --out docs/campaign.md --img docs/img
+
+# docs/robustness.md: 10,000 envelope plants x 3 levels per shipped controller, the corners
+robustness: build
+	$(PY) -m k2gen robustness --out docs/robustness.md --img docs/img
 
 mmpc: $(STAMP)
 	$(PY) -m k2gen mmpc --out docs/mmpc.md --img docs/img

@@ -170,7 +170,7 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
     }
     best = 0;
     for (h = 1; h < N_HYP; h++) {
-        if (err[h] < (real)0.999 * err[best]) {
+        if (err[h] < err[best]) {
             best = h;
         }
     }

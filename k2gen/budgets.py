@@ -21,14 +21,14 @@ class Budget:
 
 
 BUDGETS = {
-    "k2_ampc": Budget(430, 485, 2950, 190),
-    "k2_ampc_f32": Budget(430, 485, 2400, 130),
-    "k2_ampc_ug": Budget(420, 440, 2870, 180),
-    "k2_ampc_ug_f32": Budget(415, 440, 2330, 130),
-    "k2_ampc_kf": Budget(600, 615, 3950, 275),
-    "k2_ampc_kf_f32": Budget(585, 615, 3250, 170),
-    "k2_ampc_ff": Budget(590, 615, 3900, 265),
-    "k2_ampc_ff_f32": Budget(570, 615, 3150, 180),
+    "k2_ampc": Budget(2940, 3000, 16550, 1080),
+    "k2_ampc_f32": Budget(2920, 2950, 14500, 450),
+    "k2_ampc_ug": Budget(2950, 3000, 16450, 1080),
+    "k2_ampc_ug_f32": Budget(2930, 2950, 14550, 460),
+    "k2_ampc_kf": Budget(3110, 3170, 17550, 1180),
+    "k2_ampc_kf_f32": Budget(3090, 3130, 15550, 520),
+    "k2_ampc_ff": Budget(3100, 3130, 17500, 1180),
+    "k2_ampc_ff_f32": Budget(3080, 3090, 15600, 520),
     "k2_cmpc": Budget(35300, 35600, 30200, 2950),
     "k2_cmpc_f32": Budget(35300, 35600, 28700, 1460),
     "k2_alqr": Budget(1860, 1900, 4500, 200),

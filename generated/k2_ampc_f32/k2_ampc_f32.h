@@ -69,7 +69,7 @@ typedef struct {
     k2_ampc_f32_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
     k2_ampc_f32_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: dead-beat at the coincidence point) */
     k2_ampc_f32_real move_weight; /* bar^2/mA^2, 0.0 <= move_weight <= 1.0: weight of the change of the current against the coincidence error (0: exact coincidence) */
-    k2_ampc_f32_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed, integral cleared */
+    k2_ampc_f32_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed (0 mA) */
     k2_ampc_f32_real p_meas_min_bar; /* bar, -42.0 <= p_meas_min_bar <= 0.0: plausible measurement: lowest */
     k2_ampc_f32_real p_meas_max_bar; /* bar, 21.0 <= p_meas_max_bar <= 84.0: plausible measurement: highest */
 } k2_ampc_f32_calib;

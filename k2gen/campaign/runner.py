@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -18,19 +19,20 @@ LEVELS = (0.25, 0.5, 0.75)
 
 
 def run_chunk(prefix: str, samples: list[EnvelopeSample],
-              levels: tuple[float, ...] = LEVELS, generated: Generated | None = None
-              ) -> list[dict]:
+              levels: tuple[float, ...] = LEVELS, generated: Generated | None = None,
+              calibration: Mapping[str, float] | None = None) -> list[dict]:
     """One row per sample and level: every plant parameter, the metrics and the verdict.
 
     The rows depend on the samples alone (each plant has its own noise seed, each
     controller instance its own state), never on how samples were grouped into chunks.
-    ``generated`` says where the controllers come from (a ``--model`` folder).
+    ``generated`` says where the controllers come from (a ``--model`` folder);
+    ``calibration`` overrides default fields in every instance (a tuning study).
     """
     if not samples:
         return []
     generated = generated or Generated()
-    ctrl = BatchController(prefix, len(samples), generated.directory,
-                           generated.specs.get(prefix))
+    ctrl = BatchController(prefix, [dict(calibration or {})] * len(samples),
+                           generated.directory, generated.specs.get(prefix))
     limits = ctrl.spec.limits
     ts, p_max = limits.ts_s, limits.p_max_bar
     best = time_optimal(samples, [lv * p_max for lv in levels], ts)

@@ -275,6 +275,9 @@ DOC_PAGES = {
                    "k2gen.studies.alqr_report:alqr_markdown", "docs/alqr.md", False),
     "campaign-doc": ("every shipped controller over the envelope, and the soak",
                      "k2gen.studies.campaign_doc:campaign_page", "docs/campaign.md", True),
+    "robustness": ("the shipped controllers over the envelope, before and after the valve "
+                   "bank, with the corners", "k2gen.studies.robustness:robustness_page",
+                   "docs/robustness.md", True),
 }
 
 

@@ -73,13 +73,17 @@ def estimator_fields(limits: Limits, option: EstimatorOption) -> tuple[CalibFiel
     )
 
 
-def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
-    """Clutch-open threshold and the plausible measurement range."""
+def guard_fields(limits: Limits, on_open: str = "valve closed, integral cleared"
+                 ) -> tuple[CalibField, ...]:
+    """Clutch-open threshold and the plausible measurement range.
+
+    ``on_open`` says what the law does when the clutch is open.
+    """
     p_max = limits.p_max_bar
     f = CalibField
     return (
         f("r_open_bar", 0.0, 0.0, 0.1 * p_max, "bar",
-          "clutch open at or below this reference: valve closed, integral cleared"),
+          f"clutch open at or below this reference: {on_open}"),
         f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
         f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
           "plausible measurement: highest"),

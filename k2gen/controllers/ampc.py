@@ -63,7 +63,8 @@ def calibration_table(limits: Limits, option: EstimatorOption,
                       ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
     """Calibration fields (the estimator's, the bank's, the law's, the guards') and relations."""
     bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(option, limits), *bank, *law_fields(limits), *guard_fields(limits)),
+    return ((*estimator_fields(option, limits), *bank, *law_fields(limits),
+             *guard_fields(limits, on_open="valve closed (0 mA)")),
             (CrossCheck("gain_factor_min", "gain_factor_max"), *checks,
              *option.cross_checks))
 

@@ -81,7 +81,7 @@ ESTIMATORS = {
         (), False, _ng),
     "ug": EstimatorOption(
         "ug", "unnormalized gradient (section 4.2.1)",
-        (F("gamma", 0.3, 0.0, 1.0, "-", "adaptation gain, Q = gamma", lo_open=True),),
+        (F("gamma", 0.15, 0.0, 1.0, "-", "adaptation gain, Q = gamma", lo_open=True),),
         (), False, _ug),
     "kf": EstimatorOption(
         "kf", "Kalman filter (4.15)-(4.16)",

@@ -32,8 +32,8 @@ def campaign_markdown(work_dir: Path, img_dir: Path) -> str:
     head = ("Reproduce with `make campaign-doc` (this page and `docs/img/campaign_*.png`; "
             f"`python -m k2gen campaign --controllers {','.join(SHIPPED)} --samples {SAMPLES} "
             f"--seed {SEED} --soak-s {SOAK_S:g}` gives the same tables). The default "
-            "calibrations, as shipped: these are the rates before any robustness work "
-            "(issue 14).\n\n")
+            "calibrations, as shipped. `docs/robustness.md` has the same campaign over "
+            "10,000 plants, before and after the valve bank of k2_ampc and its siblings.\n\n")
     pictures = "\n".join(f"![{p.stem}](img/campaign_{p.name})" for p in maps)
     title, rest = text.split("\n", 1)
     return f"{title}\n\n{head}{rest}\n{soak}\n## Maps\n\n{pictures}\n"

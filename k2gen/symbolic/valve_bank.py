@@ -34,8 +34,8 @@ from k2gen.symbolic.logic import both, clamp, select
 
 #: transport delays the bank tells apart, in samples (SPEC.md section 7: 0 to 3)
 DELAYS = (0, 1, 2, 3)
-#: a hypothesis is the best only when its error is below this fraction of the best so far
-TIE_MARGIN = 0.999
+#: the boundary of a region padded onto a base with fewer regions, bar: never reached
+UNREACHED_BAR = 1e6
 #: errors are compared as ``J + floor``: (0.01 bar)^2, a quarter of a 12-bit ADC step
 ERROR_FLOOR_BAR2 = 1e-4
 
@@ -135,12 +135,29 @@ class Model:
         return Local(raw.pole + self.pole_offset, raw.gain * self.gain_factor, raw.u_dz)
 
     def local_of(self, onehot_base: list[ca.SX], p_bar: ca.SX) -> Local:
-        """The selected base at ``p_bar`` (``onehot_base`` says which)."""
+        """The selected base at ``p_bar`` (``onehot_base`` says which).
+
+        The selected base's region table is picked first, then blended once: a base with
+        fewer regions repeats its last one, above a boundary no pressure reaches.
+        """
         if len(self.bases) == 1:
             return self.local(0, p_bar)
-        parts = [self.local(b, p_bar) for b in range(len(self.bases))]
-        return Local(*(pick(onehot_base, [getattr(q, f) for q in parts])
-                       for f in ("pole", "gain", "u_dz")))
+        n = max(len(b) for b in self.bases)
+
+        def field(j: int, name: str) -> ca.SX:
+            values = []
+            for regions in self.bases:
+                reg = regions[min(j, len(regions) - 1)]
+                value = getattr(reg, name)
+                values.append(UNREACHED_BAR if value is None or j >= len(regions) - 1
+                              and name == "p_upper_bar" else value)
+            return pick(onehot_base, values)
+
+        table = tuple(Region(field(j, "u_dz_ma"), field(j, "pole"), field(j, "gain_bar_per_ma"),
+                             field(j, "p_upper_bar") if j < n - 1 else None)
+                      for j in range(n))
+        raw = scheduled(table, p_bar, self.inv_blend)
+        return Local(raw.pole + self.pole_offset, raw.gain * self.gain_factor, raw.u_dz)
 
     def step(self, loc: Local, p_bar: ca.SX, current_ma: ca.SX) -> ca.SX:
         """One sample of the model: ``a p + g max(i - z, 0) + bias``."""
@@ -190,50 +207,62 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
     for h in range(layout.n):
         b, d, li = layout.split(h)
         predicted.append(model.step(prev[b], p_prev_bar, currents[d * layout.n_lags + li]))
+    # the hypothesis in use for this sample: its prediction replaces a rejected measurement,
+    # and the estimator learns from its error
     in_use = [st.selected == float(h) for h in range(layout.n)]
-    p_used = select(meas_ok, p_meas_bar, pick(in_use, predicted))
+    ub, ud, ul = marginals(st.selected, in_use, layout)
+    used_prev = Local(*(pick(ub, [getattr(q, f) for q in prev]) for f in ("pole", "gain",
+                                                                          "u_dz")))
+    used_acting = pick([both(ud[d], ul[li]) for d in range(len(layout.delays))
+                        for li in range(layout.n_lags)], currents)
+    used_predicted = model.step(used_prev, p_prev_bar, used_acting)
+    p_used = select(meas_ok, p_meas_bar, used_predicted)
     valid = both(meas_ok, prev_valid)
     errors = [p_used - q for q in predicted]
-    new_j = [select(valid, rho * j + e * e, j) for j, e in zip(st.errors, errors, strict=True)]
+    # filtered only when valid: then rho j + e^2, else 1 j + 0 (exactly j), one select
+    # for all the hypotheses instead of one each
+    memory = select(valid, rho, 1.0)
+    masked = [valid * e for e in errors]
+    new_j = [memory * j + e * e for j, e in zip(st.errors, masked, strict=True)]
+    # the best: the first of equals (hypotheses that predict alike, a constant current
+    # through every delay and lag, stay with the lower index)
     best_j, best = new_j[0], ca.SX(0.0)
     for h in range(1, layout.n):
-        # near-ties go to the lower index: hypotheses that predict alike (a constant
-        # current acts the same through every delay and lag) must not be told apart by
-        # rounding, or the float32 twin would pick another one than float64
-        better = new_j[h] < TIE_MARGIN * best_j
-        best_j, best = select(better, new_j[h], best_j), select(better, float(h), best)
+        best = select(new_j[h] < best_j, float(h), best)
+        best_j = ca.fmin(new_j[h], best_j)
     j_in_use = pick(in_use, new_j)
     # errors far below the sensor's resolution say nothing: without the floor, on a
     # noise-free valve the errors all decay to zero and rounding would pick the hypothesis
     selected = select(best_j + ERROR_FLOOR_BAR2 < switch_ratio * (j_in_use + ERROR_FLOOR_BAR2),
                       best, st.selected)
     onehot = [selected == float(h) for h in range(layout.n)]
-    ob, od, ol = marginals(onehot, layout)
+    ob, od, ol = marginals(selected, onehot, layout)
     cur_onehot = [both(od[d], ol[li]) for d in range(len(layout.delays))
                   for li in range(layout.n_lags)]
-    # what the estimator learns from: the hypothesis that was in use for this sample
-    ub, ud, ul = marginals(in_use, layout)
-    in_use_current = [both(ud[d], ul[li]) for d in range(len(layout.delays))
-                      for li in range(layout.n_lags)]
     return Selection(
         state=BankState(st.u_past, currents, new_j, selected),
         onehot_base=ob, onehot_delay=od, lag_pole=pick(ol, model.lag_poles),
         acting_ma=pick(cur_onehot, currents), p_used=p_used, valid=valid,
-        error_bar=pick(in_use, errors),
-        used_prev=Local(*(pick(ub, [getattr(q, f) for q in prev])
-                          for f in ("pole", "gain", "u_dz"))),
-        used_acting_ma=pick(in_use_current, currents))
+        error_bar=p_used - used_predicted, used_prev=used_prev, used_acting_ma=used_acting)
 
 
-def marginals(onehot: list[ca.SX], layout: Hypotheses
+def marginals(index: ca.SX, onehot: list[ca.SX], layout: Hypotheses
               ) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX]]:
-    """The one-hot of the base, the delay and the lag of a one-hot hypothesis."""
-    sums: list[dict[int, ca.SX]] = [{}, {}, {}]
+    """The one-hot of the base, the delay and the lag of hypothesis ``index``.
+
+    The base's from comparisons of the index with each base's first hypothesis (the bases
+    are contiguous), the delay's and the lag's as sums of ``onehot``.
+    """
+    per_base = len(layout.delays) * layout.n_lags
+    above = [index >= float(b * per_base) for b in range(1, layout.n_bases)]
+    bounds = [1.0, *above, 0.0]
+    base = [bounds[b] - bounds[b + 1] for b in range(layout.n_bases)]
+    sums: list[dict[int, ca.SX]] = [{}, {}]
     for h in range(layout.n):
-        for axis, index in enumerate(layout.split(h)):
-            acc = sums[axis].get(index)
-            sums[axis][index] = onehot[h] if acc is None else acc + onehot[h]
-    return tuple([axis[i] for i in sorted(axis)] for axis in sums)
+        for axis, i in enumerate(layout.split(h)[1:]):
+            acc = sums[axis].get(i)
+            sums[axis][i] = onehot[h] if acc is None else acc + onehot[h]
+    return base, *([axis[i] for i in sorted(axis)] for axis in sums)
 
 
 @dataclass(frozen=True)

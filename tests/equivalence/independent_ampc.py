@@ -82,11 +82,12 @@ class IndependentAmpc:
         valid = meas_ok and self.prev_valid
         errors = [p - q for q in predicted]
         if valid:
-            self.errors = [c["select_memory"] * j + e * e for j, e in zip(self.errors, errors)]
+            self.errors = [c["select_memory"] * j + e * e
+                           for j, e in zip(self.errors, errors, strict=True)]
         used = self.hyp
         best = 0
         for h in range(1, self.n_hyp):
-            if self.errors[h] < 0.999 * self.errors[best]:
+            if self.errors[h] < self.errors[best]:
                 best = h
         floor = 1e-4
         if self.errors[best] + floor < c["switch_ratio"] * (self.errors[used] + floor):

@@ -1,0 +1,67 @@
+"""Robust by default (issue 14): the corners of SPEC.md section 7's envelope and a fixed-seed
+500-plant campaign per shipped controller, with its default calibration, in the batch engine.
+
+The controllers with the valve bank (k2_ampc and its siblings) must meet the criterion on
+at least 98 % of the runs and on every corner. k2_cmpc, k2_alqr and k2_mmpc do not have it
+yet: their floors are today's rates less a margin, so that a change that makes them worse
+fails here (docs/robustness.md has the numbers).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from k2gen.actuator.envelope import sample_envelope
+from k2gen.campaign.corners import corner_samples
+from k2gen.campaign.runner import run_chunk
+
+ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff")
+REQUIRED_PASS = 0.98
+#: not robust yet (issue 14 is open for them): today's rate on this campaign less 3 points,
+#: and today's number of corners passed
+FLOORS = {"k2_cmpc": (0.68, 47), "k2_alqr": (0.78, 64), "k2_mmpc": (0.23, 8)}
+SAMPLES, SEED = 500, 14
+
+
+def _reachable(rows: list[dict]) -> list[dict]:
+    return [r for r in rows if r["reachable"]]
+
+
+def _describe(r: dict) -> str:
+    return (f"{r['base']} delay {r['delay_samples']} lag {r['current_lag_s'] * 1e3:g} ms "
+            f"gain x{r['gain_factor']} tau x{r['time_constant_factor']} at "
+            f"{r['level_pct']} %: overshoot {r['overshoot_pct']:.1f} %, rise "
+            f"{r['rise_ms']:g} ms, settle {r['settle_ms']:g} ms")
+
+
+def test_the_corner_set_is_the_issue_s() -> None:
+    corners = corner_samples()
+    assert len(corners) == 32
+    keys = {(c.base, c.pert.delay_samples, c.pert.current_lag_s, c.pert.gain_factor,
+             c.pert.time_constant_factor) for c in corners}
+    assert len(keys) == 32
+    assert {c.pert.noise_sigma_bar for c in corners} == {0.05}
+
+
+@pytest.mark.parametrize("prefix", ROBUST)
+def test_every_corner_meets_the_criterion(prefix: str) -> None:
+    rows = _reachable(run_chunk(prefix, corner_samples()))
+    failed = [_describe(r) for r in rows if not r["passed"]]
+    assert len(rows) >= 80 and not failed, failed
+
+
+@pytest.mark.parametrize("prefix", ROBUST)
+def test_at_least_98_percent_of_a_500_plant_campaign(prefix: str) -> None:
+    rows = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED)))
+    rate = float(np.mean([r["passed"] for r in rows]))
+    assert rate >= REQUIRED_PASS, f"{prefix}: {100 * rate:.2f} %"
+
+
+@pytest.mark.parametrize("prefix", sorted(FLOORS))
+def test_the_others_do_not_get_worse(prefix: str) -> None:
+    floor_rate, floor_corners = FLOORS[prefix]
+    rows = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED)))
+    corners = _reachable(run_chunk(prefix, corner_samples()))
+    assert float(np.mean([r["passed"] for r in rows])) >= floor_rate
+    assert sum(r["passed"] for r in corners) >= floor_corners
