@@ -47,8 +47,8 @@ SUMMARY_OTHER = (
 HORIZON = 3
 
 
-def law_fields(limits: Limits) -> tuple[CalibField, ...]:
-    """The law's calibration: the reference trajectory, the clutch-open threshold."""
+def law_fields() -> tuple[CalibField, ...]:
+    """The law's calibration: the reference trajectory and the move weight."""
     f = CalibField
     return (
         f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
@@ -63,7 +63,7 @@ def calibration_table(limits: Limits, option: EstimatorOption,
                       ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
     """Calibration fields (the estimator's, the bank's, the law's, the guards') and relations."""
     bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(option, limits), *bank, *law_fields(limits),
+    return ((*estimator_fields(option, limits), *bank, *law_fields(),
              *guard_fields(limits, on_open="valve closed (0 mA)")),
             (CrossCheck("gain_factor_min", "gain_factor_max"), *checks,
              *option.cross_checks))

@@ -208,6 +208,46 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "",
         *delay_table(before_by_delay()),
         "",
+        *design_section(),
+        f"Alternatives, one field changed at a time from k2_ampc's default ({ALT_SAMPLES} "
+        f"plants, seed {ALT_SEED}, and the 32 corners):",
+        "",
+        *alternatives_table(),
+        "",
+        "## The corners",
+        "",
+        "Delay {0, 3} x lag {0, 5 ms} x gain {0.7, 1.3} x time constant {0.7, 1.3} on both "
+        "base models, 0.05 bar of noise (`k2gen.campaign.corners`); 96 runs per controller, "
+        "of which the reachable ones count. `tests/campaign/test_robustness.py` asserts them "
+        "and a 500-plant campaign per controller in `make test`.",
+        "",
+        *corner_table(),
+        "",
+        "## Nominal steps, and the thesis",
+        "",
+        "k2_ampc on the identified models (no perturbation): the rise may not exceed 1.2 x "
+        "its value before. The thesis's adaptive MPC (Table 4) beside it.",
+        "",
+        *nominal_table(),
+        "",
+        *calibration_section(),
+        "## Maps",
+        "",
+        "After:",
+        "",
+        *pictures,
+        "",
+        "Before:",
+        "",
+        *before_pics,
+        "",
+    ]
+    return "\n".join(text)
+
+
+def design_section() -> list[str]:
+    """What changed in k2_ampc and its siblings, and why."""
+    return [
         "## What changed in k2_ampc and its siblings",
         "",
         "- **Valve bank** (`k2gen/symbolic/valve_bank.py`). One hypothesis per base model "
@@ -245,27 +285,12 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "`make sil-test` reports the twin's largest difference from float64 per "
         "controller, below 0.1 mA for all four.",
         "",
-        f"Alternatives, one field changed at a time from k2_ampc's default ({ALT_SAMPLES} "
-        f"plants, seed {ALT_SEED}, and the 32 corners):",
-        "",
-        *alternatives_table(),
-        "",
-        "## The corners",
-        "",
-        "Delay {0, 3} x lag {0, 5 ms} x gain {0.7, 1.3} x time constant {0.7, 1.3} on both "
-        "base models, 0.05 bar of noise (`k2gen.campaign.corners`); 96 runs per controller, "
-        "of which the reachable ones count. `tests/campaign/test_robustness.py` asserts them "
-        "and a 500-plant campaign per controller in `make test`.",
-        "",
-        *corner_table(),
-        "",
-        "## Nominal steps, and the thesis",
-        "",
-        "k2_ampc on the identified models (no perturbation): the rise may not exceed 1.2 x "
-        "its value before. The thesis's adaptive MPC (Table 4) beside it.",
-        "",
-        *nominal_table(),
-        "",
+    ]
+
+
+def calibration_section() -> list[str]:
+    """The fields an integrator sets, and what the defaults do on another valve."""
+    return [
         "## Calibration an integrator sets",
         "",
         "The bank's base models are the valve's identification. By default they are the "
@@ -285,15 +310,4 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "of a model that is wrong. The lag poles, `switch_ratio`, `ref_pole` and "
         "`move_weight` are tuning, not valve data.",
         "",
-        "## Maps",
-        "",
-        "After:",
-        "",
-        *pictures,
-        "",
-        "Before:",
-        "",
-        *before_pics,
-        "",
     ]
-    return "\n".join(text)
