@@ -12,7 +12,6 @@ from k2gen.symbolic.estimators import (
     Covariance,
     ProjectionBox,
     apply_correction,
-    bound_covariance,
     regression,
 )
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
@@ -137,11 +136,8 @@ def estimate(option: EstimatorOption, x: list[ca.SX], p_used: ca.SX, may_learn: 
                         c["gain_max_bar_per_ma"])
     pole_new, gain_new = apply_correction(pole, gain, d_pole, d_gain, box, limits)
     # a select, not a 0/1 factor: the C compiler then skips the update when not learning
-    entries = [select(learn, pole_new, pole), select(learn, gain_new, gain)]
-    if cov is not None:
-        bounded = bound_covariance(cov_new, c["cov_min"], c["cov_max"])
-        entries += [select(learn, new, old) for new, old in
-                    zip((bounded.p11, bounded.p12, bounded.p22), x[7:10], strict=True)]
+    entries = [select(learn, pole_new, pole), select(learn, gain_new, gain),
+               *option.next_state(cov_new, x[7:10], learn, c)]
     return entries, may_learn * (reg.error_n * limits.p_max_bar)
 
 
@@ -184,9 +180,6 @@ def initial_state(option: EstimatorOption, c: dict[str, ca.SX]) -> ca.SX:
     x0 = [clamp(c["pole_init"], c["pole_min"], c["pole_max"]),
           clamp(c["gain_init_bar_per_ma"], c["gain_min_bar_per_ma"], c["gain_max_bar_per_ma"]),
           0.0, 0.0, 0.0, 0.0, 0.0]
-    if option.has_covariance:
-        p0 = clamp(c["cov_init"], c["cov_min"], c["cov_max"])
-        x0 += [p0, 0.0, p0]
-    return ca.vertcat(*x0)
+    return ca.vertcat(*x0, *option.initial_state(c))
 
 

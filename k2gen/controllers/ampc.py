@@ -70,12 +70,12 @@ def calibration_table(limits: Limits, option: EstimatorOption,
 
 
 def build_functions(prefix: str, limits: Limits, option: EstimatorOption,
-                    bases: Sequence[HammersteinModel]) -> tuple[ca.Function, ca.Function]:
-    """The CasADi ``step`` and ``init`` functions."""
-    fields, _ = calibration_table(limits, option, bases)
+                    bases: Sequence[HammersteinModel], fields: tuple[CalibField, ...],
+                    n_state: int) -> tuple[ca.Function, ca.Function]:
+    """The CasADi ``step`` and ``init`` functions over ``fields`` and ``n_state`` entries."""
     c = {f.name: ca.SX.sym(f.name) for f in fields}
     layout = layout_for(bases)
-    x = ca.SX.sym("x", len(state_signals(layout, option, bases)))
+    x = ca.SX.sym("x", n_state)
     p_meas, p_ref = ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
     calib_ok = ca.SX.sym("calib_ok")
     fe = front_end(ca.vertsplit(x), c, p_meas, p_ref, calib_ok, limits, option, bases)
@@ -115,8 +115,9 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "n
     limits = limits or SINGLE_MODEL.limits
     bases = tuple(bases or DEFAULT_BASES)
     option = ESTIMATORS[estimator]
-    step, init = build_functions(prefix, limits, option, bases)
     fields, checks = calibration_table(limits, option, bases)
+    state = state_signals(layout_for(bases), option, bases)
+    step, init = build_functions(prefix, limits, option, bases, fields, len(state))
     summary = (SUMMARY_NG.format(horizon=HORIZON) if estimator == "ng" else
                SUMMARY_OTHER.format(
                    horizon=HORIZON, title=option.title,
@@ -124,7 +125,7 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "n
                        "[cov_min, cov_max]" if option.has_covariance else ""))
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=checks,
-        state=state_signals(layout_for(bases), option, bases), outputs=OUTPUTS,
+        state=state, outputs=OUTPUTS,
         status_bits=STATUS_BITS, step=step, init=init, summary=summary,
         outputs_from_state=OUTPUTS_FROM_STATE,
         init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),

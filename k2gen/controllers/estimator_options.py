@@ -9,6 +9,7 @@ import casadi as ca
 
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal
 from k2gen.symbolic import estimators as est
+from k2gen.symbolic.logic import clamp, select
 
 Update = Callable[[est.Regression, est.Covariance | None, Mapping[str, ca.SX]],
                   tuple[ca.SX, ca.SX, est.Covariance | None]]
@@ -52,6 +53,22 @@ class EstimatorOption:
     def state(self) -> tuple[Signal, ...]:
         """State entries the estimator adds to the controller's."""
         return COVARIANCE_STATE if self.has_covariance else ()
+
+    def initial_state(self, c: Mapping[str, ca.SX]) -> list[ca.SX]:
+        """The covariance to start from (``cov_init`` x identity, in its bounds), if any."""
+        if not self.has_covariance:
+            return []
+        p0 = clamp(c["cov_init"], c["cov_min"], c["cov_max"])
+        return [p0, 0.0, p0]
+
+    def next_state(self, updated: est.Covariance | None, old: list[ca.SX], learn: ca.SX,
+                   c: Mapping[str, ca.SX]) -> list[ca.SX]:
+        """The covariance entries after a sample: the bounded update where ``learn``."""
+        if updated is None:
+            return []
+        bounded = est.bound_covariance(updated, c["cov_min"], c["cov_max"])
+        return [select(learn, new, o) for new, o in
+                zip((bounded.p11, bounded.p12, bounded.p22), old, strict=True)]
 
 
 def _ng(reg, _cov, c):

@@ -36,7 +36,7 @@ from k2gen.actuator.model import (
 from k2gen.controllers.estimator_options import EstimatorOption
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal
 from k2gen.symbolic import valve_bank as vb
-from k2gen.symbolic.estimators import Covariance, bound_covariance, regression
+from k2gen.symbolic.estimators import Covariance, regression
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
 from k2gen.symbolic.logic import both, clamp, select
 
@@ -193,16 +193,15 @@ def _regions(c: dict[str, ca.SX], bases: Sequence[HammersteinModel]
 
 
 def split_state(xs: list[ca.SX], layout: vb.Hypotheses, option: EstimatorOption
-                ) -> tuple[list[ca.SX], list[ca.SX], vb.BankState, list[ca.SX]]:
-    """HEAD entries, covariance entries, the bank's state, and whatever the law keeps."""
+                ) -> tuple[list[ca.SX], list[ca.SX], vb.BankState]:
+    """HEAD entries, covariance entries and the bank's state."""
     k = len(HEAD)
     head, xs = xs[:k], xs[k:]
     n_cov = len(option.state)
     cov, xs = xs[:n_cov], xs[n_cov:]
     past, xs = xs[:layout.n_past], xs[layout.n_past:]
     currents, xs = xs[:layout.n_currents], xs[layout.n_currents:]
-    errors, rest = xs[:layout.n], xs[layout.n:]
-    return head, cov, vb.BankState(past, currents, errors, head[6]), rest
+    return head, cov, vb.BankState(past, currents, xs[:layout.n], head[6])
 
 
 def front_end(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
@@ -210,7 +209,7 @@ def front_end(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
               bases: Sequence[HammersteinModel]) -> FrontEnd:
     """Guards, bank, estimator, bias and prediction for one sample."""
     layout = layout_for(bases)
-    head, cov_entries, bank, _ = split_state(xs, layout, option)
+    head, cov_entries, bank = split_state(xs, layout, option)
     offset, factor, p_prev, bias, r_prev, prev_valid, _ = head
     meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
     r, ref_ok = guarded_reference(p_ref, r_prev, limits.p_max_bar)
@@ -255,24 +254,16 @@ def _estimate(option: EstimatorOption, sel: vb.Selection, cov_entries: list[ca.S
     d_gain = d_gain_n * (limits.p_max_bar / limits.u_max_ma)
     factor_new = clamp(factor * (1.0 + d_gain / loc.gain), c["gain_factor_min"],
                        c["gain_factor_max"])
-    entries = []
-    if cov is not None:
-        bounded = bound_covariance(cov_upd, c["cov_min"], c["cov_max"])
-        entries = [select(learn, new, o) for new, o in
-                   zip((bounded.p11, bounded.p12, bounded.p22), cov_entries, strict=True)]
-    return select(learn, offset_new, offset), select(learn, factor_new, factor), entries
+    return (select(learn, offset_new, offset), select(learn, factor_new, factor),
+            option.next_state(cov_upd, cov_entries, learn, c))
 
 
 def initial_state(layout: vb.Hypotheses, option: EstimatorOption, c: dict[str, ca.SX]
                   ) -> ca.SX:
     """No correction, no bias, the most cautious hypothesis, everything at rest."""
     head = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, float(layout.n - 1)]
-    cov = []
-    if option.has_covariance:
-        p0 = clamp(c["cov_init"], c["cov_min"], c["cov_max"])
-        cov = [p0, 0.0, p0]
     zeros = [0.0] * (layout.n_past + layout.n_currents + layout.n)
-    return ca.vertcat(*head, *cov, *zeros)
+    return ca.vertcat(*head, *option.initial_state(c), *zeros)
 
 
 def next_state(fe: FrontEnd, u_ma: ca.SX) -> list[ca.SX]:

@@ -59,15 +59,19 @@ def _pct(passed: int, runs: int) -> str:
     return f"{100.0 * passed / runs:.2f}" if runs else "n/a"
 
 
-def before_rates() -> dict[tuple[str, int], tuple[int, int]]:
-    """(controller, level) -> (passed, reachable runs) of the committed record."""
-    out: dict[tuple[str, int], list[int]] = defaultdict(lambda: [0, 0])
+def before_rates(*columns: str) -> dict[tuple, tuple[int, int]]:
+    """(controller, *columns) -> (passed, reachable runs) of the committed record."""
+    out: dict[tuple, list[int]] = defaultdict(lambda: [0, 0])
     with BEFORE_CSV.open(encoding="utf-8") as fh:
         for row in csv.DictReader(fh):
-            key = (row["controller"], int(row["level_pct"]))
+            key = (row["controller"], *(_typed(c, row[c]) for c in columns))
             out[key][0] += int(row["passed"])
             out[key][1] += int(row["runs"])
     return {k: (v[0], v[1]) for k, v in out.items()}
+
+
+def _typed(column: str, value: str) -> str | int:
+    return value if column == "base" else int(value)
 
 
 def after_rates(work_dir: Path) -> tuple[dict[tuple[str, int], tuple[int, int]], list[Path]]:
@@ -158,17 +162,6 @@ def delay_table(before: dict[tuple[str, str, int], tuple[int, int]]) -> list[str
     return lines
 
 
-def before_by_delay() -> dict[tuple[str, str, int], tuple[int, int]]:
-    """(controller, base, delay) -> (passed, runs) of the committed record."""
-    out: dict[tuple[str, str, int], list[int]] = defaultdict(lambda: [0, 0])
-    with BEFORE_CSV.open(encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            key = (row["controller"], row["base"], int(row["delay_samples"]))
-            out[key][0] += int(row["passed"])
-            out[key][1] += int(row["runs"])
-    return {k: (v[0], v[1]) for k, v in out.items()}
-
-
 def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> str:
     """The page's text; the maps are copied into ``img_dir``."""
     after, maps = after_rates(work_dir)
@@ -197,7 +190,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         f"`{BEFORE_CSV}`). After: this commit. k2_cmpc, k2_alqr and k2_mmpc are unchanged "
         "so far: issue 14 stays open for them.",
         "",
-        *rate_table(before_rates(), after),
+        *rate_table(before_rates("level_pct"), after),
         "",
         "## Where the old law failed",
         "",
@@ -206,7 +199,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "soon as a delay or a current lag came in, and the three-region valve (gains 3 to "
         "9 times the single model's) cycled at its region boundary at 50 %.",
         "",
-        *delay_table(before_by_delay()),
+        *delay_table(before_rates("base", "delay_samples")),
         "",
         *design_section(),
         f"Alternatives, one field changed at a time from k2_ampc's default ({ALT_SAMPLES} "

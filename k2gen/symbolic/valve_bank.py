@@ -103,9 +103,12 @@ class Hypotheses:
         return max(self.delays) + 1
 
     def split(self, h: int) -> tuple[int, int, int]:
-        """(base, delay index, lag index) of hypothesis ``h``."""
-        per_base = len(self.delays) * self.n_lags
-        return h // per_base, (h % per_base) // self.n_lags, h % self.n_lags
+        """(base, delay index, lag index) of hypothesis ``h``.
+
+        A base's hypotheses are its (delay, lag) pairs in the order of the currents, so
+        hypothesis ``h`` acts through current ``h % n_currents``.
+        """
+        return h // self.n_currents, (h % self.n_currents) // self.n_lags, h % self.n_lags
 
 
 @dataclass(frozen=True)
@@ -131,7 +134,9 @@ class Model:
 
     def local(self, base: int, p_bar: ca.SX) -> Local:
         """Base ``base`` at ``p_bar``, with the estimator's correction applied."""
-        raw = scheduled(self.bases[base], p_bar, self.inv_blend)
+        return self._corrected(scheduled(self.bases[base], p_bar, self.inv_blend))
+
+    def _corrected(self, raw: Local) -> Local:
         return Local(raw.pole + self.pole_offset, raw.gain * self.gain_factor, raw.u_dz)
 
     def local_of(self, onehot_base: list[ca.SX], p_bar: ca.SX) -> Local:
@@ -145,19 +150,14 @@ class Model:
         n = max(len(b) for b in self.bases)
 
         def field(j: int, name: str) -> ca.SX:
-            values = []
-            for regions in self.bases:
-                reg = regions[min(j, len(regions) - 1)]
-                value = getattr(reg, name)
-                values.append(UNREACHED_BAR if value is None or j >= len(regions) - 1
-                              and name == "p_upper_bar" else value)
-            return pick(onehot_base, values)
+            # a padded region is the base's last one, whose upper bound is None
+            values = [getattr(regions[min(j, len(regions) - 1)], name) for regions in self.bases]
+            return pick(onehot_base, [UNREACHED_BAR if v is None else v for v in values])
 
         table = tuple(Region(field(j, "u_dz_ma"), field(j, "pole"), field(j, "gain_bar_per_ma"),
                              field(j, "p_upper_bar") if j < n - 1 else None)
                       for j in range(n))
-        raw = scheduled(table, p_bar, self.inv_blend)
-        return Local(raw.pole + self.pole_offset, raw.gain * self.gain_factor, raw.u_dz)
+        return self._corrected(scheduled(table, p_bar, self.inv_blend))
 
     def step(self, loc: Local, p_bar: ca.SX, current_ma: ca.SX) -> ca.SX:
         """One sample of the model: ``a p + g max(i - z, 0) + bias``."""
@@ -203,10 +203,8 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
             i_old = st.currents[d * layout.n_lags + li]
             currents.append(c * i_old + (1.0 - c) * st.u_past[delay])
     prev = [model.local(b, p_prev_bar) for b in range(layout.n_bases)]
-    predicted = []
-    for h in range(layout.n):
-        b, d, li = layout.split(h)
-        predicted.append(model.step(prev[b], p_prev_bar, currents[d * layout.n_lags + li]))
+    predicted = [model.step(prev[h // layout.n_currents], p_prev_bar,
+                            currents[h % layout.n_currents]) for h in range(layout.n)]
     # the hypothesis in use for this sample: its prediction replaces a rejected measurement,
     # and the estimator learns from its error
     in_use = [st.selected == float(h) for h in range(layout.n)]
@@ -253,8 +251,7 @@ def marginals(index: ca.SX, onehot: list[ca.SX], layout: Hypotheses
     The base's from comparisons of the index with each base's first hypothesis (the bases
     are contiguous), the delay's and the lag's as sums of ``onehot``.
     """
-    per_base = len(layout.delays) * layout.n_lags
-    above = [index >= float(b * per_base) for b in range(1, layout.n_bases)]
+    above = [index >= float(b * layout.n_currents) for b in range(1, layout.n_bases)]
     bounds = [1.0, *above, 0.0]
     base = [bounds[b] - bounds[b + 1] for b in range(layout.n_bases)]
     sums: list[dict[int, ca.SX]] = [{}, {}]
