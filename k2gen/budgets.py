@@ -29,8 +29,9 @@ BUDGETS = {
     "k2_ampc_kf_f32": Budget(3090, 3130, 15550, 520),
     "k2_ampc_ff": Budget(3100, 3130, 17500, 1180),
     "k2_ampc_ff_f32": Budget(3080, 3090, 15600, 520),
-    "k2_cmpc": Budget(35300, 35600, 30200, 2950),
-    "k2_cmpc_f32": Budget(35300, 35600, 28700, 1460),
+    # the valve bank and 14 iterations; issue 15 is to bring these down
+    "k2_cmpc": Budget(49400, 49800, 39100, 2950),
+    "k2_cmpc_f32": Budget(49600, 50000, 37100, 1560),
     "k2_alqr": Budget(1860, 1900, 4500, 200),
     "k2_alqr_f32": Budget(1870, 1900, 4150, 100),
     # issue 12 asks at most 60k instructions per step on the M4F emulator

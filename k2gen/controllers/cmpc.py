@@ -1,37 +1,50 @@
-"""k2_cmpc: adaptive constrained horizon MPC, its QP solved on the ECU (SPEC.md 5.1).
+"""k2_cmpc: constrained horizon MPC behind the valve bank, its QP solved on the ECU (SPEC 5.1).
 
-The estimate of k2_ampc feeds, every sample, the condensed QP of
-:mod:`k2gen.symbolic.qp` (input, slew-rate and soft overshoot constraints, explicit and/or
-implicit integral action), solved by a fixed number of interior-point iterations
-(:mod:`k2gen.symbolic.ipm`) warm-started from the previous solution; the first move goes
-through the dead-zone inverse. In C the step is three CasADi functions: ``prepare`` (guards,
-estimator, QP), ``iterate`` (one solver iteration, called a fixed number of times in a loop)
-and ``finish`` (first move, dead-zone inverse, state).
+The front end of k2_ampc (:mod:`k2gen.controllers.front_end`: guards, the valve bank, the
+normalized-gradient correction, the output bias and the prediction through the delay)
+gives, every sample, the first-order model of the hypothesis in use at the predicted
+pressure, its current lag and the pressure when the next move starts to act. From there
+the condensed QP of :mod:`k2gen.symbolic.qp` (current range, slew-rate and soft overshoot
+constraints, the move weight) puts the predicted pressure on a first-order reference
+trajectory over the horizon; the output bias in the model is its integral action. The QP
+is solved by a fixed number of interior-point iterations (:mod:`k2gen.symbolic.ipm`)
+warm-started from the previous solution. Its decision is the valve current itself: the
+model is linear in the current, its dead zone a constant drive, so there is no dead-zone
+inverse after it. In C the step is three CasADi functions: ``prepare`` (front end, QP),
+``iterate`` (one solver iteration, called a fixed number of times in a loop) and
+``finish`` (first move, state).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 
-from k2gen.actuator.model import SINGLE_MODEL, Limits
-from k2gen.controllers.adaptive import (
-    CROSS_CHECKS,
-    INIT_ONLY,
+from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
+from k2gen.controllers.adaptive import INIT_ONLY, STATUS_BITS, guard_fields, status_word
+from k2gen.controllers.estimator_options import ESTIMATORS
+from k2gen.controllers.front_end import (
+    DEFAULT_BASES,
+    HEAD,
     OUTPUTS,
     OUTPUTS_FROM_STATE,
-    STATE,
-    STATUS_BITS,
-    estimate,
+    bank_fields,
     estimator_fields,
-    guard_fields,
-    guarded_inputs,
+    front_end,
     initial_state,
-    integral_candidate,
-    status_word,
-    valve_command,
+    layout_for,
+    state_signals,
 )
-from k2gen.controllers.estimator_options import ESTIMATORS
-from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages, StatusBit
+from k2gen.controllers.spec import (
+    CalibField,
+    ControllerSpec,
+    CrossCheck,
+    Signal,
+    SolverStages,
+    StatusBit,
+)
+from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.ipm import (
     IpmSettings,
     inequality_form,
@@ -41,77 +54,82 @@ from k2gen.symbolic.ipm import (
 )
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
+from k2gen.symbolic.qp_scaling import Qp
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
-#: longest transport delay the actuator model can be calibrated to, samples
-MAX_DELAY = 8
-#: the carry vector prepare hands to finish: CARRY_HEAD scalars, then the n column scales
-#: of the QP, the lag pole and the delay one-hot
-CARRY_HEAD = 8
 CLOSED_VALVE_MA = 0.5
-#: interior-point iterations per sample: with 10 and the central warm start, the first move
-#: on the QPs recorded in closed loop is within 0.2 mA of DAQP and OSQP (docs/cmpc.md), in
-#: float32 too. 9 left 1.1 mA where the slack takes over, and a cold start needs 12 for
-#: the same accuracy
-N_ITERATIONS = 10
+#: interior-point iterations per sample, warm-started (docs/cmpc.md has the accuracy
+#: against DAQP). With 10, a ramp's QP near an active-set change missed DAQP's first move
+#: by up to 25 mA, and the float32 twin then parted from float64 by hundreds of mA once
+#: the bank picked another hypothesis on that difference; 14 keep both within 1 mA
+N_ITERATIONS = 14
 #: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
                 "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
+#: the carry prepare hands to finish, before the QP's column scales and the front end's
+#: state: validity of measurement and reference, the reference, the reported error
+CARRY_HEAD = 4
+ESTIMATOR = ESTIMATORS["ng"]
 
 SUMMARY = (
-    "Adaptive constrained horizon MPC (SPEC 5.1): the normalized-gradient estimate of "
-    "k2_ampc, then every sample the condensed QP over Hp = {hp}, Hc = {hc} with input, "
-    "slew-rate and soft overshoot constraints and integral action, solved by {n} "
-    "interior-point iterations warm-started from the previous solution, then the dead-zone "
-    "inverse. The overshoot ceiling is a constraint on the predicted pressure, so it holds "
-    "where the one-step law of k2_ampc overshoots (a longer current lag and delay)."
+    "Constrained horizon MPC (SPEC 5.1) behind the valve bank of k2_ampc: the bank picks "
+    "the base model, delay and current lag that predict the last samples best, the "
+    "normalized-gradient estimate corrects its pole and gain, an output bias gives the "
+    "integral action and the pressure is predicted through the delay; then every sample "
+    "the condensed QP over Hp = {hp}, Hc = {hc} with current range, slew-rate and soft "
+    "overshoot constraints puts the predicted pressure on a first-order reference "
+    "trajectory, solved by {n} interior-point iterations warm-started from the previous "
+    "solution. The overshoot ceiling is a constraint on the predicted pressure. "
+    "docs/robustness.md has the campaign that chose this design."
 )
 
 
 def law_fields() -> tuple[CalibField, ...]:
-    """Weights and constraint settings of the QP."""
+    """Weights, reference trajectory and constraint settings of the QP."""
     f = CalibField
     return (
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
-        f("r_w", 0.0, 0.0, 1e12, "1/mA^2", "input weight R"),
-        f("r_dw", 3e5, 0.0, 1e12, "1/mA^2", "input increment weight (2.35)"),
-        f("q_int", 3e12, 0.0, 1e16, "1/(bar*s)^2", "integral weight Q_int (2.32)"),
-        f("q_int_max_bar_s", 0.5, 0.0, 1e3, "bar*s", "clamp of the integral state",
-          lo_open=True),
+        f("r_dw", 1e4, 0.0, 1e12, "1/mA^2", "weight of the change of the current per sample"),
+        f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
+          "(0: the reference itself at every step)", hi_open=True),
         f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
           lo_open=True),
         f("overshoot_frac", 0.04, 0.0, 1.0, "-", "pressure ceiling above the reference "
           "(inside the 5 % settling band, so that riding it counts as settled)"),
         f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
-        f("model_delay_samples", 0.0, 0.0, float(MAX_DELAY), "samples",
-          "transport delay of the valve the prediction assumes (rounded to a whole sample)"),
-        f("model_lag_s", 0.0, 0.0, 0.1, "s", "time constant of the solenoid current lag the "
-          "prediction assumes (0: none)"),
     )
 
 
-def actuator_state() -> tuple[Signal, ...]:
-    """The moves still on their way to the valve, and the lagged input acting on it."""
-    past = tuple(Signal(f"w_past_{i + 1}", "mA", f"move of {i + 1} samples ago")
-                 for i in range(MAX_DELAY))
-    return (*past, Signal("w_acting", "mA", "lagged virtual input acting on the valve"))
+def calibration_table(limits: Limits, bases: Sequence[HammersteinModel]
+                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
+    """Calibration fields (the estimator's, the bank's, the QP's, the guards') and relations."""
+    bank, checks = bank_fields(bases, limits)
+    return ((*estimator_fields(ESTIMATOR, limits), *bank, *law_fields(),
+             *guard_fields(limits, on_open="valve closed (0 mA)")),
+            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks))
 
 
-def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
-    """prepare, iterate, finish and init as CasADi functions."""
-    option = ESTIMATORS["ng"]
-    fields = (*estimator_fields(limits, option), *law_fields(), *guard_fields(limits))
+def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
+                 bases: Sequence[HammersteinModel]
+                 ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...],
+                            tuple[Signal, ...], SolverStages, ca.Function]:
+    """Calibration, relations, state, the prepare/iterate/finish stages and init."""
+    fields, checks = calibration_table(limits, bases)
+    layout = layout_for(bases)
+    n = horizons.n
+    state = (*state_signals(layout, ESTIMATOR, bases),
+             *(Signal(f"qp_warm_{i}", "-", f"previous QP solution, entry {i}")
+               for i in range(n)))
     c = {f.name: ca.SX.sym(f.name) for f in fields}
     step_names = [f.name for f in fields if f.name not in INIT_ONLY]
-    n = horizons.n
-    n_act = MAX_DELAY + 1
-    x = ca.SX.sym("x", len(STATE) + n_act + n)
+    x = ca.SX.sym("x", len(state))
     xs = ca.vertsplit(x)
     calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
     step_inputs = [x, *[c[k] for k in step_names], calib_ok, p_meas, p_ref]
     step_input_names = ["x", *step_names, "calib_ok", "p_meas", "p_ref"]
 
-    qp_vec, carry, it0, G = _prepare_outputs(xs, c, p_meas, p_ref, limits, horizons)
+    qp_vec, carry, it0, G = _prepare_outputs(xs, c, calib_ok, p_meas, p_ref, limits,
+                                             horizons, bases)
     # dense: the iterations read every entry, structural zeros included
     prepare = ca.Function(f"{prefix}_prepare", step_inputs,
                           [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
@@ -120,108 +138,103 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str):
 
     carry_in = ca.SX.sym("carry", carry.shape[0])
     it_in = ca.SX.sym("it", iterate.size1_in(1))
-    x_next, u, status, error_n = _finish_outputs(xs, carry_in, it_in, c, calib_ok, limits, n)
-    finish_names = [k for k in step_names if k in ("u_dz_ma", "r_open_bar", "dw_max_ma")]
+    finish_names = ["r_open_bar", "dw_max_ma"]
+    x_next, u, status, error = _finish_outputs(xs, carry_in, it_in, c, calib_ok, limits,
+                                               layout, n)
     finish = ca.Function(f"{prefix}_finish",
                          [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
-                         [x_next, u, status, error_n],
+                         [x_next, u, status, error],
                          ["x", "carry", "it", *finish_names, "calib_ok"],
                          ["x_next", "u", "status", "pred_error"])
-    x0 = ca.vertcat(initial_state(option, c), ca.DM.zeros(n_act + n))
+    x0 = ca.vertcat(initial_state(layout, ESTIMATOR, c), ca.DM.zeros(n))
     init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
                        [f.name for f in fields], ["x0"])
-    return fields, SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names), init
+    stages = SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names)
+    return fields, checks, state, stages, init
 
 
-def _split_extra_state(xs: list[ca.SX]) -> tuple[list[ca.SX], ca.SX, list[ca.SX]]:
-    """The state after the shared part: moves in the delay line, acting input, warm start."""
-    extra = xs[len(STATE):]
-    return extra[:MAX_DELAY], extra[MAX_DELAY], extra[MAX_DELAY + 1:]
+def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
+              current_ma: ca.SX, u_prev_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX],
+              horizons: Horizons, limits: Limits) -> Qp:
+    """The QP of one sample from the predicted pressure ``p_bar`` and current.
+
+    From there the next move acts at once through the lag ``lag_pole``; the model's dead
+    zone and the output bias are a constant drive of the model in the current ``loc``.
+    ``c`` holds the fields of :func:`law_fields`.
+    """
+    actuator = Actuator(lag_pole, [ca.SX(1.0)], [], current_ma)
+    weights = QpWeights(c["q_p"], 0.0, 0.0, c["r_dw"], c["rho_slack"], c["overshoot_frac"],
+                        c["dw_max_ma"])
+    return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, limits.u_max_ma,
+                        weights, horizons, limits, actuator,
+                        drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
 
 
-def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
-                     limits: Limits, horizons: Horizons
+def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_meas: ca.SX,
+                     p_ref: ca.SX, limits: Limits, horizons: Horizons,
+                     bases: Sequence[HammersteinModel]
                      ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """Guards, estimator (on the input that acted), integral candidate, QP, start.
+    """Front end, the QP from the predicted state, the solver's start.
 
     Returns the packed QP, the carry to finish, the solver's starting point and ``G``.
     """
-    past, acting, warm_prev = _split_extra_state(xs)
-    x_acting = [*xs[:3], acting, *xs[4:]]
-    meas_ok, r, ref_ok, p_used = guarded_inputs(x_acting, c, p_meas, p_ref, limits)
-    (pole, gain), error_bar = estimate(ESTIMATORS["ng"], x_acting, p_used,
-                                       both(meas_ok, xs[6]), c, limits)
-    lag_pole = ca.exp(-limits.ts_s / ca.fmax(c["model_lag_s"], 1e-9))
-    delay = c["model_delay_samples"]
-    onehot = [both(delay > d - 0.5, delay <= d + 0.5) for d in range(MAX_DELAY + 1)]
-    actuator = Actuator(lag_pole, onehot, past, acting)
-    q_cand = integral_candidate(xs[4], meas_ok, r, p_used, c, limits)
-    w_max = limits.u_max_ma - c["u_dz_ma"]
-    weights = QpWeights(c["q_p"], c["q_int"], c["r_w"], c["r_dw"], c["rho_slack"],
-                        c["overshoot_frac"], c["dw_max_ma"])
-    qp = condensed_qp(pole, gain, p_used, xs[3], q_cand, r, w_max, weights, horizons, limits,
-                      actuator)
+    n = horizons.n
+    fe = front_end(xs[:-n], c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
+    qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
+                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     qp_vec = pack_qp(qp.H, qp.g, G, h)
-    carry = ca.vertcat(pole, gain, p_used, r, meas_ok, ref_ok, q_cand, error_bar,
-                       qp.col_scale, lag_pole, *onehot)
-    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm_prev)))
+    bank = fe.bank
+    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, qp.col_scale,
+                       *fe.head, *fe.estimator, *bank.currents, *bank.errors)
+    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*xs[-n:])))
     return qp_vec, carry, it0, G
 
 
 def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str, ca.SX],
-                    calib_ok: ca.SX, limits: Limits, n: int
+                    calib_ok: ca.SX, limits: Limits, layout: vb.Hypotheses, n: int
                     ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """First move, integral, clutch open, dead-zone inverse, next state."""
-    past, acting, warm_prev = _split_extra_state(xs)
-    pole_n, gain_n, p_used_n, r_n, meas_ok_n, ref_ok_n, q_cand_n, error_n = \
-        ca.vertsplit(carry_in[:CARRY_HEAD])
+    """First move, clutch open, next state."""
+    meas_ok, ref_ok, r, error = ca.vertsplit(carry_in[:CARRY_HEAD])
     raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
+    front = ca.vertsplit(carry_in[CARRY_HEAD + n:])
+    n_head = len(HEAD) + len(ESTIMATOR.state)
+    u_past = xs[n_head:n_head + layout.n_past]
+    warm_prev = xs[-n:]
     # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
     # warm start: the last move is held and the next sample starts cold
     solver_ok = ca.SX(1.0)
     for i in range(n):
         solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
-    solution = ca.vertcat(*[select(solver_ok, raw[i], 0.0) for i in range(n)])
-    lag_n, onehot_n = carry_in[CARRY_HEAD + n], ca.vertsplit(carry_in[CARRY_HEAD + 1 + n:])
-    w_max_ma = limits.u_max_ma - c["u_dz_ma"]
-    # the solver lands on a closed valve only to within its accuracy: a move below half a
-    # mA is that residue, and opening the valve to the dead zone for it would make the
-    # current chatter between 0 and u_dz
-    w0 = clamp(select(solver_ok, solution[0] * limits.u_max_ma, xs[3]), 0.0, w_max_ma)
-    w0 = ca.if_else(w0 > CLOSED_VALVE_MA, w0, 0.0)
-    # mA: the first move counts as saturated within this of a bound; wider than the
-    # solver's accuracy in float32, so that both precisions freeze the integral alike
-    margin = 1.0
-    # conditional integration: frozen while the first move sits on its range or slew bound
-    slew = c["dw_max_ma"] - margin
-    unsaturated = both(in_range(w0, margin, w_max_ma - margin),
-                       in_range(w0 - xs[3], -slew, slew))
-    w_applied, q_next, u = valve_command(w0, unsaturated, q_cand_n, xs[4], r_n, c, calib_ok,
-                                         limits)
+    solution = [select(solver_ok, raw[i], 0.0) for i in range(n)]
+    u_max = limits.u_max_ma
+    u0 = clamp(select(solver_ok, solution[0] * u_max, u_past[0]), 0.0, u_max)
+    # the solver lands on a closed valve only to within its accuracy: below half a mA
+    # is that residue
+    u0 = ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
+    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
+    # closes the valve too
+    u = ca.if_else(both(calib_ok, c["r_open_bar"] < r), u0, 0.0)
     warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
-    # the move that reaches the valve now (d samples old), then the current lag
-    moves = [w_applied, *past]
-    arriving = sum(weight * moves[d] for d, weight in enumerate(onehot_n))
-    acting_next = lag_n * acting + (1.0 - lag_n) * arriving
-    x_next = ca.vertcat(select(calib_ok, pole_n, xs[0]), select(calib_ok, gain_n, xs[1]),
-                        p_used_n, w_applied, select(calib_ok, q_next, xs[4]), r_n, meas_ok_n,
-                        w_applied, *past[:-1], acting_next, *warm)
-    status = status_word(meas_ok_n, ref_ok_n, calib_ok, solver_ok)
-    return x_next, u, status, error_n
+    x_next = ca.vertcat(*front[:n_head], *vb.shifted(u_past, u), *front[n_head:], *warm)
+    status = status_word(meas_ok, ref_ok, calib_ok, solver_ok)
+    return x_next, u, status, error
 
 
 def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons | None = None,
-              limits: Limits | None = None) -> ControllerSpec:
-    """The spec of k2_cmpc (``real="float"``: its twin) for the given horizons."""
+              limits: Limits | None = None,
+              bases: Sequence[HammersteinModel] | None = None) -> ControllerSpec:
+    """The spec of k2_cmpc (``real="float"``: its twin) for the given horizons.
+
+    ``bases`` are the base models of the valve bank (by default the thesis's two).
+    """
     limits = limits or SINGLE_MODEL.limits
     horizons = horizons or DEFAULT_HORIZONS
-    fields, stages, init = build_stages(prefix, limits, horizons, real)
-    warm_state = tuple(Signal(f"qp_warm_{i}", "-", f"previous QP solution, entry {i}")
-                       for i in range(horizons.n))
+    bases = tuple(bases or DEFAULT_BASES)
+    fields, checks, state, stages, init = build_stages(prefix, limits, horizons, real, bases)
     return ControllerSpec(
-        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=CROSS_CHECKS,
-        state=STATE + actuator_state() + warm_state, outputs=OUTPUTS,
+        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=checks,
+        state=state, outputs=OUTPUTS,
         status_bits=STATUS_BITS + (StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
                                              "non-finite iterate: the last move is held and "
                                              "the next sample starts cold"),),

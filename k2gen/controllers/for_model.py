@@ -8,11 +8,10 @@ and these derived defaults (the built-in ``make codegen`` output does not use th
 - projection box: time constants from a third of the fastest region's to three times the
   slowest one's, gains from a third of the smallest to three times the largest: room for
   the drift of SPEC.md section 7 (x0.7..1.3) with a margin;
-- k2_cmpc's actuator model: the file's delay and current lag;
 - weights that act per sample, rescaled from the 1 ms they were tuned at: the integral
   weights by ``(1 ms / Ts)^2`` (the integral grows by ``Ts * error`` per sample), k2_cmpc's
-  slew bound by ``Ts / 1 ms`` and its move weight by ``(1 ms / Ts)^2``;
-- k2_ampc and its siblings: the valve bank's one base model is the file's (its regions,
+  slew bound by ``Ts / 1 ms`` and its increment weight by ``(1 ms / Ts)^2``;
+- k2_ampc, its siblings and k2_cmpc: the valve bank's one base model is the file's (its regions,
   blended, the delays 0-3 samples on top of the file's delay, the lags on top of its lag);
 - k2_mmpc's bank is built on the file's three regions (its low, medium and high pressure
   models, and the switch's pressure thresholds); a valve with another number of regions has
@@ -55,8 +54,6 @@ def derived_defaults(model: HammersteinModel) -> dict[str, float]:
         "pole_max": min(_pole(max(taus) * BOX_FACTOR, ts), 0.99999),
         "gain_min_bar_per_ma": min(gains) / BOX_FACTOR,
         "gain_max_bar_per_ma": min(max(gains) * BOX_FACTOR, 1.0),
-        "model_delay_samples": float(model.delay_samples),
-        "model_lag_s": model.lag_s,
         "q_int": scale ** 2,       # a factor: multiplies the tuned default
         "r_dw": scale ** 2,        # a factor
         "dw_max_ma": 1.0 / scale,  # a factor
@@ -83,7 +80,7 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
     builder, real = CONTROLLERS[prefix]
     if prefix.startswith("k2_mmpc"):
         spec = mmpc.make_spec(prefix, real, model=model)
-    elif prefix.startswith("k2_ampc"):
+    elif prefix.startswith(("k2_ampc", "k2_cmpc")):
         spec = builder(prefix=prefix, real=real, limits=model.limits, bases=(model,))
     else:
         spec = builder(prefix=prefix, real=real, limits=model.limits)

@@ -18,12 +18,13 @@ import numpy as np
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
-from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS
+from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS, law_fields, sample_qp
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
 from k2gen.symbolic.ipm import inequality_form
-from k2gen.symbolic.qp import Horizons, QpWeights, condensed_qp
+from k2gen.symbolic.qp import Horizons
+from k2gen.symbolic.valve_bank import Local
 
 PREFIX = "k2_cmpc"
 FIRST_MOVE_TOLERANCE_MA = 0.001 * LIMITS.u_max_ma
@@ -32,13 +33,10 @@ FIRST_MOVE_TOLERANCE_MA = 0.001 * LIMITS.u_max_ma
 @cache
 def g_sparsity(horizons: Horizons = DEFAULT_HORIZONS) -> ca.Sparsity:
     """Sparsity of the inequality matrix G, as packed by the prepare stage."""
-    par, wt = ca.SX.sym("p", 7), ca.SX.sym("w", 7)
-    from k2gen.symbolic.qp import Actuator  # the lag/delay terms set G's pattern too
-
-    act = Actuator(ca.SX.sym("lag"), list(ca.vertsplit(ca.SX.sym("oh", 9))),
-                   list(ca.vertsplit(ca.SX.sym("past", 8))), ca.SX.sym("v"))
-    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
-                      horizons, LIMITS, act)
+    c = {f.name: ca.SX.sym(f.name) for f in law_fields()}
+    loc = Local(*[ca.SX.sym(k) for k in ("pole", "gain", "u_dz")])
+    qp = sample_qp(loc, *[ca.SX.sym(k) for k in ("lag", "bias", "p", "i", "u_prev", "r")],
+                   c, horizons, LIMITS)
     G, _ = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     return G.sparsity()
 
@@ -115,10 +113,9 @@ class Stepper:
         return float(u), int(status)
 
 
-#: the slow valve of the overshoot scenario, and k2_cmpc calibrated to it: the actuator
-#: model's delay and lag make the lagged output rows matter
-SLOW_VALVE = Perturbations(current_lag_s=0.01, delay_samples=5)
-SLOW_VALVE_CALIBRATION = {"model_delay_samples": 5.0, "model_lag_s": 0.01, "r_dw": 3e4}
+#: the slowest valve of SPEC.md section 7's envelope: the bank's lag and delay make the
+#: lagged output rows matter
+SLOW_VALVE = Perturbations(current_lag_s=0.005, delay_samples=3)
 
 
 @dataclass(frozen=True)
@@ -139,8 +136,8 @@ RUNS = [
                 Perturbations(noise_sigma_bar=0.05, seed=2), ramp()),
     RecordedRun("three-region model, steps, 0.05 bar noise", THREE_REGION_MODEL,
                 Perturbations(noise_sigma_bar=0.05, seed=3), step_sequence()),
-    RecordedRun("slow valve (10 ms lag, 5-sample delay), steps, calibrated to it",
-                SINGLE_MODEL, SLOW_VALVE, step_sequence(), SLOW_VALVE_CALIBRATION),
+    RecordedRun("slow valve (5 ms lag, 3-sample delay), steps", SINGLE_MODEL, SLOW_VALVE,
+                step_sequence()),
 ]
 
 Instance = tuple[np.ndarray, float, float]
@@ -169,7 +166,9 @@ def edge_instances() -> dict[str, Instance]:
     cases["slew bound active"] = stepper.instances[-1]
     # just below the ceiling with the valve open: the ceiling caps the move
     stepper.reset()
-    stepper.x[2], stepper.x[3] = 10.9, 300.0
+    names = [sig.name for sig in stepper.spec.state]
+    stepper.x[names.index("p_prev")] = 10.9
+    stepper.x[names.index("u_past_1")] = 300.0
     stepper.step(10.95, 10.5)
     cases["pressure ceiling active"] = stepper.instances[-1]
     # far above the ceiling: no move can reach it in time, the slack carries it

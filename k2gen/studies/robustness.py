@@ -28,7 +28,7 @@ from k2gen.sil.report import THESIS_AMPC
 
 SHIPPED = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
            "k2_mmpc")
-ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff")
+ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc")
 SAMPLES, SEED = 10000, 1
 BEFORE_CSV = Path("docs/data/robustness_before.csv")
 #: the nominal 10-90 % rise of k2_ampc in the SIL summary at commit 3d819c8, ms
@@ -46,6 +46,15 @@ ALTERNATIVES = (
     ("lags 2.5 and 5 ms instead of 4 and 8 ms", {"lag_pole_2": 0.6703, "lag_pole_3": 0.8187}),
     ("sharp region boundaries (blend 0.01 bar)", {"blend_width_bar": 0.01}),
     ("faster estimator (gamma 0.2)", {"gamma": 0.2}),
+)
+#: k2_cmpc's default and the alternatives measured against it
+CMPC_ALTERNATIVES = (
+    ("default", {}),
+    ("increment weight 3e4", {"r_dw": 3e4}),
+    ("increment weight 3e5 (the old default)", {"r_dw": 3e5}),
+    ("reference trajectory pole 0.8", {"ref_pole": 0.8}),
+    ("the reference itself at every step (ref_pole 0)", {"ref_pole": 0.0}),
+    ("pressure ceiling 3 % above the reference", {"overshoot_frac": 0.03}),
 )
 ALT_SAMPLES, ALT_SEED = 1000, 7
 
@@ -135,13 +144,14 @@ def nominal_table() -> list[str]:
     return lines
 
 
-def alternatives_table() -> list[str]:
-    """k2_ampc with one calibration field changed at a time."""
+def alternatives_table(prefix: str = "k2_ampc",
+                       alternatives: tuple = ALTERNATIVES) -> list[str]:
+    """``prefix`` with one calibration field changed at a time."""
     samples = sample_envelope(ALT_SAMPLES, ALT_SEED)
-    lines = ["| k2_ampc variant | pass % | corners passed |", "|---|---|---|"]
-    for name, cal in ALTERNATIVES:
-        passed, runs = _rate(run_chunk("k2_ampc", samples, calibration=cal))
-        c_pass, c_runs = _rate(run_chunk("k2_ampc", corner_samples(), calibration=cal))
+    lines = [f"| {prefix} variant | pass % | corners passed |", "|---|---|---|"]
+    for name, cal in alternatives:
+        passed, runs = _rate(run_chunk(prefix, samples, calibration=cal))
+        c_pass, c_runs = _rate(run_chunk(prefix, corner_samples(), calibration=cal))
         lines.append(f"| {name} | {_pct(passed, runs)} | {c_pass} / {c_runs} |")
     return lines
 
@@ -187,8 +197,8 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "## Pass rates, before and after",
         "",
         "Before: the controllers of commit 3d819c8 (the same command there; the record is "
-        f"`{BEFORE_CSV}`). After: this commit. k2_cmpc, k2_alqr and k2_mmpc are unchanged "
-        "so far: issue 14 stays open for them.",
+        f"`{BEFORE_CSV}`). After: this commit. k2_alqr and k2_mmpc are unchanged so far: "
+        "issue 14 stays open for them.",
         "",
         *rate_table(before_rates("level_pct"), after),
         "",
@@ -207,6 +217,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "",
         *alternatives_table(),
         "",
+        *cmpc_section(),
         "## The corners",
         "",
         "Delay {0, 3} x lag {0, 5 ms} x gain {0.7, 1.3} x time constant {0.7, 1.3} on both "
@@ -277,6 +288,41 @@ def design_section() -> list[str]:
         "measurement: below the dead zone the model is linear, with no jump to 0 mA. "
         "`make sil-test` reports the twin's largest difference from float64 per "
         "controller, below 0.1 mA for all four.",
+        "",
+    ]
+
+
+def cmpc_section() -> list[str]:
+    """What changed in k2_cmpc, and its alternatives."""
+    return [
+        "## What changed in k2_cmpc",
+        "",
+        "k2_cmpc now has the same front end as k2_ampc (guards, valve bank, "
+        "normalized-gradient correction, output bias, prediction through the delay; "
+        "`k2gen/controllers/front_end.py`). Its QP (`k2gen/symbolic/qp.py`, Hp = 20, Hc = 2, "
+        "one slack) starts from the predicted pressure and the acting current of the "
+        "hypothesis in use, with its current lag. Three things changed in the QP itself:",
+        "",
+        "- **The decision is the valve current.** The model is linear in the current, with "
+        "the dead zone and the output bias as a constant drive, so there is no dead-zone "
+        "inverse after the QP. The calibrated delay and lag of the old actuator model "
+        "(`model_delay_samples`, `model_lag_s`) are gone: the bank finds both.",
+        "- **The output bias is the integral action.** The explicit integral state and its "
+        "weight are gone, and so is the input weight (`r_w`).",
+        "- **A reference trajectory.** The pressure tracks `r - ref_pole^i (r - p)` over "
+        "the horizon instead of `r` at every step, as the coincidence move of k2_ampc "
+        "does. The overshoot ceiling stays 4 % above `r`.",
+        "",
+        "The solver has 14 interior-point iterations per sample instead of 10. With 10, "
+        "the first move missed DAQP's by up to 25 mA on a ramp's QPs near an active-set "
+        "change. The float32 twin then parted from float64 once the bank picked another "
+        "hypothesis on that difference. The step costs more for it: `make bench` and "
+        "`make ecu` have the numbers, and issue 15 is to bring them down.",
+        "",
+        f"Alternatives, one field changed at a time ({ALT_SAMPLES} plants, seed {ALT_SEED}, "
+        "and the 32 corners):",
+        "",
+        *alternatives_table("k2_cmpc", CMPC_ALTERNATIVES),
         "",
     ]
 

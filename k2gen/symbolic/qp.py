@@ -132,12 +132,14 @@ class Actuator:
 
 
 def _predictions(pole: ca.SX, gain_n: ca.SX, p_n: ca.SX, horizons: Horizons,
-                 u_max_ma: float, actuator: Actuator | None) -> list[list[ca.SX]]:
+                 u_max_ma: float, actuator: Actuator | None, drive_n: ca.SX | None
+                 ) -> list[list[ca.SX]]:
     """Predicted pressure (full scale) at steps 1..Hp, as free response and sensitivities.
 
     Entry 0 of each step is the free response, entry ``1 + j`` the sensitivity to the move
     ``w_j``. The prediction is linear in the moves, so each part is a recursion of its own; written
     out this way the QP costs about half the operations of differentiating the cost.
+    ``drive_n`` (full scale, per sample) is a constant input of the free response.
     """
     hc = horizons.hc
     p = [p_n] + [ca.SX(0)] * hc
@@ -155,17 +157,24 @@ def _predictions(pole: ca.SX, gain_n: ca.SX, p_n: ca.SX, horizons: Horizons,
             lag = actuator.lag_pole
             v = [lag * v[k] + (1.0 - lag) * c for k, c in enumerate([free, *coefs])]
             p = [pole * p[k] + gain_n * v[k] for k in range(hc + 1)]
+        if drive_n is not None:
+            p[0] = p[0] + drive_n
         out.append(p)
     return out
 
 
 def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: ca.SX,
                  q_bar_s: ca.SX, r_bar: ca.SX, w_max_ma: ca.SX, weights: QpWeights,
-                 horizons: Horizons, limits: Limits, actuator: Actuator | None = None) -> Qp:
+                 horizons: Horizons, limits: Limits, actuator: Actuator | None = None,
+                 drive_bar: ca.SX | None = None, ref_decay: ca.SX | None = None) -> Qp:
     """Build the QP of one sample from the estimated model and the present state.
 
     With an ``actuator``, the pressure is driven by the delayed, lagged move:
     ``v(k+i) = a_l v(k+i-1) + (1 - a_l) w(k+i-d)``, ``p(k+i+1) = pole p(k+i) + gain v(k+i)``.
+    ``drive_bar`` adds a constant per sample to that model (an output bias, the dead zone
+    of a model in the current itself). With ``ref_decay`` (``lambda``) the pressure tracks
+    a first-order reference trajectory from ``p_bar``, ``r - lambda^i (r - p_bar)``, instead
+    of ``r`` at every step; the overshoot ceiling stays relative to ``r``.
     ``H`` and ``g`` are the Hessian and the gradient at zero of the cost above, written out
     from the linear prediction (``tests/unit/test_cmpc_solver.py`` differentiates the cost
     itself and compares).
@@ -173,9 +182,16 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
     P, U = limits.p_max_bar, limits.u_max_ma
     n = horizons.n
     r_n, w_last = r_bar / P, w_prev_ma / U  # one node each: CasADi does not merge repeats
-    predictions = _predictions(pole, gain_bar_per_ma * (U / P), p_bar / P, horizons, U,
-                               actuator)
-    H, g = _tracking_cost(predictions, r_n, q_bar_s / P, weights, horizons, limits)
+    p_n, drive_n = p_bar / P, None if drive_bar is None else drive_bar / P
+    predictions = _predictions(pole, gain_bar_per_ma * (U / P), p_n, horizons, U, actuator,
+                               drive_n)
+    targets = [r_n] * horizons.hp
+    if ref_decay is not None:
+        gap, targets = r_n - p_n, []
+        for _ in range(horizons.hp):
+            gap = ref_decay * gap
+            targets.append(r_n - gap)
+    H, g = _tracking_cost(predictions, r_n, targets, q_bar_s / P, weights, horizons, limits)
     _add_move_cost(H, g, w_last, weights, horizons, limits)
     Hm = ca.SX(n, n)
     for j in range(n):
@@ -192,12 +208,13 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
     return scaled_qp(Hm, ca.vertcat(*g), A, lower, upper, horizons.hc)
 
 
-def _tracking_cost(predictions: list[list[ca.SX]], r_n: ca.SX, q_n: ca.SX,
-                   weights: QpWeights, horizons: Horizons, limits: Limits
+def _tracking_cost(predictions: list[list[ca.SX]], r_n: ca.SX, targets: list[ca.SX],
+                   q_n: ca.SX, weights: QpWeights, horizons: Horizons, limits: Limits
                    ) -> tuple[list[list[ca.SX]], list[ca.SX]]:
     """Lower triangle of ``H`` and ``g`` of the pressure and integral terms, and the slack's.
 
-    ``q_i = q_{i-1} + Ts (r - p_i)`` splits like the prediction: free part, per move.
+    The pressure tracks ``targets`` (one per step); the integral ``q_i = q_{i-1} + Ts (r -
+    p_i)`` splits like the prediction: free part, per move.
     """
     P, ts = limits.p_max_bar, limits.ts_s
     hc, n = horizons.hc, horizons.n
@@ -205,9 +222,9 @@ def _tracking_cost(predictions: list[list[ca.SX]], r_n: ca.SX, q_n: ca.SX,
     H = [[ca.SX(0)] * n for _ in range(n)]
     g = [ca.SX(0)] * n
     q = [q_n] + [ca.SX(0)] * hc
-    for p in predictions:
+    for p, target in zip(predictions, targets, strict=True):
         q = [q[0] + ts * (r_n - p[0])] + [q[k] - ts * p[k] for k in range(1, hc + 1)]
-        err = p[0] - r_n
+        err = p[0] - target
         for j in range(hc):
             g[j] += w_q * err * p[1 + j] + w_int * q[0] * q[1 + j]
             for k in range(j + 1):

@@ -66,11 +66,14 @@ INVALID = {
     "k2_ampc": [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0),
                 ("move_weight", -1.0), ("m1_r1_u_dz_ma", math.inf),
                 ("m1_r1_p_upper_bar", 1.0)],
+    "k2_cmpc": [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0), ("r_dw", -1.0),
+                ("m1_r1_u_dz_ma", math.inf), ("ref_pole", 1.0)],
     "other": [("est_deadband_bar", math.nan), ("pole_max", 0.4), ("r_w", -1.0),
               ("u_dz_ma", math.inf)],
 }
 INVALID_CASES = [(p, f, v) for p in DOUBLE
-                 for f, v in INVALID["k2_ampc" if p.startswith("k2_ampc") else "other"]]
+                 for f, v in INVALID["k2_ampc" if p.startswith("k2_ampc") else
+                                     "k2_cmpc" if p == "k2_cmpc" else "other"]]
 
 
 @pytest.mark.parametrize("prefix,field,value", INVALID_CASES)

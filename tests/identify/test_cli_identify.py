@@ -112,13 +112,12 @@ def test_identify_then_codegen_names_the_model_file(bench_logs, tmp_path, capsys
     assert f"my_valve.toml (model my_valve, SHA-256 {sha})" in header
     assert sha in (out / "k2_cmpc" / "k2_cmpc.a2l").read_text()
     assert sha in (out / "MANIFEST.json").read_text()
-    # the derived defaults: k2_cmpc's dead zone is the region's at 0 bar, k2_ampc's valve
-    # bank has the file's regions
-    assert f"{model.regions[0].u_dz_ma!r}, /* u_dz_ma */" in (out / "k2_cmpc" /
-                                                            "k2_cmpc.c").read_text()
-    ampc_c = (out / "k2_ampc" / "k2_ampc.c").read_text()
-    for j, region in enumerate(model.regions):
-        assert f"{region.u_dz_ma!r}, /* m0_r{j}_u_dz_ma */" in ampc_c
+    # the derived defaults: the valve bank of both has the file's regions as its one base
+    for prefix in ("k2_ampc", "k2_cmpc"):
+        source = (out / prefix / f"{prefix}.c").read_text()
+        for j, region in enumerate(model.regions):
+            assert f"{region.u_dz_ma!r}, /* m0_r{j}_u_dz_ma */" in source
+        assert "m1_r0_u_dz_ma" not in source
 
 
 def test_codegen_model_refuses_generated_and_bad_files(tmp_path, capsys) -> None:

@@ -1,8 +1,8 @@
 """The constrained MPC's QP (against the horizon cost differentiated directly) and its
 fixed-iteration interior-point solver (k2_cmpc) against
 OSQP run to tight tolerance on random cold-started instances, its staged C (prepare,
-iterate x N, finish) against the CasADi reference bit for bit, and the slow-valve scenario
-where it holds the overshoot that the one-step law cannot."""
+iterate x N, finish) against the CasADi reference bit for bit, and the slowest valve of the
+envelope."""
 
 from __future__ import annotations
 
@@ -36,11 +36,12 @@ def _qp_functions():
             ca.Function("it", [par, wt, it], [ipm_iteration(qp.H, qp.g, G, hv, it, settings)]))
 
 
-def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons):
+def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons, drive_bar=0.0, ref_decay=0.0):
     """H, g, A and the finite row bounds by differentiating the horizon cost and rows.
 
     The oracle of the written-out QP: it simulates the delay line and the lag sample by
-    sample on symbolic moves, as the docstring of ``condensed_qp`` states the model.
+    sample on symbolic moves, as the docstring of ``condensed_qp`` states the model, with
+    the constant drive and the reference trajectory ``r - lambda^i (r - p)``.
     """
     P, U, ts = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
     pole, gain, p_bar, w_prev, q_bar_s, r_bar, w_max = (par[i] for i in range(7))
@@ -48,18 +49,19 @@ def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons):
     z = ca.SX.sym("z", h.n)
     w, s = z[:h.hc], z[h.hc]
     r_n, p_i, q_i, v_i = r_bar / P, p_bar / P, q_bar_s / P, act.acting_ma / U
-    cost, outputs = 0, []
+    cost, outputs, p_0 = 0, [], p_i
     for i in range(h.hp):
         move = 0
         for d, weight in enumerate(act.delay_weights):
             source = w[min(i - d, h.hc - 1)] if i >= d else act.past_moves_ma[d - i - 1] / U
             move += weight * source
         v_i = act.lag_pole * v_i + (1.0 - act.lag_pole) * move
-        p_i = pole * p_i + gain * (U / P) * v_i
+        p_i = pole * p_i + gain * (U / P) * v_i + drive_bar / P
         q_i = q_i + ts * (r_n - p_i)
         if i + 1 in h.output_samples:
             outputs.append(p_i - s)
-        cost += q_p * P * P * (r_n - p_i) ** 2 + q_int * P * P * q_i ** 2
+        target = r_n - ref_decay ** (i + 1) * (r_n - p_0)
+        cost += q_p * P * P * (target - p_i) ** 2 + q_int * P * P * q_i ** 2
     before = ca.vertcat(w_prev / U, w[:-1])
     cost += r_w * U * U * ca.sumsqr(w) + r_dw * U * U * ca.sumsqr(w - before)
     cost += rho * P * P * (s * s + s)
@@ -94,21 +96,22 @@ def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
     par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
     lag, onehot, past, acting = (ca.SX.sym("lag"), ca.SX.sym("oh", 9), ca.SX.sym("past", 8),
                                  ca.SX.sym("acting"))
+    drive, decay = ca.SX.sym("drive"), ca.SX.sym("decay")
     act = Actuator(lag, list(ca.vertsplit(onehot)), list(ca.vertsplit(past)), acting)
     qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
-                      h, LIMITS, act)
+                      h, LIMITS, act, drive_bar=drive, ref_decay=decay)
     upper_rows, lower_rows = h.inequality_rows()
-    inputs = [par, wt, lag, onehot, past, acting]
+    inputs = [par, wt, lag, onehot, past, acting, drive, decay]
     ours = ca.Function("ours", inputs, [qp.H, qp.g, qp.A, *inequality_form(
         qp.A, qp.lower, qp.upper, upper_rows, lower_rows)])
-    ref = ca.Function("ref", inputs, list(_horizon_cost_qp(par, wt, act, h)))
+    ref = ca.Function("ref", inputs, list(_horizon_cost_qp(par, wt, act, h, drive, decay)))
     rng = np.random.default_rng(5)
     for _ in range(40):
         args = [[rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
                  rng.uniform(0, 600), rng.uniform(-0.05, 0.05), rng.uniform(0, 31.5), 610.0],
                 [1e8, 3e12, rng.uniform(0, 10), rng.uniform(0, 3e5), 1e10, 0.04, 100.0],
                 rng.uniform(0.0, 0.95), np.eye(9)[rng.integers(0, 9)], rng.uniform(0, 600, 8),
-                rng.uniform(0, 600)]
+                rng.uniform(0, 600), rng.uniform(-0.5, 0.5), rng.uniform(0.0, 0.9)]
         H, g, A, _, hv = (np.asarray(v) for v in ours(*args))
         H_ref, g_ref, A_ref, bounds_ref = (np.asarray(v) for v in ref(*args))
         # h stacks the upper sides, then the lower sides negated
@@ -161,22 +164,20 @@ def test_staged_c_equals_the_reference_bit_for_bit() -> None:
         assert np.all((a.u_ma >= 0.0) & (a.u_ma <= LIMITS.u_max_ma))
 
 
-def test_holds_the_overshoot_on_a_valve_beyond_the_envelope() -> None:
+def test_holds_the_overshoot_on_the_slowest_valve_of_the_envelope() -> None:
     from k2gen.actuator.plant import Perturbations
     from k2gen.native.ffi import CController
     from k2gen.sil.metrics import step_metrics
     from k2gen.sil.scenarios import step
 
-    slow_valve = Perturbations(current_lag_s=0.01, delay_samples=5)
-    # calibrated to that valve: its delay and lag, and a livelier move (r_dw) that the
-    # better prediction allows
-    cmpc = CController("k2_cmpc", {"model_delay_samples": 5.0, "model_lag_s": 0.01,
-                                   "r_dw": 3e4})
-    # (5 samples and 10 ms: beyond SPEC.md section 7, where a dead-beat one-step law
-    # overshot by 22 % at 25 %)
-    for level in (0.25, 0.5):
-        sc = step(level)
-        traj = run_closed_loop(cmpc, Plant(SINGLE_MODEL, slow_valve), sc)
-        m = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
-        assert m.overshoot_pct <= 10.0
-        assert m.settle_ms <= 250.0 and m.ess_pct_pmax <= 0.1
+    # SPEC.md section 7's slowest actuator, with its default calibration: the bank finds
+    # the delay and the lag, and the lagged output rows hold the ceiling
+    slow_valve = Perturbations(current_lag_s=0.005, delay_samples=3)
+    cmpc = CController("k2_cmpc")
+    for model in (SINGLE_MODEL, THREE_REGION_MODEL):
+        for level in (0.25, 0.5, 0.75):
+            sc = step(level)
+            traj = run_closed_loop(cmpc, Plant(model, slow_valve), sc)
+            m = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
+            assert m.overshoot_pct <= 10.0, (model.name, level)
+            assert m.settle_ms <= 250.0 and m.ess_pct_pmax <= 0.1, (model.name, level)
