@@ -29,11 +29,12 @@ BUDGETS = {
     "k2_ampc_kf_f32": Budget(3090, 3130, 15550, 520),
     "k2_ampc_ff": Budget(3100, 3130, 17500, 1180),
     "k2_ampc_ff_f32": Budget(3080, 3090, 15600, 520),
-    # the valve bank and 14 iterations; issue 15 is to bring these down
-    "k2_cmpc": Budget(49400, 49800, 39100, 2950),
-    "k2_cmpc_f32": Budget(49600, 50000, 37100, 1560),
-    "k2_alqr": Budget(1860, 1900, 4500, 200),
-    "k2_alqr_f32": Budget(1870, 1900, 4150, 100),
+    # the valve bank and 12 iterations (issue 14); issue 15 is to bring these down
+    "k2_cmpc": Budget(43200, 43400, 39300, 2950),
+    "k2_cmpc_f32": Budget(43200, 43600, 37100, 1560),
+    # the valve bank in front of the Riccati solve (issue 14)
+    "k2_alqr": Budget(4510, 4580, 18200, 1100),
+    "k2_alqr_f32": Budget(4470, 4490, 16750, 520),
     # issue 12 asks at most 60k instructions per step on the M4F emulator
     "k2_mmpc": Budget(36900, 37000, 35400, 2900),
     "k2_mmpc_f32": Budget(36600, 36700, 33100, 1550),

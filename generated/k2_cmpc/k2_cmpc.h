@@ -7,7 +7,7 @@
  * estimate corrects its pole and gain, an output bias gives the integral action and the
  * pressure is predicted through the delay; then every sample the condensed QP over Hp = 20, Hc
  * = 2 with current range, slew-rate and soft overshoot constraints puts the predicted pressure
- * on a first-order reference trajectory, solved by 14 interior-point iterations warm-started
+ * on a first-order reference trajectory, solved by 12 interior-point iterations warm-started
  * from the previous solution. The overshoot ceiling is a constraint on the predicted pressure.
  * docs/robustness.md has the campaign that chose this design.
  *

@@ -2654,42 +2654,42 @@ static int k2_cmpc_f32_casadi_f0(const casadi_real** arg, casadi_real** res, cas
   a031=(a031*a032);
   a031=k2_cmpc_f32_casadi_fmax(a031,a038);
   res[2][20]=a031;
-  a063=(a038/a063);
+  a063=(1.0e+00f/a063);
   res[2][21]=a063;
-  a084=(a038/a084);
+  a084=(1.0e+00f/a084);
   res[2][22]=a084;
-  a141=(a038/a141);
+  a141=(1.0e+00f/a141);
   res[2][23]=a141;
-  a002=(a038/a002);
+  a002=(1.0e+00f/a002);
   res[2][24]=a002;
-  a000=(a038/a000);
+  a000=(1.0e+00f/a000);
   res[2][25]=a000;
-  a144=(a038/a144);
+  a144=(1.0e+00f/a144);
   res[2][26]=a144;
-  a041=(a038/a041);
+  a041=(1.0e+00f/a041);
   res[2][27]=a041;
-  a106=(a038/a106);
+  a106=(1.0e+00f/a106);
   res[2][28]=a106;
-  a052=(a038/a052);
+  a052=(1.0e+00f/a052);
   res[2][29]=a052;
-  a136=(a038/a136);
+  a136=(1.0e+00f/a136);
   res[2][30]=a136;
-  a015=(a038/a015);
+  a015=(1.0e+00f/a015);
   res[2][31]=a015;
-  a027=(a038/a027);
+  a027=(1.0e+00f/a027);
   res[2][32]=a027;
-  a093=(a038/a093);
+  a093=(1.0e+00f/a093);
   res[2][33]=a093;
-  a023=(a038/a023);
+  a023=(1.0e+00f/a023);
   res[2][34]=a023;
-  a091=(a038/a091);
+  a091=(1.0e+00f/a091);
   res[2][35]=a091;
-  a057=(a038/a057);
+  a057=(1.0e+00f/a057);
   res[2][36]=a057;
-  a142=(a038/a142);
+  a142=(1.0e+00f/a142);
   res[2][37]=a142;
-  a038=(a038/a031);
-  res[2][38]=a038;
+  a031=(1.0e+00f/a031);
+  res[2][38]=a031;
   return 0;
 }
 
@@ -4972,7 +4972,7 @@ void k2_cmpc_f32_step(k2_cmpc_f32_state *s, const k2_cmpc_f32_calib *c,
         res[2] = s->iterate[0];
         (void)k2_cmpc_f32_casadi_f0(arg, res, NULL, NULL, 0);
         /* a fixed number of solver iterations, between two buffers */
-        for (k = 0; k < 14; ++k) {
+        for (k = 0; k < 12; ++k) {
             arg[0] = s->qp;
             arg[1] = s->iterate[k % 2];
             res[0] = s->iterate[(k + 1) % 2];

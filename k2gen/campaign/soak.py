@@ -22,9 +22,7 @@ HOSTILE_SHARE = 0.01
 HOSTILE_VALUES = (np.nan, np.inf, -np.inf, -50.0, 500.0)
 #: state entries that are estimates with a projection box: (entry, lower field, upper field);
 #: a lower field written "-name" is the negative of that field
-BOXES = (("pole_hat", "pole_min", "pole_max"),
-         ("gain_hat", "gain_min_bar_per_ma", "gain_max_bar_per_ma"),
-         ("pole_offset", "-pole_offset_max", "pole_offset_max"),
+BOXES = (("pole_offset", "-pole_offset_max", "pole_offset_max"),
          ("gain_factor", "gain_factor_min", "gain_factor_max"))
 
 

@@ -7,18 +7,21 @@ from collections.abc import Sequence
 import casadi as ca
 
 from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
-from k2gen.controllers.adaptive import INIT_ONLY, STATUS_BITS, guard_fields, status_word
 from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
 from k2gen.controllers.front_end import (
     DEFAULT_BASES,
+    INIT_ONLY,
     OUTPUTS_FROM_STATE,
+    STATUS_BITS,
     bank_fields,
     estimator_fields,
     front_end,
+    guard_fields,
     initial_state,
     layout_for,
     next_state,
     state_signals,
+    status_word,
 )
 from k2gen.controllers.front_end import OUTPUTS as FRONT_OUTPUTS
 from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal
@@ -64,7 +67,7 @@ def calibration_table(limits: Limits, option: EstimatorOption,
     """Calibration fields (the estimator's, the bank's, the law's, the guards') and relations."""
     bank, checks = bank_fields(bases, limits)
     return ((*estimator_fields(option, limits), *bank, *law_fields(),
-             *guard_fields(limits, on_open="valve closed (0 mA)")),
+             *guard_fields(limits)),
             (CrossCheck("gain_factor_min", "gain_factor_max"), *checks,
              *option.cross_checks))
 

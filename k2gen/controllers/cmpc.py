@@ -22,19 +22,24 @@ from collections.abc import Sequence
 import casadi as ca
 
 from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
-from k2gen.controllers.adaptive import INIT_ONLY, STATUS_BITS, guard_fields, status_word
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.front_end import (
     DEFAULT_BASES,
-    HEAD,
+    INIT_ONLY,
     OUTPUTS,
     OUTPUTS_FROM_STATE,
+    STATUS_BITS,
     bank_fields,
+    carried_state,
     estimator_fields,
     front_end,
+    guard_fields,
     initial_state,
     layout_for,
+    past_currents,
+    state_after,
     state_signals,
+    status_word,
 )
 from k2gen.controllers.spec import (
     CalibField,
@@ -58,11 +63,14 @@ from k2gen.symbolic.qp_scaling import Qp
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
-#: interior-point iterations per sample, warm-started (docs/cmpc.md has the accuracy
-#: against DAQP). With 10, a ramp's QP near an active-set change missed DAQP's first move
-#: by up to 25 mA, and the float32 twin then parted from float64 by hundreds of mA once
-#: the bank picked another hypothesis on that difference; 14 keep both within 1 mA
-N_ITERATIONS = 14
+#: interior-point iterations per sample, warm-started, and the centring of their start
+#: (docs/cmpc.md has the accuracy against DAQP). The multi-MPC's start (0.1) gives a row
+#: active at the warm point a multiplier of 1, far below what the pressure ceiling at Hp
+#: takes in a rise: there even 14 iterations missed DAQP's first move by 40 mA, and with
+#: 10 the float32 twin parted from float64 by hundreds of mA on a ramp once the bank
+#: picked another hypothesis on such a difference. A start ten times higher needs 12
+N_ITERATIONS = 12
+START_MU = 1.0
 #: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
                 "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
@@ -105,7 +113,7 @@ def calibration_table(limits: Limits, bases: Sequence[HammersteinModel]
     """Calibration fields (the estimator's, the bank's, the QP's, the guards') and relations."""
     bank, checks = bank_fields(bases, limits)
     return ((*estimator_fields(ESTIMATOR, limits), *bank, *law_fields(),
-             *guard_fields(limits, on_open="valve closed (0 mA)")),
+             *guard_fields(limits)),
             (CrossCheck("gain_factor_min", "gain_factor_max"), *checks))
 
 
@@ -162,7 +170,7 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
     zone and the output bias are a constant drive of the model in the current ``loc``.
     ``c`` holds the fields of :func:`law_fields`.
     """
-    actuator = Actuator(lag_pole, [ca.SX(1.0)], [], current_ma)
+    actuator = Actuator(lag_pole, current_ma)
     weights = QpWeights(c["q_p"], 0.0, 0.0, c["r_dw"], c["rho_slack"], c["overshoot_frac"],
                         c["dw_max_ma"])
     return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, limits.u_max_ma,
@@ -184,10 +192,9 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_me
                    fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     qp_vec = pack_qp(qp.H, qp.g, G, h)
-    bank = fe.bank
     carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, qp.col_scale,
-                       *fe.head, *fe.estimator, *bank.currents, *bank.errors)
-    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*xs[-n:])))
+                       *carried_state(fe))
+    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*xs[-n:])), START_MU)
     return qp_vec, carry, it0, G
 
 
@@ -197,9 +204,8 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
     """First move, clutch open, next state."""
     meas_ok, ref_ok, r, error = ca.vertsplit(carry_in[:CARRY_HEAD])
     raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
-    front = ca.vertsplit(carry_in[CARRY_HEAD + n:])
-    n_head = len(HEAD) + len(ESTIMATOR.state)
-    u_past = xs[n_head:n_head + layout.n_past]
+    carried = ca.vertsplit(carry_in[CARRY_HEAD + n:])
+    u_past = past_currents(xs, layout, ESTIMATOR)
     warm_prev = xs[-n:]
     # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
     # warm start: the last move is held and the next sample starts cold
@@ -216,7 +222,7 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
     # closes the valve too
     u = ca.if_else(both(calib_ok, c["r_open_bar"] < r), u0, 0.0)
     warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
-    x_next = ca.vertcat(*front[:n_head], *vb.shifted(u_past, u), *front[n_head:], *warm)
+    x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR), *warm)
     status = status_word(meas_ok, ref_ok, calib_ok, solver_ok)
     return x_next, u, status, error
 

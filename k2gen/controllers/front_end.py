@@ -34,11 +34,23 @@ from k2gen.actuator.model import (
     Limits,
 )
 from k2gen.controllers.estimator_options import EstimatorOption
-from k2gen.controllers.spec import CalibField, CrossCheck, Signal
+from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
 from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.estimators import Covariance, regression
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
 from k2gen.symbolic.logic import both, clamp, select
+
+STATUS_BITS = (
+    StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
+              "p_meas_max_bar]: the model prediction was used and nothing was learned"),
+    StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
+              "reference kept)"),
+    StatusBit(2, "CALIB_INVALID", "a calibration field the step uses is outside its range or "
+              "a relation is broken: u = 0 mA, estimates and integral frozen"),
+)
+
+#: used by init only: init projects them into their bounds, so step need not check them
+INIT_ONLY = ("cov_init",)
 
 #: the valve bank's base models when no model file says otherwise: the thesis's two
 DEFAULT_BASES = (SINGLE_MODEL, THREE_REGION_MODEL)
@@ -144,6 +156,27 @@ def estimator_fields(option: EstimatorOption, limits: Limits) -> tuple[CalibFiel
           lo_open=True),
         f("gain_factor_max", 2.0, 1.0, 10.0, "-", "projection: largest gain factor"),
     )
+
+
+def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
+    """Clutch-open threshold and the plausible measurement range."""
+    p_max = limits.p_max_bar
+    f = CalibField
+    return (
+        f("r_open_bar", 0.0, 0.0, 0.1 * p_max, "bar",
+          "clutch open at or below this reference: valve closed (0 mA)"),
+        f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
+        f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
+          "plausible measurement: highest"),
+    )
+
+
+def status_word(meas_ok: ca.SX, ref_ok: ca.SX, calib_ok: ca.SX,
+                solver_ok: ca.SX | None = None) -> ca.SX:
+    """Bit i set when check i failed (1 meas, 2 ref, 4 calib, 8 solver), each a 0/1 value."""
+    if solver_ok is None:
+        return 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
+    return 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * solver_ok
 
 
 def state_signals(layout: vb.Hypotheses, option: EstimatorOption,
@@ -274,3 +307,26 @@ def next_state(fe: FrontEnd, u_ma: ca.SX) -> list[ca.SX]:
     """
     return [*fe.head, *fe.estimator, *vb.shifted(fe.bank.u_past, u_ma), *fe.bank.currents,
             *fe.bank.errors]
+
+
+def carried_state(fe: FrontEnd) -> list[ca.SX]:
+    """The state after the sample except the delay line, which a staged law's finish adds.
+
+    What prepare hands to finish, which sends the current (:func:`state_after`).
+    """
+    return [*fe.head, *fe.estimator, *fe.bank.currents, *fe.bank.errors]
+
+
+def past_currents(xs: list[ca.SX], layout: vb.Hypotheses, option: EstimatorOption
+                  ) -> list[ca.SX]:
+    """The delay line in the state ``xs``: the currents sent 1, 2, ... samples ago."""
+    n_head = len(HEAD) + len(option.state)
+    return xs[n_head:n_head + layout.n_past]
+
+
+def state_after(xs: list[ca.SX], carried: list[ca.SX], u_ma: ca.SX, layout: vb.Hypotheses,
+                option: EstimatorOption) -> list[ca.SX]:
+    """The front end's state after the sample from :func:`carried_state`, ``u_ma`` sent."""
+    n_head = len(HEAD) + len(option.state)
+    return [*carried[:n_head], *vb.shifted(past_currents(xs, layout, option), u_ma),
+            *carried[n_head:]]

@@ -2,11 +2,11 @@
 
 Two claims are measured here, for the tests and for ``docs/alqr.md``:
 
-- once the estimates settle, the gain the controller applies (from the Riccati solution in
-  its state and the estimate it used) equals the gain of scipy's DARE solution for that
-  estimate within 1e-6 relative;
-- after a step change of the model (the estimate jumps and is then held), the number of
-  samples until the gain is back within 1e-6 of the new model's.
+- once the model settles, the gain the controller applies (from the Riccati solution in
+  its state and the model it was solved for) equals the gain of scipy's DARE solution for
+  that model within 1e-6 relative;
+- after a step change of the model (it jumps and is then held), the number of samples
+  until the gain is back within 1e-6 of the new model's.
 """
 
 from __future__ import annotations
@@ -17,29 +17,26 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sl
 
-from k2gen.actuator.model import LIMITS, Limits
 from k2gen.controllers import get_spec
-from k2gen.controllers.adaptive import STATE
+from k2gen.controllers.spec import ControllerSpec
 
-GAIN_TOLERANCE = 1e-6  #: relative, on the gain row (K_p, K_q)
+GAIN_TOLERANCE = 1e-6  #: relative, on the gain row (K_p, K_i)
 #: the float32 twin carries its solution to float32 precision (~1e-7, amplified a little
 #: by the gain formula)
 F32_GAIN_TOLERANCE = 2e-5
 PREFIX = "k2_alqr"
 
 
-def augmented(pole: float, gain_bar_per_ma: float, limits: Limits = LIMITS
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """(5.3) in full-scale units: pressure, then the integral state."""
-    A = np.array([[pole, 0.0], [-limits.ts_s, 1.0]])
-    B = np.array([[gain_bar_per_ma * limits.u_max_ma / limits.p_max_bar], [0.0]])
+def lqr_model(pole: float, lag_pole: float) -> tuple[np.ndarray, np.ndarray]:
+    """The regulated deviation (pressure, lagged current) in full-scale units."""
+    A = np.array([[pole, lag_pole], [0.0, lag_pole]])
+    B = np.array([[1.0 - lag_pole], [1.0 - lag_pole]])
     return A, B
 
 
-def weights(calibration: Mapping[str, float], limits: Limits = LIMITS) -> np.ndarray:
-    """``Q / R`` in full-scale units, as the controller solves it."""
-    per_r = limits.p_max_bar ** 2 / (calibration["r_w"] * limits.u_max_ma ** 2)
-    return np.diag([calibration["q_x"] * per_r, calibration["q_int"] * per_r])
+def weights(calibration: Mapping[str, float]) -> np.ndarray:
+    """``Q`` (the input's weight is 1), as the controller solves it."""
+    return np.diag([calibration["q_x"], calibration["q_i"]])
 
 
 def _gain_row(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
@@ -47,32 +44,43 @@ def _gain_row(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
     return np.linalg.solve(B.T @ S @ B + 1.0, B.T @ S @ A).ravel()
 
 
-def dare_gain(pole: float, gain_bar_per_ma: float, calibration: Mapping[str, float],
-              limits: Limits = LIMITS) -> np.ndarray:
-    """The LQR gain row of scipy's DARE solution for the model, full-scale units."""
-    A, B = augmented(pole, gain_bar_per_ma, limits)
-    return _gain_row(A, B, sl.solve_discrete_are(A, B, weights(calibration, limits), np.eye(1)))
+def dare_gain(pole: float, lag_pole: float, calibration: Mapping[str, float]) -> np.ndarray:
+    """The LQR gain row of scipy's DARE solution for the model."""
+    A, B = lqr_model(pole, lag_pole)
+    return _gain_row(A, B, sl.solve_discrete_are(A, B, weights(calibration), np.eye(1)))
 
 
-def state_gain(x: np.ndarray, limits: Limits = LIMITS) -> np.ndarray:
-    """The gain row a state stands for: its Riccati entries and its estimate."""
-    s_pp, s_pq, s_qq = x[len(STATE):len(STATE) + 3]
-    S = np.array([[s_pp, s_pq], [s_pq, s_qq]])
-    return _gain_row(*augmented(x[0], x[1], limits), S)
+def _entries(spec: ControllerSpec, x: np.ndarray, *names: str) -> list[float]:
+    index = {s.name: i for i, s in enumerate(spec.state)}
+    return [float(x[index[n]]) for n in names]
 
 
-def relative_gain_error(x: np.ndarray, calibration: Mapping[str, float],
-                        limits: Limits = LIMITS) -> float:
-    """``|K_state - K_dare| / |K_dare|`` for the estimate in the state."""
-    exact = dare_gain(x[0], x[1], calibration, limits)
-    return float(np.linalg.norm(state_gain(x, limits) - exact) / np.linalg.norm(exact))
+def state_model(spec: ControllerSpec, x: np.ndarray) -> tuple[float, float]:
+    """The model (pole, lag pole) the Riccati solution in a state is for."""
+    pole, lag = _entries(spec, x, "lqr_pole", "lqr_lag_pole")
+    return pole, lag
 
 
-def closed_loop_spectral_radius(pole: float, gain_bar_per_ma: float,
+def state_gain(spec: ControllerSpec, x: np.ndarray) -> np.ndarray:
+    """The gain row a state stands for: its Riccati entries and its model."""
+    s_11, s_12, s_22 = _entries(spec, x, "ric_s_11", "ric_s_12", "ric_s_22")
+    S = np.array([[s_11, s_12], [s_12, s_22]])
+    return _gain_row(*lqr_model(*state_model(spec, x)), S)
+
+
+def relative_gain_error(spec: ControllerSpec, x: np.ndarray,
+                        calibration: Mapping[str, float],
+                        model: tuple[float, float] | None = None) -> float:
+    """``|K_state - K_dare| / |K_dare|``, for ``model`` (by default the state's own)."""
+    exact = dare_gain(*(model or state_model(spec, x)), calibration)
+    return float(np.linalg.norm(state_gain(spec, x) - exact) / np.linalg.norm(exact))
+
+
+def closed_loop_spectral_radius(pole: float, lag_pole: float,
                                 calibration: Mapping[str, float]) -> float:
     """Largest closed-loop eigenvalue modulus of the LQR on the model."""
-    A, B = augmented(pole, gain_bar_per_ma)
-    K = dare_gain(pole, gain_bar_per_ma, calibration)
+    A, B = lqr_model(pole, lag_pole)
+    K = dare_gain(pole, lag_pole, calibration)
     return float(np.max(np.abs(np.linalg.eigvals(A - B @ K[None, :]))))
 
 
@@ -85,76 +93,79 @@ class Reconvergence:
     spectral_radius: float  #: of the new model's closed loop
 
 
-def _samples_to_tolerance(spec, x: np.ndarray, step_args: list[float],
-                          cal: Mapping[str, float], max_samples: int
+def held_calibration(spec: ControllerSpec, pole: float, lag_pole: float,
+                     overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+    """A calibration whose every hypothesis has the model (pole, lag pole), held there.
+
+    Every region of every base has the pole and every lag hypothesis the lag pole, so the
+    model is the same whichever hypothesis is in use and wherever the pressure is; the
+    estimator and the bias learn nothing (dead band at P_max, bias gain 0).
+    """
+    held = {f.name: pole for f in spec.calib if f.name.endswith("_pole")
+            and f.name.startswith("m")}
+    held.update({f.name: lag_pole for f in spec.calib if f.name.startswith("lag_pole_")})
+    return spec.calibration({**(overrides or {}), **held, "bias_gain": 0.0,
+                             "est_deadband_bar": spec.limits.p_max_bar})
+
+
+def _samples_to_tolerance(spec: ControllerSpec, x: np.ndarray, cal: Mapping[str, float],
+                          model: tuple[float, float], max_samples: int
                           ) -> tuple[np.ndarray, int | None, float]:
     """Step at a constant operating point until the gain is within the tolerance.
 
     Returns the state, the samples it took (None: not within ``max_samples``) and the
     error after the first sample.
     """
+    step_args = [cal[n] for n in spec.step_calib_names]
     first = None
     for k in range(max_samples):
         x = np.asarray(spec.step(x, *step_args, 1.0, 10.0, 10.0)[0]).ravel()
-        error = relative_gain_error(x, cal)
+        error = relative_gain_error(spec, x, cal, model)
         first = error if first is None else first
         if error <= GAIN_TOLERANCE:
             return x, k + 1, first
     return x, None, first
 
 
-def _held_start(pole: float, gain_bar_per_ma: float, overrides: Mapping[str, float] | None,
-                prefix: str):
-    """Spec, calibration, step arguments and init state with the estimate held at a model.
-
-    The estimator is switched off (dead band at P_max), so the estimate stays where it is
-    put; the step function is the one the C equals bit for bit.
-    """
-    spec = get_spec(prefix)
-    cal = spec.calibration({**(overrides or {}), "est_deadband_bar": spec.limits.p_max_bar,
-                            "pole_init": pole, "gain_init_bar_per_ma": gain_bar_per_ma})
-    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
-    return spec, cal, [cal[n] for n in spec.step_calib_names], x
-
-
-def reconvergence(pole_from: float, gain_from: float, pole_to: float, gain_to: float,
+def reconvergence(model_from: tuple[float, float], model_to: tuple[float, float],
                   overrides: Mapping[str, float] | None = None, max_samples: int = 2000,
                   prefix: str = PREFIX) -> Reconvergence:
-    """Converge on one model, jump the estimate to another, count samples to the new gain.
+    """Converge on one model (pole, lag pole), jump to another, count samples to its gain.
 
-    Pressure and reference are constant, the estimate held (:func:`_held_start`).
+    Pressure and reference are constant, the model held (:func:`held_calibration`); the
+    step function is the one the C equals bit for bit.
     """
-    spec, cal, step_args, x = _held_start(pole_from, gain_from, overrides, prefix)
-    # from init (zero) a slow loop takes far longer than the jump afterwards
-    x, settled, _ = _samples_to_tolerance(spec, x, step_args, cal, 10 * max_samples)
+    spec = get_spec(prefix)
+    cal = held_calibration(spec, *model_from, overrides)
+    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    x, settled, _ = _samples_to_tolerance(spec, x, cal, model_from, 10 * max_samples)
     if settled is None:
         raise RuntimeError("the gain did not converge on the first model")
-    x[0], x[1] = pole_to, gain_to
-    _, samples, first = _samples_to_tolerance(spec, x, step_args, cal, max_samples)
-    return Reconvergence(samples, first, closed_loop_spectral_radius(pole_to, gain_to, cal))
+    cal_to = held_calibration(spec, *model_to, overrides)
+    _, samples, first = _samples_to_tolerance(spec, x, cal_to, model_to, max_samples)
+    return Reconvergence(samples, first, closed_loop_spectral_radius(*model_to, cal_to))
 
 
-def cold_start(pole: float, gain_bar_per_ma: float,
-               overrides: Mapping[str, float] | None = None, max_samples: int = 2000,
-               prefix: str = PREFIX) -> Reconvergence:
+def cold_start(model: tuple[float, float], overrides: Mapping[str, float] | None = None,
+               max_samples: int = 2000, prefix: str = PREFIX) -> Reconvergence:
     """Samples from init (Riccati solution zero) until the gain is the DARE's."""
-    spec, cal, step_args, x = _held_start(pole, gain_bar_per_ma, overrides, prefix)
-    _, samples, first = _samples_to_tolerance(spec, x, step_args, cal, max_samples)
-    return Reconvergence(samples, first,
-                         closed_loop_spectral_radius(pole, gain_bar_per_ma, cal))
+    spec = get_spec(prefix)
+    cal = held_calibration(spec, *model, overrides)
+    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    _, samples, first = _samples_to_tolerance(spec, x, cal, model, max_samples)
+    return Reconvergence(samples, first, closed_loop_spectral_radius(*model, cal))
 
 
-def plain_iterations(pole_from: float, gain_from: float, pole_to: float, gain_to: float,
+def plain_iterations(model_from: tuple[float, float], model_to: tuple[float, float],
                      calibration: Mapping[str, float], max_iterations: int = 10 ** 6) -> int:
     """Plain Riccati iterations from the old model's solution to the new model's gain.
 
     What a warm-started solver doing one iteration a sample would need, in samples.
     """
     Q = weights(calibration)
-    A0, B0 = augmented(pole_from, gain_from)
-    S = sl.solve_discrete_are(A0, B0, Q, np.eye(1))
-    A, B = augmented(pole_to, gain_to)
-    exact = dare_gain(pole_to, gain_to, calibration)
+    S = sl.solve_discrete_are(*lqr_model(*model_from), Q, np.eye(1))
+    A, B = lqr_model(*model_to)
+    exact = dare_gain(*model_to, calibration)
     G = B @ B.T
     for k in range(1, max_iterations + 1):
         S = Q + A.T @ S @ np.linalg.solve(np.eye(2) + G @ S, A)
@@ -179,4 +190,5 @@ def settled_gain(prefix: str, run: str, plant, scenario) -> SettledGain:
 
     ctrl = CController(prefix)
     run_closed_loop(ctrl, plant, scenario)
-    return SettledGain(prefix, run, relative_gain_error(np.array(ctrl.state), ctrl.calibration))
+    return SettledGain(prefix, run, relative_gain_error(ctrl.spec, np.array(ctrl.state),
+                                                        ctrl.calibration))

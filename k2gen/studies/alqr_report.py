@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.budgets import BUDGETS
@@ -14,7 +16,6 @@ from k2gen.studies.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
     Reconvergence,
-    closed_loop_spectral_radius,
     cold_start,
     plain_iterations,
     reconvergence,
@@ -24,17 +25,15 @@ from k2gen.studies.bench import BENCH_STEPS, per_step
 
 SINGLE = SINGLE_MODEL.regions[0]
 REGIONS = THREE_REGION_MODEL.regions
-#: (label, model before, model after): pole, gain in bar/mA
+#: the bank's longest lag hypothesis, 8 ms at 1 ms sampling
+LAG_8MS = math.exp(-1.0 / 8.0)
+#: (label, model before, model after): pole, lag pole
 MODEL_STEPS = [
-    ("single model -> upper region", (SINGLE.pole, SINGLE.gain_bar_per_ma),
-     (REGIONS[2].pole, REGIONS[2].gain_bar_per_ma)),
-    ("upper region -> single model", (REGIONS[2].pole, REGIONS[2].gain_bar_per_ma),
-     (SINGLE.pole, SINGLE.gain_bar_per_ma)),
-    ("lower -> middle region", (REGIONS[0].pole, REGIONS[0].gain_bar_per_ma),
-     (REGIONS[1].pole, REGIONS[1].gain_bar_per_ma)),
-    ("box corner to corner (0.5, 1e-5) -> (0.9995, 1e-2)", (0.5, 1e-5), (0.9995, 1e-2)),
-    ("to the slowest corner (0.9995, 1e-2) -> (0.9995, 1e-5)", (0.9995, 1e-2),
-     (0.9995, 1e-5)),
+    ("single model -> upper region", (SINGLE.pole, 0.0), (REGIONS[2].pole, 0.0)),
+    ("upper region -> single model", (REGIONS[2].pole, 0.0), (SINGLE.pole, 0.0)),
+    ("lower -> middle region", (REGIONS[0].pole, 0.0), (REGIONS[1].pole, 0.0)),
+    ("no lag -> 8 ms lag (single model)", (SINGLE.pole, 0.0), (SINGLE.pole, LAG_8MS)),
+    ("fastest to slowest: (0.5, no lag) -> (0.9995, 8 ms)", (0.5, 0.0), (0.9995, LAG_8MS)),
 ]
 
 
@@ -57,53 +56,34 @@ def _settled_lines() -> list[str]:
 
 
 def _reconvergence_lines() -> list[str]:
-    spec = get_spec("k2_alqr")
-    weights = {"default": {}, "thesis (5.8)": spec.presets["thesis"]}
-    lines = ["| weights | model step | closed-loop radius after | samples to 1e-6 "
+    cal = get_spec("k2_alqr").default_calibration()
+    lines = ["| model step (pole, lag pole) | closed-loop radius after | samples to 1e-6 "
              "| error after one sample | plain iterations (1 a sample: samples) |",
-             "|---|---|---|---|---|---|"]
-    for name, overrides in weights.items():
-        cal = spec.calibration(overrides)
-        for label, before, after in MODEL_STEPS:
-            radius_before = closed_loop_spectral_radius(*before, cal)
-            if radius_before > 1.0 - 1e-6:
-                lines.append(f"| {name} | {label} | – | not run: the first model's loop "
-                             f"(radius {radius_before:.8f}) does not converge in practice "
-                             "| – | – |")
-                continue
-            r = reconvergence(*before, *after, overrides)
-            plain = plain_iterations(*before, *after, cal)
-            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {_samples(r)} "
-                         f"| {r.first_error:.2g} | {plain} |")
+             "|---|---|---|---|---|"]
+    for label, before, after in MODEL_STEPS:
+        r = reconvergence(before, after)
+        plain = plain_iterations(before, after, cal)
+        lines.append(f"| {label} | {r.spectral_radius:.5f} | {_samples(r)} "
+                     f"| {r.first_error:.2g} | {plain} |")
     return lines
 
 
 def _cold_start_lines() -> list[str]:
-    spec = get_spec("k2_alqr")
-    lines = ["| weights | model | closed-loop radius | samples to 1e-6 | error after one sample |",
-             "|---|---|---|---|---|"]
-    for name, overrides in (("default", {}), ("thesis (5.8)", spec.presets["thesis"])):
-        for label, (pole, gain) in (("single model", (SINGLE.pole, SINGLE.gain_bar_per_ma)),
-                                    ("upper region", (REGIONS[2].pole,
-                                                      REGIONS[2].gain_bar_per_ma)),
-                                    ("slowest box corner", (0.9995, 1e-5))):
-            r = cold_start(pole, gain, overrides)
-            lines.append(f"| {name} | {label} | {r.spectral_radius:.5f} | {_samples(r)} "
-                         f"| {r.first_error:.2g} |")
+    lines = ["| model | closed-loop radius | samples to 1e-6 | error after one sample |",
+             "|---|---|---|---|"]
+    for label, model in (("single model", (SINGLE.pole, 0.0)),
+                         ("upper region", (REGIONS[2].pole, 0.0)),
+                         ("slowest: pole 0.9995, 8 ms lag", (0.9995, LAG_8MS))):
+        r = cold_start(model)
+        lines.append(f"| {label} | {r.spectral_radius:.5f} | {_samples(r)} "
+                     f"| {r.first_error:.2g} |")
     return lines
 
 
 def _step_lines() -> list[str]:
-    spec = get_spec("k2_alqr")
-    out = []
-    for name, overrides in (("default", {}), ("thesis (5.8)", spec.presets["thesis"]),
-                            ("thesis weights with the feed-forward",
-                             {**spec.presets["thesis"], "ff_frac": 1.0})):
-        result = run_sil_suite("k2_alqr", scenarios=[step(f) for f in STEP_LEVELS],
-                              calibration=overrides)
-        rows = [r for r in result.step_rows if r.plant != "single perturbed"]
-        out += [f"### {name}", "", step_table(rows), ""]
-    return out
+    result = run_sil_suite("k2_alqr", scenarios=[step(f) for f in STEP_LEVELS])
+    rows = [r for r in result.step_rows if r.plant != "single perturbed"]
+    return [step_table(rows), ""]
 
 
 def _method_lines() -> list[str]:
@@ -111,19 +91,20 @@ def _method_lines() -> list[str]:
     return [
         "## How the Riccati equation fits a 1 ms task",
         "",
-        "The model of the estimator, augmented with the integral state (5.3), is a 2x2 system "
-        "with one input. Plain Riccati iterations converge only as fast as the closed loop "
-        "settles, and at 1 ms sampling its poles sit near 1: more than a hundred iterations "
-        "after a model step even with the default weights (last column below). The doubling "
+        "The regulated deviation of the bank's model (pressure and lagged current, the input "
+        "measured by the pressure it drives) is a 2x2 system with one input. Plain Riccati "
+        "iterations converge only as fast as the closed loop settles: tens of iterations "
+        "after a model step with the default weights (last column below), hundreds with a "
+        "small pressure weight, whose loop is as slow as the valve. The doubling "
         "algorithm composes the Riccati map with itself, so each of its steps doubles the "
         f"number of iterations: every sample runs {N_DOUBLINGS} doublings "
         f"({2 ** N_DOUBLINGS} Riccati iterations) and applies the result to the previous "
         "sample's solution (the warm start). No loop depends on the data and there is no "
         "branch. In C the doubling is one small function called in a loop. Init leaves the "
         "solution at zero: with the default weights the first sample's iterations give the "
-        "DARE's gain to a few 1e-6, the second to 1e-6 (cold start below).",
+        "DARE's gain to rounding level (cold start below).",
         "",
-        "Cost per step (whole controller: guards, estimator, Riccati, law, dead-zone inverse): "
+        "Cost per step (whole controller: guards, valve bank, estimator, Riccati, law): "
         f"{x86['k2_alqr']:.0f} x86-64 instructions (float32 twin {x86['k2_alqr_f32']:.0f}) "
         "under callgrind (`docs/bench.md`); on the ECU targets the enforced budgets are "
         f"{BUDGETS['k2_alqr'].mean_instructions_per_step} (Cortex-M7, float64) and "
@@ -145,32 +126,34 @@ def alqr_markdown() -> str:
         "## Settled gain against scipy.linalg.solve_discrete_are",
         "",
         "At the end of each closed-loop run of the generated C, the gain that the Riccati "
-        "solution in the state gives for the estimate in the state, against scipy's for the "
-        "same estimate (relative norm of the gain row):",
+        "solution in the state gives for the model it was solved for (also in the state: "
+        "`lqr_pole`, `lqr_lag_pole`), against scipy's for the same model (relative norm of "
+        "the gain row):",
         "",
         *_settled_lines(),
         "",
         "## Re-convergence after a step change of the model",
         "",
-        "The estimate is converged on one model, then jumps to another and is held (learning "
+        "The model is held at one (pole, lag pole) until the gain has converged, then jumps "
+        "to another and is held there (every region and lag hypothesis set to it, learning "
         "off); counted are the samples until the gain is within 1e-6 of the new model's DARE "
-        "gain. The thesis weights (5.8), in bar, bar*s and mA, leave the integral mode with a "
-        "closed-loop radius of 0.9998, which is why they re-converge slowly.",
+        "gain.",
         "",
         *_reconvergence_lines(),
         "",
         "## Cold start",
         "",
-        "From init (Riccati solution zero), estimate held:",
+        "From init (Riccati solution zero), model held:",
         "",
         *_cold_start_lines(),
         "",
         "## Steps from 0 against the thesis's adaptive LQR (Table 3)",
         "",
-        "The thesis's law `u = -K x` (5.7) with its weights (5.8) does not leave the dead "
-        "zone within the 1 s hold in our units: the integral has to build the whole move. "
-        "With the reference feed-forward (`ff_frac = 1`) its weights track, slowly. The "
-        "default is tuned (Q_x = 3e3, Q_int = 1e7, R = 1).",
+        "The thesis's law `u = -K x` (5.7) with its integral state and weights (5.8) does "
+        "not leave the dead zone within the 1 s hold in our units: the integral has to build "
+        "the whole move. The law here regulates the deviation from the model's steady state "
+        "instead, and the output bias of the front end is its integral action "
+        "(`docs/robustness.md`). Default weights Q_x = 0.7, Q_i = 4:",
         "",
         *_step_lines(),
     ]

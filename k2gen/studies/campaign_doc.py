@@ -33,7 +33,7 @@ def campaign_markdown(work_dir: Path, img_dir: Path) -> str:
             f"`python -m k2gen campaign --controllers {','.join(SHIPPED)} --samples {SAMPLES} "
             f"--seed {SEED} --soak-s {SOAK_S:g}` gives the same tables). The default "
             "calibrations, as shipped. `docs/robustness.md` has the same campaign over "
-            "10,000 plants, before and after the valve bank of k2_ampc and its siblings.\n\n")
+            "10,000 plants, before and after the valve bank.\n\n")
     pictures = "\n".join(f"![{p.stem}](img/campaign_{p.name})" for p in maps)
     title, rest = text.split("\n", 1)
     return f"{title}\n\n{head}{rest}\n{soak}\n## Maps\n\n{pictures}\n"

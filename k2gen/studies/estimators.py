@@ -12,8 +12,8 @@ import numpy as np
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
-from k2gen.controllers import adaptive
 from k2gen.controllers.estimator_options import ESTIMATORS
+from k2gen.controllers.spec import CalibField
 from k2gen.symbolic.estimators import (
     Covariance,
     ProjectionBox,
@@ -126,13 +126,28 @@ def _convergence_s(err_pole: np.ndarray, err_gain: np.ndarray, ts_s: float) -> f
 
 
 def study_calibration(key: str) -> dict[str, float]:
-    """The estimator's defaults, started at the identified single model in its box.
+    """The estimator's defaults, started at the identified single model in a wide box.
 
-    These are the estimator fields of the controllers that estimate the model itself
-    (k2_cmpc, k2_alqr); k2_ampc and its siblings run the same update on a correction of
-    their valve bank's models, with their own defaults.
+    The study estimates the model itself: pole and gain of one first-order model, started
+    at the single model (its dead zone known), projected into a box around every model of
+    the thesis. The controllers run the same update on a correction of their valve bank's
+    models, with their own defaults.
     """
-    return {f.name: f.default for f in adaptive.estimator_fields(LIMITS, ESTIMATORS[key])}
+    nominal = SINGLE_MODEL.regions[0]
+    f = CalibField
+    fields = (
+        *ESTIMATORS[key].fields,
+        f("u_dz_ma", nominal.u_dz_ma, 0.0, LIMITS.u_max_ma, "mA", "valve dead zone"),
+        f("est_deadband_bar", 0.1, 0.0, LIMITS.p_max_bar, "bar", "no learning below this"),
+        f("pole_init", nominal.pole, 0.0, 1.0, "-", "initial pole estimate"),
+        f("gain_init_bar_per_ma", nominal.gain_bar_per_ma, 0.0, 1.0, "bar/mA",
+          "initial gain estimate"),
+        f("pole_min", 0.5, 0.0, 1.0, "-", "projection: smallest pole"),
+        f("pole_max", 0.9995, 0.0, 1.0, "-", "projection: largest pole"),
+        f("gain_min_bar_per_ma", 1e-5, 0.0, 1.0, "bar/mA", "projection: smallest gain"),
+        f("gain_max_bar_per_ma", 1e-2, 0.0, 1.0, "bar/mA", "projection: largest gain"),
+    )
+    return {field.name: field.default for field in fields}
 
 
 def run_estimator(key: str, data: DataSet, projected: bool,

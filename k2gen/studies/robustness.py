@@ -28,7 +28,6 @@ from k2gen.sil.report import THESIS_AMPC
 
 SHIPPED = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
            "k2_mmpc")
-ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc")
 SAMPLES, SEED = 10000, 1
 BEFORE_CSV = Path("docs/data/robustness_before.csv")
 #: the nominal 10-90 % rise of k2_ampc in the SIL summary at commit 3d819c8, ms
@@ -55,6 +54,14 @@ CMPC_ALTERNATIVES = (
     ("reference trajectory pole 0.8", {"ref_pole": 0.8}),
     ("the reference itself at every step (ref_pole 0)", {"ref_pole": 0.0}),
     ("pressure ceiling 3 % above the reference", {"overshoot_frac": 0.03}),
+)
+#: k2_alqr's default and the alternatives measured against it
+ALQR_ALTERNATIVES = (
+    ("default", {}),
+    ("no weight on the lagged current (q_i 0)", {"q_i": 0.0}),
+    ("slower: pressure weight 0.2", {"q_x": 0.2}),
+    ("faster: pressure weight 3", {"q_x": 3.0}),
+    ("lagged current weighted 10", {"q_i": 10.0}),
 )
 ALT_SAMPLES, ALT_SEED = 1000, 7
 
@@ -197,8 +204,8 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "## Pass rates, before and after",
         "",
         "Before: the controllers of commit 3d819c8 (the same command there; the record is "
-        f"`{BEFORE_CSV}`). After: this commit. k2_alqr and k2_mmpc are unchanged so far: "
-        "issue 14 stays open for them.",
+        f"`{BEFORE_CSV}`). After: this commit. k2_mmpc is unchanged so far: issue 14 stays "
+        "open for it.",
         "",
         *rate_table(before_rates("level_pct"), after),
         "",
@@ -218,6 +225,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         *alternatives_table(),
         "",
         *cmpc_section(),
+        *alqr_section(),
         "## The corners",
         "",
         "Delay {0, 3} x lag {0, 5 ms} x gain {0.7, 1.3} x time constant {0.7, 1.3} on both "
@@ -313,16 +321,51 @@ def cmpc_section() -> list[str]:
         "the horizon instead of `r` at every step, as the coincidence move of k2_ampc "
         "does. The overshoot ceiling stays 4 % above `r`.",
         "",
-        "The solver has 14 interior-point iterations per sample instead of 10. With 10, "
-        "the first move missed DAQP's by up to 25 mA on a ramp's QPs near an active-set "
-        "change. The float32 twin then parted from float64 once the bank picked another "
-        "hypothesis on that difference. The step costs more for it: `make bench` and "
-        "`make ecu` have the numbers, and issue 15 is to bring them down.",
+        "The solver has 12 interior-point iterations per sample instead of 10, and its "
+        "start puts the multipliers ten times higher (`START_MU` 1.0). With the old "
+        "settings the first move missed DAQP's by up to 40 mA in a rise, where the pressure "
+        "ceiling at the end of the horizon becomes active, and the float32 twin then parted "
+        "from float64 once the bank picked another hypothesis on that difference. The step "
+        "costs more for it: `make bench` and `make ecu` have the numbers, and issue 15 is "
+        "to bring them down.",
         "",
         f"Alternatives, one field changed at a time ({ALT_SAMPLES} plants, seed {ALT_SEED}, "
         "and the 32 corners):",
         "",
         *alternatives_table("k2_cmpc", CMPC_ALTERNATIVES),
+        "",
+    ]
+
+
+def alqr_section() -> list[str]:
+    """What changed in k2_alqr, and its alternatives."""
+    return [
+        "## What changed in k2_alqr",
+        "",
+        "k2_alqr has the same front end too. Its LQR regulates the deviation of the "
+        "predicted pressure and of the lagged current from the model's steady state for the "
+        "reference, `u_ss = u_dz + ((1 - a) r - bias) / g`, with the current lag of the "
+        "hypothesis in use in its model. Three things changed in the law:",
+        "",
+        "- **The input is weighted by the pressure it drives per sample** (`g (u - u_ss)`), "
+        "not in mA. The estimated gain then drops out of the Riccati equation, so the loop "
+        "is as fast on the single model as on the three-region one, 3 to 9 times its gain. "
+        "Weighted in mA, one weight cannot suit both: it makes the loop slow on the single "
+        "model or so fast on the three-region one that a delay makes it overshoot.",
+        "- **The second state is the lagged current, not the integral.** The output bias "
+        "is the integral action, as in k2_ampc. The thesis's integral state wound up during "
+        "every saturated rise. Its weight `q_i` damps the current lag: without it the "
+        "corners with a 3-sample delay and a 5 ms lag overshoot (table below).",
+        "- **Saturation only.** The valve current is clamped to [0, U_max]; there is no "
+        "dead-zone inverse and no anti-windup logic, since there is no integral to wind up.",
+        "",
+        "The Riccati equation is still solved every sample by 8 doublings warm-started "
+        "from the previous solution (`docs/alqr.md` checks it against scipy's DARE).",
+        "",
+        f"Alternatives, one field changed at a time ({ALT_SAMPLES} plants, seed {ALT_SEED}, "
+        "and the 32 corners):",
+        "",
+        *alternatives_table("k2_alqr", ALQR_ALTERNATIVES),
         "",
     ]
 

@@ -77,10 +77,13 @@ def _max_step(v: ca.SX, inv_v: ca.SX, dv: ca.SX) -> ca.SX:
     return 1.0 / worst
 
 
-def ipm_start(G: ca.SX, h: ca.SX, x_warm: ca.SX) -> ca.SX:
-    """Initial iterate (x, s, lam): the warm primal point, ``s, lam`` on its central path."""
+def ipm_start(G: ca.SX, h: ca.SX, x_warm: ca.SX, start_mu: float = START_MU) -> ca.SX:
+    """Initial iterate (x, s, lam): the warm primal point, ``s, lam`` on its central path.
+
+    ``start_mu`` is the centring parameter of that path.
+    """
     s0 = ca.fmax(h - ca.mtimes(G, x_warm), START_SLACK_FLOOR)
-    return ca.vertcat(x_warm, s0, START_MU / s0)
+    return ca.vertcat(x_warm, s0, start_mu / s0)
 
 
 def ipm_iteration(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX,

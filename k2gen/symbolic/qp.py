@@ -96,39 +96,15 @@ class QpWeights:
 
 @dataclass(frozen=True)
 class Actuator:
-    """Transport delay and current lag between a move and the valve, as the QP predicts.
+    """The current lag between a move and the valve, as the QP predicts.
 
-    ``delay_weights`` is one-hot over the delays 0..D (a calibrated delay picks one, no
-    branch), ``past_moves_ma`` holds ``w(k-1) .. w(k-D)`` and ``acting_ma`` the lagged input
-    that acted over the last sample.
+    ``acting_ma`` is the lagged input that acts now; each move enters it through
+    ``v(k+1) = lag_pole v(k) + (1 - lag_pole) w(k)``. A transport delay is not part of
+    the QP: the caller predicts through it first (k2_cmpc's front end).
     """
 
     lag_pole: ca.SX
-    delay_weights: list[ca.SX]
-    past_moves_ma: list[ca.SX]
     acting_ma: ca.SX
-
-    def delay_line(self, horizons: Horizons, u_max_ma: float
-                   ) -> list[tuple[ca.SX, list[ca.SX]]]:
-        """The move reaching the lag at each prediction step ``i``, ``w(k + i - d)``.
-
-        Per step: its free part (past moves still in the delay line, full scale) and its
-        coefficient on each decision ``w_0 .. w_{Hc-1}``. The one-hot picks ``w_{i-d}``,
-        the held last move once ``i - d >= Hc - 1``, and a past move while ``i < d``.
-        """
-        weights, hc = self.delay_weights, horizons.hc
-        held = [ca.SX(0)]  # held[t]: sum of the weights of the delays below t
-        for weight in weights:
-            held.append(held[-1] + weight)
-        out = []
-        for i in range(horizons.hp):
-            free = sum((weights[d] * self.past_moves_ma[d - i - 1]
-                        for d in range(i + 1, len(weights))), ca.SX(0)) / u_max_ma
-            coefs = [weights[i - j] if 0 <= i - j < len(weights) else ca.SX(0)
-                     for j in range(hc - 1)]
-            coefs.append(held[min(max(i - hc + 2, 0), len(weights))])
-            out.append((free, coefs))
-        return out
 
 
 def _predictions(pole: ca.SX, gain_n: ca.SX, p_n: ca.SX, horizons: Horizons,
@@ -145,18 +121,15 @@ def _predictions(pole: ca.SX, gain_n: ca.SX, p_n: ca.SX, horizons: Horizons,
     p = [p_n] + [ca.SX(0)] * hc
     if actuator is not None:
         v = [actuator.acting_ma / u_max_ma] + [ca.SX(0)] * hc
-        line = actuator.delay_line(horizons, u_max_ma)
     out = []
     for i in range(horizons.hp):
-        if actuator is None:
-            held = min(i, hc - 1)
-            inputs = [ca.SX(0)] + [ca.SX(1.0 if j == held else 0.0) for j in range(hc)]
-            p = [pole * p[k] + gain_n * inputs[k] for k in range(hc + 1)]
-        else:
-            free, coefs = line[i]
+        held = min(i, hc - 1)  # the move acting at step i (the tail holds the last one)
+        inputs = [ca.SX(0)] + [ca.SX(1.0 if j == held else 0.0) for j in range(hc)]
+        if actuator is not None:
             lag = actuator.lag_pole
-            v = [lag * v[k] + (1.0 - lag) * c for k, c in enumerate([free, *coefs])]
-            p = [pole * p[k] + gain_n * v[k] for k in range(hc + 1)]
+            v = [lag * v[k] + (1.0 - lag) * u for k, u in enumerate(inputs)]
+            inputs = v
+        p = [pole * p[k] + gain_n * inputs[k] for k in range(hc + 1)]
         if drive_n is not None:
             p[0] = p[0] + drive_n
         out.append(p)
@@ -169,8 +142,8 @@ def condensed_qp(pole: ca.SX, gain_bar_per_ma: ca.SX, p_bar: ca.SX, w_prev_ma: c
                  drive_bar: ca.SX | None = None, ref_decay: ca.SX | None = None) -> Qp:
     """Build the QP of one sample from the estimated model and the present state.
 
-    With an ``actuator``, the pressure is driven by the delayed, lagged move:
-    ``v(k+i) = a_l v(k+i-1) + (1 - a_l) w(k+i-d)``, ``p(k+i+1) = pole p(k+i) + gain v(k+i)``.
+    With an ``actuator``, the pressure is driven by the lagged move:
+    ``v(k+i) = a_l v(k+i-1) + (1 - a_l) w(k+i)``, ``p(k+i+1) = pole p(k+i) + gain v(k+i)``.
     ``drive_bar`` adds a constant per sample to that model (an output bias, the dead zone
     of a model in the current itself). With ``ref_decay`` (``lambda``) the pressure tracks
     a first-order reference trajectory from ``p_bar``, ``r - lambda^i (r - p_bar)``, instead

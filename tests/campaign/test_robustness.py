@@ -1,9 +1,9 @@
 """Robust by default (issue 14): the corners of SPEC.md section 7's envelope and a fixed-seed
 500-plant campaign per shipped controller, with its default calibration, in the batch engine.
 
-The controllers with the valve bank (k2_ampc, its siblings and k2_cmpc) must meet the
-criterion on at least 98 % of the runs and on every corner. k2_alqr and k2_mmpc do not have
-it yet: their floors are today's rates less a margin, so that a change that makes them worse
+The controllers with the valve bank (k2_ampc, its siblings, k2_cmpc and k2_alqr) must meet
+the criterion on at least 98 % of the runs and on every corner. k2_mmpc does not have it
+yet: its floor is today's rate less a margin, so that a change that makes it worse
 fails here (docs/robustness.md has the numbers).
 """
 
@@ -16,11 +16,11 @@ from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples
 from k2gen.campaign.runner import run_chunk
 
-ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc")
+ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr")
 REQUIRED_PASS = 0.98
-#: not robust yet (issue 14 is open for them): today's rate on this campaign less 3 points,
+#: not robust yet (issue 14 is open for it): today's rate on this campaign less 3 points,
 #: and today's number of corners passed
-FLOORS = {"k2_alqr": (0.78, 64), "k2_mmpc": (0.23, 8)}
+FLOORS = {"k2_mmpc": (0.23, 8)}
 SAMPLES, SEED = 500, 14
 
 

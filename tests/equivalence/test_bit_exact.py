@@ -48,16 +48,17 @@ def test_step_equals_casadi_bit_for_bit(prefix: str, seed: int) -> None:
         assert all(_same(oc[k], orf[k]) for k in orf)
 
 
-def test_init_equals_casadi_for_initial_estimates_outside_the_box() -> None:
-    for pole_init, gain_init in [(0.2, 5e-6), (0.99999, 0.5), (math.nan, math.nan)]:
-        cal = {"pole_init": pole_init, "gain_init_bar_per_ma": gain_init}
-        c, ref = CController("k2_alqr"), ReferenceController("k2_alqr")
-        c.set_calibration(cal, validate=False)
-        ref.set_calibration(cal, validate=False)
-        c.reset()
-        ref.reset()
+def test_init_equals_casadi_for_an_initial_covariance_outside_its_bounds() -> None:
+    for cov_init in (1e-12, 1e5, math.nan):
+        c, ref = CController("k2_ampc_kf"), ReferenceController("k2_ampc_kf")
+        for ctrl in (c, ref):
+            ctrl.set_calibration({"cov_init": cov_init}, validate=False)
+            ctrl.reset()
         assert c.state == ref.state
-        assert 0.5 <= c.state[0] <= 0.9995 and 1e-5 <= c.state[1] <= 1e-2
+        names = [s.name for s in c.spec.state]
+        cal = c.calibration
+        for entry in ("cov_11", "cov_22"):
+            assert cal["cov_min"] <= c.state[names.index(entry)] <= cal["cov_max"]
 
 
 #: per controller family, fields that exist there, each made invalid in its own way (NaN,
@@ -68,12 +69,11 @@ INVALID = {
                 ("m1_r1_p_upper_bar", 1.0)],
     "k2_cmpc": [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0), ("r_dw", -1.0),
                 ("m1_r1_u_dz_ma", math.inf), ("ref_pole", 1.0)],
-    "other": [("est_deadband_bar", math.nan), ("pole_max", 0.4), ("r_w", -1.0),
-              ("u_dz_ma", math.inf)],
+    "k2_alqr": [("est_deadband_bar", math.nan), ("gain_factor_max", 0.5), ("q_x", 0.0),
+                ("q_i", -1.0), ("m0_r0_pole", 1.0)],
 }
 INVALID_CASES = [(p, f, v) for p in DOUBLE
-                 for f, v in INVALID["k2_ampc" if p.startswith("k2_ampc") else
-                                     "k2_cmpc" if p == "k2_cmpc" else "other"]]
+                 for f, v in INVALID["k2_ampc" if p.startswith("k2_ampc") else p]]
 
 
 @pytest.mark.parametrize("prefix,field,value", INVALID_CASES)

@@ -109,17 +109,12 @@ def test_sixty_seconds_with_noise_no_drift_no_bursting(prefix: str, model, level
     assert np.all(np.isfinite(states))
     names = [s.name for s in ctrl.spec.state]
     real = np.float32 if prefix.endswith("_f32") else float
-    if "pole_hat" in names:  # the estimate itself, in its box
-        poles, gains = states[:, 0], states[:, 1]
-        assert np.all((poles >= cal["pole_min"]) & (poles <= cal["pole_max"]))
-        assert np.all((gains >= cal["gain_min_bar_per_ma"]) &
-                      (gains <= cal["gain_max_bar_per_ma"]))
-    else:  # the valve bank's correction, in its box
-        offset = states[:, names.index("pole_offset")]
-        factor = states[:, names.index("gain_factor")]
-        assert np.all(np.abs(offset) <= real(cal["pole_offset_max"]))
-        assert np.all((factor >= real(cal["gain_factor_min"])) &
-                      (factor <= real(cal["gain_factor_max"])))
+    # the valve bank's correction, in its box
+    offset = states[:, names.index("pole_offset")]
+    factor = states[:, names.index("gain_factor")]
+    assert np.all(np.abs(offset) <= real(cal["pole_offset_max"]))
+    assert np.all((factor >= real(cal["gain_factor_min"])) &
+                  (factor <= real(cal["gain_factor_max"])))
     if "cov_min" in cal:  # the covariance: bounded, symmetric positive definite
         p11, p12, p22 = (states[:, names.index(n)] for n in ("cov_11", "cov_12", "cov_22"))
         for diag in (p11, p22):

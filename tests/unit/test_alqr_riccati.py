@@ -3,6 +3,8 @@ settled gain of the generated C in closed loop, and the re-convergence after a m
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -11,12 +13,12 @@ import scipy.linalg as sl
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
-from k2gen.controllers.alqr import N_DOUBLINGS, PRESETS
 from k2gen.sil.scenarios import ramp, stairs, step_sequence
 from k2gen.studies.alqr_check import (
     F32_GAIN_TOLERANCE,
     GAIN_TOLERANCE,
     cold_start,
+    lqr_model,
     plain_iterations,
     reconvergence,
     settled_gain,
@@ -24,7 +26,8 @@ from k2gen.studies.alqr_check import (
 from k2gen.symbolic.riccati import lqr_gain, riccati_solution
 
 SINGLE = SINGLE_MODEL.regions[0]
-#: doublings from zero that converge anywhere in the projection box, any weights in range
+LAG_4MS, LAG_8MS = math.exp(-1.0 / 4.0), math.exp(-1.0 / 8.0)
+#: doublings from zero that converge for any model and any weights in range
 FROM_ZERO_DOUBLINGS = 24
 UPPER = THREE_REGION_MODEL.regions[2]
 
@@ -36,24 +39,23 @@ def _solver(n_doublings: int) -> ca.Function:
     return ca.Function("ric", [A, B, Q, S_warm], [S, lqr_gain(A, B, ca.SX(1.0), S)])
 
 
-def test_doubling_from_zero_equals_scipy_over_the_projection_box() -> None:
+def test_doubling_from_zero_equals_scipy_over_every_model_and_weight() -> None:
     solve = _solver(FROM_ZERO_DOUBLINGS)
     rng = np.random.default_rng(4)
     for _ in range(200):
-        pole, gain_n = rng.uniform(0.5, 0.9995), 10 ** rng.uniform(-5, -2) * 1000 / 42
-        A = np.array([[pole, 0.0], [-1e-3, 1.0]])
-        B = np.array([[gain_n], [0.0]])
-        Q = np.diag([10 ** rng.uniform(-3, 3), 10 ** rng.uniform(-1, 5)])
+        pole, lag = rng.uniform(0.5, 0.9995), rng.choice([0.0, rng.uniform(0.0, 0.95)])
+        A, B = lqr_model(pole, lag)
+        Q = np.diag([10 ** rng.uniform(-3, 3), rng.choice([0.0, 10 ** rng.uniform(-3, 3)])])
         S, K = (np.asarray(v) for v in solve(A, B, Q, np.zeros((2, 2))))
         S_ref = sl.solve_discrete_are(A, B, Q, np.eye(1))
         K_ref = np.linalg.solve(B.T @ S_ref @ B + 1.0, B.T @ S_ref @ A)
-        # our DARE residual is at rounding level (scipy's reaches ~1e-13); a pole near 1
-        # and the integrator make the equation ill-conditioned, so the two solutions
-        # differ by up to ~2e-8: 1e-7 is ten times inside the 1e-6
+        # our DARE residual is at rounding level; a pole near 1 with a small weight makes
+        # the equation ill-conditioned, so the two solutions may differ a little: 1e-7 is
+        # ten times inside the 1e-6
         residual = Q + A.T @ S @ A - A.T @ S @ B @ K - S
-        assert np.abs(residual).max() <= 1e-14 * np.abs(S).max()
+        assert np.abs(residual).max() <= 1e-13 * np.abs(S).max()
         assert np.linalg.norm(K - K_ref) <= 1e-7 * np.linalg.norm(K_ref)
-        np.testing.assert_allclose(S, S_ref, rtol=1e-7)
+        np.testing.assert_allclose(S, S_ref, rtol=1e-7, atol=1e-12 * np.abs(S_ref).max())
 
 
 def test_each_doubling_squares_the_riccati_iterations() -> None:
@@ -82,65 +84,54 @@ def test_settled_gain_equals_scipy(prefix: str, model, pert, scenario) -> None:
 
 
 @pytest.mark.parametrize("start, end", [
-    ((SINGLE.pole, SINGLE.gain_bar_per_ma), (UPPER.pole, UPPER.gain_bar_per_ma)),
-    ((UPPER.pole, UPPER.gain_bar_per_ma), (SINGLE.pole, SINGLE.gain_bar_per_ma)),
-    ((0.5, 1e-5), (0.9995, 1e-2)),  # corner to corner of the projection box
-    ((0.9995, 1e-2), (0.9995, 1e-5)),  # to the slowest loop the box allows
+    ((SINGLE.pole, 0.0), (UPPER.pole, 0.0)),
+    ((UPPER.pole, 0.0), (SINGLE.pole, 0.0)),
+    ((SINGLE.pole, 0.0), (SINGLE.pole, LAG_8MS)),  # the bank picks the longest lag
+    ((0.5, 0.0), (0.9995, LAG_8MS)),  # fastest to slowest model the projection allows
 ])
-def test_default_reconverges_within_a_few_samples_of_a_model_step(start, end) -> None:
-    result = reconvergence(*start, *end)
-    # 2^N_DOUBLINGS iterations a sample: one sample when the new loop's radius is below
-    # ~0.99; the slowest corner (radius 0.996) needs 8
-    assert result.samples is not None and result.samples <= 10
-    if result.spectral_radius < 0.99:
-        assert result.samples <= 2
+def test_default_reconverges_in_one_sample_after_a_model_step(start, end) -> None:
+    # 2^N_DOUBLINGS iterations a sample; the default loop's radius is at most ~0.77, so one
+    # sample brings the gain to rounding level
+    result = reconvergence(start, end)
+    assert result.spectral_radius < 0.8
+    assert result.samples == 1 and result.first_error <= 1e-12
 
 
-def test_cold_start_has_the_dare_gain_within_two_samples() -> None:
+def test_cold_start_has_the_dare_gain_after_one_sample() -> None:
     # init leaves the Riccati solution at zero: the first sample's 256 iterations give the
-    # DARE's gain to a few 1e-6 with the default weights (the single model's loop, radius
-    # 0.972, is the slowest of the reference plants), the second to 1e-6
+    # DARE's gain, for every region of the reference plants and every lag hypothesis
     for region in (SINGLE, *THREE_REGION_MODEL.regions):
-        result = cold_start(region.pole, region.gain_bar_per_ma)
-        assert result.samples is not None and result.samples <= 2
-        assert result.first_error <= 5e-6
-
-
-def test_thesis_weights_reconverge_slowly() -> None:
-    # (5.8) in bar, bar*s and mA: the integral mode's radius is 0.99984, so 2^8 iterations a
-    # sample gain only a factor ~0.92 each; more than 100 samples after a model step
-    result = reconvergence(SINGLE.pole, SINGLE.gain_bar_per_ma, UPPER.pole,
-                           UPPER.gain_bar_per_ma, PRESETS["thesis"])
-    assert result.spectral_radius > 0.9998
-    assert result.samples is not None and 100 < result.samples < 2 ** N_DOUBLINGS
+        for lag in (0.0, LAG_4MS, LAG_8MS):
+            result = cold_start((region.pole, lag))
+            assert result.samples == 1 and result.first_error <= 1e-12
 
 
 def test_plain_iterations_would_lag_by_tens_of_samples() -> None:
     # the reason for doubling: one plain iteration a sample re-converges only as fast as the
     # closed loop settles
-    n = plain_iterations(SINGLE.pole, SINGLE.gain_bar_per_ma, UPPER.pole,
-                         UPPER.gain_bar_per_ma, get_spec("k2_alqr").default_calibration())
-    assert n > 100
+    n = plain_iterations((SINGLE.pole, 0.0), (0.9995, LAG_8MS),
+                         get_spec("k2_alqr").default_calibration())
+    assert n > 2 ** 4
 
 
-@pytest.mark.parametrize("prefix, r_w", [("k2_alqr", 1e-320), ("k2_alqr_f32", 1e-40)])
-def test_overflowing_weights_hold_the_move_and_recover(prefix: str, r_w: float) -> None:
+@pytest.mark.parametrize("prefix", ["k2_alqr", "k2_alqr_f32"])
+def test_a_corrupted_solution_holds_the_move_and_recovers(prefix: str) -> None:
     from k2gen.native.ffi import CController
 
-    # a valid but extreme R overflows Q / R: the solution is not finite, bit 3 says so,
-    # the last move is held, and the controller recovers once R is sane again
+    # no calibration in range overflows the Riccati equation, but a corrupted state (a
+    # memory fault) can: the solution is not finite, bit 3 says so, the last move is
+    # held, and the next sample starts cold and recovers
     ctrl = CController(prefix)
+    index = [s.name for s in ctrl.spec.state].index("ric_s_11")
     plant = Plant(SINGLE_MODEL)
     for _ in range(300):
         u, status = ctrl.step(plant.measure(), 10.0)
         plant.step(u)
     held = u
-    ctrl.set_calibration({"r_w": r_w})
-    for _ in range(20):
-        u, status = ctrl.step(plant.measure(), 10.0)
-        assert status & 8 and np.isfinite(u) and u == pytest.approx(held, abs=1e-3)
-        plant.step(u)
-    ctrl.set_calibration({"r_w": 1.0})
+    ctrl._state.x[index] = float("nan")
+    u, status = ctrl.step(plant.measure(), 10.0)
+    assert status & 8 and np.isfinite(u) and u == held
+    plant.step(u)
     for _ in range(300):
         u, status = ctrl.step(plant.measure(), 10.0)
         plant.step(u)

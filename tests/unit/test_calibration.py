@@ -37,8 +37,8 @@ def test_broken_relation_is_refused() -> None:
         SPEC.calibration({"gain_factor_min": 1.0, "gain_factor_max": 1.0})
     with pytest.raises(K2GenError, match="m1_r0_p_upper_bar < m1_r1_p_upper_bar"):
         SPEC.calibration({"m1_r0_p_upper_bar": 30.0})
-    with pytest.raises(K2GenError, match="pole_min < pole_max"):
-        get_spec("k2_alqr").calibration({"pole_min": 0.9, "pole_max": 0.8, "pole_init": 0.85})
+    with pytest.raises(K2GenError, match="cov_init <= cov_max"):
+        get_spec("k2_ampc_kf").calibration({"cov_init": 20.0})
 
 
 def test_unknown_field_and_preset_are_refused() -> None:
@@ -53,9 +53,9 @@ def test_non_number_is_refused() -> None:
         SPEC.calibration({"gamma": "0.1"})
 
 
-def test_thesis_preset_is_a_valid_calibration() -> None:
-    cal = get_spec("k2_alqr").calibration(preset="thesis")
-    assert cal["q_x"] == 10.0 and cal["r_w"] == 1.0 and cal["ff_frac"] == 0.0
+def test_mmpc_thesis_preset_is_a_valid_calibration() -> None:
+    cal = get_spec("k2_mmpc").calibration(preset="thesis")
+    assert cal != get_spec("k2_mmpc").default_calibration()
 
 
 def test_unknown_controller_is_refused() -> None:

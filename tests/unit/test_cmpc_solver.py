@@ -39,8 +39,8 @@ def _qp_functions():
 def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons, drive_bar=0.0, ref_decay=0.0):
     """H, g, A and the finite row bounds by differentiating the horizon cost and rows.
 
-    The oracle of the written-out QP: it simulates the delay line and the lag sample by
-    sample on symbolic moves, as the docstring of ``condensed_qp`` states the model, with
+    The oracle of the written-out QP: it simulates the lag sample by sample on symbolic
+    moves, as the docstring of ``condensed_qp`` states the model, with
     the constant drive and the reference trajectory ``r - lambda^i (r - p)``.
     """
     P, U, ts = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
@@ -51,11 +51,7 @@ def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons, drive_bar=0.0, ref_dec
     r_n, p_i, q_i, v_i = r_bar / P, p_bar / P, q_bar_s / P, act.acting_ma / U
     cost, outputs, p_0 = 0, [], p_i
     for i in range(h.hp):
-        move = 0
-        for d, weight in enumerate(act.delay_weights):
-            source = w[min(i - d, h.hc - 1)] if i >= d else act.past_moves_ma[d - i - 1] / U
-            move += weight * source
-        v_i = act.lag_pole * v_i + (1.0 - act.lag_pole) * move
+        v_i = act.lag_pole * v_i + (1.0 - act.lag_pole) * w[min(i, h.hc - 1)]
         p_i = pole * p_i + gain * (U / P) * v_i + drive_bar / P
         q_i = q_i + ts * (r_n - p_i)
         if i + 1 in h.output_samples:
@@ -94,14 +90,13 @@ def _scale_like_the_qp(H, g, A, bounds, hc: int):
 def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
     h = DEFAULT_HORIZONS
     par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
-    lag, onehot, past, acting = (ca.SX.sym("lag"), ca.SX.sym("oh", 9), ca.SX.sym("past", 8),
-                                 ca.SX.sym("acting"))
+    lag, acting = ca.SX.sym("lag"), ca.SX.sym("acting")
     drive, decay = ca.SX.sym("drive"), ca.SX.sym("decay")
-    act = Actuator(lag, list(ca.vertsplit(onehot)), list(ca.vertsplit(past)), acting)
+    act = Actuator(lag, acting)
     qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
                       h, LIMITS, act, drive_bar=drive, ref_decay=decay)
     upper_rows, lower_rows = h.inequality_rows()
-    inputs = [par, wt, lag, onehot, past, acting, drive, decay]
+    inputs = [par, wt, lag, acting, drive, decay]
     ours = ca.Function("ours", inputs, [qp.H, qp.g, qp.A, *inequality_form(
         qp.A, qp.lower, qp.upper, upper_rows, lower_rows)])
     ref = ca.Function("ref", inputs, list(_horizon_cost_qp(par, wt, act, h, drive, decay)))
@@ -110,8 +105,8 @@ def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
         args = [[rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
                  rng.uniform(0, 600), rng.uniform(-0.05, 0.05), rng.uniform(0, 31.5), 610.0],
                 [1e8, 3e12, rng.uniform(0, 10), rng.uniform(0, 3e5), 1e10, 0.04, 100.0],
-                rng.uniform(0.0, 0.95), np.eye(9)[rng.integers(0, 9)], rng.uniform(0, 600, 8),
-                rng.uniform(0, 600), rng.uniform(-0.5, 0.5), rng.uniform(0.0, 0.9)]
+                rng.uniform(0.0, 0.95), rng.uniform(0, 600), rng.uniform(-0.5, 0.5),
+                rng.uniform(0.0, 0.9)]
         H, g, A, _, hv = (np.asarray(v) for v in ours(*args))
         H_ref, g_ref, A_ref, bounds_ref = (np.asarray(v) for v in ref(*args))
         # h stacks the upper sides, then the lower sides negated
