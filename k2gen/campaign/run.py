@@ -10,7 +10,7 @@ from pathlib import Path
 from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.cluster import dask_client, run_all
 from k2gen.campaign.runner import LEVELS, run_chunk
-from k2gen.campaign.store import RESULTS, chunk_path, merge, write_chunk
+from k2gen.campaign.store import RESULTS, chunk_path, merge, run_key, write_chunk
 from k2gen.controllers import get_spec
 from k2gen.errors import K2GenError
 from k2gen.native.batch import build_batch
@@ -57,13 +57,21 @@ def _generated(model_path: str | None, prefix: str) -> Generated:
 
 
 def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,
-              out_dir: str, model_path: str | None) -> tuple[str, int, int]:
+              out_dir: str, model_path: str | None, key: str) -> tuple[str, int, int]:
     """Run and write one chunk (what a Dask worker executes); returns its size."""
     samples = _samples(n_samples, seed, model_path)
     part = samples[index * chunk_samples:(index + 1) * chunk_samples]
     rows = run_chunk(prefix, part, LEVELS, _generated(model_path, prefix))
-    write_chunk(chunk_path(Path(out_dir), prefix, index), rows)
+    write_chunk(chunk_path(Path(out_dir), prefix, key, index), rows)
     return prefix, index, len(rows)
+
+
+def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CHUNK_SAMPLES,
+                 model_path: str | None = None) -> str:
+    """The key of ``prefix``'s chunks in this campaign (:func:`k2gen.campaign.store.run_key`)."""
+    gen = _generated(model_path, prefix)
+    source = (gen.directory / prefix / f"{prefix}.c").read_bytes()
+    return run_key(source, n_samples, seed, chunk_samples)
 
 
 def validate(prefixes: list[str], n_samples: int, model_path: str | None,
@@ -93,24 +101,25 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
     # the cluster first: an unreachable scheduler is refused before any work
     with dask_client(scheduler, workers) as client:
         out_dir.mkdir(parents=True, exist_ok=True)
-        jobs, reused = [], 0
+        jobs, reused, paths = [], 0, []
         for prefix in prefixes:
             # once, here: workers of a local cluster then only load it
             gen = _generated(model_path, prefix)
             build_batch(prefix, gen.directory, build_dir_for(gen.directory))
+            key = campaign_key(prefix, n_samples, seed, chunk_samples, model_path)
             for index in range(n_chunks):
-                if chunk_path(out_dir, prefix, index).exists():
+                paths.append(chunk_path(out_dir, prefix, key, index))
+                if paths[-1].exists():
                     reused += 1
                 else:
                     jobs.append((prefix, n_samples, seed, index, chunk_samples,
-                                 str(out_dir), model_path))
+                                 str(out_dir), model_path, key))
         t0 = time.perf_counter()
         runs = sum(min(chunk_samples, n_samples - job[3] * chunk_samples) for job in jobs)
         bar = _progress(runs * len(LEVELS), progress)
         run_all(client, chunk_job, jobs, lambda result: bar.update(result[2]))
         bar.close()
         wall = time.perf_counter() - t0
-    paths = [chunk_path(out_dir, p, i) for p in prefixes for i in range(n_chunks)]
     table = merge(paths, out_dir / RESULTS)
     return CampaignResult(out_dir / RESULTS, table.num_rows, len(jobs), reused, wall, paths)
 

@@ -2,11 +2,14 @@
 
 A chunk is written to a temporary name and renamed, so a file that exists is complete: an
 interrupted campaign resumes by skipping the chunks already on disk, and never computes a
-finished run twice or loses one.
+finished run twice or loses one. A chunk's name carries a key of what produced it (the
+controller's generated C, the samples, the seed, the chunking), so a changed controller or
+another campaign in the same folder never picks up results that are not its own.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -17,9 +20,16 @@ CHUNK_DIR = "chunks"
 RESULTS = "results.parquet"
 
 
-def chunk_path(out_dir: Path, prefix: str, index: int) -> Path:
-    """Where chunk ``index`` of ``prefix`` lives."""
-    return out_dir / CHUNK_DIR / f"{prefix}_{index:05d}.parquet"
+def run_key(source_c: bytes, n_samples: int, seed: int, chunk_samples: int) -> str:
+    """A short key of what a campaign's chunks of one controller depend on."""
+    digest = hashlib.sha256(source_c)
+    digest.update(f"|{n_samples}|{seed}|{chunk_samples}".encode())
+    return digest.hexdigest()[:12]
+
+
+def chunk_path(out_dir: Path, prefix: str, key: str, index: int) -> Path:
+    """Where chunk ``index`` of ``prefix`` lives, for the campaign ``key`` (:func:`run_key`)."""
+    return out_dir / CHUNK_DIR / f"{prefix}_{key}_{index:05d}.parquet"
 
 
 def write_chunk(path: Path, rows: list[dict]) -> Path:

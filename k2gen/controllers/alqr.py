@@ -34,11 +34,9 @@ from k2gen.controllers.front_end import (
     OUTPUTS,
     OUTPUTS_FROM_STATE,
     STATUS_BITS,
-    bank_fields,
+    calibration_table,
     carried_state,
-    estimator_fields,
     front_end,
-    guard_fields,
     initial_state,
     layout_for,
     past_currents,
@@ -123,15 +121,6 @@ CARRY = ("meas_ok", "ref_ok", "r", "error_bar", "pole", "lag_pole", "x_1", "x_2"
 FINISH_CALIB = ("r_open_bar",)
 
 
-def calibration_table(limits: Limits, bases: Sequence[HammersteinModel]
-                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
-    """Calibration fields (the estimator's, the bank's, the LQR's, the guards') and relations."""
-    bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(ESTIMATOR, limits), *bank, *law_fields(),
-             *guard_fields(limits)),
-            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks))
-
-
 def build_stages(prefix: str, limits: Limits, bases: Sequence[HammersteinModel]
                  ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...],
                             tuple[Signal, ...], SolverStages, ca.Function]:
@@ -140,7 +129,7 @@ def build_stages(prefix: str, limits: Limits, bases: Sequence[HammersteinModel]
     In C the doubling is one small function called ``N_DOUBLINGS`` times in a loop, not
     unrolled: 4 KB of code instead of about 13 KB, for 14 % more instructions (Cortex-M7).
     """
-    fields, checks = calibration_table(limits, bases)
+    fields, checks = calibration_table(limits, ESTIMATOR, bases, law_fields())
     layout = layout_for(bases)
     state = (*state_signals(layout, ESTIMATOR, bases), *RICCATI_STATE)
     c = {f.name: ca.SX.sym(f.name) for f in fields}

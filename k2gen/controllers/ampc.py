@@ -13,10 +13,8 @@ from k2gen.controllers.front_end import (
     INIT_ONLY,
     OUTPUTS_FROM_STATE,
     STATUS_BITS,
-    bank_fields,
-    estimator_fields,
+    calibration_table,
     front_end,
-    guard_fields,
     initial_state,
     layout_for,
     next_state,
@@ -24,7 +22,7 @@ from k2gen.controllers.front_end import (
     status_word,
 )
 from k2gen.controllers.front_end import OUTPUTS as FRONT_OUTPUTS
-from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal
 from k2gen.symbolic.logic import both
 from k2gen.symbolic.pfc import coincidence_move
 
@@ -59,17 +57,6 @@ def law_fields() -> tuple[CalibField, ...]:
         f("move_weight", 3e-7, 0.0, 1.0, "bar^2/mA^2", "weight of the change of the "
           "current against the coincidence error (0: exact coincidence)"),
     )
-
-
-def calibration_table(limits: Limits, option: EstimatorOption,
-                      bases: Sequence[HammersteinModel]
-                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
-    """Calibration fields (the estimator's, the bank's, the law's, the guards') and relations."""
-    bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(option, limits), *bank, *law_fields(),
-             *guard_fields(limits)),
-            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks,
-             *option.cross_checks))
 
 
 def build_functions(prefix: str, limits: Limits, option: EstimatorOption,
@@ -118,7 +105,7 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "n
     limits = limits or SINGLE_MODEL.limits
     bases = tuple(bases or DEFAULT_BASES)
     option = ESTIMATORS[estimator]
-    fields, checks = calibration_table(limits, option, bases)
+    fields, checks = calibration_table(limits, option, bases, law_fields())
     state = state_signals(layout_for(bases), option, bases)
     step, init = build_functions(prefix, limits, option, bases, fields, len(state))
     summary = (SUMMARY_NG.format(horizon=HORIZON) if estimator == "ng" else

@@ -29,11 +29,9 @@ from k2gen.controllers.front_end import (
     OUTPUTS,
     OUTPUTS_FROM_STATE,
     STATUS_BITS,
-    bank_fields,
+    calibration_table,
     carried_state,
-    estimator_fields,
     front_end,
-    guard_fields,
     initial_state,
     layout_for,
     past_currents,
@@ -108,21 +106,12 @@ def law_fields() -> tuple[CalibField, ...]:
     )
 
 
-def calibration_table(limits: Limits, bases: Sequence[HammersteinModel]
-                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
-    """Calibration fields (the estimator's, the bank's, the QP's, the guards') and relations."""
-    bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(ESTIMATOR, limits), *bank, *law_fields(),
-             *guard_fields(limits)),
-            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks))
-
-
 def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
                  bases: Sequence[HammersteinModel]
                  ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...],
                             tuple[Signal, ...], SolverStages, ca.Function]:
     """Calibration, relations, state, the prepare/iterate/finish stages and init."""
-    fields, checks = calibration_table(limits, bases)
+    fields, checks = calibration_table(limits, ESTIMATOR, bases, law_fields())
     layout = layout_for(bases)
     n = horizons.n
     state = (*state_signals(layout, ESTIMATOR, bases),

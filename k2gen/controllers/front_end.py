@@ -179,6 +179,18 @@ def status_word(meas_ok: ca.SX, ref_ok: ca.SX, calib_ok: ca.SX,
     return 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * solver_ok
 
 
+def calibration_table(limits: Limits, option: EstimatorOption,
+                      bases: Sequence[HammersteinModel], law: tuple[CalibField, ...]
+                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
+    """A robust controller's calibration fields and the relations between them.
+
+    The estimator's fields, the bank's, the ``law``'s and the guards', in that order.
+    """
+    bank, checks = bank_fields(bases, limits)
+    return ((*estimator_fields(option, limits), *bank, *law, *guard_fields(limits)),
+            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks, *option.cross_checks))
+
+
 def state_signals(layout: vb.Hypotheses, option: EstimatorOption,
                   bases: Sequence[HammersteinModel]) -> tuple[Signal, ...]:
     """Every state entry, in order."""

@@ -94,7 +94,7 @@ def _method_lines() -> list[str]:
         "The regulated deviation of the bank's model (pressure and lagged current, the input "
         "measured by the pressure it drives) is a 2x2 system with one input. Plain Riccati "
         "iterations converge only as fast as the closed loop settles: tens of iterations "
-        "after a model step with the default weights (last column below), hundreds with a "
+        "after a model step with the default weights (last column below), more with a "
         "small pressure weight, whose loop is as slow as the valve. The doubling "
         "algorithm composes the Riccati map with itself, so each of its steps doubles the "
         f"number of iterations: every sample runs {N_DOUBLINGS} doublings "

@@ -8,7 +8,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from k2gen.campaign.run import run_campaign
+from k2gen.campaign.run import campaign_key, run_campaign
 from k2gen.campaign.store import chunk_path
 from k2gen.cli import main
 
@@ -49,19 +49,35 @@ def test_one_and_two_workers_and_any_chunking_give_identical_results(two_workers
 def test_an_interrupted_campaign_resumes_from_the_chunks_on_disk(two_workers, tmp_path):
     out = tmp_path / "resume"
     out.mkdir()
+    key = campaign_key("k2_ampc", N, SEED, 32)
     # a campaign that stopped after two of its three chunks
     for index in (0, 2):
-        src = chunk_path(two_workers, "k2_ampc", index)
-        dst = chunk_path(out, "k2_ampc", index)
+        src = chunk_path(two_workers, "k2_ampc", key, index)
+        dst = chunk_path(out, "k2_ampc", key, index)
         dst.parent.mkdir(parents=True, exist_ok=True)
         dst.write_bytes(src.read_bytes())
-    stamp = {i: os.stat(chunk_path(out, "k2_ampc", i)).st_mtime_ns for i in (0, 2)}
+    stamp = {i: os.stat(chunk_path(out, "k2_ampc", key, i)).st_mtime_ns for i in (0, 2)}
     result = run_campaign(["k2_ampc"], N, SEED, out, workers=1, chunk_samples=32,
                           progress=False)
     assert (result.computed_chunks, result.reused_chunks) == (1, 2)
-    assert {i: os.stat(chunk_path(out, "k2_ampc", i)).st_mtime_ns for i in (0, 2)} == stamp
+    assert {i: os.stat(chunk_path(out, "k2_ampc", key, i)).st_mtime_ns
+            for i in (0, 2)} == stamp
     assert same(pq.read_table(out / "results.parquet"),
                 pq.read_table(two_workers / "results.parquet"))
+
+
+def test_chunks_of_another_seed_or_controller_code_are_not_reused(two_workers, tmp_path):
+    out = tmp_path / "other"
+    out.mkdir()
+    for path in (two_workers / "chunks").iterdir():
+        (out / "chunks").mkdir(exist_ok=True)
+        (out / "chunks" / path.name).write_bytes(path.read_bytes())
+    result = run_campaign(["k2_ampc"], N, SEED + 1, out, workers=1, chunk_samples=32,
+                          progress=False)
+    assert (result.computed_chunks, result.reused_chunks) == (3, 0)
+    # the key follows the generated C and the chunking
+    assert campaign_key("k2_ampc", N, SEED, 32) != campaign_key("k2_ampc_ug", N, SEED, 32)
+    assert campaign_key("k2_ampc", N, SEED, 32) != campaign_key("k2_ampc", N, SEED, 48)
 
 
 def _dies_once(marker: str) -> int:
