@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import fnmatch
+import os
 import re
 import subprocess
 from collections import Counter
@@ -54,8 +55,11 @@ def load_deviations(path: Path = DEVIATIONS_FILE) -> list[Deviation]:
 def run_cppcheck(sources: list[Path]) -> list[Finding]:
     """Cppcheck with the MISRA addon; every finding (MISRA rules and cppcheck's own)."""
     tool = require_tool("cppcheck", "cppcheck")
+    # one file per core: the same findings as one process (today 696 x rule 2.5 and 28
+    # uninitvar), in 103 s instead of 168 s on 2 cores
     cmd = [tool, "--addon=misra", "--std=c99", "--enable=style", "--quiet",
-           "--template={file}:{line}:{id}", *map(str, sources)]
+           "-j", str(os.cpu_count() or 1), "--template={file}:{line}:{id}",
+           *map(str, sources)]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
     findings = []
     for line in res.stderr.splitlines():
