@@ -317,8 +317,17 @@ def next_state(fe: FrontEnd, u_ma: ca.SX) -> list[ca.SX]:
     With an invalid calibration nothing was learned (correction, bias and covariance kept);
     pressure, reference, validity and the bank keep tracking the inputs.
     """
-    return [*fe.head, *fe.estimator, *vb.shifted(fe.bank.u_past, u_ma), *fe.bank.currents,
-            *fe.bank.errors]
+    return _with_delay_line(carried_state(fe), fe.bank.u_past, u_ma,
+                            len(fe.head) + len(fe.estimator))
+
+
+def _with_delay_line(carried: list[ca.SX], u_past: list[ca.SX], u_ma: ca.SX,
+                     n_head: int) -> list[ca.SX]:
+    """The state in its order, with ``u_ma`` sent.
+
+    The ``n_head`` head and estimator entries, the delay line, the bank's currents and errors.
+    """
+    return [*carried[:n_head], *vb.shifted(u_past, u_ma), *carried[n_head:]]
 
 
 def carried_state(fe: FrontEnd) -> list[ca.SX]:
@@ -339,6 +348,5 @@ def past_currents(xs: list[ca.SX], layout: vb.Hypotheses, option: EstimatorOptio
 def state_after(xs: list[ca.SX], carried: list[ca.SX], u_ma: ca.SX, layout: vb.Hypotheses,
                 option: EstimatorOption) -> list[ca.SX]:
     """The front end's state after the sample from :func:`carried_state`, ``u_ma`` sent."""
-    n_head = len(HEAD) + len(option.state)
-    return [*carried[:n_head], *vb.shifted(past_currents(xs, layout, option), u_ma),
-            *carried[n_head:]]
+    return _with_delay_line(carried, past_currents(xs, layout, option), u_ma,
+                            len(HEAD) + len(option.state))
