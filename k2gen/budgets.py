@@ -35,7 +35,7 @@ BUDGETS = {
     # the valve bank in front of the Riccati solve (issue 14)
     "k2_alqr": Budget(4510, 4580, 18200, 1100),
     "k2_alqr_f32": Budget(4470, 4490, 16750, 520),
-    # issue 12 asks at most 60k instructions per step on the M4F emulator
-    "k2_mmpc": Budget(36900, 37000, 35400, 2900),
-    "k2_mmpc_f32": Budget(36600, 36700, 33100, 1550),
+    # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k
+    "k2_mmpc": Budget(44300, 44500, 46500, 3320),
+    "k2_mmpc_f32": Budget(44300, 44700, 43700, 1830),
 }

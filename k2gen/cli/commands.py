@@ -152,29 +152,6 @@ def _plant_case(text: str):
     return PlantCase(f"{doc['base']} campaign plant", lambda: Plant(base, pert))
 
 
-#: presets the SIL summary shows beside the default calibration
-SUMMARY_PRESETS = {"k2_mmpc": ("thesis",)}
-
-
-def _summary_preset_rows(prefix, spec, generated, plants, args) -> list:
-    """Step rows of the presets in ``SUMMARY_PRESETS``, labelled ``prefix (preset)``."""
-    from dataclasses import replace
-
-    from k2gen.sil.scenarios import STEP_LEVELS, step
-    from k2gen.sil.suite import run_sil_suite
-
-    if args.calib or args.calib_file or args.preset:
-        return []
-    rows = []
-    for preset in SUMMARY_PRESETS.get(prefix, ()):
-        result = run_sil_suite(prefix, scenarios=[step(f, spec.limits) for f in STEP_LEVELS],
-                               plant_cases=plants, calibration=spec.calibration(preset=preset),
-                               generated=generated)
-        rows += [replace(r, controller=f"{prefix} ({preset})") for r in result.step_rows
-                 if not r.plant.endswith("perturbed")]
-    return rows
-
-
 def _cmd_sil(args: argparse.Namespace) -> int:
     from k2gen.sil.suite import run_sil_suite
 
@@ -202,7 +179,6 @@ def _cmd_sil(args: argparse.Namespace) -> int:
               + (f", {len(result.mdf_files)} MDF4 files in {args.mdf}" if args.mdf else ""))
         failed += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
         rows += [r for r in result.step_rows if not r.plant.endswith("perturbed")]
-        rows += _summary_preset_rows(prefix, spec, generated, plants, args)
     from k2gen.sil.report import step_table
 
     summary = ("# SIL summary: every controller, steps from 0\n\n"

@@ -29,6 +29,7 @@ from k2gen.controllers.front_end import (
     OUTPUTS,
     OUTPUTS_FROM_STATE,
     STATUS_BITS,
+    FrontEnd,
     calibration_table,
     carried_state,
     front_end,
@@ -61,14 +62,9 @@ from k2gen.symbolic.qp_scaling import Qp
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
-#: interior-point iterations per sample, warm-started, and the centring of their start
-#: (docs/cmpc.md has the accuracy against DAQP). The multi-MPC's start (0.1) gives a row
-#: active at the warm point a multiplier of 1, far below what the pressure ceiling at Hp
-#: takes in a rise: there even 14 iterations missed DAQP's first move by 40 mA, and with
-#: 10 the float32 twin parted from float64 by hundreds of mA on a ramp once the bank
-#: picked another hypothesis on such a difference. A start ten times higher needs 12
+#: interior-point iterations per sample, warm-started (docs/cmpc.md has the accuracy
+#: against DAQP; :data:`k2gen.symbolic.ipm.START_MU` why the start needs no more)
 N_ITERATIONS = 12
-START_MU = 1.0
 #: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
 IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
                 "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
@@ -76,6 +72,10 @@ IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
 #: state: validity of measurement and reference, the reference, the reported error
 CARRY_HEAD = 4
 ESTIMATOR = ESTIMATORS["ng"]
+#: the front end's status bits and the solver's
+QP_STATUS_BITS = (*STATUS_BITS, StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
+                                          "non-finite iterate: the last move is held and the "
+                                          "next sample starts cold"))
 
 SUMMARY = (
     "Constrained horizon MPC (SPEC 5.1) behind the valve bank of k2_ampc: the bank picks "
@@ -152,19 +152,60 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
 
 def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
               current_ma: ca.SX, u_prev_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX],
-              horizons: Horizons, limits: Limits) -> Qp:
+              horizons: Horizons, limits: Limits, u_ceiling_ma: ca.SX | None = None) -> Qp:
     """The QP of one sample from the predicted pressure ``p_bar`` and current.
 
     From there the next move acts at once through the lag ``lag_pole``; the model's dead
     zone and the output bias are a constant drive of the model in the current ``loc``.
-    ``c`` holds the fields of :func:`law_fields`.
+    ``c`` holds the fields of :func:`law_fields`; ``u_ceiling_ma`` is the largest current
+    (U_max by default).
     """
     actuator = Actuator(lag_pole, current_ma)
     weights = QpWeights(c["q_p"], 0.0, 0.0, c["r_dw"], c["rho_slack"], c["overshoot_frac"],
                         c["dw_max_ma"])
-    return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, limits.u_max_ma,
+    ceiling = limits.u_max_ma if u_ceiling_ma is None else u_ceiling_ma
+    return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, ceiling,
                         weights, horizons, limits, actuator,
                         drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
+
+
+def solver_start(fe: FrontEnd, c: dict[str, ca.SX], warm: list[ca.SX], horizons: Horizons,
+                 limits: Limits, u_ceiling_ma: ca.SX | None = None
+                 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """The QP behind the front end ``fe``, packed for the solver, and its warm start.
+
+    Returns the packed QP, the column scales, the solver's starting point and ``G``.
+    """
+    qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
+                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits,
+                   u_ceiling_ma)
+    G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
+    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm)))
+    return pack_qp(qp.H, qp.g, G, h), qp.col_scale, it0, G
+
+
+def applied_move(raw: ca.SX, u_hold_ma: ca.SX, r_bar: ca.SX, r_open_bar: ca.SX,
+                 calib_ok: ca.SX, u_max_ma: float) -> tuple[ca.SX, list[ca.SX], ca.SX]:
+    """Whether the solver held, its solution (zeros if not) and the current to send.
+
+    ``raw`` is the solution in full-scale units; ``u_hold_ma`` the move held when the
+    solver broke down.
+    """
+    n = raw.shape[0]
+    # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
+    # warm start: the last move is held and the next sample starts cold
+    solver_ok = ca.SX(1.0)
+    for i in range(n):
+        solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
+    solution = [select(solver_ok, raw[i], 0.0) for i in range(n)]
+    u0 = clamp(select(solver_ok, solution[0] * u_max_ma, u_hold_ma), 0.0, u_max_ma)
+    # the solver lands on a closed valve only to within its accuracy: below half a mA
+    # is that residue
+    u0 = ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
+    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
+    # closes the valve too
+    u = ca.if_else(both(calib_ok, r_open_bar < r_bar), u0, 0.0)
+    return solver_ok, solution, u
 
 
 def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_meas: ca.SX,
@@ -177,13 +218,9 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_me
     """
     n = horizons.n
     fe = front_end(xs[:-n], c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
-    qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
-                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits)
-    G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
-    qp_vec = pack_qp(qp.H, qp.g, G, h)
-    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, qp.col_scale,
+    qp_vec, col_scale, it0, G = solver_start(fe, c, xs[-n:], horizons, limits)
+    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, col_scale,
                        *carried_state(fe))
-    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*xs[-n:])), START_MU)
     return qp_vec, carry, it0, G
 
 
@@ -195,22 +232,9 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
     raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
     carried = ca.vertsplit(carry_in[CARRY_HEAD + n:])
     u_past = past_currents(xs, layout, ESTIMATOR)
-    warm_prev = xs[-n:]
-    # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
-    # warm start: the last move is held and the next sample starts cold
-    solver_ok = ca.SX(1.0)
-    for i in range(n):
-        solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
-    solution = [select(solver_ok, raw[i], 0.0) for i in range(n)]
-    u_max = limits.u_max_ma
-    u0 = clamp(select(solver_ok, solution[0] * u_max, u_past[0]), 0.0, u_max)
-    # the solver lands on a closed valve only to within its accuracy: below half a mA
-    # is that residue
-    u0 = ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
-    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
-    # closes the valve too
-    u = ca.if_else(both(calib_ok, c["r_open_bar"] < r), u0, 0.0)
-    warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
+    solver_ok, solution, u = applied_move(raw, u_past[0], r, c["r_open_bar"], calib_ok,
+                                          limits.u_max_ma)
+    warm = [select(calib_ok, solution[i], xs[-n + i]) for i in range(n)]
     x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR), *warm)
     status = status_word(meas_ok, ref_ok, calib_ok, solver_ok)
     return x_next, u, status, error
@@ -230,9 +254,7 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
     return ControllerSpec(
         prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=checks,
         state=state, outputs=OUTPUTS,
-        status_bits=STATUS_BITS + (StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
-                                             "non-finite iterate: the last move is held and "
-                                             "the next sample starts cold"),),
+        status_bits=QP_STATUS_BITS,
         step=stages.composed_step(prefix), init=init,
         summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
         outputs_from_state=OUTPUTS_FROM_STATE,

@@ -3,18 +3,19 @@
 ``k2gen codegen --model FILE`` builds every controller with the file's U_max, P_max and Ts
 and these derived defaults (the built-in ``make codegen`` output does not use this module):
 
-- every controller but k2_mmpc: the valve bank's one base model is the file's (its
-  regions, blended, the delays 0-3 samples on top of the file's delay, the lags on top of
-  its lag);
-- weights that act per sample, rescaled from the 1 ms they were tuned at: k2_cmpc's slew
-  bound by ``Ts / 1 ms`` and its increment weight by ``(1 ms / Ts)^2``;
-- k2_mmpc's bank is built on the file's three regions (its low, medium and high pressure
-  models, and the switch's pressure thresholds); a valve with another number of regions has
-  no multi-model bank (:func:`applicable`).
+- every controller: the valve bank's one base model is the file's (its regions, blended,
+  the delays 0-3 samples on top of the file's delay, the lags on top of its lag);
+- weights that act per sample, rescaled from the 1 ms they were tuned at: k2_cmpc's (and
+  each of k2_mmpc's controllers') slew bound by ``Ts / 1 ms`` and increment weight by
+  ``(1 ms / Ts)^2``;
+- k2_mmpc's switch takes its pressure thresholds from the file's three regions (its low,
+  medium and high pressure groups); a valve with another number of regions has no
+  multi-model switch (:func:`applicable`).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -55,10 +56,12 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
     factors = per_sample_factors(model)
     fields = []
     for f in spec.calib:
-        if f.name not in factors:
+        # k2_mmpc's controllers have one such field each, ``<name>_<number>``
+        name = re.sub(r"_\d+$", "", f.name)
+        if name not in factors:
             fields.append(f)
             continue
-        value = f.default * factors[f.name]
+        value = f.default * factors[name]
         if not f.contains(value):
             raise K2GenError(f"{prefix}.{f.name} from the model file", f.allowed(), value)
         fields.append(replace(f, default=value))

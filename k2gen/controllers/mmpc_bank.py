@@ -1,6 +1,7 @@
 """The exact multi-MPC bank: 11 condensed QPs at the thesis's horizons, solved by DAQP.
 
-This is the reference the generated ``k2_mmpc`` is measured against: every controller's QP
+This is the thesis's bank as written, with which ``docs/mmpc.md`` reproduces Table 1 (the
+generated ``k2_mmpc`` takes its model from the valve bank instead): every controller's QP
 is solved exactly (dual active set) over its full horizon (Hp = Hc = 150, 20 for the 10th).
 Its model never changes, so its condensed matrices are built once; each sample only the
 linear term and the bounds move. Every controller's state estimate runs every sample.
@@ -28,21 +29,18 @@ from k2gen.controllers.mmpc_table import (
 class CondensedMpc:
     """One controller's QP, built once from its fixed model.
 
-    The decision is one increment per block, held over the block (so the input ramps), and
-    one slack: ``w = w_prev + T v``, ``y = y_free + Phi v``. Blocks of one sample each
-    (``starts`` None) are the thesis's problem itself, Hc = Hp.
+    The decision is one increment per sample (the thesis's problem itself, Hc = Hp) and
+    one slack: ``w = w_prev + T v``, ``y = y_free + Phi v``.
     """
 
     settings: MpcSettings
-    #: block starts of the increments (None: one block per sample)
-    starts: tuple[int, ...] | None = None
     phi: np.ndarray = field(init=False)
     hessian: np.ndarray = field(init=False)
     G: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         s, hp = self.settings, self.settings.hp
-        starts = list(self.starts) if self.starts is not None else list(range(hp))
+        starts = list(range(hp))
         ends = [*starts[1:], hp]
         lengths = np.array([e - b for b, e in zip(starts, ends, strict=True)])
         n = len(starts)
@@ -115,18 +113,12 @@ class ExactBank:
     switching : bool
         ``False`` keeps the controller that the first sample above ``R_OPEN_BAR`` selects:
         the same run without a switch, for the bumpless test.
-    n_blocks : int, optional
-        Block the moves as the generated ``k2_mmpc`` does (None: a move every sample).
 
     """
 
     def __init__(self, bank: tuple[MpcSettings, ...] = THESIS_BANK,
-                 switching: bool = True, n_blocks: int | None = None) -> None:
-        from k2gen.symbolic.blocked_mpc import Blocks
-
-        self.mpcs = {s.number: CondensedMpc(s, None if n_blocks is None else
-                                            Blocks.spread(s.hp, n_blocks).starts)
-                     for s in bank}
+                 switching: bool = True) -> None:
+        self.mpcs = {s.number: CondensedMpc(s) for s in bank}
         self.switching = switching
         self.reset()
 

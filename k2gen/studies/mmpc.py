@@ -101,12 +101,14 @@ def mmpc_markdown(img_dir: Path) -> str:
         f"variables, every sample, solved by DAQP) runs the whole of Table 1 in "
         f"**{wall_s:.1f} s** on this machine.",
         "- *It can not be implemented on a real vehicle's hardware*: the generated `k2_mmpc` "
-        "(below) keeps every controller's estimate and solves the active QP in a fixed "
-        "number of operations; `make ecu` runs its float32 twin on an emulated Cortex-M4F "
+        "(below, the bank behind k2_ampc's valve bank) solves the active controller's QP in "
+        "a fixed number of operations; `make ecu` runs its float32 twin on an emulated "
+        "Cortex-M4F "
         "within a budget of "
         f"{BUDGETS['k2_mmpc_f32'].max_instructions_per_step:,} "
         "instructions per step (the measured mean and maximum are in `docs/ecu-report.md`): "
-        "about 0.2 ms of a 1 ms task at 168 MHz.", "",
+        f"about {BUDGETS['k2_mmpc_f32'].max_instructions_per_step / 168e3:.2f} ms of a 1 ms "
+        "task at 168 MHz and one instruction per cycle.", "",
         "## How the thesis's text is read", "", doc.strip(), "",
         "## Table 1 reproduced (three-region plant, steps from 0)", "",
         "| step % P_max | bank: overshoot % / T_r ms / T_s ms | thesis Table 1 | e_ss % P_max "
@@ -135,104 +137,102 @@ def mmpc_markdown(img_dir: Path) -> str:
         "| time-optimal T_r ms | controllers used |", "|---|---|---|---|---|---|",
         *retuned_rows, "",
         *[f"![step {lv} %](img/mmpc_retuned_step{lv}.png)" for lv in retuned], "",
-        *ecu_form_section(retuned, img_dir), "",
+        *generated_section(retuned, img_dir), "",
     ]
     return "\n".join(lines)
 
 
-def _blocks_rows(levels=(0.25, 0.5, 0.75)) -> list[str]:
-    """Per block count: x86 instructions per step (callgrind) and the Table 1 metrics."""
-    import tempfile
+#: tunings of the controllers around 50 % P_max (7 below 21 bar, 10 above) that the
+#: campaign compared with the default (every controller k2_cmpc's tuning)
+SCHEDULES = {
+    "default": {},
+    "r_dw 3e4 at 7 and 10": {"r_dw_7": 3e4, "r_dw_10": 3e4},
+    "ref_pole 0.8 at 7 and 10": {"ref_pole_7": 0.8, "ref_pole_10": 0.8},
+    "ref_pole 0.85 at 7 and 10": {"ref_pole_7": 0.85, "ref_pole_10": 0.85},
+    "both 3e4 and 0.8 at 7 and 10": {"r_dw_7": 3e4, "r_dw_10": 3e4, "ref_pole_7": 0.8,
+                                     "ref_pole_10": 0.8},
+}
+SCHEDULE_SAMPLES, SCHEDULE_SEED = 500, 14
 
-    from k2gen.codegen.write import all_files, write_tree
-    from k2gen.controllers import mmpc
-    from k2gen.controllers.reference import ReferenceController
-    from k2gen.studies.bench import BENCH_STEPS, build_bench, per_step
-    from k2gen.symbolic.blocked_mpc import Blocks
 
+def _schedule_rows() -> list[str]:
+    """Per tuning: pass rate of the make-test campaign, by level, and corners passed."""
+    from k2gen.actuator.envelope import sample_envelope
+    from k2gen.campaign.corners import corner_samples
+    from k2gen.campaign.runner import run_chunk
+
+    samples = sample_envelope(SCHEDULE_SAMPLES, SCHEDULE_SEED)
     rows = []
-    for n in (1, 2, 3, 4, 5):
-        spec = mmpc.make_spec("k2_mmpc", "double", n_blocks=n)
-        with tempfile.TemporaryDirectory() as tmp:
-            gen, build = Path(tmp) / "generated", Path(tmp) / "build"
-            write_tree(gen, all_files(["k2_mmpc"], {"k2_mmpc": spec}))
-            binary = build_bench("k2_mmpc", build, gen, "double")
-            instructions = per_step("k2_mmpc", "gen", BENCH_STEPS, binary)
-        cells = []
-        for level in levels:
-            sc = step(level)
-            tr = run_closed_loop(ReferenceController("k2_mmpc", spec=spec),
-                                 Plant(THREE_REGION_MODEL), sc)
-            m = step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, THREE_REGION_MODEL.limits.p_max_bar)
-            cells.append(f"{m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {m.settle_ms:.0f}")
-        default = " (default)" if n == mmpc.N_BLOCKS else ""
-        rows.append(f"| {n}{default} | {Blocks.spread(150, n).starts} | {instructions:,.0f} | "
-                    + " | ".join(cells) + " |")
+    for name, cal in SCHEDULES.items():
+        runs = [r for r in run_chunk("k2_mmpc", samples, calibration=cal) if r["reachable"]]
+        corners = [r for r in run_chunk("k2_mmpc", corner_samples(), calibration=cal)
+                   if r["reachable"]]
+        by_level = [np.mean([r["passed"] for r in runs if r["level_pct"] == lv])
+                    for lv in (25, 50, 75)]
+        rows.append(f"| {name} | {100 * np.mean([r['passed'] for r in runs]):.2f} | "
+                    + " / ".join(f"{100 * v:.1f}" for v in by_level)
+                    + f" | {sum(r['passed'] for r in corners)} / {len(corners)} |")
     return rows
 
 
-def ecu_form_section(exact_runs, img_dir: Path) -> list[str]:
-    """The generated k2_mmpc against the exact retuned bank, and the cost of the blocks."""
-    from k2gen.controllers import mmpc
+def generated_section(exact_runs, img_dir: Path) -> list[str]:
+    """The generated k2_mmpc on the Table 1 steps beside the exact bank, and its tuning."""
+    from k2gen.controllers import cmpc, mmpc
     from k2gen.native.ffi import CController
-    from k2gen.sil.suite import closed_below_ma, effective_current, recorded_outputs
+    from k2gen.sil.suite import recorded_outputs
 
-    generated, gen_wall_s = {}, 0.0
-    rows, worst_ma = [], 0.0
+    rows = []
     for level in STEP_LEVELS:
         sc = step(level)
-        t0 = time.perf_counter()
         tr = run_closed_loop(CController("k2_mmpc"), Plant(THREE_REGION_MODEL), sc)
-        gen_wall_s += time.perf_counter() - t0
         lv = round(level * 100)
         m = step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, THREE_REGION_MODEL.limits.p_max_bar)
-        generated[lv] = m
-        ex, ex_tr, _ = exact_runs[lv]
-        # the exact bank fed what the generated one measured: the difference of the commands
-        bank = ExactBank(mmpc_table.RETUNED_BANK)
-        bank.reset()
-        u_exact = np.array([bank.step(float(pm), float(r))[0]
-                            for pm, r in zip(tr.p_meas_bar, tr.r_bar, strict=True)])
-        closed = closed_below_ma({})
-        diff = float(np.max(np.abs(effective_current(u_exact, closed)
-                                   - effective_current(tr.u_ma, closed))))
-        worst_ma = max(worst_ma, diff)
+        ex = exact_runs[lv][0]
+        th = THESIS_TABLE_1[lv]
+        active = [int(a) for a in
+                  recorded_outputs(CController("k2_mmpc"), tr)["k2_mmpc_out_inst.active"]]
+        used = " -> ".join(str(a) for i, a in enumerate(active) if i == 0 or a != active[i - 1])
         rows.append(f"| {lv} | {m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {m.settle_ms:.0f} | "
                     f"{ex.overshoot_pct:.2f} / {ex.rise_ms:.0f} / {ex.settle_ms:.0f} | "
-                    f"{m.overshoot_pct - ex.overshoot_pct:+.2f} pp / "
-                    f"{100 * (m.rise_ms / ex.rise_ms - 1):+.1f} % / "
-                    f"{100 * (m.settle_ms / ex.settle_ms - 1):+.1f} % | {diff:.2f} |")
-        active = recorded_outputs(CController("k2_mmpc"), tr)["k2_mmpc_out_inst.active"]
-        plot_run(tr, [int(a) for a in active], img_dir / f"mmpc_generated_step{lv}.png",
+                    f"{th[0]} / {th[1]:.0f} / {th[2]:.0f} | {used} |")
+        plot_run(tr, active, img_dir / f"mmpc_generated_step{lv}.png",
                  f"generated k2_mmpc, step to {lv} % P_max")
     budget = BUDGETS["k2_mmpc_f32"]
     return [
-        "## The generated bank, `k2_mmpc` (fixed-step C)", "",
-        f"`k2gen/controllers/mmpc.py`: every controller's estimate every sample, the switch, "
-        f"and the active controller's QP over Hp = 150 (20 for controller 10) with "
-        f"{mmpc.N_BLOCKS} blocked increments and one slack "
-        "(`k2gen/symbolic/blocked_mpc.py`), solved by "
-        f"{mmpc.N_ITERATIONS} interior-point iterations (k2_cmpc's solver), then the "
-        "dead-zone inverse of the active model. Default calibration: the retuned bank; "
-        "`--preset thesis` the thesis's. Float64 C equals its CasADi reference bit for bit "
-        "(`make sil-test`), the float32 twin stays within a few hundredths of a mA of it.", "",
-        "### Against the exact retuned bank (Table 1 steps, three-region plant)", "",
-        "| step % P_max | generated: overshoot % / T_r ms / T_s ms | exact bank | difference "
-        "(target 1 pp / 10 % / 10 %) | largest command difference, mA |",
-        "|---|---|---|---|---|", *rows, "",
-        "The command difference is the exact bank's command fed the same measurements and "
-        "references, on the current above the smallest dead zone.", "",
-        f"Wall time of the three generated runs (C through cffi): **{gen_wall_s:.2f} s**.",
-        "", "### Blocks: cost and closed loop", "",
-        "x86 instructions per step (`valgrind --tool=callgrind`, the `make bench` loop), and "
-        "the Table 1 steps with the CasADi reference of each layout:", "",
-        "| blocks | block starts (Hp = 150) | instr/step x86 | 25 % | 50 % | 75 % |",
-        "|---|---|---|---|---|---|", *_blocks_rows(), "",
-        "With held-input blocks (the input constant between starts) every layout rose 20-25 % "
-        "faster than the exact bank: a block could then take the current down by only one "
-        "`dw_min` step. Blocking the increments keeps the thesis's per-sample descent.", "",
+        "## The generated multi-MPC, `k2_mmpc` (fixed-step C)", "",
+        "The exact bank above predicts with three fixed region models, one output disturbance "
+        "each. On the actuator envelope of SPEC.md section 7 that is not enough: the generated "
+        "form of this bank met the criterion on 26.09 % of the 28,328 campaign runs (the "
+        "'before' of `docs/robustness.md`), overshooting on every single-model valve at 25 % "
+        "and 50 % and wherever a delay, a lag or a drifted gain made its fixed model wrong.", "",
+        f"`k2gen/controllers/mmpc.py` therefore keeps the thesis's structure, 11 controllers "
+        f"handed over by the same switch (`mmpc_table.py`, with its hysteresis), and takes the "
+        f"model from k2_ampc's front end: the valve bank's base model, delay and current lag, "
+        f"the estimator's correction and the output bias, the pressure predicted through the "
+        f"delay. The model is shared, so a hand-over is bumpless by construction. Each of "
+        f"controllers 1-10 schedules its own pressure weight `q_p_k`, move weight `r_dw_k`, "
+        f"reference trajectory `ref_pole_k`, slew bound `dw_max_ma_k` and current ceiling "
+        f"`u_max_ma_k` on k2_cmpc's QP (Hp = {mmpc.HORIZONS.hp}, Hc = {mmpc.HORIZONS.hc}, "
+        f"one slack), solved by {cmpc.N_ITERATIONS} interior-point iterations; controller 11 "
+        "releases the clutch (valve closed at or below `r_open_bar`). Float64 C equals its "
+        "CasADi reference bit for bit (`make sil-test`).", "",
+        "### Table 1 steps (three-region plant)", "",
+        "| step % P_max | generated: overshoot % / T_r ms / T_s ms | exact retuned bank | "
+        "thesis Table 1 | controllers used |", "|---|---|---|---|---|", *rows, "",
+        "### The default tuning", "",
+        "Every controller starts from k2_cmpc's tuning, so by default k2_mmpc sends k2_cmpc's "
+        "commands: the switch only chooses which calibration fields the QP reads. The "
+        "weakest level of the campaign is "
+        "50 % P_max, where controller 7 (below 21 bar) and controller 10 (above) act; "
+        f"scheduled differently there, on the {SCHEDULE_SAMPLES}-plant campaign of `make test` "
+        f"(seed {SCHEDULE_SEED}) and the 32 corners:", "",
+        "| tuning | pass % | 25 / 50 / 75 % | corners |", "|---|---|---|---|",
+        *_schedule_rows(), "",
+        "None of them is clearly better, and each loses corners, so the default keeps one "
+        "tuning for all; the fields stay per controller for an integrator whose valve needs "
+        "them. The 10,000-plant campaign is in `docs/robustness.md`.", "",
         f"On target: `make ecu` runs k2_mmpc_f32 on the emulated Cortex-M4F; its budget is "
         f"{budget.max_instructions_per_step:,} instructions per step "
-        "(`docs/ecu-report.md` has the measured figure), against the 60,000 asked.", "",
-        *[f"![generated step {lv} %](img/mmpc_generated_step{lv}.png)" for lv in generated],
+        "(`docs/ecu-report.md` has the measured figure).", "",
+        *[f"![generated step {lv} %](img/mmpc_generated_step{lv}.png)" for lv in (25, 50, 75)],
     ]

@@ -204,8 +204,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "## Pass rates, before and after",
         "",
         "Before: the controllers of commit 3d819c8 (the same command there; the record is "
-        f"`{BEFORE_CSV}`). After: this commit. k2_mmpc is unchanged so far: issue 14 stays "
-        "open for it.",
+        f"`{BEFORE_CSV}`). After: this commit.",
         "",
         *rate_table(before_rates("level_pct"), after),
         "",
@@ -226,6 +225,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "",
         *cmpc_section(),
         *alqr_section(),
+        *mmpc_section(),
         "## The corners",
         "",
         "Delay {0, 3} x lag {0, 5 ms} x gain {0.7, 1.3} x time constant {0.7, 1.3} on both "
@@ -370,6 +370,26 @@ def alqr_section() -> list[str]:
     ]
 
 
+def mmpc_section() -> list[str]:
+    """What changed in k2_mmpc."""
+    return [
+        "## What changed in k2_mmpc",
+        "",
+        "The thesis's bank predicted with three fixed region models and one output "
+        "disturbance each: it failed on every single-model valve at 25 % and 50 % (the "
+        "three-region models' gains are 3 to 9 times the single model's), and on the "
+        "three-region valve wherever a delay, a lag or a drifted gain made the fixed model "
+        "wrong. k2_mmpc now takes its model from the same front end as the others, and keeps "
+        "of the thesis the switch (its thresholds and hysteresis) and the 11 controllers: "
+        "each of 1-10 schedules its own `q_p_k`, `r_dw_k`, `ref_pole_k`, `dw_max_ma_k` and "
+        "`u_max_ma_k` on k2_cmpc's QP, and 11 is the release. The default gives every "
+        "controller k2_cmpc's tuning, so by default k2_mmpc sends k2_cmpc's commands (the "
+        "same rates above); `docs/mmpc.md` (`make mmpc`) has the campaign of the scheduled "
+        "alternatives that did not beat it.",
+        "",
+    ]
+
+
 def calibration_section() -> list[str]:
     """The fields an integrator sets, and what the defaults do on another valve."""
     return [
@@ -390,6 +410,8 @@ def calibration_section() -> list[str]:
         "(0.5..2) and its pole by `pole_offset_max` (0.03); beyond that, the one-step error "
         "stays large and the output bias carries the rest: no offset, but the transients "
         "of a model that is wrong. The lag poles, `switch_ratio`, `ref_pole` and "
-        "`move_weight` are tuning, not valve data.",
+        "`move_weight` are tuning, not valve data. k2_mmpc's switch takes its pressure "
+        "thresholds from the file's region boundaries (three regions needed); its "
+        "hysteresis and each controller's tuning are tuning too.",
         "",
     ]

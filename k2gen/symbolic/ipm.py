@@ -27,8 +27,13 @@ import casadi as ca
 
 STEP_TO_BOUNDARY = 0.99
 PIVOT_FLOOR = 1e-7
-#: the start's centring parameter and slack floor (scaled units; the rows have unit norm)
-START_MU = 0.1
+#: the start's centring parameter and slack floor (scaled units; the rows have unit norm).
+#: A centring of 0.1 gives a row active at the warm point a multiplier of 1, far below what
+#: k2_cmpc's pressure ceiling at Hp takes in a rise: there even 14 iterations missed DAQP's
+#: first move by 40 mA, and with 10 the float32 twin parted from float64 by hundreds of mA
+#: on a ramp once the valve bank picked another hypothesis on such a difference. This start,
+#: ten times higher, needs 12 iterations
+START_MU = 1.0
 START_SLACK_FLOOR = 0.1
 
 
@@ -77,13 +82,13 @@ def _max_step(v: ca.SX, inv_v: ca.SX, dv: ca.SX) -> ca.SX:
     return 1.0 / worst
 
 
-def ipm_start(G: ca.SX, h: ca.SX, x_warm: ca.SX, start_mu: float = START_MU) -> ca.SX:
+def ipm_start(G: ca.SX, h: ca.SX, x_warm: ca.SX) -> ca.SX:
     """Initial iterate (x, s, lam): the warm primal point, ``s, lam`` on its central path.
 
-    ``start_mu`` is the centring parameter of that path.
+    :data:`START_MU` is the centring parameter of that path.
     """
     s0 = ca.fmax(h - ca.mtimes(G, x_warm), START_SLACK_FLOOR)
-    return ca.vertcat(x_warm, s0, start_mu / s0)
+    return ca.vertcat(x_warm, s0, START_MU / s0)
 
 
 def ipm_iteration(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX,

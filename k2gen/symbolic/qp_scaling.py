@@ -1,7 +1,7 @@
 """The form every condensed QP of k2gen takes: scaled variables and rows, sparse ``A``.
 
-Shared by the constrained horizon MPC (:mod:`k2gen.symbolic.qp`) and the multi-MPC's
-blocked QPs (:mod:`k2gen.symbolic.blocked_mpc`).
+The condensed QP of :mod:`k2gen.symbolic.qp` (k2_cmpc's, and each controller's of
+k2_mmpc) takes it.
 """
 
 from __future__ import annotations

@@ -1,10 +1,9 @@
 """Robust by default (issue 14): the corners of SPEC.md section 7's envelope and a fixed-seed
 500-plant campaign per shipped controller, with its default calibration, in the batch engine.
 
-The controllers with the valve bank (k2_ampc, its siblings, k2_cmpc and k2_alqr) must meet
-the criterion on at least 98 % of the runs and on every corner. k2_mmpc does not have it
-yet: its floor is today's rate less a margin, so that a change that makes it worse
-fails here (docs/robustness.md has the numbers).
+Every shipped controller (k2_ampc, its siblings, k2_cmpc, k2_alqr and k2_mmpc, all behind
+the valve bank) must meet the criterion on at least 98 % of the runs and on every corner
+(docs/robustness.md has the 10,000-plant numbers).
 """
 
 from __future__ import annotations
@@ -16,11 +15,9 @@ from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples
 from k2gen.campaign.runner import run_chunk
 
-ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr")
+ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
+          "k2_mmpc")
 REQUIRED_PASS = 0.98
-#: not robust yet (issue 14 is open for it): today's rate on this campaign less 3 points,
-#: and today's number of corners passed
-FLOORS = {"k2_mmpc": (0.23, 8)}
 SAMPLES, SEED = 500, 14
 
 
@@ -56,12 +53,3 @@ def test_at_least_98_percent_of_a_500_plant_campaign(prefix: str) -> None:
     rows = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED)))
     rate = float(np.mean([r["passed"] for r in rows]))
     assert rate >= REQUIRED_PASS, f"{prefix}: {100 * rate:.2f} %"
-
-
-@pytest.mark.parametrize("prefix", sorted(FLOORS))
-def test_the_others_do_not_get_worse(prefix: str) -> None:
-    floor_rate, floor_corners = FLOORS[prefix]
-    rows = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED)))
-    corners = _reachable(run_chunk(prefix, corner_samples()))
-    assert float(np.mean([r["passed"] for r in rows])) >= floor_rate
-    assert sum(r["passed"] for r in corners) >= floor_corners

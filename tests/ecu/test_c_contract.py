@@ -26,7 +26,8 @@ INSTRUCTION_BUDGET = {"k2_ampc": 2830, "k2_ampc_f32": 2800,
                       # iterations included; issue 15 is to bring it below DAQP's solve
                       "k2_cmpc": 41600, "k2_cmpc_f32": 42000,
                       "k2_alqr": 4970, "k2_alqr_f32": 4930,
-                      "k2_mmpc": 35500, "k2_mmpc_f32": 36600}
+                      # k2_cmpc's QP behind the thesis's switch
+                      "k2_mmpc": 42700, "k2_mmpc_f32": 43000}
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:

@@ -63,8 +63,6 @@ def test_hostile_sequences(segments, final_frac: float, three_region: bool,
     # a "bad" value that a float32 twin rounds onto a bound of the plausible range is a
     # plausible stuck sensor to it, not a bad input: that is another test
     assume(all(p_bad is None or is_bad_measurement(prefix, p_bad) for _, p_bad, _ in segments))
-    # the multi-MPC bank is built on the three-region valve's models
-    three_region = three_region or prefix.startswith("k2_mmpc")
     plant = Plant(THREE_REGION_MODEL if three_region else SINGLE_MODEL)
     ctrl = CONTROLLERS[prefix]
     ctrl.reset()

@@ -1,89 +1,113 @@
-"""k2_mmpc, the generated multi-MPC bank: requirements, the exact bank, bumpless switching."""
+"""k2_mmpc, the generated multi-MPC: requirements, the switch and what each controller tunes."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from k2gen.actuator.model import THREE_REGION_MODEL
+from k2gen.actuator.envelope import EnvelopeSample
+from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
-from k2gen.controllers.mmpc_bank import ExactBank
-from k2gen.controllers.mmpc_table import RETUNED_BANK, THESIS_BANK
+from k2gen.campaign.verdict import passes, time_optimal
+from k2gen.controllers import mmpc_table
+from k2gen.controllers.mmpc import QP_NUMBERS, RELEASE
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.scenarios import ramp, stairs, step
 
 P_MAX = THREE_REGION_MODEL.limits.p_max_bar
-BY_NUMBER = {s.number: s for s in RETUNED_BANK}
 
 
-def _metrics(controller, level):
+def _run(controller, level, model=THREE_REGION_MODEL):
     sc = step(level)
-    tr = run_closed_loop(controller, Plant(THREE_REGION_MODEL), sc)
+    tr = run_closed_loop(controller, Plant(model), sc)
     return step_metrics(tr.p_bar, sc.steps[0], sc.ts_s, P_MAX), tr
 
 
 @pytest.mark.parametrize("prefix", ["k2_mmpc", "k2_mmpc_f32"])
 @pytest.mark.parametrize("level", [0.25, 0.5, 0.75])
-def test_default_bank_meets_every_requirement_on_the_three_region_plant(prefix, level):
-    m, tr = _metrics(CController(prefix), level)
+def test_default_meets_every_requirement_on_the_three_region_plant(prefix, level):
+    m, tr = _run(CController(prefix), level)
     assert m.overshoot_pct <= 10.0
     assert m.rise_ms <= 120.0 and m.settle_ms <= 120.0
     assert abs(m.ess_pct_pmax) <= 0.1
     assert np.all((tr.u_ma >= 0.0) & (tr.u_ma <= 1000.0))
 
 
+@pytest.mark.parametrize("prefix", ["k2_mmpc", "k2_mmpc_f32"])
 @pytest.mark.parametrize("level", [0.25, 0.5, 0.75])
-def test_ecu_form_is_within_the_target_of_the_exact_bank(level) -> None:
-    generated, _ = _metrics(CController("k2_mmpc"), level)
-    exact, _ = _metrics(ExactBank(RETUNED_BANK), level)
-    assert abs(generated.overshoot_pct - exact.overshoot_pct) <= 1.0
-    assert generated.rise_ms == pytest.approx(exact.rise_ms, rel=0.1)
-    assert generated.settle_ms == pytest.approx(exact.settle_ms, rel=0.1)
+def test_default_meets_the_envelope_criterion_on_the_single_model(prefix, level):
+    # the single valve is too slow at 75 % for 120 ms: SPEC 7 against its time-optimal rise
+    m, _ = _run(CController(prefix), level, SINGLE_MODEL)
+    nominal = EnvelopeSample(0, "single", Perturbations(), SINGLE_MODEL)
+    best = time_optimal([nominal], [level * P_MAX], SINGLE_MODEL.limits.ts_s)[0][0]
+    assert passes(m, best) and abs(m.ess_pct_pmax) <= 0.1, m
 
 
-def test_thesis_preset_is_the_thesis_table() -> None:
-    ctrl = CController("k2_mmpc")
-    cal = ctrl.spec.calibration(preset="thesis")
-    for s in THESIS_BANK:
-        assert (cal[f"q_p_{s.number}"], cal[f"r_{s.number}"], cal[f"dw_min_{s.number}"]) == (
-            s.q_p, s.r, s.dw_min_ma)
-
-
-@pytest.fixture(scope="module", params=["stairs", "ramp"])
-def switched(request):
-    sc = stairs() if request.param == "stairs" else ramp()
-    ctrl = CController("k2_mmpc")
-    plant = Plant(THREE_REGION_MODEL, Perturbations(noise_sigma_bar=0.05, seed=4))
+def _closed_loop(ctrl, sc, noise_sigma_bar=0.05):
+    """Per sample: command, status, outputs and the reference."""
+    plant = Plant(THREE_REGION_MODEL, Perturbations(noise_sigma_bar=noise_sigma_bar, seed=4))
     ctrl.reset()
     plant.reset()
     rows = []
     for r in sc.r_bar:
         u, status = ctrl.step(plant.measure(), float(r))
-        rows.append((u, status, ctrl.outputs()))
+        rows.append((u, status, ctrl.outputs(), float(r)))
         plant.step(u)
     return rows
 
 
+@pytest.fixture(scope="module", params=["stairs", "ramp"])
+def switched(request):
+    sc = stairs() if request.param == "stairs" else ramp()
+    return _closed_loop(CController("k2_mmpc"), sc)
+
+
 def test_every_threshold_is_crossed_both_ways_and_reported(switched) -> None:
-    active = [int(o["active"]) for _, _, o in switched]
+    active = [int(o["active"]) for _, _, o, _ in switched]
     changes = np.flatnonzero(np.diff(active)) + 1
-    assert len(changes) >= 4 and 11 in active and 10 in active
+    assert len(changes) >= 4 and RELEASE in active and 10 in active
     for k in changes:  # the time since the switch restarts at every change
         assert switched[k][2]["since_switch_s"] == 0.0
         assert switched[k - 1][2]["since_switch_s"] >= 0.0
-    assert all(status == 0 for _, status, _ in switched)
+    assert all(status == 0 for _, status, _, _ in switched)
 
 
-def test_a_switch_never_moves_the_command_past_the_active_dw_bound(switched) -> None:
-    for k in range(1, len(switched)):
-        u_prev = switched[k - 1][0]
-        out = switched[k][2]
-        s = BY_NUMBER[int(out["active"])]
-        w_prev = max(u_prev - s.region.u_dz_ma, 0.0)
+def test_the_switch_is_the_thesis_s(switched) -> None:
+    # the same latches on the pressure the bank used and the reference as the Python switch;
+    # the release below the default r_open_bar, 0 bar
+    state = mmpc_table.SwitchState()
+    for _, _, out, r in switched:
+        mmpc_table.select_controller(state, out["p_used"], r)
+        member = mmpc_table.group_members(int(sum(state.p_latches)), state.r_latches)
+        assert int(out["active"]) == (RELEASE if r <= 0.0 else member)
+
+
+def test_each_controller_s_slew_bound_holds_while_it_is_active() -> None:
+    # a different bound per controller: every move stays within the active one's
+    ctrl = CController("k2_mmpc", {f"dw_max_ma_{k}": 4.0 * k for k in QP_NUMBERS})
+    rows = _closed_loop(ctrl, stairs())
+    seen = set()
+    for (u_prev, *_), (u, _, out, _) in zip(rows, rows[1:], strict=False):
+        k = int(out["active"])
+        if k == RELEASE or u == 0.0 or u_prev == 0.0:
+            continue  # the release and a closed valve are not moves of the QP
+        seen.add(k)
         # the solver reaches a bound to within its accuracy: a hundredth of a mA
-        assert out["w"] - w_prev >= s.dw_min_ma - 0.01, (k, out, w_prev)
+        assert abs(u - u_prev) <= 4.0 * k + 0.01, (k, u, u_prev)
+    assert len(seen) >= 4
+
+
+def test_a_controller_s_ceiling_acts_only_while_it_is_active() -> None:
+    # controller 7 takes a step to 50 % up to 21 bar; capped at 300 mA it cannot rise fast
+    rows = _closed_loop(CController("k2_mmpc", {"u_max_ma_7": 300.0}), step(0.5), 0.0)
+    by_7 = [u for u, _, out, _ in rows if int(out["active"]) == 7]
+    others = [u for u, _, out, _ in rows if int(out["active"]) != 7]
+    assert len(by_7) >= 50 and max(by_7) <= 300.0 + 0.01
+    assert max(others) > 400.0  # controllers 1 and 4, before 7, are not capped
+    default = _closed_loop(CController("k2_mmpc"), step(0.5), 0.0)
+    assert max(u for u, _, out, _ in default if int(out["active"]) == 7) > 300.0
 
 
 def test_sil_suite_is_bit_exact_and_the_twin_within_a_milliamp() -> None:

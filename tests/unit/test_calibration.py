@@ -53,11 +53,6 @@ def test_non_number_is_refused() -> None:
         SPEC.calibration({"gamma": "0.1"})
 
 
-def test_mmpc_thesis_preset_is_a_valid_calibration() -> None:
-    cal = get_spec("k2_mmpc").calibration(preset="thesis")
-    assert cal != get_spec("k2_mmpc").default_calibration()
-
-
 def test_unknown_controller_is_refused() -> None:
     with pytest.raises(K2GenError, match="controller"):
         get_spec("k2_nope")
