@@ -12,7 +12,7 @@ construction; what the thesis's switch (:mod:`k2gen.controllers.mmpc_table`, wit
 hysteresis) still schedules is each controller's tuning: pressure and move weights, the
 reference trajectory, the slew bound and the current ceiling. Controller 11 is the release
 (the valve closed at or below ``r_open_bar``). The active controller's QP is k2_cmpc's
-(:func:`k2gen.controllers.cmpc.sample_qp`), solved by the same fixed number of interior-point
+(:func:`k2gen.controllers.qp_stage.sample_qp`), solved by the same fixed number of interior-point
 iterations. In C the step is ``prepare`` (front end, switch, QP), ``iterate`` and ``finish``.
 """
 
@@ -21,8 +21,8 @@ from __future__ import annotations
 import casadi as ca
 
 from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel, Limits
-from k2gen.controllers import cmpc
 from k2gen.controllers import mmpc_table as table
+from k2gen.controllers import qp_stage
 from k2gen.controllers.front_end import (
     DEFAULT_BASES,
     INIT_ONLY,
@@ -49,9 +49,9 @@ RELEASE = 11
 TUNED = ("q_p", "r_dw", "ref_pole", "dw_max_ma", "u_max_ma")
 #: the longest time since a switch the output counts, s (then it stays there)
 SINCE_SWITCH_MAX_S = 3600.0
-ESTIMATOR = cmpc.ESTIMATOR
-HORIZONS = cmpc.DEFAULT_HORIZONS
-CARRY_HEAD = cmpc.CARRY_HEAD
+ESTIMATOR = qp_stage.ESTIMATOR
+HORIZONS = qp_stage.DEFAULT_HORIZONS
+CARRY_HEAD = qp_stage.CARRY_HEAD
 
 MMPC_OUTPUTS = (*OUTPUTS,
                 Signal("active", "-", "number of the active controller, 1..11 (thesis "
@@ -74,7 +74,7 @@ SUMMARY = (
 
 def controller_fields(limits: Limits) -> tuple[CalibField, ...]:
     """Each controller's tuning, then the QP's shared settings and the switch's."""
-    law = {f.name: f for f in cmpc.law_fields()}
+    law = {f.name: f for f in qp_stage.law_fields()}
     u_max = limits.u_max_ma
     ceiling = CalibField("u_max_ma", u_max, 0.0, u_max, "mA", "largest current",
                          lo_open=True)
@@ -181,7 +181,7 @@ def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel,
                           ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
                           ["qp", "carry", "iterate"])
     iterate = iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0], n,
-                                 cmpc.IPM_SETTINGS[real])
+                                 qp_stage.IPM_SETTINGS[real])
     carry_in = ca.SX.sym("carry", carry.shape[0])
     it_in = ca.SX.sym("it", iterate.size1_in(1))
     finish_names = ["r_open_bar"]
@@ -194,7 +194,7 @@ def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel,
                     float(RELEASE), 0.0, ca.DM.zeros(n))
     init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
                        [f.name for f in fields], ["x0"])
-    stages = SolverStages(prepare, iterate, cmpc.N_ITERATIONS, finish, finish_names)
+    stages = SolverStages(prepare, iterate, qp_stage.N_ITERATIONS, finish, finish_names)
     return fields, checks, state, stages, init
 
 
@@ -207,7 +207,7 @@ def _prepare(xs, c, calib_ok, p_meas, p_ref, valve: table.Valve, bases, layout: 
     latches, weights, number = switch(switch_state[:layout.n_latches], c, p_used, fe.r_bar,
                                       valve)
     law = _picked(weights, c)
-    qp_vec, col_scale, it0, G = cmpc.solver_start(fe, law, warm, HORIZONS, limits,
+    qp_vec, col_scale, it0, G = qp_stage.solver_start(fe, law, warm, HORIZONS, limits,
                                                   law["u_max_ma"])
     carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, col_scale, *latches,
                        number, *carried_state(fe))
@@ -224,7 +224,7 @@ def _finish(xs, carry_in, it_in, c, calib_ok, limits: Limits, layout: _Layout):
     latches, number = rest[:layout.n_latches], rest[layout.n_latches]
     carried = rest[layout.n_latches + 1:]
     u_past = past_currents(front, layout.bank, ESTIMATOR)
-    solver_ok, solution, u = cmpc.applied_move(raw, u_past[0], r, c["r_open_bar"], calib_ok,
+    solver_ok, solution, u = qp_stage.applied_move(raw, u_past[0], r, c["r_open_bar"], calib_ok,
                                                limits.u_max_ma)
     warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
     # an invalid calibration freezes the switch with the estimate
@@ -252,8 +252,8 @@ def make_spec(prefix: str = "k2_mmpc", real: str = "double",
     return ControllerSpec(
         prefix=prefix, real=real, limits=valve.model.limits, calib=fields,
         cross_checks=checks, state=state, outputs=MMPC_OUTPUTS,
-        status_bits=cmpc.QP_STATUS_BITS, step=stages.composed_step(prefix), init=init,
-        summary=SUMMARY.format(hp=HORIZONS.hp, hc=HORIZONS.hc, n=cmpc.N_ITERATIONS),
+        status_bits=qp_stage.QP_STATUS_BITS, step=stages.composed_step(prefix), init=init,
+        summary=SUMMARY.format(hp=HORIZONS.hp, hc=HORIZONS.hc, n=qp_stage.N_ITERATIONS),
         outputs_from_state=MMPC_OUTPUTS_FROM_STATE,
         init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
         solver=stages,

@@ -177,7 +177,7 @@ def _schedule_rows() -> list[str]:
 
 def generated_section(exact_runs, img_dir: Path) -> list[str]:
     """The generated k2_mmpc on the Table 1 steps beside the exact bank, and its tuning."""
-    from k2gen.controllers import cmpc, mmpc
+    from k2gen.controllers import mmpc, qp_stage
     from k2gen.native.ffi import CController
     from k2gen.sil.suite import recorded_outputs
 
@@ -213,7 +213,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         f"controllers 1-10 schedules its own pressure weight `q_p_k`, move weight `r_dw_k`, "
         f"reference trajectory `ref_pole_k`, slew bound `dw_max_ma_k` and current ceiling "
         f"`u_max_ma_k` on k2_cmpc's QP (Hp = {mmpc.HORIZONS.hp}, Hc = {mmpc.HORIZONS.hc}, "
-        f"one slack), solved by {cmpc.N_ITERATIONS} interior-point iterations; controller 11 "
+        f"one slack), solved by {qp_stage.N_ITERATIONS} interior-point iterations; controller 11 "
         "releases the clutch (valve closed at or below `r_open_bar`). Float64 C equals its "
         "CasADi reference bit for bit (`make sil-test`).", "",
         "### Table 1 steps (three-region plant)", "",

@@ -18,7 +18,7 @@ import numpy as np
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
-from k2gen.controllers.cmpc import CARRY_HEAD, DEFAULT_HORIZONS, law_fields, sample_qp
+from k2gen.controllers.qp_stage import CARRY_HEAD, DEFAULT_HORIZONS, law_fields, sample_qp
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
@@ -204,7 +204,7 @@ def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMet
 
 def validation_markdown() -> str:
     """Run the whole validation and return docs/cmpc.md."""
-    from k2gen.controllers.cmpc import N_ITERATIONS
+    from k2gen.controllers.qp_stage import N_ITERATIONS
 
     instances = recorded_instances()
     err_daqp, err_osqp, _ = first_move_errors(instances)

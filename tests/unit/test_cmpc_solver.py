@@ -12,7 +12,7 @@ import pytest
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
-from k2gen.controllers.cmpc import DEFAULT_HORIZONS, N_ITERATIONS
+from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, N_ITERATIONS
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import stairs, step_sequence
 from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start

@@ -1,0 +1,121 @@
+"""The constrained horizon MPC's QP behind the front end, shared by k2_cmpc and k2_mmpc.
+
+Every sample, from the first-order model of the hypothesis in use at the predicted
+pressure, its current lag and the pressure when the next move starts to act
+(:mod:`k2gen.controllers.front_end`), the condensed QP of :mod:`k2gen.symbolic.qp` (current
+range, slew-rate and soft overshoot constraints, the move weight) puts the predicted pressure
+on a first-order reference trajectory over the horizon; the output bias in the model is its
+integral action. Its decision is the valve current itself: the model is linear in the
+current, its dead zone a constant drive, so there is no dead-zone inverse after it. Here are
+its calibration fields, its construction and solver start (the prepare stage's part) and the
+move it sends (the finish stage's part).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from k2gen.actuator.model import Limits
+from k2gen.controllers.estimator_options import ESTIMATORS
+from k2gen.controllers.front_end import STATUS_BITS, FrontEnd
+from k2gen.controllers.spec import CalibField, StatusBit
+from k2gen.symbolic import valve_bank as vb
+from k2gen.symbolic.ipm import (
+    IpmSettings,
+    inequality_form,
+    ipm_start,
+    pack_qp,
+)
+from k2gen.symbolic.logic import both, clamp, in_range, select
+from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
+from k2gen.symbolic.qp_scaling import Qp
+
+DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
+CLOSED_VALVE_MA = 0.5
+#: interior-point iterations per sample, warm-started (docs/cmpc.md has the accuracy
+#: against DAQP; :data:`k2gen.symbolic.ipm.START_MU` why the start needs no more)
+N_ITERATIONS = 12
+#: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
+IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
+                "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
+#: the carry prepare hands to finish, before the QP's column scales and the front end's
+#: state: validity of measurement and reference, the reference, the reported error
+CARRY_HEAD = 4
+ESTIMATOR = ESTIMATORS["ng"]
+#: the front end's status bits and the solver's
+QP_STATUS_BITS = (*STATUS_BITS, StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
+                                          "non-finite iterate: the last move is held and the "
+                                          "next sample starts cold"))
+
+def law_fields() -> tuple[CalibField, ...]:
+    """Weights, reference trajectory and constraint settings of the QP."""
+    f = CalibField
+    return (
+        f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
+        f("r_dw", 1e4, 0.0, 1e12, "1/mA^2", "weight of the change of the current per sample"),
+        f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
+          "(0: the reference itself at every step)", hi_open=True),
+        f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
+          lo_open=True),
+        f("overshoot_frac", 0.04, 0.0, 1.0, "-", "pressure ceiling above the reference "
+          "(inside the 5 % settling band, so that riding it counts as settled)"),
+        f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
+    )
+
+
+def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
+              current_ma: ca.SX, u_prev_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX],
+              horizons: Horizons, limits: Limits, u_ceiling_ma: ca.SX | None = None) -> Qp:
+    """The QP of one sample from the predicted pressure ``p_bar`` and current.
+
+    From there the next move acts at once through the lag ``lag_pole``; the model's dead
+    zone and the output bias are a constant drive of the model in the current ``loc``.
+    ``c`` holds the fields of :func:`law_fields`; ``u_ceiling_ma`` is the largest current
+    (U_max by default).
+    """
+    actuator = Actuator(lag_pole, current_ma)
+    weights = QpWeights(c["q_p"], 0.0, 0.0, c["r_dw"], c["rho_slack"], c["overshoot_frac"],
+                        c["dw_max_ma"])
+    ceiling = limits.u_max_ma if u_ceiling_ma is None else u_ceiling_ma
+    return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, ceiling,
+                        weights, horizons, limits, actuator,
+                        drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
+
+
+def solver_start(fe: FrontEnd, c: dict[str, ca.SX], warm: list[ca.SX], horizons: Horizons,
+                 limits: Limits, u_ceiling_ma: ca.SX | None = None
+                 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """The QP behind the front end ``fe``, packed for the solver, and its warm start.
+
+    Returns the packed QP, the column scales, the solver's starting point and ``G``.
+    """
+    qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
+                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits,
+                   u_ceiling_ma)
+    G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
+    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm)))
+    return pack_qp(qp.H, qp.g, G, h), qp.col_scale, it0, G
+
+
+def applied_move(raw: ca.SX, u_hold_ma: ca.SX, r_bar: ca.SX, r_open_bar: ca.SX,
+                 calib_ok: ca.SX, u_max_ma: float) -> tuple[ca.SX, list[ca.SX], ca.SX]:
+    """Whether the solver held, its solution (zeros if not) and the current to send.
+
+    ``raw`` is the solution in full-scale units; ``u_hold_ma`` the move held when the
+    solver broke down.
+    """
+    n = raw.shape[0]
+    # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
+    # warm start: the last move is held and the next sample starts cold
+    solver_ok = ca.SX(1.0)
+    for i in range(n):
+        solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
+    solution = [select(solver_ok, raw[i], 0.0) for i in range(n)]
+    u0 = clamp(select(solver_ok, solution[0] * u_max_ma, u_hold_ma), 0.0, u_max_ma)
+    # the solver lands on a closed valve only to within its accuracy: below half a mA
+    # is that residue
+    u0 = ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
+    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
+    # closes the valve too
+    u = ca.if_else(both(calib_ok, r_open_bar < r_bar), u0, 0.0)
+    return solver_ok, solution, u
