@@ -29,13 +29,13 @@ BUDGETS = {
     "k2_ampc_kf_f32": Budget(3090, 3130, 15550, 520),
     "k2_ampc_ff": Budget(3100, 3130, 17500, 1180),
     "k2_ampc_ff_f32": Budget(3080, 3090, 15600, 520),
-    # the valve bank and 12 iterations (issue 14); issue 15 is to bring these down
-    "k2_cmpc": Budget(43200, 43400, 39300, 2950),
-    "k2_cmpc_f32": Budget(43200, 43600, 37100, 1560),
+    # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F
+    "k2_cmpc": Budget(14100, 14250, 29900, 2390),
+    "k2_cmpc_f32": Budget(14200, 14350, 27700, 580),
     # the valve bank in front of the Riccati solve (issue 14)
     "k2_alqr": Budget(4510, 4580, 18200, 1100),
     "k2_alqr_f32": Budget(4470, 4490, 16750, 520),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k
-    "k2_mmpc": Budget(44300, 44500, 46500, 3320),
-    "k2_mmpc_f32": Budget(44300, 44700, 43700, 1830),
+    "k2_mmpc": Budget(15200, 15400, 35800, 2780),
+    "k2_mmpc_f32": Budget(15150, 15350, 34600, 1540),
 }

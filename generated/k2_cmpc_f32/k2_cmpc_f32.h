@@ -7,9 +7,9 @@
  * estimate corrects its pole and gain, an output bias gives the integral action and the
  * pressure is predicted through the delay; then every sample the condensed QP over Hp = 20, Hc
  * = 2 with current range, slew-rate and soft overshoot constraints puts the predicted pressure
- * on a first-order reference trajectory, solved by 12 interior-point iterations warm-started
- * from the previous solution. The overshoot ceiling is a constraint on the predicted pressure.
- * docs/robustness.md has the campaign that chose this design.
+ * on a first-order reference trajectory, solved exactly by 7 steps of a dual active-set
+ * method, the same operations every sample. The overshoot ceiling is a constraint on the
+ * predicted pressure. docs/robustness.md has the campaign that chose this design.
  *
  * Task: call k2_cmpc_f32_step once every 0.001 s. Units: bar, mA, s.
  * Range: 0 <= out.u <= 1000.0 mA, references are used within [0, 42.0] bar.
@@ -81,7 +81,7 @@ typedef struct {
 } k2_cmpc_f32_calib;
 
 /* Persistent memory of one controller instance: x[K2_CMPC_F32_X_...] */
-#define K2_CMPC_F32_NX 50
+#define K2_CMPC_F32_NX 47
 #define K2_CMPC_F32_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_CMPC_F32_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_CMPC_F32_X_P_PREV 2 /* bar: pressure used at the previous sample */
@@ -129,16 +129,13 @@ typedef struct {
 #define K2_CMPC_F32_X_J_M1_D3_L1 44 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 1 */
 #define K2_CMPC_F32_X_J_M1_D3_L2 45 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 2 */
 #define K2_CMPC_F32_X_J_M1_D3_L3 46 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 3 */
-#define K2_CMPC_F32_X_QP_WARM_0 47 /* -: previous QP solution, entry 0 */
-#define K2_CMPC_F32_X_QP_WARM_1 48 /* -: previous QP solution, entry 1 */
-#define K2_CMPC_F32_X_QP_WARM_2 49 /* -: previous QP solution, entry 2 */
 typedef struct {
     k2_cmpc_f32_real x[K2_CMPC_F32_NX];
     /* the solver's work arrays: rewritten every step, kept here so that the step needs
      * little stack and stays reentrant */
-    k2_cmpc_f32_real qp[71];
-    k2_cmpc_f32_real carry[50];
-    k2_cmpc_f32_real iterate[2][39];
+    k2_cmpc_f32_real qp[80];
+    k2_cmpc_f32_real carry[52];
+    k2_cmpc_f32_real iterate[2][33];
 } k2_cmpc_f32_state;
 
 typedef struct {

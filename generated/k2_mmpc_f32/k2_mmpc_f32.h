@@ -7,7 +7,7 @@
  * gradient estimate corrects its pole and gain and an output bias gives the integral action;
  * the thesis's switch (pressure and reference thresholds with hysteresis) picks one of 10
  * controllers, whose weights, reference trajectory, slew bound and current ceiling set
- * k2_cmpc's QP over Hp = 20, Hc = 2, solved by 12 interior-point iterations; controller 11
+ * k2_cmpc's QP over Hp = 20, Hc = 2, solved exactly by 7 dual active-set steps; controller 11
  * releases the clutch. The model is shared, so a hand-over is bumpless. docs/mmpc.md has the
  * thesis's bank beside it.
  *
@@ -129,7 +129,7 @@ typedef struct {
 } k2_mmpc_f32_calib;
 
 /* Persistent memory of one controller instance: x[K2_MMPC_F32_X_...] */
-#define K2_MMPC_F32_NX 60
+#define K2_MMPC_F32_NX 57
 #define K2_MMPC_F32_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_MMPC_F32_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_MMPC_F32_X_P_PREV 2 /* bar: pressure used at the previous sample */
@@ -187,16 +187,13 @@ typedef struct {
 #define K2_MMPC_F32_X_R_LATCH_5 54 /* -: switch: above reference threshold 27.3 bar */
 #define K2_MMPC_F32_X_ACTIVE 55 /* -: active controller, 1..11 */
 #define K2_MMPC_F32_X_SINCE_SWITCH_S 56 /* s: time since the last switch */
-#define K2_MMPC_F32_X_QP_WARM_0 57 /* -: previous QP solution, entry 0 */
-#define K2_MMPC_F32_X_QP_WARM_1 58 /* -: previous QP solution, entry 1 */
-#define K2_MMPC_F32_X_QP_WARM_2 59 /* -: previous QP solution, entry 2 */
 typedef struct {
     k2_mmpc_f32_real x[K2_MMPC_F32_NX];
     /* the solver's work arrays: rewritten every step, kept here so that the step needs
      * little stack and stays reentrant */
-    k2_mmpc_f32_real qp[71];
-    k2_mmpc_f32_real carry[59];
-    k2_mmpc_f32_real iterate[2][39];
+    k2_mmpc_f32_real qp[80];
+    k2_mmpc_f32_real carry[61];
+    k2_mmpc_f32_real iterate[2][33];
 } k2_mmpc_f32_state;
 
 typedef struct {

@@ -148,7 +148,7 @@ def _inline_min_max(code: str) -> str:
     """``casadi_fmax``/``casadi_fmin`` as a comparison instead of a libm call.
 
     Without ``-ffinite-math-only`` a compiler must call ``fmax`` (x86-64, Cortex-M4F: no
-    instruction has its NaN rule), and the interior-point solver makes hundreds of these
+    instruction has its NaN rule), and the valve bank and the guards make dozens of these
     calls per step. The comparison keeps ``fmax``'s result for every input: the larger
     value, ``y`` on a tie (as glibc, so signed zeros agree with the CasADi evaluation), and
     the other operand where one is NaN (``y != y`` is the NaN test).

@@ -2,11 +2,11 @@
 
 The front end of k2_ampc (:mod:`k2gen.controllers.front_end`: guards, the valve bank, the
 normalized-gradient correction, the output bias and the prediction through the delay)
-feeds the QP of :mod:`k2gen.controllers.qp_stage` every sample. The QP is solved by a fixed
-number of interior-point iterations (:mod:`k2gen.symbolic.ipm`) warm-started from the
-previous solution. In C the step is three CasADi functions: ``prepare`` (front end, QP),
-``iterate`` (one solver iteration, called a fixed number of times in a loop) and
-``finish`` (first move, state).
+feeds the QP of :mod:`k2gen.controllers.qp_stage` every sample. The QP is solved exactly by
+a fixed number of steps of a dual active-set method (:mod:`k2gen.symbolic.dual_active_set`),
+the same operations every sample. In C the step is three CasADi functions: ``prepare``
+(front end, QP, the solver's start), ``iterate`` (one solver step, called a fixed number of
+times in a loop) and ``finish`` (first move, state).
 """
 
 from __future__ import annotations
@@ -35,17 +35,17 @@ from k2gen.controllers.qp_stage import (
     CARRY_HEAD,
     DEFAULT_HORIZONS,
     ESTIMATOR,
-    IPM_SETTINGS,
     N_ITERATIONS,
     QP_STATUS_BITS,
+    SOLVER_SETTINGS,
     applied_move,
     law_fields,
     solver_start,
+    to_finish_size,
 )
 from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal, SolverStages
+from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic import valve_bank as vb
-from k2gen.symbolic.ipm import iteration_function
-from k2gen.symbolic.logic import select
 from k2gen.symbolic.qp import Horizons
 
 SUMMARY = (
@@ -55,8 +55,8 @@ SUMMARY = (
     "integral action and the pressure is predicted through the delay; then every sample "
     "the condensed QP over Hp = {hp}, Hc = {hc} with current range, slew-rate and soft "
     "overshoot constraints puts the predicted pressure on a first-order reference "
-    "trajectory, solved by {n} interior-point iterations warm-started from the previous "
-    "solution. The overshoot ceiling is a constraint on the predicted pressure. "
+    "trajectory, solved exactly by {n} steps of a dual active-set method, the same "
+    "operations every sample. The overshoot ceiling is a constraint on the predicted pressure. "
     "docs/robustness.md has the campaign that chose this design."
 )
 
@@ -69,9 +69,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
     fields, checks = calibration_table(limits, ESTIMATOR, bases, law_fields())
     layout = layout_for(bases)
     n = horizons.n
-    state = (*state_signals(layout, ESTIMATOR, bases),
-             *(Signal(f"qp_warm_{i}", "-", f"previous QP solution, entry {i}")
-               for i in range(n)))
+    state = state_signals(layout, ESTIMATOR, bases)
     c = {f.name: ca.SX.sym(f.name) for f in fields}
     step_names = [f.name for f in fields if f.name not in INIT_ONLY]
     x = ca.SX.sym("x", len(state))
@@ -86,7 +84,8 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
     prepare = ca.Function(f"{prefix}_prepare", step_inputs,
                           [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
                           step_input_names, ["qp", "carry", "iterate"])
-    iterate = iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0], n, IPM_SETTINGS[real])
+    iterate = das.iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0],
+                                     SOLVER_SETTINGS[real])
 
     carry_in = ca.SX.sym("carry", carry.shape[0])
     it_in = ca.SX.sym("it", iterate.size1_in(1))
@@ -98,7 +97,7 @@ def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
                          [x_next, u, status, error],
                          ["x", "carry", "it", *finish_names, "calib_ok"],
                          ["x_next", "u", "status", "pred_error"])
-    x0 = ca.vertcat(initial_state(layout, ESTIMATOR, c), ca.DM.zeros(n))
+    x0 = initial_state(layout, ESTIMATOR, c)
     init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
                        [f.name for f in fields], ["x0"])
     stages = SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names)
@@ -113,10 +112,9 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_me
 
     Returns the packed QP, the carry to finish, the solver's starting point and ``G``.
     """
-    n = horizons.n
-    fe = front_end(xs[:-n], c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
-    qp_vec, col_scale, it0, G = solver_start(fe, c, xs[-n:], horizons, limits)
-    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, col_scale,
+    fe = front_end(xs, c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
+    qp_vec, to_finish, it0, G = solver_start(fe, c, horizons, limits)
+    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, to_finish,
                        *carried_state(fe))
     return qp_vec, carry, it0, G
 
@@ -126,13 +124,12 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
                     ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
     """First move, clutch open, next state."""
     meas_ok, ref_ok, r, error = ca.vertsplit(carry_in[:CARRY_HEAD])
-    raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
-    carried = ca.vertsplit(carry_in[CARRY_HEAD + n:])
+    k = CARRY_HEAD + to_finish_size(n)
+    carried = ca.vertsplit(carry_in[k:])
     u_past = past_currents(xs, layout, ESTIMATOR)
-    solver_ok, solution, u = applied_move(raw, u_past[0], r, c["r_open_bar"], calib_ok,
-                                          limits.u_max_ma)
-    warm = [select(calib_ok, solution[i], xs[-n + i]) for i in range(n)]
-    x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR), *warm)
+    solver_ok, u = applied_move(it_in[:n], carry_in[CARRY_HEAD:k], u_past[0], r,
+                                c["r_open_bar"], calib_ok, limits.u_max_ma)
+    x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR))
     status = status_word(meas_ok, ref_ok, calib_ok, solver_ok)
     return x_next, u, status, error
 

@@ -12,8 +12,9 @@ construction; what the thesis's switch (:mod:`k2gen.controllers.mmpc_table`, wit
 hysteresis) still schedules is each controller's tuning: pressure and move weights, the
 reference trajectory, the slew bound and the current ceiling. Controller 11 is the release
 (the valve closed at or below ``r_open_bar``). The active controller's QP is k2_cmpc's
-(:func:`k2gen.controllers.qp_stage.sample_qp`), solved by the same fixed number of interior-point
-iterations. In C the step is ``prepare`` (front end, switch, QP), ``iterate`` and ``finish``.
+(:func:`k2gen.controllers.qp_stage.sample_qp`), solved exactly by the same fixed number of
+dual active-set steps. In C the step is ``prepare`` (front end, switch, QP), ``iterate``
+and ``finish``.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from k2gen.controllers.front_end import (
     status_word,
 )
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages
-from k2gen.symbolic.ipm import iteration_function
+from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic.logic import both, negate, select
 
 #: the controllers with a QP (11 is the release)
@@ -66,8 +67,8 @@ SUMMARY = (
     "normalized-gradient estimate corrects its pole and gain and an output bias gives the "
     "integral action; the thesis's switch (pressure and reference thresholds with "
     "hysteresis) picks one of 10 controllers, whose weights, reference trajectory, slew "
-    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc}, solved by {n} "
-    "interior-point iterations; controller 11 releases the clutch. The model is shared, so "
+    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc}, solved exactly by "
+    "{n} dual active-set steps; controller 11 releases the clutch. The model is shared, so "
     "a hand-over is bumpless. docs/mmpc.md has the thesis's bank beside it."
 )
 
@@ -115,7 +116,7 @@ def switch(latches: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX
 
     As :func:`k2gen.controllers.mmpc_table.select_controller`: the pressure latches pick
     the group, the reference latches the member; the release (11) when ``r`` is at or
-    below ``r_open_bar``, when the group's controller still sets the QP that warms up.
+    below ``r_open_bar``, when the group's controller still sets the QP (its move is not sent).
     """
     n_p = len(valve.region_bounds_bar)
     p_l = [_latch(p_bar, t, c["p_hyst_bar"], old)
@@ -144,7 +145,7 @@ def _picked(weights: list[ca.SX], c: dict[str, ca.SX]) -> dict[str, ca.SX]:
 
 
 class _Layout:
-    """Where the front end's, the switch's and the solver's parts of the state start."""
+    """Where the front end's and the switch's parts of the state start."""
 
     def __init__(self, bases: tuple[HammersteinModel, ...], valve: table.Valve) -> None:
         self.bank = layout_for(bases)
@@ -153,10 +154,9 @@ class _Layout:
         self.n_front, self.n_switch = len(self.front), len(self.switch)
         self.n_latches = self.n_switch - 2
 
-    def parts(self, xs: list[ca.SX]) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX]]:
-        """Front end, switch and warm start entries of ``xs``."""
-        a, b = self.n_front, self.n_front + self.n_switch
-        return xs[:a], xs[a:b], xs[b:]
+    def parts(self, xs: list[ca.SX]) -> tuple[list[ca.SX], list[ca.SX]]:
+        """Front end and switch entries of ``xs``."""
+        return xs[:self.n_front], xs[self.n_front:]
 
 
 def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel, ...],
@@ -165,10 +165,7 @@ def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel,
     limits = valve.model.limits
     fields, checks = calibration_table(limits, ESTIMATOR, bases, controller_fields(limits))
     layout = _Layout(bases, valve)
-    n = HORIZONS.n
-    state = (*layout.front, *layout.switch,
-             *(Signal(f"qp_warm_{i}", "-", f"previous QP solution, entry {i}")
-               for i in range(n)))
+    state = (*layout.front, *layout.switch)
     c = {f.name: ca.SX.sym(f.name) for f in fields}
     step_names = [f.name for f in fields if f.name not in INIT_ONLY]
     x = ca.SX.sym("x", len(state))
@@ -180,8 +177,8 @@ def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel,
                           [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
                           ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
                           ["qp", "carry", "iterate"])
-    iterate = iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0], n,
-                                 qp_stage.IPM_SETTINGS[real])
+    iterate = das.iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0],
+                                     qp_stage.SOLVER_SETTINGS[real])
     carry_in = ca.SX.sym("carry", carry.shape[0])
     it_in = ca.SX.sym("it", iterate.size1_in(1))
     finish_names = ["r_open_bar"]
@@ -191,7 +188,7 @@ def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel,
                          list(outs), ["x", "carry", "it", *finish_names, "calib_ok"],
                          ["x_next", "u", "status", "pred_error"])
     x0 = ca.vertcat(initial_state(layout.bank, ESTIMATOR, c), ca.DM.zeros(layout.n_latches),
-                    float(RELEASE), 0.0, ca.DM.zeros(n))
+                    float(RELEASE), 0.0)
     init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
                        [f.name for f in fields], ["x0"])
     stages = SolverStages(prepare, iterate, qp_stage.N_ITERATIONS, finish, finish_names)
@@ -201,15 +198,14 @@ def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel,
 def _prepare(xs, c, calib_ok, p_meas, p_ref, valve: table.Valve, bases, layout: _Layout):
     """Front end, switch, the active controller's QP and the solver's start."""
     limits = valve.model.limits
-    front, switch_state, warm = layout.parts(xs)
+    front, switch_state = layout.parts(xs)
     fe = front_end(front, c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
     p_used = fe.head[2]
     latches, weights, number = switch(switch_state[:layout.n_latches], c, p_used, fe.r_bar,
                                       valve)
     law = _picked(weights, c)
-    qp_vec, col_scale, it0, G = qp_stage.solver_start(fe, law, warm, HORIZONS, limits,
-                                                  law["u_max_ma"])
-    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, col_scale, *latches,
+    qp_vec, to_finish, it0, G = qp_stage.solver_start(fe, law, HORIZONS, limits, law["u_max_ma"])
+    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, to_finish, *latches,
                        number, *carried_state(fe))
     return qp_vec, carry, it0, G
 
@@ -217,16 +213,15 @@ def _prepare(xs, c, calib_ok, p_meas, p_ref, valve: table.Valve, bases, layout: 
 def _finish(xs, carry_in, it_in, c, calib_ok, limits: Limits, layout: _Layout):
     """First move, clutch open, the switch and the next state."""
     n = HORIZONS.n
-    front, switch_state, warm_prev = layout.parts(xs)
+    front, switch_state = layout.parts(xs)
     meas_ok, ref_ok, r, error = ca.vertsplit(carry_in[:CARRY_HEAD])
-    raw = it_in[:n] * carry_in[CARRY_HEAD:CARRY_HEAD + n]  # back to full-scale units
-    rest = ca.vertsplit(carry_in[CARRY_HEAD + n:])
+    k = CARRY_HEAD + qp_stage.to_finish_size(n)
+    rest = ca.vertsplit(carry_in[k:])
     latches, number = rest[:layout.n_latches], rest[layout.n_latches]
     carried = rest[layout.n_latches + 1:]
     u_past = past_currents(front, layout.bank, ESTIMATOR)
-    solver_ok, solution, u = qp_stage.applied_move(raw, u_past[0], r, c["r_open_bar"], calib_ok,
-                                               limits.u_max_ma)
-    warm = [select(calib_ok, solution[i], warm_prev[i]) for i in range(n)]
+    solver_ok, u = qp_stage.applied_move(it_in[:n], carry_in[CARRY_HEAD:k], u_past[0], r,
+                                         c["r_open_bar"], calib_ok, limits.u_max_ma)
     # an invalid calibration freezes the switch with the estimate
     kept = [select(calib_ok, new, old) for new, old in
             zip([*latches, number], switch_state[:layout.n_latches + 1], strict=True)]
@@ -234,7 +229,7 @@ def _finish(xs, carry_in, it_in, c, calib_ok, limits: Limits, layout: _Layout):
     since_next = select(negate(kept[-1] == active_old), 0.0,
                         ca.fmin(since + limits.ts_s, SINCE_SWITCH_MAX_S))
     x_next = ca.vertcat(*state_after(front, carried, u, layout.bank, ESTIMATOR), *kept,
-                        since_next, *warm)
+                        since_next)
     return x_next, u, status_word(meas_ok, ref_ok, calib_ok, solver_ok), error
 
 

@@ -19,25 +19,21 @@ from k2gen.actuator.model import Limits
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.front_end import STATUS_BITS, FrontEnd
 from k2gen.controllers.spec import CalibField, StatusBit
+from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic import valve_bank as vb
-from k2gen.symbolic.ipm import (
-    IpmSettings,
-    inequality_form,
-    ipm_start,
-    pack_qp,
-)
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
-from k2gen.symbolic.qp_scaling import Qp
+from k2gen.symbolic.qp_scaling import Qp, inequality_form
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
-#: interior-point iterations per sample, warm-started (docs/cmpc.md has the accuracy
-#: against DAQP; :data:`k2gen.symbolic.ipm.START_MU` why the start needs no more)
-N_ITERATIONS = 12
-#: float32 copes with these floors (tried: 1e-6 / 1e-5 cost 400 mA near active-set changes)
-IPM_SETTINGS = {"double": IpmSettings(mu_floor=1e-10, positive_floor=1e-14),
-                "float": IpmSettings(mu_floor=1e-8, positive_floor=1e-8)}
+#: dual active-set steps per sample: every QP recorded in closed loop takes at most 7
+#: (docs/cmpc.md has how many take how many; beyond, the first move stays in its range)
+N_ITERATIONS = 7
+#: a violation below ``tol`` counts as satisfied (scaled units: 1e-6 of U_max is 0.001 mA),
+#: far above float32's rounding of a satisfied row
+SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
+                   "float": das.DasSettings(tol=1e-6, eps=1e-6)}
 #: the carry prepare hands to finish, before the QP's column scales and the front end's
 #: state: validity of measurement and reference, the reference, the reported error
 CARRY_HEAD = 4
@@ -82,40 +78,51 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
                         drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
 
 
-def solver_start(fe: FrontEnd, c: dict[str, ca.SX], warm: list[ca.SX], horizons: Horizons,
-                 limits: Limits, u_ceiling_ma: ca.SX | None = None
-                 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """The QP behind the front end ``fe``, packed for the solver, and its warm start.
+def solver_start(fe: FrontEnd, c: dict[str, ca.SX], horizons: Horizons, limits: Limits,
+                 u_ceiling_ma: ca.SX | None = None) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """The QP behind the front end ``fe``, packed for the solver, and the solver's start.
 
-    Returns the packed QP, the column scales, the solver's starting point and ``G``.
+    Returns the packed QP, what finish needs of it (:func:`applied_move`: the column
+    scales, then the first move's range), the solver's first state and ``G``. The slack's
+    bound is the last row of ``G`` (:meth:`Horizons.inequality_rows`).
     """
     qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
                    fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits,
                    u_ceiling_ma)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
-    it0 = ipm_start(G, h, qp.scale(ca.vertcat(*warm)))
-    return pack_qp(qp.H, qp.g, G, h), qp.col_scale, it0, G
+    Hinv = das.inverse(qp.H)
+    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1)
+    # row 0 is the first move alone: its bounds are its range and slew, in full scale
+    to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])
+    return das.pack(qp.H, qp.g, G, h, Hinv), to_finish, start, G
 
 
-def applied_move(raw: ca.SX, u_hold_ma: ca.SX, r_bar: ca.SX, r_open_bar: ca.SX,
-                 calib_ok: ca.SX, u_max_ma: float) -> tuple[ca.SX, list[ca.SX], ca.SX]:
-    """Whether the solver held, its solution (zeros if not) and the current to send.
+def to_finish_size(n: int) -> int:
+    """Entries of what :func:`solver_start` hands to finish, for ``n`` variables."""
+    return n + 2
 
-    ``raw`` is the solution in full-scale units; ``u_hold_ma`` the move held when the
-    solver broke down.
+
+def applied_move(x_scaled: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, r_bar: ca.SX,
+                 r_open_bar: ca.SX, calib_ok: ca.SX, u_max_ma: float) -> tuple[ca.SX, ca.SX]:
+    """Whether the solver held, and the current to send.
+
+    ``x_scaled`` is the solver's solution, ``to_finish`` what :func:`solver_start` handed
+    on; ``u_hold_ma`` the move held when the solver broke down.
     """
-    n = raw.shape[0]
-    # a solver breakdown (a non-finite iterate) must neither reach the valve nor stay in the
-    # warm start: the last move is held and the next sample starts cold
+    n = x_scaled.shape[0]
+    raw = x_scaled * to_finish[:n]  # back to full-scale units
+    # a solver breakdown (a non-finite solution, from a corrupted state) must not reach
+    # the valve: the last move is held
     solver_ok = ca.SX(1.0)
     for i in range(n):
         solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
-    solution = [select(solver_ok, raw[i], 0.0) for i in range(n)]
-    u0 = clamp(select(solver_ok, solution[0] * u_max_ma, u_hold_ma), 0.0, u_max_ma)
+    # a QP that needed more steps than the solver has (none recorded, docs/cmpc.md) still
+    # keeps its first move within the current range and the slew bound
+    first = clamp(raw[0], to_finish[n], to_finish[n + 1])
+    u0 = clamp(select(solver_ok, first * u_max_ma, u_hold_ma), 0.0, u_max_ma)
     # the solver lands on a closed valve only to within its accuracy: below half a mA
     # is that residue
     u0 = ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
     # a reference at or below r_open_bar means "clutch open"; an invalid calibration
     # closes the valve too
-    u = ca.if_else(both(calib_ok, r_open_bar < r_bar), u0, 0.0)
-    return solver_ok, solution, u
+    return solver_ok, ca.if_else(both(calib_ok, r_open_bar < r_bar), u0, 0.0)

@@ -213,7 +213,8 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         f"controllers 1-10 schedules its own pressure weight `q_p_k`, move weight `r_dw_k`, "
         f"reference trajectory `ref_pole_k`, slew bound `dw_max_ma_k` and current ceiling "
         f"`u_max_ma_k` on k2_cmpc's QP (Hp = {mmpc.HORIZONS.hp}, Hc = {mmpc.HORIZONS.hc}, "
-        f"one slack), solved by {qp_stage.N_ITERATIONS} interior-point iterations; controller 11 "
+        f"one slack), solved exactly by {qp_stage.N_ITERATIONS} dual active-set steps; "
+        "controller 11 "
         "releases the clutch (valve closed at or below `r_open_bar`). Float64 C equals its "
         "CasADi reference bit for bit (`make sil-test`).", "",
         "### Table 1 steps (three-region plant)", "",

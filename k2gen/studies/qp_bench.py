@@ -1,11 +1,11 @@
-"""k2_cmpc against OSQP's generated code and DAQP, instructions per step, one run (issue 5).
+"""k2_cmpc against OSQP's generated code and DAQP, instructions per step, one run (issues 5, 15).
 
 For each prediction horizon a k2_cmpc is generated (Hc = 2), run in closed loop, and the QP
 of every sample recorded. OSQP's own code generator (embedded mode 2: matrices updated every
 sample, warm-started) and DAQP's C sources then solve that same sequence; callgrind counts
 the instructions of one k2_cmpc step (estimator and QP construction included) and of one
 OSQP or DAQP solve (the QP given). OSQP runs at the loosest tolerance that keeps its first
-move within the same 0.1 % of U_max as k2_cmpc's; DAQP is exact.
+move within 0.1 % of U_max of DAQP's; DAQP and k2_cmpc's dual active set are exact.
 """
 
 from __future__ import annotations
@@ -248,8 +248,18 @@ def run_qp_bench(hps: tuple[int, ...] = HP_VALUES) -> list[QpBenchRow]:
     return rows
 
 
+#: the solver k2_cmpc had before issue 15, measured by this bench at commit e278269
+#: (``git checkout e278269 && make qp-bench``): 12 Mehrotra interior-point iterations,
+#: warm-started; x86 instructions per whole step and first-move error to DAQP at Hp = 20
+LOST = (
+    ("12 interior-point iterations, warm-started (e278269)", "37,853", "38,221", "9.6e-05"),
+)
+
+
 def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
     """The bench page: one row per horizon, ratios measured in the same run."""
+    from k2gen.controllers.qp_stage import N_ITERATIONS
+
     lines = [
         "# Bench: k2_cmpc against OSQP's generated code and DAQP",
         "",
@@ -258,20 +268,40 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "in closed loop; every 4th of its QPs (1000) is recorded and solved by OSQP's code "
         "generation (embedded mode 2, matrices updated and warm-started every sample, the "
         "loosest eps that keeps the first move within 0.1 % of U_max) and by DAQP's C "
-        "sources (exact). k2_cmpc counts a whole step (guards, estimator, QP construction, "
-        "solver, dead-zone inverse); OSQP and DAQP count the solve alone.",
+        "sources (exact). k2_cmpc counts a whole step (guards, valve bank, estimator, QP "
+        f"construction, {N_ITERATIONS} dual active-set steps, the move); OSQP and DAQP count "
+        "the solve alone.",
         "",
         "| Hp | k2_cmpc instr/step | k2_cmpc_f32 instr/step | k2_cmpc code bytes "
         "| k2_cmpc first-move error mA | OSQP instr/solve (eps) | OSQP first-move error mA "
-        "| DAQP instr/solve | OSQP / k2_cmpc | target |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| DAQP instr/solve | OSQP / k2_cmpc | DAQP / k2_cmpc | target |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        ratio = r.osqp / r.cmpc
-        target = (f"≥ 5 ({'met' if ratio >= 5 else 'MISSED'})" if r.hp == 20 else "–")
+        ratio, daqp_ratio = r.osqp / r.cmpc, r.daqp / r.cmpc
+        met = ratio >= 10 and daqp_ratio >= 1
+        target = (f"OSQP ≥ 10, DAQP ≥ 1 ({'met' if met else 'MISSED'})" if r.hp == 20 else "–")
         lines.append(f"| {r.hp} | {r.cmpc:.0f} | {r.cmpc_f32:.0f} | {r.code_bytes} "
                      f"| {r.cmpc_error_ma:.2g} | {r.osqp:.0f} ({r.osqp_eps:g}) "
-                     f"| {r.osqp_error_ma:.2g} | {r.daqp:.0f} | {ratio:.2f} | {target} |")
-    lines += ["", "Reproduce: `make qp-bench` (downloads DAQP's source distribution once into "
-              "build/, nothing of it is committed).", ""]
+                     f"| {r.osqp_error_ma:.2g} | {r.daqp:.0f} | {ratio:.2f} | {daqp_ratio:.2f} "
+                     f"| {target} |")
+    lines += [
+        "",
+        "The first-move errors are the largest over the recorded QPs, against DAQP.",
+        "",
+        "## What lost (Hp = 20, x86 instructions per whole step)",
+        "",
+        "| solver | k2_cmpc | k2_cmpc_f32 | first-move error to DAQP mA |",
+        "|---|---|---|---|",
+        *[f"| {name} | {a} | {b} | {e} |" for name, a, b, e in LOST],
+        "",
+        "The interior-point method needs the whole Newton system (all rows, both sides) "
+        "every iteration and a dozen iterations for the accuracy; the dual active set "
+        "touches one row per step and is exact once its steps are done. Row scaling "
+        "(unit-norm rows), which the interior-point method needed, is gone with it.",
+        "",
+        "Reproduce: `make qp-bench` (downloads DAQP's source distribution once into build/, "
+        "nothing of it is committed).",
+        "",
+    ]
     return "\n".join(lines)

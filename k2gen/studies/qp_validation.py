@@ -22,12 +22,15 @@ from k2gen.controllers.qp_stage import CARRY_HEAD, DEFAULT_HORIZONS, law_fields,
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
-from k2gen.symbolic.ipm import inequality_form
+from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic.qp import Horizons
+from k2gen.symbolic.qp_scaling import inequality_form
 from k2gen.symbolic.valve_bank import Local
 
 PREFIX = "k2_cmpc"
 FIRST_MOVE_TOLERANCE_MA = 0.001 * LIMITS.u_max_ma
+#: issue 15: the generated solver's first move against the exact QP (DAQP), every instance
+EXACT_TOLERANCE_MA = 0.01
 
 
 @cache
@@ -49,7 +52,7 @@ def unpack(qp_vec: np.ndarray, horizons: Horizons = DEFAULT_HORIZONS
     H = qp_vec[:n * n].reshape(n, n, order="F")
     g = qp_vec[n * n:n * n + n]
     G = np.asarray(ca.DM(sp, qp_vec[n * n + n:n * n + n + sp.nnz()]).full())
-    h = qp_vec[n * n + n + sp.nnz():]
+    h = qp_vec[n * n + n + sp.nnz():n * n + n + sp.nnz() + sp.size1()]
     return H, g, G, h
 
 
@@ -62,10 +65,12 @@ def solve_exact(H, g, G, h) -> tuple[np.ndarray, np.ndarray]:
     x_daqp, _, flag, _ = daqp.solve(H, g, G, h, np.full(len(h), -1e30))
     if flag < 1:
         raise RuntimeError(f"DAQP exit flag {flag}")
+    # unit-norm rows (the same QP) let OSQP reach 1e-10 within its iteration limit
+    norms = np.linalg.norm(G, axis=1)
     prob = osqp.OSQP()
-    prob.setup(sparse.csc_matrix(np.triu(H)), g, sparse.csc_matrix(G), np.full(len(h), -np.inf),
-               h, eps_abs=1e-10, eps_rel=1e-10, max_iter=1_000_000, polishing=True,
-               verbose=False)
+    prob.setup(sparse.csc_matrix(np.triu(H)), g, sparse.csc_matrix(G / norms[:, None]),
+               np.full(len(h), -np.inf), h / norms, eps_abs=1e-10, eps_rel=1e-10,
+               max_iter=1_000_000, polishing=True, verbose=False)
     return np.asarray(x_daqp), prob.solve(raise_error=True).x
 
 
@@ -78,6 +83,8 @@ class Stepper:
     horizons: Horizons = DEFAULT_HORIZONS
     #: calibration values that differ from the defaults
     calibration: dict[str, float] = field(default_factory=dict)
+    #: also count, per sample, the dual steps its QP needs (up to STEP_CAP)
+    count_steps: bool = False
 
     def __post_init__(self) -> None:
         self.spec = self.spec or get_spec(PREFIX)
@@ -87,6 +94,8 @@ class Stepper:
         self.init_args = [cal[n] for n in self.spec.calib_names]
         #: (qp, generated first move mA, mA per scaled unit of the first move)
         self.instances: list[tuple[np.ndarray, float, float]] = []
+        #: per sample, the dual steps that changed the solver's state (count_steps)
+        self.steps: list[int] = []
         self.reset()
 
     def reset(self) -> None:
@@ -98,6 +107,8 @@ class Stepper:
         st = self.spec.solver
         qp, carry, it = (np.asarray(v).ravel()
                          for v in st.prepare(self.x, *self.calib, 1.0, p_meas, p_ref))
+        if self.count_steps:
+            self.steps.append(steps_needed(st.iterate, qp, it, self.horizons.n))
         for _ in range(st.n_iter):
             it = np.asarray(st.iterate(qp, it)).ravel()
         n = self.horizons.n
@@ -111,6 +122,35 @@ class Stepper:
         x_next, u, status, _ = st.finish(self.x, carry, it, *self.finish_calib, 1.0)
         self.x = np.asarray(x_next).ravel()
         return float(u), int(status)
+
+
+#: more steps than any QP has needed
+STEP_CAP = 40
+
+
+def steps_needed(iterate: ca.Function, qp: np.ndarray, start: np.ndarray, n: int) -> int:
+    """How many dual active-set steps change the solution, from ``start`` (up to STEP_CAP)."""
+    watched = das.Layout(n).progress()
+    it, last = start, 0
+    for k in range(STEP_CAP):
+        nxt = np.asarray(iterate(qp, it)).ravel()
+        if np.any(nxt[watched] != it[watched]):
+            last = k + 1
+        it = nxt
+    return last
+
+
+def step_counts() -> np.ndarray:
+    """Dual steps needed by the QP of every sample of every recorded run."""
+    from k2gen.sil.loop import run_closed_loop
+
+    counts = []
+    for run in RUNS:
+        stepper = Stepper(calibration=run.calibration, count_steps=True)
+        plant = Plant(run.model, run.perturbations) if run.perturbations else Plant(run.model)
+        run_closed_loop(stepper, plant, run.scenario)
+        counts += stepper.steps
+    return np.asarray(counts)
 
 
 #: the slowest valve of SPEC.md section 7's envelope: the bank's lag and delay make the
@@ -209,13 +249,45 @@ def validation_markdown() -> str:
     instances = recorded_instances()
     err_daqp, err_osqp, _ = first_move_errors(instances)
     edges = edge_instances()
+    counts = step_counts()
+    hist = np.bincount(counts, minlength=N_ITERATIONS + 1)
     lines = [
         "# k2_cmpc: the generated QP solver against OSQP and DAQP",
         "",
         "Reproduce with `make cmpc-validation` (writes this page). Formulation: "
-        "`k2gen/symbolic/qp.py`; solver: `k2gen/symbolic/ipm.py`, "
-        f"{N_ITERATIONS} interior-point iterations per sample, warm-started; OSQP "
-        "(eps 1e-10, polished) and DAQP solve the same scaled QP exactly.",
+        "`k2gen/symbolic/qp.py`; solver: `k2gen/symbolic/dual_active_set.py`, "
+        f"{N_ITERATIONS} steps of Goldfarb and Idnani's dual active-set method per sample; "
+        "OSQP (eps 1e-10, polished) and DAQP solve the same scaled QP exactly.",
+        "",
+        "## The operation count, and why a fixed number of steps",
+        "",
+        "Every sample runs the same code: prepare (front end, QP, the solver's first "
+        f"state), then {N_ITERATIONS} dual steps, then finish. A step has no branch: its "
+        "choices are products with 0/1 flags, and a step after convergence changes no "
+        "solution. So the operation count is a constant of generation (the x86 and "
+        "Cortex-M counts of `make bench` and `make ecu` are the same every sample).",
+        "",
+        "The dual method starts from the cost's minimizer with the slack on its bound, which "
+        "is dual feasible, and every step either adds the most violated row (a full step) "
+        "or drops an active row whose multiplier reached zero (a partial step, after which "
+        "the same row is added). Every iterate is the exact minimizer on its active set, "
+        "and the dual objective never falls and rises with every full step of positive "
+        "length, so (degenerate steps of zero length aside) no active set comes back and the "
+        "method ends in finitely many steps, at the exact solution. A general "
+        "bound is the number of active sets (rows of at most 3 out of "
+        f"{g_sparsity().size1()}), far beyond any that occurs; the count used is measured "
+        f"instead. Over every sample of the recorded runs ({len(counts)} QPs), the steps "
+        "that changed the solution:",
+        "",
+        "| steps | " + " | ".join(str(k) for k in range(len(hist))) + " |",
+        "|---|" + "---|" * len(hist),
+        "| QPs | " + " | ".join(str(int(v)) for v in hist) + " |",
+        "",
+        f"None needs more than {int(counts.max())}; the generated code runs "
+        f"{N_ITERATIONS}. A QP that needed more (none recorded; random states far from a "
+        "closed loop do, `tests/unit/test_cmpc_solver.py`) would end on the minimizer of "
+        "fewer rows: finish then clamps the first move into its range and slew bound "
+        "(`k2gen/controllers/qp_stage.py`), so the valve never sees a move outside them.",
         "",
         f"## {len(instances)} QP instances recorded from closed-loop runs",
         "",
@@ -226,8 +298,9 @@ def validation_markdown() -> str:
         "|---|---|---|---|---|",
     ]
     for name, err in (("DAQP", err_daqp), ("OSQP", err_osqp)):
+        tolerance = EXACT_TOLERANCE_MA if name == "DAQP" else FIRST_MOVE_TOLERANCE_MA
         lines.append(f"| {name} | {err.max():.3g} | {np.quantile(err, 0.99):.3g} "
-                     f"| {np.median(err):.3g} | {FIRST_MOVE_TOLERANCE_MA:g} |")
+                     f"| {np.median(err):.3g} | {tolerance:g} |")
     lines += ["", "## Constructed edge cases", "",
               "| case | first move mA | slack (DAQP) | difference to DAQP mA |",
               "|---|---|---|---|"]

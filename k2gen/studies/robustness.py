@@ -321,13 +321,10 @@ def cmpc_section() -> list[str]:
         "the horizon instead of `r` at every step, as the coincidence move of k2_ampc "
         "does. The overshoot ceiling stays 4 % above `r`.",
         "",
-        "The solver has 12 interior-point iterations per sample instead of 10, and its "
-        "start puts the multipliers ten times higher (`START_MU` 1.0). With the old "
-        "settings the first move missed DAQP's by up to 40 mA in a rise, where the pressure "
-        "ceiling at the end of the horizon becomes active, and the float32 twin then parted "
-        "from float64 once the bank picked another hypothesis on that difference. The step "
-        "costs more for it: `make bench` and `make ecu` have the numbers, and issue 15 is "
-        "to bring them down.",
+        "Its QP is now solved exactly, by a fixed number of dual active-set steps (issue 15, "
+        "`docs/cmpc.md`): the interior-point iterations it had, 10 and then 12, had let the "
+        "float32 twin part from float64 once the bank picked another hypothesis on a "
+        "solver difference of a few mA.",
         "",
         f"Alternatives, one field changed at a time ({ALT_SAMPLES} plants, seed {ALT_SEED}, "
         "and the 32 corners):",

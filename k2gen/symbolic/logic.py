@@ -14,6 +14,16 @@ def select(cond: ca.SX, if_true: ca.SX, if_false: ca.SX) -> ca.SX:
     return ca.if_else(cond, if_true, if_false)
 
 
+def blend(cond: ca.SX, if_true: ca.SX, if_false: ca.SX) -> ca.SX:
+    """``cond ? if_true : if_false`` for a 0/1 ``cond`` and finite values, as products.
+
+    ``c x + (1 - c) y`` is exact there (one product is 0, the other the value) and costs a
+    third of :func:`select` in C; a NaN or infinity in the branch not taken would get
+    through, so it is for values that are finite by construction (a solver's own state).
+    """
+    return cond * if_true + (1.0 - cond) * if_false
+
+
 def clamp(x: ca.SX, lo: ca.SX | float, hi: ca.SX | float) -> ca.SX:
     """``min(max(x, lo), hi)``; a NaN ``x`` gives ``lo`` (C99 fmax ignores NaN)."""
     return ca.fmin(ca.fmax(x, lo), hi)

@@ -19,8 +19,7 @@ class Qp:
     """QP data as SX: ``H`` (n x n), ``g`` (n), ``A`` (m x n), ``l``, ``u`` (m).
 
     The variables are scaled, ``z = col_scale * z_scaled``, so that ``H`` has a unit
-    diagonal; ``A`` rows are scaled to a unit largest entry. Solvers work on the scaled
-    problem; :meth:`unscale` gives the decision back.
+    diagonal; solvers work on the scaled problem.
     """
 
     H: ca.SX
@@ -29,14 +28,6 @@ class Qp:
     lower: ca.SX
     upper: ca.SX
     col_scale: ca.SX
-
-    def unscale(self, z_scaled: ca.SX) -> ca.SX:
-        """The decision in full-scale units."""
-        return self.col_scale * z_scaled
-
-    def scale(self, z: ca.SX) -> ca.SX:
-        """The inverse of :meth:`unscale` (for a warm start)."""
-        return z / self.col_scale
 
 
 def sparse_rows(rows: list[dict[int, ca.SX | float]], n: int) -> ca.SX:
@@ -54,26 +45,26 @@ def sparse_rows(rows: list[dict[int, ca.SX | float]], n: int) -> ca.SX:
 
 
 def scaled_qp(H: ca.SX, g: ca.SX, A: ca.SX, lower: ca.SX, upper: ca.SX, hc: int) -> Qp:
-    """Scale the cost, the variables and the rows so that every number is of order one.
+    """Scale the cost and the variables so that every number is of order one.
 
     The cost is divided by the moves' mean Hessian diagonal (which leaves the solution
     alone); then Jacobi scaling gives every variable a unit diagonal, which mostly rescales
-    the slack, whose weight is many decades above the moves'; then every row of ``A`` gets
-    a unit norm. Unscaled, a float32 factorisation would lose the moves entirely.
+    the slack, whose weight is many decades above the moves'. Unscaled, a float32
+    factorisation would lose the moves entirely. The rows keep their scale: the dual
+    active-set solver does not depend on it (a multiplier takes it up), and in these units
+    every entry of ``A`` is of order one already.
     """
     n = H.shape[0]
     cost_scale = hc / sum(H[i, i] for i in range(hc))
     H, g = H * cost_scale, g * cost_scale
     col = ca.vertcat(*[1.0 / ca.sqrt(H[i, i]) for i in range(n)])
     Dc = ca.diag(col)
-    Hs = ca.mtimes(Dc, ca.mtimes(H, Dc))
-    As = ca.mtimes(A, Dc)
-    row_lo, row_hi, rows = [], [], []
-    for i in range(As.shape[0]):
-        entries = [As[i, j] for j in range(n) if not As[i, j].is_zero()]
-        norm = entries[0] if len(entries) == 1 else ca.sqrt(sum(e * e for e in entries))
-        inv = 1.0 / ca.fabs(norm)
-        rows.append(As[i, :] * inv)
-        row_lo.append(ca.if_else(lower[i] <= -UNBOUNDED, lower[i], lower[i] * inv))
-        row_hi.append(ca.if_else(upper[i] >= UNBOUNDED, upper[i], upper[i] * inv))
-    return Qp(Hs, col * g, ca.vertcat(*rows), ca.vertcat(*row_lo), ca.vertcat(*row_hi), col)
+    return Qp(ca.mtimes(Dc, ca.mtimes(H, Dc)), col * g, ca.mtimes(A, Dc), lower, upper, col)
+
+
+def inequality_form(A: ca.SX, lower: ca.SX, upper: ca.SX,
+                    upper_rows: list[int], lower_rows: list[int]) -> tuple[ca.SX, ca.SX]:
+    """``G x <= h`` from ``l <= A x <= u``, keeping only the finite sides named."""
+    G = ca.vertcat(*[A[i, :] for i in upper_rows], *[-A[i, :] for i in lower_rows])
+    h = ca.vertcat(*[upper[i] for i in upper_rows], *[-lower[i] for i in lower_rows])
+    return G, h

@@ -21,13 +21,12 @@ PREFIXES = sorted(CONTROLLERS)
 INSTRUCTION_BUDGET = {"k2_ampc": 2830, "k2_ampc_f32": 2800,
                       "k2_ampc_ug": 2820, "k2_ampc_ug_f32": 2780, "k2_ampc_kf": 2970,
                       "k2_ampc_kf_f32": 2950, "k2_ampc_ff": 2960, "k2_ampc_ff_f32": 2940,
-                      # a fifth of OSQP's generated code on the same QPs at Hp = 20
-                      # (207k per solve, docs/qp-bench.md), the valve bank and 12
-                      # iterations included; issue 15 is to bring it below DAQP's solve
-                      "k2_cmpc": 41600, "k2_cmpc_f32": 42000,
+                      # the valve bank and 7 dual active-set steps: below DAQP's exact
+                      # solve alone (14.4k, docs/qp-bench.md), issue 15
+                      "k2_cmpc": 14750, "k2_cmpc_f32": 14830,
                       "k2_alqr": 4970, "k2_alqr_f32": 4930,
                       # k2_cmpc's QP behind the thesis's switch
-                      "k2_mmpc": 42700, "k2_mmpc_f32": 43000}
+                      "k2_mmpc": 15550, "k2_mmpc_f32": 15780}
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:

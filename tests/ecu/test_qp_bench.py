@@ -1,6 +1,7 @@
-"""Issue 5's target, measured in one run: a k2_cmpc step (Hp = 20) costs at most a fifth of
-the instructions of OSQP's generated code solving the same QPs, at a first move at least as
-close to the exact solution. Instruction counts under callgrind do not depend on load."""
+"""Issue 15's targets, measured in one run: a whole k2_cmpc step (Hp = 20) costs at most a
+tenth of the instructions of OSQP's generated code solving the same QPs, and no more than
+DAQP's exact solve alone, at a first move at least as close to the exact solution.
+Instruction counts under callgrind do not depend on load."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ pytest.importorskip("daqp")
 
 from k2gen.studies.qp_bench import (  # noqa: E402
     cmpc_instructions,
+    daqp_instructions,
     exact_first_moves,
     osqp_instructions,
     osqp_tolerance,
@@ -23,7 +25,7 @@ from k2gen.studies.qp_bench import (  # noqa: E402
 HP = 20
 
 
-def test_five_times_fewer_instructions_than_osqp_codegen_at_hp20() -> None:
+def test_ten_times_fewer_instructions_than_osqp_and_no_more_than_daqp_at_hp20() -> None:
     need_tool("valgrind")
     seq = qp_sequence(HP, every=16)  # 250 QPs spread over the whole step sequence
     exact = exact_first_moves(HP, seq)
@@ -32,4 +34,5 @@ def test_five_times_fewer_instructions_than_osqp_codegen_at_hp20() -> None:
     assert cmpc_error_ma <= osqp_error_ma
     osqp = osqp_instructions(HP, seq, eps)
     cmpc, _ = cmpc_instructions(HP, "double")
-    assert osqp / cmpc >= 5.0
+    assert osqp / cmpc >= 10.0
+    assert cmpc <= daqp_instructions(HP, seq)

@@ -1,8 +1,7 @@
 """The constrained MPC's QP (against the horizon cost differentiated directly) and its
-fixed-iteration interior-point solver (k2_cmpc) against
-OSQP run to tight tolerance on random cold-started instances, its staged C (prepare,
-iterate x N, finish) against the CasADi reference bit for bit, and the slowest valve of the
-envelope."""
+fixed-step dual active-set solver (k2_cmpc) against DAQP on random instances, its staged C
+(prepare, iterate x N, finish) against the CasADi reference bit for bit, and the slowest
+valve of the envelope."""
 
 from __future__ import annotations
 
@@ -12,28 +11,12 @@ import pytest
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
-from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, N_ITERATIONS
+from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, SOLVER_SETTINGS
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import stairs, step_sequence
-from k2gen.symbolic.ipm import IpmSettings, inequality_form, ipm_iteration, ipm_start
+from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
-
-osqp = pytest.importorskip("osqp")
-sparse = pytest.importorskip("scipy.sparse")
-
-
-def _qp_functions():
-    h = Horizons(DEFAULT_HORIZONS.hp, DEFAULT_HORIZONS.hc)  # no actuator: monotone rows
-    par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
-    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
-                      h, LIMITS)
-    G, hv = inequality_form(qp.A, qp.lower, qp.upper, *h.inequality_rows())
-    x_warm = ca.SX.sym("xw", h.n)
-    it = ca.SX.sym("it", h.n + 2 * G.shape[0])
-    settings = IpmSettings(mu_floor=1e-10, positive_floor=1e-14)
-    return (ca.Function("qp", [par, wt], [qp.H, qp.g, qp.A, qp.lower, qp.upper]),
-            ca.Function("start", [par, wt, x_warm], [ipm_start(G, hv, x_warm)]),
-            ca.Function("it", [par, wt, it], [ipm_iteration(qp.H, qp.g, G, hv, it, settings)]))
+from k2gen.symbolic.qp_scaling import inequality_form
 
 
 def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons, drive_bar=0.0, ref_decay=0.0):
@@ -78,13 +61,10 @@ def _horizon_cost_qp(par, wt, act: Actuator, h: Horizons, drive_bar=0.0, ref_dec
 
 
 def _scale_like_the_qp(H, g, A, bounds, hc: int):
-    """The scaling of ``symbolic.qp_scaling.scaled_qp``, in numpy: cost, then columns, then rows."""
+    """The scaling of ``symbolic.qp_scaling.scaled_qp``, in numpy: cost, then columns."""
     c = hc / np.trace(H[:hc, :hc])
     col = 1.0 / np.sqrt(c * np.diag(H))
-    As = A * col
-    norms = np.linalg.norm(As, axis=1)
-    return (c * H * np.outer(col, col), c * col * g.ravel(), As / norms[:, None],
-            bounds.ravel() / norms)
+    return c * H * np.outer(col, col), c * col * g.ravel(), A * col, bounds.ravel()
 
 
 def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
@@ -121,28 +101,73 @@ def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
         np.testing.assert_allclose(hv.ravel(), hs, rtol=1e-9, atol=1e-12)
 
 
-def test_interior_point_matches_osqp_on_random_instances() -> None:
-    f_qp, f_start, f_it = _qp_functions()
-    weights = [1e8, 1e12, 0.0, 30.0, 1e10, 0.05, 100.0]
+def _das_functions():
+    h = DEFAULT_HORIZONS
+    par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
+    lag, acting, drive = ca.SX.sym("lag"), ca.SX.sym("acting"), ca.SX.sym("drive")
+    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
+                      h, LIMITS, Actuator(lag, acting), drive_bar=drive, ref_decay=0.7)
+    G, hv = inequality_form(qp.A, qp.lower, qp.upper, *h.inequality_rows())
+    Hinv = das.inverse(qp.H)
+    packed = das.pack(qp.H, qp.g, G, hv, Hinv)
+    step = das.iteration_function("it", G, packed.shape[0], SOLVER_SETTINGS["double"])
+    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1)
+    inputs = [par, wt, lag, acting, drive]
+    return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv]),
+            ca.Function("start", inputs, [packed, it]), step)
+
+
+def _random_instance(rng):
+    par = [rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
+           rng.uniform(0, 1000), rng.uniform(-0.05, 0.05), rng.uniform(0, 42), 1000.0]
+    weights = [rng.choice([1e6, 1e8, 1e10]), 0.0, 0.0, rng.choice([0.0, 1e3, 1e4, 1e6]),
+               1e10, rng.uniform(0.0, 0.1), rng.uniform(5.0, 500.0)]
+    return [par, weights, rng.uniform(0.0, 0.9), rng.uniform(0, 1000), rng.uniform(-3, 1)]
+
+
+#: steps that every random instance below needs (the closed loop's need at most
+#: N_ITERATIONS, tests/unit/test_qp_validation.py)
+ENOUGH_STEPS = 30
+
+
+def _solved(f_start, f_step, args, n_steps):
+    packed, it = f_start(*args)
+    for _ in range(n_steps):
+        it = f_step(packed, it)
+    return packed, it
+
+
+def test_dual_active_set_is_exact_on_random_instances() -> None:
+    import daqp
+
+    f_qp, f_start, f_step = _das_functions()
     rng = np.random.default_rng(2)
     errors = []
-    for _ in range(200):
-        par = [rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
-               rng.uniform(0, 600), rng.uniform(-0.05, 0.05), rng.uniform(0, 31.5), 610.0]
-        H, g, A, lo, up = (np.asarray(v) for v in f_qp(par, weights))
-        prob = osqp.OSQP()
-        prob.setup(sparse.csc_matrix(np.triu(H)), g.ravel(), sparse.csc_matrix(A), lo.ravel(),
-                   up.ravel(), eps_abs=1e-10, eps_rel=1e-10, max_iter=400000, verbose=False,
-                   polishing=True)
-        exact = prob.solve(raise_error=True).x
-        it = np.asarray(f_start(par, weights, np.zeros(Horizons(20, 2).n))).ravel()
-        for _ in range(N_ITERATIONS):
-            it = np.asarray(f_it(par, weights, it)).ravel()
-        errors.append(abs(it[0] - exact[0]))
-    # first move (scaled units, about full scale), cold-started random instances: the
-    # median is ~1e-10, the worst ~1e-4, so every one is within 0.1 % of U_max
-    assert np.median(errors) < 1e-8
-    assert max(errors) < 1e-3
+    for _ in range(300):
+        args = _random_instance(rng)
+        H, g, G, hv = (np.asarray(ca.densify(v)) for v in f_qp(*args))
+        exact, _, flag, _ = daqp.solve(H, g.ravel(), G, hv.ravel(), np.full(len(hv), -1e30))
+        assert flag >= 1
+        _, it = _solved(f_start, f_step, args, ENOUGH_STEPS)
+        errors.append(abs(float(it[0]) - exact[0]))
+    # exact to DAQP's own tolerance (scaled units, about full scale), on states and weights
+    # far from any closed loop
+    assert max(errors) < 1e-6, max(errors)
+    assert np.median(errors) < 1e-12
+
+
+def test_a_step_after_convergence_changes_no_solution() -> None:
+    f_qp, f_start, f_step = _das_functions()
+    layout = das.Layout(DEFAULT_HORIZONS.n)
+    solution = sum(size for name, size in layout.parts if name not in ("p_normal", "p_rest"))
+    for seed in range(5):
+        args = _random_instance(np.random.default_rng(seed))
+        packed, it = _solved(f_start, f_step, args, ENOUGH_STEPS)
+        again = np.asarray(f_step(packed, it)).ravel()
+        it = np.asarray(it).ravel()
+        # the point, the active set and its multipliers stay; nothing is pending
+        assert np.array_equal(again[:solution], it[:solution])
+        assert it[-1] == 0.0 and again[-1] == 0.0
 
 
 def test_staged_c_equals_the_reference_bit_for_bit() -> None:
@@ -176,3 +201,23 @@ def test_holds_the_overshoot_on_the_slowest_valve_of_the_envelope() -> None:
             m = step_metrics(traj.p_bar, sc.steps[0], sc.ts_s, LIMITS.p_max_bar)
             assert m.overshoot_pct <= 10.0, (model.name, level)
             assert m.settle_ms <= 250.0 and m.ess_pct_pmax <= 0.1, (model.name, level)
+
+
+@pytest.mark.parametrize("prefix", ["k2_cmpc", "k2_cmpc_f32"])
+def test_a_corrupted_state_holds_the_last_move_and_says_so(prefix: str) -> None:
+    from k2gen.native.ffi import CController
+
+    # a memory fault puts a NaN into the estimate: the QP is not finite, bit 3 says so and
+    # the last move is held, every sample, with a finite command
+    ctrl = CController(prefix)
+    index = [s.name for s in ctrl.spec.state].index("bias_bar")
+    plant = Plant(SINGLE_MODEL)
+    for _ in range(300):
+        u, status = ctrl.step(plant.measure(), 10.0)
+        plant.step(u)
+    held = u
+    ctrl._state.x[index] = float("nan")
+    for _ in range(50):
+        u, status = ctrl.step(plant.measure(), 10.0)
+        plant.step(u)
+        assert status & 8 and np.isfinite(u) and u == held

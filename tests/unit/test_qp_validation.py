@@ -1,5 +1,6 @@
 """k2_cmpc's generated QP solver matches OSQP and DAQP on recorded and constructed
-instances, and its closed loop matches the closed loop with the exact QP solution."""
+instances, to 0.01 mA in its fixed number of steps (issue 15), and its closed loop matches
+the closed loop with the exact QP solution."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ pytest.importorskip("daqp")
 
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL  # noqa: E402
 from k2gen.studies.qp_validation import (  # noqa: E402
+    EXACT_TOLERANCE_MA,
     FIRST_MOVE_TOLERANCE_MA,
     closed_loop_against_exact,
     edge_instances,
@@ -23,7 +25,7 @@ def test_first_move_matches_osqp_and_daqp_on_recorded_instances() -> None:
     instances = recorded_instances()
     assert len(instances) >= 1000
     err_daqp, err_osqp, _ = first_move_errors(instances)
-    assert err_daqp.max() <= FIRST_MOVE_TOLERANCE_MA
+    assert err_daqp.max() <= EXACT_TOLERANCE_MA
     assert err_osqp.max() <= FIRST_MOVE_TOLERANCE_MA
 
 
@@ -31,7 +33,7 @@ def test_edge_cases_slew_ceiling_and_slack() -> None:
     cases = edge_instances()
     for inst in cases.values():
         err, _, _ = first_move_errors([inst])
-        assert err[0] <= FIRST_MOVE_TOLERANCE_MA
+        assert err[0] <= EXACT_TOLERANCE_MA
     assert cases["slew bound active"][1] == pytest.approx(100.0, abs=1e-3)  # dw_max from rest
     _, _, slack = first_move_errors([cases["ceiling out of reach (slack used)"]])
     assert slack[0] > 0.1

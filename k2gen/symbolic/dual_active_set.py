@@ -1,0 +1,307 @@
+"""An exact QP solver with a fixed operation count: Goldfarb and Idnani's dual active set.
+
+For ``min 1/2 x'Hx + g'x  s.t.  G x <= h`` with a handful of variables (k2_cmpc's QP: the
+first two moves and one slack). The dual method starts from the minimizer of the cost with
+the slack's bound ``s >= 0`` as the only active row (the slack is decoupled in ``H`` and its
+linear weight is positive, so that point is dual feasible) and adds, each step, the row the
+iterate violates most; where the new row's normal is already spanned by the active ones, or
+a multiplier would turn negative first, it drops an active row (a partial step) and goes on
+with the same row. Every iterate is the exact minimizer on its active set, so once no row
+is violated by more than the tolerance the QP is solved, to rounding.
+
+Written without a branch, every step costs the same: its choices are products with 0/1
+flags, exact on the finite values of the solver's own state. The active set lives in as
+many slots as there are variables (a vertex has no more active rows); a row already
+active is satisfied to rounding, far below the tolerance, so it is never picked again; and
+a step taken after convergence changes no solution. The state of one step
+(:class:`Layout`) is the primal point, the slots and the row being added.
+``docs/cmpc.md`` has the number of steps a recorded QP takes and why a fixed count suffices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from k2gen.symbolic.logic import blend, both, negate
+
+#: an unreachable step length and violation (finite in float32 too)
+BIG = 1e30
+PIVOT_FLOOR = 1e-7
+
+
+@dataclass(frozen=True)
+class DasSettings:
+    """Thresholds of the generated code, in the scaled units of the QP.
+
+    ``tol``: a row violated by less counts as satisfied; ``eps``: a smaller curvature of the
+    step or dual direction counts as zero.
+    """
+
+    tol: float
+    eps: float
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each part of the solver's state sits (``n`` variables).
+
+    The primal point, per slot the row's normal ``n_k``, ``H^-1 n_k``, its multiplier and
+    whether it is active (an empty slot's normal is zero), and the row being added (its
+    normal, its bound, its multiplier so far, whether a partial step left it).
+    """
+
+    n: int
+
+    @property
+    def slots(self) -> int:
+        """Active-set slots: at most ``n`` rows are active at a vertex."""
+        return self.n
+
+    @property
+    def parts(self) -> tuple[tuple[str, int], ...]:
+        """Name and size of each part, in order."""
+        n, k = self.n, self.slots
+        return (("x", n), ("normals", k * n), ("h_normals", k * n), ("u", k),
+                ("active", k), ("p_normal", n), ("p_rest", 3))
+
+    @property
+    def size(self) -> int:
+        """Entries of the state."""
+        return sum(size for _, size in self.parts)
+
+    def progress(self) -> list[int]:
+        """Entries that only a step with work changes.
+
+        All but the row-to-add's normal and bound, which a step after convergence still
+        overwrites (nothing is pending then, so they are not used).
+        """
+        out, pos = [], 0
+        for name, size in self.parts:
+            keep = {"p_normal": [], "p_rest": [1, 2]}.get(name, range(size))
+            out += [pos + i for i in keep]
+            pos += size
+        return out
+
+    def split(self, it: ca.SX) -> dict[str, list[ca.SX]]:
+        """The state's parts as lists of scalars."""
+        xs = ca.vertsplit(it)
+        out, pos = {}, 0
+        for name, size in self.parts:
+            out[name], pos = xs[pos:pos + size], pos + size
+        return out
+
+
+def cholesky(K: ca.SX) -> ca.SX:
+    """Lower-triangular ``L`` with ``L L' = K`` (K symmetric positive definite, small)."""
+    n = K.shape[0]
+    L = ca.SX.zeros(n, n)
+    for j in range(n):
+        diag = K[j, j] - sum((L[j, k] * L[j, k] for k in range(j)), ca.SX(0))
+        # rounding can drive a pivot of an ill-conditioned K to zero or below (float32):
+        # a floor keeps the factor finite
+        L[j, j] = ca.sqrt(ca.fmax(diag, PIVOT_FLOOR * K[j, j]))
+        for i in range(j + 1, n):
+            L[i, j] = (K[i, j] - sum((L[i, k] * L[j, k] for k in range(j)), ca.SX(0))) / L[j, j]
+    return L
+
+
+def solve_cholesky(L: ca.SX, b: ca.SX) -> ca.SX:
+    """``x`` with ``L L' x = b``: forward then backward substitution."""
+    n = L.shape[0]
+    y: list[ca.SX] = []
+    for i in range(n):
+        y.append((b[i] - sum((L[i, k] * y[k] for k in range(i)), ca.SX(0))) / L[i, i])
+    x: list[ca.SX | None] = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((L[k, i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i, i]
+    return ca.vertcat(*x)
+
+
+def inverse(H: ca.SX) -> ca.SX:
+    """``H^-1`` of a small symmetric positive definite ``H``, column by column.
+
+    Blocks that are zero in ``H`` stay zero (the decoupled slack's, in k2_cmpc's QP).
+    """
+    n = H.shape[0]
+    L = cholesky(H)
+    return ca.horzcat(*[solve_cholesky(L, ca.DM.eye(n)[:, j]) for j in range(n)])
+
+
+def solve_ldl(M: ca.SX, b: list[ca.SX]) -> list[ca.SX]:
+    """``x`` with ``M x = b`` for a small symmetric positive definite ``M``, by ``L D L'``.
+
+    No square root; a pivot is kept above ``PIVOT_FLOOR`` times its diagonal entry, so
+    that a nearly dependent active set gives a large but finite direction.
+    """
+    n = M.shape[0]
+    L = [[ca.SX(0)] * n for _ in range(n)]
+    d: list[ca.SX] = []
+    for j in range(n):
+        dj = M[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        d.append(ca.fmax(dj, PIVOT_FLOOR * M[j, j]))
+        for i in range(j + 1, n):
+            L[i][j] = (M[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)),
+                                     ca.SX(0))) / d[j]
+    y: list[ca.SX] = []
+    for i in range(n):
+        y.append(b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0)))
+    x: list[ca.SX] = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return x
+
+
+def pack(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, Hinv: ca.SX) -> ca.SX:
+    """The QP as the solver reads it: ``H``, ``g``, the stored entries of ``G``, ``h``, ``H^-1``.
+
+    ``G``'s pattern is fixed at generation; ``H`` and ``g`` are there for a reference solver.
+    """
+    return ca.vertcat(ca.reshape(H, -1, 1), g, ca.vertcat(*G.nonzeros()), h,
+                      ca.reshape(Hinv, -1, 1))
+
+
+def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -> ca.SX:
+    """The first state: the cost's minimizer with the slack on its bound.
+
+    The slack is the last variable, decoupled in ``H``, and row ``slack_row`` of ``G`` its
+    bound ``G_ss s <= h_s`` (``G_ss < 0``, a multiple of ``-s <= 0`` once scaled); ``Hinv``
+    is ``H^-1``. Its multiplier ``-g_s / G_ss`` is positive when the slack's linear weight is.
+    """
+    n = H.shape[0]
+    if not all(H[n - 1, j].is_zero() for j in range(n - 1)):
+        raise ValueError("the slack must be decoupled in H")
+    if not all(G[slack_row, j].is_zero() for j in range(n - 1)):
+        raise ValueError(f"row {slack_row} of G must bound the slack alone")
+    k = Layout(n).slots
+    g_ss = G[slack_row, n - 1]
+    # with the slack decoupled, the moves' block of H^-1 is the inverse of theirs
+    x = ca.vertcat(-ca.mtimes(Hinv[:n - 1, :n - 1], g[:n - 1]), h[slack_row] / g_ss)
+    normals = [0.0] * (k * n)
+    normals[n - 1] = g_ss
+    h_normals = [0.0] * (k * n)
+    h_normals[n - 1] = Hinv[n - 1, n - 1] * g_ss
+    u = [-g[n - 1] / g_ss] + [0.0] * (k - 1)
+    active = [1.0] + [0.0] * (k - 1)
+    return ca.vertcat(x, *normals, *h_normals, *u, *active, *([0.0] * n), 0.0, 0.0, 0.0)
+
+
+def _first(flags: list[ca.SX]) -> list[ca.SX]:
+    """One-hot of the first true flag (all false if none)."""
+    taken, out = ca.SX(0), []
+    for f in flags:
+        hit = both(f, negate(taken))
+        out.append(hit)
+        taken = taken + hit
+    return out
+
+
+def _dot(a, b) -> ca.SX:
+    return sum((ai * bi for ai, bi in zip(a, b, strict=True)), ca.SX(0))
+
+
+def _row_to_add(G: ca.SX, h: ca.SX, x: list[ca.SX]) -> tuple[ca.SX, list[ca.SX], ca.SX]:
+    """The largest violation of ``G x <= h``, the row's normal and bound (first of equals).
+
+    A running maximum keeps the row's number (exact arithmetic on small integers); the row
+    is then gathered by products with the 0/1 match of its number, which touches only
+    ``G``'s stored entries.
+    """
+    n, m = G.shape[1], G.shape[0]
+    viol = ca.vertsplit(ca.mtimes(G, ca.vertcat(*x)) - h)
+    worst, index = viol[0], ca.SX(0)
+    for i in range(1, m):
+        better = viol[i] > worst
+        worst = blend(better, viol[i], worst)
+        index = blend(better, float(i), index)
+    hit = [index == i for i in range(m)]
+    normal = [ca.SX(0)] * n
+    rows, cols = G.sparsity().get_triplet()
+    for nz, (i, j) in enumerate(zip(rows, cols, strict=True)):
+        normal[j] = normal[j] + hit[i] * G.nz[nz]
+    bound = sum((hit[i] * h[i] for i in range(m)), ca.SX(0))
+    return worst, normal, bound
+
+
+def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> ca.SX:
+    """One dual step (a full step adds a row, a partial one drops one) on the state ``it``.
+
+    Once no row is violated by more than ``tol`` and no row is pending, it changes nothing.
+    An active row is never picked again: it is satisfied to rounding, far below ``tol``.
+    """
+    n = G.shape[1]
+    k_slots = Layout(n).slots
+    s = Layout(n).split(it)
+    x, u, active = s["x"], s["u"], s["active"]
+    normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
+    h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
+    p_hp, p_up, pending = s["p_rest"]
+    worst, new_normal, new_bound = _row_to_add(G, h, x)
+    npv = [blend(pending, s["p_normal"][j], new_normal[j]) for j in range(n)]
+    hp = blend(pending, p_hp, new_bound)
+    up = pending * p_up
+    working = pending + negate(pending) * (worst > settings.tol)
+
+    # the step directions: primal z = H^-1 n_p - H^-1 N r in the null space of the active
+    # normals, dual r = (N' H^-1 N)^-1 N' H^-1 n_p on the active multipliers; an empty
+    # slot has a unit diagonal and no coupling, so its r is 0
+    Hi = [[Hinv[i, j] for j in range(n)] for i in range(n)]
+    h_np = [_dot(Hi[i], npv) for i in range(n)]
+    b = [_dot(normals[k], h_np) * active[k] for k in range(k_slots)]
+    M = ca.SX(k_slots, k_slots)
+    for j in range(k_slots):
+        for k in range(j + 1):
+            M[j, k] = _dot(normals[j], h_normals[k])
+            M[k, j] = M[j, k]
+        M[j, j] = M[j, j] + (1.0 - active[j])
+    r = solve_ldl(M, b)
+    z = [h_np[i] - sum((r[k] * h_normals[k][i] for k in range(k_slots)), ca.SX(0))
+         for i in range(n)]
+    curvature = _dot(z, npv)
+
+    eps = settings.eps
+    ratios = [blend(both(active[k], r[k] > eps), u[k] / blend(r[k] > eps, r[k], 1.0), BIG)
+              for k in range(k_slots)]
+    t_dual = ratios[0]
+    for q in ratios[1:]:
+        t_dual = ca.fmin(t_dual, q)
+    curved = curvature > eps
+    t_primal = blend(curved, (_dot(npv, x) - hp) / blend(curved, curvature, 1.0), BIG)
+    primal_first = t_primal <= t_dual
+    full = both(working, primal_first)
+    partial = both(working, negate(primal_first))
+    t = working * ca.fmin(t_dual, t_primal)
+
+    x_new = [x[i] - t * z[i] for i in range(n)]
+    u_new = [(u[k] - t * r[k]) * active[k] for k in range(k_slots)]
+    up_new = up + t
+    # a full step puts the row into the first free slot, a partial one empties the slot
+    # whose multiplier reached zero first
+    add = [both(full, f) for f in _first([negate(a) for a in active])]
+    remove = [both(partial, d) for d in _first([q == t_dual for q in ratios])]
+    # an empty slot holds zeros, so that it adds nothing to N' H^-1 N: then filling and
+    # emptying are products with the 0/1 flags, exact for finite entries
+    out = {"x": x_new, "normals": [], "h_normals": [], "u": [], "active": []}
+    for k in range(k_slots):
+        keep = 1.0 - remove[k]
+        out["normals"] += [normals[k][j] * keep + add[k] * npv[j] for j in range(n)]
+        out["h_normals"] += [h_normals[k][j] * keep + add[k] * h_np[j] for j in range(n)]
+        out["u"].append(u_new[k] * keep + add[k] * up_new)
+        out["active"].append(active[k] + add[k] - remove[k])
+    return ca.vertcat(*out["x"], *out["normals"], *out["h_normals"], *out["u"],
+                      *out["active"], *npv, hp, up_new, partial)
+
+
+def iteration_function(name: str, G: ca.SX, n_qp: int, settings: DasSettings) -> ca.Function:
+    """One step as a CasADi function of the packed QP (:func:`pack`) and the state."""
+    m, n = G.shape
+    qp_in = ca.SX.sym("qp", n_qp)
+    it_in = ca.SX.sym("it", Layout(n).size)
+    nnz = G.nnz()
+    G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
+    h_in = qp_in[n * n + n + nnz:n * n + n + nnz + m]
+    Hinv = ca.reshape(qp_in[n * n + n + nnz + m:], n, n)
+    return ca.Function(name, [qp_in, it_in],
+                       [ca.densify(step(Hinv, G_in, h_in, it_in, settings))],
+                       ["qp", "it"], ["it_next"])
