@@ -34,7 +34,7 @@ typedef double k2_mmpc_real;
 #define K2_MMPC_STATUS_MEAS_REJECTED (1u << 0) /* p_meas was NaN, +-Inf or outside [p_meas_min_bar, p_meas_max_bar]: the model prediction was used and nothing was learned */
 #define K2_MMPC_STATUS_REF_CLAMPED (1u << 1) /* p_ref was outside [0, P_max] (clamped) or NaN (last reference kept) */
 #define K2_MMPC_STATUS_CALIB_INVALID (1u << 2) /* a calibration field the step uses is outside its range or a relation is broken: u = 0 mA, estimates and integral frozen */
-#define K2_MMPC_STATUS_SOLVER_FAILED (1u << 3) /* the QP solver produced a non-finite iterate: the last move is held and the next sample starts cold */
+#define K2_MMPC_STATUS_SOLVER_FAILED (1u << 3) /* the QP's solution was not finite (a corrupted state): the last move is held */
 
 /* Calibration: change in the ECU without regenerating. Each field is checked against
  * its range every step (status bit CALIB_INVALID). Relations checked as well:

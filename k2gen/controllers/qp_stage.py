@@ -39,9 +39,10 @@ SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
 CARRY_HEAD = 4
 ESTIMATOR = ESTIMATORS["ng"]
 #: the front end's status bits and the solver's
-QP_STATUS_BITS = (*STATUS_BITS, StatusBit(3, "SOLVER_FAILED", "the QP solver produced a "
-                                          "non-finite iterate: the last move is held and the "
-                                          "next sample starts cold"))
+QP_STATUS_BITS = (*STATUS_BITS, StatusBit(3, "SOLVER_FAILED", "the QP's solution was not "
+                                          "finite (a corrupted state): the last move is "
+                                          "held"))
+
 
 def law_fields() -> tuple[CalibField, ...]:
     """Weights, reference trajectory and constraint settings of the QP."""
