@@ -32,16 +32,16 @@ from k2gen.controllers.front_end import (
     status_word,
 )
 from k2gen.controllers.qp_stage import (
-    CARRY_HEAD,
     DEFAULT_HORIZONS,
     ESTIMATOR,
     N_ITERATIONS,
     QP_STATUS_BITS,
     SOLVER_SETTINGS,
     applied_move,
+    carry_head,
     law_fields,
     solver_start,
-    to_finish_size,
+    split_carry,
 )
 from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal, SolverStages
 from k2gen.symbolic import dual_active_set as das
@@ -114,8 +114,7 @@ def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_me
     """
     fe = front_end(xs, c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
     qp_vec, to_finish, it0, G = solver_start(fe, c, horizons, limits)
-    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, to_finish,
-                       *carried_state(fe))
+    carry = ca.vertcat(*carry_head(fe, to_finish), *carried_state(fe))
     return qp_vec, carry, it0, G
 
 
@@ -123,12 +122,10 @@ def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str,
                     calib_ok: ca.SX, limits: Limits, layout: vb.Hypotheses, n: int
                     ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
     """First move, clutch open, next state."""
-    meas_ok, ref_ok, r, error = ca.vertsplit(carry_in[:CARRY_HEAD])
-    k = CARRY_HEAD + to_finish_size(n)
-    carried = ca.vertsplit(carry_in[k:])
+    (meas_ok, ref_ok, r, error), to_finish, carried = split_carry(carry_in, n)
     u_past = past_currents(xs, layout, ESTIMATOR)
-    solver_ok, u = applied_move(it_in[:n], carry_in[CARRY_HEAD:k], u_past[0], r,
-                                c["r_open_bar"], calib_ok, limits.u_max_ma)
+    solver_ok, u = applied_move(it_in[:n], to_finish, u_past[0], r, c["r_open_bar"],
+                                calib_ok, limits.u_max_ma)
     x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR))
     status = status_word(meas_ok, ref_ok, calib_ok, solver_ok)
     return x_next, u, status, error

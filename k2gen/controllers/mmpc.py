@@ -52,7 +52,6 @@ TUNED = ("q_p", "r_dw", "ref_pole", "dw_max_ma", "u_max_ma")
 SINCE_SWITCH_MAX_S = 3600.0
 ESTIMATOR = qp_stage.ESTIMATOR
 HORIZONS = qp_stage.DEFAULT_HORIZONS
-CARRY_HEAD = qp_stage.CARRY_HEAD
 
 MMPC_OUTPUTS = (*OUTPUTS,
                 Signal("active", "-", "number of the active controller, 1..11 (thesis "
@@ -205,8 +204,8 @@ def _prepare(xs, c, calib_ok, p_meas, p_ref, valve: table.Valve, bases, layout: 
                                       valve)
     law = _picked(weights, c)
     qp_vec, to_finish, it0, G = qp_stage.solver_start(fe, law, HORIZONS, limits, law["u_max_ma"])
-    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, to_finish, *latches,
-                       number, *carried_state(fe))
+    carry = ca.vertcat(*qp_stage.carry_head(fe, to_finish), *latches, number,
+                       *carried_state(fe))
     return qp_vec, carry, it0, G
 
 
@@ -214,13 +213,11 @@ def _finish(xs, carry_in, it_in, c, calib_ok, limits: Limits, layout: _Layout):
     """First move, clutch open, the switch and the next state."""
     n = HORIZONS.n
     front, switch_state = layout.parts(xs)
-    meas_ok, ref_ok, r, error = ca.vertsplit(carry_in[:CARRY_HEAD])
-    k = CARRY_HEAD + qp_stage.to_finish_size(n)
-    rest = ca.vertsplit(carry_in[k:])
+    (meas_ok, ref_ok, r, error), to_finish, rest = qp_stage.split_carry(carry_in, n)
     latches, number = rest[:layout.n_latches], rest[layout.n_latches]
     carried = rest[layout.n_latches + 1:]
     u_past = past_currents(front, layout.bank, ESTIMATOR)
-    solver_ok, u = qp_stage.applied_move(it_in[:n], carry_in[CARRY_HEAD:k], u_past[0], r,
+    solver_ok, u = qp_stage.applied_move(it_in[:n], to_finish, u_past[0], r,
                                          c["r_open_bar"], calib_ok, limits.u_max_ma)
     # an invalid calibration freezes the switch with the estimate
     kept = [select(calib_ok, new, old) for new, old in

@@ -34,8 +34,8 @@ N_ITERATIONS = 7
 #: far above float32's rounding of a satisfied row
 SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
                    "float": das.DasSettings(tol=1e-6, eps=1e-6)}
-#: the carry prepare hands to finish, before the QP's column scales and the front end's
-#: state: validity of measurement and reference, the reference, the reported error
+#: the carry prepare hands to finish starts with the validity of measurement and
+#: reference, the reference and the reported error (:func:`carry_head`)
 CARRY_HEAD = 4
 ESTIMATOR = ESTIMATORS["ng"]
 #: the front end's status bits and the solver's
@@ -98,9 +98,20 @@ def solver_start(fe: FrontEnd, c: dict[str, ca.SX], horizons: Horizons, limits: 
     return das.pack(qp.H, qp.g, G, h, Hinv), to_finish, start, G
 
 
-def to_finish_size(n: int) -> int:
-    """Entries of what :func:`solver_start` hands to finish, for ``n`` variables."""
-    return n + 2
+def carry_head(fe: FrontEnd, to_finish: ca.SX) -> list[ca.SX]:
+    """The start of the carry prepare hands to finish.
+
+    The guards, the reference, the reported error (``CARRY_HEAD`` entries), then
+    :func:`solver_start`'s ``to_finish``.
+    """
+    return [fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, *ca.vertsplit(to_finish)]
+
+
+def split_carry(carry_in: ca.SX, n: int) -> tuple[list[ca.SX], ca.SX, list[ca.SX]]:
+    """:func:`carry_head`'s four entries, ``to_finish`` (``n`` variables) and the rest."""
+    k = CARRY_HEAD + n + 2
+    return (ca.vertsplit(carry_in[:CARRY_HEAD]), carry_in[CARRY_HEAD:k],
+            ca.vertsplit(carry_in[k:]))
 
 
 def applied_move(x_scaled: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, r_bar: ca.SX,

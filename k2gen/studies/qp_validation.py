@@ -131,26 +131,14 @@ STEP_CAP = 40
 def steps_needed(iterate: ca.Function, qp: np.ndarray, start: np.ndarray, n: int) -> int:
     """How many dual active-set steps change the solution, from ``start`` (up to STEP_CAP)."""
     watched = das.Layout(n).progress()
-    it, last = start, 0
+    it = start
     for k in range(STEP_CAP):
         nxt = np.asarray(iterate(qp, it)).ravel()
-        if np.any(nxt[watched] != it[watched]):
-            last = k + 1
+        # a step without work leaves the point, so every later step is one too
+        if np.array_equal(nxt[watched], it[watched]):
+            return k
         it = nxt
-    return last
-
-
-def step_counts() -> np.ndarray:
-    """Dual steps needed by the QP of every sample of every recorded run."""
-    from k2gen.sil.loop import run_closed_loop
-
-    counts = []
-    for run in RUNS:
-        stepper = Stepper(calibration=run.calibration, count_steps=True)
-        plant = Plant(run.model, run.perturbations) if run.perturbations else Plant(run.model)
-        run_closed_loop(stepper, plant, run.scenario)
-        counts += stepper.steps
-    return np.asarray(counts)
+    return STEP_CAP
 
 
 #: the slowest valve of SPEC.md section 7's envelope: the bank's lag and delay make the
@@ -183,17 +171,22 @@ RUNS = [
 Instance = tuple[np.ndarray, float, float]
 
 
-def recorded_instances(every: int = 10) -> list[Instance]:
-    """QP instances from closed-loop runs of k2_cmpc, every ``every``-th sample."""
+def recorded_runs(count_steps: bool = False) -> list[Stepper]:
+    """The steppers of the closed-loop runs of k2_cmpc in RUNS, each run to its end."""
     from k2gen.sil.loop import run_closed_loop
 
     out = []
     for run in RUNS:
-        stepper = Stepper(calibration=run.calibration)
+        stepper = Stepper(calibration=run.calibration, count_steps=count_steps)
         plant = Plant(run.model, run.perturbations) if run.perturbations else Plant(run.model)
         run_closed_loop(stepper, plant, run.scenario)
-        out += stepper.instances[::every]
+        out.append(stepper)
     return out
+
+
+def recorded_instances(every: int = 10, runs: list[Stepper] | None = None) -> list[Instance]:
+    """QP instances from the recorded runs (``runs``, or run now), every ``every``-th."""
+    return [inst for stepper in (runs or recorded_runs()) for inst in stepper.instances[::every]]
 
 
 def edge_instances() -> dict[str, Instance]:
@@ -246,10 +239,11 @@ def validation_markdown() -> str:
     """Run the whole validation and return docs/cmpc.md."""
     from k2gen.controllers.qp_stage import N_ITERATIONS
 
-    instances = recorded_instances()
+    runs = recorded_runs(count_steps=True)
+    instances = recorded_instances(runs=runs)
     err_daqp, err_osqp, _ = first_move_errors(instances)
     edges = edge_instances()
-    counts = step_counts()
+    counts = np.asarray([k for stepper in runs for k in stepper.steps])
     hist = np.bincount(counts, minlength=N_ITERATIONS + 1)
     lines = [
         "# k2_cmpc: the generated QP solver against OSQP and DAQP",

@@ -231,8 +231,9 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     An active row is never picked again: it is satisfied to rounding, far below ``tol``.
     """
     n = G.shape[1]
-    k_slots = Layout(n).slots
-    s = Layout(n).split(it)
+    layout = Layout(n)
+    k_slots = layout.slots
+    s = layout.split(it)
     x, u, active = s["x"], s["u"], s["active"]
     normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
     h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
