@@ -15,6 +15,16 @@
 #define PIL_CAT(a, b) PIL_CAT2(a, b)
 #define PFX(name) PIL_CAT(PIL_PREFIX, name)
 
+/* -DPIL_BASELINE runs the hand-written baseline (c_harness/k2_ampc_baseline.c) instead of
+ * the generated step, on the generated state and calibration */
+#ifdef PIL_BASELINE
+void PFX(_baseline_step)(PFX(_state) *s, const PFX(_calib) *c, PFX(_real) p_meas,
+                         PFX(_real) p_ref, PFX(_out) *out);
+#define PIL_STEP PFX(_baseline_step)
+#else
+#define PIL_STEP PFX(_step)
+#endif
+
 /* the integrator's instances: the A2L measurements name PFX(_out_inst) */
 PFX(_out) PFX(_out_inst);
 PFX(_state) PFX(_state_inst);
@@ -108,8 +118,8 @@ int main(void)
     PFX(_init)(&PFX(_state_inst), &PFX(_calib_default));
     for (k = 0u; k < PIL_N; ++k) {
         t0 = pil_ticks();
-        PFX(_step)(&PFX(_state_inst), &PFX(_calib_default), pil_p_meas[k], pil_p_ref[k],
-                   &PFX(_out_inst));
+        PIL_STEP(&PFX(_state_inst), &PFX(_calib_default), pil_p_meas[k], pil_p_ref[k],
+                 &PFX(_out_inst));
         dt = pil_ticks_since(t0);
         ticks_total += dt;
         ticks_max = (dt > ticks_max) ? dt : ticks_max;

@@ -24,6 +24,7 @@ from k2gen.controllers import get_spec
 from k2gen.controllers.reference import ReferenceController
 from k2gen.errors import K2GenError
 from k2gen.native.build import (
+    BASELINE_SOURCE,
     BUILD_DIR,
     COMMON_FLAGS,
     CROSS_CC,
@@ -31,6 +32,7 @@ from k2gen.native.build import (
     CROSS_TARGETS,
     GENERATED_DIR,
     REPO_ROOT,
+    baseline_defines,
     compiler,
     require_tool,
     strict_flags,
@@ -99,34 +101,42 @@ def inputs_header(prefix: str, p_meas: np.ndarray, p_ref: np.ndarray) -> str:
             + array("pil_p_ref", p_ref))
 
 
-def _defines(prefix: str, out_dir: Path) -> list[str]:
-    return [f"-DPIL_PREFIX={prefix}", f'-DPIL_HEADER="{prefix}.h"',
-            f'-DPIL_INPUTS="{prefix}_inputs.h"', f"-I{GENERATED_DIR / prefix}", f"-I{out_dir}",
-            f"-I{HARNESS}"]
+def _defines(prefix: str, out_dir: Path, baseline: bool) -> list[str]:
+    defines = [f"-DPIL_PREFIX={prefix}", f'-DPIL_HEADER="{prefix}.h"',
+               f'-DPIL_INPUTS="{prefix}_inputs.h"', f"-I{GENERATED_DIR / prefix}",
+               f"-I{out_dir}", f"-I{HARNESS}"]
+    if baseline:
+        defines += ["-DPIL_BASELINE", *baseline_defines(prefix)]
+    return defines
 
 
-def build_firmware(prefix: str, out_dir: Path) -> Path:
-    """Link the bare-metal PIL image of ``prefix`` for its Cortex-M target."""
+def _sources(prefix: str, baseline: bool) -> list[Path]:
+    own = [GENERATED_DIR / prefix / f"{prefix}.c", HARNESS / "pil_main.c"]
+    return [*own, BASELINE_SOURCE] if baseline else own
+
+
+def build_firmware(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
+    """Link the bare-metal PIL image of ``prefix`` (or its baseline) for its Cortex-M."""
     spec = get_spec(prefix)
     target = CROSS_TARGETS[spec.real]
     elf = out_dir / f"{prefix}_{target.name}.elf"
-    sources = [GENERATED_DIR / prefix / f"{prefix}.c", HARNESS / "pil_main.c",
-               HARNESS / "startup.c", HARNESS / "pil_io_semihost.c"]
+    sources = [*_sources(prefix, baseline), HARNESS / "startup.c",
+               HARNESS / "pil_io_semihost.c"]
     cmd = [require_tool(CROSS_CC, "gcc-arm-none-eabi"), *COMMON_FLAGS, *target.cpu_flags,
-           *CROSS_FLAGS, *strict_flags(spec.real), "-DPIL_TARGET", *_defines(prefix, out_dir),
-           *map(str, sources), "-nostartfiles", "--specs=nosys.specs",
-           f"-T{HARNESS / 'mps2.ld'}", "-Wl,--gc-sections", "-o", str(elf), "-lm"]
+           *CROSS_FLAGS, *strict_flags(spec.real), "-DPIL_TARGET",
+           *_defines(prefix, out_dir, baseline), *map(str, sources), "-nostartfiles",
+           "--specs=nosys.specs", f"-T{HARNESS / 'mps2.ld'}", "-Wl,--gc-sections", "-o",
+           str(elf), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
     return elf
 
 
-def build_host(prefix: str, out_dir: Path) -> Path:
+def build_host(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
     """The same PIL driver for the host, for the reference hash."""
     exe = out_dir / f"{prefix}_host_pil"
-    sources = [GENERATED_DIR / prefix / f"{prefix}.c", HARNESS / "pil_main.c",
-               HARNESS / "pil_io_host.c"]
+    sources = [*_sources(prefix, baseline), HARNESS / "pil_io_host.c"]
     cmd = [compiler(), *COMMON_FLAGS, *strict_flags(get_spec(prefix).real),
-           *_defines(prefix, out_dir), *map(str, sources), "-o", str(exe), "-lm"]
+           *_defines(prefix, out_dir, baseline), *map(str, sources), "-o", str(exe), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return exe
 
@@ -157,15 +167,15 @@ def run_qemu(prefix: str, elf: Path, timeout_s: float = 300.0) -> dict[str, str]
     return _parse(text)
 
 
-def run_pil(prefix: str, build_dir: Path = BUILD_DIR) -> PilResult:
-    """Build and run ``prefix`` on its emulated target and on the host; compare."""
-    out_dir = build_dir / "pil" / prefix
+def run_pil(prefix: str, build_dir: Path = BUILD_DIR, baseline: bool = False) -> PilResult:
+    """Run ``prefix`` (or its hand-written baseline) on its emulated target and the host."""
+    out_dir = build_dir / "pil" / (f"{prefix}_baseline" if baseline else prefix)
     out_dir.mkdir(parents=True, exist_ok=True)
     p_meas, p_ref = recorded_inputs()
     (out_dir / f"{prefix}_inputs.h").write_text(inputs_header(prefix, p_meas, p_ref))
-    target_out = run_qemu(prefix, build_firmware(prefix, out_dir))
-    host = subprocess.run([str(build_host(prefix, out_dir))], check=True, capture_output=True,
-                          text=True)
+    target_out = run_qemu(prefix, build_firmware(prefix, out_dir, baseline))
+    host = subprocess.run([str(build_host(prefix, out_dir, baseline))], check=True,
+                          capture_output=True, text=True)
     host_out = _parse(host.stdout)
     per_tick = int(target_out["spin_instructions"]) / int(target_out["spin_ticks"])
     overhead = int(target_out["empty_ticks"])

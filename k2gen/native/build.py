@@ -56,6 +56,20 @@ CROSS_TARGETS = {
 CROSS_CC = "arm-none-eabi-gcc"
 
 
+#: the hand-written k2_ampc, the reference a generated step is measured against (the bench
+#: on x86, the PIL on the Cortex-M); it computes on the generated header's types and state
+BASELINE_SOURCE = REPO_ROOT / "c_harness" / "k2_ampc_baseline.c"
+#: controller prefix -> the prefix of the hand-written baseline of its real type
+REFERENCE_BASELINE = {"double": "k2_ampc", "float": "k2_ampc_f32"}
+
+
+def baseline_defines(prefix: str) -> list[str]:
+    """What ``BASELINE_SOURCE`` is compiled with next to ``<prefix>.h``."""
+    defines = [f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
+               f'-DK2B_HEADER="{prefix}.h"']
+    return [*defines, "-DK2B_F32"] if prefix.endswith("_f32") else defines
+
+
 def strict_flags(real: str) -> tuple[str, ...]:
     """Warnings the integrator builds a controller of this real type with."""
     return STRICT_FLAGS + (FLOAT32_FLAGS if real == "float" else ())

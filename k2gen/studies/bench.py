@@ -13,22 +13,20 @@ from k2gen.actuator.model import SINGLE_MODEL
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.errors import K2GenError
 from k2gen.native.build import (
+    BASELINE_SOURCE,
     BUILD_DIR,
     COMMON_FLAGS,
     GENERATED_DIR,
+    REFERENCE_BASELINE,
     REPO_ROOT,
     WARNING_FLAGS,
+    baseline_defines,
     compiler,
 )
 
 HARNESS_DIR = REPO_ROOT / "c_harness"
 BENCH_STEPS = 4000  #: four 1 s holds: 25, 50, 75, 0 % P_max
-RATIO_TARGET = 1.5  #: generated / hand-written, instructions per step (issue 2)
-
-#: controller prefix -> hand-written baseline source in c_harness/ (the same law)
-BASELINES = {"k2_ampc": "k2_ampc_baseline.c", "k2_ampc_f32": "k2_ampc_baseline.c"}
-#: what the others are compared with: the hand-written k2_ampc of their real type
-REFERENCE_BASELINE = {"double": "k2_ampc", "float": "k2_ampc_f32"}
+RATIO_TARGET = 1.2  #: generated / hand-written, instructions per step (issue 16)
 
 
 @dataclass(frozen=True)
@@ -55,22 +53,17 @@ class BenchRow:
         return self.generated / self.baseline
 
 
-def build_bench(prefix: str, build_dir: Path = BUILD_DIR, generated_dir: Path = GENERATED_DIR,
-                real: str | None = None) -> Path:
-    """Compile the bench driver with the generated controller and its baseline, at -O2."""
-    real = real or get_spec(prefix).real
+def build_bench(prefix: str, build_dir: Path = BUILD_DIR, generated_dir: Path = GENERATED_DIR
+                ) -> Path:
+    """Compile the bench driver with the generated step (and the baseline), at -O2."""
     folder = generated_dir / prefix
     out = build_dir / "bench" / f"bench_{prefix}"
     out.parent.mkdir(parents=True, exist_ok=True)
-    defines = [f"-DBENCH_PREFIX={prefix}", f'-DBENCH_HEADER="{prefix}.h"',
-               f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
-               f'-DK2B_HEADER="{prefix}.h"']
-    if real == "float":
-        defines.append("-DK2B_F32")
+    defines = [f"-DBENCH_PREFIX={prefix}", f'-DBENCH_HEADER="{prefix}.h"']
     sources = [*sorted(folder.glob("*.c")), HARNESS_DIR / "bench_main.c"]
-    if prefix in BASELINES:
-        defines.append("-DBENCH_WITH_BASELINE")
-        sources.append(HARNESS_DIR / BASELINES[prefix])
+    if prefix in REFERENCE_BASELINE.values():
+        defines += ["-DBENCH_WITH_BASELINE", *baseline_defines(prefix)]
+        sources.append(BASELINE_SOURCE)
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, "-g", f"-I{folder}", *defines,
            *map(str, sources), "-o", str(out), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
@@ -106,7 +99,7 @@ def per_step(prefix: str, mode: str, n_steps: int, binary: Path | None = None) -
 
 def measure(prefix: str, n_steps: int = BENCH_STEPS) -> BenchRow:
     """Instructions per step of ``<prefix>_step`` and of its (or k2_ampc's) baseline."""
-    base_of = prefix if prefix in BASELINES else REFERENCE_BASELINE[get_spec(prefix).real]
+    base_of = REFERENCE_BASELINE[get_spec(prefix).real]
     return BenchRow(prefix, per_step(prefix, "gen", n_steps),
                     per_step(base_of, "base", n_steps), base_of)
 

@@ -204,7 +204,7 @@ def cmpc_instructions(hp: int, real: str) -> tuple[float, int]:
     folder = OUT / f"hp{hp}" / "generated"
     spec = cmpc.make_spec(prefix=prefix, real=real, horizons=horizons(hp))
     write_tree(folder, {f"{prefix}/{k}": v for k, v in controller_files(spec).items()})
-    binary = build_bench(prefix, OUT / f"hp{hp}", folder, real)
+    binary = build_bench(prefix, OUT / f"hp{hp}", folder)
     obj = folder / prefix / f"{prefix}.o"
     subprocess.run([compiler(), *COMMON_FLAGS, "-c", str(folder / prefix / f"{prefix}.c"), "-o",
                     str(obj)], check=True, capture_output=True)

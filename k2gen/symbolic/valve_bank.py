@@ -165,11 +165,57 @@ class Model:
 
 
 def pick(onehot: list[ca.SX], values: list[ca.SX]) -> ca.SX:
-    """``values[i]`` where ``onehot[i]`` is 1 (exactly one is)."""
-    out = onehot[0] * values[0]
+    """``values[i]`` where ``onehot[i]`` is 1 (exactly one is; all 0 gives 0).
+
+    A sum of selections, not of products: a selection costs no multiplication, and an
+    unselected value that is not finite does not turn the sum into NaN.
+    """
+    out = select(onehot[0], values[0], 0.0)
     for w, v in zip(onehot[1:], values[1:], strict=True):
-        out = out + w * v
+        out = out + select(w, v, 0.0)
     return out
+
+
+@dataclass(frozen=True)
+class Which:
+    """Hypothesis ``index`` as 0/1 values: its base, delay, lag and current."""
+
+    base: list[ca.SX]
+    delay: list[ca.SX]
+    lag: list[ca.SX]
+    current: list[ca.SX]  # per (delay, lag), in the order of the currents
+
+
+def which(index: ca.SX, layout: Hypotheses) -> Which:
+    """The base, delay, lag and current of hypothesis ``index``, without a test per hypothesis.
+
+    The index is ``base * n_currents + delay * n_lags + lag``: comparisons with the first
+    hypothesis of each base, then with the first of each delay within the base, give the
+    base and the delay; the remainders are small whole numbers, computed exactly. That is
+    ``n_bases - 1 + n_delays - 1 + n_lags + n_currents`` comparisons instead of one per
+    hypothesis and the sums of their one-hots.
+    """
+    above = [index >= float(b * layout.n_currents) for b in range(1, layout.n_bases)]
+    within = index - layout.n_currents * _count(above)
+    later = [within >= float(d * layout.n_lags) for d in range(1, len(layout.delays))]
+    lag_index = within - layout.n_lags * _count(later)
+    return Which(base=_intervals(above), delay=_intervals(later),
+                 lag=[lag_index == float(li) for li in range(layout.n_lags)],
+                 current=[within == float(k) for k in range(layout.n_currents)])
+
+
+def _count(flags: list[ca.SX]) -> ca.SX:
+    """How many of the 0/1 ``flags`` are 1 (0 for none)."""
+    out = ca.SX(0.0)
+    for f in flags:
+        out = out + f
+    return out
+
+
+def _intervals(above: list[ca.SX]) -> list[ca.SX]:
+    """One-hot of the interval from the ascending thresholds passed (``above[i]``)."""
+    bounds = [1.0, *above, 0.0]
+    return [bounds[i] - bounds[i + 1] for i in range(len(above) + 1)]
 
 
 @dataclass(frozen=True)
@@ -207,12 +253,10 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
                             currents[h % layout.n_currents]) for h in range(layout.n)]
     # the hypothesis in use for this sample: its prediction replaces a rejected measurement,
     # and the estimator learns from its error
-    in_use = [st.selected == float(h) for h in range(layout.n)]
-    ub, ud, ul = marginals(st.selected, in_use, layout)
-    used_prev = Local(*(pick(ub, [getattr(q, f) for q in prev]) for f in ("pole", "gain",
-                                                                          "u_dz")))
-    used_acting = pick([both(ud[d], ul[li]) for d in range(len(layout.delays))
-                        for li in range(layout.n_lags)], currents)
+    in_use = which(st.selected, layout)
+    used_prev = Local(*(pick(in_use.base, [getattr(q, f) for q in prev]) for f in ("pole", "gain",
+                                                                                   "u_dz")))
+    used_acting = pick(in_use.current, currents)
     used_predicted = model.step(used_prev, p_prev_bar, used_acting)
     p_used = select(meas_ok, p_meas_bar, used_predicted)
     valid = both(meas_ok, prev_valid)
@@ -223,43 +267,26 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
     masked = [valid * e for e in errors]
     new_j = [memory * j + e * e for j, e in zip(st.errors, masked, strict=True)]
     # the best: the first of equals (hypotheses that predict alike, a constant current
-    # through every delay and lag, stay with the lower index)
+    # through every delay and lag, stay with the lower index); one test per hypothesis
+    # picks both the index and the error
     best_j, best = new_j[0], ca.SX(0.0)
     for h in range(1, layout.n):
-        best = select(new_j[h] < best_j, float(h), best)
-        best_j = ca.fmin(new_j[h], best_j)
-    j_in_use = pick(in_use, new_j)
+        better = new_j[h] < best_j
+        best = select(better, float(h), best)
+        best_j = select(better, new_j[h], best_j)
+    nc = layout.n_currents
+    j_in_use = pick(in_use.base, [pick(in_use.current, new_j[b * nc:(b + 1) * nc])
+                                  for b in range(layout.n_bases)])
     # errors far below the sensor's resolution say nothing: without the floor, on a
     # noise-free valve the errors all decay to zero and rounding would pick the hypothesis
-    selected = select(best_j + ERROR_FLOOR_BAR2 < switch_ratio * (j_in_use + ERROR_FLOOR_BAR2),
-                      best, st.selected)
-    onehot = [selected == float(h) for h in range(layout.n)]
-    ob, od, ol = marginals(selected, onehot, layout)
-    cur_onehot = [both(od[d], ol[li]) for d in range(len(layout.delays))
-                  for li in range(layout.n_lags)]
+    clearly_better = best_j + ERROR_FLOOR_BAR2 < switch_ratio * (j_in_use + ERROR_FLOOR_BAR2)
+    selected = select(clearly_better, best, st.selected)
+    now = which(selected, layout)
     return Selection(
         state=BankState(st.u_past, currents, new_j, selected),
-        onehot_base=ob, onehot_delay=od, lag_pole=pick(ol, model.lag_poles),
-        acting_ma=pick(cur_onehot, currents), p_used=p_used, valid=valid,
+        onehot_base=now.base, onehot_delay=now.delay, lag_pole=pick(now.lag, model.lag_poles),
+        acting_ma=pick(now.current, currents), p_used=p_used, valid=valid,
         error_bar=p_used - used_predicted, used_prev=used_prev, used_acting_ma=used_acting)
-
-
-def marginals(index: ca.SX, onehot: list[ca.SX], layout: Hypotheses
-              ) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX]]:
-    """The one-hot of the base, the delay and the lag of hypothesis ``index``.
-
-    The base's from comparisons of the index with each base's first hypothesis (the bases
-    are contiguous), the delay's and the lag's as sums of ``onehot``.
-    """
-    above = [index >= float(b * layout.n_currents) for b in range(1, layout.n_bases)]
-    bounds = [1.0, *above, 0.0]
-    base = [bounds[b] - bounds[b + 1] for b in range(layout.n_bases)]
-    sums: list[dict[int, ca.SX]] = [{}, {}]
-    for h in range(layout.n):
-        for axis, i in enumerate(layout.split(h)[1:]):
-            acc = sums[axis].get(i)
-            sums[axis][i] = onehot[h] if acc is None else acc + onehot[h]
-    return base, *([axis[i] for i in sorted(axis)] for axis in sums)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,6 @@ import jinja2
 import pytest
 
 from k2gen.codegen.context import c_literal, header_context
-from k2gen.codegen.emit import to_float32
 from k2gen.codegen.render import render
 from k2gen.controllers import get_spec
 from k2gen.errors import K2GenError
@@ -27,12 +26,6 @@ def test_non_finite_constant_is_an_error(value) -> None:
 def test_too_large_for_float32_is_an_error() -> None:
     with pytest.raises(K2GenError, match="float32"):
         c_literal(1e300, "float")
-
-
-def test_float32_rewrite_of_literals_and_libm() -> None:
-    code = "  a1=1.0000000000000000e-03;\n  a2=fmax(a1,a0);\n  a3=42.;\n  a4=x12;\n"
-    out = to_float32(code)
-    assert "a1=1.0e-03f;" in out and "fmaxf(" in out and "4.2e+01f" in out and "a4=x12;" in out
 
 
 def test_templates_refuse_a_missing_name() -> None:
