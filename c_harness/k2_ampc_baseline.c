@@ -2,13 +2,19 @@
  *
  * Same equations and the same guards as the generated controller (calibration range
  * check, measurement and reference guards, the valve bank of base models x delays x
- * lags, the projected normalized-gradient correction, the output bias, the prediction
- * through the delay and the one move over the coincidence horizon), written the way an
- * engineer would for an ECU: small loops over the hypotheses, inline clamps (no libm
- * call). It uses the generated header's types so that one bench driver calls both.
+ * lags, the estimator's correction, the output bias, the prediction through the delay
+ * and the one move over the coincidence horizon), written the way an engineer would for
+ * an ECU: small loops over the hypotheses, inline clamps (no libm call), a branch where
+ * work can be skipped (no learning inside the dead band, no prediction step beyond the
+ * delay in use). It uses the generated header's types and state layout so that one
+ * driver calls both.
  * Build with -DK2B_PREFIX=k2_ampc -DK2B_PREFIX_UPPER=K2_AMPC -DK2B_HEADER='"k2_ampc.h"'
- * (add -DK2B_F32 for the float32 twin).
+ * (add -DK2B_F32 for the float32 twin); the estimator is the normalized gradient, or
+ * -DK2B_EST_UG (unnormalized gradient), -DK2B_EST_KF (Kalman filter), -DK2B_EST_FF
+ * (forgetting factor) for the siblings k2_ampc_ug, _kf, _ff.
  */
+#include <math.h>
+
 #include K2B_HEADER
 
 #define K2B_CAT2(a, b) a##b
@@ -16,6 +22,16 @@
 #define K2B(name) K2B_CAT(K2B_PREFIX, name)
 
 typedef K2B(_real) real;
+
+#ifdef K2B_F32
+#define K2B_SQRT sqrtf
+#else
+#define K2B_SQRT sqrt
+#endif
+
+#if defined(K2B_EST_KF) || defined(K2B_EST_FF)
+#define K2B_COVARIANCE 1
+#endif
 
 #define K2B_UP(name) K2B_CAT(K2B_PREFIX_UPPER, name)
 #define U_MAX K2B_UP(_U_MAX_MA)
@@ -27,10 +43,10 @@ typedef K2B(_real) real;
 #define N_HYP (N_BASES * N_DELAYS * N_LAGS)
 #define HORIZON 3
 /* state layout of the generated header */
-#define X_HEAD 7
-#define X_PAST X_HEAD
-#define X_CUR (X_PAST + N_DELAYS)
-#define X_ERR (X_CUR + N_DELAYS * N_LAGS)
+#define X_PAST K2B_UP(_X_U_PAST_1)
+#define X_CUR K2B_UP(_X_I_D0_L1)
+#define X_ERR K2B_UP(_X_J_M0_D0_L1)
+#define CORRELATION_LIMIT ((real)0.99)
 
 typedef struct {
     real pole, gain, dz;
@@ -51,11 +67,73 @@ static int in01(real x)
     return x > (real)0 && x < (real)1;
 }
 
+/* the estimator's own fields (cov_init is used by init only, which projects it) */
+static int estimator_calib_ok(const K2B(_calib) *c)
+{
+#if defined(K2B_EST_KF)
+    return (c->r1_pole >= (real)0 && c->r1_pole <= (real)1) &&
+           (c->r1_gain >= (real)0 && c->r1_gain <= (real)1) &&
+           (c->r2 > (real)0 && c->r2 <= (real)1e6) &&
+           (c->cov_min > (real)0 && c->cov_min <= (real)1e6) &&
+           (c->cov_max > (real)0 && c->cov_max <= (real)1e6) && (c->cov_min < c->cov_max);
+#elif defined(K2B_EST_FF)
+    return (c->lambda_ff >= (real)0.9 && c->lambda_ff <= (real)1) &&
+           (c->cov_min > (real)0 && c->cov_min <= (real)1e6) &&
+           (c->cov_max > (real)0 && c->cov_max <= (real)1e6) && (c->cov_min < c->cov_max);
+#elif defined(K2B_EST_UG)
+    return c->gamma > (real)0 && c->gamma <= (real)1;
+#else
+    return (c->gamma > (real)0 && c->gamma <= (real)1) &&
+           (c->eps_norm > (real)0 && c->eps_norm <= (real)1);
+#endif
+}
+
+/* the estimator's correction (pole, normalized gain) from the regressor and the error in
+ * full-scale units; the covariance estimators update cov[3] = (p11, p12, p22) */
+static void estimate(const K2B(_calib) *c, real psi_p, real psi_w, real e_n, real *cov,
+                     real *d_pole, real *d_gain_n)
+{
+#if defined(K2B_COVARIANCE)
+    const real v1 = cov[0] * psi_p + cov[1] * psi_w;
+    const real v2 = cov[1] * psi_p + cov[2] * psi_w;
+#if defined(K2B_EST_KF)
+    const real scale = c->r2 + psi_p * v1 + psi_w * v2;
+    real p11 = cov[0] - v1 * v1 / scale + c->r1_pole;
+    real p12 = cov[1] - v1 * v2 / scale;
+    real p22 = cov[2] - v2 * v2 / scale + c->r1_gain;
+#else
+    const real scale = c->lambda_ff + psi_p * v1 + psi_w * v2;
+    real p11 = (cov[0] - v1 * v1 / scale) / c->lambda_ff;
+    real p12 = (cov[1] - v1 * v2 / scale) / c->lambda_ff;
+    real p22 = (cov[2] - v2 * v2 / scale) / c->lambda_ff;
+#endif
+    real limit;
+    *d_pole = v1 / scale * e_n;
+    *d_gain_n = v2 / scale * e_n;
+    /* bounded: the diagonal in [cov_min, cov_max], the correlation below its limit */
+    p11 = clampr(p11, c->cov_min, c->cov_max);
+    p22 = clampr(p22, c->cov_min, c->cov_max);
+    limit = CORRELATION_LIMIT * K2B_SQRT(p11 * p22);
+    cov[0] = p11;
+    cov[1] = clampr(p12, -limit, limit);
+    cov[2] = p22;
+#elif defined(K2B_EST_UG)
+    const real step = c->gamma * e_n;
+    (void)cov;
+    *d_pole = step * psi_p;
+    *d_gain_n = step * psi_w;
+#else
+    const real k = c->gamma * e_n / (psi_p * psi_p + psi_w * psi_w + c->eps_norm);
+    (void)cov;
+    *d_pole = k * psi_p;
+    *d_gain_n = k * psi_w;
+#endif
+}
+
 static int calib_ok(const K2B(_calib) *c)
 {
     /* the same intervals and relations as the generated range check */
-    return (c->gamma > (real)0 && c->gamma <= (real)1) &&
-           (c->eps_norm > (real)0 && c->eps_norm <= (real)1) &&
+    return estimator_calib_ok(c) &&
            (c->est_deadband_bar >= (real)0 && c->est_deadband_bar <= P_MAX) &&
            (c->pole_offset_max >= (real)0 && c->pole_offset_max <= (real)0.5) &&
            (c->gain_factor_min > (real)0 && c->gain_factor_min <= (real)1) &&
@@ -86,8 +164,10 @@ static int calib_ok(const K2B(_calib) *c)
            (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar);
 }
 
-/* base b at pressure p: the regions blended over the blend width, the correction applied */
-static local_t local_at(const K2B(_calib) *c, int b, real p, real offset, real factor)
+/* base b at pressure p: the regions blended over the blend width (inv_blend is its
+ * inverse, computed once a sample), the correction applied */
+static local_t local_at(const K2B(_calib) *c, int b, real p, real inv_blend, real offset,
+                        real factor)
 {
     local_t l;
     if (b == 0) {
@@ -95,9 +175,10 @@ static local_t local_at(const K2B(_calib) *c, int b, real p, real offset, real f
         l.gain = c->m0_r0_gain_bar_per_ma;
         l.dz = c->m0_r0_u_dz_ma;
     } else {
-        const real inv = (real)1 / c->blend_width_bar;
-        const real s1 = clampr((p - c->m1_r0_p_upper_bar) * inv + (real)0.5, (real)0, (real)1);
-        const real s2 = clampr((p - c->m1_r1_p_upper_bar) * inv + (real)0.5, (real)0, (real)1);
+        const real s1 = clampr((p - c->m1_r0_p_upper_bar) * inv_blend + (real)0.5, (real)0,
+                               (real)1);
+        const real s2 = clampr((p - c->m1_r1_p_upper_bar) * inv_blend + (real)0.5, (real)0,
+                               (real)1);
         l.pole = c->m1_r0_pole + s1 * (c->m1_r1_pole - c->m1_r0_pole) +
                  s2 * (c->m1_r2_pole - c->m1_r1_pole);
         l.gain = c->m1_r0_gain_bar_per_ma +
@@ -127,13 +208,19 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
     const int cal_ok = calib_ok(c);
     const int meas_ok = (p_meas >= c->p_meas_min_bar) && (p_meas <= c->p_meas_max_bar);
     const real lag[N_LAGS] = {c->lag_pole_1, c->lag_pole_2, c->lag_pole_3};
+    const real inv_blend = (real)1 / c->blend_width_bar;
+#ifdef K2B_COVARIANCE
+    real *cov = &x[K2B_UP(_X_COV_11)];
+#else
+    real *cov = (real *)0; /* the gradient estimators have no covariance */
+#endif
     real *past = &x[X_PAST];
     real *cur = &x[X_CUR];
     real *err = &x[X_ERR];
     real predicted[N_HYP];
     local_t prev[N_BASES];
     uint32_t status = 0u;
-    real r, p, e_used, u;
+    real r, p, e_used, u, best_err;
     int h, d, l, b, best, sel;
 
     if (p_ref >= (real)0 && p_ref <= P_MAX) {
@@ -150,7 +237,7 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
         }
     }
     for (b = 0; b < N_BASES; b++) {
-        prev[b] = local_at(c, b, p_prev, offset, factor);
+        prev[b] = local_at(c, b, p_prev, inv_blend, offset, factor);
     }
     for (h = 0; h < N_HYP; h++) {
         b = h / (N_DELAYS * N_LAGS);
@@ -169,12 +256,14 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
         }
     }
     best = 0;
+    best_err = err[0];
     for (h = 1; h < N_HYP; h++) {
-        if (err[h] < err[best]) {
+        if (err[h] < best_err) {
             best = h;
+            best_err = err[h];
         }
     }
-    sel = (err[best] + (real)1e-4 < c->switch_ratio * (err[used] + (real)1e-4)) ? best : used;
+    sel = (best_err + (real)1e-4 < c->switch_ratio * (err[used] + (real)1e-4)) ? best : used;
 
     /* correction and bias, learnt on the hypothesis in use for this sample */
     e_used = p - predicted[used];
@@ -182,14 +271,11 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
         if ((e_used < (real)0 ? -e_used : e_used) > c->est_deadband_bar) {
             const local_t *lu = &prev[used / (N_DELAYS * N_LAGS)];
             const real w = max0(cur[used % (N_DELAYS * N_LAGS)] - lu->dz);
-            const real psi_p = p_prev / P_MAX;
-            const real psi_w = w / U_MAX;
-            const real k = c->gamma * (e_used / P_MAX) /
-                           (psi_p * psi_p + psi_w * psi_w + c->eps_norm);
-            const real d_gain = k * psi_w * (P_MAX / U_MAX);
-            offset = clampr(offset + k * psi_p, -c->pole_offset_max, c->pole_offset_max);
-            factor = clampr(factor * ((real)1 + d_gain / lu->gain), c->gain_factor_min,
-                            c->gain_factor_max);
+            real d_pole, d_gain_n;
+            estimate(c, p_prev / P_MAX, w / U_MAX, e_used / P_MAX, cov, &d_pole, &d_gain_n);
+            offset = clampr(offset + d_pole, -c->pole_offset_max, c->pole_offset_max);
+            factor = clampr(factor * ((real)1 + d_gain_n * (P_MAX / U_MAX) / lu->gain),
+                            c->gain_factor_min, c->gain_factor_max);
         }
         bias += c->bias_gain * e_used;
     }
@@ -205,10 +291,10 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
         int j;
         for (j = 0; j < ds; j++) {
             ii = lp * ii + ((real)1 - lp) * past[ds - j - 1];
-            ln = local_at(c, bs, pp, offset, factor);
+            ln = local_at(c, bs, pp, inv_blend, offset, factor);
             pp = model_step(&ln, pp, ii, bias);
         }
-        ln = local_at(c, bs, pp, offset, factor);
+        ln = local_at(c, bs, pp, inv_blend, offset, factor);
         free_p = pp;
         free_i = ii;
         for (j = 0; j < HORIZON; j++) {

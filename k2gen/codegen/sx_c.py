@@ -23,6 +23,7 @@ version, so no double arithmetic is left.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -262,3 +263,35 @@ def _real_expression(em: _Emitter, op: int, ins: list[int]) -> str:
         return f"{em.libm(_LIBM[op])}({x[0]})"
     raise K2GenError(f"operation {_OP_NAMES.get(op, op)} in {em.fn.name()}",
                      "one of the operations k2gen's C emitter prints", None)
+
+
+_KIND_PATTERNS = (
+    (re.compile(r"^\s*res\[\d+\]\[\d+\] = "), "writing the outputs and the state"),
+    (re.compile(r"^\s*const \w+ w\d+ = arg\[\d+\]\[\d+\];$"),
+     "reading the state and the calibration"),
+    (re.compile(r"^\s*const bool b\d+ = "), "tests kept as truth values"),
+    (re.compile(r" = \(*(\S+) (<=|>=) (\S+)\)( \|\| \(\3 != \3\)\))? \? \1 : \3;$"),
+     "min/max: clamps, dead zones, guards"),
+    (re.compile(r" = \(.* \? .*\) \+ \(?-?0\.0(e\+00f)?\)?;$"), "selections (if_else)"),
+    (re.compile(r" = .* \? .* : \(?0\.0(e\+00f)?\)?;$"),
+     "selections of a value or zero (one-hot picks)"),
+    (re.compile(r"\? 1\.0(e\+00f)? : 0\.0(e\+00f)?\)"), "arithmetic on tests (0/1 values)"),
+    (re.compile(r"^\s*const \w+ w\d+ = "), "arithmetic and libm calls"),
+)
+
+
+def statement_kind(line: str) -> str:
+    """What one line printed by :func:`function_c` does, for the bench's cost split.
+
+    Examples
+    --------
+    >>> statement_kind("  const t_real w7 = (b5 ? w3 : w6) + 0.0;")
+    'selections (if_else)'
+    >>> statement_kind("  const t_real w9 = (w8 <= 1.0) ? w8 : 1.0;")
+    'min/max: clamps, dead zones, guards'
+
+    """
+    for pattern, kind in _KIND_PATTERNS:
+        if pattern.search(line):
+            return kind
+    return "function entry and exit"

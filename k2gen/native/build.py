@@ -59,14 +59,34 @@ CROSS_CC = "arm-none-eabi-gcc"
 #: the hand-written k2_ampc, the reference a generated step is measured against (the bench
 #: on x86, the PIL on the Cortex-M); it computes on the generated header's types and state
 BASELINE_SOURCE = REPO_ROOT / "c_harness" / "k2_ampc_baseline.c"
-#: controller prefix -> the prefix of the hand-written baseline of its real type
+#: the adaptive MPCs it is written for (each also as a float32 twin): their estimator's define
+BASELINE_ESTIMATORS = {"k2_ampc": None, "k2_ampc_ug": "K2B_EST_UG", "k2_ampc_kf": "K2B_EST_KF",
+                       "k2_ampc_ff": "K2B_EST_FF"}
+#: what a controller without a hand-written twin is set against, per real type
 REFERENCE_BASELINE = {"double": "k2_ampc", "float": "k2_ampc_f32"}
+
+
+def _law(prefix: str) -> str:
+    return prefix.removesuffix("_f32")
+
+
+def has_baseline(prefix: str) -> bool:
+    """Whether ``BASELINE_SOURCE`` implements this controller's own law."""
+    return _law(prefix) in BASELINE_ESTIMATORS
+
+
+def baseline_of(prefix: str, real: str) -> str:
+    """The controller whose hand-written law ``prefix`` is measured against."""
+    return prefix if has_baseline(prefix) else REFERENCE_BASELINE[real]
 
 
 def baseline_defines(prefix: str) -> list[str]:
     """What ``BASELINE_SOURCE`` is compiled with next to ``<prefix>.h``."""
     defines = [f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
                f'-DK2B_HEADER="{prefix}.h"']
+    estimator = BASELINE_ESTIMATORS[_law(prefix)]
+    if estimator is not None:
+        defines.append(f"-D{estimator}")
     return [*defines, "-DK2B_F32"] if prefix.endswith("_f32") else defines
 
 

@@ -17,11 +17,12 @@ from k2gen.native.build import (
     BUILD_DIR,
     COMMON_FLAGS,
     GENERATED_DIR,
-    REFERENCE_BASELINE,
     REPO_ROOT,
     WARNING_FLAGS,
     baseline_defines,
+    baseline_of,
     compiler,
+    has_baseline,
 )
 
 HARNESS_DIR = REPO_ROOT / "c_harness"
@@ -61,7 +62,7 @@ def build_bench(prefix: str, build_dir: Path = BUILD_DIR, generated_dir: Path = 
     out.parent.mkdir(parents=True, exist_ok=True)
     defines = [f"-DBENCH_PREFIX={prefix}", f'-DBENCH_HEADER="{prefix}.h"']
     sources = [*sorted(folder.glob("*.c")), HARNESS_DIR / "bench_main.c"]
-    if prefix in REFERENCE_BASELINE.values():
+    if has_baseline(prefix):
         defines += ["-DBENCH_WITH_BASELINE", *baseline_defines(prefix)]
         sources.append(BASELINE_SOURCE)
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, "-g", f"-I{folder}", *defines,
@@ -99,7 +100,7 @@ def per_step(prefix: str, mode: str, n_steps: int, binary: Path | None = None) -
 
 def measure(prefix: str, n_steps: int = BENCH_STEPS) -> BenchRow:
     """Instructions per step of ``<prefix>_step`` and of its (or k2_ampc's) baseline."""
-    base_of = REFERENCE_BASELINE[get_spec(prefix).real]
+    base_of = baseline_of(prefix, get_spec(prefix).real)
     return BenchRow(prefix, per_step(prefix, "gen", n_steps),
                     per_step(base_of, "base", n_steps), base_of)
 

@@ -139,8 +139,8 @@ class Model:
     def _corrected(self, raw: Local) -> Local:
         return Local(raw.pole + self.pole_offset, raw.gain * self.gain_factor, raw.u_dz)
 
-    def local_of(self, onehot_base: list[ca.SX], p_bar: ca.SX) -> Local:
-        """The selected base at ``p_bar`` (``onehot_base`` says which).
+    def local_of(self, hypothesis: Which, p_bar: ca.SX) -> Local:
+        """The base of ``hypothesis`` at ``p_bar``.
 
         The selected base's region table is picked first, then blended once: a base with
         fewer regions repeats its last one, above a boundary no pressure reaches.
@@ -152,7 +152,7 @@ class Model:
         def field(j: int, name: str) -> ca.SX:
             # a padded region is the base's last one, whose upper bound is None
             values = [getattr(regions[min(j, len(regions) - 1)], name) for regions in self.bases]
-            return pick(onehot_base, [UNREACHED_BAR if v is None else v for v in values])
+            return hypothesis.of_base([UNREACHED_BAR if v is None else v for v in values])
 
         table = tuple(Region(field(j, "u_dz_ma"), field(j, "pole"), field(j, "gain_bar_per_ma"),
                              field(j, "p_upper_bar") if j < n - 1 else None)
@@ -164,44 +164,66 @@ class Model:
         return loc.pole * p_bar + loc.gain * ca.fmax(current_ma - loc.u_dz, 0.0) + self.bias_bar
 
 
-def pick(onehot: list[ca.SX], values: list[ca.SX]) -> ca.SX:
-    """``values[i]`` where ``onehot[i]`` is 1 (exactly one is; all 0 gives 0).
+def by_thresholds(passed: list[ca.SX], values: list[ca.SX]) -> ca.SX:
+    """``values[k]`` for the number ``k`` of ascending thresholds ``passed`` (0/1 tests).
 
-    A sum of selections, not of products: a selection costs no multiplication, and an
-    unselected value that is not finite does not turn the sum into NaN.
+    A chain of selections: ``len(passed)`` of them, and a value that is not selected never
+    reaches the result (a NaN in it included).
     """
-    out = select(onehot[0], values[0], 0.0)
-    for w, v in zip(onehot[1:], values[1:], strict=True):
-        out = out + select(w, v, 0.0)
+    out = values[0]
+    for flag, v in zip(passed, values[1:], strict=True):
+        out = select(flag, v, out)
     return out
 
 
 @dataclass(frozen=True)
 class Which:
-    """Hypothesis ``index`` as 0/1 values: its base, delay, lag and current."""
+    """A hypothesis by the thresholds its index has passed (ascending 0/1 tests).
 
-    base: list[ca.SX]
-    delay: list[ca.SX]
-    lag: list[ca.SX]
-    current: list[ca.SX]  # per (delay, lag), in the order of the currents
+    ``base_from``: the first hypothesis of each base after the first; ``delay_from``: the
+    first of each delay within the base; ``lag_from``: each lag within the delay.
+    """
+
+    base_from: list[ca.SX]
+    delay_from: list[ca.SX]
+    lag_from: list[ca.SX]
+
+    def of_base(self, values: list[ca.SX]) -> ca.SX:
+        """The entry of ``values`` (one per base) for this hypothesis's base."""
+        return by_thresholds(self.base_from, values)
+
+    def of_lag(self, values: list[ca.SX]) -> ca.SX:
+        """The entry of ``values`` (one per lag) for this hypothesis's lag."""
+        return by_thresholds(self.lag_from, values)
+
+    def of_current(self, values: list[ca.SX]) -> ca.SX:
+        """The entry of ``values`` (one per (delay, lag), delay slowest) for this one."""
+        n_lags = len(self.lag_from) + 1
+        per_delay = [self.of_lag(values[d * n_lags:(d + 1) * n_lags])
+                     for d in range(len(self.delay_from) + 1)]
+        return by_thresholds(self.delay_from, per_delay)
+
+    def of_hypothesis(self, values: list[ca.SX]) -> ca.SX:
+        """The entry of ``values`` (one per hypothesis) for this one."""
+        n = len(values) // (len(self.base_from) + 1)
+        return self.of_base([self.of_current(values[b * n:(b + 1) * n])
+                             for b in range(len(self.base_from) + 1)])
 
 
 def which(index: ca.SX, layout: Hypotheses) -> Which:
-    """The base, delay, lag and current of hypothesis ``index``, without a test per hypothesis.
+    """Hypothesis ``index`` (``base * n_currents + delay * n_lags + lag``) by thresholds.
 
-    The index is ``base * n_currents + delay * n_lags + lag``: comparisons with the first
-    hypothesis of each base, then with the first of each delay within the base, give the
-    base and the delay; the remainders are small whole numbers, computed exactly. That is
-    ``n_bases - 1 + n_delays - 1 + n_lags + n_currents`` comparisons instead of one per
-    hypothesis and the sums of their one-hots.
+    Comparisons with the first hypothesis of each base, then with the first of each delay
+    within the base, then with each lag; the remainders are small whole numbers, computed
+    exactly. ``n_bases - 1 + n_delays - 1 + n_lags - 1`` comparisons, and a pick among
+    ``n`` values is ``n - 1`` selections: no test per hypothesis, no one-hot sums.
     """
-    above = [index >= float(b * layout.n_currents) for b in range(1, layout.n_bases)]
-    within = index - layout.n_currents * _count(above)
-    later = [within >= float(d * layout.n_lags) for d in range(1, len(layout.delays))]
-    lag_index = within - layout.n_lags * _count(later)
-    return Which(base=_intervals(above), delay=_intervals(later),
-                 lag=[lag_index == float(li) for li in range(layout.n_lags)],
-                 current=[within == float(k) for k in range(layout.n_currents)])
+    base_from = [index >= float(b * layout.n_currents) for b in range(1, layout.n_bases)]
+    within = index - layout.n_currents * _count(base_from)
+    delay_from = [within >= float(d * layout.n_lags) for d in range(1, len(layout.delays))]
+    lag_index = within - layout.n_lags * _count(delay_from)
+    return Which(base_from, delay_from,
+                 [lag_index >= float(li) for li in range(1, layout.n_lags)])
 
 
 def _count(flags: list[ca.SX]) -> ca.SX:
@@ -212,19 +234,12 @@ def _count(flags: list[ca.SX]) -> ca.SX:
     return out
 
 
-def _intervals(above: list[ca.SX]) -> list[ca.SX]:
-    """One-hot of the interval from the ascending thresholds passed (``above[i]``)."""
-    bounds = [1.0, *above, 0.0]
-    return [bounds[i] - bounds[i + 1] for i in range(len(above) + 1)]
-
-
 @dataclass(frozen=True)
 class Selection:
     """What the bank's update found this sample."""
 
     state: BankState
-    onehot_base: list[ca.SX]       # the hypothesis now in use: its base,
-    onehot_delay: list[ca.SX]      # its delay,
+    now: Which                     # the hypothesis now in use,
     lag_pole: ca.SX                # its lag pole
     acting_ma: ca.SX               # and the current acting now under it
     p_used: ca.SX                  # the measurement, or the prediction when rejected
@@ -254,9 +269,9 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
     # the hypothesis in use for this sample: its prediction replaces a rejected measurement,
     # and the estimator learns from its error
     in_use = which(st.selected, layout)
-    used_prev = Local(*(pick(in_use.base, [getattr(q, f) for q in prev]) for f in ("pole", "gain",
-                                                                                   "u_dz")))
-    used_acting = pick(in_use.current, currents)
+    used_prev = Local(*(in_use.of_base([getattr(q, f) for q in prev])
+                        for f in ("pole", "gain", "u_dz")))
+    used_acting = in_use.of_current(currents)
     used_predicted = model.step(used_prev, p_prev_bar, used_acting)
     p_used = select(meas_ok, p_meas_bar, used_predicted)
     valid = both(meas_ok, prev_valid)
@@ -274,9 +289,7 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
         better = new_j[h] < best_j
         best = select(better, float(h), best)
         best_j = select(better, new_j[h], best_j)
-    nc = layout.n_currents
-    j_in_use = pick(in_use.base, [pick(in_use.current, new_j[b * nc:(b + 1) * nc])
-                                  for b in range(layout.n_bases)])
+    j_in_use = in_use.of_hypothesis(new_j)
     # errors far below the sensor's resolution say nothing: without the floor, on a
     # noise-free valve the errors all decay to zero and rounding would pick the hypothesis
     clearly_better = best_j + ERROR_FLOOR_BAR2 < switch_ratio * (j_in_use + ERROR_FLOOR_BAR2)
@@ -284,8 +297,8 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
     now = which(selected, layout)
     return Selection(
         state=BankState(st.u_past, currents, new_j, selected),
-        onehot_base=now.base, onehot_delay=now.delay, lag_pole=pick(now.lag, model.lag_poles),
-        acting_ma=pick(now.current, currents), p_used=p_used, valid=valid,
+        now=now, lag_pole=now.of_lag(model.lag_poles), acting_ma=now.of_current(currents),
+        p_used=p_used, valid=valid,
         error_bar=p_used - used_predicted, used_prev=used_prev, used_acting_ma=used_acting)
 
 
@@ -302,18 +315,21 @@ def predict(layout: Hypotheses, sel: Selection, model: Model, p_bar: ca.SX) -> P
     """From ``p_bar`` now, the moves still on their way (``u(k-d) .. u(k-1)``)."""
     p, i = p_bar, sel.acting_ma
     c = sel.lag_pole
+    delay_from = sel.now.delay_from
     for s in range(max(layout.delays)):
-        # the move sent at k - d + s, for the delay d in use (none when d <= s)
-        active = [sel.onehot_delay[di] for di, d in enumerate(layout.delays) if d > s]
-        moves = [sel.state.u_past[d - s - 1] for d in layout.delays if d > s]
-        on = active[0]
-        for a in active[1:]:
-            on = on + a
-        u_in = pick(active, moves)
+        # the move sent at k - d + s, for the delay d in use; none when d <= s, that is
+        # below the first delay index ``first`` whose delay is longer than s
+        first = next(di for di, d in enumerate(layout.delays) if d > s)
+        moves = [sel.state.u_past[d - s - 1] for d in layout.delays[first:]]
+        u_in = by_thresholds(delay_from[first:], moves)
         i_next = c * i + (1.0 - c) * u_in
-        p_next = model.step(model.local_of(sel.onehot_base, p), p, i_next)
-        p, i = select(on, p_next, p), select(on, i_next, i)
-    return Prediction(p, i, model.local_of(sel.onehot_base, p))
+        p_next = model.step(model.local_of(sel.now, p), p, i_next)
+        if first == 0:
+            p, i = p_next, i_next
+        else:
+            p, i = select(delay_from[first - 1], p_next, p), select(delay_from[first - 1],
+                                                                    i_next, i)
+    return Prediction(p, i, model.local_of(sel.now, p))
 
 
 def shifted(u_past: list[ca.SX], u_now: ca.SX) -> list[ca.SX]:

@@ -1,5 +1,5 @@
-"""The symbolic formulation against an independent implementation, and the bench baseline
-against the generated C: the same law to ~1e-9."""
+"""The symbolic formulation against an independent implementation, and the bench baselines
+(one per estimator) against the generated C: the same law to ~1e-9."""
 
 from __future__ import annotations
 
@@ -12,11 +12,18 @@ import pytest
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
 from k2gen.controllers.reference import ReferenceController
-from k2gen.native.build import BUILD_DIR, COMMON_FLAGS, GENERATED_DIR, SHARED_FLAGS, compiler
+from k2gen.native.build import (
+    BASELINE_SOURCE,
+    BUILD_DIR,
+    COMMON_FLAGS,
+    GENERATED_DIR,
+    SHARED_FLAGS,
+    baseline_defines,
+    compiler,
+)
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import stairs, step, step_sequence
 from k2gen.sil.suite import PERTURBED
-from k2gen.studies.bench import HARNESS_DIR
 from tests.equivalence.independent_ampc import IndependentAmpc
 
 CASES = [(SINGLE_MODEL, None, step(0.5)), (THREE_REGION_MODEL, None, stairs()),
@@ -37,32 +44,36 @@ def test_independent_implementation_agrees(model, pert, scenario) -> None:
     assert np.max(np.abs(u - traj.u_ma)) <= 1e-9 * SINGLE_MODEL.limits.u_max_ma
 
 
-@pytest.fixture(scope="module")
-def baseline():
-    prefix = "k2_ampc"
-    out = BUILD_DIR / "baseline" / "libk2_ampc_baseline.so"
+BASELINE_LAWS = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff"]
+
+
+def _baseline(prefix: str):
+    out = BUILD_DIR / "baseline" / f"lib{prefix}_baseline.so"
     out.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([compiler(), *COMMON_FLAGS, *SHARED_FLAGS, f"-I{GENERATED_DIR / prefix}",
-                    f"-DK2B_PREFIX={prefix}", "-DK2B_PREFIX_UPPER=K2_AMPC",
-                    '-DK2B_HEADER="k2_ampc.h"', str(GENERATED_DIR / prefix / "k2_ampc.c"),
-                    str(HARNESS_DIR / "k2_ampc_baseline.c"), "-o", str(out), "-lm"],
+                    *baseline_defines(prefix), str(GENERATED_DIR / prefix / f"{prefix}.c"),
+                    str(BASELINE_SOURCE), "-o", str(out), "-lm"],
                    check=True, capture_output=True)
     ffi = cffi.FFI()
-    ffi.cdef((GENERATED_DIR / prefix / "k2_ampc.cdef").read_text())
-    ffi.cdef("void k2_ampc_baseline_step(k2_ampc_state *s, const k2_ampc_calib *c, "
-             "double p_meas, double p_ref, k2_ampc_out *out);")
+    ffi.cdef((GENERATED_DIR / prefix / f"{prefix}.cdef").read_text())
+    ffi.cdef(f"void {prefix}_baseline_step({prefix}_state *s, const {prefix}_calib *c, "
+             f"double p_meas, double p_ref, {prefix}_out *out);")
     return ffi, ffi.dlopen(str(out))
 
 
+@pytest.mark.parametrize("prefix", BASELINE_LAWS)
 @pytest.mark.parametrize("model,pert,scenario", CASES)
-def test_bench_baseline_is_the_same_law(baseline, model, pert, scenario) -> None:
-    ffi, lib = baseline
-    traj = _recorded(model, pert, scenario)
-    state = ffi.new("k2_ampc_state *")
-    out = ffi.new("k2_ampc_out *")
-    lib.k2_ampc_init(state, ffi.NULL)
+def test_bench_baseline_is_the_same_law(prefix, model, pert, scenario) -> None:
+    ffi, lib = _baseline(prefix)
+    plant = Plant(model, pert) if pert else Plant(model)
+    traj = run_closed_loop(ReferenceController(prefix), plant, scenario)
+    state = ffi.new(f"{prefix}_state *")
+    out = ffi.new(f"{prefix}_out *")
+    getattr(lib, f"{prefix}_init")(state, ffi.NULL)
+    step = getattr(lib, f"{prefix}_baseline_step")
+    calib = ffi.addressof(lib, f"{prefix}_calib_default")
     u = []
     for pm, r in zip(traj.p_meas_bar, traj.r_bar, strict=True):
-        lib.k2_ampc_baseline_step(state, ffi.addressof(lib.k2_ampc_calib_default), pm, r, out)
+        step(state, calib, pm, r, out)
         u.append(out.u)
     assert np.max(np.abs(np.array(u) - traj.u_ma)) <= 1e-9 * SINGLE_MODEL.limits.u_max_ma
