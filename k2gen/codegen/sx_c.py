@@ -14,8 +14,9 @@ without changing a single result:
   evaluation bit for bit, NaN included;
 - ``fmin``/``fmax`` are ternaries with CasADi's rules (the first operand on a tie, the
   other operand when one is NaN), one comparison when the second operand is a constant;
-- every constant is a literal at its use; every other value is one ``const`` local, set
-  once (static single assignment: the compiler, not CasADi, allocates registers).
+- every constant is a literal at its use; every other value is a local, which a later
+  value reuses once the value is dead (a few dozen locals, as in CasADi's own code: a
+  static analyser's value tracking then takes seconds, not minutes).
 
 For the float32 twin every literal is a float literal and every libm call its ``f``
 version, so no double arithmetic is left.
@@ -57,7 +58,8 @@ class _Emitter:
     real: str
     ctype: str
     values: dict[int, _Value] = field(default_factory=dict)
-    lines: list[str] = field(default_factory=list)
+    #: (C type, SSA name, expression) of a local, or (None, None, statement)
+    lines: list[tuple[str | None, str | None, str]] = field(default_factory=list)
 
     def lit(self, value: float) -> str:
         text = c_literal(value, self.real)
@@ -81,14 +83,14 @@ class _Emitter:
     def define(self, w: int, expr: str) -> None:
         """A real local for value ``w``."""
         name = f"w{w}"
-        self.lines.append(f"  const {self.ctype} {name} = {expr};")
+        self.lines.append((self.ctype, name, expr))
         self.values[w] = _Value(name)
 
     def define_truth(self, w: int, expr: str, uses: int) -> None:
         """A truth value: a local when used more than once, else inline at its use."""
         if uses > 1:
             name = f"b{w}"
-            self.lines.append(f"  const bool {name} = {expr};")
+            self.lines.append(("bool", name, expr))
             self.values[w] = _Value(name, truth=True)
         else:
             self.values[w] = _Value(expr, truth=True)
@@ -190,11 +192,11 @@ def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
     em = _Emitter(g, real, ctype)
     reads_arg = False
     unread = _read_later(code, in_place)
-    deferred: list[str] = []
+    deferred: list[tuple[str | None, str | None, str]] = []
     for op, ins, outs, const in code:
         w = outs[0]
         if op == ca.OP_OUTPUT:
-            line = f"  res[{outs[0]}][{outs[1]}] = {em.as_real(ins[0])};"
+            line = (None, None, f"res[{outs[0]}][{outs[1]}] = {em.as_real(ins[0])};")
             overwrites_unread = (in_place is not None and outs[0] == in_place[1]
                                  and outs[1] in unread)
             (deferred if overwrites_unread else em.lines).append(line)
@@ -209,11 +211,54 @@ def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
                 unread.discard(ins[1])
         else:
             _emit_operation(em, op, ins, w, uses.get(w, 0), fused.get(w))
-    em.lines += deferred
-    body = em.lines if reads_arg else ["  (void)arg;", *em.lines]
+    body = _reuse_locals([*em.lines, *deferred], ctype)
+    if not reads_arg:
+        body.insert(0, "  (void)arg;")
     head = (f"/* {fn} */\nstatic void {c_name}(const {ctype} *const *arg, "
             f"{ctype} *const *res)\n{{")
     return "\n".join([head, *body, "}"]) + "\n"
+
+
+_SSA_NAME = re.compile(r"\b[wb]\d+\b")
+
+
+def _reuse_locals(statements: list[tuple[str | None, str | None, str]], ctype: str
+                  ) -> list[str]:
+    """The statements in C, each value in a local that the values before it have left.
+
+    The emitter names every value once (static single assignment); a function of a
+    thousand values would then declare a thousand locals, which the compiler does not mind
+    but a static analyser's value tracking does (cppcheck takes minutes instead of
+    seconds). A value's local is free again after its last reader, as in CasADi's own code;
+    reals are ``aN``, truth values ``bN``, declared at the top.
+    """
+    last_use: dict[str, int] = {}
+    for i, (_, _, expr) in enumerate(statements):
+        for name in _SSA_NAME.findall(expr):
+            last_use[name] = i
+    pools: dict[str, tuple[str, list[str]]] = {ctype: ("a", []), "bool": ("b", [])}
+    count = {ctype: 0, "bool": 0}
+    local: dict[str, str] = {}
+    body = []
+    for i, (kind, name, expr) in enumerate(statements):
+        text = _SSA_NAME.sub(lambda m: local[m.group(0)], expr)
+        # in the order they appear (not a set's: its order changes from run to run)
+        for used in dict.fromkeys(_SSA_NAME.findall(expr)):
+            if last_use[used] == i:
+                pools[ctype if used[0] == "w" else "bool"][1].append(local[used])
+        if kind is None or name is None:
+            body.append(f"  {text}")
+            continue
+        letter, free = pools[kind]
+        if free:
+            local[name] = free.pop()
+        else:
+            local[name] = f"{letter}{count[kind]:03d}"
+            count[kind] += 1
+        body.append(f"  {local[name]} = {text};")
+    declarations = [f"  {kind} {pools[kind][0]}{k:03d};" for kind in (ctype, "bool")
+                    for k in range(count[kind])]
+    return [*declarations, *body]
 
 
 def _emit_operation(em: _Emitter, op: int, ins: list[int], w: int, uses: int,
@@ -267,16 +312,15 @@ def _real_expression(em: _Emitter, op: int, ins: list[int]) -> str:
 
 _KIND_PATTERNS = (
     (re.compile(r"^\s*res\[\d+\]\[\d+\] = "), "writing the outputs and the state"),
-    (re.compile(r"^\s*const \w+ w\d+ = arg\[\d+\]\[\d+\];$"),
-     "reading the state and the calibration"),
-    (re.compile(r"^\s*const bool b\d+ = "), "tests kept as truth values"),
+    (re.compile(r"^\s*a\d+ = arg\[\d+\]\[\d+\];$"), "reading the state and the calibration"),
+    (re.compile(r"^\s*b\d+ = "), "tests kept as truth values"),
     (re.compile(r" = \(*(\S+) (<=|>=) (\S+)\)( \|\| \(\3 != \3\)\))? \? \1 : \3;$"),
      "min/max: clamps, dead zones, guards"),
     (re.compile(r" = \(.* \? .*\) \+ \(?-?0\.0(e\+00f)?\)?;$"), "selections (if_else)"),
     (re.compile(r" = .* \? .* : \(?0\.0(e\+00f)?\)?;$"),
      "selections of a value or zero (one-hot picks)"),
     (re.compile(r"\? 1\.0(e\+00f)? : 0\.0(e\+00f)?\)"), "arithmetic on tests (0/1 values)"),
-    (re.compile(r"^\s*const \w+ w\d+ = "), "arithmetic and libm calls"),
+    (re.compile(r"^\s*a\d+ = "), "arithmetic and libm calls"),
 )
 
 
@@ -285,9 +329,9 @@ def statement_kind(line: str) -> str:
 
     Examples
     --------
-    >>> statement_kind("  const t_real w7 = (b5 ? w3 : w6) + 0.0;")
+    >>> statement_kind("  a007 = (b005 ? a003 : a006) + 0.0;")
     'selections (if_else)'
-    >>> statement_kind("  const t_real w9 = (w8 <= 1.0) ? w8 : 1.0;")
+    >>> statement_kind("  a009 = (a008 <= 1.0) ? a008 : 1.0;")
     'min/max: clamps, dead zones, guards'
 
     """

@@ -11,6 +11,31 @@ def _yes(ok: bool) -> str:
     return "pass" if ok else "FAIL"
 
 
+def _baseline_table(result: EcuResult) -> list[str]:
+    """Generated against hand-written (c_harness/k2_ampc_baseline.c), same PIL run."""
+    rows = [c for c in result.controllers if c.baseline_pil is not None]
+    lines = ["", "## Generated against hand-written, on target", "",
+             "The hand-written twin of each adaptive MPC (`c_harness/k2_ampc_baseline.c`, one "
+             "variant per estimator, as in `docs/bench.md`) runs the same recorded inputs on "
+             "the same emulated core, built with the same flags. Target: generated / "
+             "hand-written <= 1.2 in mean instructions per step. The generated step does the "
+             "same work every sample; the hand-written one skips learning inside the dead "
+             "band and prediction steps beyond the delay, so its maximum is further above its "
+             "mean.", "",
+             "| controller | target | generated mean / max | hand-written mean / max "
+             "| ratio mean / max | baseline hash = host |",
+             "|---|---|---|---|---|---|"]
+    for c in rows:
+        g, b = c.pil, c.baseline_pil
+        assert g is not None and b is not None and c.baseline_ratio is not None
+        lines.append(f"| {c.prefix} | {c.target} | {g.instructions_per_step:.0f} / "
+                     f"{g.max_instructions_per_step:.0f} | {b.instructions_per_step:.0f} / "
+                     f"{b.max_instructions_per_step:.0f} | {c.baseline_ratio:.2f} / "
+                     f"{g.max_instructions_per_step / b.max_instructions_per_step:.2f} "
+                     f"| {_yes(b.hash_matches)} |")
+    return lines
+
+
 def ecu_markdown(result: EcuResult) -> str:
     """The report text (deterministic: instruction counts come from the emulator)."""
     lines = [
@@ -51,6 +76,7 @@ def ecu_markdown(result: EcuResult) -> str:
             f"| {p.hash_hex} {_yes(p.hash_matches)} "
             f"| {_yes(c.a2l_check[0])} / {c.a2l_update.addresses_filled} addresses, "
             f"{_yes(a2l_ok)} | {'pass' if not c.failures else 'FAIL'} |")
+    lines += _baseline_table(result)
     lines += ["", "Stack frames reached outside the controller (libm): "
               + ", ".join(sorted({e for c in result.controllers for e in c.stack_externals}))
               + ".", "", "## MISRA C:2012 (cppcheck addon)", "",

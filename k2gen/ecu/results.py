@@ -20,10 +20,17 @@ class ControllerResult:
     stack_externals: list[str] = field(default_factory=list)
     size: dict[str, int] = field(default_factory=dict)
     pil: pil.PilResult | None = None
+    baseline_pil: pil.PilResult | None = None  # the hand-written twin, where there is one
     a2l_check: tuple[bool, str] = (False, "")
     a2l_update: a2l.UpdateResult | None = None
     failures: list[str] = field(default_factory=list)
 
+    @property
+    def baseline_ratio(self) -> float | None:
+        """Mean instructions per step on target, generated over hand-written."""
+        if self.pil is None or self.baseline_pil is None:
+            return None
+        return self.pil.instructions_per_step / self.baseline_pil.instructions_per_step
 
 
 @dataclass

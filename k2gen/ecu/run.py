@@ -16,11 +16,14 @@ from k2gen.native.build import (
     CROSS_TARGETS,
     GENERATED_DIR,
     cross_compile,
+    has_baseline,
     require_tool,
     strict_flags,
 )
 
 HOST_COMPILERS = (("gcc", "gcc"), ("clang", "clang"))
+#: generated over hand-written, mean instructions per step on the emulated target (issue 16)
+ON_TARGET_RATIO = 1.2
 
 
 def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> bool:
@@ -46,6 +49,15 @@ def _check_budget(r: ControllerResult, budget: Budget) -> None:
             r.failures.append(f"{what}: {got:.0f} > budget {limit}")
 
 
+def _check_baseline(r: ControllerResult) -> None:
+    assert r.baseline_pil is not None and r.baseline_ratio is not None
+    if not r.baseline_pil.hash_matches:
+        r.failures.append("hand-written baseline: PIL hash differs from its host build")
+    if r.baseline_ratio > ON_TARGET_RATIO:
+        r.failures.append(f"{r.baseline_ratio:.3f}x the hand-written step on target "
+                          f"(> {ON_TARGET_RATIO})")
+
+
 def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResult:
     """Strict builds, cross build, symbols, call graph, size, PIL, A2L, budget."""
     real = get_spec(prefix).real
@@ -64,6 +76,9 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
     r.stack_externals = sorted({e for _, ext in depths for e in ext})
     r.size = static_checks.code_size(obj)
     r.pil = pil.run_pil(prefix, build_dir)
+    if has_baseline(prefix):
+        r.baseline_pil = pil.run_pil(prefix, build_dir, baseline=True)
+        _check_baseline(r)
     a2l_file = GENERATED_DIR / prefix / f"{prefix}.a2l"
     r.a2l_check = a2l.strict_check(a2l_file)
     elf = build_dir / "pil" / prefix / f"{prefix}_{r.target}.elf"

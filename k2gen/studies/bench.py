@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import re
-import shutil
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from k2gen.actuator.model import SINGLE_MODEL
 from k2gen.controllers import CONTROLLERS, get_spec
-from k2gen.errors import K2GenError
 from k2gen.native.build import (
     BASELINE_SOURCE,
     BUILD_DIR,
@@ -24,6 +20,7 @@ from k2gen.native.build import (
     compiler,
     has_baseline,
 )
+from k2gen.studies.bench_costs import cost_split, run_callgrind, total_instructions
 
 HARNESS_DIR = REPO_ROOT / "c_harness"
 BENCH_STEPS = 4000  #: four 1 s holds: 25, 50, 75, 0 % P_max
@@ -35,13 +32,15 @@ class BenchRow:
     """Instructions per call of a generated step and of a hand-written baseline, same run.
 
     ``baseline_of`` names the controller whose hand-written law the baseline is: the
-    controller itself where one exists (the 1.5x target applies), else k2_ampc.
+    controller itself where one exists (the target applies), else k2_ampc. ``costs`` is
+    the generated step's split by kind of C, largest first (:mod:`.bench_costs`).
     """
 
     prefix: str
     generated: float
     baseline: float
     baseline_of: str
+    costs: tuple[tuple[str, float], ...] = ()
 
     @property
     def same_law(self) -> bool:
@@ -73,57 +72,70 @@ def build_bench(prefix: str, build_dir: Path = BUILD_DIR, generated_dir: Path = 
 
 def callgrind_instructions(binary: Path, function: str, args: list[str]) -> int:
     """Instructions executed inside ``function`` (callees included) in one run."""
-    if shutil.which("valgrind") is None:
-        raise K2GenError("valgrind", "installed (Debian package valgrind)", None)
-    with tempfile.TemporaryDirectory() as tmp:
-        out_file = Path(tmp) / "callgrind.out"
-        subprocess.run(["valgrind", "--tool=callgrind", f"--toggle-collect={function}",
-                        f"--callgrind-out-file={out_file}", str(binary), *args],
-                       check=True, capture_output=True, text=True)
-        text = out_file.read_text()
-    match = re.search(r"^summary:\s+(\d+)", text, re.MULTILINE) or \
-        re.search(r"^totals:\s+(\d+)", text, re.MULTILINE)
-    if match is None:
-        raise K2GenError("callgrind output", "a summary line", str(out_file))
-    return int(match.group(1))
+    return total_instructions(run_callgrind(binary, function, args))
+
+
+def _bench_args(mode: str, n_steps: int) -> list[str]:
+    reg = SINGLE_MODEL.regions[0]
+    return [str(n_steps), mode, repr(reg.pole), repr(reg.gain_bar_per_ma), repr(reg.u_dz_ma),
+            repr(SINGLE_MODEL.limits.p_max_bar)]
 
 
 def per_step(prefix: str, mode: str, n_steps: int, binary: Path | None = None) -> float:
     """Instructions per call of the generated (``gen``) or hand-written (``base``) step."""
-    reg = SINGLE_MODEL.regions[0]
-    plant = [repr(reg.pole), repr(reg.gain_bar_per_ma), repr(reg.u_dz_ma),
-             repr(SINGLE_MODEL.limits.p_max_bar)]
     function = f"{prefix}_step" if mode == "gen" else f"{prefix}_baseline_step"
     return callgrind_instructions(binary or build_bench(prefix), function,
-                                  [str(n_steps), mode, *plant]) / n_steps
+                                  _bench_args(mode, n_steps)) / n_steps
 
 
-def measure(prefix: str, n_steps: int = BENCH_STEPS) -> BenchRow:
-    """Instructions per step of ``<prefix>_step`` and of its (or k2_ampc's) baseline."""
+def measure(prefix: str, n_steps: int = BENCH_STEPS, with_costs: bool = False) -> BenchRow:
+    """Instructions per step of ``<prefix>_step`` and of its (or k2_ampc's) baseline.
+
+    ``with_costs`` also splits the generated step by kind of C, from the same run.
+    """
     base_of = baseline_of(prefix, get_spec(prefix).real)
-    return BenchRow(prefix, per_step(prefix, "gen", n_steps),
-                    per_step(base_of, "base", n_steps), base_of)
+    binary = build_bench(prefix)
+    out = run_callgrind(binary, f"{prefix}_step", _bench_args("gen", n_steps),
+                        per_line=with_costs)
+    costs = cost_split(out, GENERATED_DIR / prefix / f"{prefix}.c", prefix, n_steps) \
+        if with_costs else []
+    return BenchRow(prefix, total_instructions(out) / n_steps,
+                    per_step(base_of, "base", n_steps), base_of, tuple(costs))
+
+
+def _costs_cell(row: BenchRow) -> str:
+    return "; ".join(f"{kind} {instr:.0f}" for kind, instr in row.costs[:3])
 
 
 def bench_markdown(rows: list[BenchRow]) -> str:
-    """The bench file: table, target, how to reproduce."""
+    """The bench file: table, target, where the instructions go, how to reproduce."""
     flags = " ".join(COMMON_FLAGS)
     lines = [
         "# Bench: instructions per controller step",
         "",
         f"Measured by `make bench` (valgrind callgrind, `--toggle-collect=<prefix>_step`), "
         f"{BENCH_STEPS} closed-loop steps on the single model with noise, built `{flags}`. "
-        "Generated and hand-written baseline (`c_harness/k2_ampc_baseline.c`: the same law "
-        "and guards) are linked into one binary and measured in the same run; instruction "
-        "counts do not depend on machine load. Target: generated / baseline "
-        f"<= {RATIO_TARGET}.",
+        "Generated and hand-written baseline (`c_harness/k2_ampc_baseline.c`: the same law, "
+        "guards and calibration check, written as an ECU engineer would, with inline clamps "
+        "and branches that skip work: no learning inside the dead band, no prediction step "
+        "beyond the delay in use) are linked into one binary and measured in the same run; "
+        "instruction counts do not depend on machine load. The baseline has one variant per "
+        "estimator (`-DK2B_EST_UG`, `_KF`, `_FF`), each checked against its generated twin "
+        "to 1e-9 of U_max (`tests/equivalence/test_cross_check.py`). Target: generated / "
+        f"baseline <= {RATIO_TARGET} for every adaptive MPC.",
         "",
-        "Controllers without a hand-written twin (the other estimators) are set against the "
-        "hand-written k2_ampc of their precision: the ratio then shows what the estimator "
-        "costs beyond the normalized gradient, and the target does not apply.",
+        "The other architectures are set against the hand-written k2_ampc of their precision: "
+        "the ratio then shows what their law costs beyond k2_ampc's, and the target does not "
+        "apply.",
         "",
-        "| controller | generated instr/step | baseline | baseline instr/step | ratio | target |",
-        "|---|---|---|---|---|---|",
+        "The last column splits the generated step by kind of C statement (callgrind's "
+        "per-line counts over the generated file, `k2gen.studies.bench_costs`; the compiler "
+        "moves instructions between neighbouring lines, so the split is approximate, the "
+        "total exact): the three biggest, instructions per step.",
+        "",
+        "| controller | generated instr/step | baseline | baseline instr/step | ratio | target "
+        "| three biggest costs left |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r.same_law:
@@ -131,7 +143,7 @@ def bench_markdown(rows: list[BenchRow]) -> str:
         else:
             target = "n/a (other law)"
         lines.append(f"| {r.prefix} | {r.generated:.1f} | hand-written {r.baseline_of} "
-                     f"| {r.baseline:.1f} | {r.ratio:.2f} | {target} |")
+                     f"| {r.baseline:.1f} | {r.ratio:.2f} | {target} | {_costs_cell(r)} |")
     lines += ["", "Reproduce: `make bench` (writes this file).", ""]
     return "\n".join(lines)
 
@@ -140,7 +152,8 @@ def run_bench(out_file: Path, prefixes: tuple[str, ...] | None = None) -> str:
     """Measure every controller (default: all generated), write ``out_file``, return the text."""
     from k2gen.studies.batch_bench import batch_bench_markdown
 
-    text = bench_markdown([measure(p) for p in (prefixes or sorted(CONTROLLERS))])
+    text = bench_markdown([measure(p, with_costs=True)
+                           for p in (prefixes or sorted(CONTROLLERS))])
     if prefixes is None:
         text += "\n" + batch_bench_markdown()
     out_file.parent.mkdir(parents=True, exist_ok=True)

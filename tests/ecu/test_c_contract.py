@@ -17,16 +17,16 @@ from tests.conftest import need_tool
 
 PREFIXES = sorted(CONTROLLERS)
 #: instructions per step at -O2 on x86-64 under callgrind (docs/bench.md has the measured
-#: figures): a regression of more than ~10 % fails here before it reaches the ECU budget
-INSTRUCTION_BUDGET = {"k2_ampc": 2830, "k2_ampc_f32": 2800,
-                      "k2_ampc_ug": 2820, "k2_ampc_ug_f32": 2780, "k2_ampc_kf": 2970,
-                      "k2_ampc_kf_f32": 2950, "k2_ampc_ff": 2960, "k2_ampc_ff_f32": 2940,
+#: figures): a regression of more than ~8 % fails here before it reaches the ECU budget
+INSTRUCTION_BUDGET = {"k2_ampc": 2000, "k2_ampc_f32": 2000,
+                      "k2_ampc_ug": 1990, "k2_ampc_ug_f32": 1980, "k2_ampc_kf": 2110,
+                      "k2_ampc_kf_f32": 2110, "k2_ampc_ff": 2100, "k2_ampc_ff_f32": 2100,
                       # the valve bank and 7 dual active-set steps: below DAQP's exact
                       # solve alone (14.4k, docs/qp-bench.md), issue 15
-                      "k2_cmpc": 14750, "k2_cmpc_f32": 14830,
-                      "k2_alqr": 4970, "k2_alqr_f32": 4930,
+                      "k2_cmpc": 13600, "k2_cmpc_f32": 13800,
+                      "k2_alqr": 4010, "k2_alqr_f32": 4030,
                       # k2_cmpc's QP behind the thesis's switch
-                      "k2_mmpc": 15550, "k2_mmpc_f32": 15780}
+                      "k2_mmpc": 14500, "k2_mmpc_f32": 14650}
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
@@ -76,5 +76,16 @@ def test_instructions_per_step_within_budget_and_target(prefix: str) -> None:
     need_tool("valgrind")
     row = measure(prefix)
     assert row.generated <= INSTRUCTION_BUDGET[prefix]
+    # every adaptive MPC has a hand-written twin and keeps within 1.2x of it (issue 16)
+    assert row.same_law == prefix.removesuffix("_f32").startswith("k2_ampc")
     if row.same_law:
         assert row.ratio <= RATIO_TARGET
+
+
+def test_cost_split_adds_up_to_the_measured_step() -> None:
+    need_tool("valgrind")
+    row = measure("k2_ampc", n_steps=400, with_costs=True)
+    split = dict(row.costs)
+    assert abs(sum(split.values()) - row.generated) < 1e-6 * row.generated
+    assert split["calibration range check (every sample)"] > 50
+    assert split["selections (if_else)"] > 0 and not any(k.startswith("other") for k in split)

@@ -40,6 +40,16 @@ def test_pil_hash_equals_host_and_counts_are_within_budget(ecu) -> None:
         assert 0 < c.pil.controller_stack_bytes <= b.stack_bytes
 
 
+def test_every_adaptive_mpc_is_within_1_2x_its_hand_written_twin_on_target(ecu) -> None:
+    twins = [c for c in ecu.controllers if c.baseline_pil is not None]
+    assert sorted(c.prefix for c in twins) == sorted(
+        p for p in CONTROLLERS if p.removesuffix("_f32").startswith("k2_ampc"))
+    for c in twins:
+        assert c.baseline_pil.hash_matches and c.baseline_pil.steps == c.pil.steps
+        assert c.baseline_ratio <= 1.2
+    assert "## Generated against hand-written, on target" in ecu.report_md
+
+
 def test_float32_objects_have_no_double_helpers_and_nothing_is_recursive(ecu) -> None:
     for c in ecu.controllers:
         assert c.symbol_findings == [] and c.cycles == []

@@ -71,7 +71,17 @@ def test_a_selection_is_one_ternary_and_truth_values_stay_truth_values(tmp_path:
     selections = [line.strip() for line in text.splitlines() if "?" in line]
     # CasADi's (c ? x : 0) + (!c ? y : 0), the test a product of two comparisons
     assert len(selections) == 1 and "!" not in text
-    assert "((w0 < w1) && (w1 < 3.0)) ? w0 : w1) + 0.0;" in selections[0]
+    assert "((a000 < a001) && (a001 < 3.0)) ? a000 : a001) + 0.0;" in selections[0]
+
+
+def test_locals_are_reused_once_their_value_is_dead() -> None:
+    x = ca.SX.sym("x", 8)
+    total = x[0]
+    for k in range(1, 8):
+        total = total * x[k] + k
+    text = function_c(ca.Function("chain", [x], [total]), "t_fn", "double", "t_real")
+    # 8 inputs and 14 operations, but never more than two values alive at once
+    assert text.count("  t_real a0") == 2 and "a002" not in text
 
 
 def test_float32_twin_has_float_literals_and_calls_only(tmp_path: Path) -> None:
