@@ -21,21 +21,23 @@ class Budget:
 
 
 BUDGETS = {
-    "k2_ampc": Budget(2940, 3000, 16550, 1080),
-    "k2_ampc_f32": Budget(2920, 2950, 14500, 450),
-    "k2_ampc_ug": Budget(2950, 3000, 16450, 1080),
-    "k2_ampc_ug_f32": Budget(2930, 2950, 14550, 460),
-    "k2_ampc_kf": Budget(3110, 3170, 17550, 1180),
-    "k2_ampc_kf_f32": Budget(3090, 3130, 15550, 520),
-    "k2_ampc_ff": Budget(3100, 3130, 17500, 1180),
-    "k2_ampc_ff_f32": Budget(3080, 3090, 15600, 520),
-    # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F
-    "k2_cmpc": Budget(14100, 14250, 29900, 2390),
-    "k2_cmpc_f32": Budget(14200, 14350, 27700, 580),
+    # the adaptive MPCs: within 1.2x of their hand-written twins on target (issue 16)
+    "k2_ampc": Budget(2230, 2330, 12800, 810),
+    "k2_ampc_f32": Budget(2220, 2290, 11150, 370),
+    "k2_ampc_ug": Budget(2260, 2330, 12700, 810),
+    "k2_ampc_ug_f32": Budget(2230, 2250, 11000, 370),
+    "k2_ampc_kf": Budget(2390, 2460, 13500, 870),
+    "k2_ampc_kf_f32": Budget(2360, 2380, 11800, 405),
+    "k2_ampc_ff": Budget(2380, 2420, 13450, 880),
+    "k2_ampc_ff_f32": Budget(2350, 2380, 11750, 405),
+    # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F and no
+    # stack frame above 512 bytes
+    "k2_cmpc": Budget(14100, 14250, 27600, 1450),
+    "k2_cmpc_f32": Budget(13450, 13600, 24400, 512),
     # the valve bank in front of the Riccati solve (issue 14)
-    "k2_alqr": Budget(4510, 4580, 18200, 1100),
-    "k2_alqr_f32": Budget(4470, 4490, 16750, 520),
+    "k2_alqr": Budget(3820, 3870, 14250, 860),
+    "k2_alqr_f32": Budget(3760, 3790, 13100, 405),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k
-    "k2_mmpc": Budget(15200, 15400, 35800, 2780),
-    "k2_mmpc_f32": Budget(15150, 15350, 34600, 1540),
+    "k2_mmpc": Budget(14650, 14830, 31500, 2750),
+    "k2_mmpc_f32": Budget(14350, 14520, 29300, 625),
 }
