@@ -39,6 +39,8 @@ _LIBM = {ca.OP_SQRT: "sqrt", ca.OP_EXP: "exp", ca.OP_FABS: "fabs"}
 #: where glibc's is -0) and the other operand where one is NaN
 _MIN_MAX = {ca.OP_FMIN: "<=", ca.OP_FMAX: ">="}
 _OP_NAMES = {getattr(ca, n): n for n in dir(ca) if n.startswith("OP_")}
+#: a function's instructions: (operation, inputs, outputs, constant), CasADi's numbering
+_Code = list[tuple[int, list[int], list[int], float]]
 
 
 @dataclass
@@ -96,7 +98,7 @@ class _Emitter:
             self.values[w] = _Value(expr, truth=True)
 
 
-def _instructions(fn: ca.Function) -> list[tuple[int, list[int], list[int], float]]:
+def _instructions(fn: ca.Function) -> _Code:
     return [(fn.instruction_id(k), list(fn.instruction_input(k)),
              list(fn.instruction_output(k)), fn.instruction_constant(k))
             for k in range(fn.n_instructions())]
@@ -109,7 +111,7 @@ def _single_assignment(fn: ca.Function) -> ca.Function:
                        {"cse": True, "live_variables": False})
 
 
-def _use_counts(code: list[tuple[int, list[int], list[int], float]]) -> dict[int, int]:
+def _use_counts(code: _Code) -> dict[int, int]:
     uses: dict[int, int] = {}
     for op, ins, _, _ in code:
         if op in (ca.OP_INPUT, ca.OP_CONST):
@@ -119,7 +121,7 @@ def _use_counts(code: list[tuple[int, list[int], list[int], float]]) -> dict[int
     return uses
 
 
-def _read_later(code: list[tuple[int, list[int], list[int], float]],
+def _read_later(code: _Code,
                 in_place: tuple[int, int] | None) -> set[int]:
     """Entries of the in-place input that are read (none without ``in_place``)."""
     if in_place is None:
@@ -127,7 +129,7 @@ def _read_later(code: list[tuple[int, list[int], list[int], float]],
     return {ins[1] for op, ins, _, _ in code if op == ca.OP_INPUT and ins[0] == in_place[0]}
 
 
-def _live_use_counts(code: list[tuple[int, list[int], list[int], float]],
+def _live_use_counts(code: _Code,
                      fused: dict[int, tuple[int, int, int]]) -> dict[int, int]:
     """How often each value is read once the selections are fused.
 
@@ -145,7 +147,7 @@ def _live_use_counts(code: list[tuple[int, list[int], list[int], float]],
     return uses
 
 
-def _fused_selections(code: list[tuple[int, list[int], list[int], float]],
+def _fused_selections(code: _Code,
                       uses: dict[int, int]) -> dict[int, tuple[int, int, int]]:
     """Sums that are CasADi's ``if_else``: output -> (condition, if true, if false).
 
