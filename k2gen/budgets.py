@@ -9,6 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: an adaptive MPC's generated step over its hand-written twin, instructions per step, on
+#: x86 (make bench) and on its emulated target (make ecu): issue 16
+BASELINE_RATIO = 1.2
+
 
 @dataclass(frozen=True)
 class Budget:

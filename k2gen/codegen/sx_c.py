@@ -11,7 +11,7 @@ without changing a single result:
 - ``if_else(c, x, y)`` is one ternary. CasADi computes it as ``(c ? x : 0) + (!c ? y : 0)``,
   whose result is ``x + 0`` or ``0 + y``: the ternary keeps the ``+ 0.0`` (it turns a
   negative zero into a positive one, as the sum does), so the C equals CasADi's
-  evaluation bit for bit, NaN included;
+  evaluation bit for bit (a NaN result is NaN; IEEE leaves its sign open);
 - ``fmin``/``fmax`` are ternaries with CasADi's rules (the first operand on a tie, the
   other operand when one is NaN), one comparison when the second operand is a constant;
 - every constant is a literal at its use; every other value is a local, which a later

@@ -5,7 +5,7 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
-from k2gen.budgets import BUDGETS, Budget
+from k2gen.budgets import BASELINE_RATIO, BUDGETS, Budget
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.ecu import a2l, misra, pil, static_checks
 from k2gen.ecu.report import ecu_markdown
@@ -22,8 +22,6 @@ from k2gen.native.build import (
 )
 
 HOST_COMPILERS = (("gcc", "gcc"), ("clang", "clang"))
-#: generated over hand-written, mean instructions per step on the emulated target (issue 16)
-ON_TARGET_RATIO = 1.2
 
 
 def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> bool:
@@ -53,9 +51,9 @@ def _check_baseline(r: ControllerResult) -> None:
     assert r.baseline_pil is not None and r.baseline_ratio is not None
     if not r.baseline_pil.hash_matches:
         r.failures.append("hand-written baseline: PIL hash differs from its host build")
-    if r.baseline_ratio > ON_TARGET_RATIO:
+    if r.baseline_ratio > BASELINE_RATIO:
         r.failures.append(f"{r.baseline_ratio:.3f}x the hand-written step on target "
-                          f"(> {ON_TARGET_RATIO})")
+                          f"(> {BASELINE_RATIO})")
 
 
 def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResult:

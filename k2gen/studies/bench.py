@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from k2gen.actuator.model import SINGLE_MODEL
+from k2gen.budgets import BASELINE_RATIO
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.native.build import (
     BASELINE_SOURCE,
@@ -24,7 +25,6 @@ from k2gen.studies.bench_costs import cost_split, run_callgrind, total_instructi
 
 HARNESS_DIR = REPO_ROOT / "c_harness"
 BENCH_STEPS = 4000  #: four 1 s holds: 25, 50, 75, 0 % P_max
-RATIO_TARGET = 1.2  #: generated / hand-written, instructions per step (issue 16)
 
 
 @dataclass(frozen=True)
@@ -99,8 +99,10 @@ def measure(prefix: str, n_steps: int = BENCH_STEPS, with_costs: bool = False) -
                         per_line=with_costs)
     costs = cost_split(out, GENERATED_DIR / prefix / f"{prefix}.c", prefix, n_steps) \
         if with_costs else []
+    # a controller's own twin is linked into the binary just built
+    base_binary = binary if base_of == prefix else None
     return BenchRow(prefix, total_instructions(out) / n_steps,
-                    per_step(base_of, "base", n_steps), base_of, tuple(costs))
+                    per_step(base_of, "base", n_steps, base_binary), base_of, tuple(costs))
 
 
 def _costs_cell(row: BenchRow) -> str:
@@ -122,7 +124,7 @@ def bench_markdown(rows: list[BenchRow]) -> str:
         "instruction counts do not depend on machine load. The baseline has one variant per "
         "estimator (`-DK2B_EST_UG`, `_KF`, `_FF`), each checked against its generated twin "
         "to 1e-9 of U_max (`tests/equivalence/test_cross_check.py`). Target: generated / "
-        f"baseline <= {RATIO_TARGET} for every adaptive MPC.",
+        f"baseline <= {BASELINE_RATIO} for every adaptive MPC.",
         "",
         "The other architectures are set against the hand-written k2_ampc of their precision: "
         "the ratio then shows what their law costs beyond k2_ampc's, and the target does not "
@@ -139,7 +141,8 @@ def bench_markdown(rows: list[BenchRow]) -> str:
     ]
     for r in rows:
         if r.same_law:
-            target = f"<= {RATIO_TARGET} ({'met' if r.ratio <= RATIO_TARGET else 'MISSED'})"
+            met = "met" if r.ratio <= BASELINE_RATIO else "MISSED"
+            target = f"<= {BASELINE_RATIO} ({met})"
         else:
             target = "n/a (other law)"
         lines.append(f"| {r.prefix} | {r.generated:.1f} | hand-written {r.baseline_of} "

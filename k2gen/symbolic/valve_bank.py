@@ -219,19 +219,11 @@ def which(index: ca.SX, layout: Hypotheses) -> Which:
     ``n`` values is ``n - 1`` selections: no test per hypothesis, no one-hot sums.
     """
     base_from = [index >= float(b * layout.n_currents) for b in range(1, layout.n_bases)]
-    within = index - layout.n_currents * _count(base_from)
+    within = index - layout.n_currents * sum(base_from, ca.SX(0.0))
     delay_from = [within >= float(d * layout.n_lags) for d in range(1, len(layout.delays))]
-    lag_index = within - layout.n_lags * _count(delay_from)
+    lag_index = within - layout.n_lags * sum(delay_from, ca.SX(0.0))
     return Which(base_from, delay_from,
                  [lag_index >= float(li) for li in range(1, layout.n_lags)])
-
-
-def _count(flags: list[ca.SX]) -> ca.SX:
-    """How many of the 0/1 ``flags`` are 1 (0 for none)."""
-    out = ca.SX(0.0)
-    for f in flags:
-        out = out + f
-    return out
 
 
 @dataclass(frozen=True)

@@ -9,10 +9,11 @@ from pathlib import Path
 
 import pytest
 
+from k2gen.budgets import BASELINE_RATIO
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.ecu.static_checks import symbol_findings, symbols
 from k2gen.native.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
-from k2gen.studies.bench import RATIO_TARGET, measure
+from k2gen.studies.bench import measure
 from tests.conftest import need_tool
 
 PREFIXES = sorted(CONTROLLERS)
@@ -79,7 +80,7 @@ def test_instructions_per_step_within_budget_and_target(prefix: str) -> None:
     # every adaptive MPC has a hand-written twin and keeps within 1.2x of it (issue 16)
     assert row.same_law == prefix.removesuffix("_f32").startswith("k2_ampc")
     if row.same_law:
-        assert row.ratio <= RATIO_TARGET
+        assert row.ratio <= BASELINE_RATIO
 
 
 def test_cost_split_adds_up_to_the_measured_step() -> None:
