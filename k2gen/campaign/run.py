@@ -11,7 +11,7 @@ from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.cluster import dask_client, run_all
 from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.campaign.store import RESULTS, chunk_path, merge, run_key, write_chunk
-from k2gen.controllers import get_spec
+from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError
 from k2gen.native.batch import build_batch
 from k2gen.native.build import build_dir_for
@@ -53,7 +53,7 @@ def _generated(model_path: str | None, prefix: str) -> Generated:
     # generates and builds them itself)
     if model_path is None:
         return Generated()
-    return generated_for_model(model_path, [prefix.removesuffix("_f32")])[0]
+    return generated_for_model(model_path, [catalogue.controller(prefix).float64])[0]
 
 
 def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,

@@ -20,7 +20,7 @@ from k2gen.cli.commands import (
     _cmd_sil,
     _cmd_study,
 )
-from k2gen.controllers import CONTROLLERS
+from k2gen.controllers import catalogue
 from k2gen.native.build import GENERATED_DIR
 
 DESCRIPTION = ("k2gen: fixed-step C pressure controllers for the K2 clutch, generated from "
@@ -46,7 +46,7 @@ def make_parser() -> argparse.ArgumentParser:
     """The argument parser of ``python -m k2gen``."""
     parser = _Parser(prog="k2gen", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    names = sorted(CONTROLLERS)
+    names = catalogue.prefixes()
 
     def with_controllers(p: argparse.ArgumentParser) -> None:
         p.add_argument("--controllers", nargs="+", default=names, choices=names,
@@ -101,7 +101,7 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
     p.set_defaults(func=_cmd_build)
 
     p = sub.add_parser("sil", help="closed loop against the reference plants, report and plots")
-    doubles = [n for n in names if not n.endswith("_f32")]
+    doubles = catalogue.prefixes("double")
     p.set_defaults(all_controllers=True)
     p.add_argument("--controllers", nargs="+", default=doubles, choices=doubles, action=_Named,
                    help="float64 controllers; each runs with its float32 twin")

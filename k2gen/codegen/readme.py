@@ -7,10 +7,23 @@ from typing import Any
 import casadi as ca
 
 from k2gen import __version__
-from k2gen.budgets import BUDGETS
+from k2gen.budgets import Budget
 from k2gen.codegen.context import state_bytes
+from k2gen.controllers.catalogue import controller
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
+
+#: what the README's budget table lists, and in which order
+BUDGET_ROWS = (("instructions per step, mean", "mean_instructions_per_step"),
+               ("instructions per step, worst sample", "max_instructions_per_step"),
+               ("code + constant data, bytes", "code_bytes"),
+               ("stack, bytes (libm leaves included)", "stack_bytes"))
+
+
+def budget_rows(budget: Budget | None) -> list[tuple[str, str]]:
+    """The budget table's rows; "not measured yet" for a controller without budgets."""
+    return [(label, "not measured yet" if budget is None else str(getattr(budget, attr)))
+            for label, attr in BUDGET_ROWS]
 
 
 def readme_context(specs: list[ControllerSpec]) -> dict[str, Any]:
@@ -18,7 +31,6 @@ def readme_context(specs: list[ControllerSpec]) -> dict[str, Any]:
     controllers = []
     for spec in specs:
         prefix = spec.prefix
-        budget = BUDGETS[prefix]
         target = CROSS_TARGETS[spec.real]
         controllers.append({
             "prefix": prefix,
@@ -27,7 +39,7 @@ def readme_context(specs: list[ControllerSpec]) -> dict[str, Any]:
             "target": target.name,
             "qemu": target.qemu_machine,
             "cross_flags": " ".join(COMMON_FLAGS + target.cpu_flags),
-            "budget": budget,
+            "budget_rows": budget_rows(controller(prefix).budget),
             "ram_bytes": state_bytes(spec),
             "status_bits": spec.status_bits,
             "calib": [{"name": f.name, "unit": f.unit, "allowed": f.allowed(),

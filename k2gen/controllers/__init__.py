@@ -1,5 +1,5 @@
-"""Controller specs: estimator + law + dead-zone inverse + guards -> one step function."""
+"""Controller specs: the catalogue of architectures, each a front end and a law."""
 
-from k2gen.controllers.registry import CONTROLLERS, get_spec
+from k2gen.controllers.catalogue import controller, get_spec, prefixes
 
-__all__ = ["CONTROLLERS", "get_spec"]
+__all__ = ["controller", "get_spec", "prefixes"]

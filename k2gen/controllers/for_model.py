@@ -21,8 +21,7 @@ from pathlib import Path
 
 from k2gen.actuator.model import HammersteinModel, read_model_file
 from k2gen.actuator.model_file import file_sha256
-from k2gen.controllers import mmpc, mmpc_table
-from k2gen.controllers.registry import CONTROLLERS
+from k2gen.controllers.catalogue import controller
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 
@@ -46,13 +45,8 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
 
     """
     actuator = " ".join(actuator.replace("*/", "* /").split())  # it goes into C comments
-    if prefix not in CONTROLLERS:
-        raise K2GenError("controller", f"one of {sorted(CONTROLLERS)}", prefix)
-    builder, real = CONTROLLERS[prefix]
-    if prefix.startswith("k2_mmpc"):
-        spec = mmpc.make_spec(prefix, real, model=model)
-    else:
-        spec = builder(prefix=prefix, real=real, limits=model.limits, bases=(model,))
+    entry = controller(prefix)
+    spec = entry.architecture.build(prefix, entry.real, model)
     factors = per_sample_factors(model)
     fields = []
     for f in spec.calib:
@@ -72,8 +66,8 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
 
 
 def applicable(prefix: str, model: HammersteinModel) -> bool:
-    """Whether ``prefix`` can be generated for ``model`` (the bank needs three regions)."""
-    return not prefix.startswith("k2_mmpc") or len(model.regions) == mmpc_table.N_MODELS
+    """Whether ``prefix`` can be generated for ``model`` (k2_mmpc's switch needs three regions)."""
+    return controller(prefix).architecture.fits_model(model)
 
 
 def specs_for_model_file(path: str | Path, prefixes: list[str]

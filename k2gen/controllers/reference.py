@@ -6,7 +6,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from k2gen.controllers.registry import get_spec
+from k2gen.controllers.catalogue import get_spec
 from k2gen.controllers.spec import ControllerSpec
 
 

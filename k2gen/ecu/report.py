@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
-from k2gen.budgets import BUDGETS
+from k2gen.budgets import Budget
+from k2gen.controllers.catalogue import controller
 from k2gen.ecu.results import EcuResult
 from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, STRICT_FLAGS
 
 
 def _yes(ok: bool) -> str:
     return "pass" if ok else "FAIL"
+
+
+def _limit(budget: Budget | None, *attrs: str) -> str:
+    if budget is None:
+        return "(no budget: not measured yet)"
+    return f"(≤ {' / '.join(str(getattr(budget, a)) for a in attrs)})"
 
 
 def _baseline_table(result: EcuResult) -> list[str]:
@@ -62,17 +69,17 @@ def ecu_markdown(result: EcuResult) -> str:
               "| A2L check / update | verdict |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     for c in result.controllers:
-        b = BUDGETS[c.prefix]
+        b = controller(c.prefix).budget
         builds = " / ".join(_yes(ok) for ok in c.strict_builds.values())
         p = c.pil
         assert p is not None and c.a2l_update is not None
         a2l_ok = not c.a2l_update.other_changes and not c.a2l_update.addresses_left_zero
         lines.append(
             f"| {c.prefix} | {builds} | {_yes(not c.symbol_findings)} | {_yes(not c.cycles)} "
-            f"| {c.size['text'] + c.size['data']} (≤ {b.code_bytes}) "
-            f"| {c.static_stack_bytes} / {p.controller_stack_bytes} (≤ {b.stack_bytes}) "
+            f"| {c.size['text'] + c.size['data']} {_limit(b, 'code_bytes')} "
+            f"| {c.static_stack_bytes} / {p.controller_stack_bytes} {_limit(b, 'stack_bytes')} "
             f"| {p.instructions_per_step:.0f} / {p.max_instructions_per_step:.0f} "
-            f"(≤ {b.mean_instructions_per_step} / {b.max_instructions_per_step}) "
+            f"{_limit(b, 'mean_instructions_per_step', 'max_instructions_per_step')} "
             f"| {p.hash_hex} {_yes(p.hash_matches)} "
             f"| {_yes(c.a2l_check[0])} / {c.a2l_update.addresses_filled} addresses, "
             f"{_yes(a2l_ok)} | {'pass' if not c.failures else 'FAIL'} |")

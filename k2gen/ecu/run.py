@@ -5,8 +5,8 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
-from k2gen.budgets import BASELINE_RATIO, BUDGETS, Budget
-from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.budgets import BASELINE_RATIO, Budget
+from k2gen.controllers import catalogue, controller, get_spec
 from k2gen.ecu import a2l, misra, pil, static_checks
 from k2gen.ecu.report import ecu_markdown
 from k2gen.ecu.results import ControllerResult, EcuResult
@@ -31,8 +31,11 @@ def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> boo
     return subprocess.run(cmd, capture_output=True, text=True).returncode == 0
 
 
-def _check_budget(r: ControllerResult, budget: Budget) -> None:
+def _check_budget(r: ControllerResult, budget: Budget | None) -> None:
+    """Add a failure per budget exceeded (a controller without budgets has none yet)."""
     assert r.pil is not None
+    if budget is None:
+        return
     checks = [
         ("mean instructions per step", r.pil.instructions_per_step,
          budget.mean_instructions_per_step),
@@ -92,13 +95,13 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
         r.failures.append(f"a2ltool --strict --check: {r.a2l_check[1]}")
     if r.a2l_update.other_changes or r.a2l_update.addresses_left_zero:
         r.failures.append(f"A2L update changed more than addresses: {r.a2l_update}")
-    _check_budget(r, BUDGETS[prefix])
+    _check_budget(r, controller(prefix).budget)
     return r
 
 
 def run_ecu(prefixes: list[str] | None = None, report_path: Path | None = None) -> EcuResult:
     """Run every check; write the report when ``report_path`` is given."""
-    prefixes = prefixes or sorted(CONTROLLERS)
+    prefixes = prefixes or catalogue.prefixes()
     result = EcuResult([check_controller(p) for p in prefixes], misra.check_misra(prefixes))
     result.report_md = ecu_markdown(result)
     if report_path is not None:

@@ -7,6 +7,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from k2gen.controllers import catalogue
 from k2gen.errors import K2GenError
 
 
@@ -59,35 +60,29 @@ CROSS_CC = "arm-none-eabi-gcc"
 #: the hand-written k2_ampc, the reference a generated step is measured against (the bench
 #: on x86, the PIL on the Cortex-M); it computes on the generated header's types and state
 BASELINE_SOURCE = REPO_ROOT / "c_harness" / "k2_ampc_baseline.c"
-#: the adaptive MPCs it is written for (each also as a float32 twin): their estimator's define
-BASELINE_ESTIMATORS = {"k2_ampc": None, "k2_ampc_ug": "K2B_EST_UG", "k2_ampc_kf": "K2B_EST_KF",
-                       "k2_ampc_ff": "K2B_EST_FF"}
-#: what a controller without a hand-written twin is set against, per real type
-REFERENCE_BASELINE = {"double": "k2_ampc", "float": "k2_ampc_f32"}
-
-
-def _law(prefix: str) -> str:
-    return prefix.removesuffix("_f32")
+#: the architecture a controller without a hand-written twin is set against
+REFERENCE_BASELINE = "k2_ampc"
 
 
 def has_baseline(prefix: str) -> bool:
-    """Whether ``BASELINE_SOURCE`` implements this controller's own law."""
-    return _law(prefix) in BASELINE_ESTIMATORS
+    """Whether ``BASELINE_SOURCE`` implements this controller's own law (the catalogue says)."""
+    return catalogue.controller(prefix).architecture.hand_written is not None
 
 
 def baseline_of(prefix: str, real: str) -> str:
     """The controller whose hand-written law ``prefix`` is measured against."""
-    return prefix if has_baseline(prefix) else REFERENCE_BASELINE[real]
+    if has_baseline(prefix):
+        return prefix
+    return catalogue.architecture(REFERENCE_BASELINE).prefix(real)
 
 
 def baseline_defines(prefix: str) -> list[str]:
     """What ``BASELINE_SOURCE`` is compiled with next to ``<prefix>.h``."""
     defines = [f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
                f'-DK2B_HEADER="{prefix}.h"']
-    estimator = BASELINE_ESTIMATORS[_law(prefix)]
-    if estimator is not None:
-        defines.append(f"-D{estimator}")
-    return [*defines, "-DK2B_F32"] if prefix.endswith("_f32") else defines
+    entry = catalogue.controller(prefix)
+    defines += [f"-D{d}" for d in entry.architecture.hand_written or ()]
+    return [*defines, "-DK2B_F32"] if entry.real == "float" else defines
 
 
 def strict_flags(real: str) -> tuple[str, ...]:

@@ -12,24 +12,20 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from k2gen.controllers import catalogue  # noqa: E402
 from k2gen.sil.loop import Trajectory  # noqa: E402
 from k2gen.sil.metrics import StepMetrics, TrackingMetrics  # noqa: E402
 
-#: Thesis Tables 1, 3 and 4, steps from 0: level % -> (overshoot %, T_r ms, T_s ms)
-THESIS_AMPC = {25: (7.4, 77.49, 350.0), 50: (9.5, 108.38, 273.4), 75: (6.95, 262.2, 385.74)}
-THESIS_MULTI_MPC = {25: (4.7, 111.0, 111.0), 50: (3.19, 192.0, 192.0), 75: (2.7, 581.0, 581.0)}
-#: Table 3 (Table 4 prints 281.86 ms for the 50 % settling time; Table 3 is taken)
-THESIS_ALQR = {25: (9.6, 117.63, 373.84), 50: (12.0, 125.24, 181.86),
-               75: (26.66, 282.5, 743.87)}
 
+def thesis_cell(controller: str, level_pct: int) -> str:
+    """The thesis's result of the controller's architecture at a step level, or "–".
 
-def thesis_reference(controller: str) -> tuple[str, dict[int, tuple[float, float, float]]]:
-    """The thesis's result to set a controller against: its family's architecture."""
-    if controller.startswith(("k2_cmpc", "k2_mmpc")):
-        return "multi-MPC (Table 1)", THESIS_MULTI_MPC
-    if controller.startswith("k2_alqr"):
-        return "adaptive LQR (Table 3)", THESIS_ALQR
-    return "adaptive MPC (Table 4)", THESIS_AMPC
+    The catalogue says which thesis table an architecture is set against; one without
+    a thesis counterpart has none.
+    """
+    ref = catalogue.controller(controller).architecture.thesis
+    th = None if ref is None else ref.steps.get(level_pct)
+    return f"{th[0]} / {th[1]} / {th[2]} ({ref.label})" if th else "–"
 
 
 @dataclass(frozen=True)
@@ -66,9 +62,7 @@ def step_table(rows: Sequence[StepRow]) -> str:
     lines = []
     for r in rows:
         m = r.metrics
-        name, table = thesis_reference(r.controller)
-        th = table.get(r.level_pct)
-        thesis = f"{th[0]} / {th[1]} / {th[2]} ({name})" if th else "–"
+        thesis = thesis_cell(r.controller, r.level_pct)
         lines.append(f"| {r.controller} | {r.plant} | {r.level_pct} | {_fmt(m.overshoot_pct)} "
                      f"| {_fmt(m.rise_ms, 0)} | {_fmt(r.optimal_rise_ms, 0)} "
                      f"| {_fmt(m.settle_ms, 0)} | {_fmt(m.ess_pct_pmax, 3)} | {thesis} |")

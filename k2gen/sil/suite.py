@@ -16,6 +16,7 @@ from k2gen.actuator.model import (
     time_optimal_rise_s,
 )
 from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.controllers import catalogue
 from k2gen.controllers.reference import ReferenceController
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.native.build import BUILD_DIR, GENERATED_DIR
@@ -163,7 +164,7 @@ def generated_for_model(model_path: str | Path, prefixes: Sequence[str]
     from k2gen.codegen.write import all_files, write_tree
     from k2gen.controllers.for_model import specs_for_model_file
 
-    with_twins = [q for p in prefixes for q in (p, f"{p}_f32")]
+    with_twins = [q for p in prefixes for q in catalogue.controller(p).architecture.prefixes]
     model, specs = specs_for_model_file(model_path, with_twins)
     directory = BUILD_DIR / f"model-{model.name}" / "generated"
     write_tree(directory, all_files(with_twins, specs))
@@ -186,7 +187,7 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
     def controller(p: str) -> CController:
         return CController(p, calibration, generated.directory, generated.specs.get(p))
 
-    c64, c32 = controller(prefix), controller(f"{prefix}_f32")
+    c64, c32 = controller(prefix), controller(catalogue.controller(prefix).twin("float"))
     ref = ReferenceController(prefix, calibration, generated.specs.get(prefix))
     scenarios = list(scenarios or all_scenarios(c64.spec.limits))
     result = SuiteResult()

@@ -6,8 +6,7 @@ import math
 
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
-from k2gen.budgets import BUDGETS
-from k2gen.controllers import get_spec
+from k2gen.controllers import catalogue, get_spec
 from k2gen.controllers.alqr import N_DOUBLINGS
 from k2gen.sil.report import step_table
 from k2gen.sil.scenarios import STEP_LEVELS, ramp, stairs, step, step_sequence
@@ -36,6 +35,12 @@ MODEL_STEPS = [
     ("fastest to slowest: (0.5, no lag) -> (0.9995, 8 ms)", (0.5, 0.0), (0.9995, LAG_8MS)),
 ]
 
+
+
+def _budget(prefix: str) -> str:
+    """The mean instructions per step ``prefix`` may take on its target."""
+    budget = catalogue.controller(prefix).budget
+    return "not measured yet" if budget is None else str(budget.mean_instructions_per_step)
 
 def _samples(result: Reconvergence) -> str:
     """Samples to the tolerance, or that it was not reached within the 2000 tried."""
@@ -107,8 +112,8 @@ def _method_lines() -> list[str]:
         "Cost per step (whole controller: guards, valve bank, estimator, Riccati, law): "
         f"{x86['k2_alqr']:.0f} x86-64 instructions (float32 twin {x86['k2_alqr_f32']:.0f}) "
         "under callgrind (`docs/bench.md`); on the ECU targets the enforced budgets are "
-        f"{BUDGETS['k2_alqr'].mean_instructions_per_step} (Cortex-M7, float64) and "
-        f"{BUDGETS['k2_alqr_f32'].mean_instructions_per_step} (Cortex-M4F, float32) "
+        f"{_budget('k2_alqr')} (Cortex-M7, float64) and "
+        f"{_budget('k2_alqr_f32')} (Cortex-M4F, float32) "
         "instructions per step (measured values in `docs/ecu-report.md`).",
         "",
     ]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from k2gen.actuator.model import SINGLE_MODEL
 from k2gen.budgets import BASELINE_RATIO
-from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.controllers import catalogue, get_spec
 from k2gen.native.build import (
     BASELINE_SOURCE,
     BUILD_DIR,
@@ -156,7 +156,7 @@ def run_bench(out_file: Path, prefixes: tuple[str, ...] | None = None) -> str:
     from k2gen.studies.batch_bench import batch_bench_markdown
 
     text = bench_markdown([measure(p, with_costs=True)
-                           for p in (prefixes or sorted(CONTROLLERS))])
+                           for p in (prefixes or catalogue.prefixes())])
     if prefixes is None:
         text += "\n" + batch_bench_markdown()
     out_file.parent.mkdir(parents=True, exist_ok=True)

@@ -10,9 +10,9 @@ import pyarrow.parquet as pq
 from k2gen.campaign.report import plot_maps, summary_markdown
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.soak import run_soak, soak_markdown
+from k2gen.controllers import catalogue
 
-SHIPPED = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
-           "k2_mmpc")
+SHIPPED = catalogue.shipped_names()
 SAMPLES = 2000
 SEED = 1
 SOAK_S = 3600.0

@@ -12,6 +12,7 @@ import numpy as np
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.controllers import catalogue
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.spec import CalibField
 from k2gen.symbolic.estimators import (
@@ -23,7 +24,9 @@ from k2gen.symbolic.estimators import (
 )
 
 NOISE = Perturbations(noise_sigma_bar=0.05, seed=5)
-PREFIXES = {"ng": "k2_ampc", "ug": "k2_ampc_ug", "kf": "k2_ampc_kf", "ff": "k2_ampc_ff"}
+#: estimator -> the adaptive MPC that runs it (the catalogue's entries with an estimator)
+PREFIXES = {a.options["estimator"]: a.name for a in catalogue.architectures()
+            if "estimator" in a.options}
 #: the settings the thesis compares (figures 25-33), run without projection
 THESIS_VARIANTS = {
     "ng": [{"gamma": g, "eps_norm": 1e-6} for g in (0.1, 0.5, 1.0)],

@@ -13,15 +13,16 @@ import numpy as np  # noqa: E402
 
 from k2gen.actuator.model import THREE_REGION_MODEL, time_optimal_rise_s  # noqa: E402
 from k2gen.actuator.plant import Plant  # noqa: E402
-from k2gen.budgets import BUDGETS  # noqa: E402
-from k2gen.controllers import mmpc_table  # noqa: E402
+from k2gen.controllers import catalogue, mmpc_table  # noqa: E402
 from k2gen.controllers.mmpc_bank import ExactBank  # noqa: E402
 from k2gen.sil.loop import Trajectory, run_closed_loop  # noqa: E402
 from k2gen.sil.metrics import StepMetrics, step_metrics  # noqa: E402
 from k2gen.sil.scenarios import STEP_LEVELS, step  # noqa: E402
 
 #: Table 1 of the thesis: overshoot %, rise ms, settling ms
-THESIS_TABLE_1 = {25: (4.7, 111.0, 111.0), 50: (3.19, 192.0, 192.0), 75: (2.7, 581.0, 581.0)}
+THESIS_TABLE_1 = catalogue.THESIS_MULTI_MPC.steps
+#: k2_mmpc_f32's budget on the Cortex-M4F (the catalogue's: k2_mmpc ships with one)
+F32_BUDGET = catalogue.controller("k2_mmpc_f32").budget
 
 
 def run_table_1(bank: ExactBank | None = None
@@ -105,9 +106,9 @@ def mmpc_markdown(img_dir: Path) -> str:
         "a fixed number of operations; `make ecu` runs its float32 twin on an emulated "
         "Cortex-M4F "
         "within a budget of "
-        f"{BUDGETS['k2_mmpc_f32'].max_instructions_per_step:,} "
+        f"{F32_BUDGET.max_instructions_per_step:,} "
         "instructions per step (the measured mean and maximum are in `docs/ecu-report.md`): "
-        f"about {BUDGETS['k2_mmpc_f32'].max_instructions_per_step / 168e3:.2f} ms of a 1 ms "
+        f"about {F32_BUDGET.max_instructions_per_step / 168e3:.2f} ms of a 1 ms "
         "task at 168 MHz and one instruction per cycle.", "",
         "## How the thesis's text is read", "", doc.strip(), "",
         "## Table 1 reproduced (three-region plant, steps from 0)", "",
@@ -197,7 +198,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
                     f"{th[0]} / {th[1]:.0f} / {th[2]:.0f} | {used} |")
         plot_run(tr, active, img_dir / f"mmpc_generated_step{lv}.png",
                  f"generated k2_mmpc, step to {lv} % P_max")
-    budget = BUDGETS["k2_mmpc_f32"]
+    budget = F32_BUDGET
     return [
         "## The generated multi-MPC, `k2_mmpc` (fixed-step C)", "",
         "The exact bank above predicts with three fixed region models, one output disturbance "

@@ -23,11 +23,9 @@ from k2gen.campaign.corners import corner_samples
 from k2gen.campaign.report import plot_maps
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.runner import run_chunk
-from k2gen.controllers import get_spec
-from k2gen.sil.report import THESIS_AMPC
+from k2gen.controllers import catalogue, get_spec
 
-SHIPPED = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
-           "k2_mmpc")
+SHIPPED = catalogue.shipped_names()
 SAMPLES, SEED = 10000, 1
 BEFORE_CSV = Path("docs/data/robustness_before.csv")
 #: the nominal 10-90 % rise of k2_ampc in the SIL summary at commit 3d819c8, ms
@@ -144,7 +142,7 @@ def nominal_table() -> list[str]:
              "overshoot % / rise ms / settle ms |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         before = RISE_BEFORE_MS[(r["base"], r["level_pct"])]
-        thesis = " / ".join(f"{v:g}" for v in THESIS_AMPC[r["level_pct"]])
+        thesis = " / ".join(f"{v:g}" for v in catalogue.THESIS_AMPC.steps[r["level_pct"]])
         lines.append(f"| {r['base']} | {r['level_pct']} | {before} | {r['rise_ms']:g} | "
                      f"{r['rise_ms'] / before:.2f} | {r['overshoot_pct']:.1f} | "
                      f"{r['settle_ms']:g} | {r['optimal_rise_ms']:g} | {thesis} |")

@@ -14,9 +14,9 @@ import pytest
 from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples
 from k2gen.campaign.runner import run_chunk
+from k2gen.controllers import catalogue
 
-ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
-          "k2_mmpc")
+ROBUST = catalogue.shipped_names()
 REQUIRED_PASS = 0.98
 SAMPLES, SEED = 500, 14
 

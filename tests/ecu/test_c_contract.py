@@ -10,24 +10,13 @@ from pathlib import Path
 import pytest
 
 from k2gen.budgets import BASELINE_RATIO
-from k2gen.controllers import CONTROLLERS, get_spec
+from k2gen.controllers import catalogue, get_spec
 from k2gen.ecu.static_checks import symbol_findings, symbols
 from k2gen.native.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
 from k2gen.studies.bench import measure
 from tests.conftest import need_tool
 
-PREFIXES = sorted(CONTROLLERS)
-#: instructions per step at -O2 on x86-64 under callgrind (docs/bench.md has the measured
-#: figures): a regression of more than ~8 % fails here before it reaches the ECU budget
-INSTRUCTION_BUDGET = {"k2_ampc": 2000, "k2_ampc_f32": 2000,
-                      "k2_ampc_ug": 1990, "k2_ampc_ug_f32": 1980, "k2_ampc_kf": 2110,
-                      "k2_ampc_kf_f32": 2110, "k2_ampc_ff": 2100, "k2_ampc_ff_f32": 2100,
-                      # the valve bank and 7 dual active-set steps: below DAQP's exact
-                      # solve alone (14.4k, docs/qp-bench.md), issue 15
-                      "k2_cmpc": 13600, "k2_cmpc_f32": 13800,
-                      "k2_alqr": 4010, "k2_alqr_f32": 4030,
-                      # k2_cmpc's QP behind the thesis's switch
-                      "k2_mmpc": 14500, "k2_mmpc_f32": 14650}
+PREFIXES = catalogue.prefixes()
 
 
 def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
@@ -76,9 +65,9 @@ def test_float32_twin_has_no_double_literal_or_call() -> None:
 def test_instructions_per_step_within_budget_and_target(prefix: str) -> None:
     need_tool("valgrind")
     row = measure(prefix)
-    assert row.generated <= INSTRUCTION_BUDGET[prefix]
+    assert row.generated <= catalogue.controller(prefix).cost.x86_instructions_per_step
     # every adaptive MPC has a hand-written twin and keeps within 1.2x of it (issue 16)
-    assert row.same_law == prefix.removesuffix("_f32").startswith("k2_ampc")
+    assert row.same_law == (catalogue.controller(prefix).architecture.hand_written is not None)
     if row.same_law:
         assert row.ratio <= BASELINE_RATIO
 

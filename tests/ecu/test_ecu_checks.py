@@ -7,8 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from k2gen.budgets import BUDGETS
-from k2gen.controllers import CONTROLLERS
+from k2gen.controllers import catalogue
 from k2gen.ecu import a2l
 from k2gen.ecu.misra import Deviation, Finding, load_deviations
 from k2gen.ecu.static_checks import CallGraph, Symbol, call_graph, symbol_findings
@@ -27,13 +26,13 @@ def ecu(tmp_path_factory):
 
 
 def test_every_controller_passes_every_check(ecu) -> None:
-    assert sorted(c.prefix for c in ecu.controllers) == sorted(CONTROLLERS)
+    assert sorted(c.prefix for c in ecu.controllers) == catalogue.prefixes()
     assert ecu.failures == []
 
 
 def test_pil_hash_equals_host_and_counts_are_within_budget(ecu) -> None:
     for c in ecu.controllers:
-        b = BUDGETS[c.prefix]
+        b = catalogue.controller(c.prefix).budget
         assert c.pil.hash_matches and c.pil.steps > 4000
         assert 100 < c.pil.instructions_per_step <= b.mean_instructions_per_step
         assert c.pil.max_instructions_per_step <= b.max_instructions_per_step
@@ -43,7 +42,7 @@ def test_pil_hash_equals_host_and_counts_are_within_budget(ecu) -> None:
 def test_every_adaptive_mpc_is_within_1_2x_its_hand_written_twin_on_target(ecu) -> None:
     twins = [c for c in ecu.controllers if c.baseline_pil is not None]
     assert sorted(c.prefix for c in twins) == sorted(
-        p for p in CONTROLLERS if p.removesuffix("_f32").startswith("k2_ampc"))
+        p for p, c in catalogue.controllers().items() if c.architecture.hand_written is not None)
     for c in twins:
         assert c.baseline_pil.hash_matches and c.baseline_pil.steps == c.pil.steps
         assert c.baseline_ratio <= 1.2

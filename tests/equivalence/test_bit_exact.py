@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from k2gen.controllers import catalogue
 from k2gen.controllers.reference import ReferenceController
 from k2gen.native.ffi import CController
 
@@ -32,7 +33,7 @@ def _same(a: float, b: float) -> bool:
     return np.float64(a).tobytes() == np.float64(b).tobytes()
 
 
-DOUBLE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
+DOUBLE = catalogue.prefixes("double")
 
 
 @pytest.mark.parametrize("prefix", DOUBLE)
@@ -61,19 +62,22 @@ def test_init_equals_casadi_for_an_initial_covariance_outside_its_bounds() -> No
             assert cal["cov_min"] <= c.state[names.index(entry)] <= cal["cov_max"]
 
 
-#: per controller family, fields that exist there, each made invalid in its own way (NaN,
-#: a broken relation, out of range, infinite)
-INVALID = {
-    "k2_ampc": [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0),
-                ("move_weight", -1.0), ("m1_r1_u_dz_ma", math.inf),
-                ("m1_r1_p_upper_bar", 1.0)],
-    "k2_cmpc": [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0), ("r_dw", -1.0),
-                ("m1_r1_u_dz_ma", math.inf), ("ref_pole", 1.0)],
-    "k2_alqr": [("est_deadband_bar", math.nan), ("gain_factor_max", 0.5), ("q_x", 0.0),
-                ("q_i", -1.0), ("m0_r0_pole", 1.0)],
-}
+#: front-end fields every architecture has, each made invalid in its own way (NaN, a
+#: broken relation, out of range, infinite)
+FRONT_END_INVALID = [("est_deadband_bar", math.nan), ("gain_factor_min", 0.0),
+                     ("gain_factor_max", 0.5), ("m1_r1_u_dz_ma", math.inf),
+                     ("m1_r1_p_upper_bar", 1.0), ("m0_r0_pole", 1.0)]
+#: per law (the builder's module), law fields made invalid
+LAW_INVALID = {"ampc": [("move_weight", -1.0)], "cmpc": [("r_dw", -1.0), ("ref_pole", 1.0)],
+               "alqr": [("q_x", 0.0), ("q_i", -1.0)]}
+
+
+def _law(prefix: str) -> str:
+    return str(catalogue.controller(prefix).architecture.builder).split(":")[0].split(".")[-1]
+
+
 INVALID_CASES = [(p, f, v) for p in DOUBLE
-                 for f, v in INVALID["k2_ampc" if p.startswith("k2_ampc") else p]]
+                 for f, v in FRONT_END_INVALID + LAW_INVALID.get(_law(p), [])]
 
 
 @pytest.mark.parametrize("prefix,field,value", INVALID_CASES)

@@ -11,6 +11,7 @@ import pytest
 
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
+from k2gen.controllers import catalogue
 from k2gen.controllers.reference import ReferenceController
 from k2gen.native.build import (
     BASELINE_SOURCE,
@@ -44,7 +45,8 @@ def test_independent_implementation_agrees(model, pert, scenario) -> None:
     assert np.max(np.abs(u - traj.u_ma)) <= 1e-9 * SINGLE_MODEL.limits.u_max_ma
 
 
-BASELINE_LAWS = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff"]
+BASELINE_LAWS = [p for p in catalogue.prefixes("double")
+                 if catalogue.controller(p).architecture.hand_written is not None]
 
 
 def _baseline(prefix: str):

@@ -16,7 +16,7 @@ import pytest
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
 from k2gen.codegen.write import all_files, diff_dirs, write_tree
-from k2gen.controllers import CONTROLLERS
+from k2gen.controllers import catalogue
 from k2gen.native.build import GENERATED_DIR
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import run_closed_loop
@@ -33,16 +33,16 @@ RUNS = {
 
 def test_regenerated_output_equals_generated() -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        write_tree(Path(tmp), all_files(sorted(CONTROLLERS)))
+        write_tree(Path(tmp), all_files(catalogue.prefixes()))
         assert diff_dirs(Path(tmp), GENERATED_DIR) == []
 
 
 def test_codegen_is_deterministic_within_a_process() -> None:
-    prefixes = sorted(CONTROLLERS)
+    prefixes = catalogue.prefixes()
     assert all_files(prefixes) == all_files(prefixes)
 
 
-@pytest.mark.parametrize("prefix", sorted(CONTROLLERS))
+@pytest.mark.parametrize("prefix", catalogue.prefixes())
 @pytest.mark.parametrize("name", sorted(RUNS))
 def test_closed_loop_equals_stored_trajectory(prefix: str, name: str) -> None:
     model, pert, scenario = RUNS[name]

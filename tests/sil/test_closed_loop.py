@@ -8,6 +8,7 @@ import pytest
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, time_optimal_rise_s
 from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.controllers import catalogue
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.metrics import step_metrics
@@ -15,7 +16,9 @@ from k2gen.sil.scenarios import step
 from k2gen.sil.suite import run_sil_suite
 
 P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
-ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
+#: k2_mmpc has its own SIL checks (tests/sil/test_mmpc.py): its switch needs the
+#: three-region valve's tables, and by default it sends k2_cmpc's commands
+ADAPTIVE = [p for p in catalogue.shipped_names() if p != "k2_mmpc"]
 #: float32 against float64 on the same inputs, compared on the current above the dead zone
 #: (0 mA and u_dz both leave the valve shut). Rounding alone stays below one LSB of a
 #: 12-bit current driver (U_max / 4096 = 0.24 mA; k2_ampc measures 0.008 mA). Where

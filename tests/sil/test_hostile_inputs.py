@@ -11,18 +11,18 @@ from hypothesis import strategies as st
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
+from k2gen.controllers import catalogue
 from k2gen.native.ffi import CController
 
 P_MAX, U_MAX, TS = LIMITS.p_max_bar, LIMITS.u_max_ma, LIMITS.ts_s
 CTRL = CController("k2_ampc")
 P_LO, P_HI = CTRL.calibration["p_meas_min_bar"], CTRL.calibration["p_meas_max_bar"]
-SHIPPED = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr", "k2_mmpc"]
-CONTROLLERS = {p: CController(p) for p in SHIPPED + [p + "_f32" for p in SHIPPED]}
+CONTROLLERS = {p: CController(p) for p in catalogue.prefixes(shipped_only=True)}
 
 
 def received(prefix: str, value: float) -> float:
     """The value the controller computes with: a float32 twin rounds its inputs."""
-    if not prefix.endswith("_f32"):
+    if catalogue.controller(prefix).real == "double":
         return value
     with np.errstate(over="ignore"):
         return float(np.float32(value))
