@@ -14,7 +14,7 @@ NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
-	qp-bench alqr-check identification mmpc campaign campaign-doc robustness lint clean
+	qp-bench alqr-check identification mmpc campaign campaign-doc robustness readme lint clean
 
 venv: $(STAMP)
 
@@ -96,6 +96,10 @@ qp-bench: build
 
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md
+
+# the README's table of controllers, from the catalogue and the measured pages
+readme: $(STAMP)
+	$(PY) -m k2gen readme --out README.md
 
 clean:
 	rm -rf build out .pytest_cache .ruff_cache

@@ -278,6 +278,14 @@ def _cmd_qp_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_readme(args: argparse.Namespace) -> int:
+    from k2gen.studies.readme_table import write_readme_table
+
+    write_readme_table(Path(args.out))
+    print(f"k2gen: the controllers table of {args.out} rewritten from the catalogue")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from k2gen.studies.bench import run_bench
 

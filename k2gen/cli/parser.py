@@ -17,6 +17,7 @@ from k2gen.cli.commands import (
     _cmd_ecu,
     _cmd_identify,
     _cmd_qp_bench,
+    _cmd_readme,
     _cmd_sil,
     _cmd_study,
 )
@@ -158,6 +159,12 @@ def _add_studies(sub, with_controllers) -> None:
     p = sub.add_parser("qp-bench", help="k2_cmpc against OSQP's generated code and DAQP")
     p.add_argument("--out", default="docs/qp-bench.md")
     p.set_defaults(func=_cmd_qp_bench)
+
+    p = sub.add_parser("readme", help="the README's table of controllers, from the catalogue "
+                       "and the figures of docs/bench.md, ecu-report.md and robustness.md")
+    p.add_argument("--out", default="README.md", help="the README to rewrite the table of "
+                   "(default: %(default)s)")
+    p.set_defaults(func=_cmd_readme)
 
     p = sub.add_parser("bench", help="instructions per step under callgrind, against baseline")
     p.add_argument("--out", default="docs/bench.md")
