@@ -23,43 +23,21 @@ every saturated rise).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import casadi as ca
 
-from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
-from k2gen.controllers.estimator_options import ESTIMATORS
-from k2gen.controllers.front_end import (
-    DEFAULT_BASES,
-    INIT_ONLY,
-    OUTPUTS,
-    OUTPUTS_FROM_STATE,
-    STATUS_BITS,
-    calibration_table,
-    carried_state,
-    front_end,
-    initial_state,
-    layout_for,
-    past_currents,
-    state_after,
-    state_signals,
-    status_word,
-)
-from k2gen.controllers.spec import (
-    CalibField,
-    ControllerSpec,
-    CrossCheck,
-    Signal,
-    SolverStages,
-    StatusBit,
-)
-from k2gen.symbolic import valve_bank as vb
+from k2gen.actuator.model import HammersteinModel, Limits
+from k2gen.controllers.assemble import assemble
+from k2gen.controllers.front_end import FrontEnd, FrontEndResult
+from k2gen.controllers.law import LawResult, Prepared
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.riccati import doubling_step, lqr_gain, pack, riccati_map, unpack
 
 #: doublings per sample, 2^8 = 256 Riccati iterations, warm-started (docs/alqr.md has how
 #: fast the gain follows a jump of the model)
 N_DOUBLINGS = 8
-ESTIMATOR = ESTIMATORS["ng"]
 RICCATI_STATE = (
     Signal("ric_s_11", "-", "Riccati solution, pressure entry (full-scale units)"),
     Signal("ric_s_12", "-", "Riccati solution, cross entry"),
@@ -115,102 +93,72 @@ def solution_matrix(entries: list[ca.SX]) -> ca.SX:
     return ca.vertcat(ca.horzcat(entries[0], entries[1]), ca.horzcat(entries[1], entries[2]))
 
 
-#: what prepare hands to finish before the front end's state
-CARRY = ("meas_ok", "ref_ok", "r", "error_bar", "pole", "lag_pole", "x_1", "x_2", "u_ss",
-         "ma_per_unit")
-FINISH_CALIB = ("r_open_bar",)
+#: what prepare hands to finish (after the front end's carry head)
+CARRY = ("pole", "lag_pole", "x_1", "x_2", "u_ss", "ma_per_unit")
 
 
-def build_stages(prefix: str, limits: Limits, bases: Sequence[HammersteinModel]
-                 ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...],
-                            tuple[Signal, ...], SolverStages, ca.Function]:
-    """Calibration, relations, state, the staged step (prepare, doubling x N, finish), init.
+@dataclass(frozen=True)
+class LqrLaw:
+    """The LQR about the model's steady state, its Riccati solution doubled every sample.
 
     In C the doubling is one small function called ``N_DOUBLINGS`` times in a loop, not
     unrolled: 4 KB of code instead of about 13 KB, for 14 % more instructions (Cortex-M7).
     """
-    fields, checks = calibration_table(limits, ESTIMATOR, bases, law_fields())
-    layout = layout_for(bases)
-    state = (*state_signals(layout, ESTIMATOR, bases), *RICCATI_STATE)
-    c = {f.name: ca.SX.sym(f.name) for f in fields}
-    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
-    x = ca.SX.sym("x", len(state))
-    xs = ca.vertsplit(x)
-    calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
 
-    carry, start = _prepare_outputs(xs, c, calib_ok, p_meas, p_ref, limits, bases)
-    prepare = ca.Function(f"{prefix}_prepare",
-                          [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
-                          [ca.densify(carry), ca.densify(start)],
-                          ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
-                          ["carry", "iterate"])
-    it = ca.SX.sym("it", start.shape[0])
-    # dense: the C buffers hold every entry, structural zeros included
-    iterate = ca.Function(f"{prefix}_iterate", [it],
-                          [ca.densify(pack(*doubling_step(*unpack(it))))], ["it"], ["it_next"])
-    carry_in, it_in = ca.SX.sym("carry", carry.shape[0]), ca.SX.sym("it", start.shape[0])
-    x_next, u, status, error = _finish(xs, carry_in, unpack(it_in), c, calib_ok, limits,
-                                       layout)
-    finish = ca.Function(f"{prefix}_finish",
-                         [x, carry_in, it_in, *[c[n] for n in FINISH_CALIB], calib_ok],
-                         [x_next, u, status, error],
-                         ["x", "carry", "it", *FINISH_CALIB, "calib_ok"],
-                         ["x_next", "u", "status", "pred_error"])
-    # the Riccati solution starts cold (zero): the first sample's doublings give the gain
-    # of a 256-step horizon
-    x0 = ca.vertcat(initial_state(layout, ESTIMATOR, c), ca.DM.zeros(len(RICCATI_STATE)))
-    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
-                       [f.name for f in fields], ["x0"])
-    stages = SolverStages(prepare, iterate, N_DOUBLINGS, finish, FINISH_CALIB)
-    return fields, checks, state, stages, init
+    limits: Limits
+    fields: tuple[CalibField, ...] = field(default_factory=law_fields)
+    state: tuple[Signal, ...] = RICCATI_STATE
+    outputs: tuple[Signal, ...] = ()
+    outputs_from_state: tuple[tuple[str, str], ...] = ()
+    status_bits: tuple[StatusBit, ...] = (SOLVER_BIT,)
+    n_iter: int = N_DOUBLINGS
+    finish_calib: tuple[str, ...] = ()
+    summary: str = SUMMARY.format(n=N_DOUBLINGS, iters=2 ** N_DOUBLINGS)
 
+    def initial_state(self, c: dict[str, ca.SX]) -> list:
+        """The Riccati solution, cold (zero).
 
-def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_meas: ca.SX,
-                     p_ref: ca.SX, limits: Limits, bases: Sequence[HammersteinModel]
-                     ) -> tuple[ca.SX, ca.SX]:
-    """Front end, the deviation state, the doubling's starting point; the carry to finish."""
-    P = limits.p_max_bar
-    fe = front_end(xs[:-len(RICCATI_STATE)], c, p_meas, p_ref, calib_ok, limits, ESTIMATOR,
-                   bases)
-    loc, lag = fe.pred.local, fe.lag_pole
-    u_ss = loc.u_dz + ((1.0 - loc.pole) * fe.r_bar - fe.model.bias_bar) / loc.gain
-    x_1 = (fe.pred.p_bar - fe.r_bar) / P
-    x_2 = loc.gain * (fe.pred.current_ma - u_ss) / P
-    A, B = lqr_model(loc.pole, lag)
-    start = pack(A, ca.mtimes(B, B.T), cost_weights(c))
-    carry = ca.vertcat(fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, loc.pole, lag, x_1, x_2,
-                       u_ss, P / loc.gain, *carried_state(fe))
-    return carry, start
+        The first sample's doublings give the gain of a 256-step horizon.
+        """
+        return [ca.DM.zeros(len(RICCATI_STATE))]
 
+    def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
+                ) -> Prepared:
+        """The deviation state and the doubling's starting point."""
+        P = self.limits.p_max_bar
+        loc, lag = fe.pred.local, fe.lag_pole
+        u_ss = loc.u_dz + ((1.0 - loc.pole) * fe.r_bar - fe.model.bias_bar) / loc.gain
+        x_1 = (fe.pred.p_bar - fe.r_bar) / P
+        x_2 = loc.gain * (fe.pred.current_ma - u_ss) / P
+        A, B = lqr_model(loc.pole, lag)
+        start = pack(A, ca.mtimes(B, B.T), cost_weights(c))
+        return Prepared([loc.pole, lag, x_1, x_2, u_ss, P / loc.gain], start)
 
-def _finish(xs: list[ca.SX], carry_in: ca.SX, doubled: tuple[ca.SX, ca.SX, ca.SX],
-            c: dict[str, ca.SX], calib_ok: ca.SX, limits: Limits, layout: vb.Hypotheses
-            ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """Warm start, gain, law, saturation and the next state."""
-    fin = dict(zip(CARRY, ca.vertsplit(carry_in[:len(CARRY)]), strict=True))
-    carried = ca.vertsplit(carry_in[len(CARRY):])
-    u_past = past_currents(xs, layout, ESTIMATOR)
-    ric_old = xs[-len(RICCATI_STATE):]
-    A, B = lqr_model(fin["pole"], fin["lag_pole"])
-    S = riccati_map(*doubled, solution_matrix(ric_old[:3]))
-    K = lqr_gain(A, B, ca.SX(1.0), S)
-    u_free = fin["u_ss"] - fin["ma_per_unit"] * (K[0] * fin["x_1"] + K[1] * fin["x_2"])
-    ok = in_range(u_free, -1e9, 1e9)  # NaN and infinities fail
-    for entry in solution_entries(S):
-        ok = both(ok, in_range(entry, -1e30, 1e30))
-    u_max = limits.u_max_ma
-    u_law = clamp(select(ok, u_free, u_past[0]), 0.0, u_max)
-    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
-    # closes the valve too
-    u = ca.if_else(both(calib_ok, c["r_open_bar"] < fin["r"]), u_law, 0.0)
-    # invalid calibration: the Riccati solution frozen; a failed one restarts cold
-    s_next = [select(both(calib_ok, ok), new, select(calib_ok, 0.0, old))
-              for new, old in zip(solution_entries(S), ric_old[:3], strict=True)]
-    model = [select(calib_ok, new, old)
-             for new, old in zip((fin["pole"], fin["lag_pole"]), ric_old[3:], strict=True)]
-    x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR), *s_next, *model)
-    status = status_word(fin["meas_ok"], fin["ref_ok"], calib_ok, select(calib_ok, ok, 1.0))
-    return x_next, u, status, fin["error_bar"]
+    def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
+        """One doubling, the same in both precisions."""
+        it = ca.SX.sym("it", prepared.start.shape[0])
+        # dense: the C buffers hold every entry, structural zeros included
+        return ca.Function(name, [it], [ca.densify(pack(*doubling_step(*unpack(it))))],
+                           ["it"], ["it_next"])
+
+    def finish(self, carry: ca.SX, it: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX,
+               x_law: list[ca.SX], u_hold_ma: ca.SX) -> LawResult:
+        """Warm start, gain, law, saturation and the Riccati state."""
+        fin = dict(zip(CARRY, ca.vertsplit(carry), strict=True))
+        A, B = lqr_model(fin["pole"], fin["lag_pole"])
+        S = riccati_map(*unpack(it), solution_matrix(x_law[:3]))
+        K = lqr_gain(A, B, ca.SX(1.0), S)
+        u_free = fin["u_ss"] - fin["ma_per_unit"] * (K[0] * fin["x_1"] + K[1] * fin["x_2"])
+        ok = in_range(u_free, -1e9, 1e9)  # NaN and infinities fail
+        for entry in solution_entries(S):
+            ok = both(ok, in_range(entry, -1e30, 1e30))
+        u_law = clamp(select(ok, u_free, u_hold_ma), 0.0, self.limits.u_max_ma)
+        # invalid calibration: the Riccati solution frozen; a failed one restarts cold
+        s_next = [select(both(calib_ok, ok), new, select(calib_ok, 0.0, old))
+                  for new, old in zip(solution_entries(S), x_law[:3], strict=True)]
+        model = [select(calib_ok, new, old)
+                 for new, old in zip((fin["pole"], fin["lag_pole"]), x_law[3:], strict=True)]
+        return LawResult(u_law, select(calib_ok, ok, 1.0), [*s_next, *model])
 
 
 def make_spec(prefix: str = "k2_alqr", real: str = "double", limits: Limits | None = None,
@@ -219,15 +167,5 @@ def make_spec(prefix: str = "k2_alqr", real: str = "double", limits: Limits | No
 
     ``bases`` are the base models of the valve bank (by default the thesis's two).
     """
-    limits = limits or SINGLE_MODEL.limits
-    bases = tuple(bases or DEFAULT_BASES)
-    fields, checks, state, stages, init = build_stages(prefix, limits, bases)
-    return ControllerSpec(
-        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=checks,
-        state=state, outputs=OUTPUTS, status_bits=STATUS_BITS + (SOLVER_BIT,),
-        step=stages.composed_step(prefix), init=init,
-        summary=SUMMARY.format(n=N_DOUBLINGS, iters=2 ** N_DOUBLINGS),
-        outputs_from_state=OUTPUTS_FROM_STATE,
-        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
-        solver=stages,
-    )
+    front = FrontEnd.create(limits, "ng", bases)
+    return assemble(front, LqrLaw(front.limits), prefix, real)

@@ -3,27 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import casadi as ca
 
-from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
-from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
-from k2gen.controllers.front_end import (
-    DEFAULT_BASES,
-    INIT_ONLY,
-    OUTPUTS_FROM_STATE,
-    STATUS_BITS,
-    calibration_table,
-    front_end,
-    initial_state,
-    layout_for,
-    next_state,
-    state_signals,
-    status_word,
-)
-from k2gen.controllers.front_end import OUTPUTS as FRONT_OUTPUTS
-from k2gen.controllers.spec import CalibField, ControllerSpec, Signal
-from k2gen.symbolic.logic import both
+from k2gen.actuator.model import HammersteinModel, Limits
+from k2gen.controllers.assemble import assemble
+from k2gen.controllers.front_end import FrontEnd, FrontEndResult
+from k2gen.controllers.law import LawResult
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.pfc import coincidence_move
 
 SUMMARY_NG = (
@@ -59,38 +47,42 @@ def law_fields() -> tuple[CalibField, ...]:
     )
 
 
-def build_functions(prefix: str, limits: Limits, option: EstimatorOption,
-                    bases: Sequence[HammersteinModel], fields: tuple[CalibField, ...],
-                    n_state: int) -> tuple[ca.Function, ca.Function]:
-    """The CasADi ``step`` and ``init`` functions over ``fields`` and ``n_state`` entries."""
-    c = {f.name: ca.SX.sym(f.name) for f in fields}
-    layout = layout_for(bases)
-    x = ca.SX.sym("x", n_state)
-    p_meas, p_ref = ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
-    calib_ok = ca.SX.sym("calib_ok")
-    fe = front_end(ca.vertsplit(x), c, p_meas, p_ref, calib_ok, limits, option, bases)
-    decay = c["ref_pole"] ** HORIZON
-    u_law = coincidence_move(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
-                             fe.pred.current_ma, fe.r_bar, decay, HORIZON,
-                             fe.bank.u_past[0], c["move_weight"], limits.u_max_ma)
-    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
-    # closes the valve too
-    u = ca.if_else(both(calib_ok, c["r_open_bar"] < fe.r_bar), u_law, 0.0)
-    x_next = ca.vertcat(*next_state(fe, u))
-    status = status_word(fe.meas_ok, fe.ref_ok, calib_ok)
-    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
-    step = ca.Function(f"{prefix}_casadi_step",
-                       [x, *[c[n] for n in step_names], calib_ok, p_meas, p_ref],
-                       [x_next, u, status, fe.error_bar, fe.pred.p_bar],
-                       ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
-                       ["x_next", "u", "status", "pred_error", "p_pred"])
-    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields],
-                       [initial_state(layout, option, c)], [f.name for f in fields], ["x0"])
-    return step, init
+
+@dataclass(frozen=True)
+class CoincidenceLaw:
+    """One move held over ``HORIZON`` samples puts the predicted pressure on the trajectory."""
+
+    limits: Limits
+    summary: str
+    fields: tuple[CalibField, ...] = field(default_factory=law_fields)
+    state: tuple[Signal, ...] = ()
+    outputs: tuple[Signal, ...] = (
+        Signal("p_pred", "bar", "pressure predicted for when the move starts to act"),)
+    outputs_from_state: tuple[tuple[str, str], ...] = ()
+    status_bits: tuple[StatusBit, ...] = ()
+
+    def initial_state(self, c: dict[str, ca.SX]) -> list:
+        """No state of its own."""
+        return []
+
+    def move(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]) -> LawResult:
+        """The coincidence move, the dead-zone inverse included; ``p_pred`` beside it."""
+        decay = c["ref_pole"] ** HORIZON
+        u = coincidence_move(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
+                             fe.pred.current_ma, fe.r_bar, decay, HORIZON, fe.bank.u_past[0],
+                             c["move_weight"], self.limits.u_max_ma)
+        return LawResult(u, outputs=[fe.pred.p_bar])
 
 
-OUTPUTS = (*FRONT_OUTPUTS,
-           Signal("p_pred", "bar", "pressure predicted for when the move starts to act"))
+def summary(front: FrontEnd) -> str:
+    """The header's paragraph for the estimator of ``front``."""
+    option = front.option
+    if option.key == "ng":
+        return SUMMARY_NG.format(horizon=HORIZON)
+    return SUMMARY_OTHER.format(
+        horizon=HORIZON, title=option.title,
+        cov=", with a covariance kept symmetric, positive definite and within "
+            "[cov_min, cov_max]" if option.has_covariance else "")
 
 
 def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "ng",
@@ -102,21 +94,5 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "n
     ``kf``, ``ff``; ``bases`` the base models of the valve bank (by default the thesis's
     single and three-region models).
     """
-    limits = limits or SINGLE_MODEL.limits
-    bases = tuple(bases or DEFAULT_BASES)
-    option = ESTIMATORS[estimator]
-    fields, checks = calibration_table(limits, option, bases, law_fields())
-    state = state_signals(layout_for(bases), option, bases)
-    step, init = build_functions(prefix, limits, option, bases, fields, len(state))
-    summary = (SUMMARY_NG.format(horizon=HORIZON) if estimator == "ng" else
-               SUMMARY_OTHER.format(
-                   horizon=HORIZON, title=option.title,
-                   cov=", with a covariance kept symmetric, positive definite and within "
-                       "[cov_min, cov_max]" if option.has_covariance else ""))
-    return ControllerSpec(
-        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=checks,
-        state=state, outputs=OUTPUTS,
-        status_bits=STATUS_BITS, step=step, init=init, summary=summary,
-        outputs_from_state=OUTPUTS_FROM_STATE,
-        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
-    )
+    front = FrontEnd.create(limits, estimator, bases)
+    return assemble(front, CoincidenceLaw(front.limits, summary(front)), prefix, real)

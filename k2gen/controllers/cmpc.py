@@ -12,40 +12,16 @@ times in a loop) and ``finish`` (first move, state).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import casadi as ca
 
-from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
-from k2gen.controllers.front_end import (
-    DEFAULT_BASES,
-    INIT_ONLY,
-    OUTPUTS,
-    OUTPUTS_FROM_STATE,
-    calibration_table,
-    carried_state,
-    front_end,
-    initial_state,
-    layout_for,
-    past_currents,
-    state_after,
-    state_signals,
-    status_word,
-)
-from k2gen.controllers.qp_stage import (
-    DEFAULT_HORIZONS,
-    ESTIMATOR,
-    N_ITERATIONS,
-    QP_STATUS_BITS,
-    SOLVER_SETTINGS,
-    applied_move,
-    carry_head,
-    law_fields,
-    solver_start,
-    split_carry,
-)
-from k2gen.controllers.spec import CalibField, ControllerSpec, CrossCheck, Signal, SolverStages
-from k2gen.symbolic import dual_active_set as das
-from k2gen.symbolic import valve_bank as vb
+from k2gen.actuator.model import HammersteinModel, Limits
+from k2gen.controllers import qp_stage
+from k2gen.controllers.assemble import assemble
+from k2gen.controllers.front_end import FrontEnd, FrontEndResult
+from k2gen.controllers.law import LawResult, Prepared
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.qp import Horizons
 
 SUMMARY = (
@@ -61,74 +37,47 @@ SUMMARY = (
 )
 
 
-def build_stages(prefix: str, limits: Limits, horizons: Horizons, real: str,
-                 bases: Sequence[HammersteinModel]
-                 ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...],
-                            tuple[Signal, ...], SolverStages, ca.Function]:
-    """Calibration, relations, state, the prepare/iterate/finish stages and init."""
-    fields, checks = calibration_table(limits, ESTIMATOR, bases, law_fields())
-    layout = layout_for(bases)
-    n = horizons.n
-    state = state_signals(layout, ESTIMATOR, bases)
-    c = {f.name: ca.SX.sym(f.name) for f in fields}
-    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
-    x = ca.SX.sym("x", len(state))
-    xs = ca.vertsplit(x)
-    calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
-    step_inputs = [x, *[c[k] for k in step_names], calib_ok, p_meas, p_ref]
-    step_input_names = ["x", *step_names, "calib_ok", "p_meas", "p_ref"]
 
-    qp_vec, carry, it0, G = _prepare_outputs(xs, c, calib_ok, p_meas, p_ref, limits,
-                                             horizons, bases)
-    # dense: the iterations read every entry, structural zeros included
-    prepare = ca.Function(f"{prefix}_prepare", step_inputs,
-                          [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
-                          step_input_names, ["qp", "carry", "iterate"])
-    iterate = das.iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0],
-                                     SOLVER_SETTINGS[real])
+@dataclass(frozen=True)
+class QpLaw:
+    """The condensed QP over ``horizons`` every sample, its first move sent."""
 
-    carry_in = ca.SX.sym("carry", carry.shape[0])
-    it_in = ca.SX.sym("it", iterate.size1_in(1))
-    finish_names = ["r_open_bar", "dw_max_ma"]
-    x_next, u, status, error = _finish_outputs(xs, carry_in, it_in, c, calib_ok, limits,
-                                               layout, n)
-    finish = ca.Function(f"{prefix}_finish",
-                         [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
-                         [x_next, u, status, error],
-                         ["x", "carry", "it", *finish_names, "calib_ok"],
-                         ["x_next", "u", "status", "pred_error"])
-    x0 = initial_state(layout, ESTIMATOR, c)
-    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
-                       [f.name for f in fields], ["x0"])
-    stages = SolverStages(prepare, iterate, N_ITERATIONS, finish, finish_names)
-    return fields, checks, state, stages, init
+    limits: Limits
+    horizons: Horizons = qp_stage.DEFAULT_HORIZONS
+    fields: tuple[CalibField, ...] = field(default_factory=qp_stage.law_fields)
+    state: tuple[Signal, ...] = ()
+    outputs: tuple[Signal, ...] = ()
+    outputs_from_state: tuple[tuple[str, str], ...] = ()
+    status_bits: tuple[StatusBit, ...] = (qp_stage.SOLVER_BIT,)
+    n_iter: int = qp_stage.N_ITERATIONS
+    #: finish does not read the slew bound (the first move's range comes in the carry); it
+    #: is one of finish's arguments in the generated C, kept so that C stays as it is
+    finish_calib: tuple[str, ...] = ("dw_max_ma",)
 
+    @property
+    def summary(self) -> str:
+        """The header's paragraph."""
+        return SUMMARY.format(hp=self.horizons.hp, hc=self.horizons.hc, n=self.n_iter)
 
-def _prepare_outputs(xs: list[ca.SX], c: dict[str, ca.SX], calib_ok: ca.SX, p_meas: ca.SX,
-                     p_ref: ca.SX, limits: Limits, horizons: Horizons,
-                     bases: Sequence[HammersteinModel]
-                     ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """Front end, the QP from the predicted state, the solver's start.
+    def initial_state(self, c: dict[str, ca.SX]) -> list:
+        """No state of its own."""
+        return []
 
-    Returns the packed QP, the carry to finish, the solver's starting point and ``G``.
-    """
-    fe = front_end(xs, c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
-    qp_vec, to_finish, it0, G = solver_start(fe, c, horizons, limits)
-    carry = ca.vertcat(*carry_head(fe, to_finish), *carried_state(fe))
-    return qp_vec, carry, it0, G
+    def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
+                ) -> Prepared:
+        """The QP from the predicted state and the solver's start."""
+        return qp_stage.solver_start(fe, c, self.horizons, self.limits)
 
+    def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
+        """One dual active-set step."""
+        return qp_stage.iteration(name, prepared, real)
 
-def _finish_outputs(xs: list[ca.SX], carry_in: ca.SX, it_in: ca.SX, c: dict[str, ca.SX],
-                    calib_ok: ca.SX, limits: Limits, layout: vb.Hypotheses, n: int
-                    ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-    """First move, clutch open, next state."""
-    (meas_ok, ref_ok, r, error), to_finish, carried = split_carry(carry_in, n)
-    u_past = past_currents(xs, layout, ESTIMATOR)
-    solver_ok, u = applied_move(it_in[:n], to_finish, u_past[0], r, c["r_open_bar"],
-                                calib_ok, limits.u_max_ma)
-    x_next = ca.vertcat(*state_after(xs, carried, u, layout, ESTIMATOR))
-    status = status_word(meas_ok, ref_ok, calib_ok, solver_ok)
-    return x_next, u, status, error
+    def finish(self, carry: ca.SX, it: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX,
+               x_law: list[ca.SX], u_hold_ma: ca.SX) -> LawResult:
+        """The first move of the solution."""
+        n = self.horizons.n
+        solver_ok, u = qp_stage.applied_move(it[:n], carry, u_hold_ma, self.limits.u_max_ma)
+        return LawResult(u, solver_ok)
 
 
 def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons | None = None,
@@ -138,17 +87,6 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
 
     ``bases`` are the base models of the valve bank (by default the thesis's two).
     """
-    limits = limits or SINGLE_MODEL.limits
-    horizons = horizons or DEFAULT_HORIZONS
-    bases = tuple(bases or DEFAULT_BASES)
-    fields, checks, state, stages, init = build_stages(prefix, limits, horizons, real, bases)
-    return ControllerSpec(
-        prefix=prefix, real=real, limits=limits, calib=fields, cross_checks=checks,
-        state=state, outputs=OUTPUTS,
-        status_bits=QP_STATUS_BITS,
-        step=stages.composed_step(prefix), init=init,
-        summary=SUMMARY.format(hp=horizons.hp, hc=horizons.hc, n=N_ITERATIONS),
-        outputs_from_state=OUTPUTS_FROM_STATE,
-        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
-        solver=stages,
-    )
+    front = FrontEnd.create(limits, qp_stage.ESTIMATOR.key, bases)
+    law = QpLaw(front.limits, horizons or qp_stage.DEFAULT_HORIZONS)
+    return assemble(front, law, prefix, real)

@@ -21,197 +21,40 @@ The law then acts on the predicted pressure and the acting current.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.actuator.model import (
-    SINGLE_MODEL,
-    THREE_REGION_MODEL,
-    HammersteinModel,
-    Limits,
+from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
+from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
+from k2gen.controllers.front_end_fields import (
+    DEFAULT_BASES,
+    HEAD,
+    INIT_ONLY,
+    OUTPUTS,
+    OUTPUTS_FROM_STATE,
+    STATUS_BITS,
+    calibration_table,
+    layout_for,
+    region_name,
+    state_signals,
 )
-from k2gen.controllers.estimator_options import EstimatorOption
-from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
+from k2gen.controllers.spec import CalibField, CrossCheck, Signal
+from k2gen.errors import K2GenError
 from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.estimators import Covariance, regression
 from k2gen.symbolic.guards import guarded_reference, measurement_ok
 from k2gen.symbolic.logic import both, clamp, select
 
-STATUS_BITS = (
-    StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
-              "p_meas_max_bar]: the model prediction was used and nothing was learned"),
-    StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
-              "reference kept)"),
-    StatusBit(2, "CALIB_INVALID", "a calibration field the step uses is outside its range or "
-              "a relation is broken: u = 0 mA, estimates and integral frozen"),
-)
-
-#: used by init only: init projects them into their bounds, so step need not check them
-INIT_ONLY = ("cov_init",)
-
-#: the valve bank's base models when no model file says otherwise: the thesis's two
-DEFAULT_BASES = (SINGLE_MODEL, THREE_REGION_MODEL)
-
-#: what every robust controller reports (entries after ``u`` and ``status``)
-OUTPUTS = (
-    Signal("pole_offset", "-", "estimated pole offset after this sample"),
-    Signal("gain_factor", "-", "estimated gain factor after this sample"),
-    Signal("bias_bar", "bar", "output bias after this sample"),
-    Signal("p_used", "bar", "pressure the bank used (measurement or prediction)"),
-    Signal("hypothesis", "-", "bank hypothesis in use"),
-    Signal("pred_error", "bar", "one-step prediction error of the hypothesis in use"),
-)
-OUTPUTS_FROM_STATE = (("pole_offset", "pole_offset"), ("gain_factor", "gain_factor"),
-                      ("bias_bar", "bias_bar"), ("p_used", "p_prev"),
-                      ("hypothesis", "hypothesis"))
-
-#: time constants of the solenoid current lag the bank tells apart: SPEC.md section 7 has
-#: 0-5 ms; a hypothesis beyond it (8 ms) also stands for a delay and a lag together
-LAG_TIME_CONSTANTS_S = (0.0, 4e-3, 8e-3)
-
-HEAD = (
-    Signal("pole_offset", "-", "estimated offset of every region's pole"),
-    Signal("gain_factor", "-", "estimated factor on every region's gain"),
-    Signal("p_prev", "bar", "pressure used at the previous sample"),
-    Signal("bias_bar", "bar", "output bias per sample (the integral action)"),
-    Signal("r_prev", "bar", "last reference used"),
-    Signal("prev_valid", "-", "1 when the previous measurement was accepted"),
-    Signal("hypothesis", "-", "index of the bank hypothesis in use (base, delay, lag)"),
-)
-
-
-def layout_for(bases: Sequence[HammersteinModel]) -> vb.Hypotheses:
-    """The bank's layout for these base models: the envelope's delays on top of theirs.
-
-    Base models with different delays of their own share the smallest.
-    """
-    own = min(b.delay_samples for b in bases)
-    return vb.Hypotheses(len(bases), len(LAG_TIME_CONSTANTS_S),
-                         tuple(own + d for d in vb.DELAYS))
-
-
-def region_name(b: int, j: int, what: str) -> str:
-    """Calibration name of one region parameter: ``m<base>_r<region>_<what>``."""
-    return f"m{b}_r{j}_{what}"
-
-
-def bank_fields(bases: Sequence[HammersteinModel], limits: Limits
-                ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
-    """The base models' regions, the lag poles and the bank's settings; their relations."""
-    f = CalibField
-    fields, checks = [], []
-    for b, model in enumerate(bases):
-        for j, reg in enumerate(model.regions):
-            label = f"base {b} ({model.name}) region {j}"
-            fields += [
-                f(region_name(b, j, "u_dz_ma"), reg.u_dz_ma, 0.0, limits.u_max_ma, "mA",
-                  f"{label}: dead zone", hi_open=True),
-                f(region_name(b, j, "pole"), reg.pole, 0.0, 1.0, "-", f"{label}: pole",
-                  lo_open=True, hi_open=True),
-                f(region_name(b, j, "gain_bar_per_ma"), reg.gain_bar_per_ma, 0.0, 1.0,
-                  "bar/mA", f"{label}: gain", lo_open=True),
-            ]
-            if j < len(model.regions) - 1:
-                fields.append(f(region_name(b, j, "p_upper_bar"), reg.p_upper_bar, 0.0,
-                                limits.p_max_bar, "bar", f"{label}: upper pressure bound",
-                                lo_open=True))
-                if j > 0:
-                    checks.append(CrossCheck(region_name(b, j - 1, "p_upper_bar"),
-                                             region_name(b, j, "p_upper_bar")))
-    own_lag_s = min(b.lag_s for b in bases)
-    for li, extra in enumerate(LAG_TIME_CONSTANTS_S):
-        # a lag of the model file's own adds to the envelope's (time constants add, to
-        # first order, when two lags follow each other)
-        tau = own_lag_s + extra
-        pole = math.exp(-limits.ts_s / tau) if tau > 0 else 0.0
-        fields.append(f(f"lag_pole_{li + 1}", pole, 0.0, 1.0, "-",
-                        f"current-lag hypothesis {li + 1}: pole exp(-Ts/tau), tau = "
-                        f"{tau * 1e3:g} ms by default (0: no lag)", hi_open=True))
-    fields += [
-        f("blend_width_bar", 2.0, 0.0, limits.p_max_bar, "bar",
-          "the model's regions blend linearly over this width around each boundary",
-          lo_open=True),
-        f("select_memory", 0.9, 0.0, 1.0, "-",
-          "forgetting factor of the hypotheses' squared errors", hi_open=True),
-        f("switch_ratio", 0.3, 0.0, 1.0, "-", "another hypothesis takes over when its "
-          "error is below this fraction of the one in use", lo_open=True),
-        f("bias_gain", 0.04, 0.0, 1.0, "-", "output bias: share of each one-step error "
-          "it takes up (the integral action)"),
-    ]
-    return tuple(fields), tuple(checks)
-
-
-def estimator_fields(option: EstimatorOption, limits: Limits) -> tuple[CalibField, ...]:
-    """The estimator's own fields, its dead band and the box of its correction."""
-    f = CalibField
-    return (
-        *option.fields,
-        f("est_deadband_bar", 0.1, 0.0, limits.p_max_bar, "bar",
-          "no learning below this prediction error"),
-        f("pole_offset_max", 0.03, 0.0, 0.5, "-", "projection: largest pole offset (+-)"),
-        f("gain_factor_min", 0.5, 0.0, 1.0, "-", "projection: smallest gain factor",
-          lo_open=True),
-        f("gain_factor_max", 2.0, 1.0, 10.0, "-", "projection: largest gain factor"),
-    )
-
-
-def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
-    """Clutch-open threshold and the plausible measurement range."""
-    p_max = limits.p_max_bar
-    f = CalibField
-    return (
-        f("r_open_bar", 0.0, 0.0, 0.1 * p_max, "bar",
-          "clutch open at or below this reference: valve closed (0 mA)"),
-        f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
-        f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
-          "plausible measurement: highest"),
-    )
-
-
-def status_word(meas_ok: ca.SX, ref_ok: ca.SX, calib_ok: ca.SX,
-                solver_ok: ca.SX | None = None) -> ca.SX:
-    """Bit i set when check i failed (1 meas, 2 ref, 4 calib, 8 solver), each a 0/1 value."""
-    if solver_ok is None:
-        return 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
-    return 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * solver_ok
-
-
-def calibration_table(limits: Limits, option: EstimatorOption,
-                      bases: Sequence[HammersteinModel], law: tuple[CalibField, ...]
-                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
-    """A robust controller's calibration fields and the relations between them.
-
-    The estimator's fields, the bank's, the ``law``'s and the guards', in that order.
-    """
-    bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(option, limits), *bank, *law, *guard_fields(limits)),
-            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks, *option.cross_checks))
-
-
-def state_signals(layout: vb.Hypotheses, option: EstimatorOption,
-                  bases: Sequence[HammersteinModel]) -> tuple[Signal, ...]:
-    """Every state entry, in order."""
-    past = tuple(Signal(f"u_past_{j + 1}", "mA", f"current sent {j + 1} samples ago")
-                 for j in range(layout.n_past))
-    currents = tuple(Signal(f"i_d{d}_l{li + 1}", "mA", f"acting current, delay {d}, lag "
-                            f"hypothesis {li + 1}")
-                     for d in layout.delays for li in range(layout.n_lags))
-    errors = []
-    for h in range(layout.n):
-        b, d, li = layout.split(h)
-        delay = layout.delays[d]
-        errors.append(Signal(f"j_m{b}_d{delay}_l{li + 1}", "bar^2",
-                             f"filtered squared error: base {bases[b].name}, delay "
-                             f"{delay}, lag hypothesis {li + 1}"))
-    return (*HEAD, *option.state, *past, *currents, *errors)
+#: the carry a staged step's prepare hands to finish starts with the validity of
+#: measurement and reference, the reference and the reported error (:meth:`FrontEnd.carry_head`)
+CARRY_HEAD = 4
 
 
 @dataclass(frozen=True)
-class FrontEnd:
-    """What the law gets, and the state entries the front end has updated."""
+class FrontEndResult:
+    """One sample of the front end: what the law gets, and the state entries it has updated."""
 
     meas_ok: ca.SX
     ref_ok: ca.SX
@@ -224,6 +67,170 @@ class FrontEnd:
     estimator: list[ca.SX]   # covariance entries after the sample
     bank: vb.BankState
 
+    @property
+    def p_used_bar(self) -> ca.SX:
+        """The pressure the bank used this sample (measurement or prediction)."""
+        return self.head[2]
+
+
+@dataclass(frozen=True)
+class FrontEnd:
+    """The front end of every robust controller, for given limits, estimator and base models.
+
+    It knows its calibration fields and relations (the law's fields go between the bank's
+    and the guards'), its state entries, its outputs and status bits, its initial state,
+    and evaluates one sample symbolically (:meth:`evaluate`).
+    """
+
+    limits: Limits
+    option: EstimatorOption
+    bases: tuple[HammersteinModel, ...]
+
+    status_bits = STATUS_BITS
+    outputs = OUTPUTS
+    outputs_from_state = OUTPUTS_FROM_STATE
+    init_only = INIT_ONLY
+
+    @classmethod
+    def create(cls, limits: Limits | None = None, estimator: str = "ng",
+               bases: Sequence[HammersteinModel] | None = None) -> FrontEnd:
+        """The front end with ``estimator`` (``ng``, ``ug``, ``kf``, ``ff``).
+
+        ``limits`` default to the single model's, ``bases`` to the thesis's two models.
+
+        Raises
+        ------
+        K2GenError
+            For an unknown estimator.
+
+        """
+        if estimator not in ESTIMATORS:
+            raise K2GenError("estimator", f"one of {sorted(ESTIMATORS)}", estimator)
+        return cls(limits or SINGLE_MODEL.limits, ESTIMATORS[estimator],
+                   tuple(bases or DEFAULT_BASES))
+
+    @property
+    def layout(self) -> vb.Hypotheses:
+        """The valve bank's hypotheses."""
+        return layout_for(self.bases)
+
+    @property
+    def state(self) -> tuple[Signal, ...]:
+        """The front end's state entries, in order (a law's own follow them)."""
+        return state_signals(self.layout, self.option, self.bases)
+
+    def calibration(self, law: tuple[CalibField, ...]
+                    ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
+        """The calibration fields with the ``law``'s, and the relations between them."""
+        return calibration_table(self.limits, self.option, self.bases, law)
+
+    def evaluate(self, xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
+                 calib_ok: ca.SX) -> FrontEndResult:
+        """Guards, bank, estimator, bias and prediction for one sample.
+
+        ``xs`` are the front end's state entries (:attr:`state`), ``c`` the calibration.
+        """
+        layout, option, limits = self.layout, self.option, self.limits
+        head, cov_entries, bank = _split_state(xs, layout, option)
+        offset, factor, p_prev, bias, r_prev, prev_valid, _ = head
+        meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
+        r, ref_ok = guarded_reference(p_ref, r_prev, limits.p_max_bar)
+        lag_poles = [c[f"lag_pole_{li + 1}"] for li in range(layout.n_lags)]
+        model = vb.Model(_regions(c, self.bases), 1.0 / c["blend_width_bar"], lag_poles,
+                         offset, factor, bias)
+        sel = vb.update(layout, bank, model, p_meas, meas_ok, p_prev, prev_valid,
+                        c["select_memory"], c["switch_ratio"])
+        # an invalid calibration learns nothing (the valve is closed, the state frozen)
+        learning = both(sel.valid, calib_ok)
+        offset_new, factor_new, cov_new = _estimate(option, sel, cov_entries, c, learning,
+                                                    (offset, factor, p_prev, bias), limits)
+        bias_new = select(learning, bias + c["bias_gain"] * sel.error_bar, bias)
+        model_new = vb.Model(model.bases, model.inv_blend, lag_poles, offset_new, factor_new,
+                             bias_new)
+        pred = vb.predict(layout, sel, model_new, sel.p_used)
+        new_head = [offset_new, factor_new, sel.p_used, bias_new, r, meas_ok, sel.state.selected]
+        # reported only where it means something: this and the previous pressure measured
+        reported_error = sel.valid * sel.error_bar
+        return FrontEndResult(meas_ok, ref_ok, r, model_new, pred, sel.lag_pole,
+                              reported_error, new_head, cov_new, sel.state)
+
+    def initial_state(self, c: dict[str, ca.SX]) -> ca.SX:
+        """No correction, no bias, the most cautious hypothesis, everything at rest."""
+        layout = self.layout
+        head = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, float(layout.n - 1)]
+        zeros = [0.0] * (layout.n_past + layout.n_currents + layout.n)
+        return ca.vertcat(*head, *self.option.initial_state(c), *zeros)
+
+    @staticmethod
+    def gate(u_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX) -> ca.SX:
+        """The current sent: the law's ``u_ma``, or 0 mA for an open clutch or a bad calibration.
+
+        A reference at or below ``r_open_bar`` means "clutch open"; an invalid calibration
+        closes the valve too.
+        """
+        return ca.if_else(both(calib_ok, c["r_open_bar"] < r_bar), u_ma, 0.0)
+
+    @staticmethod
+    def status(meas_ok: ca.SX, ref_ok: ca.SX, calib_ok: ca.SX,
+               solver_ok: ca.SX | None = None) -> ca.SX:
+        """Bit i set when check i failed (1 meas, 2 ref, 4 calib, 8 solver), each 0/1."""
+        if solver_ok is None:
+            return 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
+        return 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * solver_ok
+
+    def next_state(self, fe: FrontEndResult, u_ma: ca.SX) -> list[ca.SX]:
+        """The front end's state after the sample, with ``u_ma`` sent.
+
+        With an invalid calibration nothing was learned (correction, bias and covariance
+        kept); pressure, reference, validity and the bank keep tracking the inputs.
+        """
+        return _with_delay_line(self.carried_state(fe), fe.bank.u_past, u_ma,
+                                len(fe.head) + len(fe.estimator))
+
+    @staticmethod
+    def carry_head(fe: FrontEndResult) -> list[ca.SX]:
+        """What a staged step's finish needs of the sample (``CARRY_HEAD`` entries)."""
+        return [fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar]
+
+    @staticmethod
+    def carried_state(fe: FrontEndResult) -> list[ca.SX]:
+        """The state after the sample except the delay line, which finish adds.
+
+        What prepare hands to finish, which sends the current (:meth:`state_after`).
+        """
+        return [*fe.head, *fe.estimator, *fe.bank.currents, *fe.bank.errors]
+
+    def past_currents(self, xs: list[ca.SX]) -> list[ca.SX]:
+        """The delay line in the state ``xs``: the currents sent 1, 2, ... samples ago."""
+        n_head = len(HEAD) + len(self.option.state)
+        return xs[n_head:n_head + self.layout.n_past]
+
+    def state_after(self, xs: list[ca.SX], carried: list[ca.SX], u_ma: ca.SX) -> list[ca.SX]:
+        """The state after the sample from :meth:`carried_state`, ``u_ma`` sent."""
+        return _with_delay_line(carried, self.past_currents(xs), u_ma,
+                                len(HEAD) + len(self.option.state))
+
+
+def _split_state(xs: list[ca.SX], layout: vb.Hypotheses, option: EstimatorOption
+                 ) -> tuple[list[ca.SX], list[ca.SX], vb.BankState]:
+    """HEAD entries, covariance entries and the bank's state."""
+    k = len(HEAD)
+    head, xs = xs[:k], xs[k:]
+    n_cov = len(option.state)
+    cov, xs = xs[:n_cov], xs[n_cov:]
+    past, xs = xs[:layout.n_past], xs[layout.n_past:]
+    currents, xs = xs[:layout.n_currents], xs[layout.n_currents:]
+    return head, cov, vb.BankState(past, currents, xs[:layout.n], head[6])
+
+
+def _with_delay_line(carried: list[ca.SX], u_past: list[ca.SX], u_ma: ca.SX,
+                     n_head: int) -> list[ca.SX]:
+    """The state in its order, with ``u_ma`` sent.
+
+    The ``n_head`` head and estimator entries, the delay line, the bank's currents and errors.
+    """
+    return [*carried[:n_head], *vb.shifted(u_past, u_ma), *carried[n_head:]]
+
 
 def _regions(c: dict[str, ca.SX], bases: Sequence[HammersteinModel]
              ) -> tuple[tuple[vb.Region, ...], ...]:
@@ -235,47 +242,6 @@ def _regions(c: dict[str, ca.SX], bases: Sequence[HammersteinModel]
                                    c[region_name(b, j, "p_upper_bar")] if j < n - 1 else None)
                          for j in range(n)))
     return tuple(out)
-
-
-def split_state(xs: list[ca.SX], layout: vb.Hypotheses, option: EstimatorOption
-                ) -> tuple[list[ca.SX], list[ca.SX], vb.BankState]:
-    """HEAD entries, covariance entries and the bank's state."""
-    k = len(HEAD)
-    head, xs = xs[:k], xs[k:]
-    n_cov = len(option.state)
-    cov, xs = xs[:n_cov], xs[n_cov:]
-    past, xs = xs[:layout.n_past], xs[layout.n_past:]
-    currents, xs = xs[:layout.n_currents], xs[layout.n_currents:]
-    return head, cov, vb.BankState(past, currents, xs[:layout.n], head[6])
-
-
-def front_end(xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
-              calib_ok: ca.SX, limits: Limits, option: EstimatorOption,
-              bases: Sequence[HammersteinModel]) -> FrontEnd:
-    """Guards, bank, estimator, bias and prediction for one sample."""
-    layout = layout_for(bases)
-    head, cov_entries, bank = split_state(xs, layout, option)
-    offset, factor, p_prev, bias, r_prev, prev_valid, _ = head
-    meas_ok = measurement_ok(p_meas, c["p_meas_min_bar"], c["p_meas_max_bar"])
-    r, ref_ok = guarded_reference(p_ref, r_prev, limits.p_max_bar)
-    lag_poles = [c[f"lag_pole_{li + 1}"] for li in range(layout.n_lags)]
-    model = vb.Model(_regions(c, bases), 1.0 / c["blend_width_bar"], lag_poles, offset,
-                     factor, bias)
-    sel = vb.update(layout, bank, model, p_meas, meas_ok, p_prev, prev_valid,
-                    c["select_memory"], c["switch_ratio"])
-    # an invalid calibration learns nothing (the valve is closed, the state frozen)
-    learning = both(sel.valid, calib_ok)
-    offset_new, factor_new, cov_new = _estimate(option, sel, cov_entries, c, learning,
-                                                (offset, factor, p_prev, bias), limits)
-    bias_new = select(learning, bias + c["bias_gain"] * sel.error_bar, bias)
-    model_new = vb.Model(model.bases, model.inv_blend, lag_poles, offset_new, factor_new,
-                         bias_new)
-    pred = vb.predict(layout, sel, model_new, sel.p_used)
-    new_head = [offset_new, factor_new, sel.p_used, bias_new, r, meas_ok, sel.state.selected]
-    # reported only where it means something: this and the previous pressure measured
-    reported_error = sel.valid * sel.error_bar
-    return FrontEnd(meas_ok, ref_ok, r, model_new, pred, sel.lag_pole, reported_error,
-                    new_head, cov_new, sel.state)
 
 
 def _estimate(option: EstimatorOption, sel: vb.Selection, cov_entries: list[ca.SX],
@@ -301,52 +267,3 @@ def _estimate(option: EstimatorOption, sel: vb.Selection, cov_entries: list[ca.S
                        c["gain_factor_max"])
     return (select(learn, offset_new, offset), select(learn, factor_new, factor),
             option.next_state(cov_upd, cov_entries, learn, c))
-
-
-def initial_state(layout: vb.Hypotheses, option: EstimatorOption, c: dict[str, ca.SX]
-                  ) -> ca.SX:
-    """No correction, no bias, the most cautious hypothesis, everything at rest."""
-    head = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, float(layout.n - 1)]
-    zeros = [0.0] * (layout.n_past + layout.n_currents + layout.n)
-    return ca.vertcat(*head, *option.initial_state(c), *zeros)
-
-
-def next_state(fe: FrontEnd, u_ma: ca.SX) -> list[ca.SX]:
-    """The front end's state after the sample, with ``u_ma`` sent.
-
-    With an invalid calibration nothing was learned (correction, bias and covariance kept);
-    pressure, reference, validity and the bank keep tracking the inputs.
-    """
-    return _with_delay_line(carried_state(fe), fe.bank.u_past, u_ma,
-                            len(fe.head) + len(fe.estimator))
-
-
-def _with_delay_line(carried: list[ca.SX], u_past: list[ca.SX], u_ma: ca.SX,
-                     n_head: int) -> list[ca.SX]:
-    """The state in its order, with ``u_ma`` sent.
-
-    The ``n_head`` head and estimator entries, the delay line, the bank's currents and errors.
-    """
-    return [*carried[:n_head], *vb.shifted(u_past, u_ma), *carried[n_head:]]
-
-
-def carried_state(fe: FrontEnd) -> list[ca.SX]:
-    """The state after the sample except the delay line, which a staged law's finish adds.
-
-    What prepare hands to finish, which sends the current (:func:`state_after`).
-    """
-    return [*fe.head, *fe.estimator, *fe.bank.currents, *fe.bank.errors]
-
-
-def past_currents(xs: list[ca.SX], layout: vb.Hypotheses, option: EstimatorOption
-                  ) -> list[ca.SX]:
-    """The delay line in the state ``xs``: the currents sent 1, 2, ... samples ago."""
-    n_head = len(HEAD) + len(option.state)
-    return xs[n_head:n_head + layout.n_past]
-
-
-def state_after(xs: list[ca.SX], carried: list[ca.SX], u_ma: ca.SX, layout: vb.Hypotheses,
-                option: EstimatorOption) -> list[ca.SX]:
-    """The front end's state after the sample from :func:`carried_state`, ``u_ma`` sent."""
-    return _with_delay_line(carried, past_currents(xs, layout, option), u_ma,
-                            len(HEAD) + len(option.state))

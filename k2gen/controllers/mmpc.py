@@ -19,28 +19,17 @@ and ``finish``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 
 from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel, Limits
 from k2gen.controllers import mmpc_table as table
 from k2gen.controllers import qp_stage
-from k2gen.controllers.front_end import (
-    DEFAULT_BASES,
-    INIT_ONLY,
-    OUTPUTS,
-    OUTPUTS_FROM_STATE,
-    calibration_table,
-    carried_state,
-    front_end,
-    initial_state,
-    layout_for,
-    past_currents,
-    state_after,
-    state_signals,
-    status_word,
-)
-from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, SolverStages
-from k2gen.symbolic import dual_active_set as das
+from k2gen.controllers.assemble import assemble
+from k2gen.controllers.front_end import FrontEnd, FrontEndResult
+from k2gen.controllers.law import LawResult, Prepared
+from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.logic import both, negate, select
 
 #: the controllers with a QP (11 is the release)
@@ -50,15 +39,7 @@ RELEASE = 11
 TUNED = ("q_p", "r_dw", "ref_pole", "dw_max_ma", "u_max_ma")
 #: the longest time since a switch the output counts, s (then it stays there)
 SINCE_SWITCH_MAX_S = 3600.0
-ESTIMATOR = qp_stage.ESTIMATOR
 HORIZONS = qp_stage.DEFAULT_HORIZONS
-
-MMPC_OUTPUTS = (*OUTPUTS,
-                Signal("active", "-", "number of the active controller, 1..11 (thesis "
-                       "numbering, 11 the release)"),
-                Signal("since_switch_s", "s", "time since the active controller last changed"))
-MMPC_OUTPUTS_FROM_STATE = (*OUTPUTS_FROM_STATE, ("active", "active"),
-                           ("since_switch_s", "since_switch_s"))
 
 SUMMARY = (
     "The thesis's multi-MPC (ch. 3, SPEC 5.2) behind the valve bank of k2_ampc: the bank "
@@ -143,91 +124,67 @@ def _picked(weights: list[ca.SX], c: dict[str, ca.SX]) -> dict[str, ca.SX]:
     return {**out, "rho_slack": c["rho_slack"], "overshoot_frac": c["overshoot_frac"]}
 
 
-class _Layout:
-    """Where the front end's and the switch's parts of the state start."""
+@dataclass(frozen=True)
+class MultiMpcLaw:
+    """The thesis's switch schedules the tuning of k2_cmpc's QP; 11 is the release."""
 
-    def __init__(self, bases: tuple[HammersteinModel, ...], valve: table.Valve) -> None:
-        self.bank = layout_for(bases)
-        self.front = state_signals(self.bank, ESTIMATOR, bases)
-        self.switch = switch_signals(valve)
-        self.n_front, self.n_switch = len(self.front), len(self.switch)
-        self.n_latches = self.n_switch - 2
+    valve: table.Valve
+    outputs: tuple[Signal, ...] = (
+        Signal("active", "-", "number of the active controller, 1..11 (thesis numbering, "
+               "11 the release)"),
+        Signal("since_switch_s", "s", "time since the active controller last changed"))
+    outputs_from_state: tuple[tuple[str, str], ...] = (("active", "active"),
+                                                       ("since_switch_s", "since_switch_s"))
+    status_bits: tuple[StatusBit, ...] = (qp_stage.SOLVER_BIT,)
+    n_iter: int = qp_stage.N_ITERATIONS
+    finish_calib: tuple[str, ...] = ()
+    summary: str = SUMMARY.format(hp=HORIZONS.hp, hc=HORIZONS.hc, n=qp_stage.N_ITERATIONS)
 
-    def parts(self, xs: list[ca.SX]) -> tuple[list[ca.SX], list[ca.SX]]:
-        """Front end and switch entries of ``xs``."""
-        return xs[:self.n_front], xs[self.n_front:]
+    @property
+    def fields(self) -> tuple[CalibField, ...]:
+        """Each controller's tuning, the QP's shared settings, the switch's hysteresis."""
+        return controller_fields(self.valve.model.limits)
 
+    @property
+    def state(self) -> tuple[Signal, ...]:
+        """The switch's latches, the active controller and its age."""
+        return switch_signals(self.valve)
 
-def build_stages(prefix: str, valve: table.Valve, bases: tuple[HammersteinModel, ...],
-                 real: str):
-    """Calibration, relations, state, the prepare/iterate/finish stages and init."""
-    limits = valve.model.limits
-    fields, checks = calibration_table(limits, ESTIMATOR, bases, controller_fields(limits))
-    layout = _Layout(bases, valve)
-    state = (*layout.front, *layout.switch)
-    c = {f.name: ca.SX.sym(f.name) for f in fields}
-    step_names = [f.name for f in fields if f.name not in INIT_ONLY]
-    x = ca.SX.sym("x", len(state))
-    xs = ca.vertsplit(x)
-    calib_ok, p_meas, p_ref = ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"), ca.SX.sym("p_ref")
-    qp_vec, carry, it0, G = _prepare(xs, c, calib_ok, p_meas, p_ref, valve, bases, layout)
-    prepare = ca.Function(f"{prefix}_prepare",
-                          [x, *[c[k] for k in step_names], calib_ok, p_meas, p_ref],
-                          [ca.densify(qp_vec), ca.densify(carry), ca.densify(it0)],
-                          ["x", *step_names, "calib_ok", "p_meas", "p_ref"],
-                          ["qp", "carry", "iterate"])
-    iterate = das.iteration_function(f"{prefix}_iterate", G, qp_vec.shape[0],
-                                     qp_stage.SOLVER_SETTINGS[real])
-    carry_in = ca.SX.sym("carry", carry.shape[0])
-    it_in = ca.SX.sym("it", iterate.size1_in(1))
-    finish_names = ["r_open_bar"]
-    outs = _finish(xs, carry_in, it_in, c, calib_ok, limits, layout)
-    finish = ca.Function(f"{prefix}_finish",
-                         [x, carry_in, it_in, *[c[k] for k in finish_names], calib_ok],
-                         list(outs), ["x", "carry", "it", *finish_names, "calib_ok"],
-                         ["x_next", "u", "status", "pred_error"])
-    x0 = ca.vertcat(initial_state(layout.bank, ESTIMATOR, c), ca.DM.zeros(layout.n_latches),
-                    float(RELEASE), 0.0)
-    init = ca.Function(f"{prefix}_casadi_init", [c[f.name] for f in fields], [x0],
-                       [f.name for f in fields], ["x0"])
-    stages = SolverStages(prepare, iterate, qp_stage.N_ITERATIONS, finish, finish_names)
-    return fields, checks, state, stages, init
+    @property
+    def n_latches(self) -> int:
+        """Latches in the switch's state."""
+        return len(self.state) - 2
 
+    def initial_state(self, c: dict[str, ca.SX]) -> list:
+        """Every latch low, the release active, no time since."""
+        return [ca.DM.zeros(self.n_latches), float(RELEASE), 0.0]
 
-def _prepare(xs, c, calib_ok, p_meas, p_ref, valve: table.Valve, bases, layout: _Layout):
-    """Front end, switch, the active controller's QP and the solver's start."""
-    limits = valve.model.limits
-    front, switch_state = layout.parts(xs)
-    fe = front_end(front, c, p_meas, p_ref, calib_ok, limits, ESTIMATOR, bases)
-    p_used = fe.head[2]
-    latches, weights, number = switch(switch_state[:layout.n_latches], c, p_used, fe.r_bar,
-                                      valve)
-    law = _picked(weights, c)
-    qp_vec, to_finish, it0, G = qp_stage.solver_start(fe, law, HORIZONS, limits, law["u_max_ma"])
-    carry = ca.vertcat(*qp_stage.carry_head(fe, to_finish), *latches, number,
-                       *carried_state(fe))
-    return qp_vec, carry, it0, G
+    def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
+                ) -> Prepared:
+        """The switch, then the active controller's QP and the solver's start."""
+        latches, weights, number = switch(x_law[:self.n_latches], c, fe.p_used_bar, fe.r_bar,
+                                          self.valve)
+        tuned = _picked(weights, c)
+        return qp_stage.solver_start(fe, tuned, HORIZONS, self.valve.model.limits,
+                                     tuned["u_max_ma"], (*latches, number))
 
+    def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
+        """One dual active-set step."""
+        return qp_stage.iteration(name, prepared, real)
 
-def _finish(xs, carry_in, it_in, c, calib_ok, limits: Limits, layout: _Layout):
-    """First move, clutch open, the switch and the next state."""
-    n = HORIZONS.n
-    front, switch_state = layout.parts(xs)
-    (meas_ok, ref_ok, r, error), to_finish, rest = qp_stage.split_carry(carry_in, n)
-    latches, number = rest[:layout.n_latches], rest[layout.n_latches]
-    carried = rest[layout.n_latches + 1:]
-    u_past = past_currents(front, layout.bank, ESTIMATOR)
-    solver_ok, u = qp_stage.applied_move(it_in[:n], to_finish, u_past[0], r,
-                                         c["r_open_bar"], calib_ok, limits.u_max_ma)
-    # an invalid calibration freezes the switch with the estimate
-    kept = [select(calib_ok, new, old) for new, old in
-            zip([*latches, number], switch_state[:layout.n_latches + 1], strict=True)]
-    active_old, since = switch_state[layout.n_latches], switch_state[layout.n_latches + 1]
-    since_next = select(negate(kept[-1] == active_old), 0.0,
-                        ca.fmin(since + limits.ts_s, SINCE_SWITCH_MAX_S))
-    x_next = ca.vertcat(*state_after(front, carried, u, layout.bank, ESTIMATOR), *kept,
-                        since_next)
-    return x_next, u, status_word(meas_ok, ref_ok, calib_ok, solver_ok), error
+    def finish(self, carry: ca.SX, it: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX,
+               x_law: list[ca.SX], u_hold_ma: ca.SX) -> LawResult:
+        """The first move, the switch's state (frozen by an invalid calibration)."""
+        n, k = HORIZONS.n, self.n_latches
+        limits = self.valve.model.limits
+        solver_ok, u = qp_stage.applied_move(it[:n], carry[:n + 2], u_hold_ma, limits.u_max_ma)
+        switched = ca.vertsplit(carry[n + 2:])
+        kept = [select(calib_ok, new, old) for new, old in zip(switched, x_law[:k + 1],
+                                                               strict=True)]
+        active_old, since = x_law[k], x_law[k + 1]
+        since_next = select(negate(kept[-1] == active_old), 0.0,
+                            ca.fmin(since + limits.ts_s, SINCE_SWITCH_MAX_S))
+        return LawResult(u, solver_ok, [*kept, since_next])
 
 
 def make_spec(prefix: str = "k2_mmpc", real: str = "double",
@@ -236,17 +193,9 @@ def make_spec(prefix: str = "k2_mmpc", real: str = "double",
 
     ``model`` (three regions; the thesis's by default) gives the switch's pressure
     thresholds, the limits and, when given, the valve bank's one base model; by default
-    the bank has the thesis's two (:data:`DEFAULT_BASES`).
+    the bank has the thesis's two (:data:`k2gen.controllers.front_end_fields.DEFAULT_BASES`).
     """
     valve = table.Valve(model or THREE_REGION_MODEL)
-    bases = (model,) if model is not None else tuple(DEFAULT_BASES)
-    fields, checks, state, stages, init = build_stages(prefix, valve, bases, real)
-    return ControllerSpec(
-        prefix=prefix, real=real, limits=valve.model.limits, calib=fields,
-        cross_checks=checks, state=state, outputs=MMPC_OUTPUTS,
-        status_bits=qp_stage.QP_STATUS_BITS, step=stages.composed_step(prefix), init=init,
-        summary=SUMMARY.format(hp=HORIZONS.hp, hc=HORIZONS.hc, n=qp_stage.N_ITERATIONS),
-        outputs_from_state=MMPC_OUTPUTS_FROM_STATE,
-        init_only=tuple(n for n in INIT_ONLY if n in {f.name for f in fields}),
-        solver=stages,
-    )
+    front = FrontEnd.create(valve.model.limits, qp_stage.ESTIMATOR.key,
+                            (model,) if model is not None else None)
+    return assemble(front, MultiMpcLaw(valve), prefix, real)

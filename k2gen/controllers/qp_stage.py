@@ -17,7 +17,8 @@ import casadi as ca
 
 from k2gen.actuator.model import Limits
 from k2gen.controllers.estimator_options import ESTIMATORS
-from k2gen.controllers.front_end import STATUS_BITS, FrontEnd
+from k2gen.controllers.front_end import FrontEndResult
+from k2gen.controllers.law import Prepared
 from k2gen.controllers.spec import CalibField, StatusBit
 from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic import valve_bank as vb
@@ -34,14 +35,10 @@ N_ITERATIONS = 7
 #: far above float32's rounding of a satisfied row
 SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
                    "float": das.DasSettings(tol=1e-6, eps=1e-6)}
-#: the carry prepare hands to finish starts with the validity of measurement and
-#: reference, the reference and the reported error (:func:`carry_head`)
-CARRY_HEAD = 4
 ESTIMATOR = ESTIMATORS["ng"]
-#: the front end's status bits and the solver's
-QP_STATUS_BITS = (*STATUS_BITS, StatusBit(3, "SOLVER_FAILED", "the QP's solution was not "
-                                          "finite (a corrupted state): the last move is "
-                                          "held"))
+#: the solver's status bit, after the front end's
+SOLVER_BIT = StatusBit(3, "SOLVER_FAILED", "the QP's solution was not finite (a corrupted "
+                       "state): the last move is held")
 
 
 def law_fields() -> tuple[CalibField, ...]:
@@ -79,13 +76,15 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
                         drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
 
 
-def solver_start(fe: FrontEnd, c: dict[str, ca.SX], horizons: Horizons, limits: Limits,
-                 u_ceiling_ma: ca.SX | None = None) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
+                 limits: Limits, u_ceiling_ma: ca.SX | None = None,
+                 carry: tuple[ca.SX, ...] = ()) -> Prepared:
     """The QP behind the front end ``fe``, packed for the solver, and the solver's start.
 
-    Returns the packed QP, what finish needs of it (:func:`applied_move`: the column
-    scales, then the first move's range), the solver's first state and ``G``. The slack's
-    bound is the last row of ``G`` (:meth:`Horizons.inequality_rows`).
+    The carry to finish is what :func:`applied_move` needs of the QP (the column scales,
+    then the first move's range: ``horizons.n + 2`` entries), then ``carry``. The slack's
+    bound is the last row of ``G`` (:meth:`Horizons.inequality_rows`), the iteration's
+    sparsity pattern.
     """
     qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
                    fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits,
@@ -95,28 +94,19 @@ def solver_start(fe: FrontEnd, c: dict[str, ca.SX], horizons: Horizons, limits: 
     start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1)
     # row 0 is the first move alone: its bounds are its range and slew, in full scale
     to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])
-    return das.pack(qp.H, qp.g, G, h, Hinv), to_finish, start, G
+    return Prepared([*ca.vertsplit(to_finish), *carry], start,
+                    data=das.pack(qp.H, qp.g, G, h, Hinv), data_name="qp", pattern=G)
 
 
-def carry_head(fe: FrontEnd, to_finish: ca.SX) -> list[ca.SX]:
-    """The start of the carry prepare hands to finish.
-
-    The guards, the reference, the reported error (``CARRY_HEAD`` entries), then
-    :func:`solver_start`'s ``to_finish``.
-    """
-    return [fe.meas_ok, fe.ref_ok, fe.r_bar, fe.error_bar, *ca.vertsplit(to_finish)]
+def iteration(name: str, prepared: Prepared, real: str) -> ca.Function:
+    """One dual active-set step on the QP of :func:`solver_start`, in precision ``real``."""
+    return das.iteration_function(name, prepared.pattern, prepared.data.shape[0],
+                                  SOLVER_SETTINGS[real])
 
 
-def split_carry(carry_in: ca.SX, n: int) -> tuple[list[ca.SX], ca.SX, list[ca.SX]]:
-    """:func:`carry_head`'s four entries, ``to_finish`` (``n`` variables) and the rest."""
-    k = CARRY_HEAD + n + 2
-    return (ca.vertsplit(carry_in[:CARRY_HEAD]), carry_in[CARRY_HEAD:k],
-            ca.vertsplit(carry_in[k:]))
-
-
-def applied_move(x_scaled: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, r_bar: ca.SX,
-                 r_open_bar: ca.SX, calib_ok: ca.SX, u_max_ma: float) -> tuple[ca.SX, ca.SX]:
-    """Whether the solver held, and the current to send.
+def applied_move(x_scaled: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float
+                 ) -> tuple[ca.SX, ca.SX]:
+    """Whether the solver held, and the current it asks for (before the front end's gate).
 
     ``x_scaled`` is the solver's solution, ``to_finish`` what :func:`solver_start` handed
     on; ``u_hold_ma`` the move held when the solver broke down.
@@ -134,7 +124,4 @@ def applied_move(x_scaled: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, r_bar: ca.
     u0 = clamp(select(solver_ok, first * u_max_ma, u_hold_ma), 0.0, u_max_ma)
     # the solver lands on a closed valve only to within its accuracy: below half a mA
     # is that residue
-    u0 = ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
-    # a reference at or below r_open_bar means "clutch open"; an invalid calibration
-    # closes the valve too
-    return solver_ok, ca.if_else(both(calib_ok, r_open_bar < r_bar), u0, 0.0)
+    return solver_ok, ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)

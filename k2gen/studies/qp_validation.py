@@ -18,7 +18,8 @@ import numpy as np
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
-from k2gen.controllers.qp_stage import CARRY_HEAD, DEFAULT_HORIZONS, law_fields, sample_qp
+from k2gen.controllers.front_end import CARRY_HEAD
+from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, law_fields, sample_qp
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence

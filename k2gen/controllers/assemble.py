@@ -1,0 +1,151 @@
+"""One controller from the front end and a law: symbols, step or stages, init, the spec.
+
+Every architecture is :func:`assemble` of the front end
+(:class:`k2gen.controllers.front_end.FrontEnd`) and its law (:mod:`k2gen.controllers.law`).
+The step's inputs are the same for all: ``(x, <step calibration>..., calib_ok, p_meas,
+p_ref)``; its outputs ``(x_next, u, status, pred_error, <the law's outputs>...)``. The state
+is the front end's entries, then the law's. A staged law's step is three functions:
+``prepare`` (front end and the law's problem; the carry to finish is the front end's carry
+head, the law's carry, the front end's state after the sample), the law's ``iterate`` and
+``finish`` (the law's move, the front end's gate, the next state).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from k2gen.controllers.front_end import CARRY_HEAD, FrontEnd
+from k2gen.controllers.law import Law, MoveLaw, StagedLaw
+from k2gen.controllers.spec import REAL_TYPES, CalibField, ControllerSpec, SolverStages
+from k2gen.errors import K2GenError
+
+#: the calibration field the front end's gate reads in finish
+GATE_CALIB = "r_open_bar"
+
+
+@dataclass(frozen=True)
+class _Symbols:
+    """The step's symbolic inputs, and the state split between front end and law."""
+
+    c: dict[str, ca.SX]
+    step_names: list[str]
+    x: ca.SX
+    calib_ok: ca.SX
+    p_meas: ca.SX
+    p_ref: ca.SX
+    n_front: int
+
+    @property
+    def inputs(self) -> list[ca.SX]:
+        return [self.x, *[self.c[k] for k in self.step_names], self.calib_ok, self.p_meas,
+                self.p_ref]
+
+    @property
+    def input_names(self) -> list[str]:
+        return ["x", *self.step_names, "calib_ok", "p_meas", "p_ref"]
+
+    def parts(self) -> tuple[list[ca.SX], list[ca.SX]]:
+        """The front end's state entries and the law's."""
+        xs = ca.vertsplit(self.x)
+        return xs[:self.n_front], xs[self.n_front:]
+
+
+def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> ControllerSpec:
+    """The spec of the controller ``prefix``: ``front`` and ``law``, C reals of type ``real``.
+
+    Raises
+    ------
+    K2GenError
+        When ``real`` is not one of :data:`k2gen.controllers.spec.REAL_TYPES`.
+
+    """
+    if real not in REAL_TYPES:
+        raise K2GenError("real", f"one of {list(REAL_TYPES)}", real)
+    fields, checks = front.calibration(law.fields)
+    state = (*front.state, *law.state)
+    names = {f.name for f in fields}
+    init_only = tuple(n for n in front.init_only if n in names)
+    sym = _symbols(fields, init_only, len(state), len(front.state))
+    stages = None
+    if isinstance(law, StagedLaw):
+        stages = _stages(front, law, prefix, real, sym)
+        step = stages.composed_step(prefix)
+    elif isinstance(law, MoveLaw):
+        step = _step(front, law, prefix, sym)
+    else:
+        raise TypeError(f"{type(law).__name__} has neither move nor prepare/iteration/finish")
+    x0 = ca.vertcat(front.initial_state(sym.c), *law.initial_state(sym.c))
+    init = ca.Function(f"{prefix}_casadi_init", [sym.c[f.name] for f in fields], [x0],
+                       [f.name for f in fields], ["x0"])
+    return ControllerSpec(
+        prefix=prefix, real=real, limits=front.limits, calib=fields, cross_checks=checks,
+        state=state, outputs=(*front.outputs, *law.outputs),
+        status_bits=(*front.status_bits, *law.status_bits), step=step, init=init,
+        summary=law.summary,
+        outputs_from_state=(*front.outputs_from_state, *law.outputs_from_state),
+        init_only=init_only, solver=stages,
+    )
+
+
+def _symbols(fields: tuple[CalibField, ...], init_only: tuple[str, ...], n_state: int,
+             n_front: int) -> _Symbols:
+    c = {f.name: ca.SX.sym(f.name) for f in fields}
+    return _Symbols(c, [f.name for f in fields if f.name not in init_only],
+                    ca.SX.sym("x", n_state), ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"),
+                    ca.SX.sym("p_ref"), n_front)
+
+
+def _step(front: FrontEnd, law: MoveLaw, prefix: str, sym: _Symbols) -> ca.Function:
+    """The single-stage step: front end, the law's move, the gate, the next state."""
+    xs_front, x_law = sym.parts()
+    fe = front.evaluate(xs_front, sym.c, sym.p_meas, sym.p_ref, sym.calib_ok)
+    move = law.move(fe, sym.c, x_law)
+    u = front.gate(move.u_ma, fe.r_bar, sym.c, sym.calib_ok)
+    x_next = ca.vertcat(*front.next_state(fe, u), *move.state)
+    status = front.status(fe.meas_ok, fe.ref_ok, sym.calib_ok, move.solver_ok)
+    copied = {o for o, _ in law.outputs_from_state}
+    law_outputs = [s.name for s in law.outputs if s.name not in copied]
+    if len(law_outputs) != len(move.outputs):
+        raise ValueError(f"{type(law).__name__}.move returned {len(move.outputs)} outputs "
+                         f"for {law_outputs}")
+    return ca.Function(f"{prefix}_casadi_step", sym.inputs,
+                       [x_next, u, status, fe.error_bar, *move.outputs],
+                       sym.input_names, ["x_next", "u", "status", "pred_error", *law_outputs])
+
+
+def _stages(front: FrontEnd, law: StagedLaw, prefix: str, real: str, sym: _Symbols
+            ) -> SolverStages:
+    """Prepare (front end, the law's problem), the law's iterate, finish (move, gate, state)."""
+    if any(s.name not in {o for o, _ in law.outputs_from_state} for s in law.outputs):
+        raise ValueError(f"{type(law).__name__}: a staged law's outputs must be state entries")
+    xs_front, x_law = sym.parts()
+    fe = front.evaluate(xs_front, sym.c, sym.p_meas, sym.p_ref, sym.calib_ok)
+    prep = law.prepare(fe, sym.c, x_law)
+    carry = ca.vertcat(*front.carry_head(fe), *prep.carry, *front.carried_state(fe))
+    data = [] if prep.data is None else [prep.data]
+    # dense: the iterations read every entry, structural zeros included
+    prepare = ca.Function(f"{prefix}_prepare", sym.inputs,
+                          [ca.densify(v) for v in (*data, carry, prep.start)], sym.input_names,
+                          [*([prep.data_name] if data else []), "carry", "iterate"])
+    iterate = law.iteration(f"{prefix}_iterate", prep, real)
+
+    carry_in = ca.SX.sym("carry", carry.shape[0])
+    it_in = ca.SX.sym("it", iterate.size1_in(iterate.n_in() - 1))
+    meas_ok, ref_ok, r_bar, error_bar = ca.vertsplit(carry_in[:CARRY_HEAD])
+    k = CARRY_HEAD + len(prep.carry)
+    carried = ca.vertsplit(carry_in[k:])
+    fin = law.finish(carry_in[CARRY_HEAD:k], it_in, sym.c, sym.calib_ok, x_law,
+                     front.past_currents(xs_front)[0])
+    u = front.gate(fin.u_ma, r_bar, sym.c, sym.calib_ok)
+    x_next = ca.vertcat(*front.state_after(xs_front, carried, u), *fin.state)
+    status = front.status(meas_ok, ref_ok, sym.calib_ok, fin.solver_ok)
+    finish_names = (GATE_CALIB, *law.finish_calib)
+    finish = ca.Function(f"{prefix}_finish",
+                         [sym.x, carry_in, it_in, *[sym.c[n] for n in finish_names],
+                          sym.calib_ok],
+                         [x_next, u, status, error_bar],
+                         ["x", "carry", "it", *finish_names, "calib_ok"],
+                         ["x_next", "u", "status", "pred_error"])
+    return SolverStages(prepare, iterate, law.n_iter, finish, finish_names)

@@ -1,0 +1,182 @@
+"""The front end's tables: calibration fields, relations, state entries, outputs, status bits.
+
+What every robust controller carries before its law (:mod:`k2gen.controllers.front_end` has
+what it computes): the estimator's fields, the valve bank's (base models, lag poles, its
+settings), the guards'; the state entries of the estimator, the bank and the delay line; the
+outputs it reports and the three status bits of the C contract.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from k2gen.actuator.model import (
+    SINGLE_MODEL,
+    THREE_REGION_MODEL,
+    HammersteinModel,
+    Limits,
+)
+from k2gen.controllers.estimator_options import EstimatorOption
+from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
+from k2gen.symbolic import valve_bank as vb
+
+STATUS_BITS = (
+    StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
+              "p_meas_max_bar]: the model prediction was used and nothing was learned"),
+    StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
+              "reference kept)"),
+    StatusBit(2, "CALIB_INVALID", "a calibration field the step uses is outside its range or "
+              "a relation is broken: u = 0 mA, estimates and integral frozen"),
+)
+
+#: used by init only: init projects them into their bounds, so step need not check them
+INIT_ONLY = ("cov_init",)
+
+#: the valve bank's base models when no model file says otherwise: the thesis's two
+DEFAULT_BASES = (SINGLE_MODEL, THREE_REGION_MODEL)
+
+#: what every robust controller reports (entries after ``u`` and ``status``)
+OUTPUTS = (
+    Signal("pole_offset", "-", "estimated pole offset after this sample"),
+    Signal("gain_factor", "-", "estimated gain factor after this sample"),
+    Signal("bias_bar", "bar", "output bias after this sample"),
+    Signal("p_used", "bar", "pressure the bank used (measurement or prediction)"),
+    Signal("hypothesis", "-", "bank hypothesis in use"),
+    Signal("pred_error", "bar", "one-step prediction error of the hypothesis in use"),
+)
+OUTPUTS_FROM_STATE = (("pole_offset", "pole_offset"), ("gain_factor", "gain_factor"),
+                      ("bias_bar", "bias_bar"), ("p_used", "p_prev"),
+                      ("hypothesis", "hypothesis"))
+
+#: time constants of the solenoid current lag the bank tells apart: SPEC.md section 7 has
+#: 0-5 ms; a hypothesis beyond it (8 ms) also stands for a delay and a lag together
+LAG_TIME_CONSTANTS_S = (0.0, 4e-3, 8e-3)
+
+HEAD = (
+    Signal("pole_offset", "-", "estimated offset of every region's pole"),
+    Signal("gain_factor", "-", "estimated factor on every region's gain"),
+    Signal("p_prev", "bar", "pressure used at the previous sample"),
+    Signal("bias_bar", "bar", "output bias per sample (the integral action)"),
+    Signal("r_prev", "bar", "last reference used"),
+    Signal("prev_valid", "-", "1 when the previous measurement was accepted"),
+    Signal("hypothesis", "-", "index of the bank hypothesis in use (base, delay, lag)"),
+)
+
+
+def layout_for(bases: Sequence[HammersteinModel]) -> vb.Hypotheses:
+    """The bank's layout for these base models: the envelope's delays on top of theirs.
+
+    Base models with different delays of their own share the smallest.
+    """
+    own = min(b.delay_samples for b in bases)
+    return vb.Hypotheses(len(bases), len(LAG_TIME_CONSTANTS_S),
+                         tuple(own + d for d in vb.DELAYS))
+
+
+def region_name(b: int, j: int, what: str) -> str:
+    """Calibration name of one region parameter: ``m<base>_r<region>_<what>``."""
+    return f"m{b}_r{j}_{what}"
+
+
+def bank_fields(bases: Sequence[HammersteinModel], limits: Limits
+                ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
+    """The base models' regions, the lag poles and the bank's settings; their relations."""
+    f = CalibField
+    fields, checks = [], []
+    for b, model in enumerate(bases):
+        for j, reg in enumerate(model.regions):
+            label = f"base {b} ({model.name}) region {j}"
+            fields += [
+                f(region_name(b, j, "u_dz_ma"), reg.u_dz_ma, 0.0, limits.u_max_ma, "mA",
+                  f"{label}: dead zone", hi_open=True),
+                f(region_name(b, j, "pole"), reg.pole, 0.0, 1.0, "-", f"{label}: pole",
+                  lo_open=True, hi_open=True),
+                f(region_name(b, j, "gain_bar_per_ma"), reg.gain_bar_per_ma, 0.0, 1.0,
+                  "bar/mA", f"{label}: gain", lo_open=True),
+            ]
+            if j < len(model.regions) - 1:
+                fields.append(f(region_name(b, j, "p_upper_bar"), reg.p_upper_bar, 0.0,
+                                limits.p_max_bar, "bar", f"{label}: upper pressure bound",
+                                lo_open=True))
+                if j > 0:
+                    checks.append(CrossCheck(region_name(b, j - 1, "p_upper_bar"),
+                                             region_name(b, j, "p_upper_bar")))
+    own_lag_s = min(b.lag_s for b in bases)
+    for li, extra in enumerate(LAG_TIME_CONSTANTS_S):
+        # a lag of the model file's own adds to the envelope's (time constants add, to
+        # first order, when two lags follow each other)
+        tau = own_lag_s + extra
+        pole = math.exp(-limits.ts_s / tau) if tau > 0 else 0.0
+        fields.append(f(f"lag_pole_{li + 1}", pole, 0.0, 1.0, "-",
+                        f"current-lag hypothesis {li + 1}: pole exp(-Ts/tau), tau = "
+                        f"{tau * 1e3:g} ms by default (0: no lag)", hi_open=True))
+    fields += [
+        f("blend_width_bar", 2.0, 0.0, limits.p_max_bar, "bar",
+          "the model's regions blend linearly over this width around each boundary",
+          lo_open=True),
+        f("select_memory", 0.9, 0.0, 1.0, "-",
+          "forgetting factor of the hypotheses' squared errors", hi_open=True),
+        f("switch_ratio", 0.3, 0.0, 1.0, "-", "another hypothesis takes over when its "
+          "error is below this fraction of the one in use", lo_open=True),
+        f("bias_gain", 0.04, 0.0, 1.0, "-", "output bias: share of each one-step error "
+          "it takes up (the integral action)"),
+    ]
+    return tuple(fields), tuple(checks)
+
+
+def estimator_fields(option: EstimatorOption, limits: Limits) -> tuple[CalibField, ...]:
+    """The estimator's own fields, its dead band and the box of its correction."""
+    f = CalibField
+    return (
+        *option.fields,
+        f("est_deadband_bar", 0.1, 0.0, limits.p_max_bar, "bar",
+          "no learning below this prediction error"),
+        f("pole_offset_max", 0.03, 0.0, 0.5, "-", "projection: largest pole offset (+-)"),
+        f("gain_factor_min", 0.5, 0.0, 1.0, "-", "projection: smallest gain factor",
+          lo_open=True),
+        f("gain_factor_max", 2.0, 1.0, 10.0, "-", "projection: largest gain factor"),
+    )
+
+
+def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
+    """Clutch-open threshold and the plausible measurement range."""
+    p_max = limits.p_max_bar
+    f = CalibField
+    return (
+        f("r_open_bar", 0.0, 0.0, 0.1 * p_max, "bar",
+          "clutch open at or below this reference: valve closed (0 mA)"),
+        f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
+        f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
+          "plausible measurement: highest"),
+    )
+
+
+def calibration_table(limits: Limits, option: EstimatorOption,
+                      bases: Sequence[HammersteinModel], law: tuple[CalibField, ...]
+                      ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
+    """A robust controller's calibration fields and the relations between them.
+
+    The estimator's fields, the bank's, the ``law``'s and the guards', in that order.
+    """
+    bank, checks = bank_fields(bases, limits)
+    return ((*estimator_fields(option, limits), *bank, *law, *guard_fields(limits)),
+            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks, *option.cross_checks))
+
+
+def state_signals(layout: vb.Hypotheses, option: EstimatorOption,
+                  bases: Sequence[HammersteinModel]) -> tuple[Signal, ...]:
+    """Every state entry, in order."""
+    past = tuple(Signal(f"u_past_{j + 1}", "mA", f"current sent {j + 1} samples ago")
+                 for j in range(layout.n_past))
+    currents = tuple(Signal(f"i_d{d}_l{li + 1}", "mA", f"acting current, delay {d}, lag "
+                            f"hypothesis {li + 1}")
+                     for d in layout.delays for li in range(layout.n_lags))
+    errors = []
+    for h in range(layout.n):
+        b, d, li = layout.split(h)
+        delay = layout.delays[d]
+        errors.append(Signal(f"j_m{b}_d{delay}_l{li + 1}", "bar^2",
+                             f"filtered squared error: base {bases[b].name}, delay "
+                             f"{delay}, lag hypothesis {li + 1}"))
+    return (*HEAD, *option.state, *past, *currents, *errors)
