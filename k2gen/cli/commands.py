@@ -18,8 +18,8 @@ EXIT_USAGE = 2
 EXIT_POOR_FIT = 3
 
 
-def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None,
-                       preset: str | None) -> dict[str, float]:
+def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None
+                       ) -> dict[str, float]:
     values: dict[str, float] = {}
     if file:
         try:
@@ -38,7 +38,7 @@ def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None,
             values[name] = float(text)
         except ValueError as exc:
             raise K2GenError(name, "a number", text) from exc
-    return spec.calibration(values, preset=preset)
+    return spec.calibration(values)
 
 
 def _parse_bands(text: str | None) -> tuple[float, ...]:
@@ -155,9 +155,9 @@ def _plant_case(text: str):
 def _cmd_sil(args: argparse.Namespace) -> int:
     from k2gen.sil.suite import run_sil_suite
 
-    if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
-        raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
-                         "or --preset", " ".join(args.controllers))
+    if (args.calib or args.calib_file) and len(args.controllers) != 1:
+        raise K2GenError("--controllers", "exactly one controller with --calib or "
+                         "--calib-file", " ".join(args.controllers))
     from k2gen.sil.suite import PLANT_CASES, Generated, generated_for_model
 
     generated, plants = Generated(), PLANT_CASES
@@ -169,7 +169,7 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     failed, rows = [], []
     for prefix in args.controllers:
         spec = generated.specs.get(prefix) or get_spec(prefix)
-        calibration = _parse_calibration(spec, args.calib, args.calib_file, args.preset)
+        calibration = _parse_calibration(spec, args.calib, args.calib_file)
         out = Path(args.out) / prefix
         result = run_sil_suite(prefix, out, plant_cases=plants, calibration=calibration,
                                generated=generated,

@@ -108,7 +108,6 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
     p.add_argument("--out", default="out/sil")
     p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER")
     p.add_argument("--calib-file", default=None, metavar="JSON")
-    p.add_argument("--preset", default=None)
     p.add_argument("--model", default=None, metavar="TOML",
                    help="plant and controllers for this actuator model file")
     p.add_argument("--mdf", default=None, metavar="DIR",

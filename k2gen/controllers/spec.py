@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -200,8 +200,6 @@ class ControllerSpec:
     solver : SolverStages or None
         For controllers with an iterative solver: the stages the C step is made of.
         ``step`` is then their composition, evaluated by the Python reference.
-    presets : mapping
-        Named calibrations for comparison (e.g. the thesis settings).
     actuator : str
         The model file the defaults were derived from, with its SHA-256 (empty for the
         built-in calibration).
@@ -221,7 +219,6 @@ class ControllerSpec:
     summary: str
     outputs_from_state: tuple[tuple[str, str], ...] = ()
     init_only: tuple[str, ...] = ()
-    presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     solver: SolverStages | None = None
     actuator: str = ""
 
@@ -254,14 +251,13 @@ class ControllerSpec:
         """The default calibration as a plain dict."""
         return {f.name: f.default for f in self.calib}
 
-    def calibration(self, overrides: Mapping[str, float] | None = None,
-                    preset: str | None = None) -> dict[str, float]:
-        """A validated calibration: defaults, then a named preset, then ``overrides``.
+    def calibration(self, overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+        """A validated calibration: the defaults with ``overrides``.
 
         Raises
         ------
         K2GenError
-            For an unknown preset or field, a value outside its interval, or a
+            For an unknown field, a value outside its interval, or a
             broken relation between two fields; nothing is changed.
 
         Examples
@@ -273,10 +269,6 @@ class ControllerSpec:
 
         """
         values = self.default_calibration()
-        if preset is not None:
-            if preset not in self.presets:
-                raise K2GenError("preset", f"one of {sorted(self.presets)}", preset)
-            values.update(self.presets[preset])
         for name, value in (overrides or {}).items():
             if name not in values:
                 raise K2GenError(name, f"a calibration field of {self.prefix}: "

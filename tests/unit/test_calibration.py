@@ -41,11 +41,9 @@ def test_broken_relation_is_refused() -> None:
         get_spec("k2_ampc_kf").calibration({"cov_init": 20.0})
 
 
-def test_unknown_field_and_preset_are_refused() -> None:
+def test_unknown_field_is_refused() -> None:
     with pytest.raises(K2GenError, match="gama"):
         SPEC.calibration({"gama": 0.1})
-    with pytest.raises(K2GenError, match="preset"):
-        SPEC.calibration(preset="nope")
 
 
 def test_non_number_is_refused() -> None:

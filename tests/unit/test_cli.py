@@ -17,7 +17,6 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     (("sil", "--controllers", "k2_ampc", "--calib", "gamma=3"), "gamma"),
     (("sil", "--controllers", "k2_ampc", "--calib", "gama=0.1"), "gama"),
     (("sil", "--controllers", "k2_ampc", "--calib", "gamma"), "--calib"),
-    (("sil", "--controllers", "k2_ampc", "--preset", "nope"), "preset"),
     (("sil", "--calib", "gamma=0.1"), "--controllers"),
     (("frobnicate",), "invalid choice"),
 ])
