@@ -63,19 +63,16 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
     """
     if real not in REAL_TYPES:
         raise K2GenError("real", f"one of {list(REAL_TYPES)}", real)
+    staged = isinstance(law, StagedLaw)
+    if not staged and not isinstance(law, MoveLaw):
+        raise TypeError(f"{type(law).__name__} has neither move nor prepare/iteration/finish")
     fields, checks = front.calibration(law.fields)
     state = (*front.state, *law.state)
     names = {f.name for f in fields}
     init_only = tuple(n for n in front.init_only if n in names)
     sym = _symbols(fields, init_only, len(state), len(front.state))
-    stages = None
-    if isinstance(law, StagedLaw):
-        stages = _stages(front, law, prefix, real, sym)
-        step = stages.composed_step(prefix)
-    elif isinstance(law, MoveLaw):
-        step = _step(front, law, prefix, sym)
-    else:
-        raise TypeError(f"{type(law).__name__} has neither move nor prepare/iteration/finish")
+    stages = _stages(front, law, prefix, real, sym) if staged else None
+    step = stages.composed_step(prefix) if stages else _step(front, law, prefix, sym)
     x0 = ca.vertcat(front.initial_state(sym.c), *law.initial_state(sym.c))
     init = ca.Function(f"{prefix}_casadi_init", [sym.c[f.name] for f in fields], [x0],
                        [f.name for f in fields], ["x0"])
