@@ -53,7 +53,7 @@ build: generated/MANIFEST.json tools
 sil-test: build
 	$(PY) -m k2gen sil --out out/sil
 
-# ruff, and the layer contracts of pyproject.toml (DESIGN.md section 3)
+# ruff, and the layer contracts of pyproject.toml (docs/architecture.md §4)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check k2gen tests
 	$(VENV)/bin/lint-imports

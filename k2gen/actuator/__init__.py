@@ -1,1 +1,1 @@
-"""The actuator: limits, Hammerstein models (SPEC.md sections 1-2) and the reference plants."""
+"""The actuator: limits, Hammerstein models (docs/requirements.md §1-2) and the reference plants."""

@@ -2,7 +2,7 @@
 
 Each instance has its own model and perturbations and follows the same arithmetic, in the
 same order, as a :class:`Plant`: a test holds every instance to its scalar twin within
-1e-12 bar, sample for sample, on every perturbation of SPEC.md section 7. Models with fewer
+1e-12 bar, sample for sample, on every perturbation of docs/requirements.md §7. Models with fewer
 regions are padded with copies of their last region, which changes nothing: a copy is never
 chosen below an unbounded boundary, and blends into itself.
 """

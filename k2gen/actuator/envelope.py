@@ -1,4 +1,4 @@
-"""The realistic actuator envelope of SPEC.md section 7, and samples of it.
+"""The realistic actuator envelope of docs/requirements.md §7, and samples of it.
 
 Every shipped controller must meet the requirements over this envelope. A sample is one
 plant: a base model and one value of every perturbation. Samples come from a Latin
@@ -17,7 +17,7 @@ from k2gen.actuator.model import MODELS, HammersteinModel
 from k2gen.actuator.plant import Perturbations
 from k2gen.errors import K2GenError
 
-#: (name, low, high) of every continuous perturbation, SPEC.md section 7
+#: (name, low, high) of every continuous perturbation, docs/requirements.md §7
 RANGES = (
     ("current_lag_s", 0.0, 5e-3),
     ("time_constant_factor", 0.7, 1.3),

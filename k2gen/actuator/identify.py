@@ -1,6 +1,6 @@
 """Identification of the model file's Hammerstein model from a log (simulation error).
 
-The structure is SPEC.md section 8: one transport delay and one current lag shared by all
+The structure is docs/model-file.md §1: one transport delay and one current lag shared by all
 regions, then in each pressure region a dead zone and a first-order linear part. The fit:
 
 1. for every delay, a one-step least-squares (ARX) start per region, with the dead zone

@@ -1,4 +1,4 @@
-"""Logs of valve current and clutch pressure (SPEC.md section 9): CSV and ASAM MDF4.
+"""Logs of valve current and clutch pressure (docs/model-file.md §2): CSV and ASAM MDF4.
 
 CSV is read with the standard library and numpy; MDF4 (``.mf4``, as INCA, CANape or asammdf
 write it) through ``asammdf``. A bad log is refused with one :class:`K2GenError` that names

@@ -1,6 +1,6 @@
-"""Units, limits and the Hammerstein models of the K2 actuator (SPEC.md sections 1-2).
+"""Units, limits and the Hammerstein models of the K2 actuator (docs/requirements.md §1-2).
 
-A model is what the model file of SPEC.md section 8 holds; :func:`model_from_mapping` turns
+A model is what the model file of docs/model-file.md §1 holds; :func:`model_from_mapping` turns
 the parsed TOML into one and names the first bad field. The thesis's two models ship as model
 files beside this module and are read from them.
 """
@@ -178,7 +178,7 @@ def _region_from_mapping(k: int, doc: Any, last: bool) -> FirstOrderRegion:
 
 
 def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> HammersteinModel:
-    """The model that a parsed model file (SPEC.md section 8) describes.
+    """The model that a parsed model file (docs/model-file.md §1) describes.
 
     Parameters
     ----------
@@ -228,7 +228,7 @@ def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> Hammers
 
 
 def read_model_file(path: str | Path) -> HammersteinModel:
-    """Read and validate a model file (TOML, SPEC.md section 8).
+    """Read and validate a model file (TOML, docs/model-file.md §1).
 
     Raises
     ------
@@ -250,10 +250,10 @@ def read_model_file(path: str | Path) -> HammersteinModel:
 
 LIMITS = Limits()
 
-#: Single model of SPEC.md section 2 (thesis section 3.1.1), read from ``models/single.toml``.
+#: Single model of docs/requirements.md §2 (thesis section 3.1.1), read from ``models/single.toml``.
 SINGLE_MODEL = read_model_file(BUILTIN_DIR / "single.toml")
 
-#: Three-region model of SPEC.md section 2 (thesis section 3.2.1); regions by pressure.
+#: Three-region model of docs/requirements.md §2 (thesis section 3.2.1); regions by pressure.
 THREE_REGION_MODEL = read_model_file(BUILTIN_DIR / "three-region.toml")
 
 MODELS = {m.name: m for m in (SINGLE_MODEL, THREE_REGION_MODEL)}

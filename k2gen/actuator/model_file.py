@@ -1,4 +1,4 @@
-"""Writing the model file (SPEC.md section 8): TOML through tomli-w, never half-written.
+"""Writing the model file (docs/model-file.md §1): TOML through tomli-w, never half-written.
 
 Reading is :func:`k2gen.actuator.model.read_model_file`; both use the layout of the spec.
 """
@@ -21,7 +21,7 @@ from k2gen.actuator.model import HammersteinModel, model_from_mapping
 
 def model_to_mapping(model: HammersteinModel,
                      fit: Mapping[str, float] | None = None) -> dict[str, Any]:
-    """The TOML document of ``model`` in the key order of SPEC.md section 8."""
+    """The TOML document of ``model`` in the key order of docs/model-file.md §1."""
     lim = model.limits
     doc: dict[str, Any] = {
         "name": model.name, "ts_s": lim.ts_s, "u_max_ma": lim.u_max_ma,
@@ -43,7 +43,7 @@ def model_toml(model: HammersteinModel, fit: Mapping[str, float] | None = None) 
     """The model file's text: the top-level keys, one ``[[region]]`` table each, ``[fit]``.
 
     tomli-w formats every value; the tables are written one by one because tomli-w would
-    fold short ones into an inline array, and SPEC.md section 8 shows ``[[region]]`` tables.
+    fold short ones into an inline array, and docs/model-file.md §1 shows ``[[region]]`` tables.
     """
     doc = model_to_mapping(model, fit)
     regions, fit_doc = doc.pop("region"), doc.pop("fit", None)

@@ -73,7 +73,7 @@ class Perturbations:
             raise K2GenError("delay_samples", "an integer 0..1000", self.delay_samples)
 
 
-#: the drift within a run reaches its full fraction after this long, s (SPEC.md section 7)
+#: the drift within a run reaches its full fraction after this long, s (docs/requirements.md §7)
 DRIFT_S = 1.5
 
 
@@ -147,7 +147,7 @@ class Plant:
         self._rng = np.random.default_rng(self.pert.seed)
         lag_s = self.pert.current_lag_s
         self._lag_pole = math.exp(-ts_s / lag_s) if lag_s else 0.0
-        # the model's own delay and lag (SPEC.md section 8) come before the perturbation's
+        # the model's own delay and lag (docs/model-file.md §1) come before the perturbation's
         self._delay = self.model.delay_samples + self.pert.delay_samples
         self._model_lag_pole = self.model.lag_pole
         self._drifting = bool(self.pert.drift_time_constant_frac or self.pert.drift_gain_frac)

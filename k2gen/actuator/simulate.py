@@ -1,4 +1,4 @@
-"""The model file's plant (SPEC.md section 8) simulated over a whole current record, compiled.
+"""The model file's plant (docs/model-file.md §1) simulated over a whole current record, compiled.
 
 Identification evaluates the simulation error thousands of times, so the loop is compiled
 by numba. It is the same arithmetic, in the same order, as :class:`k2gen.actuator.plant.Plant`

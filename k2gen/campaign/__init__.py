@@ -1,1 +1,1 @@
-"""Monte Carlo over the actuator envelope (SPEC.md section 7): batched runs, Dask, Parquet."""
+"""Monte Carlo over the actuator envelope (docs/requirements.md §7): batched runs, Dask, Parquet."""

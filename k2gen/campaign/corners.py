@@ -1,7 +1,7 @@
 """The corners of the envelope every shipped controller must pass (issue 14).
 
 Delay 0 and 3 samples, current lag 0 and 5 ms, gain and time-constant scales 0.7 and 1.3,
-on each base model, with 0.05 bar of sensor noise (SPEC.md section 7's extremes; the other
+on each base model, with 0.05 bar of sensor noise (docs/requirements.md §7's extremes; the other
 perturbations off). Each corner has a noise seed of its own, fixed, so the verdicts repeat.
 """
 

@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 import pyarrow as pa  # noqa: E402
 
 from k2gen.actuator.envelope import RANGES  # noqa: E402
+from k2gen.sil.metrics import SS_WINDOW_S  # noqa: E402
 
 WORST = 10
 
@@ -37,11 +38,11 @@ def summary_markdown(table: pa.Table, title: str = "Campaign") -> str:
     """Pass rate per controller and level, and the worst runs with their parameters."""
     c = _columns(table)
     lines = [f"# {title}", "",
-             "Pass criterion: SPEC.md section 7 (overshoot <= 10 %, steady-state error <= 0.5 % "
-             "P_max over the last 200 ms, rise <= max(120 ms, 1.5 x the time-optimal rise of the "
-             "plant), settling <= max(120 ms, 2 x its time to 90 % at U_max)). A level the "
-             "plant cannot hold at U_max with 5 % margin is out of reach: reported, not "
-             "counted.", "",
+             "Pass criterion: docs/requirements.md §7 (overshoot <= 10 %, steady-state error "
+             f"<= 0.5 % P_max over the last {SS_WINDOW_S * 1e3:.0f} ms, rise <= max(120 ms, "
+             "1.5 x the time-optimal rise of the plant), settling <= max(120 ms, 2 x its time "
+             "to 90 % at U_max)). A level the plant cannot hold at U_max with 5 % margin is out "
+             "of reach: reported, not counted.", "",
              "| controller | level % | runs | out of reach | passed | pass rate % |",
              "|---|---|---|---|---|---|"]
     for ctrl in sorted(set(c["controller"])):

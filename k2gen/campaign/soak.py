@@ -1,7 +1,7 @@
 """The soak: hours of simulated operation with 1 % hostile samples, in the batch engine.
 
 The operation is spread over ``instances`` plants of the envelope run side by side, each for
-``soak_s / instances``: references are the scenario shapes of SPEC.md section 4 in a random
+``soak_s / instances``: references are the scenario shapes of docs/requirements.md §4 in a random
 order, the sensor has the plant's noise, and one sample in a hundred is replaced by a hostile
 one (NaN, +-Inf, or out of range, in the measurement or the reference).
 """

@@ -1,4 +1,4 @@
-"""SPEC.md section 7's pass criterion, with the time-optimal figures of each perturbed plant."""
+"""The pass criterion of docs/requirements.md §7, with the time-optimal figures of each plant."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def time_optimal(samples: list[EnvelopeSample], levels_bar: list[float], ts_s: f
 
 
 def passes(m: StepMetrics, limits: Limits) -> bool:
-    """SPEC.md section 7: overshoot, steady-state error, rise and settling against the plant."""
+    """docs/requirements.md §7: overshoot, steady-state error, rise and settling vs the plant."""
     return bool(m.overshoot_pct <= OVERSHOOT_MAX_PCT and m.ess_pct_pmax <= ESS_MAX_PCT_PMAX
                 and m.rise_ms <= limits.rise_limit_ms
                 and m.settle_ms <= limits.settle_limit_ms)

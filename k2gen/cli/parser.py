@@ -87,7 +87,7 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
     with_controllers(p)
     p.add_argument("--out", default=str(GENERATED_DIR))
     p.add_argument("--model", default=None, metavar="TOML",
-                   help="generate for this actuator model file (SPEC section 8)")
+                   help="generate for this actuator model file (docs/model-file.md §1)")
     p.set_defaults(func=_cmd_codegen)
 
     p = sub.add_parser("codegen-check", help="fail when generated/ differs from a fresh codegen")
@@ -119,7 +119,8 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
 
 
 def _add_campaign(sub) -> None:
-    p = sub.add_parser("campaign", help="Monte Carlo over the actuator envelope (SPEC 7)")
+    p = sub.add_parser("campaign", help="Monte Carlo over the actuator envelope "
+                                        "(docs/requirements.md §7)")
     p.add_argument("--controllers", default="k2_ampc,k2_cmpc",
                    help="comma-separated prefixes")
     p.add_argument("--samples", type=int, default=10000, help="envelope samples (plants)")

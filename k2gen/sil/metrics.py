@@ -1,4 +1,4 @@
-"""Step-response metrics of SPEC.md section 3, and tracking errors for the other references."""
+"""Step-response metrics of docs/requirements.md §3, and tracking errors for other references."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The reference trajectories of SPEC.md section 4, sampled at Ts."""
+"""The reference trajectories of docs/requirements.md §4, sampled at Ts."""
 
 from __future__ import annotations
 
@@ -100,6 +100,6 @@ STEP_LEVELS = (0.25, 0.5, 0.75)
 
 
 def all_scenarios(limits: Limits = LIMITS) -> list[Scenario]:
-    """The four scenarios of SPEC.md section 4; the steps one run per level and a sequence."""
+    """The four scenarios of docs/requirements.md §4; the steps one run per level and a sequence."""
     return [*(step(f, limits) for f in STEP_LEVELS), step_sequence(limits), ramp(limits),
             stairs(limits), fast_ramp(limits)]

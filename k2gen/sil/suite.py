@@ -223,7 +223,7 @@ def suite_markdown(prefix: str, result: SuiteResult) -> str:
         "",
         "Closed loop of the generated C (float64) against the reference plants, with the "
         "Python reference (the same CasADi function) run alongside. Physical limit: "
-        "10-90 % rise with u held at U_max (SPEC.md section 2). Thesis: the result of the "
+        "10-90 % rise with u held at U_max (docs/requirements.md §2). Thesis: the result of the "
         "same architecture (Table 4, adaptive MPC; Table 1, multi-MPC for the constrained MPC).",
         "The perturbed plant: noise sigma 0.05 bar, 2-sample delay, 3 ms current lag, "
         "dead zone +10 %.",

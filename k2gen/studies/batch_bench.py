@@ -54,7 +54,7 @@ def campaign_seconds(workers: int, prefix: str = "k2_ampc") -> float:
 def batch_bench_markdown() -> str:
     """The section of docs/bench.md on closed-loop throughput."""
     lines = ["## Closed-loop throughput: the batch engine", "",
-             f"Steps per second on one core, on envelope plants (SPEC.md section 7), a 1.5 s "
+             f"Steps per second on one core, on envelope plants (docs/requirements.md §7), a 1.5 s "
              f"step to 50 %: today's loop (`k2gen.sil.loop`, one cffi call and one Python "
              f"`Plant` step per sample, {SINGLE_RUNS} runs) against the batch engine "
              f"(`k2gen.native.batch` + `k2gen.actuator.batch_plant`, {BATCH} instances per C "

@@ -92,7 +92,7 @@ def mmpc_markdown(img_dir: Path) -> str:
     lines = [
         "# The thesis's multi-MPC (chapter 3): the exact bank", "",
         "Reproduce with `make mmpc` (this page and `docs/img/mmpc_*.png`). The bank is "
-        "`k2gen/controllers/mmpc_bank.py`: the 11 controllers of SPEC.md section 5.2, each "
+        "`k2gen/controllers/mmpc_bank.py`: the 11 controllers of docs/requirements.md §5.2, each "
         "a condensed QP over its full horizon (Hp = Hc = 150, 20 for the 10th) in the "
         "increments of the virtual input, solved exactly by DAQP every sample; the table and "
         "the switch are `k2gen/controllers/mmpc_table.py`.", "",
@@ -128,7 +128,7 @@ def mmpc_markdown(img_dir: Path) -> str:
         "overshoots 17-37 %: Δw_min then limits a far more aggressive rise), the observer, "
         "and the switching logic, which the thesis does not state.", "",
         *[f"![step {lv} %](img/mmpc_thesis_step{lv}.png)" for lv in runs], "",
-        "## A retuned bank that meets SPEC.md section 3", "",
+        "## A retuned bank that meets docs/requirements.md §3", "",
         "`RETUNED_BANK` in `k2gen/controllers/mmpc_table.py`, same switch, same horizons. "
         "Changed rows (thesis -> retuned, Q_p / R / dw_min):", "",
         *[f"- controller {a.number}: {a.q_p:g} / {a.r:g} / {a.dw_min_ma:g} -> {b.q_p:g} / "
@@ -201,8 +201,8 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
     return [
         "## The generated multi-MPC, `k2_mmpc` (fixed-step C)", "",
         "The exact bank above predicts with three fixed region models, one output disturbance "
-        "each. On the actuator envelope of SPEC.md section 7 that is not enough: the generated "
-        "form of this bank met the criterion on 26.09 % of the 28,328 campaign runs (the "
+        "each. On the actuator envelope of docs/requirements.md §7 that is not enough: the "
+        "generated form of this bank met the criterion on 26.09 % of the 28,328 campaign runs (the "
         "'before' of `docs/robustness.md`), overshooting on every single-model valve at 25 % "
         "and 50 % and wherever a delay, a lag or a drifted gain made its fixed model wrong.", "",
         f"`k2gen/controllers/mmpc.py` therefore keeps the thesis's structure, 11 controllers "

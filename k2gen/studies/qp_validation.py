@@ -141,7 +141,7 @@ def steps_needed(iterate: ca.Function, qp: np.ndarray, start: np.ndarray, n: int
     return STEP_CAP
 
 
-#: the slowest valve of SPEC.md section 7's envelope: the bank's lag and delay make the
+#: the slowest valve of docs/requirements.md §7's envelope: the bank's lag and delay make the
 #: lagged output rows matter
 SLOW_VALVE = Perturbations(current_lag_s=0.005, delay_samples=3)
 

@@ -1,4 +1,4 @@
-"""``make robustness``: docs/robustness.md, every shipped controller over SPEC.md section 7.
+"""``make robustness``: docs/robustness.md, every shipped controller over docs/requirements.md §7.
 
 The page has the campaign of today's controllers (10,000 envelope plants x 3 levels), the
 corners of the envelope, the nominal steps against the thesis, the tuning alternatives
@@ -195,7 +195,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "Reproduce with `make robustness` (this page and `docs/img/robustness_after_*.png`; "
         f"about 15 min on 2 cores). The campaign is `python -m k2gen campaign --controllers "
         f"{','.join(SHIPPED)} --samples {SAMPLES} --seed {SEED}`: {SAMPLES} plants of "
-        "SPEC.md section 7 x steps to 25, 50 and 75 % P_max, every controller with its "
+        "docs/requirements.md §7 x steps to 25, 50 and 75 % P_max, every controller with its "
         "default calibration. Pass criterion: overshoot <= 10 %, steady-state error <= "
         "0.5 % P_max, rise <= max(120 ms, 1.5 x the plant's time-optimal rise), settling "
         "<= max(120 ms, 2 x its time to 90 % at U_max); a level the plant cannot hold at "

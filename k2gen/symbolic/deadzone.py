@@ -1,4 +1,4 @@
-"""The static dead zone of the valve and its inverse (SPEC.md section 2, thesis fig. 18)."""
+"""The static dead zone of the valve and its inverse (docs/requirements.md §2, thesis fig. 18)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The condensed QP of the constrained horizon MPC (thesis 2.20-2.25, 2.32, 2.35, SPEC 5.1).
+"""The condensed QP of k2_cmpc, k2_mmpc (thesis 2.20-2.25, 2.32, 2.35; docs/requirements.md §5.1).
 
 Decision ``z = (w_0 .. w_{Hc-1}, s)``: the virtual input over the control horizon (the tail
 up to ``Hp`` holds ``w_{Hc-1}``, rule 2 after (2.26)) and one slack ``s >= 0`` that softens

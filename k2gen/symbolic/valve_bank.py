@@ -1,6 +1,6 @@
 """Which valve is this? A bank of base models x transport delays x current lags.
 
-A real valve is never the identified model (SPEC.md section 7): a driver latency and an oil
+A real valve is never the identified model (docs/requirements.md §7): a driver latency and an oil
 line delay the command by a few samples, the solenoid current lags it, and the pressure may
 follow the single model or the three-region one. A law that assumes none of this overshoots
 or cycles as soon as the delay reaches two samples. The bank keeps one hypothesis
@@ -32,7 +32,7 @@ import casadi as ca
 
 from k2gen.symbolic.logic import both, clamp, select
 
-#: transport delays the bank tells apart, in samples (SPEC.md section 7: 0 to 3)
+#: transport delays the bank tells apart, in samples (docs/requirements.md §7: 0 to 3)
 DELAYS = (0, 1, 2, 3)
 #: the boundary of a region padded onto a base with fewer regions, bar: never reached
 UNREACHED_BAR = 1e6

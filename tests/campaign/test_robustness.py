@@ -1,4 +1,4 @@
-"""Robust by default (issue 14): the corners of SPEC.md section 7's envelope and a fixed-seed
+"""Robust by default (issue 14): the corners of docs/requirements.md §7's envelope and a fixed-seed
 500-plant campaign per shipped controller, with its default calibration, in the batch engine.
 
 Every shipped controller (k2_ampc, its siblings, k2_cmpc, k2_alqr and k2_mmpc, all behind

@@ -1,4 +1,4 @@
-"""The model file (SPEC.md section 8): exact layout, validation field by field."""
+"""The model file (docs/model-file.md §1): exact layout, validation field by field."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Identify -> codegen -> SIL on the identified plant: SPEC section 3 met; runs as MDF4."""
+"""Identify -> codegen -> SIL on the identified plant: docs/requirements.md §3 met; runs as MDF4."""
 
 from __future__ import annotations
 

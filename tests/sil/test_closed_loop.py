@@ -1,4 +1,4 @@
-"""Closed loop of the generated C against the reference plants: SPEC.md section 3 where
+"""Closed loop of the generated C against the reference plants: docs/requirements.md §3 where
 physically reachable, bit-exactness against the Python reference, float32 deviation."""
 
 from __future__ import annotations

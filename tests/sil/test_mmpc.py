@@ -38,7 +38,8 @@ def test_default_meets_every_requirement_on_the_three_region_plant(prefix, level
 @pytest.mark.parametrize("prefix", ["k2_mmpc", "k2_mmpc_f32"])
 @pytest.mark.parametrize("level", [0.25, 0.5, 0.75])
 def test_default_meets_the_envelope_criterion_on_the_single_model(prefix, level):
-    # the single valve is too slow at 75 % for 120 ms: SPEC 7 against its time-optimal rise
+    # the single valve is too slow at 75 % for 120 ms: docs/requirements.md §7's criterion,
+    # against its time-optimal rise
     m, _ = _run(CController(prefix), level, SINGLE_MODEL)
     nominal = EnvelopeSample(0, "single", Perturbations(), SINGLE_MODEL)
     best = time_optimal([nominal], [level * P_MAX], SINGLE_MODEL.limits.ts_s)[0][0]

@@ -45,7 +45,7 @@ def test_the_switch_picks_the_documented_controller(p, r, expected) -> None:
 
 
 def test_sensor_noise_at_a_boundary_does_not_chatter() -> None:
-    # SPEC section 7's largest sensor noise, 0.05 bar, sitting on the 5.25 bar boundary
+    # docs/requirements.md §7's largest sensor noise, 0.05 bar, sitting on the 5.25 bar boundary
     rng = np.random.default_rng(0)
     for start in (0.0, 10.0):
         state = SwitchState()

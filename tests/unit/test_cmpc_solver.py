@@ -190,7 +190,7 @@ def test_holds_the_overshoot_on_the_slowest_valve_of_the_envelope() -> None:
     from k2gen.sil.metrics import step_metrics
     from k2gen.sil.scenarios import step
 
-    # SPEC.md section 7's slowest actuator, with its default calibration: the bank finds
+    # docs/requirements.md §7's slowest actuator, with its default calibration: the bank finds
     # the delay and the lag, and the lagged output rows hold the ceiling
     slow_valve = Perturbations(current_lag_s=0.005, delay_samples=3)
     cmpc = CController("k2_cmpc")
