@@ -13,7 +13,7 @@ DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-
 NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
-.PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
+.PHONY: venv tools codegen codegen-check build sil-test test check bench ecu study cmpc-validation \
 	qp-bench alqr-check identification mmpc campaign campaign-doc robustness lint clean
 
 venv: $(STAMP)
@@ -59,6 +59,10 @@ lint: $(STAMP)
 	$(VENV)/bin/lint-imports
 
 test: $(STAMP) tools lint
+	$(PY) -m pytest -q tests --doctest-modules k2gen
+
+# every test, those marked slow included
+check: $(STAMP) tools lint
 	$(PY) -m pytest -q tests --doctest-modules k2gen
 
 ecu: build

@@ -1,7 +1,7 @@
 """An independent plain-Python (IEEE double) implementation of k2_ampc, written from
-docs/requirements.md and the module docstrings (k2gen.symbolic.valve_bank, k2gen.controllers.front_end,
-k2gen.symbolic.pfc), not from the CasADi expressions, to cross-check the symbolic formulation
-to ~1e-9."""
+docs/requirements.md and the module docstrings (k2gen.symbolic.valve_bank,
+k2gen.controllers.front_end, k2gen.symbolic.pfc), not from the CasADi expressions, to
+cross-check the symbolic formulation to ~1e-9."""
 
 from __future__ import annotations
 
