@@ -13,8 +13,11 @@ import numpy as np  # noqa: E402
 
 from k2gen.actuator.model import LIMITS  # noqa: E402
 from k2gen.controllers.estimator_options import ESTIMATORS  # noqa: E402
-from k2gen.sil.suite import run_sil_suite  # noqa: E402
+from k2gen.sil.report import StepRow  # noqa: E402
+from k2gen.sil.suite import SuiteResult, run_sil_suite  # noqa: E402
+from k2gen.studies.bench import BENCH_STEPS, per_step  # noqa: E402
 from k2gen.studies.estimators import (  # noqa: E402
+    NOISE,
     PREFIXES,
     THESIS_VARIANTS,
     DataSet,
@@ -22,6 +25,9 @@ from k2gen.studies.estimators import (  # noqa: E402
     data_sets,
     run_estimator,
 )
+
+#: the plants of the closed-loop table, in its order
+CLOSED_LOOP_PLANTS = ("single", "three-region", "single perturbed")
 
 
 def _fmt(v: float, digits: int = 2) -> str:
@@ -67,13 +73,18 @@ def _open_loop_rows(traces: list[EstimatorTrace]) -> list[str]:
     return rows
 
 
-def _closed_loop_rows() -> list[str]:
+def closed_loop_results() -> dict[str, SuiteResult]:
+    """The SIL suite of every estimator's controller, by estimator key."""
+    return {key: run_sil_suite(prefix) for key, prefix in PREFIXES.items()}
+
+
+def _closed_loop_rows(results: dict[str, SuiteResult]) -> list[str]:
     rows = ["| controller | plant | 25 % ŝ / T_s / e_ss | 50 % ŝ / T_s / e_ss "
             "| 75 % ŝ / T_s / e_ss | ramp RMS % | stairs RMS % | fast ramp RMS % |",
             "|---|---|---|---|---|---|---|---|"]
-    for key, prefix in PREFIXES.items():
-        result = run_sil_suite(prefix)
-        for plant in ("single", "three-region", "single perturbed"):
+    for key, result in results.items():
+        prefix = PREFIXES[key]
+        for plant in CLOSED_LOOP_PLANTS:
             steps = {r.level_pct: r.metrics for r in result.step_rows if r.plant == plant}
             track = {r.scenario: r.metrics for r in result.tracking_rows if r.plant == plant}
             cells = [f"{_fmt(m.overshoot_pct, 1)} / {_fmt(m.settle_ms, 0)} / "
@@ -82,6 +93,56 @@ def _closed_loop_rows() -> list[str]:
                         f"| {track['ramp'].rms_pct_pmax:.2f} | {track['stairs'].rms_pct_pmax:.2f}"
                         f" | {track['fast ramp'].rms_pct_pmax:.2f} |")
     return rows
+
+
+def closed_loop_spread(results: dict[str, SuiteResult]) -> dict[str, float]:
+    """How much the estimator changes the closed loop, over every plant and step level.
+
+    ``overshoot_pct`` and ``settle_ms``: the largest difference between the four
+    controllers on one plant and level; ``max_overshoot_pct`` and ``max_ess_pct_pmax``: the
+    worst of all their steps.
+    """
+    by_case: dict[tuple[str, int], list[StepRow]] = {}
+    for result in results.values():
+        for row in result.step_rows:
+            if row.plant in CLOSED_LOOP_PLANTS:
+                by_case.setdefault((row.plant, row.level_pct), []).append(row)
+
+    def spread(values: list[float]) -> float:
+        return max(values) - min(values)
+
+    rows = [r for case in by_case.values() for r in case]
+    return {
+        "overshoot_pct": max(spread([r.metrics.overshoot_pct for r in case])
+                             for case in by_case.values()),
+        "settle_ms": max(spread([r.metrics.settle_ms for r in case])
+                         for case in by_case.values()),
+        "max_overshoot_pct": max(r.metrics.overshoot_pct for r in rows),
+        "max_ess_pct_pmax": max(r.metrics.ess_pct_pmax for r in rows),
+    }
+
+
+def step_costs() -> dict[str, float]:
+    """x86 instructions per generated step of every estimator's controller (callgrind)."""
+    return {key: per_step(prefix, "gen", BENCH_STEPS) for key, prefix in PREFIXES.items()}
+
+
+def best_on_steps(traces: list[EstimatorTrace]) -> dict[str, str]:
+    """Per plant, the estimator with the smallest RMS gain error on the steps (projected)."""
+    best: dict[str, EstimatorTrace] = {}
+    for tr in traces:
+        if tr.projected and tr.data.startswith("steps ") and not math.isnan(tr.rms_gain_err_pct):
+            plant = tr.data[len("steps ("):-1]
+            if plant not in best or tr.rms_gain_err_pct < best[plant].rms_gain_err_pct:
+                best[plant] = tr
+    return {plant: tr.key for plant, tr in best.items()}
+
+
+def _leaving_settings(variants: list[EstimatorTrace], key: str) -> str:
+    """The thesis settings of ``key`` under which the pole left the unit circle at least once."""
+    seen = [t.settings.replace(", est_deadband_bar=0", "") for t in variants
+            if t.key == key and t.left_unit_circle]
+    return "; ".join(dict.fromkeys(seen)) or "none"
 
 
 def run_study(doc: Path, img_dir: Path) -> str:
@@ -101,13 +162,23 @@ def run_study(doc: Path, img_dir: Path) -> str:
                  for k in ESTIMATORS}
     left_thesis = {k: sum(t.left_unit_circle for t in variants if t.key == k) for k in ESTIMATORS}
     n_sets = len(sets)
+    results = closed_loop_results()
+    spread = closed_loop_spread(results)
+    cost = step_costs()
+    best = best_on_steps(ours)
+    eps_thesis = THESIS_VARIANTS["ng"][0]["eps_norm"]
+    eps_ours = next(f.default for f in ESTIMATORS["ng"].fields if f.name == "eps_norm")
+    cheapest = min(cost, key=cost.get)
+    covariance = [k for k in ESTIMATORS if ESTIMATORS[k].has_covariance]
+    cov_ratio = max(cost[k] for k in covariance) / cost["ng"]
     text = "\n".join([
         "# Estimator study",
         "",
         "Reproduce with `make study` (this page and `docs/img/estimators_*.png`). The four "
         "estimators of thesis section 4.2 run open loop on identification data like the two "
         "CRF data sets: a slow current ramp (10 s up, 10 s down) and a sequence of current "
-        "steps (0.5 s each), applied to both reference plants with 0.05 bar of measurement "
+        "steps (0.5 s each), applied to both reference plants with "
+        f"{NOISE.noise_sigma_bar:g} bar of measurement "
         "noise. Each starts from the identified single model; the regressor uses the "
         "calibrated dead zone. 'Converged' = pole within 2 % and gain within 5 % for the rest "
         "of the run; RMS errors are over the second half where the valve is open; "
@@ -125,30 +196,41 @@ def run_study(doc: Path, img_dir: Path) -> str:
         "",
         "## Closed loop of each controller (ŝ %, T_s ms, e_ss % P_max)",
         "",
-        *_closed_loop_rows(),
+        *_closed_loop_rows(results),
         "",
         "## Do we agree with the thesis?",
         "",
         f"Without projection, at the thesis's own settings, the estimated pole leaves the unit "
-        f"circle in {left_thesis['kf']} of {3 * n_sets} Kalman-filter runs and "
-        f"{left_thesis['ff']} of {3 * n_sets} forgetting-factor runs, as the thesis reports "
-        f"(large R1, λ = 0.98); but also in {left_thesis['ng']} of {3 * n_sets} "
-        f"normalized-gradient runs, which the thesis did not see. With our calibrations and "
-        f"no projection: NG {left_ours['ng']}, UG {left_ours['ug']}, KF {left_ours['kf']}, "
-        f"FF {left_ours['ff']} of {n_sets}. The normalized gradient divides by ‖ψ‖² + ε: "
-        "where the regressor is small (valve closed, pressure near zero) sensor noise is "
-        "amplified into large steps, and with a small ε (the thesis leaves it unspecified; "
-        "1e-6 here before) the pole is pushed out of the circle. So the thesis's reason for "
-        "its choice — only the normalized gradient stays inside the unit circle — does not "
-        "hold on these plants. Its choice is still a good one for the ECU, for other "
-        "reasons: it is the cheapest update with a step size that does not depend on the "
-        "operating point, and with the safeguards every estimator needs anyway (projection "
-        "into a box strictly inside the unit circle, a dead band, ε = 0.01, a bounded "
-        "covariance for KF and FF) all four meet the same closed-loop requirements, as the "
-        "table above shows. The closed loop depends far less on the estimator than on the law "
-        "(R and the integral action), which is what made the thesis settings fail "
-        "(docs/tuning.md). The covariance estimators identify best on rich data (steps) at "
-        "about 1.5x the instructions of the gradients (docs/bench.md).",
+        f"circle in {left_thesis['kf']} of {3 * n_sets} Kalman-filter runs "
+        f"({_leaving_settings(variants, 'kf')}) and {left_thesis['ff']} of {3 * n_sets} "
+        f"forgetting-factor runs ({_leaving_settings(variants, 'ff')}), as the thesis reports "
+        f"for these estimators; but also in {left_thesis['ng']} of {3 * n_sets} "
+        f"normalized-gradient runs ({_leaving_settings(variants, 'ng')}), which the thesis did "
+        f"not see. With our calibrations and no projection: NG {left_ours['ng']}, "
+        f"UG {left_ours['ug']}, KF {left_ours['kf']}, FF {left_ours['ff']} of {n_sets}. "
+        "The normalized gradient divides by ‖ψ‖² + ε: where the regressor is small (valve "
+        "closed, pressure near zero) sensor noise is amplified into large steps, and with a "
+        f"small ε (the thesis leaves it unspecified; {eps_thesis:g} in the runs above) the pole "
+        "is pushed out of the circle. So the thesis's reason for its choice (only the "
+        "normalized gradient stays inside the unit circle) does not hold on these plants.",
+        "",
+        "With the safeguards every estimator needs anyway (projection into a box strictly "
+        f"inside the unit circle, a dead band, ε = {eps_ours:g}, a bounded covariance for "
+        "KF and FF), the four controllers differ in closed loop by this much: on the same "
+        "plant and step their overshoot differs by at most "
+        f"{spread['overshoot_pct']:.1f} points and the 5 % settling time by at most "
+        f"{spread['settle_ms']:.0f} ms; the largest overshoot of any of them is "
+        f"{spread['max_overshoot_pct']:.1f} % and the largest steady-state error "
+        f"{spread['max_ess_pct_pmax']:.3f} % of P_max. On the step data the smallest "
+        "RMS gain error is "
+        + ", ".join(f"{ESTIMATORS[k].title} on the {plant} plant" for plant, k in best.items())
+        + ". Generated steps, x86 instructions per step (callgrind, "
+        f"{BENCH_STEPS} closed-loop steps as in `make bench`): "
+        + ", ".join(f"{k.upper()} {cost[k]:.0f}" for k in ESTIMATORS)
+        + f"; the cheapest is {cheapest.upper()}, and the covariance estimators cost at most "
+        f"{cov_ratio:.2f}x the normalized gradient's. The thesis's choice, the normalized "
+        "gradient, remains a sound one for the ECU because its step size does not depend on "
+        "the operating point; how the controllers' laws are tuned is docs/tuning.md.",
         "",
     ])
     doc.parent.mkdir(parents=True, exist_ok=True)
