@@ -38,7 +38,9 @@ _DOTTED = re.compile(r"\bk2gen(?:\.[A-Za-z_]\w*)+")
 _SHORT = re.compile(r"^([a-z_]\w*)\.([A-Za-z_]\w*)$")
 _CITE = re.compile(r"(docs/[\w-]+\.md) §(\d+(?:\.\d+)?)")
 _HEADING = re.compile(r"^#{2,4} (\d+(?:\.\d+)?)\.? ", re.M)
-_FILE_SUFFIX = re.compile(r"\.(py|md|toml|c|h|json|jinja|txt|csv|mf4|npz|png|a2l|cdef|ld)$")
+#: ``name.suffix`` in a code span is a file name, not a Python name
+_FILE_SUFFIX = re.compile(r"\.(py|md|toml|c|h|json|jinja|txt|csv|mf4|mdf|npz|png|a2l|cdef|ld"
+                          r"|parquet|so|elf|sh)$")
 
 
 def doc_paths(root: Path = REPO) -> list[Path]:
