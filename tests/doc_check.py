@@ -21,11 +21,10 @@ REPO = Path(__file__).resolve().parents[1]
 DOCS = ("README.md", "docs/*.md", "generated/README.md")
 #: top-level folders whose files a doc may name; other paths (out/, build/) are outputs
 ROOTS = ("k2gen", "docs", "tests", "c_harness", "templates", "generated", ".ci")
-#: the docs whose numbered sections are cited as ``docs/<page>.md §N``
-CITED_PAGES = ("docs/requirements.md", "docs/model-file.md", "docs/architecture.md")
 
 _ROOTS = "|".join(re.escape(r) for r in ROOTS)
 _PATH = re.compile(rf"(?<![\w./-])((?:{_ROOTS})/[\w./*<>{{}}-]*)")
+_UP = re.compile(r"(?<![\w./-])(\.\./[\w./-]+)")
 _LINK = re.compile(r"\]\(([^)\s#]+)(?:#[^)]*)?\)")
 _CODE_SPAN = re.compile(r"`([^`\n]+)`")
 _FENCE = re.compile(r"^```[^\n]*\n(.*?)^```", re.S | re.M)
@@ -36,7 +35,8 @@ _OPTION = re.compile(r"(?<![\w-])(--[a-z][\w-]*)")
 _BARE_OPTION = re.compile(r"^(--[a-z][\w-]*)(?![\w=-])")
 _DOTTED = re.compile(r"\bk2gen(?:\.[A-Za-z_]\w*)+")
 _SHORT = re.compile(r"^([a-z_]\w*)\.([A-Za-z_]\w*)$")
-_CITE = re.compile(r"(docs/[\w-]+\.md) §(\d+(?:\.\d+)?)")
+#: ``docs/<page>.md §N``, also as a Markdown link: ``[docs/<page>.md](...) §N``
+_CITE = re.compile(r"(docs/[\w-]+\.md)(?:\]\([^)\s]*\))? §(\d+(?:\.\d+)?)")
 _HEADING = re.compile(r"^#{2,4} (\d+(?:\.\d+)?)\.? ", re.M)
 #: ``name.suffix`` in a code span is a file name, not a Python name
 _FILE_SUFFIX = re.compile(r"\.(py|md|toml|c|h|json|jinja|txt|csv|mf4|mdf|npz|png|a2l|cdef|ld"
@@ -69,8 +69,15 @@ def _exists(path: str, root: Path) -> bool:
 
 
 def find_paths(text: str, doc: Path, root: Path = REPO) -> list[str]:
-    """Repository paths, and relative Markdown links, that do not exist."""
+    """Repository paths and relative Markdown links that do not exist; paths that leave the
+    repository (the docs must explain it on their own)."""
     bad = [f"path {p}" for p in dict.fromkeys(_PATH.findall(text)) if not _exists(p, root)]
+    for up in dict.fromkeys(_UP.findall(text)):
+        target = (doc.parent / up).resolve()
+        if not target.is_relative_to(root.resolve()):
+            bad.append(f"path outside the repository {up}")
+        elif not target.exists():
+            bad.append(f"path {up}")
     for target in dict.fromkeys(_LINK.findall(text)):
         if "://" in target or target.startswith("mailto:"):
             continue
@@ -169,8 +176,9 @@ def sections(page: Path) -> set[str]:
 
 def find_cites(text: str, root: Path = REPO) -> list[str]:
     """``docs/<page>.md §N`` where the page has no section N."""
-    known = {page: sections(root / page) for page in CITED_PAGES if (root / page).exists()}
-    return [f"cite {page} §{n}" for page, n in dict.fromkeys(_CITE.findall(text))
+    cites = list(dict.fromkeys(_CITE.findall(text)))
+    known = {page: sections(root / page) for page, _ in cites if (root / page).is_file()}
+    return [f"cite {page} §{n}" for page, n in cites
             if page not in known or n not in known[page]]
 
 

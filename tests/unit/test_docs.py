@@ -59,15 +59,18 @@ make codegen
 
 `identify` reads `--time`; `k2gen.actuator.model.time_optimal_rise_s`, `sx_c.statement_kind`,
 `mmpc_table.py`, `valgrind --toggle-collect=x` and `a2ltool --strict` are fine, and so is
-docs/requirements.md §7 and docs/requirements.md §5.1.
+docs/requirements.md §7, docs/requirements.md §5.1 and
+[docs/tuning.md](tuning.md) §1.
 """
 
 STALE = """# A stale page
 
-`k2gen/actuator/gone.py`, [a link](nowhere.md) and `docs/img/none_*.png`.
+`k2gen/actuator/gone.py`, [a link](nowhere.md), `docs/img/none_*.png`,
+`../shared/SPEC.md`, `../../shared/DESIGN.md`.
 Run `make nothing-here`; `python -m k2gen sil --preset-gone thesis`; `k2gen frobnicate`;
 `--no-such-option`; `k2gen.sil.metrics.no_such_name`, `k2gen.no_such_module`,
-`sx_c.no_such_function`; docs/requirements.md §99 and docs/model-file.md §7.
+`sx_c.no_such_function`; docs/requirements.md §99, docs/model-file.md §7,
+[docs/tuning.md](tuning.md) §9 and docs/no-such-page.md §1.
 """
 
 
@@ -80,6 +83,9 @@ def test_the_checker_names_every_stale_reference(context) -> None:
     assert found == [
         "path k2gen/actuator/gone.py",
         "path docs/img/none_*.png",
+        "path docs/no-such-page.md",
+        "path ../shared/SPEC.md",
+        "path outside the repository ../../shared/DESIGN.md",
         "link nowhere.md",
         "make target nothing-here",
         "option --preset-gone of k2gen sil",
@@ -90,6 +96,8 @@ def test_the_checker_names_every_stale_reference(context) -> None:
         "python name sx_c.no_such_function",
         "cite docs/requirements.md §99",
         "cite docs/model-file.md §7",
+        "cite docs/tuning.md §9",
+        "cite docs/no-such-page.md §1",
     ]
 
 
