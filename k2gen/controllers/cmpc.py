@@ -1,4 +1,4 @@
-"""k2_cmpc: constrained horizon MPC behind the valve bank, its QP solved on the ECU (SPEC 5.1).
+"""k2_cmpc: constrained horizon MPC behind the valve bank, its QP solved on the ECU.
 
 The front end of k2_ampc (:mod:`k2gen.controllers.front_end`: guards, the valve bank, the
 normalized-gradient correction, the output bias and the prediction through the delay)
@@ -25,7 +25,8 @@ from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.qp import Horizons
 
 SUMMARY = (
-    "Constrained horizon MPC (SPEC 5.1) behind the valve bank of k2_ampc: the bank picks "
+    "Constrained horizon MPC (docs/requirements.md §5.1) behind the valve bank of k2_ampc: "
+    "the bank picks "
     "the base model, delay and current lag that predict the last samples best, the "
     "normalized-gradient estimate corrects its pole and gain, an output bias gives the "
     "integral action and the pressure is predicted through the delay; then every sample "

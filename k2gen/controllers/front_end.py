@@ -10,7 +10,7 @@ Per sample, in this order:
    the one-step error of that hypothesis, regressed on the current that actually acted. It
    estimates a correction shared by every base and region: an offset of the pole and a
    factor on the gain, projected into a box around the identified models (the drift of
-   oil temperature and supply pressure, SPEC.md section 7, is +-30 %);
+   oil temperature and supply pressure, docs/requirements.md §7, is +-30 %);
 4. an output bias (``bias += bias_gain * error``): the integral action of the laws. It
    removes the steady-state error whatever is left of the model mismatch, without the
    wind-up of an integral of the tracking error during the rise;

@@ -49,8 +49,8 @@ OUTPUTS_FROM_STATE = (("pole_offset", "pole_offset"), ("gain_factor", "gain_fact
                       ("bias_bar", "bias_bar"), ("p_used", "p_prev"),
                       ("hypothesis", "hypothesis"))
 
-#: time constants of the solenoid current lag the bank tells apart: SPEC.md section 7 has
-#: 0-5 ms; a hypothesis beyond it (8 ms) also stands for a delay and a lag together
+#: time constants of the solenoid current lag the bank tells apart (docs/requirements.md §7 has
+#: 0-5 ms); a hypothesis beyond it (8 ms) also stands for a delay and a lag together
 LAG_TIME_CONSTANTS_S = (0.0, 4e-3, 8e-3)
 
 HEAD = (

@@ -2,8 +2,8 @@
 
 The thesis's bank is 11 MPC controllers, each on one fixed region model of the three-region
 valve, handed over by a switch on the pressure and the reference. On the actuator envelope
-of SPEC.md section 7 fixed models do not hold: the bank met the requirements on 26 % of the
-campaign's runs (``docs/robustness.md``), overshooting wherever the valve was the single
+of docs/requirements.md §7 fixed models do not hold: the bank met the requirements on 26 %
+of the campaign's runs (``docs/robustness.md``), overshooting wherever the valve was the single
 model, had a delay, a lag or a drifted gain. Here every controller predicts with the model
 that the front end of k2_ampc finds each sample (:mod:`k2gen.controllers.front_end`: the
 valve bank's base model, delay and current lag, the estimator's correction, the output bias,
@@ -42,7 +42,8 @@ SINCE_SWITCH_MAX_S = 3600.0
 HORIZONS = qp_stage.DEFAULT_HORIZONS
 
 SUMMARY = (
-    "The thesis's multi-MPC (ch. 3, SPEC 5.2) behind the valve bank of k2_ampc: the bank "
+    "The thesis's multi-MPC (ch. 3, docs/requirements.md §5.2) behind the valve bank of "
+    "k2_ampc: the bank "
     "picks the base model, delay and current lag that predict the last samples best, the "
     "normalized-gradient estimate corrects its pole and gain and an output bias gives the "
     "integral action; the thesis's switch (pressure and reference thresholds with "

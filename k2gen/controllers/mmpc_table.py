@@ -1,4 +1,4 @@
-"""The thesis's multi-MPC (chapter 3, SPEC.md section 5.2): its 11 controllers and the switch.
+"""The thesis's multi-MPC (chapter 3, docs/requirements.md §5.2): its 11 controllers, the switch.
 
 Each controller is an MPC in the MATLAB MPC Toolbox form (3.6) on one of the three models of
 the three-region valve: the moves are increments ``dw`` of the virtual input ``w`` (the
@@ -6,7 +6,7 @@ current above the model's dead zone), which gives implicit integral action toget
 output-disturbance estimate, and the dead-zone inverse of that model turns ``w`` into a
 current.
 
-How the thesis's text is read (*defined here*, SPEC.md says the project owns these):
+How the thesis's text is read (the thesis leaves these open; the project's choices):
 
 - ``dw_min`` is the lower bound on the increment per sample, in mA; the thesis gives no
   upper bound, so increments are bounded above only by the range of ``w``;
@@ -48,7 +48,7 @@ SLACK_WEIGHT = 1e6
 
 @dataclass(frozen=True)
 class MpcSettings:
-    """One controller of the bank (a row of SPEC.md section 5.2).
+    """One controller of the bank (a row of docs/requirements.md §5.2).
 
     Attributes
     ----------
@@ -106,7 +106,7 @@ def _retuned(s: MpcSettings) -> MpcSettings:
     return replace(s, dw_min_ma=-50.0)  # 11, the release
 
 
-#: the bank retuned to meet SPEC.md section 3 on the three-region plant (docs/mmpc.md):
+#: the bank retuned to meet docs/requirements.md §3 on the three-region plant (docs/mmpc.md):
 #: with the thesis's dw_min, the current can come down by only 0.04-0.17 mA per sample, so a
 #: controller that hands over above its target's region leaves an overshoot that the next one
 #: (controller 10, whose printed weights barely act) cannot take back. Here the medium

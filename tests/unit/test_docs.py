@@ -66,7 +66,7 @@ docs/requirements.md §7, docs/requirements.md §5.1 and
 STALE = """# A stale page
 
 `k2gen/actuator/gone.py`, [a link](nowhere.md), `docs/img/none_*.png`,
-`../shared/SPEC.md`, `../../shared/DESIGN.md`.
+`../outside/NOTES.md`, `../../outside/PLAN.md`.
 Run `make nothing-here`; `python -m k2gen sil --preset-gone thesis`; `k2gen frobnicate`;
 `--no-such-option`; `k2gen.sil.metrics.no_such_name`, `k2gen.no_such_module`,
 `sx_c.no_such_function`; docs/requirements.md §99, docs/model-file.md §7,
@@ -84,8 +84,8 @@ def test_the_checker_names_every_stale_reference(context) -> None:
         "path k2gen/actuator/gone.py",
         "path docs/img/none_*.png",
         "path docs/no-such-page.md",
-        "path ../shared/SPEC.md",
-        "path outside the repository ../../shared/DESIGN.md",
+        "path ../outside/NOTES.md",
+        "path outside the repository ../../outside/PLAN.md",
         "link nowhere.md",
         "make target nothing-here",
         "option --preset-gone of k2gen sil",
