@@ -80,9 +80,9 @@ def controllers_table(root: Path = Path(".")) -> str:
                      f"| {_per_precision(arch, target)} | {rate} | [{arch.page}]({arch.page}) |")
     sources = ", ".join(f"`{p}`" for p in (BENCH_PAGE, ECU_PAGE, ROBUSTNESS_PAGE))
     lines += ["", f"Each controller also ships as a float32 twin `<name>_f32`. Figures from "
-              f"{sources} (`make bench`, `make ecu`, `make robustness`); X
-              f"over 10,000 envelope plants x 3 step levels. This table is written by "
-              f"`make readme`."]
+              f"{sources} (`make bench`, `make ecu`, `make robustness`); the pass rate is "
+              f"over the reachable runs of 10,000 envelope plants x 3 step levels. This "
+              f"table is written by `make readme`."]
     return "\n".join(lines)
 
 
