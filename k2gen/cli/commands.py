@@ -52,9 +52,9 @@ def _parse_bands(text: str | None) -> tuple[float, ...]:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from k2gen.actuator.fit_report import figures_markdown
-    from k2gen.actuator.identification import run_identification, write_outputs
-    from k2gen.actuator.identify import IdentifySettings
+    from k2gen.identify.fit import IdentifySettings
+    from k2gen.identify.report import figures_markdown
+    from k2gen.identify.run import run_identification, write_outputs
 
     out = Path(args.out)
     settings = IdentifySettings(regions=args.regions, bands=_parse_bands(args.bands),

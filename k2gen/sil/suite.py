@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 
-from k2gen.actuator.logs import write_mdf
 from k2gen.actuator.model import (
     SINGLE_MODEL,
     THREE_REGION_MODEL,
@@ -18,6 +17,7 @@ from k2gen.actuator.model import (
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers.reference import ReferenceController
 from k2gen.controllers.spec import ControllerSpec
+from k2gen.identify.logs import write_mdf
 from k2gen.native.build import BUILD_DIR, GENERATED_DIR
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import Trajectory, run_closed_loop

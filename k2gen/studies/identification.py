@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from k2gen.actuator.excitation import current_ramp, current_steps, plant_log, random_staircase
-from k2gen.actuator.fit_report import fit_figures, plot_fit
-from k2gen.actuator.identify import IdentifySettings, identify
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.identify.excitation import current_ramp, current_steps, plant_log, random_staircase
+from k2gen.identify.fit import IdentifySettings, identify
+from k2gen.identify.report import fit_figures, plot_fit
 
 BENCH = Perturbations(noise_sigma_bar=0.05, quant_step_bar=0.01, seed=3)
 TS_S = 1e-3

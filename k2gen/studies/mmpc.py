@@ -15,10 +15,10 @@ from k2gen.actuator.model import THREE_REGION_MODEL, time_optimal_rise_s  # noqa
 from k2gen.actuator.plant import Plant  # noqa: E402
 from k2gen.budgets import BUDGETS  # noqa: E402
 from k2gen.controllers import mmpc_table  # noqa: E402
-from k2gen.controllers.mmpc_bank import ExactBank  # noqa: E402
 from k2gen.sil.loop import Trajectory, run_closed_loop  # noqa: E402
 from k2gen.sil.metrics import StepMetrics, step_metrics  # noqa: E402
 from k2gen.sil.scenarios import STEP_LEVELS, step  # noqa: E402
+from k2gen.studies.mmpc_bank import ExactBank  # noqa: E402
 
 #: Table 1 of the thesis: overshoot %, rise ms, settling ms
 THESIS_TABLE_1 = {25: (4.7, 111.0, 111.0), 50: (3.19, 192.0, 192.0), 75: (2.7, 581.0, 581.0)}
@@ -92,7 +92,7 @@ def mmpc_markdown(img_dir: Path) -> str:
     lines = [
         "# The thesis's multi-MPC (chapter 3): the exact bank", "",
         "Reproduce with `make mmpc` (this page and `docs/img/mmpc_*.png`). The bank is "
-        "`k2gen/controllers/mmpc_bank.py`: the 11 controllers of SPEC.md section 5.2, each "
+        "`k2gen/studies/mmpc_bank.py`: the 11 controllers of SPEC.md section 5.2, each "
         "a condensed QP over its full horizon (Hp = Hc = 150, 20 for the 10th) in the "
         "increments of the virtual input, solved exactly by DAQP every sample; the table and "
         "the switch are `k2gen/controllers/mmpc_table.py`.", "",

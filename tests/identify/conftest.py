@@ -7,10 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from k2gen.actuator.excitation import current_ramp, current_steps, plant_log, random_staircase
-from k2gen.actuator.logs import write_csv, write_mdf
 from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.identify.excitation import current_ramp, current_steps, plant_log, random_staircase
+from k2gen.identify.logs import write_csv, write_mdf
 
 TS_S = 1e-3
 #: the bench: sensor noise and a 12-bit ADC's quantization

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from k2gen.actuator.logs import write_csv
 from k2gen.actuator.model import read_model_file
 from k2gen.cli import main
+from k2gen.identify.logs import write_csv
 from tests.identify.conftest import THREE_REGION_MODEL
 
 

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from k2gen.actuator.identify import IdentifySettings, identify
-from k2gen.actuator.logs import read_log
 from k2gen.actuator.model import THREE_REGION_MODEL
+from k2gen.identify.fit import IdentifySettings, identify
+from k2gen.identify.logs import read_log
 from tests.identify.conftest import DELAYED_TRUTH
 
 
@@ -62,9 +62,9 @@ def test_csv_log_identifies_as_the_same_log_in_mdf(bench_logs) -> None:
 def test_a_slower_sampling_period_is_identified_at_its_own_ts() -> None:
     from dataclasses import replace
 
-    from k2gen.actuator.excitation import plant_log
     from k2gen.actuator.model import Limits
     from k2gen.actuator.plant import Perturbations, Plant, drifted_region
+    from k2gen.identify.excitation import plant_log
 
     ts = 2e-3
     # the same valve sampled every 2 ms: poles squared, gains rescaled
@@ -83,9 +83,9 @@ def test_a_slower_sampling_period_is_identified_at_its_own_ts() -> None:
 
 
 def test_simulator_equals_the_reference_plant(bench_logs) -> None:
-    from k2gen.actuator.excitation import plant_log
     from k2gen.actuator.plant import Plant
-    from k2gen.actuator.simulate import simulate_model
+    from k2gen.identify.excitation import plant_log
+    from k2gen.identify.simulate import simulate_model
     from tests.identify.conftest import excitation
 
     u = excitation()

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from k2gen.actuator.identify import IdentifySettings, identify
-from k2gen.actuator.logs import read_log
 from k2gen.actuator.model_file import write_model_file
+from k2gen.identify.fit import IdentifySettings, identify
+from k2gen.identify.logs import read_log
 from k2gen.sil.scenarios import step
 from k2gen.sil.suite import generated_for_model, run_sil_suite
 

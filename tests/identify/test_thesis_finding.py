@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from k2gen.actuator.fit_report import fit_figures
-from k2gen.actuator.identify import IdentifySettings, identify
-from k2gen.actuator.logs import read_log
+from k2gen.identify.fit import IdentifySettings, identify
+from k2gen.identify.logs import read_log
+from k2gen.identify.report import fit_figures
 
 
 def test_one_region_validates_poorly_and_three_regions_well(bench_logs) -> None:

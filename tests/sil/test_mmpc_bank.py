@@ -7,7 +7,6 @@ import pytest
 
 from k2gen.actuator.model import THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
-from k2gen.controllers.mmpc_bank import ExactBank
 from k2gen.controllers.mmpc_table import (
     P_HYSTERESIS_BAR,
     RETUNED_BANK,
@@ -19,6 +18,7 @@ from k2gen.controllers.mmpc_table import (
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.scenarios import ramp, stairs, step
+from k2gen.studies.mmpc_bank import ExactBank
 
 BANKS = {"thesis": THESIS_BANK, "retuned": RETUNED_BANK}
 

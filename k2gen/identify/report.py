@@ -16,9 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from k2gen.actuator.logs import ActuatorLog  # noqa: E402
 from k2gen.actuator.model import HammersteinModel  # noqa: E402
-from k2gen.actuator.simulate import simulate_model  # noqa: E402
+from k2gen.identify.logs import ActuatorLog  # noqa: E402
+from k2gen.identify.simulate import simulate_model  # noqa: E402
 
 ACF_LAGS = 20
 #: a held current counts as a static point when held this long; its last 20 % are averaged

@@ -5,11 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from k2gen.actuator.fit_report import FitFigures, figures_markdown, fit_figures, plot_fit
-from k2gen.actuator.identify import IdentifySettings, identify
-from k2gen.actuator.logs import ActuatorLog, read_log
 from k2gen.actuator.model import HammersteinModel
 from k2gen.actuator.model_file import write_model_file
+from k2gen.identify.fit import IdentifySettings, identify
+from k2gen.identify.logs import ActuatorLog, read_log
+from k2gen.identify.report import FitFigures, figures_markdown, fit_figures, plot_fit
 
 
 @dataclass

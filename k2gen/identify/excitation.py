@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from k2gen.actuator.logs import ActuatorLog, log_from_arrays
 from k2gen.actuator.plant import Plant
+from k2gen.identify.logs import ActuatorLog, log_from_arrays
 
 
 def current_steps(ts_s: float, u_max_ma: float = 1000.0, hold_s: float = 0.5) -> np.ndarray:

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from k2gen.actuator.logs import ActuatorLog
 from k2gen.actuator.model import FirstOrderRegion, HammersteinModel, Limits
-from k2gen.actuator.simulate import lag_pole_of, simulate_arrays
 from k2gen.errors import K2GenError
+from k2gen.identify.logs import ActuatorLog
+from k2gen.identify.simulate import lag_pole_of, simulate_arrays
 
 MAX_DELAY_SAMPLES = 10
 MAX_LAG_S = 0.05
