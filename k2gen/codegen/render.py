@@ -8,13 +8,12 @@ from typing import Any
 
 import jinja2
 
+from k2gen.native.shipped import shipped_path
+
 
 def templates_dir() -> Path:
-    """Where the templates are: beside the package when installed, else the checkout's."""
-    installed = Path(__file__).resolve().parent.parent / "templates"
-    if installed.is_dir():
-        return installed
-    return Path(__file__).resolve().parents[2] / "templates"
+    """Where the templates are: in the package when installed, else the checkout's."""
+    return shipped_path("templates")
 
 
 @cache

@@ -14,8 +14,8 @@ import tomllib
 
 from k2gen.errors import K2GenError
 from k2gen.native.build import GENERATED_DIR, REPO_ROOT, require_tool
+from k2gen.native.shipped import shipped_path
 
-DEVIATIONS_FILE = REPO_ROOT / "c_harness" / "misra_deviations.toml"
 _FINDING = re.compile(r"^(?P<file>[^:]+):(?P<line>\d+):(?P<id>[\w.-]+)$")
 
 
@@ -41,8 +41,9 @@ class Deviation:
         return f.rule == self.rule and fnmatch.fnmatch(f.file, self.files)
 
 
-def load_deviations(path: Path = DEVIATIONS_FILE) -> list[Deviation]:
-    """The committed deviation list; every entry must say why."""
+def load_deviations(path: Path | None = None) -> list[Deviation]:
+    """The committed deviation list (``c_harness/misra_deviations.toml``); each says why."""
+    path = path or shipped_path("c_harness/misra_deviations.toml")
     doc = tomllib.loads(path.read_text(encoding="utf-8"))
     out = []
     for entry in doc.get("deviation", []):

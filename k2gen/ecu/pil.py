@@ -24,25 +24,30 @@ from k2gen.controllers import get_spec
 from k2gen.controllers.reference import ReferenceController
 from k2gen.errors import K2GenError
 from k2gen.native.build import (
-    BASELINE_SOURCE,
     BUILD_DIR,
     COMMON_FLAGS,
     CROSS_CC,
     CROSS_FLAGS,
     CROSS_TARGETS,
     GENERATED_DIR,
-    REPO_ROOT,
     baseline_defines,
+    baseline_source,
     compiler,
     require_tool,
     strict_flags,
 )
+from k2gen.native.shipped import shipped_path
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import step_sequence
 from k2gen.sil.suite import PERTURBED
 
-HARNESS = REPO_ROOT / "c_harness" / "cortex_m"
 QEMU = "qemu-system-arm"
+
+
+def _harness(name: str = "") -> Path:
+    """The Cortex-M harness folder, or one of its files (start-up, linker script, pil_io)."""
+    return shipped_path(f"c_harness/cortex_m/{name}".rstrip("/"))
+
 #: samples appended to the recorded run so that the guards are exercised on target too
 HOSTILE_TAIL = [(math.nan, 10.0), (math.inf, 10.0), (-math.inf, 10.0), (1e30, 10.0),
                 (5.0, math.nan), (5.0, math.inf), (5.0, -1.0), (5.0, 100.0), (-3.0, 21.0)]
@@ -104,15 +109,15 @@ def inputs_header(prefix: str, p_meas: np.ndarray, p_ref: np.ndarray) -> str:
 def _defines(prefix: str, out_dir: Path, baseline: bool) -> list[str]:
     defines = [f"-DPIL_PREFIX={prefix}", f'-DPIL_HEADER="{prefix}.h"',
                f'-DPIL_INPUTS="{prefix}_inputs.h"', f"-I{GENERATED_DIR / prefix}",
-               f"-I{out_dir}", f"-I{HARNESS}"]
+               f"-I{out_dir}", f"-I{_harness()}"]
     if baseline:
         defines += ["-DPIL_BASELINE", *baseline_defines(prefix)]
     return defines
 
 
 def _sources(prefix: str, baseline: bool) -> list[Path]:
-    own = [GENERATED_DIR / prefix / f"{prefix}.c", HARNESS / "pil_main.c"]
-    return [*own, BASELINE_SOURCE] if baseline else own
+    own = [GENERATED_DIR / prefix / f"{prefix}.c", _harness("pil_main.c")]
+    return [*own, baseline_source()] if baseline else own
 
 
 def build_firmware(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
@@ -120,12 +125,12 @@ def build_firmware(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
     spec = get_spec(prefix)
     target = CROSS_TARGETS[spec.real]
     elf = out_dir / f"{prefix}_{target.name}.elf"
-    sources = [*_sources(prefix, baseline), HARNESS / "startup.c",
-               HARNESS / "pil_io_semihost.c"]
+    sources = [*_sources(prefix, baseline), _harness("startup.c"),
+               _harness("pil_io_semihost.c")]
     cmd = [require_tool(CROSS_CC, "gcc-arm-none-eabi"), *COMMON_FLAGS, *target.cpu_flags,
            *CROSS_FLAGS, *strict_flags(spec.real), "-DPIL_TARGET",
            *_defines(prefix, out_dir, baseline), *map(str, sources), "-nostartfiles",
-           "--specs=nosys.specs", f"-T{HARNESS / 'mps2.ld'}", "-Wl,--gc-sections", "-o",
+           "--specs=nosys.specs", f"-T{_harness('mps2.ld')}", "-Wl,--gc-sections", "-o",
            str(elf), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
     return elf
@@ -134,7 +139,7 @@ def build_firmware(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
 def build_host(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
     """The same PIL driver for the host, for the reference hash."""
     exe = out_dir / f"{prefix}_host_pil"
-    sources = [*_sources(prefix, baseline), HARNESS / "pil_io_host.c"]
+    sources = [*_sources(prefix, baseline), _harness("pil_io_host.c")]
     cmd = [compiler(), *COMMON_FLAGS, *strict_flags(get_spec(prefix).real),
            *_defines(prefix, out_dir, baseline), *map(str, sources), "-o", str(exe), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)

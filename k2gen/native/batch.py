@@ -22,15 +22,14 @@ from k2gen.native.build import (
     BUILD_DIR,
     COMMON_FLAGS,
     GENERATED_DIR,
-    REPO_ROOT,
     SHARED_FLAGS,
     WARNING_FLAGS,
     build_dir_for,
     compiler,
     controller_sources,
 )
+from k2gen.native.shipped import shipped_path
 
-BATCH_SOURCE = REPO_ROOT / "c_harness" / "batch" / "batch_step.c"
 _NUMPY_REAL = {"double": np.float64, "float": np.float32}
 
 
@@ -40,7 +39,8 @@ def build_batch(prefix: str, generated_dir: Path = GENERATED_DIR,
 
     Rebuilt only when a source is newer than the library.
     """
-    sources = [*controller_sources(prefix, generated_dir), BATCH_SOURCE]
+    sources = [*controller_sources(prefix, generated_dir),
+               shipped_path("c_harness/batch/batch_step.c")]
     out = build_dir / "batch" / prefix / f"lib{prefix}_batch.so"
     if out.exists() and all(out.stat().st_mtime >= s.stat().st_mtime for s in sources):
         return out

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from k2gen.errors import K2GenError
+from k2gen.native.shipped import shipped_path
 
 
 def _project_root() -> Path:
@@ -56,9 +57,16 @@ CROSS_TARGETS = {
 CROSS_CC = "arm-none-eabi-gcc"
 
 
-#: the hand-written k2_ampc, the reference a generated step is measured against (the bench
-#: on x86, the PIL on the Cortex-M); it computes on the generated header's types and state
-BASELINE_SOURCE = REPO_ROOT / "c_harness" / "k2_ampc_baseline.c"
+
+def baseline_source() -> Path:
+    """The hand-written k2_ampc, the reference a generated step is measured against.
+
+    The bench on x86 and the PIL on the Cortex-M compile it; it computes on the generated
+    header's types and state.
+    """
+    return shipped_path("c_harness/k2_ampc_baseline.c")
+
+
 #: the adaptive MPCs it is written for (each also as a float32 twin): their estimator's define
 BASELINE_ESTIMATORS = {"k2_ampc": None, "k2_ampc_ug": "K2B_EST_UG", "k2_ampc_kf": "K2B_EST_KF",
                        "k2_ampc_ff": "K2B_EST_FF"}
@@ -71,7 +79,7 @@ def _law(prefix: str) -> str:
 
 
 def has_baseline(prefix: str) -> bool:
-    """Whether ``BASELINE_SOURCE`` implements this controller's own law."""
+    """Whether :func:`baseline_source` implements this controller's own law."""
     return _law(prefix) in BASELINE_ESTIMATORS
 
 
@@ -81,7 +89,7 @@ def baseline_of(prefix: str, real: str) -> str:
 
 
 def baseline_defines(prefix: str) -> list[str]:
-    """What ``BASELINE_SOURCE`` is compiled with next to ``<prefix>.h``."""
+    """What :func:`baseline_source` is compiled with next to ``<prefix>.h``."""
     defines = [f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
                f'-DK2B_HEADER="{prefix}.h"']
     estimator = BASELINE_ESTIMATORS[_law(prefix)]

@@ -10,20 +10,19 @@ from k2gen.actuator.model import SINGLE_MODEL
 from k2gen.budgets import BASELINE_RATIO
 from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.native.build import (
-    BASELINE_SOURCE,
     BUILD_DIR,
     COMMON_FLAGS,
     GENERATED_DIR,
-    REPO_ROOT,
     WARNING_FLAGS,
     baseline_defines,
     baseline_of,
+    baseline_source,
     compiler,
     has_baseline,
 )
+from k2gen.native.shipped import shipped_path
 from k2gen.studies.bench_costs import cost_split, run_callgrind, total_instructions
 
-HARNESS_DIR = REPO_ROOT / "c_harness"
 BENCH_STEPS = 4000  #: four 1 s holds: 25, 50, 75, 0 % P_max
 
 
@@ -60,10 +59,10 @@ def build_bench(prefix: str, build_dir: Path = BUILD_DIR, generated_dir: Path = 
     out = build_dir / "bench" / f"bench_{prefix}"
     out.parent.mkdir(parents=True, exist_ok=True)
     defines = [f"-DBENCH_PREFIX={prefix}", f'-DBENCH_HEADER="{prefix}.h"']
-    sources = [*sorted(folder.glob("*.c")), HARNESS_DIR / "bench_main.c"]
+    sources = [*sorted(folder.glob("*.c")), shipped_path("c_harness/bench_main.c")]
     if has_baseline(prefix):
         defines += ["-DBENCH_WITH_BASELINE", *baseline_defines(prefix)]
-        sources.append(BASELINE_SOURCE)
+        sources.append(baseline_source())
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, "-g", f"-I{folder}", *defines,
            *map(str, sources), "-o", str(out), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)

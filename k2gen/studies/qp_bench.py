@@ -24,11 +24,11 @@ from k2gen.actuator.plant import Plant
 from k2gen.codegen.write import controller_files, write_tree
 from k2gen.controllers import cmpc
 from k2gen.native.build import BUILD_DIR, COMMON_FLAGS, compiler
+from k2gen.native.shipped import shipped_path
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import step_sequence
 from k2gen.studies.bench import (
     BENCH_STEPS,
-    HARNESS_DIR,
     build_bench,
     callgrind_instructions,
     per_step,
@@ -44,7 +44,6 @@ from k2gen.symbolic.qp import Horizons
 
 HP_VALUES = (5, 10, 20, 50)
 OUT = BUILD_DIR / "qp_bench"
-QP_HARNESS = HARNESS_DIR / "qp_bench"
 
 
 def horizons(hp: int) -> Horizons:
@@ -160,7 +159,7 @@ def osqp_instructions(hp: int, seq, eps: float) -> float:
                                          force_rewrite=True)
     write_sequence_header(folder, hp, seq, "OSQPFloat")
     sources = [*sorted((folder / "src").glob("*.c")), folder / "bq_workspace.c",
-               QP_HARNESS / "osqp_driver.c"]
+               shipped_path("c_harness/qp_bench/osqp_driver.c")]
     exe = folder / "osqp_bench"
     subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{folder / 'inc/public'}",
                     f"-I{folder / 'inc/private'}", *map(str, sources), "-o", str(exe), "-lm"],
@@ -192,8 +191,9 @@ def daqp_instructions(hp: int, seq) -> float:
     write_sequence_header(folder, hp, seq, "double")
     src = daqp_sources()
     exe = folder / "daqp_bench"
+    driver = shipped_path("c_harness/qp_bench/daqp_driver.c")
     subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{src / 'include'}",
-                    *map(str, sorted((src / "src").glob("*.c"))), str(QP_HARNESS / "daqp_driver.c"),
+                    *map(str, sorted((src / "src").glob("*.c"))), str(driver),
                     "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
     return callgrind_instructions(exe, "bench_daqp_solve", []) / len(seq)
 

@@ -13,12 +13,12 @@ from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
 from k2gen.controllers.reference import ReferenceController
 from k2gen.native.build import (
-    BASELINE_SOURCE,
     BUILD_DIR,
     COMMON_FLAGS,
     GENERATED_DIR,
     SHARED_FLAGS,
     baseline_defines,
+    baseline_source,
     compiler,
 )
 from k2gen.sil.loop import run_closed_loop
@@ -52,7 +52,7 @@ def _baseline(prefix: str):
     out.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([compiler(), *COMMON_FLAGS, *SHARED_FLAGS, f"-I{GENERATED_DIR / prefix}",
                     *baseline_defines(prefix), str(GENERATED_DIR / prefix / f"{prefix}.c"),
-                    str(BASELINE_SOURCE), "-o", str(out), "-lm"],
+                    str(baseline_source()), "-o", str(out), "-lm"],
                    check=True, capture_output=True)
     ffi = cffi.FFI()
     ffi.cdef((GENERATED_DIR / prefix / f"{prefix}.cdef").read_text())
