@@ -9,6 +9,7 @@ from pathlib import Path
 
 from k2gen.controllers import catalogue
 from k2gen.errors import K2GenError
+from k2gen.native.shipped import shipped_path
 
 
 def _project_root() -> Path:
@@ -57,15 +58,21 @@ CROSS_TARGETS = {
 CROSS_CC = "arm-none-eabi-gcc"
 
 
-#: the hand-written k2_ampc, the reference a generated step is measured against (the bench
-#: on x86, the PIL on the Cortex-M); it computes on the generated header's types and state
-BASELINE_SOURCE = REPO_ROOT / "c_harness" / "k2_ampc_baseline.c"
+def baseline_source() -> Path:
+    """The hand-written k2_ampc, the reference a generated step is measured against.
+
+    The bench on x86 and the PIL on the Cortex-M compile it; it computes on the generated
+    header's types and state.
+    """
+    return shipped_path("c_harness/k2_ampc_baseline.c")
+
+
 #: the architecture a controller without a hand-written twin is set against
 REFERENCE_BASELINE = "k2_ampc"
 
 
 def has_baseline(prefix: str) -> bool:
-    """Whether ``BASELINE_SOURCE`` implements this controller's own law (the catalogue says)."""
+    """Whether :func:`baseline_source` implements this controller's own law (the catalogue says)."""
     return catalogue.controller(prefix).architecture.hand_written is not None
 
 
@@ -77,7 +84,7 @@ def baseline_of(prefix: str, real: str) -> str:
 
 
 def baseline_defines(prefix: str) -> list[str]:
-    """What ``BASELINE_SOURCE`` is compiled with next to ``<prefix>.h``."""
+    """What :func:`baseline_source` is compiled with next to ``<prefix>.h``."""
     defines = [f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
                f'-DK2B_HEADER="{prefix}.h"']
     entry = catalogue.controller(prefix)
