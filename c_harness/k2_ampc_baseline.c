@@ -160,6 +160,9 @@ static int calib_ok(const K2B(_calib) *c)
            (c->r_open_bar >= (real)0 && c->r_open_bar <= (real)0.1 * P_MAX) &&
            (c->p_meas_min_bar >= -P_MAX && c->p_meas_min_bar <= (real)0) &&
            (c->p_meas_max_bar >= (real)0.5 * P_MAX && c->p_meas_max_bar <= (real)2 * P_MAX) &&
+           (c->calib_hold_s >= (real)0 && c->calib_hold_s <= (real)10) &&
+           (c->safe_ramp_ma_per_s > (real)0 && c->safe_ramp_ma_per_s <= (real)1000 * U_MAX) &&
+           (c->restart_s >= (real)0 && c->restart_s <= (real)10) &&
            (c->gain_factor_min < c->gain_factor_max) &&
            (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar);
 }
@@ -197,15 +200,15 @@ static real model_step(const local_t *l, real p, real i, real bias)
     return l->pole * p + l->gain * max0(i - l->dz) + bias;
 }
 
-void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real p_ref,
-                         K2B(_out) *out)
+/* the law on the calibration c; cal_ok 0 closes the valve and learns nothing */
+static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_meas,
+                     real p_ref, K2B(_out) *out)
 {
     real *x = s->x;
     real offset = x[0], factor = x[1], bias = x[3];
     const real p_prev = x[2];
     const int prev_valid = (x[5] != (real)0);
     const int used = (int)x[6];
-    const int cal_ok = calib_ok(c);
     const int meas_ok = (p_meas >= c->p_meas_min_bar) && (p_meas <= c->p_meas_max_bar);
     const real lag[N_LAGS] = {c->lag_pole_1, c->lag_pole_2, c->lag_pole_3};
     const real inv_blend = (real)1 / c->blend_width_bar;
@@ -334,4 +337,101 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
     out->p_used = p;
     out->hypothesis = (real)sel;
     out->pred_error = (meas_ok && prev_valid) ? e_used : (real)0;
+}
+
+/* ---- the C contract around the law, as an engineer writes it for a vehicle ---- */
+#define SEEN 1u
+#define LIMIT 2u
+#define TS K2B_UP(_TS_S)
+
+/* the state init gives: no correction, no bias, the most cautious hypothesis, at rest */
+static void reset_state(K2B(_state) *s, const K2B(_calib) *c)
+{
+    int k;
+    for (k = 0; k < K2B_UP(_NX); k++) {
+        s->x[k] = (real)0;
+    }
+    s->x[1] = (real)1;
+    s->x[6] = (real)(N_HYP - 1);
+#ifdef K2B_COVARIANCE
+    s->x[K2B_UP(_X_COV_11)] = clampr(c->cov_init, c->cov_min, c->cov_max);
+    s->x[K2B_UP(_X_COV_22)] = s->x[K2B_UP(_X_COV_11)];
+#else
+    (void)c;
+#endif
+}
+
+static int state_ok(const K2B(_state) *s)
+{
+    const real *x = s->x;
+    real sum = (real)0;
+    int k;
+    for (k = 0; k < K2B_UP(_NX); k++) {
+        sum += x[k]; /* NaN or infinite when an entry is */
+    }
+    return sum - sum == (real)0 && s->u_sent >= (real)0 && s->u_sent <= U_MAX &&
+           x[1] >= (real)0 && x[5] >= (real)0 && x[5] <= (real)1 && x[6] >= (real)0 &&
+#ifdef K2B_COVARIANCE
+           x[K2B_UP(_X_COV_11)] >= (real)0 && x[K2B_UP(_X_COV_22)] >= (real)0 &&
+#endif
+           x[6] <= (real)(N_HYP - 1);
+}
+
+void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real p_ref,
+                         K2B(_out) *out)
+{
+    const uint32_t fresh = 1u - (s->slot & 1u);
+    const K2B(_calib) *use;
+    uint32_t status = 0u;
+    int whole, react = 0;
+    real u_law, u, step_ma;
+
+    s->calib[fresh] = *c; /* every field read once; the last valid one is kept */
+    whole = calib_ok(&s->calib[fresh]);
+    if (whole) {
+        s->slot = fresh;
+        s->flags |= SEEN;
+        s->calib_invalid_n = 0u;
+    } else {
+        status |= 4u;
+        if (s->calib_invalid_n < 0xFFFFFFFFu) {
+            s->calib_invalid_n++;
+        }
+    }
+    use = (s->flags & SEEN) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
+    if (!state_ok(s)) {
+        reset_state(s, use);
+        if (!(s->u_sent >= (real)0 && s->u_sent <= U_MAX)) {
+            s->u_sent = (real)0;
+        }
+        s->flags |= LIMIT;
+        s->limit_n = (uint32_t)(use->restart_s / TS);
+        status |= 16u;
+    }
+    law_step(s, use, (s->flags & SEEN) != 0u, p_meas, p_ref, out);
+    u_law = u = out->u;
+    step_ma = use->safe_ramp_ma_per_s * TS;
+    if (!whole && (s->flags & SEEN)) {
+        react = (real)s->calib_invalid_n * TS > use->calib_hold_s;
+    }
+    if (react) {
+        u = (s->u_sent - step_ma > (real)0) ? s->u_sent - step_ma : (real)0;
+        s->flags |= LIMIT;
+        status |= 8u;
+    } else if (s->flags & LIMIT) {
+        if (s->u_sent > (real)0) {
+            u = clampr(u_law, s->u_sent - step_ma, s->u_sent + step_ma);
+        }
+        if (s->limit_n > 0u) {
+            s->limit_n--;
+        } else if (u == u_law) {
+            s->flags &= ~LIMIT;
+        }
+    }
+    if (u != u_law) {
+        s->x[X_PAST] = u;
+    }
+    out->u = u;
+    s->u_sent = u;
+    out->status |= status;
 }

@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_alqr_prepare:(x[52],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(carry[53],iterate[10]) SXFunction */
+/* k2_alqr_prepare:(x[52],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s,calib_ok,p_meas,p_ref)->(carry[53],iterate[10]) SXFunction */
 static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *const *res)
 {
   k2_alqr_real a000;
@@ -119,11 +119,11 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   bool b028;
   bool b029;
   a000 = arg[31][0];
-  a001 = arg[34][0];
+  a001 = arg[37][0];
   a002 = arg[32][0];
   b000 = ((a000 <= a001) && (a001 <= a002));
   res[0][0] = (b000 ? 1.0 : 0.0);
-  a002 = arg[35][0];
+  a002 = arg[38][0];
   b001 = ((0.0 <= a002) && (a002 <= 42.0));
   res[0][1] = (b001 ? 1.0 : 0.0);
   a000 = arg[0][4];
@@ -679,7 +679,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a009 = a015 - a009;
   a015 = a011 * a009;
   a015 = a025 + a015;
-  a025 = arg[33][0];
+  a025 = arg[36][0];
   a025 = a002 * a025;
   a002 = arg[3][0];
   a013 = fabs(a047);
@@ -1355,14 +1355,14 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[0][51] = a013;
   res[1][0] = a020;
   a020 = arg[1][0];
-  a020 = 15.0 - a020;
+  a020 = 263.0 - a020;
   a013 = arg[1][1];
   a013 = 2.0 * a013;
   a013 = a020 - a013;
   a020 = 4.0 * a000;
   a020 = a013 - a020;
   a000 = ((a000 != 0.0) ? (b000 ? 1.0 : 0.0) : 1.0) + 0.0;
-  a000 = 8.0 * a000;
+  a000 = 256.0 * a000;
   a000 = a020 - a000;
   res[2][0] = a000;
   a000 = arg[1][3];
@@ -1371,7 +1371,7 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[0][9] = a002;
 }
 
-/* k2_alqr_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar)->(x0[52]) SXFunction */
+/* k2_alqr_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[52]) SXFunction */
 static void k2_alqr_casadi_f3(const k2_alqr_real *const *arg, k2_alqr_real *const *res)
 {
   (void)arg;
@@ -1463,7 +1463,10 @@ const k2_alqr_calib k2_alqr_calib_default = {
     4.0, /* q_i */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */
-    46.2 /* p_meas_max_bar */
+    46.2, /* p_meas_max_bar */
+    0.1, /* calib_hold_s */
+    2000.0, /* safe_ramp_ma_per_s */
+    0.2 /* restart_s */
 };
 
 /* 1 when every field the step uses is inside its range and the relations hold
@@ -1534,51 +1537,164 @@ static k2_alqr_real k2_alqr_calib_ok(const k2_alqr_calib *c)
             (c->p_meas_min_bar <= 0.0) &&
             (c->p_meas_max_bar >= 21.0) &&
             (c->p_meas_max_bar <= 84.0) &&
+            (c->calib_hold_s >= 0.0) &&
+            (c->calib_hold_s <= 10.0) &&
+            (c->safe_ramp_ma_per_s > 0.0) &&
+            (c->safe_ramp_ma_per_s <= 1000000.0) &&
+            (c->restart_s >= 0.0) &&
+            (c->restart_s <= 10.0) &&
             (c->gain_factor_min < c->gain_factor_max) &&
             (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar)) ? 1.0 : 0.0;
+}
+
+/* the state's flags: bit 0, a calibration that was whole and valid was seen since init;
+ * bit 1, the command's rate is limited (after the safe reaction or a restart) */
+#define K2_ALQR_SEEN (1u)
+#define K2_ALQR_LIMIT (2u)
+
+/* the state from a calibration, by the init function */
+static void k2_alqr_reset(k2_alqr_state *s, const k2_alqr_calib *cal)
+{
+    const k2_alqr_real *arg[35];
+    k2_alqr_real *res[1];
+    arg[0] = &cal->gamma;
+    arg[1] = &cal->eps_norm;
+    arg[2] = &cal->est_deadband_bar;
+    arg[3] = &cal->pole_offset_max;
+    arg[4] = &cal->gain_factor_min;
+    arg[5] = &cal->gain_factor_max;
+    arg[6] = &cal->m0_r0_u_dz_ma;
+    arg[7] = &cal->m0_r0_pole;
+    arg[8] = &cal->m0_r0_gain_bar_per_ma;
+    arg[9] = &cal->m1_r0_u_dz_ma;
+    arg[10] = &cal->m1_r0_pole;
+    arg[11] = &cal->m1_r0_gain_bar_per_ma;
+    arg[12] = &cal->m1_r0_p_upper_bar;
+    arg[13] = &cal->m1_r1_u_dz_ma;
+    arg[14] = &cal->m1_r1_pole;
+    arg[15] = &cal->m1_r1_gain_bar_per_ma;
+    arg[16] = &cal->m1_r1_p_upper_bar;
+    arg[17] = &cal->m1_r2_u_dz_ma;
+    arg[18] = &cal->m1_r2_pole;
+    arg[19] = &cal->m1_r2_gain_bar_per_ma;
+    arg[20] = &cal->lag_pole_1;
+    arg[21] = &cal->lag_pole_2;
+    arg[22] = &cal->lag_pole_3;
+    arg[23] = &cal->blend_width_bar;
+    arg[24] = &cal->select_memory;
+    arg[25] = &cal->switch_ratio;
+    arg[26] = &cal->bias_gain;
+    arg[27] = &cal->q_x;
+    arg[28] = &cal->q_i;
+    arg[29] = &cal->r_open_bar;
+    arg[30] = &cal->p_meas_min_bar;
+    arg[31] = &cal->p_meas_max_bar;
+    arg[32] = &cal->calib_hold_s;
+    arg[33] = &cal->safe_ramp_ma_per_s;
+    arg[34] = &cal->restart_s;
+    res[0] = s->x;
+    k2_alqr_casadi_f3(arg, res);
+}
+
+/* 1 when every state entry is finite and inside the range it can hold, and the command
+ * sent last is a valid one: a NaN or an infinity makes the sum of the entries NaN or
+ * infinite, and then sum - sum is not 0 (no state entry comes near the overflow) */
+static int k2_alqr_state_ok(const k2_alqr_state *s)
+{
+    const k2_alqr_real sum = s->x[0] + s->x[1] + s->x[2] + s->x[3] + s->x[4] + s->x[5] + s->x[6] + s->x[7] + s->x[8] + s->x[9] + s->x[10] + s->x[11] + s->x[12] + s->x[13] + s->x[14] + s->x[15] + s->x[16] + s->x[17] + s->x[18] + s->x[19] + s->x[20] + s->x[21] + s->x[22] + s->x[23] + s->x[24] + s->x[25] + s->x[26] + s->x[27] + s->x[28] + s->x[29] + s->x[30] + s->x[31] + s->x[32] + s->x[33] + s->x[34] + s->x[35] + s->x[36] + s->x[37] + s->x[38] + s->x[39] + s->x[40] + s->x[41] + s->x[42] + s->x[43] + s->x[44] + s->x[45] + s->x[46] + s->x[47] + s->x[48] + s->x[49] + s->x[50] + s->x[51];
+    return ((sum - sum) == 0.0) && (s->u_sent >= 0.0) && (s->u_sent <= 1000.0) &&
+           (s->x[K2_ALQR_X_GAIN_FACTOR] >= 0.0) &&
+           (s->x[K2_ALQR_X_PREV_VALID] >= 0.0) && (s->x[K2_ALQR_X_PREV_VALID] <= 1.0) &&
+           (s->x[K2_ALQR_X_HYPOTHESIS] >= 0.0) && (s->x[K2_ALQR_X_HYPOTHESIS] <= 23.0);
 }
 
 void k2_alqr_init(k2_alqr_state *s, const k2_alqr_calib *c)
 {
     const k2_alqr_calib *const cal = (c != NULL) ? c : &k2_alqr_calib_default;
     if (s != NULL) {
-        const k2_alqr_real *arg[32];
-        k2_alqr_real *res[1];
-        arg[0] = &cal->gamma;
-        arg[1] = &cal->eps_norm;
-        arg[2] = &cal->est_deadband_bar;
-        arg[3] = &cal->pole_offset_max;
-        arg[4] = &cal->gain_factor_min;
-        arg[5] = &cal->gain_factor_max;
-        arg[6] = &cal->m0_r0_u_dz_ma;
-        arg[7] = &cal->m0_r0_pole;
-        arg[8] = &cal->m0_r0_gain_bar_per_ma;
-        arg[9] = &cal->m1_r0_u_dz_ma;
-        arg[10] = &cal->m1_r0_pole;
-        arg[11] = &cal->m1_r0_gain_bar_per_ma;
-        arg[12] = &cal->m1_r0_p_upper_bar;
-        arg[13] = &cal->m1_r1_u_dz_ma;
-        arg[14] = &cal->m1_r1_pole;
-        arg[15] = &cal->m1_r1_gain_bar_per_ma;
-        arg[16] = &cal->m1_r1_p_upper_bar;
-        arg[17] = &cal->m1_r2_u_dz_ma;
-        arg[18] = &cal->m1_r2_pole;
-        arg[19] = &cal->m1_r2_gain_bar_per_ma;
-        arg[20] = &cal->lag_pole_1;
-        arg[21] = &cal->lag_pole_2;
-        arg[22] = &cal->lag_pole_3;
-        arg[23] = &cal->blend_width_bar;
-        arg[24] = &cal->select_memory;
-        arg[25] = &cal->switch_ratio;
-        arg[26] = &cal->bias_gain;
-        arg[27] = &cal->q_x;
-        arg[28] = &cal->q_i;
-        arg[29] = &cal->r_open_bar;
-        arg[30] = &cal->p_meas_min_bar;
-        arg[31] = &cal->p_meas_max_bar;
-        res[0] = s->x;
-        k2_alqr_casadi_f3(arg, res);
+        s->calib[0] = *cal; /* every field read once */
+        s->calib[1] = s->calib[0];
+        s->slot = 0u;
+        s->flags = (k2_alqr_calib_ok(&s->calib[0]) != 0.0) ? K2_ALQR_SEEN : 0u;
+        s->calib_invalid_n = 0u;
+        s->limit_n = 0u;
+        s->u_sent = 0.0;
+        k2_alqr_reset(s, &s->calib[0]);
     }
+}
+
+/* the step function of the law on the calibration use: out->u and out's diagnostics, and
+ * the status bits it computes (measurement, reference, calibration, the law's own) */
+static uint32_t k2_alqr_run(k2_alqr_state *s, const k2_alqr_calib *use,
+                            k2_alqr_real calib_ok, k2_alqr_real p_meas,
+                            k2_alqr_real p_ref, k2_alqr_out *out)
+{
+    const k2_alqr_real *arg[39];
+    k2_alqr_real *res[4];
+    k2_alqr_real status; /* written by k2_alqr_casadi_f2 */
+    const k2_alqr_real *farg[5];
+    int k;
+    arg[0] = s->x;
+    arg[1] = &use->gamma;
+    arg[2] = &use->eps_norm;
+    arg[3] = &use->est_deadband_bar;
+    arg[4] = &use->pole_offset_max;
+    arg[5] = &use->gain_factor_min;
+    arg[6] = &use->gain_factor_max;
+    arg[7] = &use->m0_r0_u_dz_ma;
+    arg[8] = &use->m0_r0_pole;
+    arg[9] = &use->m0_r0_gain_bar_per_ma;
+    arg[10] = &use->m1_r0_u_dz_ma;
+    arg[11] = &use->m1_r0_pole;
+    arg[12] = &use->m1_r0_gain_bar_per_ma;
+    arg[13] = &use->m1_r0_p_upper_bar;
+    arg[14] = &use->m1_r1_u_dz_ma;
+    arg[15] = &use->m1_r1_pole;
+    arg[16] = &use->m1_r1_gain_bar_per_ma;
+    arg[17] = &use->m1_r1_p_upper_bar;
+    arg[18] = &use->m1_r2_u_dz_ma;
+    arg[19] = &use->m1_r2_pole;
+    arg[20] = &use->m1_r2_gain_bar_per_ma;
+    arg[21] = &use->lag_pole_1;
+    arg[22] = &use->lag_pole_2;
+    arg[23] = &use->lag_pole_3;
+    arg[24] = &use->blend_width_bar;
+    arg[25] = &use->select_memory;
+    arg[26] = &use->switch_ratio;
+    arg[27] = &use->bias_gain;
+    arg[28] = &use->q_x;
+    arg[29] = &use->q_i;
+    arg[30] = &use->r_open_bar;
+    arg[31] = &use->p_meas_min_bar;
+    arg[32] = &use->p_meas_max_bar;
+    arg[33] = &use->calib_hold_s;
+    arg[34] = &use->safe_ramp_ma_per_s;
+    arg[35] = &use->restart_s;
+    arg[36] = &calib_ok;
+    arg[37] = &p_meas;
+    arg[38] = &p_ref;
+    /* prepare: guards, estimator and the solver's starting point */
+    res[0] = s->carry;
+    res[1] = s->iterate[0];
+    k2_alqr_casadi_f0(arg, res);
+    /* a fixed number of solver iterations, between two buffers */
+    for (k = 0; k < 8; ++k) {
+        arg[0] = s->iterate[k % 2];
+        res[0] = s->iterate[(k + 1) % 2];
+        k2_alqr_casadi_f1(arg, res);
+    }
+    /* finish: first move, dead-zone inverse, next state */
+    farg[0] = s->x;
+    farg[1] = s->carry;
+    farg[2] = s->iterate[0];
+    farg[3] = &use->r_open_bar;
+    farg[4] = &calib_ok;
+    res[0] = s->x; /* updated in place: each entry written after it is read */
+    res[1] = &out->u;
+    res[2] = &status;
+    res[3] = &out->pred_error;
+    k2_alqr_casadi_f2(farg, res);
+    return (uint32_t)status;
 }
 
 void k2_alqr_step(k2_alqr_state *s, const k2_alqr_calib *c,
@@ -1586,70 +1702,69 @@ void k2_alqr_step(k2_alqr_state *s, const k2_alqr_calib *c,
 {
     const k2_alqr_calib *const cal = (c != NULL) ? c : &k2_alqr_calib_default;
     if ((s != NULL) && (out != NULL)) {
-        const k2_alqr_real *arg[36];
-        k2_alqr_real *res[4];
-        k2_alqr_real status; /* written by k2_alqr_casadi_f2 */
-        k2_alqr_real calib_ok = k2_alqr_calib_ok(cal);
-        const k2_alqr_real *farg[5];
-        int k;
-        arg[0] = s->x;
-        arg[1] = &cal->gamma;
-        arg[2] = &cal->eps_norm;
-        arg[3] = &cal->est_deadband_bar;
-        arg[4] = &cal->pole_offset_max;
-        arg[5] = &cal->gain_factor_min;
-        arg[6] = &cal->gain_factor_max;
-        arg[7] = &cal->m0_r0_u_dz_ma;
-        arg[8] = &cal->m0_r0_pole;
-        arg[9] = &cal->m0_r0_gain_bar_per_ma;
-        arg[10] = &cal->m1_r0_u_dz_ma;
-        arg[11] = &cal->m1_r0_pole;
-        arg[12] = &cal->m1_r0_gain_bar_per_ma;
-        arg[13] = &cal->m1_r0_p_upper_bar;
-        arg[14] = &cal->m1_r1_u_dz_ma;
-        arg[15] = &cal->m1_r1_pole;
-        arg[16] = &cal->m1_r1_gain_bar_per_ma;
-        arg[17] = &cal->m1_r1_p_upper_bar;
-        arg[18] = &cal->m1_r2_u_dz_ma;
-        arg[19] = &cal->m1_r2_pole;
-        arg[20] = &cal->m1_r2_gain_bar_per_ma;
-        arg[21] = &cal->lag_pole_1;
-        arg[22] = &cal->lag_pole_2;
-        arg[23] = &cal->lag_pole_3;
-        arg[24] = &cal->blend_width_bar;
-        arg[25] = &cal->select_memory;
-        arg[26] = &cal->switch_ratio;
-        arg[27] = &cal->bias_gain;
-        arg[28] = &cal->q_x;
-        arg[29] = &cal->q_i;
-        arg[30] = &cal->r_open_bar;
-        arg[31] = &cal->p_meas_min_bar;
-        arg[32] = &cal->p_meas_max_bar;
-        arg[33] = &calib_ok;
-        arg[34] = &p_meas;
-        arg[35] = &p_ref;
-        /* prepare: guards, estimator and the solver's starting point */
-        res[0] = s->carry;
-        res[1] = s->iterate[0];
-        k2_alqr_casadi_f0(arg, res);
-        /* a fixed number of solver iterations, between two buffers */
-        for (k = 0; k < 8; ++k) {
-            arg[0] = s->iterate[k % 2];
-            res[0] = s->iterate[(k + 1) % 2];
-            k2_alqr_casadi_f1(arg, res);
+        const uint32_t fresh = 1u - (s->slot & 1u);
+        const k2_alqr_calib *use;
+        uint32_t status = 0u;
+        uint32_t react = 0u;
+        k2_alqr_real u_law;
+        k2_alqr_real u;
+        k2_alqr_real step_ma;
+        /* every field read once, into the slot that does not hold the last valid one */
+        s->calib[fresh] = *cal;
+        if (k2_alqr_calib_ok(&s->calib[fresh]) != 0.0) {
+            s->slot = fresh;
+            s->flags |= K2_ALQR_SEEN;
+            s->calib_invalid_n = 0u;
+        } else {
+            status |= K2_ALQR_STATUS_CALIB_INVALID;
+            if (s->calib_invalid_n < 0xFFFFFFFFu) {
+                s->calib_invalid_n += 1u;
+            }
         }
-        /* finish: first move, dead-zone inverse, next state */
-        farg[0] = s->x;
-        farg[1] = s->carry;
-        farg[2] = s->iterate[0];
-        farg[3] = &cal->r_open_bar;
-        farg[4] = &calib_ok;
-        res[0] = s->x; /* updated in place: each entry written after it is read */
-        res[1] = &out->u;
-        res[2] = &status;
-        res[3] = &out->pred_error;
-        k2_alqr_casadi_f2(farg, res);
-        out->status = (uint32_t)status;
+        use = ((s->flags & K2_ALQR_SEEN) != 0u) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
+        if (k2_alqr_state_ok(s) == 0) {
+            k2_alqr_reset(s, use);
+            s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
+            s->flags |= K2_ALQR_LIMIT;
+            s->limit_n = (uint32_t)(use->restart_s / K2_ALQR_TS_S);
+            status |= K2_ALQR_STATUS_STATE_RESTARTED;
+        }
+        status |= k2_alqr_run(s, use, ((s->flags & K2_ALQR_SEEN) != 0u) ? 1.0 : 0.0,
+                              p_meas, p_ref, out);
+        u_law = out->u;
+        u = u_law;
+        step_ma = use->safe_ramp_ma_per_s * K2_ALQR_TS_S;
+        if (((status & K2_ALQR_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_ALQR_SEEN) != 0u)) {
+            react = ((k2_alqr_real)s->calib_invalid_n * K2_ALQR_TS_S > use->calib_hold_s) ? 1u : 0u;
+        }
+        if (react != 0u) {
+            /* the safe reaction: the current ramps to 0 mA */
+            u = (s->u_sent - step_ma > 0.0) ? (s->u_sent - step_ma) : 0.0;
+            s->flags |= K2_ALQR_LIMIT;
+            status |= K2_ALQR_STATUS_CALIB_SAFE_REACTION;
+        } else if ((s->flags & K2_ALQR_LIMIT) != 0u) {
+            /* back to the law at no more than the safe rate; from a closed valve at once,
+             * as at start-up */
+            if (s->u_sent > 0.0) {
+                u = (u_law < s->u_sent - step_ma) ? (s->u_sent - step_ma)
+                  : ((u_law > s->u_sent + step_ma) ? (s->u_sent + step_ma) : u_law);
+            }
+            if (s->limit_n > 0u) {
+                s->limit_n -= 1u;
+            } else if (u == u_law) {
+                s->flags &= ~K2_ALQR_LIMIT;
+            } else {
+                /* still catching up with the law */
+            }
+        } else {
+            /* the law's command */
+        }
+        if (u != u_law) {
+            s->x[K2_ALQR_X_U_PAST_1] = u; /* the delay line holds what was sent */
+        }
+        out->u = u;
+        s->u_sent = u;
+        out->status = status;
         out->pole_offset = s->x[K2_ALQR_X_POLE_OFFSET];
         out->gain_factor = s->x[K2_ALQR_X_GAIN_FACTOR];
         out->bias_bar = s->x[K2_ALQR_X_BIAS_BAR];

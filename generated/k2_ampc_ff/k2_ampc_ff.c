@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_ff_casadi_step:(x[50],lambda_ff,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_ff_casadi_step:(x[50],lambda_ff,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s,calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_real *const *res)
 {
   k2_ampc_ff_real a000;
@@ -125,12 +125,12 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   bool b029;
   bool b030;
   a000 = arg[32][0];
-  a001 = arg[35][0];
+  a001 = arg[38][0];
   a002 = arg[33][0];
   b000 = ((a000 <= a001) && (a001 <= a002));
   a002 = arg[0][5];
   a002 = (b000 ? 1.0 : 0.0) * a002;
-  a000 = arg[34][0];
+  a000 = arg[37][0];
   a003 = a002 * a000;
   a004 = arg[4][0];
   a005 = arg[0][6];
@@ -329,7 +329,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a028 = a020 + a028;
   a028 = ((a003 != 0.0) ? a028 : a020) + 0.0;
   res[0][3] = a028;
-  a003 = arg[36][0];
+  a003 = arg[39][0];
   b007 = ((0.0 <= a003) && (a003 <= 42.0));
   a014 = arg[0][4];
   a014 = (!(a003 < 0.0)) ? a014 : 0.0;
@@ -1024,7 +1024,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   res[4][0] = a001;
 }
 
-/* k2_ampc_ff_casadi_init:(lambda_ff,cov_init,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar)->(x0[50]) SXFunction */
+/* k2_ampc_ff_casadi_init:(lambda_ff,cov_init,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[50]) SXFunction */
 static void k2_ampc_ff_casadi_f1(const k2_ampc_ff_real *const *arg, k2_ampc_ff_real *const *res)
 {
   k2_ampc_ff_real a000;
@@ -1122,7 +1122,10 @@ const k2_ampc_ff_calib k2_ampc_ff_calib_default = {
     3e-07, /* move_weight */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */
-    46.2 /* p_meas_max_bar */
+    46.2, /* p_meas_max_bar */
+    0.1, /* calib_hold_s */
+    2000.0, /* safe_ramp_ma_per_s */
+    0.2 /* restart_s */
 };
 
 /* 1 when every field the step uses is inside its range and the relations hold
@@ -1195,54 +1198,153 @@ static k2_ampc_ff_real k2_ampc_ff_calib_ok(const k2_ampc_ff_calib *c)
             (c->p_meas_min_bar <= 0.0) &&
             (c->p_meas_max_bar >= 21.0) &&
             (c->p_meas_max_bar <= 84.0) &&
+            (c->calib_hold_s >= 0.0) &&
+            (c->calib_hold_s <= 10.0) &&
+            (c->safe_ramp_ma_per_s > 0.0) &&
+            (c->safe_ramp_ma_per_s <= 1000000.0) &&
+            (c->restart_s >= 0.0) &&
+            (c->restart_s <= 10.0) &&
             (c->gain_factor_min < c->gain_factor_max) &&
             (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar) &&
             (c->cov_min < c->cov_max)) ? 1.0 : 0.0;
+}
+
+/* the state's flags: bit 0, a calibration that was whole and valid was seen since init;
+ * bit 1, the command's rate is limited (after the safe reaction or a restart) */
+#define K2_AMPC_FF_SEEN (1u)
+#define K2_AMPC_FF_LIMIT (2u)
+
+/* the state from a calibration, by the init function */
+static void k2_ampc_ff_reset(k2_ampc_ff_state *s, const k2_ampc_ff_calib *cal)
+{
+    const k2_ampc_ff_real *arg[37];
+    k2_ampc_ff_real *res[1];
+    arg[0] = &cal->lambda_ff;
+    arg[1] = &cal->cov_init;
+    arg[2] = &cal->cov_min;
+    arg[3] = &cal->cov_max;
+    arg[4] = &cal->est_deadband_bar;
+    arg[5] = &cal->pole_offset_max;
+    arg[6] = &cal->gain_factor_min;
+    arg[7] = &cal->gain_factor_max;
+    arg[8] = &cal->m0_r0_u_dz_ma;
+    arg[9] = &cal->m0_r0_pole;
+    arg[10] = &cal->m0_r0_gain_bar_per_ma;
+    arg[11] = &cal->m1_r0_u_dz_ma;
+    arg[12] = &cal->m1_r0_pole;
+    arg[13] = &cal->m1_r0_gain_bar_per_ma;
+    arg[14] = &cal->m1_r0_p_upper_bar;
+    arg[15] = &cal->m1_r1_u_dz_ma;
+    arg[16] = &cal->m1_r1_pole;
+    arg[17] = &cal->m1_r1_gain_bar_per_ma;
+    arg[18] = &cal->m1_r1_p_upper_bar;
+    arg[19] = &cal->m1_r2_u_dz_ma;
+    arg[20] = &cal->m1_r2_pole;
+    arg[21] = &cal->m1_r2_gain_bar_per_ma;
+    arg[22] = &cal->lag_pole_1;
+    arg[23] = &cal->lag_pole_2;
+    arg[24] = &cal->lag_pole_3;
+    arg[25] = &cal->blend_width_bar;
+    arg[26] = &cal->select_memory;
+    arg[27] = &cal->switch_ratio;
+    arg[28] = &cal->bias_gain;
+    arg[29] = &cal->ref_pole;
+    arg[30] = &cal->move_weight;
+    arg[31] = &cal->r_open_bar;
+    arg[32] = &cal->p_meas_min_bar;
+    arg[33] = &cal->p_meas_max_bar;
+    arg[34] = &cal->calib_hold_s;
+    arg[35] = &cal->safe_ramp_ma_per_s;
+    arg[36] = &cal->restart_s;
+    res[0] = s->x;
+    k2_ampc_ff_casadi_f1(arg, res);
+}
+
+/* 1 when every state entry is finite and inside the range it can hold, and the command
+ * sent last is a valid one: a NaN or an infinity makes the sum of the entries NaN or
+ * infinite, and then sum - sum is not 0 (no state entry comes near the overflow) */
+static int k2_ampc_ff_state_ok(const k2_ampc_ff_state *s)
+{
+    const k2_ampc_ff_real sum = s->x[0] + s->x[1] + s->x[2] + s->x[3] + s->x[4] + s->x[5] + s->x[6] + s->x[7] + s->x[8] + s->x[9] + s->x[10] + s->x[11] + s->x[12] + s->x[13] + s->x[14] + s->x[15] + s->x[16] + s->x[17] + s->x[18] + s->x[19] + s->x[20] + s->x[21] + s->x[22] + s->x[23] + s->x[24] + s->x[25] + s->x[26] + s->x[27] + s->x[28] + s->x[29] + s->x[30] + s->x[31] + s->x[32] + s->x[33] + s->x[34] + s->x[35] + s->x[36] + s->x[37] + s->x[38] + s->x[39] + s->x[40] + s->x[41] + s->x[42] + s->x[43] + s->x[44] + s->x[45] + s->x[46] + s->x[47] + s->x[48] + s->x[49];
+    return ((sum - sum) == 0.0) && (s->u_sent >= 0.0) && (s->u_sent <= 1000.0) &&
+           (s->x[K2_AMPC_FF_X_GAIN_FACTOR] >= 0.0) &&
+           (s->x[K2_AMPC_FF_X_PREV_VALID] >= 0.0) && (s->x[K2_AMPC_FF_X_PREV_VALID] <= 1.0) &&
+           (s->x[K2_AMPC_FF_X_HYPOTHESIS] >= 0.0) && (s->x[K2_AMPC_FF_X_HYPOTHESIS] <= 23.0) &&
+           (s->x[K2_AMPC_FF_X_COV_11] >= 0.0) &&
+           (s->x[K2_AMPC_FF_X_COV_22] >= 0.0);
 }
 
 void k2_ampc_ff_init(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c)
 {
     const k2_ampc_ff_calib *const cal = (c != NULL) ? c : &k2_ampc_ff_calib_default;
     if (s != NULL) {
-        const k2_ampc_ff_real *arg[34];
-        k2_ampc_ff_real *res[1];
-        arg[0] = &cal->lambda_ff;
-        arg[1] = &cal->cov_init;
-        arg[2] = &cal->cov_min;
-        arg[3] = &cal->cov_max;
-        arg[4] = &cal->est_deadband_bar;
-        arg[5] = &cal->pole_offset_max;
-        arg[6] = &cal->gain_factor_min;
-        arg[7] = &cal->gain_factor_max;
-        arg[8] = &cal->m0_r0_u_dz_ma;
-        arg[9] = &cal->m0_r0_pole;
-        arg[10] = &cal->m0_r0_gain_bar_per_ma;
-        arg[11] = &cal->m1_r0_u_dz_ma;
-        arg[12] = &cal->m1_r0_pole;
-        arg[13] = &cal->m1_r0_gain_bar_per_ma;
-        arg[14] = &cal->m1_r0_p_upper_bar;
-        arg[15] = &cal->m1_r1_u_dz_ma;
-        arg[16] = &cal->m1_r1_pole;
-        arg[17] = &cal->m1_r1_gain_bar_per_ma;
-        arg[18] = &cal->m1_r1_p_upper_bar;
-        arg[19] = &cal->m1_r2_u_dz_ma;
-        arg[20] = &cal->m1_r2_pole;
-        arg[21] = &cal->m1_r2_gain_bar_per_ma;
-        arg[22] = &cal->lag_pole_1;
-        arg[23] = &cal->lag_pole_2;
-        arg[24] = &cal->lag_pole_3;
-        arg[25] = &cal->blend_width_bar;
-        arg[26] = &cal->select_memory;
-        arg[27] = &cal->switch_ratio;
-        arg[28] = &cal->bias_gain;
-        arg[29] = &cal->ref_pole;
-        arg[30] = &cal->move_weight;
-        arg[31] = &cal->r_open_bar;
-        arg[32] = &cal->p_meas_min_bar;
-        arg[33] = &cal->p_meas_max_bar;
-        res[0] = s->x;
-        k2_ampc_ff_casadi_f1(arg, res);
+        s->calib[0] = *cal; /* every field read once */
+        s->calib[1] = s->calib[0];
+        s->slot = 0u;
+        s->flags = (k2_ampc_ff_calib_ok(&s->calib[0]) != 0.0) ? K2_AMPC_FF_SEEN : 0u;
+        s->calib_invalid_n = 0u;
+        s->limit_n = 0u;
+        s->u_sent = 0.0;
+        k2_ampc_ff_reset(s, &s->calib[0]);
     }
+}
+
+/* the step function of the law on the calibration use: out->u and out's diagnostics, and
+ * the status bits it computes (measurement, reference, calibration, the law's own) */
+static uint32_t k2_ampc_ff_run(k2_ampc_ff_state *s, const k2_ampc_ff_calib *use,
+                               k2_ampc_ff_real calib_ok, k2_ampc_ff_real p_meas,
+                               k2_ampc_ff_real p_ref, k2_ampc_ff_out *out)
+{
+    const k2_ampc_ff_real *arg[40];
+    k2_ampc_ff_real *res[5];
+    k2_ampc_ff_real status; /* written by k2_ampc_ff_casadi_f0 */
+    arg[0] = s->x;
+    arg[1] = &use->lambda_ff;
+    arg[2] = &use->cov_min;
+    arg[3] = &use->cov_max;
+    arg[4] = &use->est_deadband_bar;
+    arg[5] = &use->pole_offset_max;
+    arg[6] = &use->gain_factor_min;
+    arg[7] = &use->gain_factor_max;
+    arg[8] = &use->m0_r0_u_dz_ma;
+    arg[9] = &use->m0_r0_pole;
+    arg[10] = &use->m0_r0_gain_bar_per_ma;
+    arg[11] = &use->m1_r0_u_dz_ma;
+    arg[12] = &use->m1_r0_pole;
+    arg[13] = &use->m1_r0_gain_bar_per_ma;
+    arg[14] = &use->m1_r0_p_upper_bar;
+    arg[15] = &use->m1_r1_u_dz_ma;
+    arg[16] = &use->m1_r1_pole;
+    arg[17] = &use->m1_r1_gain_bar_per_ma;
+    arg[18] = &use->m1_r1_p_upper_bar;
+    arg[19] = &use->m1_r2_u_dz_ma;
+    arg[20] = &use->m1_r2_pole;
+    arg[21] = &use->m1_r2_gain_bar_per_ma;
+    arg[22] = &use->lag_pole_1;
+    arg[23] = &use->lag_pole_2;
+    arg[24] = &use->lag_pole_3;
+    arg[25] = &use->blend_width_bar;
+    arg[26] = &use->select_memory;
+    arg[27] = &use->switch_ratio;
+    arg[28] = &use->bias_gain;
+    arg[29] = &use->ref_pole;
+    arg[30] = &use->move_weight;
+    arg[31] = &use->r_open_bar;
+    arg[32] = &use->p_meas_min_bar;
+    arg[33] = &use->p_meas_max_bar;
+    arg[34] = &use->calib_hold_s;
+    arg[35] = &use->safe_ramp_ma_per_s;
+    arg[36] = &use->restart_s;
+    arg[37] = &calib_ok;
+    arg[38] = &p_meas;
+    arg[39] = &p_ref;
+    res[0] = s->x; /* updated in place: each entry written after it is read */
+    res[1] = &out->u;
+    res[2] = &status;
+    res[3] = &out->pred_error;
+    res[4] = &out->p_pred;
+    k2_ampc_ff_casadi_f0(arg, res);
+    return (uint32_t)status;
 }
 
 void k2_ampc_ff_step(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c,
@@ -1250,54 +1352,69 @@ void k2_ampc_ff_step(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c,
 {
     const k2_ampc_ff_calib *const cal = (c != NULL) ? c : &k2_ampc_ff_calib_default;
     if ((s != NULL) && (out != NULL)) {
-        const k2_ampc_ff_real *arg[37];
-        k2_ampc_ff_real *res[5];
-        k2_ampc_ff_real status; /* written by k2_ampc_ff_casadi_f0 */
-        k2_ampc_ff_real calib_ok = k2_ampc_ff_calib_ok(cal);
-        arg[0] = s->x;
-        arg[1] = &cal->lambda_ff;
-        arg[2] = &cal->cov_min;
-        arg[3] = &cal->cov_max;
-        arg[4] = &cal->est_deadband_bar;
-        arg[5] = &cal->pole_offset_max;
-        arg[6] = &cal->gain_factor_min;
-        arg[7] = &cal->gain_factor_max;
-        arg[8] = &cal->m0_r0_u_dz_ma;
-        arg[9] = &cal->m0_r0_pole;
-        arg[10] = &cal->m0_r0_gain_bar_per_ma;
-        arg[11] = &cal->m1_r0_u_dz_ma;
-        arg[12] = &cal->m1_r0_pole;
-        arg[13] = &cal->m1_r0_gain_bar_per_ma;
-        arg[14] = &cal->m1_r0_p_upper_bar;
-        arg[15] = &cal->m1_r1_u_dz_ma;
-        arg[16] = &cal->m1_r1_pole;
-        arg[17] = &cal->m1_r1_gain_bar_per_ma;
-        arg[18] = &cal->m1_r1_p_upper_bar;
-        arg[19] = &cal->m1_r2_u_dz_ma;
-        arg[20] = &cal->m1_r2_pole;
-        arg[21] = &cal->m1_r2_gain_bar_per_ma;
-        arg[22] = &cal->lag_pole_1;
-        arg[23] = &cal->lag_pole_2;
-        arg[24] = &cal->lag_pole_3;
-        arg[25] = &cal->blend_width_bar;
-        arg[26] = &cal->select_memory;
-        arg[27] = &cal->switch_ratio;
-        arg[28] = &cal->bias_gain;
-        arg[29] = &cal->ref_pole;
-        arg[30] = &cal->move_weight;
-        arg[31] = &cal->r_open_bar;
-        arg[32] = &cal->p_meas_min_bar;
-        arg[33] = &cal->p_meas_max_bar;
-        arg[34] = &calib_ok;
-        arg[35] = &p_meas;
-        arg[36] = &p_ref;
-        res[0] = s->x; /* updated in place: each entry written after it is read */
-        res[1] = &out->u;
-        res[2] = &status;
-        res[3] = &out->pred_error;
-        res[4] = &out->p_pred;
-        k2_ampc_ff_casadi_f0(arg, res);
-        out->status = (uint32_t)status;
+        const uint32_t fresh = 1u - (s->slot & 1u);
+        const k2_ampc_ff_calib *use;
+        uint32_t status = 0u;
+        uint32_t react = 0u;
+        k2_ampc_ff_real u_law;
+        k2_ampc_ff_real u;
+        k2_ampc_ff_real step_ma;
+        /* every field read once, into the slot that does not hold the last valid one */
+        s->calib[fresh] = *cal;
+        if (k2_ampc_ff_calib_ok(&s->calib[fresh]) != 0.0) {
+            s->slot = fresh;
+            s->flags |= K2_AMPC_FF_SEEN;
+            s->calib_invalid_n = 0u;
+        } else {
+            status |= K2_AMPC_FF_STATUS_CALIB_INVALID;
+            if (s->calib_invalid_n < 0xFFFFFFFFu) {
+                s->calib_invalid_n += 1u;
+            }
+        }
+        use = ((s->flags & K2_AMPC_FF_SEEN) != 0u) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
+        if (k2_ampc_ff_state_ok(s) == 0) {
+            k2_ampc_ff_reset(s, use);
+            s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
+            s->flags |= K2_AMPC_FF_LIMIT;
+            s->limit_n = (uint32_t)(use->restart_s / K2_AMPC_FF_TS_S);
+            status |= K2_AMPC_FF_STATUS_STATE_RESTARTED;
+        }
+        status |= k2_ampc_ff_run(s, use, ((s->flags & K2_AMPC_FF_SEEN) != 0u) ? 1.0 : 0.0,
+                                 p_meas, p_ref, out);
+        u_law = out->u;
+        u = u_law;
+        step_ma = use->safe_ramp_ma_per_s * K2_AMPC_FF_TS_S;
+        if (((status & K2_AMPC_FF_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_AMPC_FF_SEEN) != 0u)) {
+            react = ((k2_ampc_ff_real)s->calib_invalid_n * K2_AMPC_FF_TS_S > use->calib_hold_s) ? 1u : 0u;
+        }
+        if (react != 0u) {
+            /* the safe reaction: the current ramps to 0 mA */
+            u = (s->u_sent - step_ma > 0.0) ? (s->u_sent - step_ma) : 0.0;
+            s->flags |= K2_AMPC_FF_LIMIT;
+            status |= K2_AMPC_FF_STATUS_CALIB_SAFE_REACTION;
+        } else if ((s->flags & K2_AMPC_FF_LIMIT) != 0u) {
+            /* back to the law at no more than the safe rate; from a closed valve at once,
+             * as at start-up */
+            if (s->u_sent > 0.0) {
+                u = (u_law < s->u_sent - step_ma) ? (s->u_sent - step_ma)
+                  : ((u_law > s->u_sent + step_ma) ? (s->u_sent + step_ma) : u_law);
+            }
+            if (s->limit_n > 0u) {
+                s->limit_n -= 1u;
+            } else if (u == u_law) {
+                s->flags &= ~K2_AMPC_FF_LIMIT;
+            } else {
+                /* still catching up with the law */
+            }
+        } else {
+            /* the law's command */
+        }
+        if (u != u_law) {
+            s->x[K2_AMPC_FF_X_U_PAST_1] = u; /* the delay line holds what was sent */
+        }
+        out->u = u;
+        s->u_sent = u;
+        out->status = status;
         out->pole_offset = s->x[K2_AMPC_FF_X_POLE_OFFSET];
         out->gain_factor = s->x[K2_AMPC_FF_X_GAIN_FACTOR];
         out->bias_bar = s->x[K2_AMPC_FF_X_BIAS_BAR];

@@ -30,7 +30,9 @@ typedef double k2_ampc_kf_real;
 /* out.status bits; 0 means nominal */
 #define K2_AMPC_KF_STATUS_MEAS_REJECTED (1u << 0) /* p_meas was NaN, +-Inf or outside [p_meas_min_bar, p_meas_max_bar]: the model prediction was used and nothing was learned */
 #define K2_AMPC_KF_STATUS_REF_CLAMPED (1u << 1) /* p_ref was outside [0, P_max] (clamped) or NaN (last reference kept) */
-#define K2_AMPC_KF_STATUS_CALIB_INVALID (1u << 2) /* a calibration field the step uses is outside its range or a relation is broken: u = 0 mA, estimates and integral frozen */
+#define K2_AMPC_KF_STATUS_CALIB_INVALID (1u << 2) /* the calibration read this sample has a field outside its range or a broken relation: the step goes on with the last calibration that was whole and valid (none ever seen since init: u = 0 mA, nothing learned) */
+#define K2_AMPC_KF_STATUS_CALIB_SAFE_REACTION (1u << 3) /* the calibration has been invalid for longer than calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s */
+#define K2_AMPC_KF_STATUS_STATE_RESTARTED (1u << 4) /* the state held a NaN, an infinity or an entry outside its range: the estimates restarted from init this sample, and the command moves from the last one at no more than safe_ramp_ma_per_s */
 
 /* Calibration: change in the ECU without regenerating. Each field is checked against
  * its range every step (status bit CALIB_INVALID). Relations checked as well:
@@ -77,6 +79,9 @@ typedef struct {
     k2_ampc_kf_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed (0 mA) */
     k2_ampc_kf_real p_meas_min_bar; /* bar, -42.0 <= p_meas_min_bar <= 0.0: plausible measurement: lowest */
     k2_ampc_kf_real p_meas_max_bar; /* bar, 21.0 <= p_meas_max_bar <= 84.0: plausible measurement: highest */
+    k2_ampc_kf_real calib_hold_s; /* s, 0.0 <= calib_hold_s <= 10.0: an invalid calibration is bridged with the last valid one this long before the safe reaction starts */
+    k2_ampc_kf_real safe_ramp_ma_per_s; /* mA/s, 0.0 < safe_ramp_ma_per_s <= 1000000.0: the safe reaction's ramp of the current to 0 mA, and the fastest the command moves after it or after a restart of the state */
+    k2_ampc_kf_real restart_s; /* s, 0.0 <= restart_s <= 10.0: after a restart of the state the command moves at no more than safe_ramp_ma_per_s for at least this long */
 } k2_ampc_kf_calib;
 
 /* Persistent memory of one controller instance: x[K2_AMPC_KF_X_...] */
@@ -133,6 +138,14 @@ typedef struct {
 #define K2_AMPC_KF_X_J_M1_D3_L3 49 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 3 */
 typedef struct {
     k2_ampc_kf_real x[K2_AMPC_KF_NX];
+    /* the calibration as read, in two slots: calib[slot] is the last one that was whole
+     * and valid, the other receives the next read; a torn write is never used */
+    k2_ampc_kf_calib calib[2];
+    k2_ampc_kf_real u_sent;    /* mA: the command sent last sample */
+    uint32_t calib_invalid_n;    /* samples since the calibration read was last valid */
+    uint32_t limit_n;            /* samples the command's rate stays limited after a restart */
+    uint32_t slot;               /* which of calib[] is the last valid one */
+    uint32_t flags;              /* the contract's own flags */
 } k2_ampc_kf_state;
 
 typedef struct {

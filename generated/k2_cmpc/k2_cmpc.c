@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_cmpc_prepare:(x[47],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p,r_dw,ref_pole,rho_slack,overshoot_frac,dw_max_ma,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(qp[80],carry[52],iterate[33]) SXFunction */
+/* k2_cmpc_prepare:(x[47],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p,r_dw,ref_pole,rho_slack,overshoot_frac,dw_max_ma,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s,calib_ok,p_meas,p_ref)->(qp[80],carry[52],iterate[33]) SXFunction */
 static void k2_cmpc_casadi_f0(const k2_cmpc_real *const *arg, k2_cmpc_real *const *res)
 {
   k2_cmpc_real a000;
@@ -169,7 +169,7 @@ static void k2_cmpc_casadi_f0(const k2_cmpc_real *const *arg, k2_cmpc_real *cons
   a000 = arg[28][0];
   a000 = 3528.0 * a000;
   a001 = arg[35][0];
-  a002 = arg[38][0];
+  a002 = arg[41][0];
   a003 = arg[36][0];
   b000 = ((a001 <= a002) && (a002 <= a003));
   a003 = arg[0][5];
@@ -720,7 +720,7 @@ static void k2_cmpc_casadi_f0(const k2_cmpc_real *const *arg, k2_cmpc_real *cons
   a011 = a017 - a011;
   a017 = a013 * a011;
   a017 = a027 + a017;
-  a027 = arg[37][0];
+  a027 = arg[40][0];
   a027 = a003 * a027;
   a015 = arg[3][0];
   a049 = a002 - a049;
@@ -1279,7 +1279,7 @@ static void k2_cmpc_casadi_f0(const k2_cmpc_real *const *arg, k2_cmpc_real *cons
   a039 = a020 - a039;
   a039 = a039 / 42.0;
   a004 = a004 + a039;
-  a022 = arg[39][0];
+  a022 = arg[42][0];
   b027 = ((0.0 <= a022) && (a022 <= 42.0));
   a029 = arg[0][4];
   a029 = (!(a022 < 0.0)) ? a029 : 0.0;
@@ -2829,13 +2829,13 @@ static void k2_cmpc_casadi_f2(const k2_cmpc_real *const *arg, k2_cmpc_real *cons
   res[0][46] = a004;
   res[1][0] = a003;
   a003 = arg[1][0];
-  a003 = 15.0 - a003;
+  a003 = 263.0 - a003;
   a004 = arg[1][1];
   a004 = 2.0 * a004;
   a004 = a003 - a004;
   a000 = 4.0 * a000;
   a000 = a004 - a000;
-  a004 = 8.0 * (b000 ? 1.0 : 0.0);
+  a004 = 256.0 * (b000 ? 1.0 : 0.0);
   a004 = a000 - a004;
   res[2][0] = a004;
   a004 = arg[1][3];
@@ -2844,7 +2844,7 @@ static void k2_cmpc_casadi_f2(const k2_cmpc_real *const *arg, k2_cmpc_real *cons
   res[0][9] = a002;
 }
 
-/* k2_cmpc_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p,r_dw,ref_pole,rho_slack,overshoot_frac,dw_max_ma,r_open_bar,p_meas_min_bar,p_meas_max_bar)->(x0[47]) SXFunction */
+/* k2_cmpc_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p,r_dw,ref_pole,rho_slack,overshoot_frac,dw_max_ma,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[47]) SXFunction */
 static void k2_cmpc_casadi_f3(const k2_cmpc_real *const *arg, k2_cmpc_real *const *res)
 {
   (void)arg;
@@ -2935,7 +2935,10 @@ const k2_cmpc_calib k2_cmpc_calib_default = {
     100.0, /* dw_max_ma */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */
-    46.2 /* p_meas_max_bar */
+    46.2, /* p_meas_max_bar */
+    0.1, /* calib_hold_s */
+    2000.0, /* safe_ramp_ma_per_s */
+    0.2 /* restart_s */
 };
 
 /* 1 when every field the step uses is inside its range and the relations hold
@@ -3014,55 +3017,175 @@ static k2_cmpc_real k2_cmpc_calib_ok(const k2_cmpc_calib *c)
             (c->p_meas_min_bar <= 0.0) &&
             (c->p_meas_max_bar >= 21.0) &&
             (c->p_meas_max_bar <= 84.0) &&
+            (c->calib_hold_s >= 0.0) &&
+            (c->calib_hold_s <= 10.0) &&
+            (c->safe_ramp_ma_per_s > 0.0) &&
+            (c->safe_ramp_ma_per_s <= 1000000.0) &&
+            (c->restart_s >= 0.0) &&
+            (c->restart_s <= 10.0) &&
             (c->gain_factor_min < c->gain_factor_max) &&
             (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar)) ? 1.0 : 0.0;
+}
+
+/* the state's flags: bit 0, a calibration that was whole and valid was seen since init;
+ * bit 1, the command's rate is limited (after the safe reaction or a restart) */
+#define K2_CMPC_SEEN (1u)
+#define K2_CMPC_LIMIT (2u)
+
+/* the state from a calibration, by the init function */
+static void k2_cmpc_reset(k2_cmpc_state *s, const k2_cmpc_calib *cal)
+{
+    const k2_cmpc_real *arg[39];
+    k2_cmpc_real *res[1];
+    arg[0] = &cal->gamma;
+    arg[1] = &cal->eps_norm;
+    arg[2] = &cal->est_deadband_bar;
+    arg[3] = &cal->pole_offset_max;
+    arg[4] = &cal->gain_factor_min;
+    arg[5] = &cal->gain_factor_max;
+    arg[6] = &cal->m0_r0_u_dz_ma;
+    arg[7] = &cal->m0_r0_pole;
+    arg[8] = &cal->m0_r0_gain_bar_per_ma;
+    arg[9] = &cal->m1_r0_u_dz_ma;
+    arg[10] = &cal->m1_r0_pole;
+    arg[11] = &cal->m1_r0_gain_bar_per_ma;
+    arg[12] = &cal->m1_r0_p_upper_bar;
+    arg[13] = &cal->m1_r1_u_dz_ma;
+    arg[14] = &cal->m1_r1_pole;
+    arg[15] = &cal->m1_r1_gain_bar_per_ma;
+    arg[16] = &cal->m1_r1_p_upper_bar;
+    arg[17] = &cal->m1_r2_u_dz_ma;
+    arg[18] = &cal->m1_r2_pole;
+    arg[19] = &cal->m1_r2_gain_bar_per_ma;
+    arg[20] = &cal->lag_pole_1;
+    arg[21] = &cal->lag_pole_2;
+    arg[22] = &cal->lag_pole_3;
+    arg[23] = &cal->blend_width_bar;
+    arg[24] = &cal->select_memory;
+    arg[25] = &cal->switch_ratio;
+    arg[26] = &cal->bias_gain;
+    arg[27] = &cal->q_p;
+    arg[28] = &cal->r_dw;
+    arg[29] = &cal->ref_pole;
+    arg[30] = &cal->rho_slack;
+    arg[31] = &cal->overshoot_frac;
+    arg[32] = &cal->dw_max_ma;
+    arg[33] = &cal->r_open_bar;
+    arg[34] = &cal->p_meas_min_bar;
+    arg[35] = &cal->p_meas_max_bar;
+    arg[36] = &cal->calib_hold_s;
+    arg[37] = &cal->safe_ramp_ma_per_s;
+    arg[38] = &cal->restart_s;
+    res[0] = s->x;
+    k2_cmpc_casadi_f3(arg, res);
+}
+
+/* 1 when every state entry is finite and inside the range it can hold, and the command
+ * sent last is a valid one: a NaN or an infinity makes the sum of the entries NaN or
+ * infinite, and then sum - sum is not 0 (no state entry comes near the overflow) */
+static int k2_cmpc_state_ok(const k2_cmpc_state *s)
+{
+    const k2_cmpc_real sum = s->x[0] + s->x[1] + s->x[2] + s->x[3] + s->x[4] + s->x[5] + s->x[6] + s->x[7] + s->x[8] + s->x[9] + s->x[10] + s->x[11] + s->x[12] + s->x[13] + s->x[14] + s->x[15] + s->x[16] + s->x[17] + s->x[18] + s->x[19] + s->x[20] + s->x[21] + s->x[22] + s->x[23] + s->x[24] + s->x[25] + s->x[26] + s->x[27] + s->x[28] + s->x[29] + s->x[30] + s->x[31] + s->x[32] + s->x[33] + s->x[34] + s->x[35] + s->x[36] + s->x[37] + s->x[38] + s->x[39] + s->x[40] + s->x[41] + s->x[42] + s->x[43] + s->x[44] + s->x[45] + s->x[46];
+    return ((sum - sum) == 0.0) && (s->u_sent >= 0.0) && (s->u_sent <= 1000.0) &&
+           (s->x[K2_CMPC_X_GAIN_FACTOR] >= 0.0) &&
+           (s->x[K2_CMPC_X_PREV_VALID] >= 0.0) && (s->x[K2_CMPC_X_PREV_VALID] <= 1.0) &&
+           (s->x[K2_CMPC_X_HYPOTHESIS] >= 0.0) && (s->x[K2_CMPC_X_HYPOTHESIS] <= 23.0);
 }
 
 void k2_cmpc_init(k2_cmpc_state *s, const k2_cmpc_calib *c)
 {
     const k2_cmpc_calib *const cal = (c != NULL) ? c : &k2_cmpc_calib_default;
     if (s != NULL) {
-        const k2_cmpc_real *arg[36];
-        k2_cmpc_real *res[1];
-        arg[0] = &cal->gamma;
-        arg[1] = &cal->eps_norm;
-        arg[2] = &cal->est_deadband_bar;
-        arg[3] = &cal->pole_offset_max;
-        arg[4] = &cal->gain_factor_min;
-        arg[5] = &cal->gain_factor_max;
-        arg[6] = &cal->m0_r0_u_dz_ma;
-        arg[7] = &cal->m0_r0_pole;
-        arg[8] = &cal->m0_r0_gain_bar_per_ma;
-        arg[9] = &cal->m1_r0_u_dz_ma;
-        arg[10] = &cal->m1_r0_pole;
-        arg[11] = &cal->m1_r0_gain_bar_per_ma;
-        arg[12] = &cal->m1_r0_p_upper_bar;
-        arg[13] = &cal->m1_r1_u_dz_ma;
-        arg[14] = &cal->m1_r1_pole;
-        arg[15] = &cal->m1_r1_gain_bar_per_ma;
-        arg[16] = &cal->m1_r1_p_upper_bar;
-        arg[17] = &cal->m1_r2_u_dz_ma;
-        arg[18] = &cal->m1_r2_pole;
-        arg[19] = &cal->m1_r2_gain_bar_per_ma;
-        arg[20] = &cal->lag_pole_1;
-        arg[21] = &cal->lag_pole_2;
-        arg[22] = &cal->lag_pole_3;
-        arg[23] = &cal->blend_width_bar;
-        arg[24] = &cal->select_memory;
-        arg[25] = &cal->switch_ratio;
-        arg[26] = &cal->bias_gain;
-        arg[27] = &cal->q_p;
-        arg[28] = &cal->r_dw;
-        arg[29] = &cal->ref_pole;
-        arg[30] = &cal->rho_slack;
-        arg[31] = &cal->overshoot_frac;
-        arg[32] = &cal->dw_max_ma;
-        arg[33] = &cal->r_open_bar;
-        arg[34] = &cal->p_meas_min_bar;
-        arg[35] = &cal->p_meas_max_bar;
-        res[0] = s->x;
-        k2_cmpc_casadi_f3(arg, res);
+        s->calib[0] = *cal; /* every field read once */
+        s->calib[1] = s->calib[0];
+        s->slot = 0u;
+        s->flags = (k2_cmpc_calib_ok(&s->calib[0]) != 0.0) ? K2_CMPC_SEEN : 0u;
+        s->calib_invalid_n = 0u;
+        s->limit_n = 0u;
+        s->u_sent = 0.0;
+        k2_cmpc_reset(s, &s->calib[0]);
     }
+}
+
+/* the step function of the law on the calibration use: out->u and out's diagnostics, and
+ * the status bits it computes (measurement, reference, calibration, the law's own) */
+static uint32_t k2_cmpc_run(k2_cmpc_state *s, const k2_cmpc_calib *use,
+                            k2_cmpc_real calib_ok, k2_cmpc_real p_meas,
+                            k2_cmpc_real p_ref, k2_cmpc_out *out)
+{
+    const k2_cmpc_real *arg[43];
+    k2_cmpc_real *res[4];
+    k2_cmpc_real status; /* written by k2_cmpc_casadi_f2 */
+    const k2_cmpc_real *farg[6];
+    int k;
+    arg[0] = s->x;
+    arg[1] = &use->gamma;
+    arg[2] = &use->eps_norm;
+    arg[3] = &use->est_deadband_bar;
+    arg[4] = &use->pole_offset_max;
+    arg[5] = &use->gain_factor_min;
+    arg[6] = &use->gain_factor_max;
+    arg[7] = &use->m0_r0_u_dz_ma;
+    arg[8] = &use->m0_r0_pole;
+    arg[9] = &use->m0_r0_gain_bar_per_ma;
+    arg[10] = &use->m1_r0_u_dz_ma;
+    arg[11] = &use->m1_r0_pole;
+    arg[12] = &use->m1_r0_gain_bar_per_ma;
+    arg[13] = &use->m1_r0_p_upper_bar;
+    arg[14] = &use->m1_r1_u_dz_ma;
+    arg[15] = &use->m1_r1_pole;
+    arg[16] = &use->m1_r1_gain_bar_per_ma;
+    arg[17] = &use->m1_r1_p_upper_bar;
+    arg[18] = &use->m1_r2_u_dz_ma;
+    arg[19] = &use->m1_r2_pole;
+    arg[20] = &use->m1_r2_gain_bar_per_ma;
+    arg[21] = &use->lag_pole_1;
+    arg[22] = &use->lag_pole_2;
+    arg[23] = &use->lag_pole_3;
+    arg[24] = &use->blend_width_bar;
+    arg[25] = &use->select_memory;
+    arg[26] = &use->switch_ratio;
+    arg[27] = &use->bias_gain;
+    arg[28] = &use->q_p;
+    arg[29] = &use->r_dw;
+    arg[30] = &use->ref_pole;
+    arg[31] = &use->rho_slack;
+    arg[32] = &use->overshoot_frac;
+    arg[33] = &use->dw_max_ma;
+    arg[34] = &use->r_open_bar;
+    arg[35] = &use->p_meas_min_bar;
+    arg[36] = &use->p_meas_max_bar;
+    arg[37] = &use->calib_hold_s;
+    arg[38] = &use->safe_ramp_ma_per_s;
+    arg[39] = &use->restart_s;
+    arg[40] = &calib_ok;
+    arg[41] = &p_meas;
+    arg[42] = &p_ref;
+    /* prepare: guards, estimator, QP and the solver's starting point */
+    res[0] = s->qp;
+    res[1] = s->carry;
+    res[2] = s->iterate[0];
+    k2_cmpc_casadi_f0(arg, res);
+    /* a fixed number of solver iterations, between two buffers */
+    for (k = 0; k < 7; ++k) {
+        arg[0] = s->qp;
+        arg[1] = s->iterate[k % 2];
+        res[0] = s->iterate[(k + 1) % 2];
+        k2_cmpc_casadi_f1(arg, res);
+    }
+    /* finish: first move, dead-zone inverse, next state */
+    farg[0] = s->x;
+    farg[1] = s->carry;
+    farg[2] = s->iterate[1];
+    farg[3] = &use->r_open_bar;
+    farg[4] = &use->dw_max_ma;
+    farg[5] = &calib_ok;
+    res[0] = s->x; /* updated in place: each entry written after it is read */
+    res[1] = &out->u;
+    res[2] = &status;
+    res[3] = &out->pred_error;
+    k2_cmpc_casadi_f2(farg, res);
+    return (uint32_t)status;
 }
 
 void k2_cmpc_step(k2_cmpc_state *s, const k2_cmpc_calib *c,
@@ -3070,77 +3193,69 @@ void k2_cmpc_step(k2_cmpc_state *s, const k2_cmpc_calib *c,
 {
     const k2_cmpc_calib *const cal = (c != NULL) ? c : &k2_cmpc_calib_default;
     if ((s != NULL) && (out != NULL)) {
-        const k2_cmpc_real *arg[40];
-        k2_cmpc_real *res[4];
-        k2_cmpc_real status; /* written by k2_cmpc_casadi_f2 */
-        k2_cmpc_real calib_ok = k2_cmpc_calib_ok(cal);
-        const k2_cmpc_real *farg[6];
-        int k;
-        arg[0] = s->x;
-        arg[1] = &cal->gamma;
-        arg[2] = &cal->eps_norm;
-        arg[3] = &cal->est_deadband_bar;
-        arg[4] = &cal->pole_offset_max;
-        arg[5] = &cal->gain_factor_min;
-        arg[6] = &cal->gain_factor_max;
-        arg[7] = &cal->m0_r0_u_dz_ma;
-        arg[8] = &cal->m0_r0_pole;
-        arg[9] = &cal->m0_r0_gain_bar_per_ma;
-        arg[10] = &cal->m1_r0_u_dz_ma;
-        arg[11] = &cal->m1_r0_pole;
-        arg[12] = &cal->m1_r0_gain_bar_per_ma;
-        arg[13] = &cal->m1_r0_p_upper_bar;
-        arg[14] = &cal->m1_r1_u_dz_ma;
-        arg[15] = &cal->m1_r1_pole;
-        arg[16] = &cal->m1_r1_gain_bar_per_ma;
-        arg[17] = &cal->m1_r1_p_upper_bar;
-        arg[18] = &cal->m1_r2_u_dz_ma;
-        arg[19] = &cal->m1_r2_pole;
-        arg[20] = &cal->m1_r2_gain_bar_per_ma;
-        arg[21] = &cal->lag_pole_1;
-        arg[22] = &cal->lag_pole_2;
-        arg[23] = &cal->lag_pole_3;
-        arg[24] = &cal->blend_width_bar;
-        arg[25] = &cal->select_memory;
-        arg[26] = &cal->switch_ratio;
-        arg[27] = &cal->bias_gain;
-        arg[28] = &cal->q_p;
-        arg[29] = &cal->r_dw;
-        arg[30] = &cal->ref_pole;
-        arg[31] = &cal->rho_slack;
-        arg[32] = &cal->overshoot_frac;
-        arg[33] = &cal->dw_max_ma;
-        arg[34] = &cal->r_open_bar;
-        arg[35] = &cal->p_meas_min_bar;
-        arg[36] = &cal->p_meas_max_bar;
-        arg[37] = &calib_ok;
-        arg[38] = &p_meas;
-        arg[39] = &p_ref;
-        /* prepare: guards, estimator, QP and the solver's starting point */
-        res[0] = s->qp;
-        res[1] = s->carry;
-        res[2] = s->iterate[0];
-        k2_cmpc_casadi_f0(arg, res);
-        /* a fixed number of solver iterations, between two buffers */
-        for (k = 0; k < 7; ++k) {
-            arg[0] = s->qp;
-            arg[1] = s->iterate[k % 2];
-            res[0] = s->iterate[(k + 1) % 2];
-            k2_cmpc_casadi_f1(arg, res);
+        const uint32_t fresh = 1u - (s->slot & 1u);
+        const k2_cmpc_calib *use;
+        uint32_t status = 0u;
+        uint32_t react = 0u;
+        k2_cmpc_real u_law;
+        k2_cmpc_real u;
+        k2_cmpc_real step_ma;
+        /* every field read once, into the slot that does not hold the last valid one */
+        s->calib[fresh] = *cal;
+        if (k2_cmpc_calib_ok(&s->calib[fresh]) != 0.0) {
+            s->slot = fresh;
+            s->flags |= K2_CMPC_SEEN;
+            s->calib_invalid_n = 0u;
+        } else {
+            status |= K2_CMPC_STATUS_CALIB_INVALID;
+            if (s->calib_invalid_n < 0xFFFFFFFFu) {
+                s->calib_invalid_n += 1u;
+            }
         }
-        /* finish: first move, dead-zone inverse, next state */
-        farg[0] = s->x;
-        farg[1] = s->carry;
-        farg[2] = s->iterate[1];
-        farg[3] = &cal->r_open_bar;
-        farg[4] = &cal->dw_max_ma;
-        farg[5] = &calib_ok;
-        res[0] = s->x; /* updated in place: each entry written after it is read */
-        res[1] = &out->u;
-        res[2] = &status;
-        res[3] = &out->pred_error;
-        k2_cmpc_casadi_f2(farg, res);
-        out->status = (uint32_t)status;
+        use = ((s->flags & K2_CMPC_SEEN) != 0u) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
+        if (k2_cmpc_state_ok(s) == 0) {
+            k2_cmpc_reset(s, use);
+            s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
+            s->flags |= K2_CMPC_LIMIT;
+            s->limit_n = (uint32_t)(use->restart_s / K2_CMPC_TS_S);
+            status |= K2_CMPC_STATUS_STATE_RESTARTED;
+        }
+        status |= k2_cmpc_run(s, use, ((s->flags & K2_CMPC_SEEN) != 0u) ? 1.0 : 0.0,
+                              p_meas, p_ref, out);
+        u_law = out->u;
+        u = u_law;
+        step_ma = use->safe_ramp_ma_per_s * K2_CMPC_TS_S;
+        if (((status & K2_CMPC_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_CMPC_SEEN) != 0u)) {
+            react = ((k2_cmpc_real)s->calib_invalid_n * K2_CMPC_TS_S > use->calib_hold_s) ? 1u : 0u;
+        }
+        if (react != 0u) {
+            /* the safe reaction: the current ramps to 0 mA */
+            u = (s->u_sent - step_ma > 0.0) ? (s->u_sent - step_ma) : 0.0;
+            s->flags |= K2_CMPC_LIMIT;
+            status |= K2_CMPC_STATUS_CALIB_SAFE_REACTION;
+        } else if ((s->flags & K2_CMPC_LIMIT) != 0u) {
+            /* back to the law at no more than the safe rate; from a closed valve at once,
+             * as at start-up */
+            if (s->u_sent > 0.0) {
+                u = (u_law < s->u_sent - step_ma) ? (s->u_sent - step_ma)
+                  : ((u_law > s->u_sent + step_ma) ? (s->u_sent + step_ma) : u_law);
+            }
+            if (s->limit_n > 0u) {
+                s->limit_n -= 1u;
+            } else if (u == u_law) {
+                s->flags &= ~K2_CMPC_LIMIT;
+            } else {
+                /* still catching up with the law */
+            }
+        } else {
+            /* the law's command */
+        }
+        if (u != u_law) {
+            s->x[K2_CMPC_X_U_PAST_1] = u; /* the delay line holds what was sent */
+        }
+        out->u = u;
+        s->u_sent = u;
+        out->status = status;
         out->pole_offset = s->x[K2_CMPC_X_POLE_OFFSET];
         out->gain_factor = s->x[K2_CMPC_X_GAIN_FACTOR];
         out->bias_bar = s->x[K2_CMPC_X_BIAS_BAR];

@@ -96,7 +96,24 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         "out_res": [{"name": o.name, "index": 3 + i} for i, o in enumerate(spec.step_outputs)],
         "solver": _solver_context(spec),
         "out_from_state": [{"name": o, "STATE": st.upper()} for o, st in spec.outputs_from_state],
+        "state_bounds": state_bound_tests(spec),
+        "state_sum": " + ".join(f"s->x[{i}]" for i in range(len(spec.state))),
     }
+
+
+def state_bound_tests(spec: ControllerSpec) -> list[dict[str, str]]:
+    """The C tests of the state entries that have a range (a NaN fails each)."""
+    tests = []
+    for s in spec.state:
+        parts = []
+        x = f"s->x[{spec.prefix.upper()}_X_{s.name.upper()}]"
+        if math.isfinite(s.lo):
+            parts.append(f"({x} >= {c_literal(s.lo, spec.real)})")
+        if math.isfinite(s.hi):
+            parts.append(f"({x} <= {c_literal(s.hi, spec.real)})")
+        if parts:
+            tests.append({"name": s.name, "test": " && ".join(parts)})
+    return tests
 
 
 def a2l_number(value: float) -> str:
@@ -147,13 +164,23 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
     }
 
 
+#: the 32-bit words of the state after its reals: calib_invalid_n, limit_n, slot, flags
+STATE_WORDS = 4
+
+
 def state_bytes(spec: ControllerSpec) -> int:
-    """``sizeof(<prefix>_state)``: the state and the solver arrays the header declares."""
+    """``sizeof(<prefix>_state)``: the state, the solver arrays and the contract's part.
+
+    The contract keeps two calibration slots and the command sent last, then four 32-bit
+    words; the struct is padded to its reals' alignment.
+    """
     solver = _solver_context(spec)
-    reals = len(spec.state)
+    size = 4 if spec.real == "float" else 8
+    reals = len(spec.state) + 2 * len(spec.calib) + 1
     if solver is not None:
         reals += solver["n_qp"] + solver["n_carry"] + 2 * solver["n_it"]
-    return reals * (4 if spec.real == "float" else 8)
+    raw = reals * size + 4 * STATE_WORDS
+    return -(-raw // size) * size
 
 
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}

@@ -30,6 +30,7 @@ import casadi as ca
 from k2gen.actuator.model import HammersteinModel, Limits
 from k2gen.controllers.assemble import assemble
 from k2gen.controllers.front_end import FrontEnd, FrontEndResult
+from k2gen.controllers.front_end_fields import LAW_STATUS_BIT
 from k2gen.controllers.law import LawResult, Prepared
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.logic import both, clamp, in_range, select
@@ -46,7 +47,7 @@ RICCATI_STATE = (
     Signal("lqr_lag_pole", "-", "current-lag pole of the model the solution is for"),
 )
 
-SOLVER_BIT = StatusBit(3, "RICCATI_FAILED", "the Riccati solution or the gain was not "
+SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "RICCATI_FAILED", "the Riccati solution or the gain was not "
                        "finite: the last move is held and the next sample starts cold")
 
 SUMMARY = (

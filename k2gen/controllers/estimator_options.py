@@ -14,10 +14,12 @@ from k2gen.symbolic.logic import clamp, select
 Update = Callable[[est.Regression, est.Covariance | None, Mapping[str, ca.SX]],
                   tuple[ca.SX, ca.SX, est.Covariance | None]]
 
+#: a covariance's diagonal is never negative (the bounded update keeps it in
+#: [cov_min, cov_max]): a state that holds one is restarted
 COVARIANCE_STATE = (
-    Signal("cov_11", "-", "estimator covariance, pole (full-scale units)"),
+    Signal("cov_11", "-", "estimator covariance, pole (full-scale units)", lo=0.0),
     Signal("cov_12", "-", "estimator covariance, pole x gain"),
-    Signal("cov_22", "-", "estimator covariance, gain"),
+    Signal("cov_22", "-", "estimator covariance, gain", lo=0.0),
 )
 
 

@@ -32,6 +32,7 @@ from k2gen.controllers.front_end_fields import (
     DEFAULT_BASES,
     HEAD,
     INIT_ONLY,
+    LAW_STATUS_BIT,
     OUTPUTS,
     OUTPUTS_FROM_STATE,
     STATUS_BITS,
@@ -173,10 +174,15 @@ class FrontEnd:
     @staticmethod
     def status(meas_ok: ca.SX, ref_ok: ca.SX, calib_ok: ca.SX,
                solver_ok: ca.SX | None = None) -> ca.SX:
-        """Bit i set when check i failed (1 meas, 2 ref, 4 calib, 8 solver), each 0/1."""
+        """Bit i set when check i failed (1 meas, 2 ref, 4 calib, 256 solver), each 0/1.
+
+        The solver's bit is the first of a law's own (``LAW_STATUS_BIT``, bit 8).
+        """
+        solver_bit = float(1 << LAW_STATUS_BIT)
         if solver_ok is None:
             return 7.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
-        return 15.0 - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok - 8.0 * solver_ok
+        return (7.0 + solver_bit - meas_ok - 2.0 * ref_ok - 4.0 * calib_ok
+                - solver_bit * solver_ok)
 
     def next_state(self, fe: FrontEndResult, u_ma: ca.SX) -> list[ca.SX]:
         """The front end's state after the sample, with ``u_ma`` sent.

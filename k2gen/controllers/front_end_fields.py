@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 from k2gen.actuator.model import (
     SINGLE_MODEL,
@@ -21,14 +22,24 @@ from k2gen.controllers.estimator_options import EstimatorOption
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
 from k2gen.symbolic import valve_bank as vb
 
+#: the common bits 0-7 of out.status (a law's own bits start at LAW_STATUS_BIT); bits 0-2
+#: come from the step function, 3 and 4 from the C contract around it
 STATUS_BITS = (
     StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
               "p_meas_max_bar]: the model prediction was used and nothing was learned"),
     StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
               "reference kept)"),
-    StatusBit(2, "CALIB_INVALID", "a calibration field the step uses is outside its range or "
-              "a relation is broken: u = 0 mA, estimates and integral frozen"),
+    StatusBit(2, "CALIB_INVALID", "the calibration read this sample has a field outside its "
+              "range or a broken relation: the step goes on with the last calibration that "
+              "was whole and valid (none ever seen since init: u = 0 mA, nothing learned)"),
+    StatusBit(3, "CALIB_SAFE_REACTION", "the calibration has been invalid for longer than "
+              "calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s"),
+    StatusBit(4, "STATE_RESTARTED", "the state held a NaN, an infinity or an entry outside "
+              "its range: the estimates restarted from init this sample, and the command "
+              "moves from the last one at no more than safe_ramp_ma_per_s"),
 )
+#: the first bit of out.status a law may use for its own
+LAW_STATUS_BIT = 8
 
 #: used by init only: init projects them into their bounds, so step need not check them
 INIT_ONLY = ("cov_init",)
@@ -140,7 +151,11 @@ def estimator_fields(option: EstimatorOption, limits: Limits) -> tuple[CalibFiel
 
 
 def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
-    """Clutch-open threshold and the plausible measurement range."""
+    """Clutch-open threshold, the plausible measurement range, the calibration's safe reaction.
+
+    The last two are read by the C contract around the step (a calibration that stays
+    invalid, a restarted state), not by the step function.
+    """
     p_max = limits.p_max_bar
     f = CalibField
     return (
@@ -149,6 +164,13 @@ def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
         f("p_meas_min_bar", -0.05 * p_max, -p_max, 0.0, "bar", "plausible measurement: lowest"),
         f("p_meas_max_bar", 1.1 * p_max, 0.5 * p_max, 2.0 * p_max, "bar",
           "plausible measurement: highest"),
+        f("calib_hold_s", 0.1, 0.0, 10.0, "s", "an invalid calibration is bridged with the "
+          "last valid one this long before the safe reaction starts"),
+        f("safe_ramp_ma_per_s", 2.0 * limits.u_max_ma, 0.0, 1e3 * limits.u_max_ma, "mA/s",
+          "the safe reaction's ramp of the current to 0 mA, and the fastest the command "
+          "moves after it or after a restart of the state", lo_open=True),
+        f("restart_s", 0.2, 0.0, 10.0, "s", "after a restart of the state the command moves "
+          "at no more than safe_ramp_ma_per_s for at least this long"),
     )
 
 
@@ -179,4 +201,16 @@ def state_signals(layout: vb.Hypotheses, option: EstimatorOption,
         errors.append(Signal(f"j_m{b}_d{delay}_l{li + 1}", "bar^2",
                              f"filtered squared error: base {bases[b].name}, delay "
                              f"{delay}, lag hypothesis {li + 1}"))
-    return (*HEAD, *option.state, *past, *currents, *errors)
+    return (*bounded_head(layout), *option.state, *past, *currents, *errors)
+
+
+def bounded_head(layout: vb.Hypotheses) -> tuple[Signal, ...]:
+    """:data:`HEAD` with the ranges its entries hold: a state outside them is restarted.
+
+    The hypothesis indexes the bank, the validity flag is 0 or 1, the gain factor is
+    positive; the other entries need only be finite.
+    """
+    ranges = {"hypothesis": (0.0, float(layout.n - 1)), "prev_valid": (0.0, 1.0),
+              "gain_factor": (0.0, math.inf)}
+    return tuple(replace(s, lo=ranges[s.name][0], hi=ranges[s.name][1]) if s.name in ranges
+                 else s for s in HEAD)

@@ -12,7 +12,8 @@ its move in one of two ways:
   fixed number of times, ``finish`` turns the solution into the move).
 
 Either way the law returns the current *before* the front end's gate (clutch open, invalid
-calibration: 0 mA) and, where it has a solver, whether the solver held (status bit 3).
+calibration: 0 mA) and, where it has a solver, whether the solver held (status bit 8, the
+first of a law's own).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ class LawResult:
     u_ma : casadi.SX
         The current the law asks for, before the front end's gate.
     solver_ok : casadi.SX or None
-        1 when the law's solver held, 0 when not (status bit 3); None for a law without one.
+        1 when the law's solver held, 0 when not (status bit 8); None for a law without one.
     state : list of casadi.SX
         The law's own state entries after the sample (:attr:`Law.state`).
     outputs : list of casadi.SX

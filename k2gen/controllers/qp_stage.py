@@ -18,6 +18,7 @@ import casadi as ca
 from k2gen.actuator.model import Limits
 from k2gen.controllers.estimator_options import ESTIMATORS
 from k2gen.controllers.front_end import FrontEndResult
+from k2gen.controllers.front_end_fields import LAW_STATUS_BIT
 from k2gen.controllers.law import Prepared
 from k2gen.controllers.spec import CalibField, StatusBit
 from k2gen.symbolic import dual_active_set as das
@@ -36,9 +37,9 @@ N_ITERATIONS = 7
 SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
                    "float": das.DasSettings(tol=1e-6, eps=1e-6)}
 ESTIMATOR = ESTIMATORS["ng"]
-#: the solver's status bit, after the front end's
-SOLVER_BIT = StatusBit(3, "SOLVER_FAILED", "the QP's solution was not finite (a corrupted "
-                       "state): the last move is held")
+#: the solver's status bit, the first of the law's own
+SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "SOLVER_FAILED", "the QP's solution was not finite "
+                       "(a corrupted state): the last move is held")
 
 
 def law_fields() -> tuple[CalibField, ...]:

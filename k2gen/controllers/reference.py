@@ -7,13 +7,17 @@ from collections.abc import Mapping
 import numpy as np
 
 from k2gen.controllers.catalogue import get_spec
+from k2gen.controllers.contract import STATE_RESTARTED, Contract
 from k2gen.controllers.spec import ControllerSpec
 
 
 class ReferenceController:
     """Same interface as :class:`k2gen.native.ffi.CController`, evaluated in Python.
 
-    The double build of the generated C must equal this bit for bit.
+    The step function is evaluated by CasADi, the C contract around it (calibration read
+    once, the last valid one kept, the safe reaction, a restart of a broken state) by
+    :class:`k2gen.controllers.contract.Contract`. The double build of the generated C must
+    equal this bit for bit.
 
     Examples
     --------
@@ -31,6 +35,8 @@ class ReferenceController:
         self._out_names = ("u", "status", *[s.name for s in self.spec.step_outputs])
         names = [s.name for s in self.spec.state]
         self._from_state = [(o, names.index(st)) for o, st in self.spec.outputs_from_state]
+        self._u_past_1 = names.index("u_past_1")
+        self._contract = Contract(self.spec)
         self.reset()
 
     def set_calibration(self, values: Mapping[str, float], validate: bool = True) -> None:
@@ -39,26 +45,42 @@ class ReferenceController:
         if validate:
             merged = self.spec.calibration(merged)
         self.calibration = merged
-        self._init_args = [merged[n] for n in self.spec.calib_names]
-        self._step_args = [merged[n] for n in self.spec.step_calib_names]
-        self._calib_ok = 1.0 if self.spec.calib_ok(merged) else 0.0
+
+    def _init_state(self, calibration: dict[str, float]) -> np.ndarray:
+        args = [calibration[n] for n in self.spec.calib_names]
+        return np.asarray(self.spec.init(*args), dtype=float).ravel()
 
     def reset(self) -> None:
         """Reset the state from the calibration, as ``<prefix>_init`` does."""
-        self._x = np.asarray(self.spec.init(*self._init_args), dtype=float).ravel()
+        self._x = self._init_state(self._contract.init(self.calibration))
         self._last: dict[str, float] = {}
 
     def step(self, p_meas_bar: float, p_ref_bar: float) -> tuple[float, int]:
         """One sample: returns the command in mA and the status bits."""
-        res = self.spec.step(self._x, *self._step_args, self._calib_ok, p_meas_bar, p_ref_bar)
+        use, calib_ok, status = self._contract.read(self.calibration)
+        if not self._contract.state_ok(list(self._x)):
+            self._x = self._init_state(use)
+            self._contract.restarted(use)
+            status |= STATE_RESTARTED
+        res = self.spec.step(self._x, *[use[n] for n in self.spec.step_calib_names], calib_ok,
+                             p_meas_bar, p_ref_bar)
         self._x = np.asarray(res[0], dtype=float).ravel()
         self._last = {n: float(v) for n, v in zip(self._out_names, res[1:], strict=True)}
+        u_law = self._last["u"]
+        u, status = self._contract.command(u_law, use, status | int(self._last["status"]))
+        if u != u_law:
+            self._x[self._u_past_1] = u  # the delay line holds what was sent
+        self._last.update(u=u, status=float(status))
         self._last.update({o: float(self._x[i]) for o, i in self._from_state})
         return self._last["u"], int(self._last["status"])
 
     def outputs(self) -> dict[str, float]:
         """All outputs of the last step."""
         return dict(self._last)
+
+    def set_state_entry(self, name: str, value: float) -> None:
+        """Overwrite one entry of the state vector (a memory fault, in tests)."""
+        self._x[[s.name for s in self.spec.state].index(name)] = value
 
     @property
     def state(self) -> list[float]:

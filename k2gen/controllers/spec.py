@@ -106,11 +106,22 @@ def calib_tests(fields: tuple[CalibField, ...], cross: tuple[CrossCheck, ...],
 
 @dataclass(frozen=True)
 class Signal:
-    """A named scalar of the state or of the output struct."""
+    """A named scalar of the state or of the output struct.
+
+    ``lo`` and ``hi`` bound what a state entry can hold; the C contract restarts a state
+    whose entry is outside them (or not finite) and flags STATE_RESTARTED.
+    """
 
     name: str
     unit: str
     doc: str
+    lo: float = -math.inf
+    hi: float = math.inf
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the entry has a range of its own beyond being finite."""
+        return math.isfinite(self.lo) or math.isfinite(self.hi)
 
 
 @dataclass(frozen=True)

@@ -82,3 +82,15 @@ class CController:
     def state(self) -> list[float]:
         """The state vector after the last call."""
         return list(self._state.x)
+
+    def snapshot(self) -> bytes:
+        """The whole state struct's bytes (the contract's part included), for :meth:`restore`."""
+        return bytes(self.ffi.buffer(self._state))
+
+    def restore(self, snapshot: bytes) -> None:
+        """Put back a state struct taken by :meth:`snapshot`."""
+        self.ffi.buffer(self._state)[:] = snapshot
+
+    def set_state_entry(self, name: str, value: float) -> None:
+        """Overwrite one entry of the state vector (a memory fault, in tests)."""
+        self._state.x[[s.name for s in self.spec.state].index(name)] = value

@@ -80,16 +80,63 @@ INVALID_CASES = [(p, f, v) for p in DOUBLE
                  for f, v in FRONT_END_INVALID + LAW_INVALID.get(_law(p), [])]
 
 
+def _equal_states(c: CController, ref: ReferenceController) -> bool:
+    return all(_same(a, b) for a, b in zip(c.state, ref.state, strict=True))
+
+
 @pytest.mark.parametrize("prefix,field,value", INVALID_CASES)
 def test_invalid_calibration_equals_casadi(prefix: str, field: str, value: float) -> None:
-    c, ref = CController(prefix), ReferenceController(prefix)
-    for ctrl in (c, ref):
+    """Invalid after a valid one: the last valid one goes on, then the safe reaction."""
+    c, ref, untouched = CController(prefix), ReferenceController(prefix), CController(prefix)
+    for ctrl in (c, ref, untouched):
         ctrl.step(1.0, 10.0)
+    for ctrl in (c, ref):
         ctrl.set_calibration({field: value}, validate=False)
-    for p_meas, p_ref in _inputs(7, 300):
+    cal = untouched.calibration
+    hold = round(cal["calib_hold_s"] / c.spec.limits.ts_s)
+    ramp_ma = cal["safe_ramp_ma_per_s"] * c.spec.limits.ts_s
+    u_prev = None
+    for k, (p_meas, p_ref) in enumerate(_inputs(7, 300)):
         uc, sc = c.step(p_meas, p_ref)
         ur, sr = ref.step(p_meas, p_ref)
-        assert _same(uc, ur) and sc == sr
-        assert uc == 0.0 and sc & 4
-        assert c.state == ref.state or all(_same(a, b) for a, b in
-                                           zip(c.state, ref.state, strict=True))
+        uu, su = untouched.step(p_meas, p_ref)
+        assert _same(uc, ur) and sc == sr and _equal_states(c, ref)
+        assert sc & 4 and not su & 4
+        if k < hold:  # bridged by the last valid calibration: the command does not move
+            assert _same(uc, uu) and not sc & 8
+        else:  # the safe reaction: a ramp to 0 mA, never a jump
+            assert sc & 8 and uc <= max(0.0, u_prev - ramp_ma) + 1e-9
+        u_prev = uc
+
+
+@pytest.mark.parametrize("prefix,field,value",
+                         [(p, f, v) for p in DOUBLE for f, v in FRONT_END_INVALID[:2]])
+def test_invalid_calibration_from_init_keeps_the_valve_closed(prefix: str, field: str,
+                                                              value: float) -> None:
+    """No valid calibration seen since init: 0 mA, as long as it lasts, and no reaction."""
+    c, ref = CController(prefix), ReferenceController(prefix)
+    for ctrl in (c, ref):
+        ctrl.set_calibration({field: value}, validate=False)
+        ctrl.reset()
+    for p_meas, p_ref in _inputs(8, 200):
+        uc, sc = c.step(p_meas, p_ref)
+        ur, sr = ref.step(p_meas, p_ref)
+        assert _same(uc, ur) and sc == sr and _equal_states(c, ref)
+        assert uc == 0.0 and sc & 4 and not sc & 8
+
+
+@pytest.mark.parametrize("prefix", DOUBLE)
+def test_a_restart_of_a_broken_state_equals_casadi(prefix: str) -> None:
+    c, ref = CController(prefix), ReferenceController(prefix)
+    names = [s.name for s in c.spec.state]
+    faults = {50: (names[0], math.nan), 120: ("hypothesis", 1e6), 200: (names[-1], -math.inf)}
+    restarts = 0
+    for k, (p_meas, p_ref) in enumerate(_inputs(9, 400)):
+        if k in faults:
+            for ctrl in (c, ref):
+                ctrl.set_state_entry(*faults[k])
+        uc, sc = c.step(p_meas, p_ref)
+        ur, sr = ref.step(p_meas, p_ref)
+        assert _same(uc, ur) and sc == sr and _equal_states(c, ref), k
+        restarts += bool(sc & 16)
+    assert restarts == len(faults)

@@ -74,7 +74,7 @@ def test_hostile_sequences(segments, final_frac: float, three_region: bool,
             assert math.isfinite(u) and 0.0 <= u <= U_MAX
             assert bool(status & 1) == is_bad_measurement(prefix, p_meas)
             assert bool(status & 2) == is_bad_reference(prefix, r)
-            assert not status & 12  # no calibration fault, no solver breakdown (bit 3)
+            assert not status & (4 | 8 | 16 | 256)  # no calibration fault, restart, solver fault
             plant.step(u)
     # good inputs again: back within 5 % of the reference within 300 ms
     r_final = final_frac * P_MAX
@@ -96,17 +96,18 @@ def test_hostile_sequences(segments, final_frac: float, three_region: bool,
        p_meas=st.floats(), p_ref=st.floats())
 def test_any_calibration_value_gives_a_safe_command(data, prefix: str, value: float,
                                                     p_meas: float, p_ref: float) -> None:
-    ctrl = CController(prefix)
+    ctrl, as_before = CController(prefix), CController(prefix)
     field = data.draw(st.sampled_from(ctrl.spec.step_calib_names))
     ctrl.set_calibration({field: value}, validate=False)
     # the C check compares the struct's values with bounds of the same real type
     ok = ctrl.spec.calib_ok({k: received(prefix, v) for k, v in ctrl.calibration.items()})
     for _ in range(3):
         u, status = ctrl.step(p_meas, p_ref)
+        u_before, _ = as_before.step(p_meas, p_ref)
         assert math.isfinite(u) and 0.0 <= u <= U_MAX
         assert bool(status & 4) == (not ok)
-        if not ok:
-            assert u == 0.0
+        if not ok:  # the last valid calibration (the default) goes on
+            assert u == u_before
 
 
 def test_nothing_is_learned_from_a_rejected_measurement() -> None:

@@ -115,25 +115,25 @@ def test_plain_iterations_would_lag_by_tens_of_samples() -> None:
 
 
 @pytest.mark.parametrize("prefix", ["k2_alqr", "k2_alqr_f32"])
-def test_a_corrupted_solution_holds_the_move_and_recovers(prefix: str) -> None:
+def test_a_corrupted_solution_restarts_the_state_and_recovers(prefix: str) -> None:
     from k2gen.native.ffi import CController
 
     # no calibration in range overflows the Riccati equation, but a corrupted state (a
-    # memory fault) can: the solution is not finite, bit 3 says so, the last move is
-    # held, and the next sample starts cold and recovers
+    # memory fault) can: the C contract finds the NaN before the step, restarts the state
+    # (bit 4), moves the command at no more than the safe rate, and the loop recovers
     ctrl = CController(prefix)
-    index = [s.name for s in ctrl.spec.state].index("ric_s_11")
     plant = Plant(SINGLE_MODEL)
     for _ in range(300):
         u, status = ctrl.step(plant.measure(), 10.0)
         plant.step(u)
     held = u
-    ctrl._state.x[index] = float("nan")
+    ctrl.set_state_entry("ric_s_11", float("nan"))
     u, status = ctrl.step(plant.measure(), 10.0)
-    assert status & 8 and np.isfinite(u) and u == held
+    ramp_ma = ctrl.calibration["safe_ramp_ma_per_s"] * ctrl.spec.limits.ts_s
+    assert status & 16 and np.isfinite(u) and abs(u - held) <= ramp_ma * (1 + 1e-6)
     plant.step(u)
-    for _ in range(300):
+    for _ in range(600):
         u, status = ctrl.step(plant.measure(), 10.0)
         plant.step(u)
-    assert not status & 8 and abs(plant.p_bar - 10.0) < 0.1
+    assert not status and abs(plant.p_bar - 10.0) < 0.1
     assert np.all(np.isfinite(ctrl.state))

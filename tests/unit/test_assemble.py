@@ -46,7 +46,7 @@ class CountingLaw:
     state: tuple[Signal, ...] = (Signal("n_samples", "-", "samples since init"),)
     outputs: tuple[Signal, ...] = (Signal("n_samples", "-", "samples since init"),)
     outputs_from_state: tuple[tuple[str, str], ...] = (("n_samples", "n_samples"),)
-    status_bits: tuple[StatusBit, ...] = (StatusBit(3, "TEST_FAILED", "never"),)
+    status_bits: tuple[StatusBit, ...] = (StatusBit(8, "TEST_FAILED", "never"),)
     n_iter: int = 3
     finish_calib: tuple[str, ...] = ()
 
@@ -67,13 +67,16 @@ class CountingLaw:
 def test_a_single_stage_law_gets_the_front_ends_gate_and_status() -> None:
     spec = assemble(FRONT, ConstantLaw(), "k2_test")
     assert spec.solver is None and "u_test_ma" in spec.calib_names
-    assert spec.state == FRONT.state and [b.bit for b in spec.status_bits] == [0, 1, 2]
+    assert spec.state == FRONT.state and [b.bit for b in spec.status_bits] == [0, 1, 2, 3, 4]
     ref = ReferenceController("k2_test", spec=spec)
     assert ref.step(0.0, 10.0) == (400.0, 0)
     assert ref.outputs()["u_asked"] == 400.0
     assert ref.step(0.0, 0.0) == (0.0, 0)  # at or below r_open_bar: clutch open
-    # a broken relation: calib_ok = 0 closes the valve and sets status bit 2
+    # a broken relation: the last valid calibration goes on, status bit 2 says so
     ref.set_calibration({"gain_factor_min": 2.0, "gain_factor_max": 1.5}, validate=False)
+    assert ref.step(0.0, 10.0) == (400.0, 4)
+    # with no valid calibration since init, the valve stays closed
+    ref.reset()
     assert ref.step(0.0, 10.0) == (0.0, 4)
 
 

@@ -204,20 +204,22 @@ def test_holds_the_overshoot_on_the_slowest_valve_of_the_envelope() -> None:
 
 
 @pytest.mark.parametrize("prefix", ["k2_cmpc", "k2_cmpc_f32"])
-def test_a_corrupted_state_holds_the_last_move_and_says_so(prefix: str) -> None:
+def test_a_corrupted_state_restarts_without_a_jump(prefix: str) -> None:
     from k2gen.native.ffi import CController
 
-    # a memory fault puts a NaN into the estimate: the QP is not finite, bit 3 says so and
-    # the last move is held, every sample, with a finite command
+    # a memory fault puts a NaN into the estimate: the C contract restarts the state before
+    # the QP sees it (bit 4), and the command leaves the last one at the safe rate
     ctrl = CController(prefix)
-    index = [s.name for s in ctrl.spec.state].index("bias_bar")
     plant = Plant(SINGLE_MODEL)
     for _ in range(300):
         u, status = ctrl.step(plant.measure(), 10.0)
         plant.step(u)
-    held = u
-    ctrl._state.x[index] = float("nan")
-    for _ in range(50):
+    ctrl.set_state_entry("bias_bar", float("nan"))
+    ramp_ma = ctrl.calibration["safe_ramp_ma_per_s"] * ctrl.spec.limits.ts_s
+    for k in range(600):
+        u_prev = u
         u, status = ctrl.step(plant.measure(), 10.0)
         plant.step(u)
-        assert status & 8 and np.isfinite(u) and u == held
+        assert bool(status & 16) == (k == 0) and not status & 256 and np.isfinite(u)
+        assert abs(u - u_prev) <= ramp_ma * (1 + 1e-6)
+    assert abs(plant.p_bar - 10.0) < 0.1
