@@ -9,7 +9,8 @@ STAMP := $(VENV)/.installed-stamp
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
 # command:Debian package, installed when the command is missing
 DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-none-eabi \
-	qemu-system-arm:qemu-system-arm cppcheck:cppcheck
+	qemu-system-arm:qemu-system-arm cppcheck:cppcheck gdb-multiarch:gdb-multiarch \
+	powerpc-linux-gnu-gcc:gcc-powerpc-linux-gnu qemu-ppc:qemu-user
 NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
@@ -24,8 +25,9 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-# compilers, valgrind (instruction counts), the Cortex-M toolchain, QEMU and cppcheck come
-# from Debian's packages
+# compilers, valgrind (instruction counts), the Cortex-M toolchain, QEMU, cppcheck, gdb (the
+# calibration write through the A2L address on the emulated ECU) and the big-endian PowerPC
+# toolchain with qemu-user (the self-tests on PowerPC) come from Debian's packages
 tools:
 	@missing=""; for pair in $(DEBIAN_TOOLS); do \
 		command -v $${pair%%:*} >/dev/null || missing="$$missing $${pair#*:}"; done; \

@@ -1033,41 +1033,6 @@ static void k2_ampc_casadi_f1(const k2_ampc_real *const *arg, k2_ampc_real *cons
 
 /* ---- C contract ---- */
 
-const k2_ampc_calib k2_ampc_calib_default = {
-    0.05, /* gamma */
-    0.01, /* eps_norm */
-    0.1, /* est_deadband_bar */
-    0.03, /* pole_offset_max */
-    0.5, /* gain_factor_min */
-    2.0, /* gain_factor_max */
-    389.9676, /* m0_r0_u_dz_ma */
-    0.9939, /* m0_r0_pole */
-    0.00041746, /* m0_r0_gain_bar_per_ma */
-    337.0901, /* m1_r0_u_dz_ma */
-    0.9717, /* m1_r0_pole */
-    0.001225, /* m1_r0_gain_bar_per_ma */
-    5.25, /* m1_r0_p_upper_bar */
-    367.69, /* m1_r1_u_dz_ma */
-    0.9711, /* m1_r1_pole */
-    0.001635, /* m1_r1_gain_bar_per_ma */
-    21.0, /* m1_r1_p_upper_bar */
-    421.179, /* m1_r2_u_dz_ma */
-    0.9513, /* m1_r2_pole */
-    0.003533, /* m1_r2_gain_bar_per_ma */
-    0.0, /* lag_pole_1 */
-    0.7788007830714049, /* lag_pole_2 */
-    0.8824969025845955, /* lag_pole_3 */
-    2.0, /* blend_width_bar */
-    0.9, /* select_memory */
-    0.3, /* switch_ratio */
-    0.04, /* bias_gain */
-    0.7, /* ref_pole */
-    3e-07, /* move_weight */
-    0.0, /* r_open_bar */
-    -2.1, /* p_meas_min_bar */
-    46.2 /* p_meas_max_bar */
-};
-
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
 static k2_ampc_real k2_ampc_calib_ok(const k2_ampc_calib *c)

@@ -10,6 +10,15 @@
  * Task: call k2_ampc_ug_f32_step once every 0.001 s. Units: bar, mA, s.
  * Range: 0 <= out.u <= 1000.0 mA, references are used within [0, 42.0] bar.
  * Reentrant: no writable globals, no allocation, no I/O; any number of instances.
+ *
+ * Build (any C99 compiler; with the self-test, which prints PASS and exits 0):
+ *   cc -std=c99 -O2 -ffp-contract=off -fno-fast-math -fno-math-errno -Wall -Wextra -Wpedantic -Werror -I<dir>
+ *   <dir>/k2_ampc_ug_f32.c <dir>/k2_ampc_ug_f32_calib.c <dir>/test/k2_ampc_ug_f32_selftest.c -lm
+ *
+ * Calibration (page switching): the step reads k2_ampc_ug_f32_calib_default, defined in
+ * k2_ampc_ug_f32_calib.c; pass &k2_ampc_ug_f32_calib_default (or NULL) to init and step and let the
+ * ECU overlay its page with a RAM working page. The A2L's CHARACTERISTICs name
+ * k2_ampc_ug_f32_calib_default.<field>.
  */
 #ifndef K2_AMPC_UG_F32_H
 #define K2_AMPC_UG_F32_H

@@ -101,14 +101,19 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     if args.model and args.out == str(GENERATED_DIR):
         raise K2GenError("--out", "a folder other than generated/ with --model (generated/ "
                          "holds the built-in controllers)", args.out)
+    from k2gen.codegen.options import CodegenOptions
+
+    options = CodegenOptions(calib_symbol=args.calib_symbol, big_endian=args.big_endian)
     out = Path(args.out)
     specs = None
+    extra = {}
     if args.model:
         from k2gen.controllers.for_model import specs_for_model_file
 
         args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
-        specs = specs_for_model_file(args.model, args.controllers)[1]
-    files = all_files(args.controllers, specs)
+        model, specs = specs_for_model_file(args.model, args.controllers)
+        extra["model"] = model
+    files = all_files(args.controllers, specs, options, **extra)
     write_tree(out, files)
     print(f"k2gen: wrote {len(files)} files to {out}")
     return 0

@@ -89,6 +89,13 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
     p.add_argument("--out", default=str(GENERATED_DIR))
     p.add_argument("--model", default=None, metavar="TOML",
                    help="generate for this actuator model file (SPEC section 8)")
+    p.add_argument("--calib-symbol", default=None, metavar="NAME",
+                   help="the A2L's CHARACTERISTICs name NAME.<field>: the integrator's RAM "
+                   "instance of <prefix>_calib the step reads (default: page switching on "
+                   "<prefix>_calib_default)")
+    p.add_argument("--big-endian", action="store_true",
+                   help="the A2L's BYTE_ORDER is MSB_FIRST (PowerPC e200 and other "
+                   "big-endian targets)")
     p.set_defaults(func=_cmd_codegen)
 
     p = sub.add_parser("codegen-check", help="fail when generated/ differs from a fresh codegen")

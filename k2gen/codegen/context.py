@@ -10,8 +10,10 @@ import casadi as ca
 import numpy as np
 
 from k2gen import __version__
+from k2gen.codegen.options import DEFAULT_OPTIONS, CodegenOptions
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
+from k2gen.native.build import BUILD_LINE
 
 
 def c_literal(value: float, real: str) -> str:
@@ -38,8 +40,9 @@ def _comment_lines(text: str, width: int = 92) -> list[str]:
     return textwrap.wrap(text, width=width)
 
 
-def header_context(spec: ControllerSpec) -> dict[str, Any]:
-    """Everything ``<prefix>.h``, ``<prefix>.c`` and ``<prefix>.cdef`` print."""
+def header_context(spec: ControllerSpec,
+                   options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
+    """Everything ``<prefix>.h``, ``<prefix>.c``, ``<prefix>_calib.c`` and ``.cdef`` print."""
     real = spec.real
     lim = spec.limits
     calib = [
@@ -96,6 +99,9 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         "out_res": [{"name": o.name, "index": 3 + i} for i, o in enumerate(spec.step_outputs)],
         "solver": _solver_context(spec),
         "out_from_state": [{"name": o, "STATE": st.upper()} for o, st in spec.outputs_from_state],
+        "calib_object": options.calib_object(spec.prefix),
+        "page_switching": options.page_switching,
+        "build_line": BUILD_LINE,
     }
 
 
@@ -171,15 +177,22 @@ def a2l_string(text: str) -> str:
     return text.replace("\\", "\\\\").replace('"', '\\"').replace("'", "\\'")
 
 
-def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
-    """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions."""
+def a2l_context(spec: ControllerSpec,
+                options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
+    """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions.
+
+    The CHARACTERISTICs name the fields of ``options.calib_object(prefix)``, and a
+    MEMORY_SEGMENT spans that object: the reference page in flash (page switching), or the
+    RAM instance.
+    """
     dtype, size = _A2L_TYPES[spec.real]
+    calib_object = options.calib_object(spec.prefix)
     units = sorted({f.unit for f in spec.calib} | {s.unit for s in spec.outputs} | {"mA"})
     cm_name = {u: f"{spec.prefix}_cm_{i}" for i, u in enumerate(units)}
     lim = spec.limits
     big = 1e30
     characteristics = [
-        {"name": f"{spec.prefix}_calib_default.{f.name}", "doc": a2l_string(f.doc),
+        {"name": f"{calib_object}.{f.name}", "doc": a2l_string(f.doc),
          "unit": f.unit,
          "conversion": cm_name[f.unit], "lo": a2l_number(f.lo), "hi": a2l_number(f.hi)}
         for f in spec.calib
@@ -204,4 +217,14 @@ def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
         "compu_methods": [{"name": cm_name[u], "unit": u} for u in units],
         "characteristics": characteristics,
         "measurements": measurements,
+        "calib_object": calib_object,
+        "page_switching": options.page_switching,
+        "byte_order": options.byte_order,
+        # every field is a <prefix>_real: no padding, the struct is the fields end to end
+        "segment": {"name": calib_object,
+                    "memory": "FLASH" if options.page_switching else "RAM",
+                    "size": f"0x{size * len(spec.calib):X}",
+                    "doc": ("the default calibration, the reference page a RAM working page "
+                            "overlays" if options.page_switching else
+                            f"the RAM instance of {spec.prefix}_calib the step reads")},
     }

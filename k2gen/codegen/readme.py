@@ -9,9 +9,20 @@ import casadi as ca
 from k2gen import __version__
 from k2gen.budgets import Budget
 from k2gen.codegen.context import state_bytes
+from k2gen.codegen.options import DEFAULT_OPTIONS, CodegenOptions
 from k2gen.controllers.catalogue import controller
 from k2gen.controllers.spec import ControllerSpec
-from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, FLOAT32_FLAGS, STRICT_FLAGS
+from k2gen.native.build import (
+    BUILD_LINE,
+    COMMON_FLAGS,
+    CROSS_FLAGS,
+    CROSS_TARGETS,
+    FLOAT32_FLAGS,
+    STRICT_FLAGS,
+)
+
+#: the controller the guide's example shows, when it is generated
+EXAMPLE_PREFIX = "k2_ampc"
 
 #: what the README's budget table lists, and in which order
 BUDGET_ROWS = (("instructions per step, mean", "mean_instructions_per_step"),
@@ -26,7 +37,8 @@ def budget_rows(budget: Budget | None) -> list[tuple[str, str]]:
             for label, attr in BUDGET_ROWS]
 
 
-def readme_context(specs: list[ControllerSpec]) -> dict[str, Any]:
+def readme_context(specs: list[ControllerSpec],
+                   options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
     """Everything the integrator README prints, for every generated controller."""
     controllers = []
     for spec in specs:
@@ -49,7 +61,14 @@ def readme_context(specs: list[ControllerSpec]) -> dict[str, Any]:
             "outputs": spec.outputs,
         })
     first = specs[0]
+    prefixes = [s.prefix for s in specs]
+    example = EXAMPLE_PREFIX if EXAMPLE_PREFIX in prefixes else first.prefix
     return {
+        "example": example,
+        "calib_object": options.calib_object(example),
+        "page_switching": options.page_switching,
+        "byte_order": options.byte_order,
+        "build_line": BUILD_LINE,
         "k2gen_version": __version__,
         "casadi_version": ca.__version__,
         "actuator": first.actuator,

@@ -13,7 +13,7 @@ from pathlib import Path
 import tomllib
 
 from k2gen.errors import K2GenError
-from k2gen.native.build import GENERATED_DIR, REPO_ROOT, require_tool
+from k2gen.native.build import REPO_ROOT, controller_sources, require_tool
 
 DEVIATIONS_FILE = REPO_ROOT / "c_harness" / "misra_deviations.toml"
 _FINDING = re.compile(r"^(?P<file>[^:]+):(?P<line>\d+):(?P<id>[\w.-]+)$")
@@ -81,7 +81,7 @@ class MisraResult:
 
 def check_misra(prefixes: list[str]) -> MisraResult:
     """Run cppcheck over every generated controller and sort out the findings."""
-    sources = [GENERATED_DIR / p / f"{p}.c" for p in prefixes]
+    sources = [src for p in prefixes for src in controller_sources(p)]
     findings = run_cppcheck(sources)
     deviations = load_deviations()
     undeviated = [f for f in findings if not any(d.covers(f) for d in deviations)]

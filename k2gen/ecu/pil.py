@@ -34,6 +34,7 @@ from k2gen.native.build import (
     REPO_ROOT,
     baseline_defines,
     compiler,
+    controller_sources,
     require_tool,
     strict_flags,
 )
@@ -111,7 +112,7 @@ def _defines(prefix: str, out_dir: Path, baseline: bool) -> list[str]:
 
 
 def _sources(prefix: str, baseline: bool) -> list[Path]:
-    own = [GENERATED_DIR / prefix / f"{prefix}.c", HARNESS / "pil_main.c"]
+    own = [*controller_sources(prefix), HARNESS / "pil_main.c"]
     return [*own, BASELINE_SOURCE] if baseline else own
 
 

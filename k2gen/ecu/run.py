@@ -15,6 +15,7 @@ from k2gen.native.build import (
     COMMON_FLAGS,
     CROSS_TARGETS,
     GENERATED_DIR,
+    controller_sources,
     cross_compile,
     has_baseline,
     require_tool,
@@ -26,9 +27,12 @@ HOST_COMPILERS = (("gcc", "gcc"), ("clang", "clang"))
 
 def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> bool:
     real = get_spec(prefix).real
-    cmd = [require_tool(cc, package), *COMMON_FLAGS, *strict_flags(real), "-c",
-           str(GENERATED_DIR / prefix / f"{prefix}.c"), "-o", str(out_dir / f"{prefix}.{cc}.o")]
-    return subprocess.run(cmd, capture_output=True, text=True).returncode == 0
+    for source in controller_sources(prefix):
+        cmd = [require_tool(cc, package), *COMMON_FLAGS, *strict_flags(real), "-c",
+               str(source), "-o", str(out_dir / f"{source.stem}.{cc}.o")]
+        if subprocess.run(cmd, capture_output=True, text=True).returncode != 0:
+            return False
+    return True
 
 
 def _check_budget(r: ControllerResult, budget: Budget | None) -> None:
@@ -69,13 +73,17 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
         r.strict_builds[cc] = _strict_host_build(cc, package, prefix, out_dir)
     obj = cross_compile(prefix, real, out_dir / "cross")
     r.strict_builds["arm-none-eabi-gcc"] = True  # cross_compile uses the strict flags
-    r.symbol_findings = static_checks.symbol_findings(prefix, real, static_checks.symbols(obj))
+    # the default calibration is an object of its own (<prefix>_calib.c), counted with the code
+    calib_obj = obj.with_name(f"{prefix}_calib.o")
+    r.symbol_findings = static_checks.symbol_findings(
+        prefix, real, static_checks.symbols(obj) + static_checks.symbols(calib_obj))
     graph = static_checks.call_graph(obj.with_suffix(".ci"))
     r.cycles = graph.cycles()
     depths = [graph.worst_stack(f"{prefix}_{fn}") for fn in ("init", "step")]
     r.static_stack_bytes = max(d for d, _ in depths)
     r.stack_externals = sorted({e for _, ext in depths for e in ext})
-    r.size = static_checks.code_size(obj)
+    sizes = [static_checks.code_size(o) for o in (obj, calib_obj)]
+    r.size = {key: sum(sz[key] for sz in sizes) for key in sizes[0]}
     r.pil = pil.run_pil(prefix, build_dir)
     if has_baseline(prefix):
         r.baseline_pil = pil.run_pil(prefix, build_dir, baseline=True)

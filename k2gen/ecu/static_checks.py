@@ -35,14 +35,19 @@ def symbols(obj: Path, nm: str = "arm-none-eabi-nm") -> list[Symbol]:
 
 
 def symbol_findings(prefix: str, real: str, syms: list[Symbol]) -> list[str]:
-    """Everything wrong with an object's symbols, in words (empty: all fine)."""
+    """Everything wrong with the symbols of a controller's objects, in words (empty: all fine).
+
+    An object's undefined symbol that another of them defines (``<prefix>_calib_default``,
+    in ``<prefix>_calib.o``) is theirs, not an external.
+    """
     findings = []
+    defined = {s.name for s in syms if s.kind in "TDR"}
     for s in syms:
         if s.kind in WRITABLE_KINDS:
             findings.append(f"writable global {s.name} ({s.kind})")
         if s.kind in "TDRB" and not s.name.startswith(prefix):
             findings.append(f"exported symbol {s.name} lacks the prefix {prefix}")
-        if s.kind == "U":
+        if s.kind == "U" and s.name not in defined:
             if FORBIDDEN.match(s.name):
                 findings.append(f"calls {s.name}")
             elif real == "float" and s.name.startswith("__aeabi_d"):

@@ -26,6 +26,10 @@ BUILD_DIR = REPO_ROOT / "build"
 #: so sqrt can be the FPU instruction (its result is correctly rounded either way)
 COMMON_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno")
 WARNING_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Werror")
+#: the one build line the integrator is shown everywhere (guide, header comment, README):
+#: any C99 compiler with these flags builds a generated folder, self-test included
+BUILD_FLAGS = COMMON_FLAGS + WARNING_FLAGS
+BUILD_LINE = "cc " + " ".join(BUILD_FLAGS)
 SHARED_FLAGS = ("-fPIC", "-shared")
 #: what an ECU integrator's build enforces on every generated controller
 STRICT_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror")
@@ -111,6 +115,9 @@ def cross_compile(prefix: str, real: str, out_dir: Path,
            *CROSS_FLAGS, *strict_flags(real), "-c", str(generated_dir / prefix / f"{prefix}.c"),
            "-o", str(obj)]
     subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
+    calib_obj = out_dir / f"{prefix}_calib.o"
+    cmd[-3:] = [str(calib_source(prefix, generated_dir)), "-o", str(calib_obj)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
     return obj
 
 
@@ -123,8 +130,13 @@ def compiler() -> str:
     raise K2GenError("compiler", "a C compiler (cc, gcc or clang) on PATH", None)
 
 
+def calib_source(prefix: str, generated_dir: Path = GENERATED_DIR) -> Path:
+    """``<prefix>_calib.c``: the default calibration, in a translation unit of its own."""
+    return generated_dir / prefix / f"{prefix}_calib.c"
+
+
 def controller_sources(prefix: str, generated_dir: Path = GENERATED_DIR) -> list[Path]:
-    """The C sources of ``generated/<prefix>/``."""
+    """The C sources of the controller in ``generated/<prefix>/`` (not its ``test/``)."""
     folder = generated_dir / prefix
     sources = sorted(folder.glob("*.c"))
     if not sources:

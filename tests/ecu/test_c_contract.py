@@ -19,11 +19,12 @@ from tests.conftest import need_tool
 PREFIXES = catalogue.prefixes()
 
 
-def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
+def _object(prefix: str, tmp_path: Path, cc: str = "gcc", source: str = "") -> Path:
+    """The object of ``<prefix><source>.c`` (``source="_calib"``: the default calibration)."""
     need_tool(cc)
-    obj = tmp_path / f"{prefix}.{cc}.o"
+    obj = tmp_path / f"{prefix}{source}.{cc}.o"
     subprocess.run([cc, *COMMON_FLAGS, *strict_flags(get_spec(prefix).real), "-c",
-                    str(GENERATED_DIR / prefix / f"{prefix}.c"), "-o", str(obj)],
+                    str(GENERATED_DIR / prefix / f"{prefix}{source}.c"), "-o", str(obj)],
                    check=True, capture_output=True, text=True)
     return obj
 
@@ -32,11 +33,13 @@ def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
 @pytest.mark.parametrize("prefix", PREFIXES)
 def test_strict_build_with_gcc_and_clang(prefix: str, cc: str, tmp_path: Path) -> None:
     assert _object(prefix, tmp_path, cc).stat().st_size > 0
+    assert _object(prefix, tmp_path, cc, "_calib").stat().st_size > 0
 
 
 @pytest.mark.parametrize("prefix", PREFIXES)
 def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
     syms = symbols(_object(prefix, tmp_path), nm="nm")
+    syms += symbols(_object(prefix, tmp_path, source="_calib"), nm="nm")
     assert symbol_findings(prefix, get_spec(prefix).real, syms) == []
     exported = sorted(s.name for s in syms if s.kind in "TRD")
     assert exported == sorted([f"{prefix}_calib_default", f"{prefix}_init", f"{prefix}_step"])
