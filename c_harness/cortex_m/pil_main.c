@@ -29,6 +29,26 @@ void PFX(_baseline_step)(PFX(_state) *s, const PFX(_calib) *c, PFX(_real) p_meas
 PFX(_out) PFX(_out_inst);
 PFX(_state) PFX(_state_inst);
 
+/* -DPIL_CALIB=name: the step reads a RAM instance of that name (codegen --calib-symbol),
+ * copied from the default at start-up, which a debugger writes through its A2L address
+ * when the run stops in pil_write_point, halfway; -DPIL_WRITE_FIELD=f -DPIL_WRITE_VALUE=v
+ * make the same write in C there instead (the host's reference of that run) */
+#ifdef PIL_CALIB
+PFX(_calib) PIL_CALIB;
+#define PIL_CALIB_ADDR (&PIL_CALIB)
+#else
+#define PIL_CALIB_ADDR (&PFX(_calib_default))
+#endif
+
+void pil_write_point(void) __attribute__((noinline));
+void pil_write_point(void)
+{
+#ifdef PIL_WRITE_FIELD
+    PIL_CALIB.PIL_WRITE_FIELD = PIL_WRITE_VALUE;
+#endif
+    __asm volatile("" ::: "memory");
+}
+
 #define PIL_SPIN_N 100000u
 #define PIL_STACK_PAINT 0xA5A5A5A5u
 
@@ -115,10 +135,16 @@ int main(void)
     paint_stack();
     sp_at_call = stack_pointer();
 #endif
-    PFX(_init)(&PFX(_state_inst), &PFX(_calib_default));
+#ifdef PIL_CALIB
+    PIL_CALIB = PFX(_calib_default);
+#endif
+    PFX(_init)(&PFX(_state_inst), PIL_CALIB_ADDR);
     for (k = 0u; k < PIL_N; ++k) {
+        if (k == PIL_N / 2u) {
+            pil_write_point();
+        }
         t0 = pil_ticks();
-        PIL_STEP(&PFX(_state_inst), &PFX(_calib_default), pil_p_meas[k], pil_p_ref[k],
+        PIL_STEP(&PFX(_state_inst), PIL_CALIB_ADDR, pil_p_meas[k], pil_p_ref[k],
                  &PFX(_out_inst));
         dt = pil_ticks_since(t0);
         ticks_total += dt;

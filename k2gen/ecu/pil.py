@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+import socket
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,13 +103,32 @@ def inputs_header(prefix: str, p_meas: np.ndarray, p_ref: np.ndarray) -> str:
             + array("pil_p_ref", p_ref))
 
 
-def _defines(prefix: str, out_dir: Path, baseline: bool) -> list[str]:
+@dataclass(frozen=True)
+class CalibInstance:
+    """The step reads a RAM instance ``symbol`` (``codegen --calib-symbol``).
+
+    ``write`` = (field, C literal) makes the halfway write in C (the host's reference run).
+    """
+
+    symbol: str
+    write: tuple[str, str] | None = None
+
+    def defines(self) -> list[str]:
+        """What ``pil_main.c`` is compiled with."""
+        out = [f"-DPIL_CALIB={self.symbol}"]
+        if self.write is not None:
+            out += [f"-DPIL_WRITE_FIELD={self.write[0]}", f"-DPIL_WRITE_VALUE={self.write[1]}"]
+        return out
+
+
+def _defines(prefix: str, out_dir: Path, baseline: bool,
+             calib: CalibInstance | None = None) -> list[str]:
     defines = [f"-DPIL_PREFIX={prefix}", f'-DPIL_HEADER="{prefix}.h"',
                f'-DPIL_INPUTS="{prefix}_inputs.h"', f"-I{GENERATED_DIR / prefix}",
                f"-I{out_dir}", f"-I{HARNESS}"]
     if baseline:
         defines += ["-DPIL_BASELINE", *baseline_defines(prefix)]
-    return defines
+    return defines + (calib.defines() if calib else [])
 
 
 def _sources(prefix: str, baseline: bool) -> list[Path]:
@@ -116,30 +136,89 @@ def _sources(prefix: str, baseline: bool) -> list[Path]:
     return [*own, BASELINE_SOURCE] if baseline else own
 
 
-def build_firmware(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
-    """Link the bare-metal PIL image of ``prefix`` (or its baseline) for its Cortex-M."""
+def _link_firmware(prefix: str, elf: Path, sources: list[Path], flags: list[str]) -> Path:
+    """Link a bare-metal image of ``sources`` for the Cortex-M of ``prefix``."""
     spec = get_spec(prefix)
     target = CROSS_TARGETS[spec.real]
-    elf = out_dir / f"{prefix}_{target.name}.elf"
-    sources = [*_sources(prefix, baseline), HARNESS / "startup.c",
-               HARNESS / "pil_io_semihost.c"]
     cmd = [require_tool(CROSS_CC, "gcc-arm-none-eabi"), *COMMON_FLAGS, *target.cpu_flags,
-           *CROSS_FLAGS, *strict_flags(spec.real), "-DPIL_TARGET",
-           *_defines(prefix, out_dir, baseline), *map(str, sources), "-nostartfiles",
-           "--specs=nosys.specs", f"-T{HARNESS / 'mps2.ld'}", "-Wl,--gc-sections", "-o",
-           str(elf), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
+           *CROSS_FLAGS, *strict_flags(spec.real), "-DPIL_TARGET", *flags,
+           *map(str, [*sources, HARNESS / "startup.c", HARNESS / "pil_io_semihost.c"]),
+           "-nostartfiles", "--specs=nosys.specs", f"-T{HARNESS / 'mps2.ld'}",
+           "-Wl,--gc-sections", "-o", str(elf), "-lm"]
+    subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=elf.parent)
     return elf
 
 
-def build_host(prefix: str, out_dir: Path, baseline: bool = False) -> Path:
+def build_firmware(prefix: str, out_dir: Path, baseline: bool = False,
+                   calib: CalibInstance | None = None) -> Path:
+    """Link the bare-metal PIL image of ``prefix`` (or its baseline) for its Cortex-M."""
+    target = CROSS_TARGETS[get_spec(prefix).real]
+    elf = out_dir / f"{prefix}_{target.name}.elf"
+    return _link_firmware(prefix, elf, _sources(prefix, baseline),
+                          _defines(prefix, out_dir, baseline, calib))
+
+
+def build_host(prefix: str, out_dir: Path, baseline: bool = False,
+               calib: CalibInstance | None = None) -> Path:
     """The same PIL driver for the host, for the reference hash."""
     exe = out_dir / f"{prefix}_host_pil"
     sources = [*_sources(prefix, baseline), HARNESS / "pil_io_host.c"]
-    cmd = [compiler(), *COMMON_FLAGS, *strict_flags(get_spec(prefix).real),
-           *_defines(prefix, out_dir, baseline), *map(str, sources), "-o", str(exe), "-lm"]
+    # -g: a2ltool reads the calibration object's layout from the debug information
+    cmd = [compiler(), *COMMON_FLAGS, *strict_flags(get_spec(prefix).real), "-g",
+           *_defines(prefix, out_dir, baseline, calib), *map(str, sources), "-o", str(exe),
+           "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return exe
+
+
+def write_inputs(prefix: str, out_dir: Path) -> None:
+    """The recorded input sequence as ``<prefix>_inputs.h`` in ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    p_meas, p_ref = recorded_inputs()
+    (out_dir / f"{prefix}_inputs.h").write_text(inputs_header(prefix, p_meas, p_ref))
+
+
+def build_selftest_firmware(prefix: str, out_dir: Path) -> Path:
+    """The generated self-test of ``prefix`` (``test/<prefix>_selftest.c``), bare-metal.
+
+    The integrator's build, with ``-D<PREFIX>_SELFTEST_NO_MAIN`` and a main that reports
+    through semihosting.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = CROSS_TARGETS[get_spec(prefix).real]
+    folder = GENERATED_DIR / prefix
+    return _link_firmware(
+        prefix, out_dir / f"{prefix}_selftest_{target.name}.elf",
+        [*controller_sources(prefix), folder / "test" / f"{prefix}_selftest.c",
+         HARNESS / "selftest_main.c"],
+        [f"-I{folder}", f"-I{HARNESS}", f"-D{prefix.upper()}_SELFTEST_NO_MAIN",
+         f"-DSELFTEST_RUN={prefix}_selftest_run"])
+
+
+def _qemu_command(prefix: str, elf: Path, log: Path, icount: bool = True) -> list[str]:
+    target = CROSS_TARGETS[get_spec(prefix).real]
+    # semihosting output goes to a file chardev: QEMU's stdio needs a terminal
+    cmd = [require_tool(QEMU, "qemu-system-arm"), "-machine", target.qemu_machine,
+           "-cpu", target.qemu_cpu, "-nographic", "-monitor", "none", "-serial", "none",
+           "-chardev", f"file,id=pil,path={log}",
+           "-semihosting-config", "enable=on,target=native,chardev=pil"]
+    if icount:
+        cmd += ["-icount", "shift=0,align=off,sleep=off"]
+    return [*cmd, "-kernel", str(elf)]
+
+
+def run_selftest(prefix: str, build_dir: Path = BUILD_DIR, timeout_s: float = 300.0) -> int:
+    """Run the generated self-test on the emulated Cortex-M: 0, or the first group failed."""
+    elf = build_selftest_firmware(prefix, build_dir / "selftest" / prefix)
+    log = elf.with_suffix(".out")
+    log.unlink(missing_ok=True)
+    res = subprocess.run(_qemu_command(prefix, elf, log, icount=False), capture_output=True,
+                         text=True, timeout=timeout_s, stdin=subprocess.DEVNULL)
+    found = re.search(r"^selftest=(\d)$", log.read_text() if log.exists() else "", re.MULTILINE)
+    if found is None:
+        raise K2GenError("self-test on target", "a selftest= line",
+                         f"exit {res.returncode}: {res.stderr[-300:]}")
+    return int(found.group(1))
 
 
 def _parse(text: str) -> dict[str, str]:
@@ -151,16 +230,9 @@ def _parse(text: str) -> dict[str, str]:
 
 def run_qemu(prefix: str, elf: Path, timeout_s: float = 300.0) -> dict[str, str]:
     """Run the image under QEMU with semihosting and instruction counting."""
-    target = CROSS_TARGETS[get_spec(prefix).real]
     log = elf.with_suffix(".out")
-    # semihosting output goes to a file chardev: QEMU's stdio needs a terminal
-    cmd = [require_tool(QEMU, "qemu-system-arm"), "-machine", target.qemu_machine,
-           "-cpu", target.qemu_cpu, "-nographic", "-monitor", "none", "-serial", "none",
-           "-chardev", f"file,id=pil,path={log}",
-           "-semihosting-config", "enable=on,target=native,chardev=pil",
-           "-icount", "shift=0,align=off,sleep=off", "-kernel", str(elf)]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s,
-                         stdin=subprocess.DEVNULL)
+    res = subprocess.run(_qemu_command(prefix, elf, log), capture_output=True, text=True,
+                         timeout=timeout_s, stdin=subprocess.DEVNULL)
     text = log.read_text() if log.exists() else ""
     if res.returncode != 0:
         raise K2GenError("PIL run", "exit 0 from the emulated target",
@@ -171,9 +243,7 @@ def run_qemu(prefix: str, elf: Path, timeout_s: float = 300.0) -> dict[str, str]
 def run_pil(prefix: str, build_dir: Path = BUILD_DIR, baseline: bool = False) -> PilResult:
     """Run ``prefix`` (or its hand-written baseline) on its emulated target and the host."""
     out_dir = build_dir / "pil" / (f"{prefix}_baseline" if baseline else prefix)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    p_meas, p_ref = recorded_inputs()
-    (out_dir / f"{prefix}_inputs.h").write_text(inputs_header(prefix, p_meas, p_ref))
+    write_inputs(prefix, out_dir)
     target_out = run_qemu(prefix, build_firmware(prefix, out_dir, baseline))
     host = subprocess.run([str(build_host(prefix, out_dir, baseline))], check=True,
                           capture_output=True, text=True)
@@ -190,3 +260,48 @@ def run_pil(prefix: str, build_dir: Path = BUILD_DIR, baseline: bool = False) ->
         max_instructions_per_step=(int(target_out["step_ticks_max"]) - overhead) * per_tick,
         controller_stack_bytes=int(target_out["controller_stack_bytes"]),
     )
+
+
+GDB = "gdb-multiarch"
+
+
+def _free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def run_qemu_with_write(prefix: str, elf: Path, address: int, value: str,
+                        timeout_s: float = 300.0) -> dict[str, str]:
+    """Run the PIL image under QEMU's gdb stub, writing a calibration value while it runs.
+
+    As a calibration tool does over XCP: ``value`` (a C literal of the controller's real
+    type) goes to ``address`` when the run reaches ``pil_write_point``, halfway through.
+    """
+    real = get_spec(prefix).real
+    log = elf.with_suffix(".write.out")
+    log.unlink(missing_ok=True)
+    port = _free_port()
+    qemu = subprocess.Popen([*_qemu_command(prefix, elf, log, icount=False)[:-2],
+                             "-gdb", f"tcp:127.0.0.1:{port}", "-S", "-kernel", str(elf)],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        gdb = subprocess.run(
+            [require_tool(GDB, "gdb-multiarch"), "-nx", "-batch", "-ex", "set pagination off",
+             "-ex", f"target remote 127.0.0.1:{port}", "-ex", "break pil_write_point",
+             "-ex", "continue", "-ex", f"set {{{real}}}0x{address:x} = {value}",
+             "-ex", f"print {{{real}}}0x{address:x}", "-ex", "delete", "-ex", "continue",
+             str(elf)], capture_output=True, text=True, timeout=timeout_s,
+            stdin=subprocess.DEVNULL)
+        qemu.wait(timeout=timeout_s)
+    finally:
+        if qemu.poll() is None:
+            qemu.kill()
+            qemu.wait()
+    text = log.read_text() if log.exists() else ""
+    if "hash=" not in text:
+        raise K2GenError("PIL run with a calibration write", "hash= from the emulated target",
+                         f"{text[-300:]} gdb: {gdb.stdout[-400:]}{gdb.stderr[-400:]}")
+    return _parse(text)

@@ -43,6 +43,39 @@ def _baseline_table(result: EcuResult) -> list[str]:
     return lines
 
 
+def _calibration_table(result: EcuResult) -> list[str]:
+    """Both calibration patterns and the integrator's self-test, on the emulated core."""
+    lines = ["", "## Calibration and self-test on target", "",
+             "Page switching: the committed A2L, its addresses filled from the PIL image by "
+             "a2ltool (the MEMORY_SEGMENT from `nm`); every CHARACTERISTIC must lie in "
+             "`<prefix>_calib_default` at its field's offset (`offsetof` from the same cross "
+             "compiler) and the MEMORY_SEGMENT span it. RAM instance: the PIL image built "
+             "with a RAM instance `k2_calib_ram` the step reads, the A2L generated with "
+             "`--calib-symbol k2_calib_ram`, checked the same way; then QEMU's gdb stub "
+             "(`gdb-multiarch`) writes the self-test's calibration change through its A2L "
+             "address halfway through the run, as a calibration tool does over XCP: the "
+             "output hash must change, to the hash of the same write made in C on the host. "
+             "Self-test: the generated `test/<prefix>_selftest.c`, built bare-metal "
+             "(`-D<PREFIX>_SELFTEST_NO_MAIN`), 0 = every group passed.", "",
+             "| controller | page switching: CHARACTERISTICs in the default | RAM instance: "
+             "in `k2_calib_ram` | write through the A2L address | hash unwritten -> written "
+             "(host) | self-test |",
+             "|---|---|---|---|---|---|"]
+    for c in result.controllers:
+        page, ram = c.page_addresses, c.ram_instance
+        if page is None or ram is None:
+            continue
+        a = ram.addresses
+        lines.append(
+            f"| {c.prefix} | {page.characteristics} at 0x{page.base:X}, "
+            f"{_yes(not page.findings)} | {a.characteristics} at 0x{a.base:X}, "
+            f"{_yes(not a.findings)} | `{ram.field_name}` = {ram.value} at "
+            f"0x{ram.address:X} | {ram.hash_unwritten} -> {ram.hash_written} "
+            f"({ram.host_hash_written}) {_yes(ram.changes_behaviour)} "
+            f"| {_yes(c.selftest == 0)} ({c.selftest}) |")
+    return lines
+
+
 def ecu_markdown(result: EcuResult) -> str:
     """The report text (deterministic: instruction counts come from the emulator)."""
     lines = [
@@ -84,6 +117,7 @@ def ecu_markdown(result: EcuResult) -> str:
             f"| {_yes(c.a2l_check[0])} / {c.a2l_update.addresses_filled} addresses, "
             f"{_yes(a2l_ok)} | {'pass' if not c.failures else 'FAIL'} |")
     lines += _baseline_table(result)
+    lines += _calibration_table(result)
     lines += ["", "Stack frames reached outside the controller (libm): "
               + ", ".join(sorted({e for c in result.controllers for e in c.stack_externals}))
               + ".", "", "## MISRA C:2012 (cppcheck addon)", "",

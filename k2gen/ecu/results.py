@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from k2gen.ecu import a2l, misra, pil
+from k2gen.ecu import a2l, calibration, misra, pil
 
 
 @dataclass
@@ -23,6 +23,12 @@ class ControllerResult:
     baseline_pil: pil.PilResult | None = None  # the hand-written twin, where there is one
     a2l_check: tuple[bool, str] = (False, "")
     a2l_update: a2l.UpdateResult | None = None
+    #: the committed A2L (page switching) against the PIL image: what is wrong, if anything
+    page_addresses: calibration.AddressCheck | None = None
+    #: the RAM instance (codegen --calib-symbol) on its own image, and a write through it
+    ram_instance: calibration.CalibWriteResult | None = None
+    #: the generated self-test on the emulated target: 0, or the first group that failed
+    selftest: int | None = None
     failures: list[str] = field(default_factory=list)
 
     @property

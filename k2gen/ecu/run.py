@@ -6,8 +6,9 @@ import subprocess
 from pathlib import Path
 
 from k2gen.budgets import BASELINE_RATIO, Budget
+from k2gen.codegen.options import DEFAULT_OPTIONS
 from k2gen.controllers import catalogue, controller, get_spec
-from k2gen.ecu import a2l, misra, pil, static_checks
+from k2gen.ecu import a2l, calibration, misra, pil, static_checks
 from k2gen.ecu.report import ecu_markdown
 from k2gen.ecu.results import ControllerResult, EcuResult
 from k2gen.native.build import (
@@ -91,7 +92,15 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
     a2l_file = GENERATED_DIR / prefix / f"{prefix}.a2l"
     r.a2l_check = a2l.strict_check(a2l_file)
     elf = build_dir / "pil" / prefix / f"{prefix}_{r.target}.elf"
-    r.a2l_update = a2l.update_from_elf(a2l_file, elf, out_dir / f"{prefix}.updated.a2l")
+    r.a2l_update = a2l.update_from_elf(a2l_file, elf, out_dir / f"{prefix}.updated.a2l",
+                                       nm="arm-none-eabi-nm")
+    # the calibration as a tool sees it: both patterns' addresses, a write through the RAM
+    # instance's, and the integrator's self-test on the emulated core
+    r.page_addresses = calibration.check_addresses(
+        prefix, elf, DEFAULT_OPTIONS, calibration.cross_cc(prefix), "arm-none-eabi-nm",
+        out_dir / "page")
+    r.ram_instance = calibration.check_ram_instance(prefix, build_dir)
+    r.selftest = pil.run_selftest(prefix, build_dir)
 
     r.failures += [f"strict build with {cc} failed" for cc, ok in r.strict_builds.items()
                    if not ok]
@@ -103,6 +112,10 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
         r.failures.append(f"a2ltool --strict --check: {r.a2l_check[1]}")
     if r.a2l_update.other_changes or r.a2l_update.addresses_left_zero:
         r.failures.append(f"A2L update changed more than addresses: {r.a2l_update}")
+    r.failures += [f"page switching: {f}" for f in r.page_addresses.findings]
+    r.failures += r.ram_instance.failures
+    if r.selftest != 0:
+        r.failures.append(f"self-test on {r.target}: group {r.selftest} failed")
     _check_budget(r, controller(prefix).budget)
     return r
 
