@@ -8,7 +8,7 @@ an integer bit pattern; the running hash covers every field of the output struct
 
 Groups (each starts from ``init`` with the default calibration):
 
-1. steps of the reference, closed loop on the plant;
+1. steps of the reference, closed loop on a plant off its model (``VECTOR_PLANT``);
 2. ramps up and down, closed loop;
 3. a calibration change: a valid new value written while the step runs, with a step;
 4. a torn write: a field NaN for a few samples during a hold, then restored;
@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel
-from k2gen.actuator.plant import Plant
+from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 from k2gen.native.ffi import CController
@@ -41,6 +41,10 @@ FNV_PRIME = 16777619
 CALIB_FIELD_PREFERENCE = ("ref_pole", "ref_pole_1", "bias_gain")
 #: samples the torn field stays NaN
 TORN_SAMPLES = 5
+#: the closed-loop groups run on a plant off its model, with seeded sensor noise, so that
+#: the estimators learn and every calibration field the step reads shapes the outputs
+VECTOR_PLANT = Perturbations(noise_sigma_bar=0.05, time_constant_factor=0.8, gain_factor=1.3,
+                             dead_zone_factor=1.1, seed=1)
 
 
 @dataclass(frozen=True)
@@ -158,7 +162,7 @@ class _Recorder:
         rec, ctrl = self.rec, self.ctrl
         ctrl.set_calibration(self.default)
         ctrl.reset()
-        plant = Plant(self.model)
+        plant = Plant(self.model, VECTOR_PLANT)
         start = len(rec.u)
         n = len(refs) if refs is not None else len(inputs or [])
         h = FNV_OFFSET

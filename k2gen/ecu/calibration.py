@@ -36,7 +36,8 @@ RAM_SYMBOL = "k2_calib_ram"
 _WORD = re.compile(r"^\s*\.(?:long|word|4byte)\s+(\d+)\s*$", re.MULTILINE)
 
 
-def field_layout(prefix: str, cc: list[str], out_dir: Path) -> tuple[dict[str, int], int]:
+def field_layout(prefix: str, cc: list[str], out_dir: Path,
+                 include_dir: Path | None = None) -> tuple[dict[str, int], int]:
     """(field -> offset, sizeof) of ``<prefix>_calib`` as the compiler ``cc`` lays it out.
 
     Read from the assembly of a table of ``offsetof``s, so that it works for a cross
@@ -50,7 +51,8 @@ def field_layout(prefix: str, cc: list[str], out_dir: Path) -> tuple[dict[str, i
     src.write_text(f'#include <stddef.h>\n#include "{prefix}.h"\n'
                    f"const unsigned int {prefix}_layout[] = {{{entries}}};\n")
     asm = src.with_suffix(".s")
-    subprocess.run([*cc, "-std=c99", "-O0", f"-I{GENERATED_DIR / prefix}", "-S", str(src),
+    include_dir = include_dir or GENERATED_DIR / prefix
+    subprocess.run([*cc, "-std=c99", "-O0", f"-I{include_dir}", "-S", str(src),
                     "-o", str(asm)], check=True, capture_output=True, text=True)
     words = [int(w) for w in _WORD.findall(asm.read_text())]
     if len(words) != len(names) + 1:
@@ -83,16 +85,22 @@ class AddressCheck:
 
 
 def check_addresses(prefix: str, elf: Path, options: CodegenOptions, cc: list[str],
-                    nm: str, out_dir: Path) -> AddressCheck:
-    """Fill the A2L generated with ``options`` from ``elf``; check every address."""
+                    nm: str, out_dir: Path, source: Path | None = None,
+                    include_dir: Path | None = None) -> AddressCheck:
+    """Fill an A2L from ``elf`` and check every address against the calibration object.
+
+    ``source``: the A2L (by default the built-in one generated with ``options``);
+    ``include_dir``: the folder of ``<prefix>.h`` the image was built from.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     symbol = options.calib_object(prefix)
-    source = out_dir / f"{prefix}.{symbol}.a2l"
-    source.write_text(a2l_text(prefix, options), encoding="utf-8")
-    updated = source.with_suffix(".updated.a2l")
+    if source is None:
+        source = out_dir / f"{prefix}.{symbol}.a2l"
+        source.write_text(a2l_text(prefix, options), encoding="utf-8")
+    updated = out_dir / f"{prefix}.{symbol}.updated.a2l"
     update = a2l.update_from_elf(source, elf, updated, nm)
     text = updated.read_text()
-    offsets, size = field_layout(prefix, cc, out_dir)
+    offsets, size = field_layout(prefix, cc, out_dir, include_dir)
     addresses = a2l.symbol_addresses(elf, nm)
     if symbol not in addresses:
         raise K2GenError("calibration object", f"a symbol of {elf.name}", symbol)
