@@ -12,6 +12,8 @@ DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-
 	qemu-system-arm:qemu-system-arm cppcheck:cppcheck gdb-multiarch:gdb-multiarch \
 	powerpc-linux-gnu-gcc:gcc-powerpc-linux-gnu qemu-ppc:qemu-user
 NEWLIB := /usr/lib/arm-none-eabi/newlib
+# the C library the static PowerPC self-tests link (not pulled in without recommends)
+PPC_LIBC := /usr/powerpc-linux-gnu/include
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
@@ -32,6 +34,7 @@ tools:
 	@missing=""; for pair in $(DEBIAN_TOOLS); do \
 		command -v $${pair%%:*} >/dev/null || missing="$$missing $${pair#*:}"; done; \
 	[ -d $(NEWLIB) ] || missing="$$missing libnewlib-arm-none-eabi"; \
+	[ -d $(PPC_LIBC) ] || missing="$$missing libc6-dev-powerpc-cross"; \
 	if [ -n "$$missing" ]; then \
 		echo "installing$$missing"; \
 		$(SUDO) apt-get update -q && DEBIAN_FRONTEND=noninteractive \
