@@ -14,7 +14,7 @@ from k2gen.campaign.store import RESULTS, chunk_path, merge, run_key, write_chun
 from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError
 from k2gen.native.batch import build_batch
-from k2gen.native.build import build_dir_for
+from k2gen.native.build import build_dir_for, controller_sources
 from k2gen.sil.suite import Generated, generated_for_model
 
 CHUNK_SAMPLES = 256
@@ -70,7 +70,7 @@ def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CH
                  model_path: str | None = None) -> str:
     """The key of ``prefix``'s chunks in this campaign (:func:`k2gen.campaign.store.run_key`)."""
     gen = _generated(model_path, prefix)
-    source = (gen.directory / prefix / f"{prefix}.c").read_bytes()
+    source = b"".join(p.read_bytes() for p in controller_sources(prefix, gen.directory))
     return run_key(source, n_samples, seed, chunk_samples)
 
 

@@ -54,7 +54,8 @@ def _baseline(prefix: str):
     out.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([compiler(), *COMMON_FLAGS, *SHARED_FLAGS, f"-I{GENERATED_DIR / prefix}",
                     *baseline_defines(prefix), str(GENERATED_DIR / prefix / f"{prefix}.c"),
-                    str(BASELINE_SOURCE), "-o", str(out), "-lm"],
+                    str(GENERATED_DIR / prefix / f"{prefix}_calib.c"), str(BASELINE_SOURCE),
+                    "-o", str(out), "-lm"],
                    check=True, capture_output=True)
     ffi = cffi.FFI()
     ffi.cdef((GENERATED_DIR / prefix / f"{prefix}.cdef").read_text())
