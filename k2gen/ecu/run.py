@@ -6,8 +6,9 @@ import subprocess
 from pathlib import Path
 
 from k2gen.budgets import BASELINE_RATIO, Budget
+from k2gen.codegen.options import DEFAULT_OPTIONS
 from k2gen.controllers import catalogue, controller, get_spec
-from k2gen.ecu import a2l, misra, pil, static_checks
+from k2gen.ecu import a2l, calibration, misra, pil, static_checks
 from k2gen.ecu.report import ecu_markdown
 from k2gen.ecu.results import ControllerResult, EcuResult
 from k2gen.native.build import (
@@ -15,6 +16,7 @@ from k2gen.native.build import (
     COMMON_FLAGS,
     CROSS_TARGETS,
     GENERATED_DIR,
+    controller_sources,
     cross_compile,
     has_baseline,
     require_tool,
@@ -26,9 +28,12 @@ HOST_COMPILERS = (("gcc", "gcc"), ("clang", "clang"))
 
 def _strict_host_build(cc: str, package: str, prefix: str, out_dir: Path) -> bool:
     real = get_spec(prefix).real
-    cmd = [require_tool(cc, package), *COMMON_FLAGS, *strict_flags(real), "-c",
-           str(GENERATED_DIR / prefix / f"{prefix}.c"), "-o", str(out_dir / f"{prefix}.{cc}.o")]
-    return subprocess.run(cmd, capture_output=True, text=True).returncode == 0
+    for source in controller_sources(prefix):
+        cmd = [require_tool(cc, package), *COMMON_FLAGS, *strict_flags(real), "-c",
+               str(source), "-o", str(out_dir / f"{source.stem}.{cc}.o")]
+        if subprocess.run(cmd, capture_output=True, text=True).returncode != 0:
+            return False
+    return True
 
 
 def _check_budget(r: ControllerResult, budget: Budget | None) -> None:
@@ -69,13 +74,17 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
         r.strict_builds[cc] = _strict_host_build(cc, package, prefix, out_dir)
     obj = cross_compile(prefix, real, out_dir / "cross")
     r.strict_builds["arm-none-eabi-gcc"] = True  # cross_compile uses the strict flags
-    r.symbol_findings = static_checks.symbol_findings(prefix, real, static_checks.symbols(obj))
+    # the default calibration is an object of its own (<prefix>_calib.c), counted with the code
+    calib_obj = obj.with_name(f"{prefix}_calib.o")
+    r.symbol_findings = static_checks.symbol_findings(
+        prefix, real, static_checks.symbols(obj) + static_checks.symbols(calib_obj))
     graph = static_checks.call_graph(obj.with_suffix(".ci"))
     r.cycles = graph.cycles()
     depths = [graph.worst_stack(f"{prefix}_{fn}") for fn in ("init", "step")]
     r.static_stack_bytes = max(d for d, _ in depths)
     r.stack_externals = sorted({e for _, ext in depths for e in ext})
-    r.size = static_checks.code_size(obj)
+    sizes = [static_checks.code_size(o) for o in (obj, calib_obj)]
+    r.size = {key: sum(sz[key] for sz in sizes) for key in sizes[0]}
     r.pil = pil.run_pil(prefix, build_dir)
     if has_baseline(prefix):
         r.baseline_pil = pil.run_pil(prefix, build_dir, baseline=True)
@@ -83,7 +92,15 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
     a2l_file = GENERATED_DIR / prefix / f"{prefix}.a2l"
     r.a2l_check = a2l.strict_check(a2l_file)
     elf = build_dir / "pil" / prefix / f"{prefix}_{r.target}.elf"
-    r.a2l_update = a2l.update_from_elf(a2l_file, elf, out_dir / f"{prefix}.updated.a2l")
+    r.a2l_update = a2l.update_from_elf(a2l_file, elf, out_dir / f"{prefix}.updated.a2l",
+                                       nm="arm-none-eabi-nm")
+    # the calibration as a tool sees it: both patterns' addresses, a write through the RAM
+    # instance's, and the integrator's self-test on the emulated core
+    r.page_addresses = calibration.check_addresses(
+        prefix, elf, DEFAULT_OPTIONS, calibration.cross_cc(prefix), "arm-none-eabi-nm",
+        out_dir / "page")
+    r.ram_instance = calibration.check_ram_instance(prefix, build_dir)
+    r.selftest = pil.run_selftest(prefix, build_dir)
 
     r.failures += [f"strict build with {cc} failed" for cc, ok in r.strict_builds.items()
                    if not ok]
@@ -95,6 +112,10 @@ def check_controller(prefix: str, build_dir: Path = BUILD_DIR) -> ControllerResu
         r.failures.append(f"a2ltool --strict --check: {r.a2l_check[1]}")
     if r.a2l_update.other_changes or r.a2l_update.addresses_left_zero:
         r.failures.append(f"A2L update changed more than addresses: {r.a2l_update}")
+    r.failures += [f"page switching: {f}" for f in r.page_addresses.findings]
+    r.failures += r.ram_instance.failures
+    if r.selftest != 0:
+        r.failures.append(f"self-test on {r.target}: group {r.selftest} failed")
     _check_budget(r, controller(prefix).budget)
     return r
 
