@@ -45,7 +45,7 @@ typedef double k2_mmpc_real;
 #define K2_MMPC_STATUS_CALIB_INVALID (1u << 2) /* the calibration read this sample has a field outside its range or a broken relation: the step goes on with the last calibration that was whole and valid (none ever seen since init: u = 0 mA, nothing learned) */
 #define K2_MMPC_STATUS_CALIB_SAFE_REACTION (1u << 3) /* the calibration has been invalid for longer than calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s */
 #define K2_MMPC_STATUS_STATE_RESTARTED (1u << 4) /* the state held a NaN, an infinity or an entry outside its range: the estimates restarted from init this sample, and the command moves from the last one at no more than safe_ramp_ma_per_s */
-#define K2_MMPC_STATUS_SOLVER_FAILED (1u << 8) /* the QP's solution was not finite (a corrupted state): the last move is held */
+#define K2_MMPC_STATUS_SOLVER_FAILED (1u << 8) /* the QP's solution was not finite although the state passed its check: the last move is held */
 
 /* Calibration: change in the ECU without regenerating. Each field is checked against
  * its range every step (status bit CALIB_INVALID). Relations checked as well:

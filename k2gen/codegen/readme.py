@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+from collections.abc import Mapping
 from typing import Any
 
 import casadi as ca
@@ -37,9 +39,39 @@ def budget_rows(budget: Budget | None) -> list[tuple[str, str]]:
             for label, attr in BUDGET_ROWS]
 
 
-def readme_context(specs: list[ControllerSpec],
-                   options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
-    """Everything the integrator README prints, for every generated controller."""
+#: the C99 <math.h> functions the generated C may call
+_MATH = re.compile(r"\b(sqrt|fabs|exp|log|pow|sin|cos|tan|atan2?|floor|ceil|fmod|hypot|"
+                   r"fmin|fmax)f?\(")
+
+
+def libm_calls(c_source: str) -> list[str]:
+    """The libm functions a generated ``<prefix>.c`` calls, sorted.
+
+    Examples
+    --------
+    >>> libm_calls("y = sqrt(x) + fabs(z); w = sqrt(v);")
+    ['fabs', 'sqrt']
+
+    """
+    return sorted({m.group(0)[:-1] for m in _MATH.finditer(c_source)})
+
+
+def hypothesis_rows(spec: ControllerSpec) -> list[dict[str, Any]]:
+    """``out.hypothesis`` decoded: index, base model, delay, current lag (its field)."""
+    lag_doc = {f.name: f.doc.split("tau = ")[-1].split(" by default")[0]
+               for f in spec.calib if f.name.startswith("lag_pole_")}
+    return [{"index": h, "base": hyp.base, "delay": hyp.delay_samples,
+             "lag_field": hyp.lag_field, "lag": lag_doc.get(hyp.lag_field, "")}
+            for h, hyp in enumerate(spec.hypotheses)]
+
+
+def readme_context(specs: list[ControllerSpec], options: CodegenOptions = DEFAULT_OPTIONS,
+                   sources: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """Everything the integrator README prints, for every generated controller.
+
+    ``sources`` maps a prefix to its generated ``<prefix>.c`` (for the libm functions it
+    calls).
+    """
     controllers = []
     for spec in specs:
         prefix = spec.prefix
@@ -59,6 +91,9 @@ def readme_context(specs: list[ControllerSpec],
                        "init_only": f.name in spec.init_only} for f in spec.calib],
             "cross_checks": [cc.describe() for cc in spec.cross_checks],
             "outputs": spec.outputs,
+            "hypotheses": hypothesis_rows(spec),
+            "libm": libm_calls((sources or {}).get(prefix, "")),
+            "init_only": list(spec.init_only),
         })
     first = specs[0]
     prefixes = [s.prefix for s in specs]

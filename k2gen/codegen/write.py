@@ -53,7 +53,8 @@ def all_files(prefixes: list[str], specs: Mapping[str, ControllerSpec] | None = 
     for spec in chosen:
         for name, text in controller_files(spec, options, model).items():
             files[f"{spec.prefix}/{name}"] = text
-    files["README.md"] = render("README.md.jinja", readme_context(chosen, options))
+    sources = {s.prefix: files[f"{s.prefix}/{s.prefix}.c"] for s in chosen}
+    files["README.md"] = render("README.md.jinja", readme_context(chosen, options, sources))
     files["MANIFEST.json"] = manifest_json(files, chosen)
     return files
 

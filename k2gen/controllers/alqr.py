@@ -47,8 +47,9 @@ RICCATI_STATE = (
     Signal("lqr_lag_pole", "-", "current-lag pole of the model the solution is for"),
 )
 
-SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "RICCATI_FAILED", "the Riccati solution or the gain was not "
-                       "finite: the last move is held and the next sample starts cold")
+SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "RICCATI_FAILED", "the Riccati solution or the gain "
+                       "was not finite: the last move is held and the next sample starts cold",
+                       reaction="as STATE_RESTARTED: a trouble code when it repeats")
 
 SUMMARY = (
     "Adaptive LQR (thesis ch. 5) behind the valve bank of k2_ampc: the bank picks the base "

@@ -82,7 +82,7 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
         status_bits=(*front.status_bits, *law.status_bits), step=step, init=init,
         summary=law.summary,
         outputs_from_state=(*front.outputs_from_state, *law.outputs_from_state),
-        init_only=init_only, solver=stages,
+        init_only=init_only, solver=stages, hypotheses=front.hypotheses,
     )
 
 

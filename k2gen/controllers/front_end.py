@@ -41,7 +41,7 @@ from k2gen.controllers.front_end_fields import (
     region_name,
     state_signals,
 )
-from k2gen.controllers.spec import CalibField, CrossCheck, Signal
+from k2gen.controllers.spec import CalibField, CrossCheck, Hypothesis, Signal
 from k2gen.errors import K2GenError
 from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.estimators import Covariance, regression
@@ -109,6 +109,16 @@ class FrontEnd:
             raise K2GenError("estimator", f"one of {sorted(ESTIMATORS)}", estimator)
         return cls(limits or SINGLE_MODEL.limits, ESTIMATORS[estimator],
                    tuple(bases or DEFAULT_BASES))
+
+    @property
+    def hypotheses(self) -> tuple[Hypothesis, ...]:
+        """The bank's hypotheses by index: base model, delay and current lag."""
+        out = []
+        for h in range(self.layout.n):
+            b, d, li = self.layout.split(h)
+            out.append(Hypothesis(self.bases[b].name, self.layout.delays[d],
+                                  f"lag_pole_{li + 1}"))
+        return tuple(out)
 
     @property
     def layout(self) -> vb.Hypotheses:

@@ -26,17 +26,29 @@ from k2gen.symbolic import valve_bank as vb
 #: come from the step function, 3 and 4 from the C contract around it
 STATUS_BITS = (
     StatusBit(0, "MEAS_REJECTED", "p_meas was NaN, +-Inf or outside [p_meas_min_bar, "
-              "p_meas_max_bar]: the model prediction was used and nothing was learned"),
+              "p_meas_max_bar]: the model prediction was used and nothing was learned",
+              reaction="nothing for a sample or two; persistent (say 20 ms), the sensor or its "
+                       "wiring is faulty: the controller runs on its model alone, so raise a "
+                       "sensor fault and take the transmission's fault reaction for the clutch"),
     StatusBit(1, "REF_CLAMPED", "p_ref was outside [0, P_max] (clamped) or NaN (last "
-              "reference kept)"),
+              "reference kept)",
+              reaction="a fault of the calling software: log it and fix the caller"),
     StatusBit(2, "CALIB_INVALID", "the calibration read this sample has a field outside its "
               "range or a broken relation: the step goes on with the last calibration that "
-              "was whole and valid (none ever seen since init: u = 0 mA, nothing learned)"),
+              "was whole and valid (none ever seen since init: u = 0 mA, nothing learned)",
+              reaction="expected for a sample or two while a tool writes; persistent, "
+                       "CALIB_SAFE_REACTION follows; at start-up, flash a valid calibration "
+                       "(the valve stays closed)"),
     StatusBit(3, "CALIB_SAFE_REACTION", "the calibration has been invalid for longer than "
-              "calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s"),
+              "calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s",
+              reaction="treat the clutch as unavailable (a fault reaction, a trouble code); "
+                       "control resumes once a whole valid calibration is written: from a "
+                       "closed valve at once, else at no more than the same rate"),
     StatusBit(4, "STATE_RESTARTED", "the state held a NaN, an infinity or an entry outside "
               "its range: the estimates restarted from init this sample, and the command "
-              "moves from the last one at no more than safe_ramp_ma_per_s"),
+              "moves from the last one at no more than safe_ramp_ma_per_s",
+              reaction="count it; more than one is a hardware fault or another task writing "
+                       "the instance: raise a trouble code"),
 )
 #: the first bit of out.status a law may use for its own
 LAW_STATUS_BIT = 8

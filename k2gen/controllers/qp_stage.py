@@ -39,7 +39,8 @@ SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
 ESTIMATOR = ESTIMATORS["ng"]
 #: the solver's status bit, the first of the law's own
 SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "SOLVER_FAILED", "the QP's solution was not finite "
-                       "(a corrupted state): the last move is held")
+                       "although the state passed its check: the last move is held",
+                       reaction="as STATE_RESTARTED: a trouble code when it repeats")
 
 
 def law_fields() -> tuple[CalibField, ...]:

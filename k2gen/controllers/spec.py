@@ -125,12 +125,22 @@ class Signal:
 
 
 @dataclass(frozen=True)
+class Hypothesis:
+    """One hypothesis of the valve bank: what ``out.hypothesis`` names when it is in use."""
+
+    base: str
+    delay_samples: int
+    lag_field: str  # the calibration field that holds its current-lag pole
+
+
+@dataclass(frozen=True)
 class StatusBit:
-    """One bit of ``out.status``."""
+    """One bit of ``out.status``: what happened, and what the integrator does about it."""
 
     bit: int
     name: str
     doc: str
+    reaction: str = ""
 
 
 @dataclass(frozen=True)
@@ -214,6 +224,8 @@ class ControllerSpec:
     actuator : str
         The model file the defaults were derived from, with its SHA-256 (empty for the
         built-in calibration).
+    hypotheses : tuple of Hypothesis
+        The valve bank's hypotheses by index: ``out.hypothesis`` decoded.
 
     """
 
@@ -232,6 +244,7 @@ class ControllerSpec:
     init_only: tuple[str, ...] = ()
     solver: SolverStages | None = None
     actuator: str = ""
+    hypotheses: tuple[Hypothesis, ...] = ()
 
     @property
     def step_tests(self) -> tuple[CalibTest, ...]:

@@ -114,7 +114,7 @@ def test_identify_then_codegen_names_the_model_file(bench_logs, tmp_path, capsys
     assert sha in (out / "MANIFEST.json").read_text()
     # the derived defaults: the valve bank of both has the file's regions as its one base
     for prefix in ("k2_ampc", "k2_cmpc"):
-        source = (out / prefix / f"{prefix}.c").read_text()
+        source = (out / prefix / f"{prefix}_calib.c").read_text()
         for j, region in enumerate(model.regions):
             assert f"{region.u_dz_ma!r}, /* m0_r{j}_u_dz_ma */" in source
         assert "m1_r0_u_dz_ma" not in source
