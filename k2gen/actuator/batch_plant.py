@@ -2,7 +2,7 @@
 
 Each instance has its own model and perturbations and follows the same arithmetic, in the
 same order, as a :class:`Plant`: a test holds every instance to its scalar twin within
-1e-12 bar, sample for sample, on every perturbation of SPEC.md section 7. Models with fewer
+1e-12 bar, sample for sample, on every perturbation of SPEC.md sections 7 and 10. Models with fewer
 regions are padded with copies of their last region, which changes nothing: a copy is never
 chosen below an unbounded boundary, and blends into itself.
 """
@@ -13,6 +13,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from k2gen.actuator.hydraulics import (
+    KISS_P_BAR,
+    dump_pole_gain,
+    filter_pole,
+    leak_sample,
+    line_matrices,
+)
 from k2gen.actuator.model import HammersteinModel
 from k2gen.actuator.plant import DRIFT_S, Perturbations
 from k2gen.errors import K2GenError
@@ -73,11 +80,36 @@ class BatchPlant:
                                 for m, p in zip(self.models, self.perts, strict=True)])
         self._ring = int(self._delay.max()) + 1
         self._rows = np.arange(self.n)
+        self._hydraulics(col)
         self.reset()
+
+    def _hydraulics(self, col) -> None:
+        """The per-instance constants of SPEC.md section 10, each effect only where it is on."""
+        perts, ts = self.perts, self.ts_s
+        self._fill0 = col("fill_volume_ma_s")[:, 0]
+        self._dump = col("dump_ratio")[:, 0]
+        self._any_dump = bool(np.any(self._dump != 1.0))
+        self._dp_max = col("flow_limit_bar_per_s")[:, 0] * ts
+        self._any_flow = bool(np.any(np.isfinite(self._dp_max)))
+        eye = ((1.0, 0.0, 0.0, 1.0), (0.0, 0.0))  # unused: instances without a line skip it
+        lines = [line_matrices(p.line_freq_hz, p.line_damping, ts) if p.line_freq_hz else eye
+                 for p in perts]
+        self._line_on = np.array([bool(p.line_freq_hz) for p in perts])
+        self._line_a = np.array([a for a, _ in lines])
+        self._line_b = np.array([b for _, b in lines])
+        self._filter_pole = np.array([filter_pole(p.sensor_filter_s, ts) for p in perts])
+        self._filter_on = self._filter_pole != 0.0
+        self._leak_k = np.array([leak_sample(p.leak_time_s, ts) if p.leak_drop_frac else -1
+                                 for p in perts])
+        self._leak_keep = 1.0 - col("leak_drop_frac")[:, 0]
 
     def reset(self) -> None:
         """Every instance at 0 bar with the valve closed, its noise stream restarted."""
         self.p_bar = np.zeros(self.n)
+        self.p_valve_bar = np.zeros(self.n)
+        self._dp_line = np.zeros(self.n)
+        self.p_sensor_bar = np.zeros(self.n)
+        self.fill_left_ma_s = self._fill0.copy()
         self._queue = np.zeros((self.n, self._ring))
         self._i_model = np.zeros(self.n)
         self._i_lagged = np.zeros(self.n)
@@ -93,15 +125,15 @@ class BatchPlant:
         return pole, self._steady0 * gf * (1.0 - pole), self._dz0 * self._dzf
 
     def measure(self) -> np.ndarray:
-        """The sensor readings of the present pressures, bar (noise, then quantization)."""
+        """The sensor readings of the present pressures, bar (filter, noise, quantization)."""
         j = self._draws % NOISE_BLOCK
         if j == 0:
             self._noise = np.stack([rng.standard_normal(NOISE_BLOCK) if s else
                                     np.zeros(NOISE_BLOCK)
                                     for rng, s in zip(self._rngs, self._sigma, strict=True)])
         self._draws += 1
-        p = np.where(self._sigma != 0.0, self.p_bar + self._sigma * self._noise[:, j],
-                     self.p_bar)
+        p_true = np.where(self._filter_on, self.p_sensor_bar, self.p_bar)
+        p = np.where(self._sigma != 0.0, p_true + self._sigma * self._noise[:, j], p_true)
         with np.errstate(divide="ignore", invalid="ignore"):
             quantized = self._quant * np.round(p / self._quant)
         return np.where(self._quant != 0.0, quantized, p)
@@ -113,7 +145,7 @@ class BatchPlant:
                                           self._gf * (1.0 + self._drift_gain * frac))
         else:
             pole, gain, dz = self._params
-        p = self.p_bar[:, None]
+        p = self.p_valve_bar[:, None]
         # the region that holds (the first whose upper bound is above p) ...
         index = np.argmax(p < self._upper, axis=1)
         chosen = [a[self._rows, index] for a in (pole, gain, dz)]
@@ -142,6 +174,32 @@ class BatchPlant:
         self._i_valve = np.minimum(np.maximum(self._i_valve, self._i_lagged - self._half_band),
                                    self._i_lagged + self._half_band)
         pole, gain, dz = self._pole_gain_dz()
+        leaking = self._k >= self._leak_k
+        leaking &= self._leak_k >= 0
+        gain = np.where(leaking, gain * self._leak_keep, gain)
         w = np.maximum(0.0, self._i_valve - dz)
-        self.p_bar = pole * self.p_bar + gain * w
+        p_v = self.p_valve_bar
+        if self._any_dump:
+            dumping = (self._dump != 1.0) & (gain * w < (1.0 - pole) * p_v)
+            pole_f, gain_f = dump_pole_gain(pole, gain, self._dump)
+            pole, gain = np.where(dumping, pole_f, pole), np.where(dumping, gain_f, gain)
+        p_next = pole * p_v + gain * w
+        if self._any_flow:
+            limited = np.minimum(np.maximum(p_next, p_v - self._dp_max), p_v + self._dp_max)
+            p_next = np.where(np.isfinite(self._dp_max), limited, p_next)
+        filling = self.fill_left_ma_s > 0.0
+        if np.any(filling):
+            left = np.where(filling, self.fill_left_ma_s - w * self.ts_s, self.fill_left_ma_s)
+            self.fill_left_ma_s = left
+            p_next = np.where(filling & (left > 0.0), np.minimum(p_next, KISS_P_BAR), p_next)
+        self.p_valve_bar = p_next
+        a, b = self._line_a, self._line_b
+        p, dp = self.p_bar, self._dp_line
+        self.p_bar = np.where(self._line_on, a[:, 0] * p + a[:, 1] * dp + b[:, 0] * p_next,
+                              p_next)
+        self._dp_line = np.where(self._line_on, a[:, 2] * p + a[:, 3] * dp + b[:, 1] * p_next,
+                                 0.0)
+        fp = self._filter_pole
+        self.p_sensor_bar = np.where(self._filter_on,
+                                     fp * self.p_sensor_bar + (1.0 - fp) * self.p_bar, 0.0)
         self._k += 1

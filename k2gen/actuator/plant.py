@@ -8,6 +8,13 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from k2gen.actuator.hydraulics import (
+    KISS_P_BAR,
+    dump_pole_gain,
+    filter_pole,
+    leak_sample,
+    line_matrices,
+)
 from k2gen.actuator.model import FirstOrderRegion, HammersteinModel
 from k2gen.errors import K2GenError
 
@@ -37,6 +44,22 @@ class Perturbations:
     drift_time_constant_frac, drift_gain_frac : float
         Slow drift within a run (heating): time constant and steady gain move linearly by
         these fractions over the first ``DRIFT_S`` of the run, then stay.
+    fill_volume_ma_s : float
+        Fill phase (kiss point, SPEC.md section 10): the pressure stays at or below
+        ``KISS_P_BAR`` until the integral of the current above the dead zone has reached
+        this, mA*s (0: the clutch starts filled).
+    dump_ratio : float
+        A falling pressure's time constant over the rising one's (1: the same).
+    flow_limit_bar_per_s : float
+        Largest rate of the pressure at the valve, bar/s (``inf``: unlimited).
+    line_freq_hz, line_damping : float
+        The second-order oil line between valve and clutch: natural frequency, Hz
+        (0: no line) and damping ratio.
+    sensor_filter_s : float
+        Time constant of the sensor's first-order filter, s (0: none).
+    leak_drop_frac, leak_time_s : float
+        The leak change: from ``leak_time_s`` on, the steady gain is multiplied by
+        ``1 - leak_drop_frac`` (0: no leak change).
     seed : int
         Seed of the noise generator, so that every run is repeatable.
 
@@ -53,6 +76,14 @@ class Perturbations:
     blend_width_bar: float = 0.0
     drift_time_constant_frac: float = 0.0
     drift_gain_frac: float = 0.0
+    fill_volume_ma_s: float = 0.0
+    dump_ratio: float = 1.0
+    flow_limit_bar_per_s: float = math.inf
+    line_freq_hz: float = 0.0
+    line_damping: float = 0.5
+    sensor_filter_s: float = 0.0
+    leak_drop_frac: float = 0.0
+    leak_time_s: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -71,6 +102,34 @@ class Perturbations:
                 raise K2GenError(name, "-0.5 <= fraction <= 0.5", value)
         if not (isinstance(self.delay_samples, int) and 0 <= self.delay_samples <= 1000):
             raise K2GenError("delay_samples", "an integer 0..1000", self.delay_samples)
+        for name, lo, hi in HYDRAULIC_LIMITS:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and lo <= value <= hi):
+                raise K2GenError(name, f"{lo:g} <= {name} <= {hi:g}", value)
+        if not self.flow_limit_bar_per_s > 0.0:
+            raise K2GenError("flow_limit_bar_per_s", "> 0 bar/s (inf: unlimited)",
+                             self.flow_limit_bar_per_s)
+
+    @property
+    def hydraulics(self) -> bool:
+        """True when any effect of SPEC.md section 10 is on."""
+        return bool(self.fill_volume_ma_s or self.dump_ratio != 1.0
+                    or math.isfinite(self.flow_limit_bar_per_s) or self.line_freq_hz
+                    or self.sensor_filter_s or self.leak_drop_frac)
+
+
+#: (field, lowest, highest) a hydraulic effect may take (wider than SPEC.md section 10's
+#: envelope, which :mod:`k2gen.actuator.envelope` samples)
+HYDRAULIC_LIMITS = (
+    ("fill_volume_ma_s", 0.0, 1000.0),
+    ("dump_ratio", 0.05, 20.0),
+    ("flow_limit_bar_per_s", 0.0, math.inf),
+    ("line_freq_hz", 0.0, 1000.0),
+    ("line_damping", 0.05, 5.0),
+    ("sensor_filter_s", 0.0, 1.0),
+    ("leak_drop_frac", 0.0, 0.9),
+    ("leak_time_s", 0.0, 1e6),
+)
 
 
 #: the drift within a run reaches its full fraction after this long, s (SPEC.md section 7)
@@ -151,11 +210,22 @@ class Plant:
         self._delay = self.model.delay_samples + self.pert.delay_samples
         self._model_lag_pole = self.model.lag_pole
         self._drifting = bool(self.pert.drift_time_constant_frac or self.pert.drift_gain_frac)
+        pert = self.pert
+        self._line = (line_matrices(pert.line_freq_hz, pert.line_damping, ts_s)
+                      if pert.line_freq_hz else None)
+        self._filter_pole = filter_pole(pert.sensor_filter_s, ts_s)
+        self._leak_k = leak_sample(pert.leak_time_s, ts_s) if pert.leak_drop_frac else None
+        self._dp_max_bar = pert.flow_limit_bar_per_s * ts_s
         self.reset()
 
     def reset(self, p0_bar: float = 0.0) -> None:
         """Start again from pressure ``p0_bar`` with the valve closed."""
         self.p_bar = float(p0_bar)
+        self.p_valve_bar = self.p_bar  # the pressure at the valve, before the line
+        self._dp_line = 0.0  # the line's second state: the clutch pressure's rate, bar/s
+        self.p_sensor_bar = self.p_bar  # after the sensor filter
+        # the clutch starts open (fill ahead) unless it starts above the kiss point
+        self.fill_left_ma_s = self.pert.fill_volume_ma_s if self.p_bar <= KISS_P_BAR else 0.0
         self._queue: deque[float] = deque([0.0] * self._delay)
         self._i_model_ma = 0.0
         self._i_lagged_ma = 0.0
@@ -175,8 +245,8 @@ class Plant:
                 for r in self.model.regions]
 
     def measure(self) -> float:
-        """The sensor reading of the present pressure, bar (noise, then quantization)."""
-        p = self.p_bar
+        """The sensor reading of the present pressure, bar (filter, noise, quantization)."""
+        p = self.p_sensor_bar if self._filter_pole else self.p_bar
         if self.pert.noise_sigma_bar:
             p += self.pert.noise_sigma_bar * float(self._rng.standard_normal())
         if self.pert.quant_step_bar:
@@ -199,7 +269,30 @@ class Plant:
         # play operator: the valve follows only once the current leaves the band
         self._i_valve_ma = min(max(self._i_valve_ma, self._i_lagged_ma - half_band),
                                self._i_lagged_ma + half_band)
-        pole, gain, u_dz = blended(self._regions_now(), self.p_bar, self.pert.blend_width_bar)
+        pert, p_v = self.pert, self.p_valve_bar
+        # the valve's regions by its own pressure (the clutch's, without a line)
+        pole, gain, u_dz = blended(self._regions_now(), p_v, pert.blend_width_bar)
+        if self._leak_k is not None and self._k >= self._leak_k:
+            gain *= 1.0 - pert.leak_drop_frac
         w = max(0.0, self._i_valve_ma - u_dz)
-        self.p_bar = pole * self.p_bar + gain * w
+        if pert.dump_ratio != 1.0 and gain * w < (1.0 - pole) * p_v:  # falling: dumping
+            pole, gain = dump_pole_gain(pole, gain, pert.dump_ratio)
+        p_next = pole * p_v + gain * w
+        if self._dp_max_bar != math.inf:
+            p_next = min(max(p_next, p_v - self._dp_max_bar), p_v + self._dp_max_bar)
+        if self.fill_left_ma_s > 0.0:
+            self.fill_left_ma_s -= w * self.model.limits.ts_s
+            if self.fill_left_ma_s > 0.0:  # the piston still strokes: no pressure yet
+                p_next = min(p_next, KISS_P_BAR)
+        self.p_valve_bar = p_next
+        if self._line is None:
+            self.p_bar = p_next
+        else:
+            (a00, a01, a10, a11), (b0, b1) = self._line
+            p, dp = self.p_bar, self._dp_line
+            self.p_bar = a00 * p + a01 * dp + b0 * p_next
+            self._dp_line = a10 * p + a11 * dp + b1 * p_next
+        if self._filter_pole:
+            fp = self._filter_pole
+            self.p_sensor_bar = fp * self.p_sensor_bar + (1.0 - fp) * self.p_bar
         self._k += 1

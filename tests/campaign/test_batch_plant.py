@@ -78,3 +78,53 @@ def test_a_batch_needs_one_sampling_period() -> None:
     other = replace(SINGLE_MODEL, limits=Limits(ts_s=2e-3))
     with pytest.raises(K2GenError, match="ts_s"):
         BatchPlant([(SINGLE_MODEL, Perturbations()), (other, Perturbations())])
+
+
+#: one SPEC.md section 10 effect each, at a hard end of its range, and all together
+HYDRAULIC_EFFECTS = {
+    "fill": Perturbations(fill_volume_ma_s=40.0),
+    "dump": Perturbations(dump_ratio=0.4),
+    "flow limit": Perturbations(flow_limit_bar_per_s=300.0),
+    "line": Perturbations(line_freq_hz=30.0, line_damping=0.3),
+    "sensor filter": Perturbations(sensor_filter_s=5e-3, noise_sigma_bar=0.05,
+                                   quant_step_bar=0.01, seed=3),
+    "leak": Perturbations(leak_drop_frac=0.2, leak_time_s=0.4),
+    "all": Perturbations(fill_volume_ma_s=5.0, dump_ratio=0.5, flow_limit_bar_per_s=500.0,
+                         line_freq_hz=100.0, line_damping=0.7, sensor_filter_s=1e-3,
+                         leak_drop_frac=0.1, leak_time_s=0.7, delay_samples=2,
+                         current_lag_s=3e-3, blend_width_bar=1.0, drift_gain_frac=0.1,
+                         noise_sigma_bar=0.02, seed=9),
+}
+
+
+def _agree(plants, u: np.ndarray) -> tuple[float, float]:
+    batch = BatchPlant(plants)
+    singles = [Plant(m, p) for m, p in plants]
+    worst_meas = worst_p = 0.0
+    for k in range(len(u)):
+        meas = batch.measure()
+        worst_meas = max(worst_meas, float(np.max(np.abs(
+            meas - np.array([s.measure() for s in singles])))))
+        batch.step(u[k])
+        for s, uk in zip(singles, u[k], strict=True):
+            s.step(float(uk))
+        worst_p = max(worst_p, float(np.max(np.abs(batch.p_bar -
+                                                   np.array([s.p_bar for s in singles])))))
+    assert np.max(batch.p_bar) > 5.0
+    return worst_p, worst_meas
+
+
+@pytest.mark.parametrize("effect", sorted(HYDRAULIC_EFFECTS))
+def test_each_hydraulic_effect_follows_its_reference_plant(effect: str) -> None:
+    # the effect on both bases, in one batch with plants without it (each instance its own)
+    plants = [(m, HYDRAULIC_EFFECTS[effect]) for m in (SINGLE_MODEL, THREE_REGION_MODEL)]
+    plants += [(SINGLE_MODEL, Perturbations()), (THREE_REGION_MODEL, Perturbations(seed=2))]
+    worst_p, worst_meas = _agree(plants, _commands(1500, len(plants), 11))
+    assert worst_p <= 1e-12 and worst_meas <= 1e-12
+
+
+def test_hydraulics_envelope_samples_follow_their_reference_plants() -> None:
+    samples = sample_envelope(24, seed=3, envelope="hydraulics")
+    worst_p, worst_meas = _agree([(s.model, s.pert) for s in samples],
+                                 _commands(1500, len(samples), 4))
+    assert worst_p <= 1e-12 and worst_meas <= 1e-12

@@ -1,0 +1,74 @@
+"""The clutch's own hydraulics beyond the Hammerstein model (SPEC.md section 10).
+
+What the reference plant (:mod:`k2gen.actuator.plant`) and the batch plant
+(:mod:`k2gen.actuator.batch_plant`) both need, written once so that they do the same
+arithmetic: the kiss-point pressure of the fill phase, the falling pressure's pole and gain
+for a dump ratio, and the exact zero-order-hold discretization of the oil line.
+
+The signal chain, in order (one sampling period): current delay and lag -> valve (dead zone,
+regions, dump ratio, leak change) -> flow limit -> fill -> line -> sensor filter -> noise
+-> quantization. The choices SPEC.md leaves open are in docs/requirements-hydraulics-choices.md.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import expm
+
+#: during the fill phase the pressure stays at or below this, bar (SPEC.md section 10)
+KISS_P_BAR = 0.3
+
+
+def dump_pole_gain(pole: float | np.ndarray, gain: float | np.ndarray,
+                   dump_ratio: float | np.ndarray) -> tuple:
+    """Pole and input gain of a falling pressure: time constant x ``dump_ratio``, same steady gain.
+
+    With ``tau = -Ts / ln(pole)``, a time constant ``ratio * tau`` has the pole
+    ``pole ** (1 / ratio)``; the input gain keeps ``gain / (1 - pole)``.
+
+    Examples
+    --------
+    >>> pole, gain = dump_pole_gain(0.9, 0.1, 0.5)
+    >>> round(pole, 6), round(gain / (1 - pole), 6)
+    (0.81, 1.0)
+
+    """
+    pole_f = pole ** (1.0 / dump_ratio)
+    return pole_f, gain * (1.0 - pole_f) / (1.0 - pole)
+
+
+def line_matrices(freq_hz: float, damping: float, ts_s: float
+                  ) -> tuple[tuple[float, float, float, float], tuple[float, float]]:
+    """The oil line ``wn^2 / (s^2 + 2 zeta wn s + wn^2)`` discretized exactly (ZOH) at ``ts_s``.
+
+    The state is the clutch pressure and its rate, ``x = (p, dp/dt)``; the input is the
+    pressure at the valve, held over the sampling period. Returns ``A`` row by row
+    ``(a00, a01, a10, a11)`` and ``B`` ``(b0, b1)``; the line's steady gain is 1.
+
+    Examples
+    --------
+    >>> a, b = line_matrices(50.0, 0.5, 1e-3)
+    >>> x = np.linalg.solve(np.eye(2) - np.reshape(a, (2, 2)), b)  # the steady state
+    >>> round(float(x[0]), 9), round(float(x[1]), 9)
+    (1.0, 0.0)
+
+    """
+    wn = 2.0 * math.pi * freq_hz
+    block = np.zeros((3, 3))
+    block[0, 1] = 1.0
+    block[1, 0], block[1, 1], block[1, 2] = -wn * wn, -2.0 * damping * wn, wn * wn
+    m = expm(block * ts_s)
+    return ((float(m[0, 0]), float(m[0, 1]), float(m[1, 0]), float(m[1, 1])),
+            (float(m[0, 2]), float(m[1, 2])))
+
+
+def filter_pole(time_constant_s: float, ts_s: float) -> float:
+    """``exp(-ts_s / time_constant_s)``, the sensor filter's discrete pole (0 when none)."""
+    return math.exp(-ts_s / time_constant_s) if time_constant_s else 0.0
+
+
+def leak_sample(leak_time_s: float, ts_s: float) -> int:
+    """The first sample whose valve step has the dropped gain: ``round(leak_time_s / ts_s)``."""
+    return int(round(leak_time_s / ts_s))
