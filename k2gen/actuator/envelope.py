@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import qmc
 
 from k2gen.actuator.model import MODELS, HammersteinModel
 from k2gen.actuator.plant import Perturbations
@@ -113,6 +112,8 @@ def sample_envelope(n: int, seed: int, bases: dict[str, HammersteinModel] | None
     if envelope not in ENVELOPES:
         raise K2GenError("envelope", f"one of {sorted(ENVELOPES)}", envelope)
     ranges = ENVELOPES[envelope]
+    from scipy.stats import qmc  # here: the CLI reads ENVELOPES without loading scipy
+
     bases = bases or {name: MODELS[name] for name in BASE_MODELS}
     names = sorted(bases)
     unit = qmc.LatinHypercube(d=2 + len(ranges), seed=seed).random(n)

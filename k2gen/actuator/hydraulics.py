@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 #: during the fill phase the pressure stays at or below this, bar (SPEC.md section 10)
 KISS_P_BAR = 0.3
@@ -55,6 +54,8 @@ def line_matrices(freq_hz: float, damping: float, ts_s: float
     (1.0, 0.0)
 
     """
+    from scipy.linalg import expm  # here: a plant without a line needs no scipy
+
     wn = 2.0 * math.pi * freq_hz
     block = np.zeros((3, 3))
     block[0, 1] = 1.0

@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from k2gen.actuator.envelope import sample_envelope
+from k2gen.actuator.envelope import ENVELOPES, sample_envelope
 from k2gen.campaign.cluster import dask_client, run_all
 from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.campaign.store import RESULTS, chunk_path, merge, run_key, write_chunk
@@ -42,9 +42,9 @@ def _bases(model_path: str | None):
 
 
 @functools.lru_cache(maxsize=4)
-def _samples(n_samples: int, seed: int, model_path: str | None):
+def _samples(n_samples: int, seed: int, model_path: str | None, envelope: str = "standard"):
     # a worker runs many chunks of one campaign: the envelope is drawn once per process
-    return sample_envelope(n_samples, seed, _bases(model_path))
+    return sample_envelope(n_samples, seed, _bases(model_path), envelope)
 
 
 @functools.lru_cache(maxsize=8)
@@ -57,9 +57,10 @@ def _generated(model_path: str | None, prefix: str) -> Generated:
 
 
 def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,
-              out_dir: str, model_path: str | None, key: str) -> tuple[str, int, int]:
+              out_dir: str, model_path: str | None, key: str, envelope: str = "standard"
+              ) -> tuple[str, int, int]:
     """Run and write one chunk (what a Dask worker executes); returns its size."""
-    samples = _samples(n_samples, seed, model_path)
+    samples = _samples(n_samples, seed, model_path, envelope)
     part = samples[index * chunk_samples:(index + 1) * chunk_samples]
     rows = run_chunk(prefix, part, LEVELS, _generated(model_path, prefix))
     write_chunk(chunk_path(Path(out_dir), prefix, key, index), rows)
@@ -67,18 +68,20 @@ def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples:
 
 
 def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CHUNK_SAMPLES,
-                 model_path: str | None = None) -> str:
+                 model_path: str | None = None, envelope: str = "standard") -> str:
     """The key of ``prefix``'s chunks in this campaign (:func:`k2gen.campaign.store.run_key`)."""
     gen = _generated(model_path, prefix)
     source = (gen.directory / prefix / f"{prefix}.c").read_bytes()
-    return run_key(source, n_samples, seed, chunk_samples)
+    return run_key(source, n_samples, seed, chunk_samples, envelope)
 
 
 def validate(prefixes: list[str], n_samples: int, model_path: str | None,
-             soak_s: float = 0.0) -> None:
+             soak_s: float = 0.0, envelope: str = "standard") -> None:
     """Refuse bad input before any work starts (one error naming the field)."""
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples <= 0:
         raise K2GenError("--samples", "an integer > 0", n_samples)
+    if envelope not in ENVELOPES:
+        raise K2GenError("--envelope", f"one of {sorted(ENVELOPES)}", envelope)
     if not (soak_s >= 0.0 and soak_s < float("inf")):
         raise K2GenError("--soak-s", "a duration >= 0 s", soak_s)
     for prefix in prefixes:
@@ -90,13 +93,14 @@ def validate(prefixes: list[str], n_samples: int, model_path: str | None,
 def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
                  scheduler: str | None = None, workers: int | None = None,
                  model_path: str | None = None, chunk_samples: int = CHUNK_SAMPLES,
-                 progress: bool = True, soak_s: float = 0.0) -> CampaignResult:
-    """Every controller over ``n_samples`` envelope plants x the three levels.
+                 progress: bool = True, soak_s: float = 0.0, envelope: str = "standard"
+                 ) -> CampaignResult:
+    """Every controller over ``n_samples`` plants of ``envelope`` x the three levels.
 
     Chunks already on disk are kept (resume); the merged table goes to
     ``out_dir/results.parquet``. Results do not depend on the workers or the chunking.
     """
-    validate(prefixes, n_samples, model_path, soak_s)
+    validate(prefixes, n_samples, model_path, soak_s, envelope)
     n_chunks = -(-n_samples // chunk_samples)
     # the cluster first: an unreachable scheduler is refused before any work
     with dask_client(scheduler, workers) as client:
@@ -106,14 +110,14 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
             # once, here: workers of a local cluster then only load it
             gen = _generated(model_path, prefix)
             build_batch(prefix, gen.directory, build_dir_for(gen.directory))
-            key = campaign_key(prefix, n_samples, seed, chunk_samples, model_path)
+            key = campaign_key(prefix, n_samples, seed, chunk_samples, model_path, envelope)
             for index in range(n_chunks):
                 paths.append(chunk_path(out_dir, prefix, key, index))
                 if paths[-1].exists():
                     reused += 1
                 else:
                     jobs.append((prefix, n_samples, seed, index, chunk_samples,
-                                 str(out_dir), model_path, key))
+                                 str(out_dir), model_path, key, envelope))
         t0 = time.perf_counter()
         runs = sum(min(chunk_samples, n_samples - job[3] * chunk_samples) for job in jobs)
         bar = _progress(runs * len(LEVELS), progress)

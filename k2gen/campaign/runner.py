@@ -9,9 +9,23 @@ import numpy as np
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import EnvelopeSample
-from k2gen.campaign.verdict import RUN_S, passes, time_optimal
+from k2gen.campaign.verdict import (
+    RUN_S,
+    leak_recovered,
+    passes,
+    quiet,
+    stable,
+    time_optimal,
+)
 from k2gen.native.batch import BatchController
-from k2gen.sil.metrics import step_metrics
+from k2gen.sil.metrics import (
+    du_limit_ma,
+    hold_metrics,
+    hold_p2p_limit_bar,
+    leak_recovery_ms,
+    leak_window,
+    step_metrics,
+)
 from k2gen.sil.scenarios import step
 from k2gen.sil.suite import Generated
 
@@ -21,7 +35,11 @@ LEVELS = (0.25, 0.5, 0.75)
 def run_chunk(prefix: str, samples: list[EnvelopeSample],
               levels: tuple[float, ...] = LEVELS, generated: Generated | None = None,
               calibration: Mapping[str, float] | None = None) -> list[dict]:
-    """One row per sample and level: every plant parameter, the metrics and the verdict.
+    """One row per sample and level: every plant parameter, the metrics and the verdicts.
+
+    ``passed`` is SPEC.md section 7's criterion (settling and steady error outside the 150 ms
+    after a leak change); ``stable`` and ``leak_ok`` section 10's, ``activity_ok`` section
+    11's (``du_rms_ma`` against ``du_limit_ma``); ``passed_all`` all four.
 
     The rows depend on the samples alone (each plant has its own noise seed, each
     controller instance its own state), never on how samples were grouped into chunks.
@@ -42,15 +60,24 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
         plant = BatchPlant([(s.model, s.pert) for s in samples])
         ctrl.reset()
         p = np.empty((len(sc.r_bar), len(samples)))
-        u_max = np.zeros(len(samples))
+        u_all = np.empty_like(p)
         for k, r in enumerate(sc.r_bar):
             p[k] = plant.p_bar
             u, _ = ctrl.step(plant.measure(), np.full(len(samples), r))
-            u_max = np.maximum(u_max, u)
+            u_all[k] = u
             plant.step(u)
+        u_max = np.max(u_all, axis=0)
+        seg = sc.steps[0]
         for i, s in enumerate(samples):
-            m = step_metrics(p[:, i], sc.steps[0], ts, p_max)
+            leak = leak_window(s.pert.leak_time_s, s.pert.leak_drop_frac, ts)
+            m = step_metrics(p[:, i], seg, ts, p_max, exclude=leak)
+            hold = hold_metrics(p[:, i], u_all[:, i], seg, ts, m.settle_ms, exclude=leak)
+            recovery = leak_recovery_ms(p[:, i], seg, ts, leak)
             lim = best[i][j]
+            ok7 = passes(m, lim) if lim.reachable else False
+            verdicts = {"passed": ok7, "stable": stable(hold, s.pert),
+                        "leak_ok": leak_recovered(recovery),
+                        "activity_ok": quiet(hold, s.pert)}
             rows.append({
                 **s.row(), "controller": prefix, "level_pct": int(round(level * 100)),
                 "overshoot_pct": float(m.overshoot_pct), "rise_ms": float(m.rise_ms),
@@ -58,7 +85,13 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
                 "optimal_rise_ms": float(lim.optimal_rise_ms),
                 "optimal_t90_ms": float(lim.optimal_t90_ms),
                 "reachable": lim.reachable,
-                "passed": passes(m, lim) if lim.reachable else False,
+                **verdicts,
+                "passed_all": all(verdicts.values()),
+                "hold_p2p_bar": hold.p2p_bar,
+                "hold_p2p_limit_bar": hold_p2p_limit_bar(s.pert.noise_sigma_bar,
+                                                         s.pert.quant_step_bar),
+                "leak_recovery_ms": recovery,
+                "du_rms_ma": hold.du_rms_ma, "du_limit_ma": du_limit_ma(s.pert.noise_sigma_bar),
                 "u_max_seen_ma": float(u_max[i]),
                 "p_max_seen_bar": float(np.max(p[:, i])) if np.all(np.isfinite(p[:, i]))
                 else math.nan,

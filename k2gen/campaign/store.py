@@ -3,8 +3,9 @@
 A chunk is written to a temporary name and renamed, so a file that exists is complete: an
 interrupted campaign resumes by skipping the chunks already on disk, and never computes a
 finished run twice or loses one. A chunk's name carries a key of what produced it (the
-controller's generated C, the samples, the seed, the chunking), so a changed controller or
-another campaign in the same folder never picks up results that are not its own.
+controller's generated C, the samples, the seed, the chunking, the envelope), so a changed
+controller or another campaign in the same folder never picks up results that are not its
+own.
 """
 
 from __future__ import annotations
@@ -20,10 +21,16 @@ CHUNK_DIR = "chunks"
 RESULTS = "results.parquet"
 
 
-def run_key(source_c: bytes, n_samples: int, seed: int, chunk_samples: int) -> str:
-    """A short key of what a campaign's chunks of one controller depend on."""
+def run_key(source_c: bytes, n_samples: int, seed: int, chunk_samples: int,
+            envelope: str = "standard") -> str:
+    """A short key of what a campaign's chunks of one controller depend on.
+
+    The standard envelope's keys are what they were before there was another envelope.
+    """
     digest = hashlib.sha256(source_c)
     digest.update(f"|{n_samples}|{seed}|{chunk_samples}".encode())
+    if envelope != "standard":
+        digest.update(f"|{envelope}".encode())
     return digest.hexdigest()[:12]
 
 

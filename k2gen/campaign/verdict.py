@@ -1,4 +1,10 @@
-"""SPEC.md section 7's pass criterion, with the time-optimal figures of each perturbed plant."""
+"""The pass criteria of SPEC.md sections 7, 10 and 11, with the time-optimal figures of each plant.
+
+Section 7's (:func:`passes`: overshoot, steady error, rise and settling against the plant's
+own time-optimal figures) is the ``passed`` column of a campaign; section 10 adds the hold's
+stability (:func:`stable`) and the recovery from a leak change (:func:`leak_recovered`),
+section 11 the command activity (:func:`quiet`). Each is a column of its own.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +15,14 @@ import numpy as np
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import EnvelopeSample
-from k2gen.sil.metrics import StepMetrics
+from k2gen.actuator.plant import Perturbations
+from k2gen.sil.metrics import (
+    LEAK_RECOVERY_S,
+    HoldMetrics,
+    StepMetrics,
+    du_limit_ma,
+    hold_p2p_limit_bar,
+)
 
 RUN_S = 1.5
 OVERSHOOT_MAX_PCT = 10.0
@@ -40,7 +53,11 @@ class Limits:
 
 def time_optimal(samples: list[EnvelopeSample], levels_bar: list[float], ts_s: float
                  ) -> list[list[Limits]]:
-    """Per sample and level: the plant (delay, lag, drift included; no sensor) at U_max."""
+    """Per sample and level: the plant at U_max from rest.
+
+    The same plant as the closed loop's (delay, lag, drift and section 10's hydraulics
+    included: the fill, the flow limit, the line, the leak), read without its sensor.
+    """
     quiet = [(s.model, replace(s.pert, noise_sigma_bar=0.0, quant_step_bar=0.0))
              for s in samples]
     plant = BatchPlant(quiet)
@@ -69,3 +86,18 @@ def passes(m: StepMetrics, limits: Limits) -> bool:
     return bool(m.overshoot_pct <= OVERSHOOT_MAX_PCT and m.ess_pct_pmax <= ESS_MAX_PCT_PMAX
                 and m.rise_ms <= limits.rise_limit_ms
                 and m.settle_ms <= limits.settle_limit_ms)
+
+
+def stable(hold: HoldMetrics, pert: Perturbations) -> bool:
+    """SPEC.md section 10: no limit cycle, the hold's true peak-to-peak within the noise band."""
+    return bool(hold.p2p_bar <= hold_p2p_limit_bar(pert.noise_sigma_bar, pert.quant_step_bar))
+
+
+def quiet(hold: HoldMetrics, pert: Perturbations) -> bool:
+    """SPEC.md section 11: the hold's RMS command change within its limit at the plant's noise."""
+    return bool(hold.du_rms_ma <= du_limit_ma(pert.noise_sigma_bar))
+
+
+def leak_recovered(recovery_ms: float) -> bool:
+    """SPEC.md section 10: back in the 5 % band within 120 ms of a leak change (NaN: none)."""
+    return bool(math.isnan(recovery_ms) or recovery_ms <= LEAK_RECOVERY_S * 1e3)

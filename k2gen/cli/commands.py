@@ -200,11 +200,13 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     result = run_campaign(args.controllers.split(","), args.samples, args.seed, out,
                           scheduler=args.scheduler, workers=args.workers,
                           model_path=args.model, progress=not args.quiet,
-                          soak_s=args.soak_s)
+                          soak_s=args.soak_s, envelope=args.envelope)
     import pyarrow.parquet as pq
 
     table = pq.read_table(result.results)
-    text = summary_markdown(table, f"Campaign: {args.samples} samples, seed {args.seed}")
+    text = summary_markdown(table, f"Campaign: {args.samples} samples, seed {args.seed}"
+                            + ("" if args.envelope == "standard"
+                               else f", envelope {args.envelope}"))
     if args.soak_s:
         from k2gen.campaign.soak import run_soak, soak_markdown
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from k2gen.actuator.envelope import ENVELOPES
 from k2gen.cli.commands import (
     DOC_PAGES,
     EXIT_USAGE,
@@ -120,11 +121,13 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
 
 
 def _add_campaign(sub) -> None:
-    p = sub.add_parser("campaign", help="Monte Carlo over the actuator envelope (SPEC 7)")
+    p = sub.add_parser("campaign", help="Monte Carlo over an actuator envelope (SPEC 7, 10)")
     p.add_argument("--controllers", default="k2_ampc,k2_cmpc",
                    help="comma-separated prefixes")
     p.add_argument("--samples", type=int, default=10000, help="envelope samples (plants)")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--envelope", default="standard", choices=sorted(ENVELOPES),
+                   help="standard: SPEC section 7; hydraulics: section 10's effects with 7's")
     p.add_argument("--out", default="out/campaign")
     p.add_argument("--model", default=None, metavar="TOML")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

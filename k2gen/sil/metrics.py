@@ -1,4 +1,10 @@
-"""Step-response metrics of SPEC.md section 3, and tracking errors for the other references."""
+"""Step-response metrics of SPEC.md section 3, the hold's of sections 10 and 11, tracking errors.
+
+A step's metrics may leave out a window of samples (the 150 ms after a leak change, SPEC.md
+section 10): settling and the steady-state error are measured outside it. The hold after
+settling has two more: the true pressure's peak-to-peak (section 10's stability clause: no
+limit cycle) and the RMS of the command's change per sample (section 11's command activity).
+"""
 
 from __future__ import annotations
 
@@ -11,6 +17,19 @@ from k2gen.sil.scenarios import StepSegment
 
 SETTLING_BAND = 0.05  #: settling band, fraction of the step size
 SS_WINDOW_S = 0.1  #: the steady-state error is the mean error over the last 100 ms of a hold
+#: after a leak change, settling, steady error and the hold are measured outside this, s
+LEAK_EXCLUDE_S = 0.15
+#: within this after a leak change the pressure is back in the settling band, s
+LEAK_RECOVERY_S = 0.12
+#: SPEC.md section 11: RMS of u(k) - u(k-1) <= 5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar
+DU_LIMITS = ((0.02, 5.0), (0.05, 10.0))
+#: SPEC.md section 10: the hold's peak-to-peak band is widened by this, bar
+HOLD_P2P_MARGIN_BAR = 0.2
+#: the hold's peak-to-peak is taken over its last 200 ms (the steady-state window of SPEC.md
+#: section 7): a limit cycle does not decay and shows in any window of a few of its periods
+#: (six of the slowest line's, 30 Hz), while the tail of a response converging inside the 5 %
+#: band (up to 1 bar at 25 %) is settling's business, not a cycle
+HOLD_P2P_WINDOW_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -29,9 +48,21 @@ class StepMetrics:
     ess_pct_pmax: float
 
 
+def _kept(seg: StepSegment, exclude: tuple[int, int] | None) -> np.ndarray:
+    """True for the samples of ``seg`` outside ``exclude`` (run indices, ``[start, stop)``)."""
+    k = np.arange(seg.start, seg.stop)
+    if exclude is None:
+        return np.ones(len(k), dtype=bool)
+    return (k < exclude[0]) | (k >= exclude[1])
+
+
 def step_metrics(p_bar: np.ndarray, seg: StepSegment, ts_s: float, p_max_bar: float,
-                 window_s: float = SS_WINDOW_S) -> StepMetrics:
+                 window_s: float = SS_WINDOW_S, exclude: tuple[int, int] | None = None
+                 ) -> StepMetrics:
     """Overshoot, 10-90 % rise, 5 % settling and steady-state error of one step.
+
+    ``exclude`` (run sample indices ``[start, stop)``, e.g. :func:`leak_window`) is left out
+    of settling and of the steady-state error's window.
 
     Examples
     --------
@@ -48,7 +79,8 @@ def step_metrics(p_bar: np.ndarray, seg: StepSegment, ts_s: float, p_max_bar: fl
     i10 = np.flatnonzero(progress >= 0.1)
     i90 = np.flatnonzero(progress >= 0.9)
     rise = (i90[0] - i10[0]) * ts_s * 1e3 if len(i90) and len(i10) else math.nan
-    outside = np.flatnonzero(np.abs(y - seg.to_bar) > SETTLING_BAND * abs(size))
+    kept = _kept(seg, exclude)
+    outside = np.flatnonzero((np.abs(y - seg.to_bar) > SETTLING_BAND * abs(size)) & kept)
     if len(outside) == 0:
         settle = 0.0
     elif outside[-1] == len(y) - 1:
@@ -56,8 +88,111 @@ def step_metrics(p_bar: np.ndarray, seg: StepSegment, ts_s: float, p_max_bar: fl
     else:
         settle = (outside[-1] + 1) * ts_s * 1e3
     n_win = max(1, int(round(window_s / ts_s)))
-    ess = abs(seg.to_bar - float(np.mean(y[-n_win:]))) / p_max_bar * 100.0
+    ess = abs(seg.to_bar - float(np.mean(y[kept][-n_win:]))) / p_max_bar * 100.0
     return StepMetrics(seg.from_bar, seg.to_bar, overshoot, rise, settle, ess)
+
+
+def leak_window(leak_time_s: float, leak_drop_frac: float, ts_s: float
+                ) -> tuple[int, int] | None:
+    """The run samples left out after a leak change, ``[start, stop)``; None without a leak.
+
+    Examples
+    --------
+    >>> leak_window(0.5, 0.1, 1e-3), leak_window(0.5, 0.0, 1e-3)
+    ((500, 650), None)
+
+    """
+    if not leak_drop_frac:
+        return None
+    start = int(round(leak_time_s / ts_s))
+    return start, start + int(round(LEAK_EXCLUDE_S / ts_s))
+
+
+def leak_recovery_ms(p_bar: np.ndarray, seg: StepSegment, ts_s: float,
+                     window: tuple[int, int] | None) -> float:
+    """How long after a leak change the pressure is outside the settling band, ms.
+
+    The time from the leak to the last sample outside the band within the window. NaN when
+    there is no leak in the step, or the pressure was not in the band when it came (still
+    rising: then settling judges the run).
+    """
+    if window is None or not seg.start <= window[0] < seg.stop:
+        return math.nan
+    band = SETTLING_BAND * abs(seg.to_bar - seg.from_bar)
+    if abs(p_bar[window[0]] - seg.to_bar) > band:
+        return math.nan
+    y = np.asarray(p_bar[window[0]:min(window[1], seg.stop)], dtype=float)
+    outside = np.flatnonzero(np.abs(y - seg.to_bar) > band)
+    return float(outside[-1] + 1) * ts_s * 1e3 if len(outside) else 0.0
+
+
+def du_limit_ma(noise_sigma_bar: float) -> float:
+    """SPEC.md section 11's limit on the RMS command change at sensor noise ``sigma``, mA.
+
+    5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar, linear between (and held beyond 0.05).
+
+    Examples
+    --------
+    >>> du_limit_ma(0.0), du_limit_ma(0.035), du_limit_ma(0.05)
+    (5.0, 7.5, 10.0)
+
+    """
+    (s0, d0), (s1, d1) = DU_LIMITS
+    return float(np.interp(noise_sigma_bar, [s0, s1], [d0, d1]))
+
+
+def hold_p2p_limit_bar(noise_sigma_bar: float, quant_step_bar: float) -> float:
+    """SPEC.md section 10's bound on a hold's true peak-to-peak, bar.
+
+    The noise band, +-3 sigma (6 sigma wide) plus one quantization step, widened by 0.2 bar:
+    a controller that follows the noise by design moves the pressure within it.
+    """
+    return 6.0 * noise_sigma_bar + quant_step_bar + HOLD_P2P_MARGIN_BAR
+
+
+@dataclass(frozen=True)
+class HoldMetrics:
+    """The hold after settling: its samples, true peak-to-peak (bar), RMS of du (mA)."""
+
+    samples: int
+    p2p_bar: float
+    du_rms_ma: float
+
+
+def hold_metrics(p_bar: np.ndarray, u_ma: np.ndarray, seg: StepSegment, ts_s: float,
+                 settle_ms: float, exclude: tuple[int, int] | None = None) -> HoldMetrics:
+    """Peak-to-peak of the true pressure and RMS of ``u(k) - u(k-1)`` over the hold.
+
+    The hold runs from the settling time to the end of the step, without ``exclude``; for a
+    step that never settles, over its second half (so a chattering run still has a figure).
+    A change ``u(k) - u(k-1)`` counts when ``k - 1`` and ``k`` are both in the hold; the
+    peak-to-peak is over the hold's last ``HOLD_P2P_WINDOW_S``.
+
+    Examples
+    --------
+    >>> seg = StepSegment(0, 8, 0.0, 1.0)
+    >>> u = np.array([0.0, 0, 0, 0, 1, -1, 1, -1])
+    >>> m = hold_metrics(np.ones(8), u, seg, 1e-3, settle_ms=4.0)
+    >>> m.samples, m.p2p_bar, round(m.du_rms_ma, 6)
+    (3, 0.0, 2.0)
+
+    """
+    n = seg.stop - seg.start
+    first = (int(round(settle_ms / (ts_s * 1e3))) if math.isfinite(settle_ms) else n // 2)
+    k = np.arange(seg.start + max(first, 1), seg.stop)
+    if exclude is not None:
+        k = k[(k < exclude[0]) | (k >= exclude[1])]
+    if len(k) == 0:
+        return HoldMetrics(0, math.nan, math.nan)
+    p = np.asarray(p_bar, dtype=float)[k[k >= seg.stop - int(round(HOLD_P2P_WINDOW_S / ts_s))]]
+    p2p = float(np.max(p) - np.min(p)) if len(p) else math.nan
+    # a change counts when both its samples are in the hold (not the one across the window)
+    k_du = k[1:][np.diff(k) == 1]
+    if len(k_du) == 0:
+        return HoldMetrics(0, p2p, math.nan)
+    u = np.asarray(u_ma, dtype=float)
+    du = u[k_du] - u[k_du - 1]
+    return HoldMetrics(len(k_du), p2p, float(np.sqrt(np.mean(du**2))))
 
 
 @dataclass(frozen=True)
