@@ -21,7 +21,7 @@ from k2gen.actuator.hydraulics import (
     line_matrices,
 )
 from k2gen.actuator.model import HammersteinModel
-from k2gen.actuator.plant import DRIFT_S, Perturbations
+from k2gen.actuator.plant import DRIFT_S, Perturbations, with_model_hydraulics
 from k2gen.errors import K2GenError
 
 #: noise samples drawn per instance at a time (the stream is the scalar plant's)
@@ -42,7 +42,7 @@ class BatchPlant:
         if not plants:
             raise K2GenError("plants", "at least one", 0)
         self.models = [m for m, _ in plants]
-        self.perts = [p for _, p in plants]
+        self.perts = [with_model_hydraulics(m, p) for m, p in plants]
         limits = {(m.limits.ts_s, m.limits.u_max_ma) for m in self.models}
         if len(limits) != 1:
             raise K2GenError("plants", "one ts_s and one u_max_ma for the whole batch",

@@ -16,8 +16,44 @@ import math
 
 import numpy as np
 
+from k2gen.errors import K2GenError
+
 #: during the fill phase the pressure stays at or below this, bar (SPEC.md section 10)
 KISS_P_BAR = 0.3
+
+#: (field, lowest, highest) a hydraulic effect may take in a plant or a model file (wider
+#: than SPEC.md section 10's envelope, which :mod:`k2gen.actuator.envelope` samples)
+HYDRAULIC_LIMITS = (
+    ("fill_volume_ma_s", 0.0, 1000.0),
+    ("dump_ratio", 0.05, 20.0),
+    ("flow_limit_bar_per_s", 0.0, math.inf),
+    ("line_freq_hz", 0.0, 1000.0),
+    ("line_damping", 0.05, 5.0),
+    ("sensor_filter_s", 0.0, 1.0),
+    ("leak_drop_frac", 0.0, 0.9),
+    ("leak_time_s", 0.0, 1e6),
+)
+#: the effects a model file's optional ``[hydraulics]`` table may give: the valve's, line's
+#: and sensor's own properties (a leak change is an event of a run, not of the valve)
+MODEL_FILE_KEYS = ("fill_volume_ma_s", "dump_ratio", "flow_limit_bar_per_s", "line_freq_hz",
+                   "line_damping", "sensor_filter_s")
+
+
+def check_hydraulic(name: str, value: object) -> float:
+    """``value`` of the hydraulic field ``name``, refused outside :data:`HYDRAULIC_LIMITS`.
+
+    Raises
+    ------
+    K2GenError
+        Naming the field and its range (the flow limit must be > 0; ``inf`` is unlimited).
+
+    """
+    lo, hi = {n: (lo, hi) for n, lo, hi in HYDRAULIC_LIMITS}[name]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not lo <= value <= hi:
+        raise K2GenError(name, f"{lo:g} <= {name} <= {hi:g}", value)
+    if name == "flow_limit_bar_per_s" and not value > 0.0:
+        raise K2GenError(name, "> 0 bar/s (inf: unlimited)", value)
+    return float(value)
 
 
 def dump_pole_gain(pole: float | np.ndarray, gain: float | np.ndarray,

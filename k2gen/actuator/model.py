@@ -15,6 +15,7 @@ from typing import Any
 
 import tomllib
 
+from k2gen.actuator.hydraulics import MODEL_FILE_KEYS, check_hydraulic
 from k2gen.errors import K2GenError
 
 BUILTIN_DIR = Path(__file__).resolve().parent / "models"
@@ -102,6 +103,10 @@ class HammersteinModel:
         Transport delay before the current lag, whole samples.
     lag_s : float
         Time constant of the first-order current lag, s (0: none).
+    hydraulics : tuple of (str, float)
+        The clutch's own hydraulics the model file states (its optional ``[hydraulics]``
+        table, SPEC.md section 10), sorted by name: what the SIL and the campaign simulate
+        on top of the Hammerstein model. The controllers are built from the regions alone.
 
     """
 
@@ -110,6 +115,7 @@ class HammersteinModel:
     limits: Limits = Limits()
     delay_samples: int = 0
     lag_s: float = 0.0
+    hydraulics: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if not self.regions or not math.isinf(self.regions[-1].p_upper_bar):
@@ -123,6 +129,13 @@ class HammersteinModel:
                              self.delay_samples)
         if not (math.isfinite(self.lag_s) and 0.0 <= self.lag_s <= 1.0):
             raise K2GenError("lag_s", "0 <= lag_s <= 1 s", self.lag_s)
+        for key, value in self.hydraulics:
+            if key not in MODEL_FILE_KEYS:
+                raise K2GenError(f"hydraulics.{key}", f"one of {list(MODEL_FILE_KEYS)}", value)
+            try:
+                check_hydraulic(key, value)
+            except K2GenError as exc:
+                raise K2GenError(f"hydraulics.{key}", exc.allowed, exc.got) from None
         for k, reg in enumerate(self.regions):
             if reg.u_dz_ma >= self.limits.u_max_ma:
                 raise K2GenError(f"region[{k}].u_dz_ma", f"0 <= u_dz_ma < u_max_ma = "
@@ -204,7 +217,7 @@ def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> Hammers
     try:
         if not isinstance(doc, Mapping):
             raise K2GenError("document", "a TOML table", doc)
-        allowed = set(_TOP_KEYS) | {"region", "fit"}
+        allowed = set(_TOP_KEYS) | {"region", "fit", "hydraulics"}
         unknown = sorted(set(doc) - allowed)
         if unknown:
             raise K2GenError(unknown[0], f"one of {sorted(allowed)}", doc[unknown[0]])
@@ -220,9 +233,13 @@ def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> Hammers
         fit = doc.get("fit", {})
         if not isinstance(fit, Mapping):
             raise K2GenError("fit", "a table of numbers", fit)
+        hyd = doc.get("hydraulics", {})
+        if not isinstance(hyd, Mapping):
+            raise K2GenError("hydraulics", f"a table of {list(MODEL_FILE_KEYS)}", hyd)
         return HammersteinModel(name.strip(), regions, limits,
                                 delay_samples=_number(doc, "delay_samples", "", int),
-                                lag_s=_number(doc, "lag_s", ""))
+                                lag_s=_number(doc, "lag_s", ""),
+                                hydraulics=tuple(sorted(hyd.items())))
     except K2GenError as exc:
         raise K2GenError(f"{source}: {exc.field}", exc.allowed, exc.got) from None
 

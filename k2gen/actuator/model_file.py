@@ -34,21 +34,26 @@ def model_to_mapping(model: HammersteinModel,
             row["p_upper_bar"] = reg.p_upper_bar
         row.update(u_dz_ma=reg.u_dz_ma, pole=reg.pole, gain_bar_per_ma=reg.gain_bar_per_ma)
         doc["region"].append(row)
+    if model.hydraulics:
+        doc["hydraulics"] = {k: float(v) for k, v in model.hydraulics}
     if fit:
         doc["fit"] = {k: float(v) for k, v in fit.items()}
     return doc
 
 
 def model_toml(model: HammersteinModel, fit: Mapping[str, float] | None = None) -> str:
-    """The model file's text: the top-level keys, one ``[[region]]`` table each, ``[fit]``.
+    """The model file's text: top-level keys, one ``[[region]]`` each, ``[hydraulics]``, ``[fit]``.
 
     tomli-w formats every value; the tables are written one by one because tomli-w would
     fold short ones into an inline array, and SPEC.md section 8 shows ``[[region]]`` tables.
     """
     doc = model_to_mapping(model, fit)
     regions, fit_doc = doc.pop("region"), doc.pop("fit", None)
+    hyd_doc = doc.pop("hydraulics", None)
     parts = [tomli_w.dumps(doc)]
     parts += [f"[[region]]\n{tomli_w.dumps(row)}" for row in regions]
+    if hyd_doc:
+        parts.append(f"[hydraulics]\n{tomli_w.dumps(hyd_doc)}")
     if fit_doc:
         parts.append(f"[fit]\n{tomli_w.dumps(fit_doc)}")
     return "\n".join(parts)

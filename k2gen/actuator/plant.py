@@ -9,7 +9,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from k2gen.actuator.hydraulics import (
+    HYDRAULIC_LIMITS,
     KISS_P_BAR,
+    check_hydraulic,
     dump_pole_gain,
     filter_pole,
     leak_sample,
@@ -102,13 +104,8 @@ class Perturbations:
                 raise K2GenError(name, "-0.5 <= fraction <= 0.5", value)
         if not (isinstance(self.delay_samples, int) and 0 <= self.delay_samples <= 1000):
             raise K2GenError("delay_samples", "an integer 0..1000", self.delay_samples)
-        for name, lo, hi in HYDRAULIC_LIMITS:
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and lo <= value <= hi):
-                raise K2GenError(name, f"{lo:g} <= {name} <= {hi:g}", value)
-        if not self.flow_limit_bar_per_s > 0.0:
-            raise K2GenError("flow_limit_bar_per_s", "> 0 bar/s (inf: unlimited)",
-                             self.flow_limit_bar_per_s)
+        for name, _, _ in HYDRAULIC_LIMITS:
+            check_hydraulic(name, getattr(self, name))
 
     @property
     def hydraulics(self) -> bool:
@@ -118,18 +115,18 @@ class Perturbations:
                     or self.sensor_filter_s or self.leak_drop_frac)
 
 
-#: (field, lowest, highest) a hydraulic effect may take (wider than SPEC.md section 10's
-#: envelope, which :mod:`k2gen.actuator.envelope` samples)
-HYDRAULIC_LIMITS = (
-    ("fill_volume_ma_s", 0.0, 1000.0),
-    ("dump_ratio", 0.05, 20.0),
-    ("flow_limit_bar_per_s", 0.0, math.inf),
-    ("line_freq_hz", 0.0, 1000.0),
-    ("line_damping", 0.05, 5.0),
-    ("sensor_filter_s", 0.0, 1.0),
-    ("leak_drop_frac", 0.0, 0.9),
-    ("leak_time_s", 0.0, 1e6),
-)
+
+
+def with_model_hydraulics(model: HammersteinModel, pert: Perturbations) -> Perturbations:
+    """``pert`` with the model file's own hydraulics where ``pert`` leaves a field at its default.
+
+    A model file's ``[hydraulics]`` are the valve's; a perturbation that sets a field (an
+    envelope's draw, a corner) replaces that field.
+    """
+    default = Perturbations()
+    own = {k: v for k, v in model.hydraulics
+           if getattr(pert, k) == getattr(default, k)}
+    return replace(pert, **own) if own else pert
 
 
 #: the drift within a run reaches its full fraction after this long, s (SPEC.md section 7)
@@ -202,6 +199,7 @@ class Plant:
 
     def __post_init__(self) -> None:
         ts_s = self.model.limits.ts_s
+        self.pert = with_model_hydraulics(self.model, self.pert)
         self._regions = [drifted_region(r, self.pert, ts_s) for r in self.model.regions]
         self._rng = np.random.default_rng(self.pert.seed)
         lag_s = self.pert.current_lag_s

@@ -158,9 +158,9 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
         raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
                          "or --preset", " ".join(args.controllers))
-    from k2gen.sil.suite import PLANT_CASES, Generated, generated_for_model
+    from k2gen.sil.suite import HYDRAULIC_CASES, PLANT_CASES, Generated, generated_for_model
 
-    generated, plants = Generated(), PLANT_CASES
+    generated, plants = Generated(), PLANT_CASES + HYDRAULIC_CASES
     if args.plant:
         plants = (_plant_case(args.plant),)
     if args.model:

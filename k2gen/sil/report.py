@@ -37,6 +37,8 @@ class StepRow:
     level_pct: int
     metrics: StepMetrics
     optimal_rise_ms: float
+    #: RMS of u(k) - u(k-1) over the hold after settling, mA (SPEC.md section 11)
+    du_rms_ma: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -54,18 +56,25 @@ def _fmt(value: float, digits: int = 1) -> str:
 
 
 def step_table(rows: Sequence[StepRow]) -> str:
-    """Markdown table of the steps, with the physical limit and the thesis beside them."""
+    """Markdown table of the steps, with the physical limit and the thesis beside them.
+
+    With the hold's RMS command change (SPEC.md section 11) beside settling, when the rows
+    carry it.
+    """
+    du = any(not math.isnan(r.du_rms_ma) for r in rows)
     head = ("| controller | plant | step % P_max | overshoot % (≤ 10) | T_r ms (≤ 120) "
-            "| time-optimal T_r ms | T_s ms (≤ 120) | e_ss % P_max "
-            "| thesis ŝ % / T_r / T_s |\n"
-            "|---|---|---|---|---|---|---|---|---|\n")
+            "| time-optimal T_r ms | T_s ms (≤ 120) | " + ("RMS du mA | " if du else "")
+            + "e_ss % P_max | thesis ŝ % / T_r / T_s |\n"
+            "|---|---|---|---|---|---|---|---|---|" + ("---|" if du else "") + "\n")
     lines = []
     for r in rows:
         m = r.metrics
         thesis = thesis_cell(r.controller, r.level_pct)
+        du_cell = f"| {_fmt(r.du_rms_ma, 1)} " if du else ""
         lines.append(f"| {r.controller} | {r.plant} | {r.level_pct} | {_fmt(m.overshoot_pct)} "
                      f"| {_fmt(m.rise_ms, 0)} | {_fmt(r.optimal_rise_ms, 0)} "
-                     f"| {_fmt(m.settle_ms, 0)} | {_fmt(m.ess_pct_pmax, 3)} | {thesis} |")
+                     f"| {_fmt(m.settle_ms, 0)} {du_cell}| {_fmt(m.ess_pct_pmax, 3)} "
+                     f"| {thesis} |")
     return head + "\n".join(lines) + "\n"
 
 

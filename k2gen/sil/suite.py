@@ -22,9 +22,9 @@ from k2gen.controllers.spec import ControllerSpec
 from k2gen.native.build import BUILD_DIR, GENERATED_DIR
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import Trajectory, run_closed_loop
-from k2gen.sil.metrics import step_metrics, tracking_metrics
+from k2gen.sil.metrics import hold_metrics, leak_window, step_metrics, tracking_metrics
 from k2gen.sil.report import StepRow, TrackingRow, plot_trajectory, step_table, tracking_table
-from k2gen.sil.scenarios import Scenario, all_scenarios
+from k2gen.sil.scenarios import Scenario, all_scenarios, step
 
 #: the perturbed plant of the robustness requirement: noise, delay, current lag, dead zone off
 PERTURBED = Perturbations(noise_sigma_bar=0.05, delay_samples=2, current_lag_s=3e-3,
@@ -33,10 +33,14 @@ PERTURBED = Perturbations(noise_sigma_bar=0.05, delay_samples=2, current_lag_s=3
 
 @dataclass(frozen=True)
 class PlantCase:
-    """A named plant configuration of the suite."""
+    """A named plant configuration of the suite.
+
+    ``levels``: run only the steps to these fractions of P_max on it (all scenarios: None).
+    """
 
     name: str
     make: Callable[[], Plant]
+    levels: tuple[float, ...] | None = None
 
 
 PLANT_CASES = (
@@ -44,6 +48,50 @@ PLANT_CASES = (
     PlantCase("three-region", lambda: Plant(THREE_REGION_MODEL)),
     PlantCase("single perturbed", lambda: Plant(SINGLE_MODEL, PERTURBED)),
 )
+
+#: sensor noise on the hydraulic plants: SPEC.md section 11's lower bound, so each run's
+#: command activity is measured where its limit is 5 mA
+HYDRAULIC_NOISE_BAR = 0.02
+#: one plant per effect of SPEC.md section 10, at a hard end of its range, with one step:
+#: (name, base model, the effect, step level)
+HYDRAULIC_EFFECTS = (
+    ("fill 40 mA*s", SINGLE_MODEL, {"fill_volume_ma_s": 40.0}, 0.25),
+    ("dump x0.4", THREE_REGION_MODEL, {"dump_ratio": 0.4}, 0.5),
+    ("flow 300 bar/s", THREE_REGION_MODEL, {"flow_limit_bar_per_s": 300.0}, 0.5),
+    ("line 40 Hz z 0.3", THREE_REGION_MODEL, {"line_freq_hz": 40.0, "line_damping": 0.3},
+     0.75),
+    ("filter 5 ms", SINGLE_MODEL, {"sensor_filter_s": 5e-3}, 0.5),
+    ("leak -20 % at 0.6 s", THREE_REGION_MODEL, {"leak_drop_frac": 0.2, "leak_time_s": 0.6},
+     0.5),
+)
+
+
+def _hydraulic_case(name: str, model: HammersteinModel, effect: dict, level: float
+                    ) -> PlantCase:
+    pert = Perturbations(noise_sigma_bar=HYDRAULIC_NOISE_BAR, seed=27, **effect)
+    return PlantCase(f"{model.name} + {name}", lambda: Plant(model, pert), (level,))
+
+
+#: the plants of SPEC.md section 10 that ``k2gen sil`` runs beside :data:`PLANT_CASES`
+HYDRAULIC_CASES = tuple(_hydraulic_case(*e) for e in HYDRAULIC_EFFECTS)
+
+
+def optimal_rise_ms(plant: Plant, p_target_bar: float) -> float:
+    """10-90 % rise of ``plant``'s true pressure with the current at U_max from rest, ms.
+
+    Every effect of the plant is in it (delay, lag, hydraulics); NaN when 90 % is not
+    reached within 2 s.
+    """
+    plant.reset()
+    u_max, ts = plant.model.limits.u_max_ma, plant.model.limits.ts_s
+    k10 = None
+    for k in range(int(round(2.0 / ts))):
+        if k10 is None and plant.p_bar >= 0.1 * p_target_bar:
+            k10 = k
+        if plant.p_bar >= 0.9 * p_target_bar:
+            return (k - k10) * ts * 1e3
+        plant.step(u_max)
+    return float("nan")
 
 
 def model_plant_cases(model: HammersteinModel) -> tuple[PlantCase, ...]:
@@ -129,18 +177,26 @@ class SuiteResult:
     report_md: str = ""
 
 
-def _record(result: SuiteResult, label: str, case: str, sc: Scenario, tr: Trajectory,
-            model_for_limit: HammersteinModel) -> None:
+def _record(result: SuiteResult, label: str, case: PlantCase, sc: Scenario, tr: Trajectory
+            ) -> None:
+    plant = case.make()
+    model_for_limit, pert = plant.model, plant.pert
     p_max = model_for_limit.limits.p_max_bar
     if sc.name.startswith("step "):
         seg = sc.steps[0]
-        m = step_metrics(tr.p_bar, seg, sc.ts_s, p_max)
+        leak = leak_window(pert.leak_time_s, pert.leak_drop_frac, sc.ts_s)
+        m = step_metrics(tr.p_bar, seg, sc.ts_s, p_max, exclude=leak)
+        hold = hold_metrics(tr.p_bar, tr.u_ma, seg, sc.ts_s, m.settle_ms, exclude=leak)
         level = int(round(seg.to_bar / p_max * 100))
-        limit_ms = time_optimal_rise_s(model_for_limit, seg.to_bar) * 1e3
-        result.step_rows.append(StepRow(label, case, level, m, limit_ms))
+        # the hydraulic plants' limit is their own (fill, line and all); the others' is
+        # the model's, as SPEC.md section 2 defines it
+        limit_ms = (optimal_rise_ms(plant, seg.to_bar) if pert.hydraulics
+                    else time_optimal_rise_s(model_for_limit, seg.to_bar) * 1e3)
+        result.step_rows.append(StepRow(label, case.name, level, m, limit_ms,
+                                        hold.du_rms_ma))
     else:
         result.tracking_rows.append(
-            TrackingRow(label, case, sc.name, tracking_metrics(tr.p_bar, tr.r_bar, tr.u_ma,
+            TrackingRow(label, case.name, sc.name, tracking_metrics(tr.p_bar, tr.r_bar, tr.u_ma,
                                                                p_max)))
 
 
@@ -193,15 +249,16 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
     result = SuiteResult()
     u_dz = closed_below_ma(c64.calibration)
     for case in plant_cases:
-        model = case.make().model
-        for sc in scenarios:
+        case_scenarios = (scenarios if case.levels is None else
+                          [step(level, c64.spec.limits) for level in case.levels])
+        for sc in case_scenarios:
             tr = run_closed_loop(c64, case.make(), sc)
             tr_ref = run_closed_loop(ref, case.make(), sc)
             key = f"{case.name} / {sc.name}"
             result.bit_exact[key] = trajectories_identical(tr, tr_ref)
             result.f32_max_dw_ma[key] = float(np.max(np.abs(
                 effective_current(replay(c32, tr), u_dz) - effective_current(tr.u_ma, u_dz))))
-            _record(result, prefix, case.name, sc, tr, model)
+            _record(result, prefix, case, sc, tr)
             name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
             if mdf_dir is not None:
                 result.mdf_files.append(write_run_mdf(mdf_dir / f"{name}.mf4", c64, tr))
@@ -227,7 +284,10 @@ def suite_markdown(prefix: str, result: SuiteResult) -> str:
         "10-90 % rise with u held at U_max (SPEC.md section 2). Thesis: the result of the "
         "same architecture (Table 4, adaptive MPC; Table 1, multi-MPC for the constrained MPC).",
         "The perturbed plant: noise sigma 0.05 bar, 2-sample delay, 3 ms current lag, "
-        "dead zone +10 %.",
+        "dead zone +10 %. A plant named `+ effect` has one effect of the clutch's hydraulics "
+        f"(SPEC.md section 10) and {HYDRAULIC_NOISE_BAR} bar of noise; its time-optimal rise "
+        "is its own. RMS du: the RMS of u(k) - u(k-1) over the hold after settling, mA "
+        "(SPEC.md section 11: <= 5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar).",
         "",
         "## Steps from 0",
         "",

@@ -169,3 +169,43 @@ def test_bad_hydraulics_name_the_field(kwargs, field) -> None:
     with pytest.raises(K2GenError) as exc:
         Perturbations(**kwargs)
     assert exc.value.field == field
+
+
+def test_a_model_file_may_carry_its_hydraulics_and_the_plants_simulate_them(tmp_path) -> None:
+    from dataclasses import replace
+
+    from k2gen.actuator.batch_plant import BatchPlant
+    from k2gen.actuator.model import read_model_file
+    from k2gen.actuator.model_file import model_toml, write_model_file
+
+    own = (("dump_ratio", 0.5), ("line_damping", 0.4), ("line_freq_hz", 50.0))
+    valve = replace(THREE_REGION_MODEL, name="bench", hydraulics=own)
+    path = write_model_file(valve, tmp_path / "bench.toml")
+    assert "[hydraulics]" in model_toml(valve)
+    assert read_model_file(path) == valve
+    assert "[hydraulics]" not in model_toml(THREE_REGION_MODEL)  # optional: absent when none
+    # the plant of the file is the Hammerstein model with those effects
+    u = np.r_[np.full(300, 800.0), np.zeros(300)]
+    from_file, _ = run(Plant(valve), u)
+    by_hand, _ = run(Plant(THREE_REGION_MODEL, Perturbations(**dict(own))), u)
+    assert from_file.tobytes() == by_hand.tobytes()
+    # a perturbation that sets a field replaces the file's; the others stay
+    assert Plant(valve, Perturbations(line_freq_hz=90.0)).pert.line_freq_hz == 90.0
+    assert Plant(valve, Perturbations(line_freq_hz=90.0)).pert.dump_ratio == 0.5
+    assert BatchPlant([(valve, Perturbations())]).perts[0] == Plant(valve).pert
+
+
+@pytest.mark.parametrize("table,field", [
+    ({"line_freq_hz": -5.0}, "hydraulics.line_freq_hz"),
+    ({"leak_drop_frac": 0.1}, "hydraulics.leak_drop_frac"),  # an event, not the valve's
+    ({"dump_ratio": "fast"}, "hydraulics.dump_ratio"),
+])
+def test_a_bad_hydraulics_table_names_its_field(table, field) -> None:
+    from k2gen.actuator.model import model_from_mapping
+    from k2gen.actuator.model_file import model_to_mapping
+
+    doc = model_to_mapping(SINGLE_MODEL)
+    doc["hydraulics"] = table
+    with pytest.raises(K2GenError) as exc:
+        model_from_mapping(doc, "v.toml")
+    assert exc.value.field == f"v.toml: {field}"
