@@ -256,6 +256,9 @@ DOC_PAGES = {
     "robustness": ("the shipped controllers over the envelope, before and after the valve "
                    "bank, with the corners", "k2gen.studies.robustness:robustness_page",
                    "docs/robustness.md", True),
+    "hydraulics": ("the shipped controllers on the clutch's hydraulics (SPEC 10) and their "
+                   "command activity (SPEC 11)", "k2gen.studies.hydraulics:hydraulics_markdown",
+                   "docs/hydraulics.md", False),
 }
 
 

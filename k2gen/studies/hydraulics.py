@@ -1,0 +1,174 @@
+"""``python -m k2gen hydraulics``: docs/hydraulics.md, the controllers on the clutch's hydraulics.
+
+The shipped controllers on the plants of SPEC.md section 10, and their command activity
+(section 11). What the controller work of issue 27 must fix, measured: per shipped
+controller, the pass rates of a sample of the hydraulics envelope (section 10 with section
+7) and of the standard envelope, each criterion in a column of its own; section 10's
+corners by effect; and the RMS of u(k) - u(k-1) on holds at sigma 0.02 and 0.05 bar on
+both base models.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from k2gen.actuator.envelope import BASE_MODELS, EnvelopeSample, sample_envelope
+from k2gen.actuator.model import MODELS
+from k2gen.actuator.plant import Perturbations
+from k2gen.campaign.corners import HYDRAULIC_CORNERS, corner_name, hydraulic_corner_samples
+from k2gen.campaign.runner import LEVELS, run_chunk
+from k2gen.controllers import catalogue
+from k2gen.sil.metrics import du_limit_ma
+
+SAMPLES, SEED = 300, 27
+#: the sensor noise of the holds: section 11's two points
+HOLD_SIGMAS_BAR = (0.02, 0.05)
+#: the verdict columns of a campaign row, in the page's order
+VERDICTS = ("passed", "stable", "leak_ok", "activity_ok")
+
+
+def _criterion(r: dict) -> bool:
+    """Sections 7 and 10 together: the step, the hold's stability, the leak's recovery."""
+    return bool(r["passed"] and r["stable"] and r["leak_ok"])
+
+
+def _pct(n: int, d: int) -> str:
+    return f"{100.0 * n / d:.1f}" if d else "n/a"
+
+
+def envelope_line(prefix: str, rows: list[dict]) -> str:
+    """One table line: each criterion's pass rate over the reachable runs, and RMS du."""
+    reach = [r for r in rows if r["reachable"]]
+    n = len(reach)
+    counts = [sum(bool(r[v]) for r in reach) for v in VERDICTS]
+    du = np.array([r["du_rms_ma"] for r in reach])
+    crit = sum(_criterion(r) for r in reach)
+    return (f"| {prefix} | {n} | " + " | ".join(_pct(c, n) for c in counts)
+            + f" | {_pct(crit, n)} | {_pct(sum(bool(r['passed_all']) for r in reach), n)} "
+            f"| {np.nanmedian(du):.1f} / {np.nanpercentile(du, 95):.0f} / {np.nanmax(du):.0f} |")
+
+
+ENVELOPE_HEAD = ["| controller | reachable runs | section 7 % | stable % | leak ok % | quiet % "
+                 "| 7 + 10 % | all % | RMS du median / 95th pct / worst mA |",
+                 "|---|---|---|---|---|---|---|---|---|"]
+
+
+def corner_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
+    """Per controller and effect: corners meeting sections 7 + 10 (reachable), and quiet."""
+    names = [name for name, _ in HYDRAULIC_CORNERS]
+    lines = ["| controller | " + " | ".join(names) + " | all corners |",
+             "|---|" + "---|" * (len(names) + 1)]
+    for prefix, rows in rows_by_prefix.items():
+        by = defaultdict(list)
+        for r in rows:
+            if r["reachable"]:
+                by[r["effect"]].append(r)
+        cells = [f"{sum(_criterion(r) for r in by[n])}/{len(by[n])}" for n in names]
+        every = [r for n in names for r in by[n]]
+        lines.append(f"| {prefix} | " + " | ".join(cells)
+                     + f" | {sum(_criterion(r) for r in every)}/{len(every)} |")
+    return lines
+
+
+def hold_samples() -> list[EnvelopeSample]:
+    """Each base model at each hold noise, nothing else perturbed (fixed noise seeds)."""
+    out = []
+    for i, (base, sigma) in enumerate((b, s) for b in BASE_MODELS for s in HOLD_SIGMAS_BAR):
+        out.append(EnvelopeSample(i, base, Perturbations(noise_sigma_bar=sigma, seed=2700 + i),
+                                  MODELS[base]))
+    return out
+
+
+def hold_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
+    """RMS du on the holds per base, noise and level, against section 11's limit."""
+    keys = [(b, s, lv) for b in BASE_MODELS for s in HOLD_SIGMAS_BAR
+            for lv in (int(round(x * 100)) for x in LEVELS)]
+    head = " | ".join(f"{b} {s:g} bar {lv} %" for b, s, lv in keys)
+    lines = [f"| controller | {head} | within limit |", "|---|" + "---|" * (len(keys) + 1)]
+    for prefix, rows in rows_by_prefix.items():
+        by = {(r["base"], r["noise_sigma_bar"], r["level_pct"]): r for r in rows}
+        cells = [f"{by[k]['du_rms_ma']:.1f}" for k in keys]
+        ok = sum(bool(by[k]["activity_ok"]) for k in keys)
+        lines.append(f"| {prefix} | " + " | ".join(cells) + f" | {ok}/{len(keys)} |")
+    limits = " | ".join(f"{du_limit_ma(s):g}" for _, s, _ in keys)
+    lines.append(f"| *limit* | {limits} | |")
+    return lines
+
+
+def measure(prefixes: tuple[str, ...] = catalogue.shipped_names(), samples: int = SAMPLES,
+            seed: int = SEED) -> dict[str, dict[str, list[dict]]]:
+    """Every run of the page: per set (hydraulics, standard, corners, holds), per controller."""
+    hyd = sample_envelope(samples, seed, envelope="hydraulics")
+    std = sample_envelope(samples, seed)
+    corners = hydraulic_corner_samples()
+    effect = {c.index: corner_name(c) for c in corners}
+    holds = hold_samples()
+    out: dict[str, dict[str, list[dict]]] = defaultdict(dict)
+    for prefix in prefixes:
+        out["hydraulics"][prefix] = run_chunk(prefix, hyd)
+        out["standard"][prefix] = run_chunk(prefix, std)
+        out["corners"][prefix] = [{**r, "effect": effect[r["sample"]]}
+                                  for r in run_chunk(prefix, corners)]
+        out["holds"][prefix] = run_chunk(prefix, holds)
+    return out
+
+
+def hydraulics_markdown() -> str:
+    """The page: what the shipped controllers do on section 10's plants and holds."""
+    runs = measure()
+    lines = [
+        "# The clutch's own hydraulics and the command activity: where the controllers are",
+        "",
+        "Written by `python -m k2gen hydraulics` (k2gen/studies/hydraulics.py); every "
+        "figure below is measured by it, in the batch engine, with each controller's default "
+        "calibration. The plants (the hydraulics of the requirements' section 10) and the "
+        "criteria (sections 7, 10 and 11) are described, with the choices they needed, in "
+        "[requirements-hydraulics-choices.md](requirements-hydraulics-choices.md).",
+        "",
+        "Columns: *section 7* is the step criterion (overshoot, steady error, rise and "
+        "settling against the plant's own time-optimal figures, its hydraulics included); "
+        "*stable* the hold's true peak-to-peak within 6 sigma + one quantization step + "
+        "0.2 bar (no limit cycle); *leak ok* back in the 5 % band within 120 ms of a leak "
+        "change; *quiet* the hold's RMS of u(k) - u(k-1) within 5 mA (sigma <= 0.02 bar) .. "
+        "10 mA (0.05 bar); *7 + 10* the first three together; *all* every one. Rates are over "
+        "the reachable runs.",
+        "",
+        f"## The hydraulics envelope ({SAMPLES} plants x 3 levels, seed {SEED})",
+        "",
+        "Every sample has every effect of section 10 (fill 5..40 mA*s, dump ratio 0.4..1, "
+        "flow limit 300 bar/s..unlimited, line 30..100 Hz with damping 0.3..0.7, sensor "
+        "filter 0..5 ms, a leak change of 0..20 % between 0.4 and 1.0 s) on top of a draw "
+        "of section 7's envelope.",
+        "",
+        *ENVELOPE_HEAD,
+        *(envelope_line(p, rows) for p, rows in runs["hydraulics"].items()),
+        "",
+        f"## The standard envelope, the same {SAMPLES} plants' seed (section 7 alone)",
+        "",
+        "The section 7 column is what [robustness.md](robustness.md) measures on 10,000 "
+        "plants; the others are new. A campaign's `passed` column is section 7's alone; "
+        "`stable`, `leak_ok` and `activity_ok` are columns of their own and `passed_all` "
+        "all of them: counted in one verdict, the rates would drop to the *all* column.",
+        "",
+        *ENVELOPE_HEAD,
+        *(envelope_line(p, rows) for p, rows in runs["standard"].items()),
+        "",
+        "## Section 10's corners (sections 7 + 10, reachable runs)",
+        "",
+        "One effect at a time at an end of its range, on both base models, delay 0 and 3 "
+        "samples, lag 0 and 5 ms, 0.05 bar of noise, three levels: 24 runs per effect "
+        "(`k2gen.campaign.corners.hydraulic_corner_samples`).",
+        "",
+        *corner_lines(runs["corners"]),
+        "",
+        "## Command activity on holds (section 11)",
+        "",
+        "RMS of u(k) - u(k-1) over the hold after settling of a 1.5 s step, mA, on each base "
+        "model with only sensor noise, at sigma 0.02 and 0.05 bar.",
+        "",
+        *hold_lines(runs["holds"]),
+        "",
+    ]
+    return "\n".join(lines)
