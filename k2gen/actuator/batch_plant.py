@@ -2,9 +2,9 @@
 
 Each instance has its own model and perturbations and follows the same arithmetic, in the
 same order, as a :class:`Plant`: a test holds every instance to its scalar twin within
-1e-12 bar, sample for sample, on every perturbation of SPEC.md sections 7 and 10. Models with fewer
-regions are padded with copies of their last region, which changes nothing: a copy is never
-chosen below an unbounded boundary, and blends into itself.
+1e-12 bar, sample for sample, on every perturbation of docs/requirements.md §7 and §8.
+Models with fewer regions are padded with copies of their last region, which changes
+nothing: a copy is never chosen below an unbounded boundary, and blends into itself.
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ class BatchPlant:
         self.reset()
 
     def _hydraulics(self, col) -> None:
-        """The per-instance constants of SPEC.md section 10, each effect only where it is on."""
+        """Per-instance constants of docs/requirements.md §8, each effect only where it is on."""
         perts, ts = self.perts, self.ts_s
         self._fill0 = col("fill_volume_ma_s")[:, 0]
         self._dump = col("dump_ratio")[:, 0]

@@ -1,13 +1,13 @@
-"""The realistic actuator envelopes of SPEC.md sections 7 and 10, and samples of them.
+"""The realistic actuator envelopes of docs/requirements.md §7 and §8, and samples of them.
 
 Every shipped controller must meet the requirements over these envelopes. A sample is one
 plant: a base model and one value of every perturbation. Samples come from a Latin
 hypercube (``scipy.stats.qmc``), so that a few hundred already cover every range evenly,
 and the same seed always gives the same plants.
 
-Two envelopes (:data:`ENVELOPES`): ``standard`` is section 7 alone; ``hydraulics`` is
-section 10's effects (fill, dump, flow limit, line, sensor filter, leak change) drawn
-together with section 7's, every one over its whole range in every sample.
+Two envelopes (:data:`ENVELOPES`): ``standard`` is §7 alone; ``hydraulics`` is
+§8's effects (fill, dump, flow limit, line, sensor filter, leak change) drawn
+together with §7's, every one over its whole range in every sample.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from k2gen.actuator.model import MODELS, HammersteinModel
 from k2gen.actuator.plant import Perturbations
 from k2gen.errors import K2GenError
 
-#: (name, low, high) of every continuous perturbation, SPEC.md section 7
+#: (name, low, high) of every continuous perturbation, docs/requirements.md §7
 RANGES = (
     ("current_lag_s", 0.0, 5e-3),
     ("time_constant_factor", 0.7, 1.3),
@@ -34,7 +34,7 @@ RANGES = (
     ("drift_time_constant_frac", -0.15, 0.15),
     ("drift_gain_frac", -0.15, 0.15),
 )
-#: (name, low, high) of every effect of SPEC.md section 10, drawn uniformly, except the
+#: (name, low, high) of every effect of docs/requirements.md §8, drawn uniformly, except the
 #: flow limit: its high end is "unlimited", so its reciprocal is drawn uniformly in
 #: [0, 1 / low) (half the plants are limited below 2 x 300 bar/s)
 HYDRAULIC_RANGES = (

@@ -1,4 +1,4 @@
-"""The clutch's own hydraulics beyond the Hammerstein model (SPEC.md section 10).
+"""The clutch's own hydraulics beyond the Hammerstein model (docs/requirements.md §8).
 
 What the reference plant (:mod:`k2gen.actuator.plant`) and the batch plant
 (:mod:`k2gen.actuator.batch_plant`) both need, written once so that they do the same
@@ -7,7 +7,8 @@ for a dump ratio, and the exact zero-order-hold discretization of the oil line.
 
 The signal chain, in order (one sampling period): current delay and lag -> valve (dead zone,
 regions, dump ratio, leak change) -> flow limit -> fill -> line -> sensor filter -> noise
--> quantization. The choices SPEC.md leaves open are in docs/requirements-hydraulics-choices.md.
+-> quantization. The choices the requirements leave open are in
+docs/requirements-hydraulics-choices.md.
 """
 
 from __future__ import annotations
@@ -18,11 +19,11 @@ import numpy as np
 
 from k2gen.errors import K2GenError
 
-#: during the fill phase the pressure stays at or below this, bar (SPEC.md section 10)
+#: during the fill phase the pressure stays at or below this, bar (docs/requirements.md §8)
 KISS_P_BAR = 0.3
 
 #: (field, lowest, highest) a hydraulic effect may take in a plant or a model file (wider
-#: than SPEC.md section 10's envelope, which :mod:`k2gen.actuator.envelope` samples)
+#: than docs/requirements.md §8's envelope, which :mod:`k2gen.actuator.envelope` samples)
 HYDRAULIC_LIMITS = (
     ("fill_volume_ma_s", 0.0, 1000.0),
     ("dump_ratio", 0.05, 20.0),

@@ -47,7 +47,7 @@ class Perturbations:
         Slow drift within a run (heating): time constant and steady gain move linearly by
         these fractions over the first ``DRIFT_S`` of the run, then stay.
     fill_volume_ma_s : float
-        Fill phase (kiss point, SPEC.md section 10): the pressure stays at or below
+        Fill phase (kiss point, docs/requirements.md §8): the pressure stays at or below
         ``KISS_P_BAR`` until the integral of the current above the dead zone has reached
         this, mA*s (0: the clutch starts filled).
     dump_ratio : float
@@ -109,7 +109,7 @@ class Perturbations:
 
     @property
     def hydraulics(self) -> bool:
-        """True when any effect of SPEC.md section 10 is on."""
+        """True when any effect of docs/requirements.md §8 is on."""
         return bool(self.fill_volume_ma_s or self.dump_ratio != 1.0
                     or math.isfinite(self.flow_limit_bar_per_s) or self.line_freq_hz
                     or self.sensor_filter_s or self.leak_drop_frac)
@@ -129,7 +129,7 @@ def with_model_hydraulics(model: HammersteinModel, pert: Perturbations) -> Pertu
     return replace(pert, **own) if own else pert
 
 
-#: the drift within a run reaches its full fraction after this long, s (SPEC.md section 7)
+#: the drift within a run reaches its full fraction after this long, s (docs/requirements.md §7)
 DRIFT_S = 1.5
 
 
@@ -204,7 +204,7 @@ class Plant:
         self._rng = np.random.default_rng(self.pert.seed)
         lag_s = self.pert.current_lag_s
         self._lag_pole = math.exp(-ts_s / lag_s) if lag_s else 0.0
-        # the model's own delay and lag (SPEC.md section 8) come before the perturbation's
+        # the model's own delay and lag (docs/model-file.md §1) come before the perturbation's
         self._delay = self.model.delay_samples + self.pert.delay_samples
         self._model_lag_pole = self.model.lag_pole
         self._drifting = bool(self.pert.drift_time_constant_frac or self.pert.drift_gain_frac)

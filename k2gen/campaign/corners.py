@@ -1,8 +1,8 @@
 """The corners of the envelopes every shipped controller must pass (issues 14 and 27).
 
-Section 7's (:func:`corner_samples`): delay 0 and 3 samples, current lag 0 and 5 ms, gain
+§7's (:func:`corner_samples`): delay 0 and 3 samples, current lag 0 and 5 ms, gain
 and time-constant scales 0.7 and 1.3, on each base model, with 0.05 bar of sensor noise (the
-other perturbations off). Section 10's (:func:`hydraulic_corner_samples`): one hydraulic
+other perturbations off). §8's (:func:`hydraulic_corner_samples`): one hydraulic
 effect at a time at each end of its range (:data:`HYDRAULIC_CORNERS`), on each base model,
 with delay 0 and 3 samples and lag 0 and 5 ms, the same noise. Each corner has a noise seed
 of its own, fixed, so the verdicts repeat.
@@ -20,8 +20,8 @@ CORNER_DELAYS = (0, MAX_DELAY_SAMPLES)
 CORNER_LAGS_S = (0.0, 5e-3)
 CORNER_SCALES = (0.7, 1.3)
 CORNER_NOISE_BAR = 0.05
-#: SPEC.md section 10's corners: one effect each, at an end of its range. An end where the
-#: effect is off (dump ratio 1, no flow limit, no filter, no leak) is section 7's plant and
+#: docs/requirements.md §8's corners: one effect each, at an end of its range. An end where the
+#: effect is off (dump ratio 1, no flow limit, no filter, no leak) is §7's plant and
 #: not repeated; the line has two ends in frequency and two in damping, the leak two in time.
 HYDRAULIC_CORNERS = (
     ("fill 5 mA*s", {"fill_volume_ma_s": 5.0}),
@@ -62,7 +62,7 @@ def corner_samples(bases: dict[str, HammersteinModel] | None = None) -> list[Env
 
 def hydraulic_corner_samples(bases: dict[str, HammersteinModel] | None = None
                              ) -> list[EnvelopeSample]:
-    """Every section 10 corner on every base model, delay 0/3, lag 0/5 ms: 44 per base.
+    """Every §8 corner on every base model, delay 0/3, lag 0/5 ms: 44 per base.
 
     Examples
     --------

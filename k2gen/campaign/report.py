@@ -14,6 +14,7 @@ import pyarrow as pa  # noqa: E402
 
 from k2gen.actuator.envelope import HYDRAULIC_RANGES, RANGES  # noqa: E402
 from k2gen.actuator.plant import Perturbations  # noqa: E402
+from k2gen.sil.metrics import SS_WINDOW_S  # noqa: E402
 
 WORST = 10
 
@@ -38,16 +39,16 @@ def summary_markdown(table: pa.Table, title: str = "Campaign") -> str:
     """Pass rate per controller and level, and the worst runs with their parameters."""
     c = _columns(table)
     lines = [f"# {title}", "",
-             "Pass criterion: SPEC.md section 7 (overshoot <= 10 %, steady-state error <= 0.5 % "
-             "P_max over the last 200 ms, rise <= max(120 ms, 1.5 x the time-optimal rise of the "
-             "plant), settling <= max(120 ms, 2 x its time to 90 % at U_max)). A level the "
-             "plant cannot hold at U_max with 5 % margin is out of reach: reported, not "
-             "counted.", "",
-             "Beside it, over the reachable runs: stable (SPEC.md section 10: after settling, "
-             "the true pressure's peak-to-peak within 6 sigma + one quantization step + "
-             "0.2 bar; and back in the band within 120 ms of a leak change), quiet (section "
-             "11: the hold's RMS of u(k) - u(k-1) within 5 mA at sigma <= 0.02 bar .. 10 mA at "
-             "0.05 bar), and all of them.", "",
+             "Pass criterion: docs/requirements.md §7 (overshoot <= 10 %, steady-state error "
+             f"<= 0.5 % P_max over the last {SS_WINDOW_S * 1e3:.0f} ms, rise <= max(120 ms, "
+             "1.5 x the time-optimal rise of the plant), settling <= max(120 ms, 2 x its time "
+             "to 90 % at U_max)). A level the plant cannot hold at U_max with 5 % margin is out "
+             "of reach: reported, not counted.", "",
+             "Beside it, over the reachable runs: stable (docs/requirements.md §8: after "
+             "settling, the true pressure's peak-to-peak within 6 sigma + one quantization step "
+             "+ 0.2 bar; and back in the band within 120 ms of a leak change), quiet (§9: the "
+             "hold's RMS of u(k) - u(k-1) within 5 mA at sigma <= 0.02 bar .. 10 mA at 0.05 "
+             "bar), and all of them.", "",
              "| controller | level % | runs | out of reach | passed | pass rate % | stable % "
              "| quiet % | RMS du median / worst mA | all % |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -59,7 +60,7 @@ def summary_markdown(table: pa.Table, title: str = "Campaign") -> str:
             n_pass = int(np.sum(c["passed"][reach]))
             rate = 100.0 * n_pass / n_reach
             extra = "| n/a | n/a | n/a | n/a"
-            if "activity_ok" in c:  # tables from before sections 10 and 11 lack them
+            if "activity_ok" in c:  # tables from before §8 and §9 lack them
                 du = c["du_rms_ma"][reach]
                 stable = c["stable"][reach] & c["leak_ok"][reach]
                 extra = (f"| {100.0 * np.mean(stable):.1f} "
@@ -107,7 +108,7 @@ def plot_maps(table: pa.Table, out_dir: Path) -> list[Path]:
     """One PNG per controller: pass-rate maps and the distributions of the metrics.
 
     Pass rate over delay x lag and over gain x time constant; overshoot and settling time;
-    where the controller chatters (SPEC.md section 11's verdict over noise x delay, and the
+    where the controller chatters (docs/requirements.md §9's verdict over noise x delay, and the
     hold's RMS command change against its limit), when the table has them.
     """
     c = _columns(table)
@@ -134,7 +135,7 @@ def plot_maps(table: pa.Table, out_dir: Path) -> list[Path]:
         if activity:
             _rate_map(axes[2, 0], c["noise_sigma_bar"][sel], c["delay_samples"][sel] + 0.0,
                       c["activity_ok"][sel], np.linspace(0, 0.05, 6), np.arange(-0.5, 4.0, 1.0),
-                      "noise sigma, bar", "delay, samples", "quiet (SPEC 11) %: noise x delay")
+                      "noise sigma, bar", "delay, samples", "quiet (§9) %: noise x delay")
             ratio = np.nan_to_num(c["du_rms_ma"][sel] / c["du_limit_ma"][sel], nan=10.0)
             axes[2, 1].hist(np.minimum(ratio, 10.0), bins=50)
             axes[2, 1].axvline(1.0, color="k", ls="--")

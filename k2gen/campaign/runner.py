@@ -37,8 +37,8 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
               calibration: Mapping[str, float] | None = None) -> list[dict]:
     """One row per sample and level: every plant parameter, the metrics and the verdicts.
 
-    ``passed`` is SPEC.md section 7's criterion (settling and steady error outside the 150 ms
-    after a leak change); ``stable`` and ``leak_ok`` section 10's, ``activity_ok`` section
+    ``passed`` is docs/requirements.md §7's criterion (settling and steady error outside the 150 ms
+    after a leak change); ``stable`` and ``leak_ok`` §8's, ``activity_ok`` section
     11's (``du_rms_ma`` against ``du_limit_ma``); ``passed_all`` all four.
 
     The rows depend on the samples alone (each plant has its own noise seed, each

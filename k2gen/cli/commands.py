@@ -18,8 +18,8 @@ EXIT_USAGE = 2
 EXIT_POOR_FIT = 3
 
 
-def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None,
-                       preset: str | None) -> dict[str, float]:
+def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None
+                       ) -> dict[str, float]:
     values: dict[str, float] = {}
     if file:
         try:
@@ -38,7 +38,7 @@ def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None,
             values[name] = float(text)
         except ValueError as exc:
             raise K2GenError(name, "a number", text) from exc
-    return spec.calibration(values, preset=preset)
+    return spec.calibration(values)
 
 
 def _parse_bands(text: str | None) -> tuple[float, ...]:
@@ -52,9 +52,9 @@ def _parse_bands(text: str | None) -> tuple[float, ...]:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from k2gen.actuator.fit_report import figures_markdown
-    from k2gen.actuator.identification import run_identification, write_outputs
-    from k2gen.actuator.identify import IdentifySettings
+    from k2gen.identify.fit import IdentifySettings
+    from k2gen.identify.report import figures_markdown
+    from k2gen.identify.run import run_identification, write_outputs
 
     out = Path(args.out)
     settings = IdentifySettings(regions=args.regions, bands=_parse_bands(args.bands),
@@ -101,14 +101,19 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
     if args.model and args.out == str(GENERATED_DIR):
         raise K2GenError("--out", "a folder other than generated/ with --model (generated/ "
                          "holds the built-in controllers)", args.out)
+    from k2gen.codegen.options import CodegenOptions
+
+    options = CodegenOptions(calib_symbol=args.calib_symbol, big_endian=args.big_endian)
     out = Path(args.out)
     specs = None
+    extra = {}
     if args.model:
         from k2gen.controllers.for_model import specs_for_model_file
 
         args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
-        specs = specs_for_model_file(args.model, args.controllers)[1]
-    files = all_files(args.controllers, specs)
+        model, specs = specs_for_model_file(args.model, args.controllers)
+        extra["model"] = model
+    files = all_files(args.controllers, specs, options, **extra)
     write_tree(out, files)
     print(f"k2gen: wrote {len(files)} files to {out}")
     return 0
@@ -155,9 +160,9 @@ def _plant_case(text: str):
 def _cmd_sil(args: argparse.Namespace) -> int:
     from k2gen.sil.suite import run_sil_suite
 
-    if (args.calib or args.calib_file or args.preset) and len(args.controllers) != 1:
-        raise K2GenError("--controllers", "exactly one controller with --calib, --calib-file "
-                         "or --preset", " ".join(args.controllers))
+    if (args.calib or args.calib_file) and len(args.controllers) != 1:
+        raise K2GenError("--controllers", "exactly one controller with --calib or "
+                         "--calib-file", " ".join(args.controllers))
     from k2gen.sil.suite import HYDRAULIC_CASES, PLANT_CASES, Generated, generated_for_model
 
     generated, plants = Generated(), PLANT_CASES + HYDRAULIC_CASES
@@ -169,7 +174,7 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     failed, rows = [], []
     for prefix in args.controllers:
         spec = generated.specs.get(prefix) or get_spec(prefix)
-        calibration = _parse_calibration(spec, args.calib, args.calib_file, args.preset)
+        calibration = _parse_calibration(spec, args.calib, args.calib_file)
         out = Path(args.out) / prefix
         result = run_sil_suite(prefix, out, plant_cases=plants, calibration=calibration,
                                generated=generated,
@@ -256,9 +261,9 @@ DOC_PAGES = {
     "robustness": ("the shipped controllers over the envelope, before and after the valve "
                    "bank, with the corners", "k2gen.studies.robustness:robustness_page",
                    "docs/robustness.md", True),
-    "hydraulics": ("the shipped controllers on the clutch's hydraulics (SPEC 10) and their "
-                   "command activity (SPEC 11)", "k2gen.studies.hydraulics:hydraulics_markdown",
-                   "docs/hydraulics.md", False),
+    "hydraulics": ("the shipped controllers on the clutch's hydraulics and their command "
+                   "activity (docs/requirements.md §8, §9)",
+                   "k2gen.studies.hydraulics:hydraulics_markdown", "docs/hydraulics.md", False),
 }
 
 

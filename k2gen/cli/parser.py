@@ -89,7 +89,14 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
     with_controllers(p)
     p.add_argument("--out", default=str(GENERATED_DIR))
     p.add_argument("--model", default=None, metavar="TOML",
-                   help="generate for this actuator model file (SPEC section 8)")
+                   help="generate for this actuator model file (docs/model-file.md §1)")
+    p.add_argument("--calib-symbol", default=None, metavar="NAME",
+                   help="the A2L's CHARACTERISTICs name NAME.<field>: the integrator's RAM "
+                   "instance of <prefix>_calib the step reads (default: page switching on "
+                   "<prefix>_calib_default)")
+    p.add_argument("--big-endian", action="store_true",
+                   help="the A2L's BYTE_ORDER is MSB_FIRST (PowerPC e200 and other "
+                   "big-endian targets)")
     p.set_defaults(func=_cmd_codegen)
 
     p = sub.add_parser("codegen-check", help="fail when generated/ differs from a fresh codegen")
@@ -110,7 +117,6 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
     p.add_argument("--out", default="out/sil")
     p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER")
     p.add_argument("--calib-file", default=None, metavar="JSON")
-    p.add_argument("--preset", default=None)
     p.add_argument("--model", default=None, metavar="TOML",
                    help="plant and controllers for this actuator model file")
     p.add_argument("--mdf", default=None, metavar="DIR",
@@ -121,13 +127,14 @@ def _add_pipeline(sub, names: list[str], with_controllers) -> None:
 
 
 def _add_campaign(sub) -> None:
-    p = sub.add_parser("campaign", help="Monte Carlo over an actuator envelope (SPEC 7, 10)")
+    p = sub.add_parser("campaign", help="Monte Carlo over an actuator envelope "
+                                        "(docs/requirements.md §7, §8)")
     p.add_argument("--controllers", default="k2_ampc,k2_cmpc",
                    help="comma-separated prefixes")
     p.add_argument("--samples", type=int, default=10000, help="envelope samples (plants)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--envelope", default="standard", choices=sorted(ENVELOPES),
-                   help="standard: SPEC section 7; hydraulics: section 10's effects with 7's")
+                   help="standard: §7; hydraulics: §8's effects with 7's")
     p.add_argument("--out", default="out/campaign")
     p.add_argument("--model", default=None, metavar="TOML")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",

@@ -10,8 +10,10 @@ import casadi as ca
 import numpy as np
 
 from k2gen import __version__
+from k2gen.codegen.options import DEFAULT_OPTIONS, CodegenOptions
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
+from k2gen.native.build import BUILD_LINE
 
 
 def c_literal(value: float, real: str) -> str:
@@ -38,8 +40,9 @@ def _comment_lines(text: str, width: int = 92) -> list[str]:
     return textwrap.wrap(text, width=width)
 
 
-def header_context(spec: ControllerSpec) -> dict[str, Any]:
-    """Everything ``<prefix>.h``, ``<prefix>.c`` and ``<prefix>.cdef`` print."""
+def header_context(spec: ControllerSpec,
+                   options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
+    """Everything ``<prefix>.h``, ``<prefix>.c``, ``<prefix>_calib.c`` and ``.cdef`` print."""
     real = spec.real
     lim = spec.limits
     calib = [
@@ -96,7 +99,27 @@ def header_context(spec: ControllerSpec) -> dict[str, Any]:
         "out_res": [{"name": o.name, "index": 3 + i} for i, o in enumerate(spec.step_outputs)],
         "solver": _solver_context(spec),
         "out_from_state": [{"name": o, "STATE": st.upper()} for o, st in spec.outputs_from_state],
+        "state_bounds": state_bound_tests(spec),
+        "state_sum": " + ".join(f"s->x[{i}]" for i in range(len(spec.state))),
+        "calib_object": options.calib_object(spec.prefix),
+        "page_switching": options.page_switching,
+        "build_line": BUILD_LINE,
     }
+
+
+def state_bound_tests(spec: ControllerSpec) -> list[dict[str, str]]:
+    """The C tests of the state entries that have a range (a NaN fails each)."""
+    tests = []
+    for s in spec.state:
+        parts = []
+        x = f"s->x[{spec.prefix.upper()}_X_{s.name.upper()}]"
+        if math.isfinite(s.lo):
+            parts.append(f"({x} >= {c_literal(s.lo, spec.real)})")
+        if math.isfinite(s.hi):
+            parts.append(f"({x} <= {c_literal(s.hi, spec.real)})")
+        if parts:
+            tests.append({"name": s.name, "test": " && ".join(parts)})
+    return tests
 
 
 def a2l_number(value: float) -> str:
@@ -147,13 +170,23 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
     }
 
 
+#: the 32-bit words of the state after its reals: calib_invalid_n, limit_n, slot, flags
+STATE_WORDS = 4
+
+
 def state_bytes(spec: ControllerSpec) -> int:
-    """``sizeof(<prefix>_state)``: the state and the solver arrays the header declares."""
+    """``sizeof(<prefix>_state)``: the state, the solver arrays and the contract's part.
+
+    The contract keeps two calibration slots and the command sent last, then four 32-bit
+    words; the struct is padded to its reals' alignment.
+    """
     solver = _solver_context(spec)
-    reals = len(spec.state)
+    size = 4 if spec.real == "float" else 8
+    reals = len(spec.state) + 2 * len(spec.calib) + 1
     if solver is not None:
         reals += solver["n_qp"] + solver["n_carry"] + 2 * solver["n_it"]
-    return reals * (4 if spec.real == "float" else 8)
+    raw = reals * size + 4 * STATE_WORDS
+    return -(-raw // size) * size
 
 
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
@@ -171,15 +204,22 @@ def a2l_string(text: str) -> str:
     return text.replace("\\", "\\\\").replace('"', '\\"').replace("'", "\\'")
 
 
-def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
-    """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions."""
+def a2l_context(spec: ControllerSpec,
+                options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
+    """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions.
+
+    The CHARACTERISTICs name the fields of ``options.calib_object(prefix)``, and a
+    MEMORY_SEGMENT spans that object: the reference page in flash (page switching), or the
+    RAM instance.
+    """
     dtype, size = _A2L_TYPES[spec.real]
+    calib_object = options.calib_object(spec.prefix)
     units = sorted({f.unit for f in spec.calib} | {s.unit for s in spec.outputs} | {"mA"})
     cm_name = {u: f"{spec.prefix}_cm_{i}" for i, u in enumerate(units)}
     lim = spec.limits
     big = 1e30
     characteristics = [
-        {"name": f"{spec.prefix}_calib_default.{f.name}", "doc": a2l_string(f.doc),
+        {"name": f"{calib_object}.{f.name}", "doc": a2l_string(f.doc),
          "unit": f.unit,
          "conversion": cm_name[f.unit], "lo": a2l_number(f.lo), "hi": a2l_number(f.hi)}
         for f in spec.calib
@@ -204,4 +244,14 @@ def a2l_context(spec: ControllerSpec) -> dict[str, Any]:
         "compu_methods": [{"name": cm_name[u], "unit": u} for u in units],
         "characteristics": characteristics,
         "measurements": measurements,
+        "calib_object": calib_object,
+        "page_switching": options.page_switching,
+        "byte_order": options.byte_order,
+        # every field is a <prefix>_real: no padding, the struct is the fields end to end
+        "segment": {"name": calib_object,
+                    "memory": "FLASH" if options.page_switching else "RAM",
+                    "size": f"0x{size * len(spec.calib):X}",
+                    "doc": ("the default calibration, the reference page a RAM working page "
+                            "overlays" if options.page_switching else
+                            f"the RAM instance of {spec.prefix}_calib the step reads")},
     }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -106,11 +106,22 @@ def calib_tests(fields: tuple[CalibField, ...], cross: tuple[CrossCheck, ...],
 
 @dataclass(frozen=True)
 class Signal:
-    """A named scalar of the state or of the output struct."""
+    """A named scalar of the state or of the output struct.
+
+    ``lo`` and ``hi`` bound what a state entry can hold; the C contract restarts a state
+    whose entry is outside them (or not finite) and flags STATE_RESTARTED.
+    """
 
     name: str
     unit: str
     doc: str
+    lo: float = -math.inf
+    hi: float = math.inf
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the entry has a range of its own beyond being finite."""
+        return math.isfinite(self.lo) or math.isfinite(self.hi)
 
 
 @dataclass(frozen=True)
@@ -200,8 +211,6 @@ class ControllerSpec:
     solver : SolverStages or None
         For controllers with an iterative solver: the stages the C step is made of.
         ``step`` is then their composition, evaluated by the Python reference.
-    presets : mapping
-        Named calibrations for comparison (e.g. the thesis settings).
     actuator : str
         The model file the defaults were derived from, with its SHA-256 (empty for the
         built-in calibration).
@@ -221,7 +230,6 @@ class ControllerSpec:
     summary: str
     outputs_from_state: tuple[tuple[str, str], ...] = ()
     init_only: tuple[str, ...] = ()
-    presets: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     solver: SolverStages | None = None
     actuator: str = ""
 
@@ -254,14 +262,13 @@ class ControllerSpec:
         """The default calibration as a plain dict."""
         return {f.name: f.default for f in self.calib}
 
-    def calibration(self, overrides: Mapping[str, float] | None = None,
-                    preset: str | None = None) -> dict[str, float]:
-        """A validated calibration: defaults, then a named preset, then ``overrides``.
+    def calibration(self, overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+        """A validated calibration: the defaults with ``overrides``.
 
         Raises
         ------
         K2GenError
-            For an unknown preset or field, a value outside its interval, or a
+            For an unknown field, a value outside its interval, or a
             broken relation between two fields; nothing is changed.
 
         Examples
@@ -273,10 +280,6 @@ class ControllerSpec:
 
         """
         values = self.default_calibration()
-        if preset is not None:
-            if preset not in self.presets:
-                raise K2GenError("preset", f"one of {sorted(self.presets)}", preset)
-            values.update(self.presets[preset])
         for name, value in (overrides or {}).items():
             if name not in values:
                 raise K2GenError(name, f"a calibration field of {self.prefix}: "

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from k2gen.controllers import catalogue
 from k2gen.errors import K2GenError
+from k2gen.native.shipped import shipped_path
 
 
 def _project_root() -> Path:
@@ -26,6 +27,10 @@ BUILD_DIR = REPO_ROOT / "build"
 #: so sqrt can be the FPU instruction (its result is correctly rounded either way)
 COMMON_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno")
 WARNING_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Werror")
+#: the one build line the integrator is shown everywhere (guide, header comment, README):
+#: any C99 compiler with these flags builds a generated folder, self-test included
+BUILD_FLAGS = COMMON_FLAGS + WARNING_FLAGS
+BUILD_LINE = "cc " + " ".join(BUILD_FLAGS)
 SHARED_FLAGS = ("-fPIC", "-shared")
 #: what an ECU integrator's build enforces on every generated controller
 STRICT_FLAGS = ("-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror")
@@ -57,15 +62,21 @@ CROSS_TARGETS = {
 CROSS_CC = "arm-none-eabi-gcc"
 
 
-#: the hand-written k2_ampc, the reference a generated step is measured against (the bench
-#: on x86, the PIL on the Cortex-M); it computes on the generated header's types and state
-BASELINE_SOURCE = REPO_ROOT / "c_harness" / "k2_ampc_baseline.c"
+def baseline_source() -> Path:
+    """The hand-written k2_ampc, the reference a generated step is measured against.
+
+    The bench on x86 and the PIL on the Cortex-M compile it; it computes on the generated
+    header's types and state.
+    """
+    return shipped_path("c_harness/k2_ampc_baseline.c")
+
+
 #: the architecture a controller without a hand-written twin is set against
 REFERENCE_BASELINE = "k2_ampc"
 
 
 def has_baseline(prefix: str) -> bool:
-    """Whether ``BASELINE_SOURCE`` implements this controller's own law (the catalogue says)."""
+    """Whether :func:`baseline_source` implements this controller's own law (the catalogue says)."""
     return catalogue.controller(prefix).architecture.hand_written is not None
 
 
@@ -77,7 +88,7 @@ def baseline_of(prefix: str, real: str) -> str:
 
 
 def baseline_defines(prefix: str) -> list[str]:
-    """What ``BASELINE_SOURCE`` is compiled with next to ``<prefix>.h``."""
+    """What :func:`baseline_source` is compiled with next to ``<prefix>.h``."""
     defines = [f"-DK2B_PREFIX={prefix}", f"-DK2B_PREFIX_UPPER={prefix.upper()}",
                f'-DK2B_HEADER="{prefix}.h"']
     entry = catalogue.controller(prefix)
@@ -111,6 +122,9 @@ def cross_compile(prefix: str, real: str, out_dir: Path,
            *CROSS_FLAGS, *strict_flags(real), "-c", str(generated_dir / prefix / f"{prefix}.c"),
            "-o", str(obj)]
     subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
+    calib_obj = out_dir / f"{prefix}_calib.o"
+    cmd[-3:] = [str(calib_source(prefix, generated_dir)), "-o", str(calib_obj)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=out_dir)
     return obj
 
 
@@ -123,8 +137,13 @@ def compiler() -> str:
     raise K2GenError("compiler", "a C compiler (cc, gcc or clang) on PATH", None)
 
 
+def calib_source(prefix: str, generated_dir: Path = GENERATED_DIR) -> Path:
+    """``<prefix>_calib.c``: the default calibration, in a translation unit of its own."""
+    return generated_dir / prefix / f"{prefix}_calib.c"
+
+
 def controller_sources(prefix: str, generated_dir: Path = GENERATED_DIR) -> list[Path]:
-    """The C sources of ``generated/<prefix>/``."""
+    """The C sources of the controller in ``generated/<prefix>/`` (not its ``test/``)."""
     folder = generated_dir / prefix
     sources = sorted(folder.glob("*.c"))
     if not sources:

@@ -1,9 +1,9 @@
-"""Step-response metrics of SPEC.md section 3, the hold's of sections 10 and 11, tracking errors.
+"""Step-response metrics of docs/requirements.md §3, the hold's of §8 and §9, tracking errors.
 
-A step's metrics may leave out a window of samples (the 150 ms after a leak change, SPEC.md
-section 10): settling and the steady-state error are measured outside it. The hold after
-settling has two more: the true pressure's peak-to-peak (section 10's stability clause: no
-limit cycle) and the RMS of the command's change per sample (section 11's command activity).
+A step's metrics may leave out a window of samples (the 150 ms after a leak change,
+docs/requirements.md §8): settling and the steady-state error are measured outside it. The
+hold after settling has two more: the true pressure's peak-to-peak (§8's stability clause: no
+limit cycle) and the RMS of the command's change per sample (§9's command activity).
 """
 
 from __future__ import annotations
@@ -21,14 +21,14 @@ SS_WINDOW_S = 0.1  #: the steady-state error is the mean error over the last 100
 LEAK_EXCLUDE_S = 0.15
 #: within this after a leak change the pressure is back in the settling band, s
 LEAK_RECOVERY_S = 0.12
-#: SPEC.md section 11: RMS of u(k) - u(k-1) <= 5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar
+#: docs/requirements.md §9: RMS of u(k) - u(k-1) <= 5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar
 DU_LIMITS = ((0.02, 5.0), (0.05, 10.0))
-#: SPEC.md section 10: the hold's peak-to-peak band is widened by this, bar
+#: docs/requirements.md §8: the hold's peak-to-peak band is widened by this, bar
 HOLD_P2P_MARGIN_BAR = 0.2
-#: the hold's peak-to-peak is taken over its last 200 ms (the steady-state window of SPEC.md
-#: section 7): a limit cycle does not decay and shows in any window of a few of its periods
-#: (six of the slowest line's, 30 Hz), while the tail of a response converging inside the 5 %
-#: band (up to 1 bar at 25 %) is settling's business, not a cycle
+#: the hold's peak-to-peak is taken over its last 200 ms: a limit cycle does not decay and
+#: shows in any window of a few of its periods (six of the slowest line's, 30 Hz), while the
+#: tail of a response converging inside the 5 % band (up to 1 bar at 25 %) is settling's
+#: business, not a cycle (docs/requirements-hydraulics-choices.md)
 HOLD_P2P_WINDOW_S = 0.2
 
 
@@ -127,7 +127,7 @@ def leak_recovery_ms(p_bar: np.ndarray, seg: StepSegment, ts_s: float,
 
 
 def du_limit_ma(noise_sigma_bar: float) -> float:
-    """SPEC.md section 11's limit on the RMS command change at sensor noise ``sigma``, mA.
+    """docs/requirements.md §9's limit on the RMS command change at sensor noise ``sigma``, mA.
 
     5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar, linear between (and held beyond 0.05).
 
@@ -142,7 +142,7 @@ def du_limit_ma(noise_sigma_bar: float) -> float:
 
 
 def hold_p2p_limit_bar(noise_sigma_bar: float, quant_step_bar: float) -> float:
-    """SPEC.md section 10's bound on a hold's true peak-to-peak, bar.
+    """docs/requirements.md §8's bound on a hold's true peak-to-peak, bar.
 
     The noise band, +-3 sigma (6 sigma wide) plus one quantization step, widened by 0.2 bar:
     a controller that follows the noise by design moves the pressure within it.

@@ -37,7 +37,7 @@ class StepRow:
     level_pct: int
     metrics: StepMetrics
     optimal_rise_ms: float
-    #: RMS of u(k) - u(k-1) over the hold after settling, mA (SPEC.md section 11)
+    #: RMS of u(k) - u(k-1) over the hold after settling, mA (docs/requirements.md §9)
     du_rms_ma: float = math.nan
 
 
@@ -58,7 +58,7 @@ def _fmt(value: float, digits: int = 1) -> str:
 def step_table(rows: Sequence[StepRow]) -> str:
     """Markdown table of the steps, with the physical limit and the thesis beside them.
 
-    With the hold's RMS command change (SPEC.md section 11) beside settling, when the rows
+    With the hold's RMS command change (docs/requirements.md §9) beside settling, when the rows
     carry it.
     """
     du = any(not math.isnan(r.du_rms_ma) for r in rows)

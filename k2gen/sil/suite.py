@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 
-from k2gen.actuator.logs import write_mdf
 from k2gen.actuator.model import (
     SINGLE_MODEL,
     THREE_REGION_MODEL,
@@ -19,6 +18,7 @@ from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import catalogue
 from k2gen.controllers.reference import ReferenceController
 from k2gen.controllers.spec import ControllerSpec
+from k2gen.identify.logs import write_mdf
 from k2gen.native.build import BUILD_DIR, GENERATED_DIR
 from k2gen.native.ffi import CController
 from k2gen.sil.loop import Trajectory, run_closed_loop
@@ -49,10 +49,10 @@ PLANT_CASES = (
     PlantCase("single perturbed", lambda: Plant(SINGLE_MODEL, PERTURBED)),
 )
 
-#: sensor noise on the hydraulic plants: SPEC.md section 11's lower bound, so each run's
+#: sensor noise on the hydraulic plants: docs/requirements.md §9's lower bound, so each run's
 #: command activity is measured where its limit is 5 mA
 HYDRAULIC_NOISE_BAR = 0.02
-#: one plant per effect of SPEC.md section 10, at a hard end of its range, with one step:
+#: one plant per effect of docs/requirements.md §8, at a hard end of its range, with one step:
 #: (name, base model, the effect, step level)
 HYDRAULIC_EFFECTS = (
     ("fill 40 mA*s", SINGLE_MODEL, {"fill_volume_ma_s": 40.0}, 0.25),
@@ -72,7 +72,7 @@ def _hydraulic_case(name: str, model: HammersteinModel, effect: dict, level: flo
     return PlantCase(f"{model.name} + {name}", lambda: Plant(model, pert), (level,))
 
 
-#: the plants of SPEC.md section 10 that ``k2gen sil`` runs beside :data:`PLANT_CASES`
+#: the plants of docs/requirements.md §8 that ``k2gen sil`` runs beside :data:`PLANT_CASES`
 HYDRAULIC_CASES = tuple(_hydraulic_case(*e) for e in HYDRAULIC_EFFECTS)
 
 
@@ -189,7 +189,7 @@ def _record(result: SuiteResult, label: str, case: PlantCase, sc: Scenario, tr: 
         hold = hold_metrics(tr.p_bar, tr.u_ma, seg, sc.ts_s, m.settle_ms, exclude=leak)
         level = int(round(seg.to_bar / p_max * 100))
         # the hydraulic plants' limit is their own (fill, line and all); the others' is
-        # the model's, as SPEC.md section 2 defines it
+        # the model's, as docs/requirements.md §2 defines it
         limit_ms = (optimal_rise_ms(plant, seg.to_bar) if pert.hydraulics
                     else time_optimal_rise_s(model_for_limit, seg.to_bar) * 1e3)
         result.step_rows.append(StepRow(label, case.name, level, m, limit_ms,
@@ -281,13 +281,13 @@ def suite_markdown(prefix: str, result: SuiteResult) -> str:
         "",
         "Closed loop of the generated C (float64) against the reference plants, with the "
         "Python reference (the same CasADi function) run alongside. Physical limit: "
-        "10-90 % rise with u held at U_max (SPEC.md section 2). Thesis: the result of the "
+        "10-90 % rise with u held at U_max (docs/requirements.md §2). Thesis: the result of the "
         "same architecture (Table 4, adaptive MPC; Table 1, multi-MPC for the constrained MPC).",
         "The perturbed plant: noise sigma 0.05 bar, 2-sample delay, 3 ms current lag, "
         "dead zone +10 %. A plant named `+ effect` has one effect of the clutch's hydraulics "
-        f"(SPEC.md section 10) and {HYDRAULIC_NOISE_BAR} bar of noise; its time-optimal rise "
+        f"(docs/requirements.md §8) and {HYDRAULIC_NOISE_BAR} bar of noise; its time-optimal rise "
         "is its own. RMS du: the RMS of u(k) - u(k-1) over the hold after settling, mA "
-        "(SPEC.md section 11: <= 5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar).",
+        "(docs/requirements.md §9: <= 5 mA at sigma <= 0.02 bar, 10 mA at 0.05 bar).",
         "",
         "## Steps from 0",
         "",

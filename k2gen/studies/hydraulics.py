@@ -1,9 +1,9 @@
 """``python -m k2gen hydraulics``: docs/hydraulics.md, the controllers on the clutch's hydraulics.
 
-The shipped controllers on the plants of SPEC.md section 10, and their command activity
-(section 11). What the controller work of issue 27 must fix, measured: per shipped
-controller, the pass rates of a sample of the hydraulics envelope (section 10 with section
-7) and of the standard envelope, each criterion in a column of its own; section 10's
+The shipped controllers on the plants of docs/requirements.md §8, and their command activity
+(§9). What the controller work of issue 27 must fix, measured: per shipped
+controller, the pass rates of a sample of the hydraulics envelope (§8 with §7) and of
+the standard envelope, each criterion in a column of its own; §8's
 corners by effect; and the RMS of u(k) - u(k-1) on holds at sigma 0.02 and 0.05 bar on
 both base models.
 """
@@ -23,7 +23,7 @@ from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
 
 SAMPLES, SEED = 300, 27
-#: the sensor noise of the holds: section 11's two points
+#: the sensor noise of the holds: §9's two points
 HOLD_SIGMAS_BAR = (0.02, 0.05)
 #: the verdict columns of a campaign row, in the page's order
 VERDICTS = ("passed", "stable", "leak_ok", "activity_ok")
@@ -50,13 +50,13 @@ def envelope_line(prefix: str, rows: list[dict]) -> str:
             f"| {np.nanmedian(du):.1f} / {np.nanpercentile(du, 95):.0f} / {np.nanmax(du):.0f} |")
 
 
-ENVELOPE_HEAD = ["| controller | reachable runs | section 7 % | stable % | leak ok % | quiet % "
-                 "| 7 + 10 % | all % | RMS du median / 95th pct / worst mA |",
+ENVELOPE_HEAD = ["| controller | reachable runs | §7 % | stable % | leak ok % | quiet % "
+                 "| §7 + §8 % | all % | RMS du median / 95th pct / worst mA |",
                  "|---|---|---|---|---|---|---|---|---|"]
 
 
 def corner_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
-    """Per controller and effect: corners meeting sections 7 + 10 (reachable), and quiet."""
+    """Per controller and effect: corners meeting §7 + §8 (reachable), and quiet."""
     names = [name for name, _ in HYDRAULIC_CORNERS]
     lines = ["| controller | " + " | ".join(names) + " | all corners |",
              "|---|" + "---|" * (len(names) + 1)]
@@ -82,7 +82,7 @@ def hold_samples() -> list[EnvelopeSample]:
 
 
 def hold_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
-    """RMS du on the holds per base, noise and level, against section 11's limit."""
+    """RMS du on the holds per base, noise and level, against §9's limit."""
     keys = [(b, s, lv) for b in BASE_MODELS for s in HOLD_SIGMAS_BAR
             for lv in (int(round(x * 100)) for x in LEVELS)]
     head = " | ".join(f"{b} {s:g} bar {lv} %" for b, s, lv in keys)
@@ -116,46 +116,46 @@ def measure(prefixes: tuple[str, ...] = catalogue.shipped_names(), samples: int 
 
 
 def hydraulics_markdown() -> str:
-    """The page: what the shipped controllers do on section 10's plants and holds."""
+    """The page: what the shipped controllers do on §8's plants and holds."""
     runs = measure()
     lines = [
         "# The clutch's own hydraulics and the command activity: where the controllers are",
         "",
         "Written by `python -m k2gen hydraulics` (k2gen/studies/hydraulics.py); every "
         "figure below is measured by it, in the batch engine, with each controller's default "
-        "calibration. The plants (the hydraulics of the requirements' section 10) and the "
-        "criteria (sections 7, 10 and 11) are described, with the choices they needed, in "
+        "calibration. The plants (the hydraulics of docs/requirements.md §8) and the "
+        "criteria (its §7, §8 and §9) are described, with the choices they needed, in "
         "[requirements-hydraulics-choices.md](requirements-hydraulics-choices.md).",
         "",
-        "Columns: *section 7* is the step criterion (overshoot, steady error, rise and "
+        "Columns: *§7* is the step criterion (overshoot, steady error, rise and "
         "settling against the plant's own time-optimal figures, its hydraulics included); "
         "*stable* the hold's true peak-to-peak within 6 sigma + one quantization step + "
         "0.2 bar (no limit cycle); *leak ok* back in the 5 % band within 120 ms of a leak "
         "change; *quiet* the hold's RMS of u(k) - u(k-1) within 5 mA (sigma <= 0.02 bar) .. "
-        "10 mA (0.05 bar); *7 + 10* the first three together; *all* every one. Rates are over "
+        "10 mA (0.05 bar); *§7 + §8* the first three together; *all* every one. Rates are over "
         "the reachable runs.",
         "",
         f"## The hydraulics envelope ({SAMPLES} plants x 3 levels, seed {SEED})",
         "",
-        "Every sample has every effect of section 10 (fill 5..40 mA*s, dump ratio 0.4..1, "
+        "Every sample has every effect of §8 (fill 5..40 mA*s, dump ratio 0.4..1, "
         "flow limit 300 bar/s..unlimited, line 30..100 Hz with damping 0.3..0.7, sensor "
         "filter 0..5 ms, a leak change of 0..20 % between 0.4 and 1.0 s) on top of a draw "
-        "of section 7's envelope.",
+        "of §7's envelope.",
         "",
         *ENVELOPE_HEAD,
         *(envelope_line(p, rows) for p, rows in runs["hydraulics"].items()),
         "",
-        f"## The standard envelope, the same {SAMPLES} plants' seed (section 7 alone)",
+        f"## The standard envelope, the same {SAMPLES} plants' seed (§7 alone)",
         "",
-        "The section 7 column is what [robustness.md](robustness.md) measures on 10,000 "
-        "plants; the others are new. A campaign's `passed` column is section 7's alone; "
+        "The §7 column is what [robustness.md](robustness.md) measures on 10,000 "
+        "plants; the others are new. A campaign's `passed` column is §7's alone; "
         "`stable`, `leak_ok` and `activity_ok` are columns of their own and `passed_all` "
         "all of them: counted in one verdict, the rates would drop to the *all* column.",
         "",
         *ENVELOPE_HEAD,
         *(envelope_line(p, rows) for p, rows in runs["standard"].items()),
         "",
-        "## Section 10's corners (sections 7 + 10, reachable runs)",
+        "## §8's corners (§7 + §8, reachable runs)",
         "",
         "One effect at a time at an end of its range, on both base models, delay 0 and 3 "
         "samples, lag 0 and 5 ms, 0.05 bar of noise, three levels: 24 runs per effect "
@@ -163,7 +163,7 @@ def hydraulics_markdown() -> str:
         "",
         *corner_lines(runs["corners"]),
         "",
-        "## Command activity on holds (section 11)",
+        "## Command activity on holds (§9)",
         "",
         "RMS of u(k) - u(k-1) over the hold after settling of a 1.5 s step, mA, on each base "
         "model with only sensor noise, at sigma 0.02 and 0.05 bar.",

@@ -18,7 +18,8 @@ import numpy as np
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
-from k2gen.controllers.qp_stage import CARRY_HEAD, DEFAULT_HORIZONS, law_fields, sample_qp
+from k2gen.controllers.front_end import CARRY_HEAD
+from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, law_fields, sample_qp
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
@@ -141,7 +142,7 @@ def steps_needed(iterate: ca.Function, qp: np.ndarray, start: np.ndarray, n: int
     return STEP_CAP
 
 
-#: the slowest valve of SPEC.md section 7's envelope: the bank's lag and delay make the
+#: the slowest valve of docs/requirements.md §7's envelope: the bank's lag and delay make the
 #: lagged output rows matter
 SLOW_VALVE = Perturbations(current_lag_s=0.005, delay_samples=3)
 

@@ -80,7 +80,7 @@ def test_a_batch_needs_one_sampling_period() -> None:
         BatchPlant([(SINGLE_MODEL, Perturbations()), (other, Perturbations())])
 
 
-#: one SPEC.md section 10 effect each, at a hard end of its range, and all together
+#: one docs/requirements.md §8 effect each, at a hard end of its range, and all together
 HYDRAULIC_EFFECTS = {
     "fill": Perturbations(fill_volume_ma_s=40.0),
     "dump": Perturbations(dump_ratio=0.4),

@@ -1,5 +1,5 @@
 """``k2gen campaign --envelope hydraulics``: independent of the chunking, its own chunks, the
-verdict columns of SPEC.md sections 10 and 11, and section 10's corners."""
+verdict columns of docs/requirements.md §8 and §9, and §8's corners."""
 
 from __future__ import annotations
 
@@ -60,6 +60,6 @@ def test_the_hydraulic_corners_are_one_effect_each_at_each_end() -> None:
     keys = {(c.base, corner_name(c), c.pert.delay_samples, c.pert.current_lag_s)
             for c in corners}
     assert len(keys) == len(corners)
-    for c in corners:  # one effect on, and nothing of section 7 but delay, lag and noise
+    for c in corners:  # one effect on, and nothing of §7 but delay, lag and noise
         assert c.pert.hydraulics and c.pert.gain_factor == 1.0
         assert c.pert.noise_sigma_bar == 0.05

@@ -16,7 +16,7 @@ from k2gen.actuator.envelope import (
 )
 from k2gen.errors import K2GenError
 
-#: SHA-256 of the standard envelope's draws (seed 11, 200 plants) before section 10 was added:
+#: SHA-256 of the standard envelope's draws (seed 11, 200 plants) before §8 was added:
 #: ``--envelope standard`` must keep giving the same plants for the same seed
 STANDARD_SEED_11_SHA256 = "62c91518fc32b55969cd1228126912eca0435107f03c1d24a3d363f5ac6e188f"
 

@@ -7,7 +7,6 @@ import pytest
 
 from k2gen.actuator.model import THREE_REGION_MODEL
 from k2gen.actuator.plant import Perturbations, Plant
-from k2gen.controllers.mmpc_bank import ExactBank
 from k2gen.controllers.mmpc_table import (
     P_HYSTERESIS_BAR,
     RETUNED_BANK,
@@ -19,6 +18,7 @@ from k2gen.controllers.mmpc_table import (
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.scenarios import ramp, stairs, step
+from k2gen.studies.mmpc_bank import ExactBank
 
 BANKS = {"thesis": THESIS_BANK, "retuned": RETUNED_BANK}
 
@@ -45,7 +45,7 @@ def test_the_switch_picks_the_documented_controller(p, r, expected) -> None:
 
 
 def test_sensor_noise_at_a_boundary_does_not_chatter() -> None:
-    # SPEC section 7's largest sensor noise, 0.05 bar, sitting on the 5.25 bar boundary
+    # docs/requirements.md §7's largest sensor noise, 0.05 bar, sitting on the 5.25 bar boundary
     rng = np.random.default_rng(0)
     for start in (0.0, 10.0):
         state = SwitchState()

@@ -9,7 +9,7 @@ import pytest
 
 from k2gen.controllers import catalogue
 from k2gen.errors import K2GenError
-from k2gen.native.build import BASELINE_SOURCE, baseline_defines, baseline_of, has_baseline
+from k2gen.native.build import baseline_defines, baseline_of, baseline_source, has_baseline
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -37,7 +37,7 @@ def test_every_shipped_controller_has_budgets_a_page_and_a_thesis_row() -> None:
 
 
 def test_hand_written_twins_are_the_baseline_source_s_variants() -> None:
-    source = BASELINE_SOURCE.read_text()
+    source = baseline_source().read_text()
     for prefix, entry in catalogue.controllers().items():
         defines = entry.architecture.hand_written
         assert has_baseline(prefix) == (defines is not None)

@@ -1,4 +1,4 @@
-"""The hold's metrics of SPEC.md sections 10 and 11, on constructed sequences."""
+"""The hold's metrics of docs/requirements.md §8 and §9, on constructed sequences."""
 
 from __future__ import annotations
 

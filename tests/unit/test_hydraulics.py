@@ -1,4 +1,4 @@
-"""The clutch's own hydraulics (SPEC.md section 10): one physical property per effect.
+"""The clutch's own hydraulics (docs/requirements.md §8): one physical property per effect.
 
 Each effect alone, on the reference plant; the batch plant's agreement is in
 tests/campaign/test_batch_plant.py.

@@ -1,6 +1,6 @@
 """Identification of the model file's Hammerstein model from a log (simulation error).
 
-The structure is SPEC.md section 8: one transport delay and one current lag shared by all
+The structure is docs/model-file.md §1: one transport delay and one current lag shared by all
 regions, then in each pressure region a dead zone and a first-order linear part. The fit:
 
 1. for every delay, a one-step least-squares (ARX) start per region, with the dead zone
@@ -22,10 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from k2gen.actuator.logs import ActuatorLog
 from k2gen.actuator.model import FirstOrderRegion, HammersteinModel, Limits
-from k2gen.actuator.simulate import lag_pole_of, simulate_arrays
 from k2gen.errors import K2GenError
+from k2gen.identify.logs import ActuatorLog
+from k2gen.identify.simulate import lag_pole_of, simulate_arrays
 
 MAX_DELAY_SAMPLES = 10
 MAX_LAG_S = 0.05
