@@ -19,6 +19,7 @@ COLUMNS = {"passed", "stable", "leak_ok", "activity_ok", "passed_all", "du_rms_m
            "du_limit_ma", "hold_p2p_bar", "hold_p2p_limit_bar", "leak_recovery_ms"}
 
 
+@pytest.mark.slow  # two campaigns on Dask, about 10 s
 def test_the_hydraulics_campaign_is_independent_of_the_chunking(tmp_path) -> None:
     a = run_campaign(["k2_ampc"], N, SEED, tmp_path / "a", workers=1, chunk_samples=8,
                      progress=False, envelope="hydraulics")
@@ -36,6 +37,7 @@ def test_the_hydraulics_campaign_is_independent_of_the_chunking(tmp_path) -> Non
             != campaign_key("k2_ampc", N, SEED, 8))
 
 
+@pytest.mark.slow  # a campaign on Dask and a SIL run, about 10 s
 def test_the_cli_offers_the_envelopes_and_the_summary_pastes_into_the_sil(tmp_path, capsys):
     out = tmp_path / "c"
     assert main(["campaign", "--controllers", "k2_ampc", "--samples", "8", "--workers", "1",
