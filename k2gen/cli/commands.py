@@ -163,9 +163,9 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     if (args.calib or args.calib_file) and len(args.controllers) != 1:
         raise K2GenError("--controllers", "exactly one controller with --calib or "
                          "--calib-file", " ".join(args.controllers))
-    from k2gen.sil.suite import PLANT_CASES, Generated, generated_for_model
+    from k2gen.sil.suite import HYDRAULIC_CASES, PLANT_CASES, Generated, generated_for_model
 
-    generated, plants = Generated(), PLANT_CASES
+    generated, plants = Generated(), PLANT_CASES + HYDRAULIC_CASES
     if args.plant:
         plants = (_plant_case(args.plant),)
     if args.model:
@@ -205,11 +205,13 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     result = run_campaign(args.controllers.split(","), args.samples, args.seed, out,
                           scheduler=args.scheduler, workers=args.workers,
                           model_path=args.model, progress=not args.quiet,
-                          soak_s=args.soak_s)
+                          soak_s=args.soak_s, envelope=args.envelope)
     import pyarrow.parquet as pq
 
     table = pq.read_table(result.results)
-    text = summary_markdown(table, f"Campaign: {args.samples} samples, seed {args.seed}")
+    text = summary_markdown(table, f"Campaign: {args.samples} samples, seed {args.seed}"
+                            + ("" if args.envelope == "standard"
+                               else f", envelope {args.envelope}"))
     if args.soak_s:
         from k2gen.campaign.soak import run_soak, soak_markdown
 
@@ -259,6 +261,9 @@ DOC_PAGES = {
     "robustness": ("the shipped controllers over the envelope, before and after the valve "
                    "bank, with the corners", "k2gen.studies.robustness:robustness_page",
                    "docs/robustness.md", True),
+    "hydraulics": ("the shipped controllers on the clutch's hydraulics and their command "
+                   "activity (docs/requirements.md §8, §9)",
+                   "k2gen.studies.hydraulics:hydraulics_markdown", "docs/hydraulics.md", False),
 }
 
 
