@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_kf_f32_casadi_step:(x[50],r1_pole,r1_gain,r2,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s,calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_kf_f32_casadi_step:(x[50],r1_pole,r1_gain,r2,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_kf_f32_casadi_f0(const k2_ampc_kf_f32_real *const *arg, k2_ampc_kf_f32_real *const *res)
 {
   k2_ampc_kf_f32_real a000;
@@ -124,12 +124,12 @@ static void k2_ampc_kf_f32_casadi_f0(const k2_ampc_kf_f32_real *const *arg, k2_a
   bool b029;
   bool b030;
   a000 = arg[34][0];
-  a001 = arg[40][0];
+  a001 = arg[37][0];
   a002 = arg[35][0];
   b000 = ((a000 <= a001) && (a001 <= a002));
   a002 = arg[0][5];
   a002 = (b000 ? 1.0e+00f : 0.0e+00f) * a002;
-  a000 = arg[39][0];
+  a000 = arg[36][0];
   a003 = a002 * a000;
   a004 = arg[6][0];
   a005 = arg[0][6];
@@ -328,7 +328,7 @@ static void k2_ampc_kf_f32_casadi_f0(const k2_ampc_kf_f32_real *const *arg, k2_a
   a028 = a020 + a028;
   a028 = ((a003 != 0.0e+00f) ? a028 : a020) + 0.0e+00f;
   res[0][3] = a028;
-  a003 = arg[41][0];
+  a003 = arg[38][0];
   b007 = ((0.0e+00f <= a003) && (a003 <= 4.2e+01f));
   a014 = arg[0][4];
   a014 = (!(a003 < 0.0e+00f)) ? a014 : 0.0e+00f;
@@ -1025,7 +1025,7 @@ static void k2_ampc_kf_f32_casadi_f0(const k2_ampc_kf_f32_real *const *arg, k2_a
 }
 
 /* k2_ampc_kf_f32_casadi_init:(r1_pole,r1_gain,r2,cov_init,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[50]) SXFunction */
-static void k2_ampc_kf_f32_casadi_f1(const k2_ampc_kf_f32_real *const *arg, k2_ampc_kf_f32_real *const *res)
+static void k2_ampc_kf_f32_casadi_f1(const k2_ampc_kf_f32_calib *in, k2_ampc_kf_f32_real *const *res)
 {
   k2_ampc_kf_f32_real a000;
   k2_ampc_kf_f32_real a001;
@@ -1036,10 +1036,10 @@ static void k2_ampc_kf_f32_casadi_f1(const k2_ampc_kf_f32_real *const *arg, k2_a
   res[0][4] = 0.0e+00f;
   res[0][5] = 0.0e+00f;
   res[0][6] = 2.3e+01f;
-  a000 = arg[3][0];
-  a001 = arg[4][0];
+  a000 = in->cov_init;
+  a001 = in->cov_min;
   a001 = ((a000 >= a001) || (a001 != a001)) ? a000 : a001;
-  a000 = arg[5][0];
+  a000 = in->cov_max;
   a000 = ((a001 <= a000) || (a000 != a000)) ? a001 : a000;
   res[0][7] = a000;
   res[0][8] = 0.0e+00f;
@@ -1178,52 +1178,56 @@ static k2_ampc_kf_f32_real k2_ampc_kf_f32_calib_ok(const k2_ampc_kf_f32_calib *c
 #define K2_AMPC_KF_F32_SEEN (1u)
 #define K2_AMPC_KF_F32_LIMIT (2u)
 
-/* the state from a calibration, by the init function */
+/* every field of *from read once, into *to (field by field: no library call) */
+static void k2_ampc_kf_f32_read_calib(k2_ampc_kf_f32_calib *to, const k2_ampc_kf_f32_calib *from)
+{
+    to->r1_pole = from->r1_pole;
+    to->r1_gain = from->r1_gain;
+    to->r2 = from->r2;
+    to->cov_init = from->cov_init;
+    to->cov_min = from->cov_min;
+    to->cov_max = from->cov_max;
+    to->est_deadband_bar = from->est_deadband_bar;
+    to->pole_offset_max = from->pole_offset_max;
+    to->gain_factor_min = from->gain_factor_min;
+    to->gain_factor_max = from->gain_factor_max;
+    to->m0_r0_u_dz_ma = from->m0_r0_u_dz_ma;
+    to->m0_r0_pole = from->m0_r0_pole;
+    to->m0_r0_gain_bar_per_ma = from->m0_r0_gain_bar_per_ma;
+    to->m1_r0_u_dz_ma = from->m1_r0_u_dz_ma;
+    to->m1_r0_pole = from->m1_r0_pole;
+    to->m1_r0_gain_bar_per_ma = from->m1_r0_gain_bar_per_ma;
+    to->m1_r0_p_upper_bar = from->m1_r0_p_upper_bar;
+    to->m1_r1_u_dz_ma = from->m1_r1_u_dz_ma;
+    to->m1_r1_pole = from->m1_r1_pole;
+    to->m1_r1_gain_bar_per_ma = from->m1_r1_gain_bar_per_ma;
+    to->m1_r1_p_upper_bar = from->m1_r1_p_upper_bar;
+    to->m1_r2_u_dz_ma = from->m1_r2_u_dz_ma;
+    to->m1_r2_pole = from->m1_r2_pole;
+    to->m1_r2_gain_bar_per_ma = from->m1_r2_gain_bar_per_ma;
+    to->lag_pole_1 = from->lag_pole_1;
+    to->lag_pole_2 = from->lag_pole_2;
+    to->lag_pole_3 = from->lag_pole_3;
+    to->blend_width_bar = from->blend_width_bar;
+    to->select_memory = from->select_memory;
+    to->switch_ratio = from->switch_ratio;
+    to->bias_gain = from->bias_gain;
+    to->ref_pole = from->ref_pole;
+    to->move_weight = from->move_weight;
+    to->r_open_bar = from->r_open_bar;
+    to->p_meas_min_bar = from->p_meas_min_bar;
+    to->p_meas_max_bar = from->p_meas_max_bar;
+    to->calib_hold_s = from->calib_hold_s;
+    to->safe_ramp_ma_per_s = from->safe_ramp_ma_per_s;
+    to->restart_s = from->restart_s;
+}
+
+/* the state from a calibration, by the init function (it reads the struct's fields) */
 static void k2_ampc_kf_f32_reset(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32_calib *cal)
 {
-    const k2_ampc_kf_f32_real *arg[39];
     k2_ampc_kf_f32_real *res[1];
-    arg[0] = &cal->r1_pole;
-    arg[1] = &cal->r1_gain;
-    arg[2] = &cal->r2;
-    arg[3] = &cal->cov_init;
-    arg[4] = &cal->cov_min;
-    arg[5] = &cal->cov_max;
-    arg[6] = &cal->est_deadband_bar;
-    arg[7] = &cal->pole_offset_max;
-    arg[8] = &cal->gain_factor_min;
-    arg[9] = &cal->gain_factor_max;
-    arg[10] = &cal->m0_r0_u_dz_ma;
-    arg[11] = &cal->m0_r0_pole;
-    arg[12] = &cal->m0_r0_gain_bar_per_ma;
-    arg[13] = &cal->m1_r0_u_dz_ma;
-    arg[14] = &cal->m1_r0_pole;
-    arg[15] = &cal->m1_r0_gain_bar_per_ma;
-    arg[16] = &cal->m1_r0_p_upper_bar;
-    arg[17] = &cal->m1_r1_u_dz_ma;
-    arg[18] = &cal->m1_r1_pole;
-    arg[19] = &cal->m1_r1_gain_bar_per_ma;
-    arg[20] = &cal->m1_r1_p_upper_bar;
-    arg[21] = &cal->m1_r2_u_dz_ma;
-    arg[22] = &cal->m1_r2_pole;
-    arg[23] = &cal->m1_r2_gain_bar_per_ma;
-    arg[24] = &cal->lag_pole_1;
-    arg[25] = &cal->lag_pole_2;
-    arg[26] = &cal->lag_pole_3;
-    arg[27] = &cal->blend_width_bar;
-    arg[28] = &cal->select_memory;
-    arg[29] = &cal->switch_ratio;
-    arg[30] = &cal->bias_gain;
-    arg[31] = &cal->ref_pole;
-    arg[32] = &cal->move_weight;
-    arg[33] = &cal->r_open_bar;
-    arg[34] = &cal->p_meas_min_bar;
-    arg[35] = &cal->p_meas_max_bar;
-    arg[36] = &cal->calib_hold_s;
-    arg[37] = &cal->safe_ramp_ma_per_s;
-    arg[38] = &cal->restart_s;
     res[0] = s->x;
-    k2_ampc_kf_f32_casadi_f1(arg, res);
+    k2_ampc_kf_f32_casadi_f1(cal, res);
 }
 
 /* 1 when every state entry is finite and inside the range it can hold, and the command
@@ -1244,10 +1248,13 @@ void k2_ampc_kf_f32_init(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32_calib *c)
 {
     const k2_ampc_kf_f32_calib *const cal = (c != NULL) ? c : &k2_ampc_kf_f32_calib_default;
     if (s != NULL) {
-        s->calib[0] = *cal; /* every field read once */
-        s->calib[1] = s->calib[0];
+        k2_ampc_kf_f32_read_calib(&s->calib[0], cal);
+        k2_ampc_kf_f32_read_calib(&s->calib[1], &s->calib[0]);
         s->slot = 0u;
-        s->flags = (k2_ampc_kf_f32_calib_ok(&s->calib[0]) != 0.0e+00f) ? K2_AMPC_KF_F32_SEEN : 0u;
+        s->flags = 0u;
+        if (k2_ampc_kf_f32_calib_ok(&s->calib[0]) != 0.0e+00f) {
+            s->flags = K2_AMPC_KF_F32_SEEN;
+        }
         s->calib_invalid_n = 0u;
         s->limit_n = 0u;
         s->u_sent = 0.0e+00f;
@@ -1261,7 +1268,7 @@ static uint32_t k2_ampc_kf_f32_run(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32
                                    k2_ampc_kf_f32_real calib_ok, k2_ampc_kf_f32_real p_meas,
                                    k2_ampc_kf_f32_real p_ref, k2_ampc_kf_f32_out *out)
 {
-    const k2_ampc_kf_f32_real *arg[42];
+    const k2_ampc_kf_f32_real *arg[39];
     k2_ampc_kf_f32_real *res[5];
     k2_ampc_kf_f32_real status; /* written by k2_ampc_kf_f32_casadi_f0 */
     arg[0] = s->x;
@@ -1300,12 +1307,9 @@ static uint32_t k2_ampc_kf_f32_run(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32
     arg[33] = &use->r_open_bar;
     arg[34] = &use->p_meas_min_bar;
     arg[35] = &use->p_meas_max_bar;
-    arg[36] = &use->calib_hold_s;
-    arg[37] = &use->safe_ramp_ma_per_s;
-    arg[38] = &use->restart_s;
-    arg[39] = &calib_ok;
-    arg[40] = &p_meas;
-    arg[41] = &p_ref;
+    arg[36] = &calib_ok;
+    arg[37] = &p_meas;
+    arg[38] = &p_ref;
     res[0] = s->x; /* updated in place: each entry written after it is read */
     res[1] = &out->u;
     res[2] = &status;
@@ -1315,78 +1319,99 @@ static uint32_t k2_ampc_kf_f32_run(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32
     return (uint32_t)status;
 }
 
+/* the calibration in use: the last valid one, or while none has been seen since init the
+ * one read this sample (it is in the other slot, which the read did not make the valid one) */
+static const k2_ampc_kf_f32_calib *k2_ampc_kf_f32_in_use(const k2_ampc_kf_f32_state *s)
+{
+    const uint32_t valid = s->slot & 1u;
+    return ((s->flags & K2_AMPC_KF_F32_SEEN) != 0u) ? &s->calib[valid] : &s->calib[1u - valid];
+}
+
+/* before the law: read and check the calibration, restart a broken state; the status bits
+ * of the contract so far */
+static uint32_t k2_ampc_kf_f32_before(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32_calib *cal)
+{
+    const uint32_t fresh = 1u - (s->slot & 1u);
+    uint32_t status = 0u;
+    k2_ampc_kf_f32_real samples;
+    /* every field read once, into the slot that does not hold the last valid one */
+    k2_ampc_kf_f32_read_calib(&s->calib[fresh], cal);
+    if (k2_ampc_kf_f32_calib_ok(&s->calib[fresh]) != 0.0e+00f) {
+        s->slot = fresh;
+        s->flags |= K2_AMPC_KF_F32_SEEN;
+        s->calib_invalid_n = 0u;
+    } else {
+        status = K2_AMPC_KF_F32_STATUS_CALIB_INVALID;
+        if (s->calib_invalid_n < 0xFFFFFFFFu) {
+            s->calib_invalid_n += 1u;
+        }
+    }
+    if (k2_ampc_kf_f32_state_ok(s) == 0) {
+        const k2_ampc_kf_f32_calib *const use = k2_ampc_kf_f32_in_use(s);
+        k2_ampc_kf_f32_reset(s, use);
+        s->u_sent = ((s->u_sent >= 0.0e+00f) && (s->u_sent <= 1.0e+03f)) ? s->u_sent : 0.0e+00f;
+        s->flags |= K2_AMPC_KF_F32_LIMIT;
+        samples = use->restart_s / K2_AMPC_KF_F32_TS_S;
+        s->limit_n = (uint32_t)samples;
+        status |= K2_AMPC_KF_F32_STATUS_STATE_RESTARTED;
+    }
+    return status;
+}
+
+/* after the law: the command sent (the law's, the safe reaction's ramp, or the law's at no
+ * more than the safe rate) and the status word */
+static void k2_ampc_kf_f32_after(k2_ampc_kf_f32_state *s, uint32_t status, k2_ampc_kf_f32_out *out)
+{
+    const k2_ampc_kf_f32_calib *const use = k2_ampc_kf_f32_in_use(s);
+    const k2_ampc_kf_f32_real u_law = out->u;
+    const k2_ampc_kf_f32_real step_ma = use->safe_ramp_ma_per_s * K2_AMPC_KF_F32_TS_S;
+    const k2_ampc_kf_f32_real samples = (k2_ampc_kf_f32_real)s->calib_invalid_n;
+    k2_ampc_kf_f32_real u = u_law;
+    uint32_t word = status;
+    if (((status & K2_AMPC_KF_F32_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_AMPC_KF_F32_SEEN) != 0u)
+        && ((samples * K2_AMPC_KF_F32_TS_S) > use->calib_hold_s)) {
+        /* the safe reaction: the current ramps to 0 mA */
+        u = ((s->u_sent - step_ma) > 0.0e+00f) ? (s->u_sent - step_ma) : 0.0e+00f;
+        s->flags |= K2_AMPC_KF_F32_LIMIT;
+        word |= K2_AMPC_KF_F32_STATUS_CALIB_SAFE_REACTION;
+    } else if ((s->flags & K2_AMPC_KF_F32_LIMIT) != 0u) {
+        /* back to the law at no more than the safe rate; from a closed valve at once, as
+         * at start-up */
+        if (s->u_sent > 0.0e+00f) {
+            u = (u_law < (s->u_sent - step_ma)) ? (s->u_sent - step_ma)
+              : ((u_law > (s->u_sent + step_ma)) ? (s->u_sent + step_ma) : u_law);
+        }
+        if (s->limit_n > 0u) {
+            s->limit_n -= 1u;
+        } else if (u == u_law) {
+            s->flags &= ~K2_AMPC_KF_F32_LIMIT;
+        } else {
+            /* still catching up with the law */
+        }
+    } else {
+        /* the law's command */
+    }
+    if (u != u_law) {
+        s->x[K2_AMPC_KF_F32_X_U_PAST_1] = u; /* the delay line holds what was sent */
+    }
+    out->u = u;
+    s->u_sent = u;
+    out->status = word;
+    out->pole_offset = s->x[K2_AMPC_KF_F32_X_POLE_OFFSET];
+    out->gain_factor = s->x[K2_AMPC_KF_F32_X_GAIN_FACTOR];
+    out->bias_bar = s->x[K2_AMPC_KF_F32_X_BIAS_BAR];
+    out->p_used = s->x[K2_AMPC_KF_F32_X_P_PREV];
+    out->hypothesis = s->x[K2_AMPC_KF_F32_X_HYPOTHESIS];
+}
+
 void k2_ampc_kf_f32_step(k2_ampc_kf_f32_state *s, const k2_ampc_kf_f32_calib *c,
                          k2_ampc_kf_f32_real p_meas, k2_ampc_kf_f32_real p_ref, k2_ampc_kf_f32_out *out)
 {
     const k2_ampc_kf_f32_calib *const cal = (c != NULL) ? c : &k2_ampc_kf_f32_calib_default;
     if ((s != NULL) && (out != NULL)) {
-        const uint32_t fresh = 1u - (s->slot & 1u);
-        const k2_ampc_kf_f32_calib *use;
-        uint32_t status = 0u;
-        uint32_t react = 0u;
-        k2_ampc_kf_f32_real u_law;
-        k2_ampc_kf_f32_real u;
-        k2_ampc_kf_f32_real step_ma;
-        /* every field read once, into the slot that does not hold the last valid one */
-        s->calib[fresh] = *cal;
-        if (k2_ampc_kf_f32_calib_ok(&s->calib[fresh]) != 0.0e+00f) {
-            s->slot = fresh;
-            s->flags |= K2_AMPC_KF_F32_SEEN;
-            s->calib_invalid_n = 0u;
-        } else {
-            status |= K2_AMPC_KF_F32_STATUS_CALIB_INVALID;
-            if (s->calib_invalid_n < 0xFFFFFFFFu) {
-                s->calib_invalid_n += 1u;
-            }
-        }
-        use = ((s->flags & K2_AMPC_KF_F32_SEEN) != 0u) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
-        if (k2_ampc_kf_f32_state_ok(s) == 0) {
-            k2_ampc_kf_f32_reset(s, use);
-            s->u_sent = ((s->u_sent >= 0.0e+00f) && (s->u_sent <= 1.0e+03f)) ? s->u_sent : 0.0e+00f;
-            s->flags |= K2_AMPC_KF_F32_LIMIT;
-            s->limit_n = (uint32_t)(use->restart_s / K2_AMPC_KF_F32_TS_S);
-            status |= K2_AMPC_KF_F32_STATUS_STATE_RESTARTED;
-        }
-        status |= k2_ampc_kf_f32_run(s, use, ((s->flags & K2_AMPC_KF_F32_SEEN) != 0u) ? 1.0e+00f : 0.0e+00f,
-                                     p_meas, p_ref, out);
-        u_law = out->u;
-        u = u_law;
-        step_ma = use->safe_ramp_ma_per_s * K2_AMPC_KF_F32_TS_S;
-        if (((status & K2_AMPC_KF_F32_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_AMPC_KF_F32_SEEN) != 0u)) {
-            react = ((k2_ampc_kf_f32_real)s->calib_invalid_n * K2_AMPC_KF_F32_TS_S > use->calib_hold_s) ? 1u : 0u;
-        }
-        if (react != 0u) {
-            /* the safe reaction: the current ramps to 0 mA */
-            u = (s->u_sent - step_ma > 0.0e+00f) ? (s->u_sent - step_ma) : 0.0e+00f;
-            s->flags |= K2_AMPC_KF_F32_LIMIT;
-            status |= K2_AMPC_KF_F32_STATUS_CALIB_SAFE_REACTION;
-        } else if ((s->flags & K2_AMPC_KF_F32_LIMIT) != 0u) {
-            /* back to the law at no more than the safe rate; from a closed valve at once,
-             * as at start-up */
-            if (s->u_sent > 0.0e+00f) {
-                u = (u_law < s->u_sent - step_ma) ? (s->u_sent - step_ma)
-                  : ((u_law > s->u_sent + step_ma) ? (s->u_sent + step_ma) : u_law);
-            }
-            if (s->limit_n > 0u) {
-                s->limit_n -= 1u;
-            } else if (u == u_law) {
-                s->flags &= ~K2_AMPC_KF_F32_LIMIT;
-            } else {
-                /* still catching up with the law */
-            }
-        } else {
-            /* the law's command */
-        }
-        if (u != u_law) {
-            s->x[K2_AMPC_KF_F32_X_U_PAST_1] = u; /* the delay line holds what was sent */
-        }
-        out->u = u;
-        s->u_sent = u;
-        out->status = status;
-        out->pole_offset = s->x[K2_AMPC_KF_F32_X_POLE_OFFSET];
-        out->gain_factor = s->x[K2_AMPC_KF_F32_X_GAIN_FACTOR];
-        out->bias_bar = s->x[K2_AMPC_KF_F32_X_BIAS_BAR];
-        out->p_used = s->x[K2_AMPC_KF_F32_X_P_PREV];
-        out->hypothesis = s->x[K2_AMPC_KF_F32_X_HYPOTHESIS];
+        uint32_t status = k2_ampc_kf_f32_before(s, cal);
+        status |= k2_ampc_kf_f32_run(s, k2_ampc_kf_f32_in_use(s),
+                                     ((s->flags & K2_AMPC_KF_F32_SEEN) != 0u) ? 1.0e+00f : 0.0e+00f, p_meas, p_ref, out);
+        k2_ampc_kf_f32_after(s, status, out);
     }
 }

@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_mmpc_f32_prepare:(x[57],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p_1,r_dw_1,ref_pole_1,dw_max_ma_1,u_max_ma_1,q_p_2,r_dw_2,ref_pole_2,dw_max_ma_2,u_max_ma_2,q_p_3,r_dw_3,ref_pole_3,dw_max_ma_3,u_max_ma_3,q_p_4,r_dw_4,ref_pole_4,dw_max_ma_4,u_max_ma_4,q_p_5,r_dw_5,ref_pole_5,dw_max_ma_5,u_max_ma_5,q_p_6,r_dw_6,ref_pole_6,dw_max_ma_6,u_max_ma_6,q_p_7,r_dw_7,ref_pole_7,dw_max_ma_7,u_max_ma_7,q_p_8,r_dw_8,ref_pole_8,dw_max_ma_8,u_max_ma_8,q_p_9,r_dw_9,ref_pole_9,dw_max_ma_9,u_max_ma_9,q_p_10,r_dw_10,ref_pole_10,dw_max_ma_10,u_max_ma_10,rho_slack,overshoot_frac,p_hyst_bar,r_hyst_bar,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s,calib_ok,p_meas,p_ref)->(qp[80],carry[61],iterate[33]) SXFunction */
+/* k2_mmpc_f32_prepare:(x[57],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p_1,r_dw_1,ref_pole_1,dw_max_ma_1,u_max_ma_1,q_p_2,r_dw_2,ref_pole_2,dw_max_ma_2,u_max_ma_2,q_p_3,r_dw_3,ref_pole_3,dw_max_ma_3,u_max_ma_3,q_p_4,r_dw_4,ref_pole_4,dw_max_ma_4,u_max_ma_4,q_p_5,r_dw_5,ref_pole_5,dw_max_ma_5,u_max_ma_5,q_p_6,r_dw_6,ref_pole_6,dw_max_ma_6,u_max_ma_6,q_p_7,r_dw_7,ref_pole_7,dw_max_ma_7,u_max_ma_7,q_p_8,r_dw_8,ref_pole_8,dw_max_ma_8,u_max_ma_8,q_p_9,r_dw_9,ref_pole_9,dw_max_ma_9,u_max_ma_9,q_p_10,r_dw_10,ref_pole_10,dw_max_ma_10,u_max_ma_10,rho_slack,overshoot_frac,p_hyst_bar,r_hyst_bar,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(qp[80],carry[61],iterate[33]) SXFunction */
 static void k2_mmpc_f32_casadi_f0(const k2_mmpc_f32_real *const *arg, k2_mmpc_f32_real *const *res)
 {
   k2_mmpc_f32_real a000;
@@ -188,7 +188,7 @@ static void k2_mmpc_f32_casadi_f0(const k2_mmpc_f32_real *const *arg, k2_mmpc_f3
   a000 = arg[80][0];
   a001 = 5.25e+00f + a000;
   a002 = arg[83][0];
-  a003 = arg[89][0];
+  a003 = arg[86][0];
   a004 = arg[84][0];
   b000 = ((a002 <= a003) && (a003 <= a004));
   a004 = arg[0][6];
@@ -347,7 +347,7 @@ static void k2_mmpc_f32_casadi_f0(const k2_mmpc_f32_real *const *arg, k2_mmpc_f3
   b007 = (a001 == 0.0e+00f);
   a000 = arg[81][0];
   a052 = 1.05e+01f + a000;
-  a053 = arg[90][0];
+  a053 = arg[87][0];
   b008 = ((0.0e+00f <= a053) && (a053 <= 4.2e+01f));
   a054 = arg[0][4];
   a054 = (!(a053 < 0.0e+00f)) ? a054 : 0.0e+00f;
@@ -833,7 +833,7 @@ static void k2_mmpc_f32_casadi_f0(const k2_mmpc_f32_real *const *arg, k2_mmpc_f3
   a009 = a015 - a009;
   a015 = a011 * a009;
   a015 = a025 + a015;
-  a025 = arg[88][0];
+  a025 = arg[85][0];
   a025 = a057 * a025;
   a013 = arg[3][0];
   a047 = a003 - a047;
@@ -3137,9 +3137,9 @@ static void k2_mmpc_f32_casadi_f2(const k2_mmpc_f32_real *const *arg, k2_mmpc_f3
 }
 
 /* k2_mmpc_f32_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_p_1,r_dw_1,ref_pole_1,dw_max_ma_1,u_max_ma_1,q_p_2,r_dw_2,ref_pole_2,dw_max_ma_2,u_max_ma_2,q_p_3,r_dw_3,ref_pole_3,dw_max_ma_3,u_max_ma_3,q_p_4,r_dw_4,ref_pole_4,dw_max_ma_4,u_max_ma_4,q_p_5,r_dw_5,ref_pole_5,dw_max_ma_5,u_max_ma_5,q_p_6,r_dw_6,ref_pole_6,dw_max_ma_6,u_max_ma_6,q_p_7,r_dw_7,ref_pole_7,dw_max_ma_7,u_max_ma_7,q_p_8,r_dw_8,ref_pole_8,dw_max_ma_8,u_max_ma_8,q_p_9,r_dw_9,ref_pole_9,dw_max_ma_9,u_max_ma_9,q_p_10,r_dw_10,ref_pole_10,dw_max_ma_10,u_max_ma_10,rho_slack,overshoot_frac,p_hyst_bar,r_hyst_bar,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[57]) SXFunction */
-static void k2_mmpc_f32_casadi_f3(const k2_mmpc_f32_real *const *arg, k2_mmpc_f32_real *const *res)
+static void k2_mmpc_f32_casadi_f3(const k2_mmpc_f32_calib *in, k2_mmpc_f32_real *const *res)
 {
-  (void)arg;
+  (void)in;
   res[0][0] = 0.0e+00f;
   res[0][1] = 1.0e+00f;
   res[0][2] = 0.0e+00f;
@@ -3388,100 +3388,104 @@ static k2_mmpc_f32_real k2_mmpc_f32_calib_ok(const k2_mmpc_f32_calib *c)
 #define K2_MMPC_F32_SEEN (1u)
 #define K2_MMPC_F32_LIMIT (2u)
 
-/* the state from a calibration, by the init function */
+/* every field of *from read once, into *to (field by field: no library call) */
+static void k2_mmpc_f32_read_calib(k2_mmpc_f32_calib *to, const k2_mmpc_f32_calib *from)
+{
+    to->gamma = from->gamma;
+    to->eps_norm = from->eps_norm;
+    to->est_deadband_bar = from->est_deadband_bar;
+    to->pole_offset_max = from->pole_offset_max;
+    to->gain_factor_min = from->gain_factor_min;
+    to->gain_factor_max = from->gain_factor_max;
+    to->m0_r0_u_dz_ma = from->m0_r0_u_dz_ma;
+    to->m0_r0_pole = from->m0_r0_pole;
+    to->m0_r0_gain_bar_per_ma = from->m0_r0_gain_bar_per_ma;
+    to->m1_r0_u_dz_ma = from->m1_r0_u_dz_ma;
+    to->m1_r0_pole = from->m1_r0_pole;
+    to->m1_r0_gain_bar_per_ma = from->m1_r0_gain_bar_per_ma;
+    to->m1_r0_p_upper_bar = from->m1_r0_p_upper_bar;
+    to->m1_r1_u_dz_ma = from->m1_r1_u_dz_ma;
+    to->m1_r1_pole = from->m1_r1_pole;
+    to->m1_r1_gain_bar_per_ma = from->m1_r1_gain_bar_per_ma;
+    to->m1_r1_p_upper_bar = from->m1_r1_p_upper_bar;
+    to->m1_r2_u_dz_ma = from->m1_r2_u_dz_ma;
+    to->m1_r2_pole = from->m1_r2_pole;
+    to->m1_r2_gain_bar_per_ma = from->m1_r2_gain_bar_per_ma;
+    to->lag_pole_1 = from->lag_pole_1;
+    to->lag_pole_2 = from->lag_pole_2;
+    to->lag_pole_3 = from->lag_pole_3;
+    to->blend_width_bar = from->blend_width_bar;
+    to->select_memory = from->select_memory;
+    to->switch_ratio = from->switch_ratio;
+    to->bias_gain = from->bias_gain;
+    to->q_p_1 = from->q_p_1;
+    to->r_dw_1 = from->r_dw_1;
+    to->ref_pole_1 = from->ref_pole_1;
+    to->dw_max_ma_1 = from->dw_max_ma_1;
+    to->u_max_ma_1 = from->u_max_ma_1;
+    to->q_p_2 = from->q_p_2;
+    to->r_dw_2 = from->r_dw_2;
+    to->ref_pole_2 = from->ref_pole_2;
+    to->dw_max_ma_2 = from->dw_max_ma_2;
+    to->u_max_ma_2 = from->u_max_ma_2;
+    to->q_p_3 = from->q_p_3;
+    to->r_dw_3 = from->r_dw_3;
+    to->ref_pole_3 = from->ref_pole_3;
+    to->dw_max_ma_3 = from->dw_max_ma_3;
+    to->u_max_ma_3 = from->u_max_ma_3;
+    to->q_p_4 = from->q_p_4;
+    to->r_dw_4 = from->r_dw_4;
+    to->ref_pole_4 = from->ref_pole_4;
+    to->dw_max_ma_4 = from->dw_max_ma_4;
+    to->u_max_ma_4 = from->u_max_ma_4;
+    to->q_p_5 = from->q_p_5;
+    to->r_dw_5 = from->r_dw_5;
+    to->ref_pole_5 = from->ref_pole_5;
+    to->dw_max_ma_5 = from->dw_max_ma_5;
+    to->u_max_ma_5 = from->u_max_ma_5;
+    to->q_p_6 = from->q_p_6;
+    to->r_dw_6 = from->r_dw_6;
+    to->ref_pole_6 = from->ref_pole_6;
+    to->dw_max_ma_6 = from->dw_max_ma_6;
+    to->u_max_ma_6 = from->u_max_ma_6;
+    to->q_p_7 = from->q_p_7;
+    to->r_dw_7 = from->r_dw_7;
+    to->ref_pole_7 = from->ref_pole_7;
+    to->dw_max_ma_7 = from->dw_max_ma_7;
+    to->u_max_ma_7 = from->u_max_ma_7;
+    to->q_p_8 = from->q_p_8;
+    to->r_dw_8 = from->r_dw_8;
+    to->ref_pole_8 = from->ref_pole_8;
+    to->dw_max_ma_8 = from->dw_max_ma_8;
+    to->u_max_ma_8 = from->u_max_ma_8;
+    to->q_p_9 = from->q_p_9;
+    to->r_dw_9 = from->r_dw_9;
+    to->ref_pole_9 = from->ref_pole_9;
+    to->dw_max_ma_9 = from->dw_max_ma_9;
+    to->u_max_ma_9 = from->u_max_ma_9;
+    to->q_p_10 = from->q_p_10;
+    to->r_dw_10 = from->r_dw_10;
+    to->ref_pole_10 = from->ref_pole_10;
+    to->dw_max_ma_10 = from->dw_max_ma_10;
+    to->u_max_ma_10 = from->u_max_ma_10;
+    to->rho_slack = from->rho_slack;
+    to->overshoot_frac = from->overshoot_frac;
+    to->p_hyst_bar = from->p_hyst_bar;
+    to->r_hyst_bar = from->r_hyst_bar;
+    to->r_open_bar = from->r_open_bar;
+    to->p_meas_min_bar = from->p_meas_min_bar;
+    to->p_meas_max_bar = from->p_meas_max_bar;
+    to->calib_hold_s = from->calib_hold_s;
+    to->safe_ramp_ma_per_s = from->safe_ramp_ma_per_s;
+    to->restart_s = from->restart_s;
+}
+
+/* the state from a calibration, by the init function (it reads the struct's fields) */
 static void k2_mmpc_f32_reset(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *cal)
 {
-    const k2_mmpc_f32_real *arg[87];
     k2_mmpc_f32_real *res[1];
-    arg[0] = &cal->gamma;
-    arg[1] = &cal->eps_norm;
-    arg[2] = &cal->est_deadband_bar;
-    arg[3] = &cal->pole_offset_max;
-    arg[4] = &cal->gain_factor_min;
-    arg[5] = &cal->gain_factor_max;
-    arg[6] = &cal->m0_r0_u_dz_ma;
-    arg[7] = &cal->m0_r0_pole;
-    arg[8] = &cal->m0_r0_gain_bar_per_ma;
-    arg[9] = &cal->m1_r0_u_dz_ma;
-    arg[10] = &cal->m1_r0_pole;
-    arg[11] = &cal->m1_r0_gain_bar_per_ma;
-    arg[12] = &cal->m1_r0_p_upper_bar;
-    arg[13] = &cal->m1_r1_u_dz_ma;
-    arg[14] = &cal->m1_r1_pole;
-    arg[15] = &cal->m1_r1_gain_bar_per_ma;
-    arg[16] = &cal->m1_r1_p_upper_bar;
-    arg[17] = &cal->m1_r2_u_dz_ma;
-    arg[18] = &cal->m1_r2_pole;
-    arg[19] = &cal->m1_r2_gain_bar_per_ma;
-    arg[20] = &cal->lag_pole_1;
-    arg[21] = &cal->lag_pole_2;
-    arg[22] = &cal->lag_pole_3;
-    arg[23] = &cal->blend_width_bar;
-    arg[24] = &cal->select_memory;
-    arg[25] = &cal->switch_ratio;
-    arg[26] = &cal->bias_gain;
-    arg[27] = &cal->q_p_1;
-    arg[28] = &cal->r_dw_1;
-    arg[29] = &cal->ref_pole_1;
-    arg[30] = &cal->dw_max_ma_1;
-    arg[31] = &cal->u_max_ma_1;
-    arg[32] = &cal->q_p_2;
-    arg[33] = &cal->r_dw_2;
-    arg[34] = &cal->ref_pole_2;
-    arg[35] = &cal->dw_max_ma_2;
-    arg[36] = &cal->u_max_ma_2;
-    arg[37] = &cal->q_p_3;
-    arg[38] = &cal->r_dw_3;
-    arg[39] = &cal->ref_pole_3;
-    arg[40] = &cal->dw_max_ma_3;
-    arg[41] = &cal->u_max_ma_3;
-    arg[42] = &cal->q_p_4;
-    arg[43] = &cal->r_dw_4;
-    arg[44] = &cal->ref_pole_4;
-    arg[45] = &cal->dw_max_ma_4;
-    arg[46] = &cal->u_max_ma_4;
-    arg[47] = &cal->q_p_5;
-    arg[48] = &cal->r_dw_5;
-    arg[49] = &cal->ref_pole_5;
-    arg[50] = &cal->dw_max_ma_5;
-    arg[51] = &cal->u_max_ma_5;
-    arg[52] = &cal->q_p_6;
-    arg[53] = &cal->r_dw_6;
-    arg[54] = &cal->ref_pole_6;
-    arg[55] = &cal->dw_max_ma_6;
-    arg[56] = &cal->u_max_ma_6;
-    arg[57] = &cal->q_p_7;
-    arg[58] = &cal->r_dw_7;
-    arg[59] = &cal->ref_pole_7;
-    arg[60] = &cal->dw_max_ma_7;
-    arg[61] = &cal->u_max_ma_7;
-    arg[62] = &cal->q_p_8;
-    arg[63] = &cal->r_dw_8;
-    arg[64] = &cal->ref_pole_8;
-    arg[65] = &cal->dw_max_ma_8;
-    arg[66] = &cal->u_max_ma_8;
-    arg[67] = &cal->q_p_9;
-    arg[68] = &cal->r_dw_9;
-    arg[69] = &cal->ref_pole_9;
-    arg[70] = &cal->dw_max_ma_9;
-    arg[71] = &cal->u_max_ma_9;
-    arg[72] = &cal->q_p_10;
-    arg[73] = &cal->r_dw_10;
-    arg[74] = &cal->ref_pole_10;
-    arg[75] = &cal->dw_max_ma_10;
-    arg[76] = &cal->u_max_ma_10;
-    arg[77] = &cal->rho_slack;
-    arg[78] = &cal->overshoot_frac;
-    arg[79] = &cal->p_hyst_bar;
-    arg[80] = &cal->r_hyst_bar;
-    arg[81] = &cal->r_open_bar;
-    arg[82] = &cal->p_meas_min_bar;
-    arg[83] = &cal->p_meas_max_bar;
-    arg[84] = &cal->calib_hold_s;
-    arg[85] = &cal->safe_ramp_ma_per_s;
-    arg[86] = &cal->restart_s;
     res[0] = s->x;
-    k2_mmpc_f32_casadi_f3(arg, res);
+    k2_mmpc_f32_casadi_f3(cal, res);
 }
 
 /* 1 when every state entry is finite and inside the range it can hold, and the command
@@ -3500,10 +3504,13 @@ void k2_mmpc_f32_init(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *c)
 {
     const k2_mmpc_f32_calib *const cal = (c != NULL) ? c : &k2_mmpc_f32_calib_default;
     if (s != NULL) {
-        s->calib[0] = *cal; /* every field read once */
-        s->calib[1] = s->calib[0];
+        k2_mmpc_f32_read_calib(&s->calib[0], cal);
+        k2_mmpc_f32_read_calib(&s->calib[1], &s->calib[0]);
         s->slot = 0u;
-        s->flags = (k2_mmpc_f32_calib_ok(&s->calib[0]) != 0.0e+00f) ? K2_MMPC_F32_SEEN : 0u;
+        s->flags = 0u;
+        if (k2_mmpc_f32_calib_ok(&s->calib[0]) != 0.0e+00f) {
+            s->flags = K2_MMPC_F32_SEEN;
+        }
         s->calib_invalid_n = 0u;
         s->limit_n = 0u;
         s->u_sent = 0.0e+00f;
@@ -3517,7 +3524,7 @@ static uint32_t k2_mmpc_f32_run(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *u
                                 k2_mmpc_f32_real calib_ok, k2_mmpc_f32_real p_meas,
                                 k2_mmpc_f32_real p_ref, k2_mmpc_f32_out *out)
 {
-    const k2_mmpc_f32_real *arg[91];
+    const k2_mmpc_f32_real *arg[88];
     k2_mmpc_f32_real *res[4];
     k2_mmpc_f32_real status; /* written by k2_mmpc_f32_casadi_f2 */
     const k2_mmpc_f32_real *farg[5];
@@ -3607,12 +3614,9 @@ static uint32_t k2_mmpc_f32_run(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *u
     arg[82] = &use->r_open_bar;
     arg[83] = &use->p_meas_min_bar;
     arg[84] = &use->p_meas_max_bar;
-    arg[85] = &use->calib_hold_s;
-    arg[86] = &use->safe_ramp_ma_per_s;
-    arg[87] = &use->restart_s;
-    arg[88] = &calib_ok;
-    arg[89] = &p_meas;
-    arg[90] = &p_ref;
+    arg[85] = &calib_ok;
+    arg[86] = &p_meas;
+    arg[87] = &p_ref;
     /* prepare: guards, estimator, QP and the solver's starting point */
     res[0] = s->qp;
     res[1] = s->carry;
@@ -3639,80 +3643,101 @@ static uint32_t k2_mmpc_f32_run(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *u
     return (uint32_t)status;
 }
 
+/* the calibration in use: the last valid one, or while none has been seen since init the
+ * one read this sample (it is in the other slot, which the read did not make the valid one) */
+static const k2_mmpc_f32_calib *k2_mmpc_f32_in_use(const k2_mmpc_f32_state *s)
+{
+    const uint32_t valid = s->slot & 1u;
+    return ((s->flags & K2_MMPC_F32_SEEN) != 0u) ? &s->calib[valid] : &s->calib[1u - valid];
+}
+
+/* before the law: read and check the calibration, restart a broken state; the status bits
+ * of the contract so far */
+static uint32_t k2_mmpc_f32_before(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *cal)
+{
+    const uint32_t fresh = 1u - (s->slot & 1u);
+    uint32_t status = 0u;
+    k2_mmpc_f32_real samples;
+    /* every field read once, into the slot that does not hold the last valid one */
+    k2_mmpc_f32_read_calib(&s->calib[fresh], cal);
+    if (k2_mmpc_f32_calib_ok(&s->calib[fresh]) != 0.0e+00f) {
+        s->slot = fresh;
+        s->flags |= K2_MMPC_F32_SEEN;
+        s->calib_invalid_n = 0u;
+    } else {
+        status = K2_MMPC_F32_STATUS_CALIB_INVALID;
+        if (s->calib_invalid_n < 0xFFFFFFFFu) {
+            s->calib_invalid_n += 1u;
+        }
+    }
+    if (k2_mmpc_f32_state_ok(s) == 0) {
+        const k2_mmpc_f32_calib *const use = k2_mmpc_f32_in_use(s);
+        k2_mmpc_f32_reset(s, use);
+        s->u_sent = ((s->u_sent >= 0.0e+00f) && (s->u_sent <= 1.0e+03f)) ? s->u_sent : 0.0e+00f;
+        s->flags |= K2_MMPC_F32_LIMIT;
+        samples = use->restart_s / K2_MMPC_F32_TS_S;
+        s->limit_n = (uint32_t)samples;
+        status |= K2_MMPC_F32_STATUS_STATE_RESTARTED;
+    }
+    return status;
+}
+
+/* after the law: the command sent (the law's, the safe reaction's ramp, or the law's at no
+ * more than the safe rate) and the status word */
+static void k2_mmpc_f32_after(k2_mmpc_f32_state *s, uint32_t status, k2_mmpc_f32_out *out)
+{
+    const k2_mmpc_f32_calib *const use = k2_mmpc_f32_in_use(s);
+    const k2_mmpc_f32_real u_law = out->u;
+    const k2_mmpc_f32_real step_ma = use->safe_ramp_ma_per_s * K2_MMPC_F32_TS_S;
+    const k2_mmpc_f32_real samples = (k2_mmpc_f32_real)s->calib_invalid_n;
+    k2_mmpc_f32_real u = u_law;
+    uint32_t word = status;
+    if (((status & K2_MMPC_F32_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_MMPC_F32_SEEN) != 0u)
+        && ((samples * K2_MMPC_F32_TS_S) > use->calib_hold_s)) {
+        /* the safe reaction: the current ramps to 0 mA */
+        u = ((s->u_sent - step_ma) > 0.0e+00f) ? (s->u_sent - step_ma) : 0.0e+00f;
+        s->flags |= K2_MMPC_F32_LIMIT;
+        word |= K2_MMPC_F32_STATUS_CALIB_SAFE_REACTION;
+    } else if ((s->flags & K2_MMPC_F32_LIMIT) != 0u) {
+        /* back to the law at no more than the safe rate; from a closed valve at once, as
+         * at start-up */
+        if (s->u_sent > 0.0e+00f) {
+            u = (u_law < (s->u_sent - step_ma)) ? (s->u_sent - step_ma)
+              : ((u_law > (s->u_sent + step_ma)) ? (s->u_sent + step_ma) : u_law);
+        }
+        if (s->limit_n > 0u) {
+            s->limit_n -= 1u;
+        } else if (u == u_law) {
+            s->flags &= ~K2_MMPC_F32_LIMIT;
+        } else {
+            /* still catching up with the law */
+        }
+    } else {
+        /* the law's command */
+    }
+    if (u != u_law) {
+        s->x[K2_MMPC_F32_X_U_PAST_1] = u; /* the delay line holds what was sent */
+    }
+    out->u = u;
+    s->u_sent = u;
+    out->status = word;
+    out->pole_offset = s->x[K2_MMPC_F32_X_POLE_OFFSET];
+    out->gain_factor = s->x[K2_MMPC_F32_X_GAIN_FACTOR];
+    out->bias_bar = s->x[K2_MMPC_F32_X_BIAS_BAR];
+    out->p_used = s->x[K2_MMPC_F32_X_P_PREV];
+    out->hypothesis = s->x[K2_MMPC_F32_X_HYPOTHESIS];
+    out->active = s->x[K2_MMPC_F32_X_ACTIVE];
+    out->since_switch_s = s->x[K2_MMPC_F32_X_SINCE_SWITCH_S];
+}
+
 void k2_mmpc_f32_step(k2_mmpc_f32_state *s, const k2_mmpc_f32_calib *c,
                       k2_mmpc_f32_real p_meas, k2_mmpc_f32_real p_ref, k2_mmpc_f32_out *out)
 {
     const k2_mmpc_f32_calib *const cal = (c != NULL) ? c : &k2_mmpc_f32_calib_default;
     if ((s != NULL) && (out != NULL)) {
-        const uint32_t fresh = 1u - (s->slot & 1u);
-        const k2_mmpc_f32_calib *use;
-        uint32_t status = 0u;
-        uint32_t react = 0u;
-        k2_mmpc_f32_real u_law;
-        k2_mmpc_f32_real u;
-        k2_mmpc_f32_real step_ma;
-        /* every field read once, into the slot that does not hold the last valid one */
-        s->calib[fresh] = *cal;
-        if (k2_mmpc_f32_calib_ok(&s->calib[fresh]) != 0.0e+00f) {
-            s->slot = fresh;
-            s->flags |= K2_MMPC_F32_SEEN;
-            s->calib_invalid_n = 0u;
-        } else {
-            status |= K2_MMPC_F32_STATUS_CALIB_INVALID;
-            if (s->calib_invalid_n < 0xFFFFFFFFu) {
-                s->calib_invalid_n += 1u;
-            }
-        }
-        use = ((s->flags & K2_MMPC_F32_SEEN) != 0u) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
-        if (k2_mmpc_f32_state_ok(s) == 0) {
-            k2_mmpc_f32_reset(s, use);
-            s->u_sent = ((s->u_sent >= 0.0e+00f) && (s->u_sent <= 1.0e+03f)) ? s->u_sent : 0.0e+00f;
-            s->flags |= K2_MMPC_F32_LIMIT;
-            s->limit_n = (uint32_t)(use->restart_s / K2_MMPC_F32_TS_S);
-            status |= K2_MMPC_F32_STATUS_STATE_RESTARTED;
-        }
-        status |= k2_mmpc_f32_run(s, use, ((s->flags & K2_MMPC_F32_SEEN) != 0u) ? 1.0e+00f : 0.0e+00f,
-                                  p_meas, p_ref, out);
-        u_law = out->u;
-        u = u_law;
-        step_ma = use->safe_ramp_ma_per_s * K2_MMPC_F32_TS_S;
-        if (((status & K2_MMPC_F32_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_MMPC_F32_SEEN) != 0u)) {
-            react = ((k2_mmpc_f32_real)s->calib_invalid_n * K2_MMPC_F32_TS_S > use->calib_hold_s) ? 1u : 0u;
-        }
-        if (react != 0u) {
-            /* the safe reaction: the current ramps to 0 mA */
-            u = (s->u_sent - step_ma > 0.0e+00f) ? (s->u_sent - step_ma) : 0.0e+00f;
-            s->flags |= K2_MMPC_F32_LIMIT;
-            status |= K2_MMPC_F32_STATUS_CALIB_SAFE_REACTION;
-        } else if ((s->flags & K2_MMPC_F32_LIMIT) != 0u) {
-            /* back to the law at no more than the safe rate; from a closed valve at once,
-             * as at start-up */
-            if (s->u_sent > 0.0e+00f) {
-                u = (u_law < s->u_sent - step_ma) ? (s->u_sent - step_ma)
-                  : ((u_law > s->u_sent + step_ma) ? (s->u_sent + step_ma) : u_law);
-            }
-            if (s->limit_n > 0u) {
-                s->limit_n -= 1u;
-            } else if (u == u_law) {
-                s->flags &= ~K2_MMPC_F32_LIMIT;
-            } else {
-                /* still catching up with the law */
-            }
-        } else {
-            /* the law's command */
-        }
-        if (u != u_law) {
-            s->x[K2_MMPC_F32_X_U_PAST_1] = u; /* the delay line holds what was sent */
-        }
-        out->u = u;
-        s->u_sent = u;
-        out->status = status;
-        out->pole_offset = s->x[K2_MMPC_F32_X_POLE_OFFSET];
-        out->gain_factor = s->x[K2_MMPC_F32_X_GAIN_FACTOR];
-        out->bias_bar = s->x[K2_MMPC_F32_X_BIAS_BAR];
-        out->p_used = s->x[K2_MMPC_F32_X_P_PREV];
-        out->hypothesis = s->x[K2_MMPC_F32_X_HYPOTHESIS];
-        out->active = s->x[K2_MMPC_F32_X_ACTIVE];
-        out->since_switch_s = s->x[K2_MMPC_F32_X_SINCE_SWITCH_S];
+        uint32_t status = k2_mmpc_f32_before(s, cal);
+        status |= k2_mmpc_f32_run(s, k2_mmpc_f32_in_use(s),
+                                  ((s->flags & K2_MMPC_F32_SEEN) != 0u) ? 1.0e+00f : 0.0e+00f, p_meas, p_ref, out);
+        k2_mmpc_f32_after(s, status, out);
     }
 }

@@ -172,13 +172,17 @@ def _fused_selections(code: _Code,
 
 
 def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
-               in_place: tuple[int, int] | None = None) -> str:
+               in_place: tuple[int, int] | None = None,
+               struct_inputs: tuple[str, tuple[str, ...]] | None = None) -> str:
     """``static void <c_name>(const <ctype> *const *arg, <ctype> *const *res)``.
 
     ``arg[i]`` points at input ``i``'s entries and ``res[i]`` at output ``i``'s, as in a
     CasADi function; every output is written, dense. With ``in_place = (i, o)`` output
     ``o`` may be the same memory as input ``i`` (the state updated where it is): an entry
     of the output is then written only after the same entry of the input has been read.
+    With ``struct_inputs = (struct_type, fields)`` every input is a scalar field of one
+    struct, read as ``in->field``: the function takes ``const struct_type *in`` instead of
+    ``arg``, and its caller needs no array of pointers.
 
     Raises
     ------
@@ -208,16 +212,18 @@ def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
             continue  # read only by the products of a fused selection
         elif op == ca.OP_INPUT:
             reads_arg = True
-            em.define(w, f"arg[{ins[0]}][{ins[1]}]")
+            em.define(w, f"in->{struct_inputs[1][ins[0]]}" if struct_inputs
+                      else f"arg[{ins[0]}][{ins[1]}]")
             if in_place is not None and ins[0] == in_place[0]:
                 unread.discard(ins[1])
         else:
             _emit_operation(em, op, ins, w, uses.get(w, 0), fused.get(w))
     body = _reuse_locals([*em.lines, *deferred], ctype)
+    inputs = (f"const {struct_inputs[0]} *in" if struct_inputs
+              else f"const {ctype} *const *arg")
     if not reads_arg:
-        body.insert(0, "  (void)arg;")
-    head = (f"/* {fn} */\nstatic void {c_name}(const {ctype} *const *arg, "
-            f"{ctype} *const *res)\n{{")
+        body.insert(0, f"  (void){'in' if struct_inputs else 'arg'};")
+    head = f"/* {fn} */\nstatic void {c_name}({inputs}, {ctype} *const *res)\n{{"
     return "\n".join([head, *body, "}"]) + "\n"
 
 

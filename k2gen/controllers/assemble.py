@@ -70,7 +70,7 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
     state = (*front.state, *law.state)
     names = {f.name for f in fields}
     init_only = tuple(n for n in front.init_only if n in names)
-    sym = _symbols(fields, init_only, len(state), len(front.state))
+    sym = _symbols(fields, (*init_only, *front.contract_only), len(state), len(front.state))
     stages = _stages(front, law, prefix, real, sym) if staged else None
     step = stages.composed_step(prefix) if stages else _step(front, law, prefix, sym)
     x0 = ca.vertcat(front.initial_state(sym.c), *law.initial_state(sym.c))
@@ -82,14 +82,15 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
         status_bits=(*front.status_bits, *law.status_bits), step=step, init=init,
         summary=law.summary,
         outputs_from_state=(*front.outputs_from_state, *law.outputs_from_state),
-        init_only=init_only, solver=stages, hypotheses=front.hypotheses,
+        init_only=init_only, contract_only=front.contract_only, solver=stages,
+        hypotheses=front.hypotheses,
     )
 
 
-def _symbols(fields: tuple[CalibField, ...], init_only: tuple[str, ...], n_state: int,
+def _symbols(fields: tuple[CalibField, ...], not_step: tuple[str, ...], n_state: int,
              n_front: int) -> _Symbols:
     c = {f.name: ca.SX.sym(f.name) for f in fields}
-    return _Symbols(c, [f.name for f in fields if f.name not in init_only],
+    return _Symbols(c, [f.name for f in fields if f.name not in not_step],
                     ca.SX.sym("x", n_state), ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"),
                     ca.SX.sym("p_ref"), n_front)
 

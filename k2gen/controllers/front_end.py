@@ -29,6 +29,7 @@ import casadi as ca
 from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel, Limits
 from k2gen.controllers.estimator_options import ESTIMATORS, EstimatorOption
 from k2gen.controllers.front_end_fields import (
+    CONTRACT_ONLY,
     DEFAULT_BASES,
     HEAD,
     INIT_ONLY,
@@ -91,6 +92,7 @@ class FrontEnd:
     outputs = OUTPUTS
     outputs_from_state = OUTPUTS_FROM_STATE
     init_only = INIT_ONLY
+    contract_only = CONTRACT_ONLY
 
     @classmethod
     def create(cls, limits: Limits | None = None, estimator: str = "ng",

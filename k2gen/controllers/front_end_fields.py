@@ -55,6 +55,8 @@ LAW_STATUS_BIT = 8
 
 #: used by init only: init projects them into their bounds, so step need not check them
 INIT_ONLY = ("cov_init",)
+#: read by the C contract around the step (guard_fields has them), not by the step function
+CONTRACT_ONLY = ("calib_hold_s", "safe_ramp_ma_per_s", "restart_s")
 
 #: the valve bank's base models when no model file says otherwise: the thesis's two
 DEFAULT_BASES = (SINGLE_MODEL, THREE_REGION_MODEL)

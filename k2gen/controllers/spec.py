@@ -216,6 +216,9 @@ class ControllerSpec:
     outputs_from_state : tuple of (str, str)
         Output fields that are copies of a state entry after the step: (output, state).
         The step function does not return them a second time.
+    contract_only : tuple of str
+        Calibration fields only the C contract around the step reads (the safe reaction,
+        the restart): checked every step with the others, not inputs of the step function.
     init_only : tuple of str
         Calibration fields only init reads; init projects them, step does not check them.
     solver : SolverStages or None
@@ -242,6 +245,7 @@ class ControllerSpec:
     summary: str
     outputs_from_state: tuple[tuple[str, str], ...] = ()
     init_only: tuple[str, ...] = ()
+    contract_only: tuple[str, ...] = ()
     solver: SolverStages | None = None
     actuator: str = ""
     hypotheses: tuple[Hypothesis, ...] = ()
@@ -254,7 +258,8 @@ class ControllerSpec:
     @property
     def step_calib_names(self) -> tuple[str, ...]:
         """Calibration fields the step function takes, in order."""
-        return tuple(n for n in self.calib_names if n not in self.init_only)
+        skip = {*self.init_only, *self.contract_only}
+        return tuple(n for n in self.calib_names if n not in skip)
 
     def calib_ok(self, values: Mapping[str, float]) -> bool:
         """The per-step calibration check on plain numbers, as the C computes it."""

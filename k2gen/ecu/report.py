@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import csv
+
 from k2gen.budgets import Budget
-from k2gen.controllers.catalogue import controller
+from k2gen.codegen.context import state_bytes
+from k2gen.controllers.catalogue import controller, get_spec
 from k2gen.ecu.results import EcuResult
-from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, STRICT_FLAGS
+from k2gen.native.build import COMMON_FLAGS, CROSS_FLAGS, CROSS_TARGETS, REPO_ROOT, STRICT_FLAGS
+
+#: the same figures measured before the calibration contract (issue 24) by make ecu at
+#: commit 98e86cb: that code is gone, so they cannot be rerun; kept to show the cost
+BEFORE_CONTRACT_CSV = REPO_ROOT / "docs" / "data" / "ecu_before_contract.csv"
 
 
 def _yes(ok: bool) -> str:
@@ -16,6 +23,34 @@ def _limit(budget: Budget | None, *attrs: str) -> str:
     if budget is None:
         return "(no budget: not measured yet)"
     return f"(≤ {' / '.join(str(getattr(budget, a)) for a in attrs)})"
+
+
+def _contract_cost_table(result: EcuResult) -> list[str]:
+    """What the calibration contract costs: today's figures beside those before it."""
+    if not BEFORE_CONTRACT_CSV.is_file():
+        return []
+    with BEFORE_CONTRACT_CSV.open(encoding="utf-8") as f:
+        before = {row["controller"]: row for row in csv.DictReader(f)}
+    lines = ["", "## What the calibration contract costs", "",
+             "Around the step the C reads the calibration once per sample into one of two "
+             "slots of the state, checks it, goes on with the last valid one, and checks the "
+             "state for NaN, infinities and entries out of range (the guide's *Calibration in "
+             "the vehicle*). Before: the same figures at commit 98e86cb, kept in "
+             "`docs/data/ecu_before_contract.csv`; now: this run. RAM is `sizeof` the state "
+             "(two calibration copies, the command sent last, four 32-bit words).", "",
+             "| controller | instr/step mean, before / now | code bytes, before / now "
+             "| static stack, before / now | RAM per instance, before / now |",
+             "|---|---|---|---|---|"]
+    for c in result.controllers:
+        old = before.get(c.prefix)
+        if old is None or c.pil is None:
+            continue
+        lines.append(
+            f"| {c.prefix} | {old['mean_instructions_per_step']} / "
+            f"{c.pil.instructions_per_step:.0f} | {old['code_bytes']} / "
+            f"{c.size['text'] + c.size['data']} | {old['static_stack_bytes']} / "
+            f"{c.static_stack_bytes} | {old['ram_bytes']} / {state_bytes(get_spec(c.prefix))} |")
+    return lines
 
 
 def _baseline_table(result: EcuResult) -> list[str]:
@@ -117,6 +152,7 @@ def ecu_markdown(result: EcuResult) -> str:
             f"| {_yes(c.a2l_check[0])} / {c.a2l_update.addresses_filled} addresses, "
             f"{_yes(a2l_ok)} | {'pass' if not c.failures else 'FAIL'} |")
     lines += _baseline_table(result)
+    lines += _contract_cost_table(result)
     lines += _calibration_table(result)
     lines += ["", "Stack frames reached outside the controller (libm): "
               + ", ".join(sorted({e for c in result.controllers for e in c.stack_externals}))
