@@ -13,7 +13,7 @@ DEBIAN_TOOLS := gcc:gcc valgrind:valgrind clang:clang arm-none-eabi-gcc:gcc-arm-
 NEWLIB := /usr/lib/arm-none-eabi/newlib
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
-.PHONY: venv tools codegen codegen-check build sil-test test bench ecu study cmpc-validation \
+.PHONY: venv tools codegen codegen-check build sil-test test check bench ecu study cmpc-validation \
 	qp-bench alqr-check identification mmpc campaign campaign-doc robustness lint clean
 
 venv: $(STAMP)
@@ -58,8 +58,20 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check k2gen tests
 	$(VENV)/bin/lint-imports
 
+# Two tiers (pytest marker `slow`). make test: every layer's verdict, the heavy sweeps sampled
+# (one controller per architecture and real type, a few hundred campaign plants, MISRA on
+# one controller). make check: everything (the full ECU gate, MISRA on every controller, the
+# thousands-plant campaigns); SLOW_ONLY=1 runs only what make test leaves out (CI runs make
+# test first). Tests run in parallel, one file per worker at a time (pytest-xdist).
+WORKERS ?= auto
+PYTEST := $(PY) -m pytest -q -n $(WORKERS) --dist loadfile
+SLOW_ONLY ?=
+
 test: $(STAMP) tools lint
-	$(PY) -m pytest -q tests --doctest-modules k2gen
+	$(PYTEST) -m "not slow" tests --doctest-modules k2gen
+
+check: $(STAMP) tools lint
+	$(PYTEST) $(if $(SLOW_ONLY),-m slow) tests --doctest-modules k2gen
 
 ecu: build
 	$(PY) -m k2gen ecu --out docs/ecu-report.md

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 from dataclasses import dataclass
@@ -158,7 +159,11 @@ def build_shared(prefix: str, generated_dir: Path = GENERATED_DIR,
     if out.exists() and all(out.stat().st_mtime >= s.stat().st_mtime for s in sources):
         return out
     out.parent.mkdir(parents=True, exist_ok=True)
+    # parallel test workers may build the same library at once: each builds its own file
+    # and renames it into place, so a library that exists is always complete
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, *SHARED_FLAGS,
-           *map(str, sources), "-o", str(out), "-lm"]
+           *map(str, sources), "-o", str(tmp), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
+    os.replace(tmp, out)
     return out

@@ -173,8 +173,10 @@ def daqp_sources() -> Path:
     target = OUT / "daqp"
     if not (target / "csrc").is_dir():
         with tempfile.TemporaryDirectory() as tmp:
+            # the source of daqp alone: its build requirements may come as wheels (with
+            # ":all:" pip compiled Cython from source, minutes on 2 cores)
             subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps",
-                            "--no-binary", ":all:", "-q", "-d", tmp, "daqp"], check=True,
+                            "--no-binary", "daqp", "-q", "-d", tmp, "daqp"], check=True,
                            capture_output=True, text=True)
             archive = next(Path(tmp).glob("daqp-*.tar.gz"))
             with tarfile.open(archive) as tar:

@@ -1,5 +1,6 @@
 """Robust by default (issue 14): the corners of SPEC.md section 7's envelope and a fixed-seed
-500-plant campaign per shipped controller, with its default calibration, in the batch engine.
+campaign per shipped controller (300 plants in ``make test``, 3000 in ``make check``), with
+its default calibration, in the batch engine.
 
 Every shipped controller (k2_ampc, its siblings, k2_cmpc, k2_alqr and k2_mmpc, all behind
 the valve bank) must meet the criterion on at least 98 % of the runs and on every corner
@@ -18,7 +19,9 @@ from k2gen.campaign.runner import run_chunk
 ROBUST = ("k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr",
           "k2_mmpc")
 REQUIRED_PASS = 0.98
-SAMPLES, SEED = 500, 14
+#: envelope plants per controller: a few hundred in ``make test``, thousands in ``make check``
+SAMPLES = [300, pytest.param(3000, marks=pytest.mark.slow)]
+SEED = 14
 
 
 def _reachable(rows: list[dict]) -> list[dict]:
@@ -48,8 +51,9 @@ def test_every_corner_meets_the_criterion(prefix: str) -> None:
     assert len(rows) >= 80 and not failed, failed
 
 
+@pytest.mark.parametrize("samples", SAMPLES)
 @pytest.mark.parametrize("prefix", ROBUST)
-def test_at_least_98_percent_of_a_500_plant_campaign(prefix: str) -> None:
-    rows = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED)))
+def test_at_least_98_percent_of_a_fixed_seed_campaign(prefix: str, samples: int) -> None:
+    rows = _reachable(run_chunk(prefix, sample_envelope(samples, SEED)))
     rate = float(np.mean([r["passed"] for r in rows]))
     assert rate >= REQUIRED_PASS, f"{prefix}: {100 * rate:.2f} %"

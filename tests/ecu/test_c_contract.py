@@ -1,6 +1,7 @@
 """What an integrator checks first on the host: it compiles strictly with gcc and clang, owns
 no writable memory, exports only prefixed symbols, calls no allocator or I/O, and fits its
-instruction budget against the hand-written baseline."""
+instruction budget against the hand-written baseline. ``make test`` checks one controller
+per architecture and real type, ``make check`` every one."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from k2gen.controllers import CONTROLLERS, get_spec
 from k2gen.ecu.static_checks import symbol_findings, symbols
 from k2gen.native.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
 from k2gen.studies.bench import measure
-from tests.conftest import need_tool
+from tests.conftest import need_tool, tiered
 
 PREFIXES = sorted(CONTROLLERS)
 #: instructions per step at -O2 on x86-64 under callgrind (docs/bench.md has the measured
@@ -40,12 +41,12 @@ def _object(prefix: str, tmp_path: Path, cc: str = "gcc") -> Path:
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-@pytest.mark.parametrize("prefix", PREFIXES)
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
 def test_strict_build_with_gcc_and_clang(prefix: str, cc: str, tmp_path: Path) -> None:
     assert _object(prefix, tmp_path, cc).stat().st_size > 0
 
 
-@pytest.mark.parametrize("prefix", PREFIXES)
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
 def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
     syms = symbols(_object(prefix, tmp_path), nm="nm")
     assert symbol_findings(prefix, get_spec(prefix).real, syms) == []
@@ -53,7 +54,7 @@ def test_host_object_symbols(prefix: str, tmp_path: Path) -> None:
     assert exported == sorted([f"{prefix}_calib_default", f"{prefix}_init", f"{prefix}_step"])
 
 
-@pytest.mark.parametrize("prefix", PREFIXES)
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
 def test_readme_ram_figure_is_the_struct_size(prefix: str) -> None:
     from k2gen.codegen.context import state_bytes
     from k2gen.native.ffi import CController
@@ -72,7 +73,7 @@ def test_float32_twin_has_no_double_literal_or_call() -> None:
     assert "typedef float k2_ampc_f32_real;" in header
 
 
-@pytest.mark.parametrize("prefix", PREFIXES)
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
 def test_instructions_per_step_within_budget_and_target(prefix: str) -> None:
     need_tool("valgrind")
     row = measure(prefix)

@@ -1,5 +1,9 @@
 """make ecu: cross builds, PIL on QEMU, MISRA and A2L, on every generated controller; and the
-checks themselves catch what they are for."""
+checks themselves catch what they are for.
+
+``make test`` checks one controller per architecture and real type and runs MISRA on one
+controller; ``make check`` checks all of them and runs the whole gate (``run_ecu``, as
+``make ecu`` does) over every controller."""
 
 from __future__ import annotations
 
@@ -11,62 +15,103 @@ from k2gen.budgets import BUDGETS
 from k2gen.controllers import CONTROLLERS
 from k2gen.ecu import a2l
 from k2gen.ecu.misra import Deviation, Finding, load_deviations
+from k2gen.ecu.results import ControllerResult
 from k2gen.ecu.static_checks import CallGraph, Symbol, call_graph, symbol_findings
-from tests.conftest import need_tool
+from tests.conftest import need_tool, sample_prefixes, tiered
 
 TOOLS = ("arm-none-eabi-gcc", "qemu-system-arm", "cppcheck", "clang")
+PREFIXES = sorted(CONTROLLERS)
+#: the controller whose C cppcheck's MISRA addon reads in ``make test``
+MISRA_SAMPLE = sample_prefixes()[0]
 
 
-@pytest.fixture(scope="module")
-def ecu(tmp_path_factory):
+@pytest.fixture(scope="session")
+def ecu_checked() -> dict[str, ControllerResult]:
+    """``check_controller``'s result per prefix, each computed once per session."""
     for tool in TOOLS:
         need_tool(tool)
-    from k2gen.ecu.run import run_ecu
-
-    return run_ecu(report_path=tmp_path_factory.mktemp("ecu") / "ecu-report.md")
+    return {}
 
 
-def test_every_controller_passes_every_check(ecu) -> None:
-    assert sorted(c.prefix for c in ecu.controllers) == sorted(CONTROLLERS)
-    assert ecu.failures == []
+def checked(cache: dict[str, ControllerResult], prefix: str) -> ControllerResult:
+    from k2gen.ecu.run import check_controller
+
+    if prefix not in cache:
+        cache[prefix] = check_controller(prefix)
+    return cache[prefix]
 
 
-def test_pil_hash_equals_host_and_counts_are_within_budget(ecu) -> None:
-    for c in ecu.controllers:
-        b = BUDGETS[c.prefix]
-        assert c.pil.hash_matches and c.pil.steps > 4000
-        assert 100 < c.pil.instructions_per_step <= b.mean_instructions_per_step
-        assert c.pil.max_instructions_per_step <= b.max_instructions_per_step
-        assert 0 < c.pil.controller_stack_bytes <= b.stack_bytes
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
+def test_controller_passes_every_check(ecu_checked, prefix: str) -> None:
+    c = checked(ecu_checked, prefix)
+    assert c.prefix == prefix and c.failures == []
 
 
-def test_every_adaptive_mpc_is_within_1_2x_its_hand_written_twin_on_target(ecu) -> None:
-    twins = [c for c in ecu.controllers if c.baseline_pil is not None]
-    assert sorted(c.prefix for c in twins) == sorted(
-        p for p in CONTROLLERS if p.removesuffix("_f32").startswith("k2_ampc"))
-    for c in twins:
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
+def test_pil_hash_equals_host_and_counts_are_within_budget(ecu_checked, prefix: str) -> None:
+    c, b = checked(ecu_checked, prefix), BUDGETS[prefix]
+    assert c.pil.hash_matches and c.pil.steps > 4000
+    assert 100 < c.pil.instructions_per_step <= b.mean_instructions_per_step
+    assert c.pil.max_instructions_per_step <= b.max_instructions_per_step
+    assert 0 < c.pil.controller_stack_bytes <= b.stack_bytes
+
+
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
+def test_every_adaptive_mpc_is_within_1_2x_its_hand_written_twin_on_target(
+        ecu_checked, prefix: str) -> None:
+    c = checked(ecu_checked, prefix)
+    # exactly the adaptive MPCs (and their float32 twins) have a hand-written twin
+    assert (c.baseline_pil is not None) == prefix.removesuffix("_f32").startswith("k2_ampc")
+    if c.baseline_pil is not None:
         assert c.baseline_pil.hash_matches and c.baseline_pil.steps == c.pil.steps
         assert c.baseline_ratio <= 1.2
-    assert "## Generated against hand-written, on target" in ecu.report_md
 
 
-def test_float32_objects_have_no_double_helpers_and_nothing_is_recursive(ecu) -> None:
-    for c in ecu.controllers:
-        assert c.symbol_findings == [] and c.cycles == []
-        assert c.size["data"] == 0 and c.size["bss"] == 0
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
+def test_float32_objects_have_no_double_helpers_and_nothing_is_recursive(
+        ecu_checked, prefix: str) -> None:
+    c = checked(ecu_checked, prefix)
+    assert c.symbol_findings == [] and c.cycles == []
+    assert c.size["data"] == 0 and c.size["bss"] == 0
 
 
-def test_a2l_is_strict_clean_and_the_update_fills_only_addresses(ecu) -> None:
-    for c in ecu.controllers:
-        assert c.a2l_check[0]
-        assert c.a2l_update.other_changes == [] and c.a2l_update.addresses_left_zero == 0
-        assert c.a2l_update.addresses_filled > 20
+@pytest.mark.parametrize("prefix", tiered(PREFIXES))
+def test_a2l_is_strict_clean_and_the_update_fills_only_addresses(ecu_checked,
+                                                                 prefix: str) -> None:
+    c = checked(ecu_checked, prefix)
+    assert c.a2l_check[0]
+    assert c.a2l_update.other_changes == [] and c.a2l_update.addresses_left_zero == 0
+    assert c.a2l_update.addresses_filled > 20
 
 
-def test_misra_findings_are_all_deviated_and_counted(ecu) -> None:
-    assert ecu.misra.undeviated == []
-    assert sum(ecu.misra.counts.values()) > 0
+def test_misra_findings_of_one_controller_are_all_deviated_and_counted(ecu_checked) -> None:
+    from k2gen.ecu import misra
+    from k2gen.ecu.report import ecu_markdown
+    from k2gen.ecu.results import EcuResult
+
+    result = misra.check_misra([MISRA_SAMPLE])
+    assert result.undeviated == []
+    assert sum(result.counts.values()) > 0
+    report = ecu_markdown(EcuResult([checked(ecu_checked, p) for p in sample_prefixes()],
+                                    result))
+    assert "| rule | findings | deviated |" in report
+    assert "## Generated against hand-written, on target" in report
+
+
+@pytest.mark.slow
+def test_the_whole_gate_over_every_controller(ecu_checked, monkeypatch, tmp_path) -> None:
+    """``run_ecu`` as ``make ecu`` runs it: every controller, MISRA on all of them, the
+    report; the per-controller checks are the ones the tests above computed."""
+    from k2gen.ecu import run
+
+    monkeypatch.setattr(run, "check_controller", lambda p: checked(ecu_checked, p))
+    ecu = run.run_ecu(report_path=tmp_path / "ecu-report.md")
+    assert sorted(c.prefix for c in ecu.controllers) == PREFIXES
+    assert ecu.failures == []
+    assert ecu.misra.undeviated == [] and sum(ecu.misra.counts.values()) > 0
     assert "| rule | findings | deviated |" in ecu.report_md
+    assert "## Generated against hand-written, on target" in ecu.report_md
+    assert (tmp_path / "ecu-report.md").read_text() == ecu.report_md
 
 
 def test_symbol_check_catches_what_it_is_for() -> None:

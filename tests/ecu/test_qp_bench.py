@@ -25,9 +25,15 @@ from k2gen.studies.qp_bench import (  # noqa: E402
 HP = 20
 
 
-def test_ten_times_fewer_instructions_than_osqp_and_no_more_than_daqp_at_hp20() -> None:
+#: QPs of the 4000-sample step sequence: every 64th (62) in ``make test``, every 16th (250)
+#: in ``make check``
+EVERY = [64, pytest.param(16, marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("every", EVERY)
+def test_ten_times_fewer_instructions_than_osqp_and_no_more_than_daqp_at_hp20(every) -> None:
     need_tool("valgrind")
-    seq = qp_sequence(HP, every=16)  # 250 QPs spread over the whole step sequence
+    seq = qp_sequence(HP, every=every)  # QPs spread over the whole step sequence
     exact = exact_first_moves(HP, seq)
     eps, osqp_error_ma = osqp_tolerance(HP, seq, exact)
     cmpc_error_ma = np.max(np.abs(np.array([generated for _, generated, _ in seq]) - exact))

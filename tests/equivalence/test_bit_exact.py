@@ -35,8 +35,13 @@ def _same(a: float, b: float) -> bool:
 DOUBLE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
 
 
+#: every controller on the first seed's 3000 inputs in ``make test``, on all three in
+#: ``make check``
+SEEDS = [1, pytest.param(2, marks=pytest.mark.slow), pytest.param(3, marks=pytest.mark.slow)]
+
+
 @pytest.mark.parametrize("prefix", DOUBLE)
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", SEEDS)
 def test_step_equals_casadi_bit_for_bit(prefix: str, seed: int) -> None:
     c, ref = CController(prefix), ReferenceController(prefix)
     for p_meas, p_ref in _inputs(seed, 3000):

@@ -32,20 +32,16 @@ def assert_recovers(model, truth, u_max_ma=1000.0):
         assert _tau_s(got, ts) == pytest.approx(_tau_s(want, ts), rel=0.05)
 
 
-@pytest.fixture(scope="module")
-def delayed_fits(bench_logs):
-    steps, ramp = bench_logs["delayed"]
-    log = read_log(steps)
-    return {"bands": identify(log, IdentifySettings(bands=(5.25, 21.0))),
-            "auto": identify(log, IdentifySettings(regions=3))}
+def test_fixed_bands_recover_delay_lag_and_every_region_from_mdf(bench_logs) -> None:
+    steps, _ = bench_logs["delayed"]
+    assert_recovers(identify(read_log(steps), IdentifySettings(bands=(5.25, 21.0))),
+                    DELAYED_TRUTH)
 
 
-def test_fixed_bands_recover_delay_lag_and_every_region_from_mdf(delayed_fits) -> None:
-    assert_recovers(delayed_fits["bands"], DELAYED_TRUTH)
-
-
-def test_automatic_regions_recover_the_truth_and_its_boundaries(delayed_fits) -> None:
-    model = delayed_fits["auto"]
+@pytest.mark.slow  # the search over region boundaries: minutes on 2 cores
+def test_automatic_regions_recover_the_truth_and_its_boundaries(bench_logs) -> None:
+    steps, _ = bench_logs["delayed"]
+    model = identify(read_log(steps), IdentifySettings(regions=3))
     assert_recovers(model, DELAYED_TRUTH)
     uppers = [r.p_upper_bar for r in model.regions[:-1]]
     assert uppers == pytest.approx([5.25, 21.0], abs=0.05 * 42.0)

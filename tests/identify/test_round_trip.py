@@ -10,11 +10,17 @@ from k2gen.actuator.model_file import write_model_file
 from k2gen.sil.scenarios import step
 from k2gen.sil.suite import generated_for_model, run_sil_suite
 
+#: the model's regions: given bands in ``make test``; in ``make check`` also the automatic
+#: search over region boundaries (minutes on 2 cores)
+SETTINGS = [pytest.param(IdentifySettings(bands=(5.25, 21.0), name="bench-valve"), id="bands"),
+            pytest.param(IdentifySettings(regions=3, name="bench-valve"), id="regions",
+                         marks=pytest.mark.slow)]
 
-@pytest.fixture(scope="module")
-def round_trip(bench_logs, tmp_path_factory):
+
+@pytest.fixture(scope="module", params=SETTINGS)
+def round_trip(request, bench_logs, tmp_path_factory):
     steps, _ = bench_logs["three"]
-    model = identify(read_log(steps), IdentifySettings(regions=3, name="bench-valve"))
+    model = identify(read_log(steps), request.param)
     path = write_model_file(model, tmp_path_factory.mktemp("model") / "bench-valve.toml")
     generated, plants = generated_for_model(path, ["k2_ampc"])
     mdf = tmp_path_factory.mktemp("mdf")

@@ -1,5 +1,6 @@
 """Closed loop of the generated C against the reference plants: SPEC.md section 3 where
-physically reachable, bit-exactness against the Python reference, float32 deviation."""
+physically reachable, bit-exactness against the Python reference, float32 deviation.
+``make test`` runs one controller per architecture (and real type), ``make check`` all."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.scenarios import step
 from k2gen.sil.suite import run_sil_suite
+from tests.conftest import tiered
 
 P_MAX, U_MAX = LIMITS.p_max_bar, LIMITS.u_max_ma
 ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_alqr"]
@@ -25,7 +27,7 @@ ADAPTIVE = ["k2_ampc", "k2_ampc_ug", "k2_ampc_kf", "k2_ampc_ff", "k2_cmpc", "k2_
 F32_BOUND_MA = 1.0
 
 
-@pytest.fixture(scope="module", params=ADAPTIVE)
+@pytest.fixture(scope="module", params=tiered(ADAPTIVE))
 def suite(request):
     return run_sil_suite(request.param)
 
@@ -61,7 +63,7 @@ def test_single_model_75_within_one_and_a_half_time_optimal(suite) -> None:
     assert row.metrics.ess_pct_pmax <= 0.1
 
 
-@pytest.mark.parametrize("prefix", ADAPTIVE)
+@pytest.mark.parametrize("prefix", tiered(ADAPTIVE))
 @pytest.mark.parametrize("level", [25, 50, 75])
 def test_three_region_plant_meets_every_requirement(prefix: str, level: int) -> None:
     sc = step(level / 100)
@@ -75,7 +77,7 @@ def test_three_region_plant_meets_every_requirement(prefix: str, level: int) -> 
     assert np.all((traj.p_bar >= 0.0) & (traj.p_bar <= P_MAX))
 
 
-@pytest.mark.parametrize("prefix", ADAPTIVE)
+@pytest.mark.parametrize("prefix", tiered(ADAPTIVE))
 @pytest.mark.parametrize("dead_zone_factor", [0.9, 1.1])
 @pytest.mark.parametrize("level", [25, 50, 75])
 def test_perturbed_plant_no_overshoot_no_offset(prefix: str, level: int,
@@ -90,7 +92,7 @@ def test_perturbed_plant_no_overshoot_no_offset(prefix: str, level: int,
     assert abs(mean_error) <= 0.005 * P_MAX
 
 
-@pytest.mark.parametrize("prefix", [p + t for p in ADAPTIVE for t in ("", "_f32")])
+@pytest.mark.parametrize("prefix", tiered([p + t for p in ADAPTIVE for t in ("", "_f32")]))
 @pytest.mark.parametrize("model,level", [(SINGLE_MODEL, 0.5), (THREE_REGION_MODEL, 0.25)])
 def test_sixty_seconds_with_noise_no_drift_no_bursting(prefix: str, model, level: float) -> None:
     ctrl = CController(prefix)
