@@ -156,15 +156,15 @@ def test_a_campaign_over_a_model_file(tmp_path) -> None:
     from k2gen.actuator.model import THREE_REGION_MODEL
     from k2gen.actuator.model_file import write_model_file
 
-    valve = replace(THREE_REGION_MODEL, name="bench-valve", delay_samples=1)
-    path = write_model_file(valve, tmp_path / "bench-valve.toml")
+    valve = replace(THREE_REGION_MODEL, name="campaign-valve", delay_samples=1)
+    path = write_model_file(valve, tmp_path / "campaign-valve.toml")
     out = tmp_path / "c"
     result = run_campaign(["k2_ampc", "k2_mmpc"], 12, SEED, out, workers=1,
                           model_path=str(path), progress=False)
     table = pq.read_table(result.results)
     assert table.num_rows == 2 * 3 * 12
-    assert set(table.column("base").to_pylist()) == {"bench-valve"}
+    assert set(table.column("base").to_pylist()) == {"campaign-valve"}
     # the controllers were the ones generated for that valve, built beside it
     from k2gen.native.build import BUILD_DIR
 
-    assert list((BUILD_DIR / "model-bench-valve").glob("generated-build/batch/*/*.so"))
+    assert list((BUILD_DIR / "model-campaign-valve").glob("generated-build/batch/*/*.so"))

@@ -68,7 +68,8 @@ def _w_moves(bank: ExactBank, u: np.ndarray) -> list[tuple[int, float, float]]:
     return out
 
 
-@pytest.fixture(scope="module", params=sorted(BANKS))
+#: the switched runs of the retuned bank in ``make test``, of both banks in ``make check``
+@pytest.fixture(scope="module", params=["retuned", pytest.param("thesis", marks=pytest.mark.slow)])
 def switched_runs(request):
     noisy = Perturbations(noise_sigma_bar=0.05, seed=2)
     runs = {}

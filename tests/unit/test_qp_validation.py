@@ -42,7 +42,8 @@ def test_edge_cases_slew_ceiling_and_slack() -> None:
 
 
 @pytest.mark.parametrize("model", [SINGLE_MODEL, THREE_REGION_MODEL])
-@pytest.mark.parametrize("level", [0.25, 0.5, 0.75])
+@pytest.mark.parametrize("level", [pytest.param(0.25, marks=pytest.mark.slow), 0.5,
+                                   pytest.param(0.75, marks=pytest.mark.slow)])
 def test_closed_loop_matches_the_exact_qp(model, level: float) -> None:
     gen, exact = closed_loop_against_exact(level, model)
     assert abs(gen.overshoot_pct - exact.overshoot_pct) <= 0.5
