@@ -16,6 +16,7 @@ from k2gen.controllers import CONTROLLERS
 from k2gen.ecu import a2l
 from k2gen.ecu.misra import Deviation, Finding, load_deviations
 from k2gen.ecu.results import ControllerResult
+from k2gen.ecu.run import check_controller
 from k2gen.ecu.static_checks import CallGraph, Symbol, call_graph, symbol_findings
 from tests.conftest import need_tool, sample_prefixes, tiered
 
@@ -34,8 +35,6 @@ def ecu_checked() -> dict[str, ControllerResult]:
 
 
 def checked(cache: dict[str, ControllerResult], prefix: str) -> ControllerResult:
-    from k2gen.ecu.run import check_controller
-
     if prefix not in cache:
         cache[prefix] = check_controller(prefix)
     return cache[prefix]
