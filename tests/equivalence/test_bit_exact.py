@@ -36,8 +36,13 @@ def _same(a: float, b: float) -> bool:
 DOUBLE = catalogue.prefixes("double")
 
 
+#: every controller on the first seed's 3000 inputs in ``make test``, on all three in
+#: ``make check``
+SEEDS = [1, pytest.param(2, marks=pytest.mark.slow), pytest.param(3, marks=pytest.mark.slow)]
+
+
 @pytest.mark.parametrize("prefix", DOUBLE)
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", SEEDS)
 def test_step_equals_casadi_bit_for_bit(prefix: str, seed: int) -> None:
     c, ref = CController(prefix), ReferenceController(prefix)
     for p_meas, p_ref in _inputs(seed, 3000):
