@@ -78,10 +78,6 @@ test: $(STAMP) tools lint
 check: $(STAMP) tools lint
 	$(PYTEST) $(if $(SLOW_ONLY),-m slow) tests --doctest-modules k2gen
 
-# every test, those marked slow included
-check: $(STAMP) tools lint
-	$(PY) -m pytest -q tests --doctest-modules k2gen
-
 ecu: build
 	$(PY) -m k2gen ecu --out docs/ecu-report.md
 
