@@ -199,15 +199,15 @@ B = Budget
 ENTRIES: tuple[Architecture, ...] = (
     # the adaptive MPCs: within 1.2x of their hand-written twins on target (issue 16)
     _ampc("k2_ampc", "ng", "adaptive MPC, normalized-gradient estimate",
-          _costs((B(2230, 2330, 12800, 810), 2000), (B(2220, 2290, 11150, 370), 2000)), ()),
+          _costs((B(2230, 2330, 12800, 810), 2210), (B(2220, 2290, 11150, 370), 2200)), ()),
     _ampc("k2_ampc_ug", "ug", "adaptive MPC, unnormalized-gradient estimate",
-          _costs((B(2260, 2330, 12700, 810), 1990), (B(2230, 2250, 11000, 370), 1980)),
+          _costs((B(2260, 2330, 12700, 810), 2190), (B(2230, 2250, 11000, 370), 2190)),
           ("K2B_EST_UG",)),
     _ampc("k2_ampc_kf", "kf", "adaptive MPC, Kalman-filter estimate",
-          _costs((B(2390, 2460, 13500, 870), 2110), (B(2360, 2380, 11800, 405), 2110)),
+          _costs((B(2390, 2460, 13500, 870), 2320), (B(2360, 2380, 11800, 405), 2300)),
           ("K2B_EST_KF",)),
     _ampc("k2_ampc_ff", "ff", "adaptive MPC, forgetting-factor estimate",
-          _costs((B(2380, 2420, 13450, 880), 2100), (B(2350, 2380, 11750, 405), 2100)),
+          _costs((B(2380, 2420, 13450, 880), 2320), (B(2350, 2380, 11750, 405), 2290)),
           ("K2B_EST_FF",)),
     # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F and no
     # stack frame above 512 bytes
@@ -219,8 +219,8 @@ ENTRIES: tuple[Architecture, ...] = (
     # the valve bank in front of the Riccati solve (issue 14)
     Architecture("k2_alqr", "adaptive LQR, Riccati by doubling", "k2gen.controllers.alqr:make_spec",
                  "docs/alqr.md", thesis=THESIS_ALQR,
-                 costs=_costs((B(3820, 3870, 14250, 860), 4010),
-                              (B(3760, 3790, 13100, 405), 4030))),
+                 costs=_costs((B(3820, 3870, 14250, 860), 4160),
+                              (B(3760, 3790, 13100, 405), 4160))),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
