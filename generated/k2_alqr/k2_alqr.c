@@ -1677,7 +1677,6 @@ static uint32_t k2_alqr_before(k2_alqr_state *s, const k2_alqr_calib *cal)
 {
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
-    k2_alqr_real samples;
     /* every field read once, into the slot that does not hold the last valid one */
     k2_alqr_read_calib(&s->calib[fresh], cal);
     if (k2_alqr_calib_ok(&s->calib[fresh]) != 0.0) {
@@ -1692,10 +1691,10 @@ static uint32_t k2_alqr_before(k2_alqr_state *s, const k2_alqr_calib *cal)
     }
     if (k2_alqr_state_ok(s) == 0) {
         const k2_alqr_calib *const use = k2_alqr_in_use(s);
+        const k2_alqr_real samples = use->restart_s / K2_ALQR_TS_S;
         k2_alqr_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_ALQR_LIMIT;
-        samples = use->restart_s / K2_ALQR_TS_S;
         s->limit_n = (uint32_t)samples;
         status |= K2_ALQR_STATUS_STATE_RESTARTED;
     }

@@ -1325,7 +1325,6 @@ static uint32_t k2_ampc_ff_before(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c
 {
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
-    k2_ampc_ff_real samples;
     /* every field read once, into the slot that does not hold the last valid one */
     k2_ampc_ff_read_calib(&s->calib[fresh], cal);
     if (k2_ampc_ff_calib_ok(&s->calib[fresh]) != 0.0) {
@@ -1340,10 +1339,10 @@ static uint32_t k2_ampc_ff_before(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c
     }
     if (k2_ampc_ff_state_ok(s) == 0) {
         const k2_ampc_ff_calib *const use = k2_ampc_ff_in_use(s);
+        const k2_ampc_ff_real samples = use->restart_s / K2_AMPC_FF_TS_S;
         k2_ampc_ff_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_AMPC_FF_LIMIT;
-        samples = use->restart_s / K2_AMPC_FF_TS_S;
         s->limit_n = (uint32_t)samples;
         status |= K2_AMPC_FF_STATUS_STATE_RESTARTED;
     }

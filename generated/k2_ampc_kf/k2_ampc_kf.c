@@ -1333,7 +1333,6 @@ static uint32_t k2_ampc_kf_before(k2_ampc_kf_state *s, const k2_ampc_kf_calib *c
 {
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
-    k2_ampc_kf_real samples;
     /* every field read once, into the slot that does not hold the last valid one */
     k2_ampc_kf_read_calib(&s->calib[fresh], cal);
     if (k2_ampc_kf_calib_ok(&s->calib[fresh]) != 0.0) {
@@ -1348,10 +1347,10 @@ static uint32_t k2_ampc_kf_before(k2_ampc_kf_state *s, const k2_ampc_kf_calib *c
     }
     if (k2_ampc_kf_state_ok(s) == 0) {
         const k2_ampc_kf_calib *const use = k2_ampc_kf_in_use(s);
+        const k2_ampc_kf_real samples = use->restart_s / K2_AMPC_KF_TS_S;
         k2_ampc_kf_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_AMPC_KF_LIMIT;
-        samples = use->restart_s / K2_AMPC_KF_TS_S;
         s->limit_n = (uint32_t)samples;
         status |= K2_AMPC_KF_STATUS_STATE_RESTARTED;
     }

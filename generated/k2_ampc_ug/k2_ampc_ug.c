@@ -1252,7 +1252,6 @@ static uint32_t k2_ampc_ug_before(k2_ampc_ug_state *s, const k2_ampc_ug_calib *c
 {
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
-    k2_ampc_ug_real samples;
     /* every field read once, into the slot that does not hold the last valid one */
     k2_ampc_ug_read_calib(&s->calib[fresh], cal);
     if (k2_ampc_ug_calib_ok(&s->calib[fresh]) != 0.0) {
@@ -1267,10 +1266,10 @@ static uint32_t k2_ampc_ug_before(k2_ampc_ug_state *s, const k2_ampc_ug_calib *c
     }
     if (k2_ampc_ug_state_ok(s) == 0) {
         const k2_ampc_ug_calib *const use = k2_ampc_ug_in_use(s);
+        const k2_ampc_ug_real samples = use->restart_s / K2_AMPC_UG_TS_S;
         k2_ampc_ug_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_AMPC_UG_LIMIT;
-        samples = use->restart_s / K2_AMPC_UG_TS_S;
         s->limit_n = (uint32_t)samples;
         status |= K2_AMPC_UG_STATUS_STATE_RESTARTED;
     }

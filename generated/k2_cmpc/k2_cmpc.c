@@ -3164,7 +3164,6 @@ static uint32_t k2_cmpc_before(k2_cmpc_state *s, const k2_cmpc_calib *cal)
 {
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
-    k2_cmpc_real samples;
     /* every field read once, into the slot that does not hold the last valid one */
     k2_cmpc_read_calib(&s->calib[fresh], cal);
     if (k2_cmpc_calib_ok(&s->calib[fresh]) != 0.0) {
@@ -3179,10 +3178,10 @@ static uint32_t k2_cmpc_before(k2_cmpc_state *s, const k2_cmpc_calib *cal)
     }
     if (k2_cmpc_state_ok(s) == 0) {
         const k2_cmpc_calib *const use = k2_cmpc_in_use(s);
+        const k2_cmpc_real samples = use->restart_s / K2_CMPC_TS_S;
         k2_cmpc_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_CMPC_LIMIT;
-        samples = use->restart_s / K2_CMPC_TS_S;
         s->limit_n = (uint32_t)samples;
         status |= K2_CMPC_STATUS_STATE_RESTARTED;
     }

@@ -3657,7 +3657,6 @@ static uint32_t k2_mmpc_before(k2_mmpc_state *s, const k2_mmpc_calib *cal)
 {
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
-    k2_mmpc_real samples;
     /* every field read once, into the slot that does not hold the last valid one */
     k2_mmpc_read_calib(&s->calib[fresh], cal);
     if (k2_mmpc_calib_ok(&s->calib[fresh]) != 0.0) {
@@ -3672,10 +3671,10 @@ static uint32_t k2_mmpc_before(k2_mmpc_state *s, const k2_mmpc_calib *cal)
     }
     if (k2_mmpc_state_ok(s) == 0) {
         const k2_mmpc_calib *const use = k2_mmpc_in_use(s);
+        const k2_mmpc_real samples = use->restart_s / K2_MMPC_TS_S;
         k2_mmpc_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_MMPC_LIMIT;
-        samples = use->restart_s / K2_MMPC_TS_S;
         s->limit_n = (uint32_t)samples;
         status |= K2_MMPC_STATUS_STATE_RESTARTED;
     }

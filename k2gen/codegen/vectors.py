@@ -38,7 +38,9 @@ from k2gen.native.ffi import CController
 FNV_OFFSET = 2166136261
 FNV_PRIME = 16777619
 #: the calibration field the change and the torn write go to: the first the step reads
-CALIB_FIELD_PREFERENCE = ("ref_pole", "ref_pole_1", "bias_gain")
+#: (k2_mmpc's per-controller ref_pole_k act only while controller k does: its field is the
+#: front end's bias gain, which every controller's model uses)
+CALIB_FIELD_PREFERENCE = ("ref_pole", "bias_gain")
 #: samples the torn field stays NaN
 TORN_SAMPLES = 5
 #: the closed-loop groups run on a plant off its model, with seeded sensor noise, so that

@@ -193,40 +193,45 @@ def _costs(double: tuple[Budget, int], single: tuple[Budget, int]) -> dict[str, 
 
 
 B = Budget
-#: the budgets sit about 10 % above what the controllers measure today (on the emulated
+#: the budgets sit about 9 % above what the controllers measure today (on the emulated
 #: Cortex-M7 for float64, Cortex-M4F for float32: k2gen.native.build.CROSS_TARGETS), so a
-#: regression fails CI before it reaches an integrator's task budget
+#: regression fails CI before it reaches an integrator's task budget. They include the C
+#: contract around the step (issue 24: the calibration read once into one of two slots,
+#: checked, the last valid one kept, the state checked): about 300 instructions, 1.5 kB of
+#: code and 32-40 bytes of stack per step on the adaptive MPCs, its cost beside the
+#: figures before it in docs/ecu-report.md
 ENTRIES: tuple[Architecture, ...] = (
     # the adaptive MPCs: within 1.2x of their hand-written twins on target (issue 16)
     _ampc("k2_ampc", "ng", "adaptive MPC, normalized-gradient estimate",
-          _costs((B(2230, 2330, 12800, 810), 2210), (B(2220, 2290, 11150, 370), 2200)), ()),
+          _costs((B(2540, 2660, 14400, 832), 2210), (B(2570, 2620, 13100, 408), 2200)), ()),
     _ampc("k2_ampc_ug", "ug", "adaptive MPC, unnormalized-gradient estimate",
-          _costs((B(2260, 2330, 12700, 810), 2190), (B(2230, 2250, 11000, 370), 2190)),
+          _costs((B(2580, 2660, 14350, 832), 2190), (B(2580, 2620, 13100, 408), 2190)),
           ("K2B_EST_UG",)),
     _ampc("k2_ampc_kf", "kf", "adaptive MPC, Kalman-filter estimate",
-          _costs((B(2390, 2460, 13500, 870), 2320), (B(2360, 2380, 11800, 405), 2300)),
+          _costs((B(2670, 2750, 14900, 904), 2320), (B(2660, 2710, 13700, 432), 2300)),
           ("K2B_EST_KF",)),
     _ampc("k2_ampc_ff", "ff", "adaptive MPC, forgetting-factor estimate",
-          _costs((B(2380, 2420, 13450, 880), 2320), (B(2350, 2380, 11750, 405), 2290)),
+          _costs((B(2640, 2710, 14750, 912), 2320), (B(2640, 2660, 13600, 432), 2290)),
           ("K2B_EST_FF",)),
-    # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F and no
-    # stack frame above 512 bytes
+    # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F; the
+    # contract took k2_cmpc_f32's step frame from 504 to 536 bytes, above issue 15's 512
+    # (issue 28 asks for 512 again)
     Architecture("k2_cmpc", "constrained horizon MPC, QP by a dual active set",
                  "k2gen.controllers.cmpc:make_spec",
                  "docs/cmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(14100, 14250, 27600, 1450), 13600),
-                              (B(13450, 13600, 24400, 512), 13800))),
+                 costs=_costs((B(14260, 14440, 29000, 1448), 13600),
+                              (B(13690, 13830, 26250, 560), 13800))),
     # the valve bank in front of the Riccati solve (issue 14)
     Architecture("k2_alqr", "adaptive LQR, Riccati by doubling", "k2gen.controllers.alqr:make_spec",
                  "docs/alqr.md", thesis=THESIS_ALQR,
-                 costs=_costs((B(3820, 3870, 14250, 860), 4160),
-                              (B(3760, 3790, 13100, 405), 4160))),
+                 costs=_costs((B(4000, 4060, 16500, 888), 4160),
+                              (B(4080, 4100, 15000, 424), 4160))),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(14650, 14830, 31500, 2750), 14500),
-                              (B(14350, 14520, 29300, 625), 14650)),
+                 costs=_costs((B(14980, 15130, 35100, 2760), 14500),
+                              (B(14650, 14790, 32600, 664), 14650)),
                  model_keyword="model", regions_needed=N_MODELS),
 )
 
