@@ -21,11 +21,16 @@ from k2gen.actuator.hydraulics import (
     line_matrices,
 )
 from k2gen.actuator.model import HammersteinModel
+from k2gen.actuator.noise import normals
 from k2gen.actuator.plant import DRIFT_S, Perturbations, with_model_hydraulics
 from k2gen.errors import K2GenError
 
-#: noise samples drawn per instance at a time (the stream is the scalar plant's)
+#: noise samples drawn per instance at a time
 NOISE_BLOCK = 4096
+#: where the measurement noise comes from: the scalar plant's numpy Generator stream (a
+#: test holds the batch to :class:`Plant`), or the counter-based stream of
+#: :mod:`k2gen.actuator.noise` that the C plant draws too (the campaign's)
+NOISE_SOURCES = ("generator", "counter")
 
 
 class BatchPlant:
@@ -35,12 +40,18 @@ class BatchPlant:
     ----------
     plants : sequence of (HammersteinModel, Perturbations)
         One entry per instance. All must share ``ts_s`` and ``u_max_ma``.
+    noise : str
+        One of :data:`NOISE_SOURCES`.
 
     """
 
-    def __init__(self, plants: Sequence[tuple[HammersteinModel, Perturbations]]) -> None:
+    def __init__(self, plants: Sequence[tuple[HammersteinModel, Perturbations]],
+                 noise: str = "generator") -> None:
         if not plants:
             raise K2GenError("plants", "at least one", 0)
+        if noise not in NOISE_SOURCES:
+            raise K2GenError("noise", f"one of {NOISE_SOURCES}", noise)
+        self.noise = noise
         self.models = [m for m, _ in plants]
         self.perts = [with_model_hydraulics(m, p) for m, p in plants]
         limits = {(m.limits.ts_s, m.limits.u_max_ma) for m in self.models}
@@ -127,7 +138,10 @@ class BatchPlant:
     def measure(self) -> np.ndarray:
         """The sensor readings of the present pressures, bar (filter, noise, quantization)."""
         j = self._draws % NOISE_BLOCK
-        if j == 0:
+        if j == 0 and self.noise == "counter":
+            self._noise = normals(np.array([p.seed for p in self.perts]), self._draws,
+                                  NOISE_BLOCK)
+        elif j == 0:
             self._noise = np.stack([rng.standard_normal(NOISE_BLOCK) if s else
                                     np.zeros(NOISE_BLOCK)
                                     for rng, s in zip(self._rngs, self._sigma, strict=True)])
@@ -203,3 +217,28 @@ class BatchPlant:
         self.p_sensor_bar = np.where(self._filter_on,
                                      fp * self.p_sensor_bar + (1.0 - fp) * self.p_bar, 0.0)
         self._k += 1
+
+    def constants(self) -> dict[str, np.ndarray]:
+        """Every instance's constants, as the C plant takes them (``k2p_params``).
+
+        Arrays of one row per instance (regions padded), computed here once so that the
+        C plant starts from the numpy plant's bits.
+        """
+        pole, gain, dz = self._params
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dump_pole = pole ** (1.0 / self._dump[:, None])
+        return {
+            "upper": self._upper, "pole": pole, "gain": gain, "dz": dz,
+            "dump_pole": dump_pole, "tau0": self._tau0, "steady0": self._steady0,
+            "dz0": self._dz0, "delay": self._delay, "model_lag_pole": self._model_lag_pole,
+            "lag_pole": self._lag_pole, "half_band_ma": self._half_band,
+            "drifting": (self._drift_tau[:, 0] != 0.0) | (self._drift_gain[:, 0] != 0.0),
+            "tcf": self._tcf[:, 0], "gf": self._gf[:, 0], "dzf": self._dzf[:, 0],
+            "drift_tau": self._drift_tau[:, 0], "drift_gain": self._drift_gain[:, 0],
+            "blend_bar": self._blend, "sigma_bar": self._sigma, "quant_bar": self._quant,
+            "fill_ma_s": self._fill0, "dump_ratio": self._dump,
+            "flow_on": np.isfinite(self._dp_max), "dp_max_bar": self._dp_max,
+            "line_on": self._line_on, "line_a": self._line_a, "line_b": self._line_b,
+            "filter_pole": self._filter_pole, "leak_k": self._leak_k,
+            "leak_keep": self._leak_keep, "seed": np.array([p.seed for p in self.perts]),
+        }
