@@ -8,8 +8,7 @@ own calibration. Inputs and outputs are numpy arrays, passed without copies.
 
 from __future__ import annotations
 
-import os
-import subprocess
+import functools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -20,14 +19,11 @@ from k2gen.controllers import get_spec
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.native.build import (
     BUILD_DIR,
-    COMMON_FLAGS,
     GENERATED_DIR,
-    SHARED_FLAGS,
-    WARNING_FLAGS,
     build_dir_for,
-    compiler,
     controller_sources,
 )
+from k2gen.native.plant import LOOP_C, LOOP_H, PLANT_C, PLANT_H, compile_shared, header_cdef
 from k2gen.native.shipped import shipped_path
 
 _NUMPY_REAL = {"double": np.float64, "float": np.float32}
@@ -35,26 +31,47 @@ _NUMPY_REAL = {"double": np.float64, "float": np.float32}
 
 def build_batch(prefix: str, generated_dir: Path = GENERATED_DIR,
                 build_dir: Path = BUILD_DIR) -> Path:
-    """``lib<prefix>_batch.so``: the generated controller and the batch driver, -O2.
+    """``lib<prefix>_batch.so``: the controller, batch driver, C plant and chunk loop, -O2.
 
-    Rebuilt only when a source is newer than the library.
+    The generated controller, ``batch_step.c``, the C plant and the closed loop of a chunk
+    (``batch_loop.c``). Rebuilt only when a source is newer than the library.
     """
     sources = [*controller_sources(prefix, generated_dir),
-               shipped_path("c_harness/batch/batch_step.c")]
+               *(shipped_path(f"c_harness/batch/{name}")
+                 for name in ("batch_step.c", Path(PLANT_C).name, Path(LOOP_C).name))]
     out = build_dir / "batch" / prefix / f"lib{prefix}_batch.so"
-    if out.exists() and all(out.stat().st_mtime >= s.stat().st_mtime for s in sources):
-        return out
-    out.parent.mkdir(parents=True, exist_ok=True)
     defines = [f"-DBATCH_PREFIX={prefix}", f'-DBATCH_HEADER="{prefix}.h"',
                f"-I{generated_dir / prefix}"]
-    # workers of a cluster may build the same library at once: each builds its own file and
-    # renames it into place, so a library that exists is always complete
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, *SHARED_FLAGS, *defines,
-           *map(str, sources), "-o", str(tmp), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
-    os.replace(tmp, out)
-    return out
+    return compile_shared(sources, out, defines)
+
+
+def _library(prefix: str, generated_dir: Path) -> tuple[cffi.FFI, object]:
+    """The declarations and the loaded library of ``prefix`` (built if out of date)."""
+    path = build_batch(prefix, generated_dir, build_dir_for(generated_dir))
+    return _load(prefix, generated_dir, path, path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=16)
+def _load(prefix: str, generated_dir: Path, path: Path, _mtime_ns: int
+          ) -> tuple[cffi.FFI, object]:
+    # once per process and library (a worker runs many chunks of one controller); a
+    # rebuilt library has another mtime and is loaded again
+    ffi = cffi.FFI()
+    cdef = (generated_dir / prefix / f"{prefix}.cdef").read_text(encoding="utf-8")
+    real = f"{prefix}_real"
+    ffi.cdef(cdef + f"""
+void {prefix}_batch_init(int n, {prefix}_state *states, const {prefix}_calib *calibs);
+void {prefix}_batch_step(int n, {prefix}_state *states, const {prefix}_calib *calibs,
+             const {real} *p_meas, const {real} *p_ref, {real} *u,
+             uint32_t *status);
+""" + header_cdef(PLANT_H) + header_cdef(LOOP_H) + f"""
+void {prefix}_chunk(int n, const k2p_params *par, const {prefix}_calib *calibs,
+            const k2l_run *run, int n_levels, const k2l_level *levels,
+            const int64_t *ex_lo, const int64_t *ex_hi, double *queue,
+            double *scratch, k2l_metrics *out, double *p_trace, double *u_trace);
+""")
+    lib = ffi.dlopen(str(path))
+    return ffi, lib
 
 
 class BatchController:
@@ -77,28 +94,20 @@ class BatchController:
     def __init__(self, prefix: str, calibrations: Sequence[Mapping[str, float]] | int,
                  generated_dir: Path = GENERATED_DIR, spec: ControllerSpec | None = None
                  ) -> None:
+        self.prefix = prefix
         self.spec = spec or get_spec(prefix)
         if isinstance(calibrations, int):
             calibrations = [{}] * calibrations
         self.calibrations = [self.spec.calibration(c) for c in calibrations]
         self.n = len(self.calibrations)
-        self.ffi = cffi.FFI()
-        cdef = (generated_dir / prefix / f"{prefix}.cdef").read_text(encoding="utf-8")
-        real = f"{prefix}_real"
-        self.ffi.cdef(cdef + f"""
-void {prefix}_batch_init(int n, {prefix}_state *states, const {prefix}_calib *calibs);
-void {prefix}_batch_step(int n, {prefix}_state *states, const {prefix}_calib *calibs,
-                         const {real} *p_meas, const {real} *p_ref, {real} *u,
-                         uint32_t *status);
-""")
-        self.lib = self.ffi.dlopen(str(build_batch(prefix, generated_dir,
-                                                   build_dir_for(generated_dir))))
+        self.ffi, self.lib = _library(prefix, generated_dir)
         self._states = self.ffi.new(f"{prefix}_state[]", self.n)
         self._calibs = self.ffi.new(f"{prefix}_calib[]", self.n)
         for i, cal in enumerate(self.calibrations):
             for name, value in cal.items():
                 setattr(self._calibs[i], name, value)
         dtype = _NUMPY_REAL[self.spec.real]
+        real = f"{prefix}_real"
         self._p_meas = np.zeros(self.n, dtype=dtype)
         self._p_ref = np.zeros(self.n, dtype=dtype)
         self.u = np.zeros(self.n, dtype=dtype)
