@@ -86,6 +86,7 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
     metrics, _, _, ctrl = chunk_runs(prefix, samples, levels, generated, calibration)
     p_max = ctrl.spec.limits.p_max_bar
     rows = []
+    plant_rows = [s.row() for s in samples]  # once per plant, not per level
     for j, level in enumerate(levels):
         to_bar = level * p_max
         for i, s in enumerate(samples):
@@ -102,7 +103,7 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
                         "leak_ok": leak_recovered(recovery),
                         "activity_ok": quiet(hold, s.pert)}
             rows.append({
-                **s.row(), "controller": prefix, "level_pct": int(round(level * 100)),
+                **plant_rows[i], "controller": prefix, "level_pct": int(round(level * 100)),
                 "overshoot_pct": m.overshoot_pct, "rise_ms": m.rise_ms,
                 "settle_ms": m.settle_ms, "ess_pct_pmax": m.ess_pct_pmax,
                 "optimal_rise_ms": lim.optimal_rise_ms,
