@@ -1,68 +1,35 @@
-"""One chunk of a campaign: its envelope samples x the levels, every run in one C call.
-
-The closed loop, the plant and the metrics run in C (:mod:`k2gen.native.chunk`); this module
-says what is judged (the step segment, the leak's window, the windows of
-:mod:`k2gen.sil.metrics`) and turns the metrics into rows with the verdicts of
-:mod:`k2gen.campaign.verdict`.
-"""
+"""One chunk of a campaign: its envelope samples x the levels, every run in the batch engine."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+
+import numpy as np
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import EnvelopeSample
 from k2gen.campaign.verdict import (
-    REACH_MARGIN,
     RUN_S,
-    Limits,
     leak_recovered,
     passes,
     quiet,
     stable,
+    time_optimal,
 )
 from k2gen.native.batch import BatchController
-from k2gen.native.chunk import Level, RunConstants, run_levels
 from k2gen.sil.metrics import (
-    HOLD_P2P_WINDOW_S,
-    SS_WINDOW_S,
-    HoldMetrics,
-    StepMetrics,
     du_limit_ma,
+    hold_metrics,
     hold_p2p_limit_bar,
+    leak_recovery_ms,
     leak_window,
+    step_metrics,
 )
 from k2gen.sil.scenarios import step
 from k2gen.sil.suite import Generated
 
 LEVELS = (0.25, 0.5, 0.75)
-
-
-def chunk_runs(prefix: str, samples: list[EnvelopeSample], levels: tuple[float, ...] = LEVELS,
-               generated: Generated | None = None,
-               calibration: Mapping[str, float] | None = None, traces: bool = False):
-    """The C chunk of ``samples``: metrics per level and sample, and the traces if asked.
-
-    Returns ``(metrics, p_bar, u_ma, ctrl)``: :func:`k2gen.native.chunk.run_levels`'s and
-    the batch controller that ran.
-    """
-    generated = generated or Generated()
-    ctrl = BatchController(prefix, [dict(calibration or {})] * len(samples),
-                           generated.directory, generated.specs.get(prefix))
-    limits = ctrl.spec.limits
-    ts, p_max = limits.ts_s, limits.p_max_bar
-    c_levels = []
-    for lv in levels:
-        sc = step(lv, limits, hold_s=RUN_S)
-        seg, level_bar = sc.steps[0], lv * p_max
-        c_levels.append(Level(sc.r_bar, seg.start, seg.stop, seg.from_bar, seg.to_bar,
-                              0.1 * level_bar, 0.9 * level_bar, REACH_MARGIN * level_bar))
-    run = RunConstants(ts, p_max, max(1, int(round(SS_WINDOW_S / ts))),
-                       int(round(HOLD_P2P_WINDOW_S / ts)), int(round(RUN_S / ts)))
-    plant = BatchPlant([(s.model, s.pert) for s in samples], noise="counter")
-    exclude = [leak_window(s.pert.leak_time_s, s.pert.leak_drop_frac, ts) for s in samples]
-    metrics, p_bar, u_ma = run_levels(ctrl, plant, c_levels, run, exclude, traces)
-    return metrics, p_bar, u_ma, ctrl
 
 
 def run_chunk(prefix: str, samples: list[EnvelopeSample],
@@ -73,41 +40,50 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
     ``passed`` is docs/requirements.md §7's criterion (settling and steady error outside the 150 ms
     after a leak change); ``stable`` and ``leak_ok`` §8's, ``activity_ok`` section
     11's (``du_rms_ma`` against ``du_limit_ma``); ``passed_all`` all four.
-    ``status_samples`` counts the samples whose status word was not 0, ``status_bits`` is
-    every bit seen.
 
-    The rows depend on the samples alone (each plant has its own counter-based noise
-    stream, each controller instance its own state), never on how samples were grouped
-    into chunks. ``generated`` says where the controllers come from (a ``--model`` folder);
+    The rows depend on the samples alone (each plant has its own noise seed, each
+    controller instance its own state), never on how samples were grouped into chunks.
+    ``generated`` says where the controllers come from (a ``--model`` folder);
     ``calibration`` overrides default fields in every instance (a tuning study).
     """
     if not samples:
         return []
-    metrics, _, _, ctrl = chunk_runs(prefix, samples, levels, generated, calibration)
-    p_max = ctrl.spec.limits.p_max_bar
+    generated = generated or Generated()
+    ctrl = BatchController(prefix, [dict(calibration or {})] * len(samples),
+                           generated.directory, generated.specs.get(prefix))
+    limits = ctrl.spec.limits
+    ts, p_max = limits.ts_s, limits.p_max_bar
+    best = time_optimal(samples, [lv * p_max for lv in levels], ts)
     rows = []
-    plant_rows = [s.row() for s in samples]  # once per plant, not per level
     for j, level in enumerate(levels):
-        to_bar = level * p_max
+        sc = step(level, limits, hold_s=RUN_S)
+        plant = BatchPlant([(s.model, s.pert) for s in samples])
+        ctrl.reset()
+        p = np.empty((len(sc.r_bar), len(samples)))
+        u_all = np.empty_like(p)
+        for k, r in enumerate(sc.r_bar):
+            p[k] = plant.p_bar
+            u, _ = ctrl.step(plant.measure(), np.full(len(samples), r))
+            u_all[k] = u
+            plant.step(u)
+        u_max = np.max(u_all, axis=0)
+        seg = sc.steps[0]
         for i, s in enumerate(samples):
-            c = metrics[j, i]
-            m = StepMetrics(0.0, to_bar, float(c["overshoot_pct"]), float(c["rise_ms"]),
-                            float(c["settle_ms"]), float(c["ess_pct_pmax"]))
-            hold = HoldMetrics(int(c["hold_samples"]), float(c["hold_p2p_bar"]),
-                               float(c["du_rms_ma"]))
-            recovery = float(c["leak_recovery_ms"])
-            lim = Limits(float(c["optimal_rise_ms"]), float(c["optimal_t90_ms"]),
-                         bool(c["reachable"]))
+            leak = leak_window(s.pert.leak_time_s, s.pert.leak_drop_frac, ts)
+            m = step_metrics(p[:, i], seg, ts, p_max, exclude=leak)
+            hold = hold_metrics(p[:, i], u_all[:, i], seg, ts, m.settle_ms, exclude=leak)
+            recovery = leak_recovery_ms(p[:, i], seg, ts, leak)
+            lim = best[i][j]
             ok7 = passes(m, lim) if lim.reachable else False
             verdicts = {"passed": ok7, "stable": stable(hold, s.pert),
                         "leak_ok": leak_recovered(recovery),
                         "activity_ok": quiet(hold, s.pert)}
             rows.append({
-                **plant_rows[i], "controller": prefix, "level_pct": int(round(level * 100)),
-                "overshoot_pct": m.overshoot_pct, "rise_ms": m.rise_ms,
-                "settle_ms": m.settle_ms, "ess_pct_pmax": m.ess_pct_pmax,
-                "optimal_rise_ms": lim.optimal_rise_ms,
-                "optimal_t90_ms": lim.optimal_t90_ms,
+                **s.row(), "controller": prefix, "level_pct": int(round(level * 100)),
+                "overshoot_pct": float(m.overshoot_pct), "rise_ms": float(m.rise_ms),
+                "settle_ms": float(m.settle_ms), "ess_pct_pmax": float(m.ess_pct_pmax),
+                "optimal_rise_ms": float(lim.optimal_rise_ms),
+                "optimal_t90_ms": float(lim.optimal_t90_ms),
                 "reachable": lim.reachable,
                 **verdicts,
                 "passed_all": all(verdicts.values()),
@@ -116,11 +92,8 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
                                                          s.pert.quant_step_bar),
                 "leak_recovery_ms": recovery,
                 "du_rms_ma": hold.du_rms_ma, "du_limit_ma": du_limit_ma(s.pert.noise_sigma_bar),
-                "u_max_seen_ma": float(c["u_max_seen_ma"]),
-                "p_max_seen_bar": float(c["p_max_seen_bar"]),
-                "status_samples": int(c["status_samples"]),
-                "status_bits": int(c["status_bits"]),
+                "u_max_seen_ma": float(u_max[i]),
+                "p_max_seen_bar": float(np.max(p[:, i])) if np.all(np.isfinite(p[:, i]))
+                else math.nan,
             })
     return rows
-
-

@@ -1,129 +1,71 @@
-"""The campaign's throughput against the controller's own step, measured side by side.
+"""The batch engine against today's per-sample loop, and the campaign on 1 and 2 workers.
 
 Wall-clock figures, so they live here and in ``make bench``, never in a test: both sides of
-each ratio are measured in the same run, one after the other, on this machine. The
-campaign's steps are its closed-loop samples (the time-optimal run of each plant is extra
-work, not counted). The sizes are parameters (``python -m k2gen.studies.batch_bench
---samples N``) so that a smaller run can be measured and said so.
+a ratio are measured in the same run, one after the other, on the same plants.
 """
 
 from __future__ import annotations
 
-import argparse
-import subprocess
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from k2gen.actuator.batch_plant import BatchPlant
+from k2gen.actuator.envelope import sample_envelope
+from k2gen.actuator.plant import Plant
 from k2gen.campaign.run import run_campaign
-from k2gen.campaign.runner import LEVELS
-from k2gen.campaign.verdict import RUN_S
-from k2gen.controllers import get_spec
+from k2gen.native.batch import BatchController
+from k2gen.native.ffi import CController
+from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import step
-from k2gen.studies.bench import _bench_args, build_bench
 
-#: plants of the measured campaigns (issue: 10,000 x 3 levels)
+BATCH = 1000
+SINGLE_RUNS = 4
 CAMPAIGN_SAMPLES = 10_000
-#: the campaign the 10^5-plant time is extrapolated to
-TARGET_SAMPLES = 100_000
-#: steps of the controller alone in its C loop
-ALONE_STEPS = 3_000_000
-#: the issue's targets, for the table
-TARGETS = {"k2_ampc": 0.5, "k2_cmpc": 0.7}
-SCALING_TARGET = 1.8
-TARGET_MINUTES = 10.0
 
 
-@dataclass(frozen=True)
-class CampaignTiming:
-    """One campaign: its closed-loop steps, the whole wall time and the chunks' wall time."""
-
-    prefix: str
-    samples: int
-    workers: int
-    steps: int
-    total_s: float  #: start-up included (cluster, build check, envelope, merge)
-    run_s: float  #: the chunks alone (start-up excluded)
-
-    @property
-    def startup_s(self) -> float:
-        """What the campaign spent outside its chunks, s."""
-        return self.total_s - self.run_s
-
-
-def alone_steps_per_s(prefix: str, n_steps: int = ALONE_STEPS) -> float:
-    """``<prefix>_step`` alone in a C loop with a one-line plant (``c_harness/bench_main.c``)."""
-    binary = build_bench(prefix)
+def steps_per_s(prefix: str) -> tuple[float, float]:
+    """Closed-loop steps/s on one core: per-sample loop, then the batch engine."""
+    samples = sample_envelope(BATCH, seed=1)
+    sc = step(0.5, hold_s=1.5)
+    ctrl = CController(prefix)
     t0 = time.perf_counter()
-    subprocess.run([str(binary), *_bench_args("gen", n_steps)], check=True,
-                   capture_output=True)
-    return n_steps / (time.perf_counter() - t0)
+    for s in samples[:SINGLE_RUNS]:
+        run_closed_loop(ctrl, Plant(s.model, s.pert), sc)
+    single = SINGLE_RUNS * len(sc.r_bar) / (time.perf_counter() - t0)
+    batch = BatchController(prefix, BATCH)
+    plant = BatchPlant([(s.model, s.pert) for s in samples])
+    t0 = time.perf_counter()
+    for r in sc.r_bar:
+        u, _ = batch.step(plant.measure(), np.full(BATCH, r))
+        plant.step(u)
+    return single, BATCH * len(sc.r_bar) / (time.perf_counter() - t0)
 
 
-def run_steps(prefix: str) -> int:
-    """Closed-loop samples of one run (the step scenario of a campaign level)."""
-    return len(step(LEVELS[0], get_spec(prefix).limits, hold_s=RUN_S).r_bar)
-
-
-def time_campaign(prefix: str, samples: int, workers: int) -> CampaignTiming:
-    """A campaign of ``samples`` plants x the levels on ``workers`` local workers."""
+def campaign_seconds(workers: int, prefix: str = "k2_ampc") -> float:
+    """Wall time of a campaign of ``CAMPAIGN_SAMPLES`` plants x 3 levels."""
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        result = run_campaign([prefix], samples, 1, Path(tmp), workers=workers,
-                              progress=False)
-        total = time.perf_counter() - t0
-    return CampaignTiming(prefix, samples, workers, result.runs * run_steps(prefix), total,
-                          result.wall_s)
+        return run_campaign([prefix], CAMPAIGN_SAMPLES, 1, Path(tmp), workers=workers,
+                            progress=False).wall_s
 
 
-def batch_bench_markdown(samples: int = CAMPAIGN_SAMPLES, cmpc_samples: int | None = None
-                         ) -> str:
-    """The section of docs/bench.md on the campaign's throughput (``samples`` plants)."""
-    cmpc_samples = cmpc_samples or samples
-    rows, timings = [], {}
-    for prefix, n in (("k2_ampc", samples), ("k2_cmpc", cmpc_samples)):
-        alone = alone_steps_per_s(prefix)
-        one = time_campaign(prefix, n, 1)
-        timings[prefix] = one
-        rate = one.steps / one.total_s
-        rows.append(f"| {prefix} | {n:,} x {len(LEVELS)} | {alone:,.0f} | {rate:,.0f} "
-                    f"| {one.startup_s:.1f} | **{rate / alone:.2f}** | {TARGETS[prefix]} |")
-    two = time_campaign("k2_ampc", samples, 2)
-    one = timings["k2_ampc"]
-    scaling = (two.steps / two.run_s) / (one.steps / one.run_s)
-    per_plant_s = two.run_s / samples
-    target_s = two.startup_s + per_plant_s * TARGET_SAMPLES
-    lines = [
-        "## Campaign throughput: the closed loop in C", "",
-        f"`k2gen campaign` (Dask LocalCluster, one single-threaded worker) on docs/"
-        f"requirements.md §7's envelope, {len(LEVELS)} levels, {run_steps('k2_ampc')} "
-        "closed-loop samples per run; a chunk is one C call (`c_harness/batch/batch_loop.c`: "
-        "controller, C plant and metrics). Against the controller's step alone in a C loop "
-        "with a one-line plant (`c_harness/bench_main.c`, "
-        f"{ALONE_STEPS:,} steps), measured just before, on the same machine.", "",
-        "| controller | campaign | step alone, steps/s | campaign, steps/s (start-up "
-        "included) | start-up, s | ratio | target |", "|---|---|---|---|---|---|---|",
-        *rows, "",
-        f"The k2_ampc campaign on 2 workers: {two.run_s:.1f} s in its chunks against "
-        f"{one.run_s:.1f} s on 1 (start-up excluded: {two.startup_s:.1f} s and "
-        f"{one.startup_s:.1f} s): **{scaling:.2f}x** (target {SCALING_TARGET}x).", "",
-        f"Extrapolated from that 2-worker run ({samples:,} plants, measured "
-        f"{per_plant_s * 1e3:.2f} ms per plant x 3 levels, plus its start-up): "
-        f"{TARGET_SAMPLES:,} plants x 3 levels of k2_ampc on 2 cores in about "
-        f"**{target_s / 60:.1f} min** (target {TARGET_MINUTES:g} min).", ""]
+def batch_bench_markdown() -> str:
+    """The section of docs/bench.md on closed-loop throughput."""
+    lines = ["## Closed-loop throughput: the batch engine", "",
+             f"Steps per second on one core, on envelope plants (docs/requirements.md §7), a 1.5 s "
+             f"step to 50 %: today's loop (`k2gen.sil.loop`, one cffi call and one Python "
+             f"`Plant` step per sample, {SINGLE_RUNS} runs) against the batch engine "
+             f"(`k2gen.native.batch` + `k2gen.actuator.batch_plant`, {BATCH} instances per C "
+             "call), measured one after the other in this run.", "",
+             "| controller | per-sample loop, steps/s | batch engine, steps/s | ratio |",
+             "|---|---|---|---|"]
+    for prefix in ("k2_ampc", "k2_cmpc"):
+        single, batch = steps_per_s(prefix)
+        lines.append(f"| {prefix} | {single:,.0f} | {batch:,.0f} | {batch / single:.1f} |")
+    one, two = campaign_seconds(1), campaign_seconds(2)
+    lines += ["", f"A campaign of {CAMPAIGN_SAMPLES:,} plants x 3 levels of k2_ampc "
+              f"(`k2gen campaign`, Dask LocalCluster): **{one:.1f} s on 1 worker, {two:.1f} s "
+              f"on 2** ({one / two:.2f}x).", ""]
     return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Print the section for a campaign of ``--samples`` plants (a smaller run than make bench)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=CAMPAIGN_SAMPLES)
-    parser.add_argument("--cmpc-samples", type=int, default=None)
-    args = parser.parse_args(argv)
-    print(batch_bench_markdown(args.samples, args.cmpc_samples))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -13,8 +13,8 @@ import pytest
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import sample_envelope
+from k2gen.campaign.c_runner import LEVELS, chunk_runs, run_chunk
 from k2gen.campaign.corners import corner_samples
-from k2gen.campaign.runner import LEVELS, chunk_runs, run_chunk
 from k2gen.campaign.verdict import RUN_S, time_optimal
 from k2gen.native.batch import BatchController
 from k2gen.sil.metrics import hold_metrics, leak_recovery_ms, leak_window, step_metrics
