@@ -10,6 +10,8 @@ from k2gen.errors import K2GenError
 
 #: a chunk whose worker died is sent again this many times
 RETRIES = 2
+#: how long a scheduler has to answer before ``--scheduler`` is refused, s
+SCHEDULER_TIMEOUT_S = 3.0
 
 
 @contextmanager
@@ -21,17 +23,22 @@ def dask_client(scheduler: str | None, workers: int | None):
     Raises
     ------
     K2GenError
-        When the scheduler does not answer within 10 s.
+        When the scheduler does not answer within :data:`SCHEDULER_TIMEOUT_S`, or what
+        answers is not a Dask scheduler.
 
     """
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
+            client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S:g}s")
         except (OSError, TimeoutError) as exc:
-            raise K2GenError("--scheduler", "a reachable Dask scheduler address",
-                             scheduler) from exc
+            raise K2GenError("--scheduler", "a Dask scheduler that answers within "
+                             f"{SCHEDULER_TIMEOUT_S:g} s", scheduler) from exc
+        except Exception as exc:  # noqa: BLE001 -- something answered, in another protocol
+            raise K2GenError("--scheduler", "the address of a Dask scheduler (what answers "
+                             f"there does not speak Dask's protocol: {type(exc).__name__})",
+                             scheduler) from None
         try:
             yield client
         finally:

@@ -3,33 +3,31 @@
 from __future__ import annotations
 
 import argparse
-import json
+import math
+import re
 import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from k2gen.controllers import get_spec
-from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
 from k2gen.native.build import GENERATED_DIR, build_shared
 
+if TYPE_CHECKING:  # the spec needs CasADi: not imported before the arguments are checked
+    from k2gen.controllers.spec import ControllerSpec
+
+#: sil: a run fails its verdict or differs from its reference; codegen-check, ecu: a check
+EXIT_VERDICT = 1
 EXIT_USAGE = 2
 #: identify: the fit is below --min-fit (nothing written unless --force)
 EXIT_POOR_FIT = 3
 
 
-def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None
-                       ) -> dict[str, float]:
-    values: dict[str, float] = {}
-    if file:
-        try:
-            loaded = json.loads(Path(file).read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise K2GenError("--calib-file", "a readable JSON object of field: number",
-                             file) from exc
-        if not isinstance(loaded, dict):
-            raise K2GenError("--calib-file", "a JSON object of field: number", file)
-        values.update(loaded)
+def _parse_calibration(spec: ControllerSpec, pairs: list[str],
+                       loaded: Mapping[str, Any] | None) -> dict[str, float]:
+    values: dict[str, Any] = dict(loaded or {})
     for pair in pairs:
         name, sep, text = pair.partition("=")
         if not sep:
@@ -37,7 +35,7 @@ def _parse_calibration(spec: ControllerSpec, pairs: list[str], file: str | None
         try:
             values[name] = float(text)
         except ValueError as exc:
-            raise K2GenError(name, "a number", text) from exc
+            raise K2GenError(f"--calib {name}", "a number", text) from exc
     return spec.calibration(values)
 
 
@@ -45,24 +43,37 @@ def _parse_bands(text: str | None) -> tuple[float, ...]:
     if not text:
         return ()
     try:
-        return tuple(float(x) for x in text.split(","))
+        bands = tuple(float(x) for x in text.split(","))
     except ValueError:
+        bands = (math.nan,)
+    if not all(math.isfinite(b) for b in bands):
         raise K2GenError("--bands", "comma-separated pressures in bar, e.g. 5.25,21",
-                         text) from None
+                         text)
+    return bands
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
+    if args.regions is not None and args.bands:
+        raise K2GenError("--regions with --bands", "one of them: --bands fixes the regions' "
+                         "boundaries, --regions lets the fit choose them",
+                         f"--regions {args.regions} --bands {args.bands}")
+    bands = _parse_bands(args.bands)
+    from k2gen.identify.logs import read_log
+
+    names = {"time": args.time, "input": args.input, "output": args.output}
+    # both logs read (and refused) before the fit's scipy is imported
+    logs = [read_log(path, u_max_ma=args.u_max, **names)
+            for path in (args.log, args.validate) if path is not None]
     from k2gen.identify.fit import IdentifySettings
     from k2gen.identify.report import figures_markdown
     from k2gen.identify.run import run_identification, write_outputs
 
     out = Path(args.out)
-    settings = IdentifySettings(regions=args.regions, bands=_parse_bands(args.bands),
+    settings = IdentifySettings(regions=args.regions or 1, bands=bands,
                                 u_max_ma=args.u_max, p_max_bar=args.p_max,
                                 name=args.name or out.stem,
                                 max_delay_samples=args.max_delay)
-    names = {"time": args.time, "input": args.input, "output": args.output}
-    result = run_identification(args.log, args.validate, settings, names)
+    result = run_identification(logs[0], logs[1] if len(logs) > 1 else None, settings, names)
     print(figures_markdown(result.model, result.figures))
     judged = result.judged
     if judged.nrmse_pct < args.min_fit and not args.force:
@@ -140,69 +151,126 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plant_case(text: str):
-    """The plant of a campaign row: ``{"base": ..., "pert": {...}}`` (summary.md's JSON)."""
+def _plant_case(doc: Mapping[str, Any], model=None):
+    """The plant of a campaign row: ``{"base": ..., "pert": {...}}`` (summary.md's JSON).
+
+    ``base`` names a built-in model, or ``model`` (a ``--model`` file's) when given; the
+    row's ``pert`` carries the campaign's own noise seed, so the run is the campaign's.
+    """
     from k2gen.actuator.model import MODELS
     from k2gen.actuator.plant import Perturbations, Plant
     from k2gen.sil.suite import PlantCase
 
+    bases = {model.name: model} if model is not None else MODELS
+    allowed = ('JSON {"base": ' + " | ".join(f'"{b}"' for b in bases)
+               + ', "pert": {Perturbations fields}} as a campaign\'s summary.md prints it'
+               + (" (--model's valve)" if model is not None else ""))
     try:
-        doc = json.loads(text)
-        base, pert = MODELS[doc["base"]], Perturbations(**doc["pert"])
-    except K2GenError:
-        raise  # a perturbation out of its range names its own field
-    except (ValueError, KeyError, TypeError):
-        raise K2GenError("--plant", 'JSON {"base": "single" | "three-region", "pert": '
-                         "{Perturbations fields}} as summary.md prints it", text) from None
+        base, pert = bases[doc["base"]], Perturbations(**doc["pert"])
+    except K2GenError as exc:  # a perturbation out of its range names its own field
+        raise K2GenError(f"--plant {exc.field}", exc.allowed, exc.got) from None
+    except (KeyError, TypeError, ValueError):
+        raise K2GenError("--plant", allowed, doc) from None
     return PlantCase(f"{doc['base']} campaign plant", lambda: Plant(base, pert))
 
 
-def _cmd_sil(args: argparse.Namespace) -> int:
-    from k2gen.sil.suite import run_sil_suite
+#: what a ``--model`` file's stem may hold in the name of its ``out/sil/<stem>`` folder
+_SAFE_STEM = re.compile(r"[^A-Za-z0-9._-]+")
 
+
+def sil_out_dir(out: str | None, model_path: str | None) -> Path:
+    """``--out``, else ``out/sil`` or ``out/sil/<model file stem>`` (a safe file name)."""
+    if out is not None:
+        return Path(out)
+    if model_path is None:
+        return Path("out/sil")
+    stem = _SAFE_STEM.sub("_", Path(model_path).stem).strip("._") or "model"
+    return Path("out/sil") / stem[:64]
+
+
+def _cmd_sil(args: argparse.Namespace) -> int:
     if (args.calib or args.calib_file) and len(args.controllers) != 1:
         raise K2GenError("--controllers", "exactly one controller with --calib or "
                          "--calib-file", " ".join(args.controllers))
-    from k2gen.sil.suite import HYDRAULIC_CASES, PLANT_CASES, Generated, generated_for_model
+    from k2gen.sil.suite import (
+        HYDRAULIC_CASES,
+        PLANT_CASES,
+        Generated,
+        failing_steps,
+        generated_for_model,
+        run_sil_suite,
+        verdict_line,
+    )
 
-    generated, plants = Generated(), PLANT_CASES + HYDRAULIC_CASES
-    if args.plant:
-        plants = (_plant_case(args.plant),)
+    generated, plants, model = Generated(), PLANT_CASES + HYDRAULIC_CASES, None
+    if args.model:
+        from k2gen.actuator.model import read_model_file
+
+        model = read_model_file(args.model)
+    if args.plant:  # checked before anything is generated
+        plants = (_plant_case(args.plant, model),)
+    specs = {}
     if args.model:
         args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
-        generated, plants = generated_for_model(args.model, args.controllers)
-    failed, rows = [], []
+        generated, model_plants = generated_for_model(args.model, args.controllers)
+        plants = plants if args.plant else model_plants
+    for prefix in args.controllers:  # every calibration checked before the first run
+        specs[prefix] = generated.specs.get(prefix) or get_spec(prefix)
+        _parse_calibration(specs[prefix], args.calib, args.calib_file)
+    out_root = sil_out_dir(args.out, args.model)
+    not_exact, rows, tracking = [], [], []
     for prefix in args.controllers:
-        spec = generated.specs.get(prefix) or get_spec(prefix)
-        calibration = _parse_calibration(spec, args.calib, args.calib_file)
-        out = Path(args.out) / prefix
+        calibration = _parse_calibration(specs[prefix], args.calib, args.calib_file)
+        out = out_root / prefix
         result = run_sil_suite(prefix, out, plant_cases=plants, calibration=calibration,
                                generated=generated,
-                               mdf_dir=Path(args.mdf) / prefix if args.mdf else None)
+                               mdf_dir=Path(args.mdf) / prefix if args.mdf else None,
+                               thesis=model is None)
         print(result.report_md)
         print(f"k2gen: report and {len(result.plots)} plots in {out}"
               + (f", {len(result.mdf_files)} MDF4 files in {args.mdf}" if args.mdf else ""))
-        failed += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
-        rows += [r for r in result.step_rows if not r.plant.endswith("perturbed")]
-    from k2gen.sil.report import step_table
+        not_exact += [f"{prefix}: {k}" for k, ok in result.bit_exact.items() if not ok]
+        rows += result.step_rows
+        tracking += result.tracking_rows
+    from k2gen.sil.report import step_table, tracking_table
 
-    summary = ("# SIL summary: every controller, steps from 0\n\n"
-               + step_table(sorted(rows, key=lambda r: (r.plant, r.level_pct, r.controller))))
-    (Path(args.out) / "summary.md").write_text(summary, encoding="utf-8")
+    rows.sort(key=lambda r: (r.plant, r.level_pct, r.controller))
+    summary = ("# SIL summary: every controller, every run\n\n## Steps from 0\n\n"
+               + step_table(rows, thesis=model is None) + "\n" + verdict_line(rows) + "\n\n"
+               "## Ramps, stairs, step sequence (no verdict)\n\n"
+               + tracking_table(sorted(tracking, key=lambda r: (r.plant, r.scenario,
+                                                                r.controller))))
+    out_root.mkdir(parents=True, exist_ok=True)
+    (out_root / "summary.md").write_text(summary, encoding="utf-8")
     print(summary)
+    code = 0
+    failed = failing_steps(rows)
     if failed:
-        print(f"k2gen: float64 C differs from the reference in: {', '.join(failed)}",
+        print(f"k2gen sil: {len(failed)} run(s) fail the verdict: "
+              + "; ".join(f"{r.controller} on {r.plant} at {r.level_pct} % ({r.verdict[6:]})"
+                          for r in failed), file=sys.stderr)
+        code = EXIT_VERDICT
+    if not_exact:
+        print(f"k2gen sil: float64 C differs from the reference in: {', '.join(not_exact)}",
               file=sys.stderr)
-        return 1
-    return 0
+        code = EXIT_VERDICT
+    print(f"k2gen: summary in {out_root / 'summary.md'}")
+    return code
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from k2gen.campaign.report import plot_maps, summary_markdown
     from k2gen.campaign.run import run_campaign
 
+    if args.scheduler:
+        from k2gen.cli.checks import SCHEDULER_TIMEOUT_S, check_scheduler_reachable
+
+        why = check_scheduler_reachable(args.scheduler)
+        if why is not None:
+            raise K2GenError("--scheduler", "a Dask scheduler that answers within "
+                             f"{SCHEDULER_TIMEOUT_S:g} s ({why})", args.scheduler)
     out = Path(args.out)
-    result = run_campaign(args.controllers.split(","), args.samples, args.seed, out,
+    result = run_campaign(args.controllers, args.samples, args.seed, out,
                           scheduler=args.scheduler, workers=args.workers,
                           model_path=args.model, progress=not args.quiet,
                           soak_s=args.soak_s, envelope=args.envelope)
@@ -216,7 +284,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         from k2gen.campaign.soak import run_soak, soak_markdown
 
         text += "\n" + soak_markdown([run_soak(p, args.soak_s, args.seed)
-                                      for p in args.controllers.split(",")])
+                                      for p in args.controllers])
     (out / "summary.md").write_text(text, encoding="utf-8")
     maps = plot_maps(table, out)
     print(text)

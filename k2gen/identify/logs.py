@@ -94,15 +94,23 @@ def validate_log(source: str, t_s: np.ndarray, u_ma: np.ndarray, p_bar: np.ndarr
 
 
 def _read_csv(path: Path, names: Mapping[str, str]) -> tuple[np.ndarray, ...]:
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except UnicodeDecodeError as exc:
+        raise K2GenError(path.name, "a UTF-8 text CSV (save it as UTF-8, not UTF-16 or "
+                         "binary)", f"byte {exc.start}: {exc.object[exc.start:exc.start + 1]!r}"
+                         ) from None
+    except csv.Error as exc:
+        raise K2GenError(path.name, "a CSV text file", str(exc)) from None
     if not rows:
         raise K2GenError(f"{path.name}: header", "a header row naming the columns", "empty file")
     header = [h.strip() for h in rows[0]]
     columns = []
     for key in ("time", "input", "output"):
         if names[key] not in header:
-            raise K2GenError(f"{path.name}: column {names[key]!r}", f"one of {header}", None)
+            raise K2GenError(f"{path.name}: --{key} column",
+                             f"a column of the header {header[:12]}", names[key])
         columns.append(header.index(names[key]))
     data = np.empty((len(rows) - 1, 3))
     for i, row in enumerate(rows[1:]):
@@ -128,8 +136,9 @@ def _read_mdf(path: Path, names: Mapping[str, str]) -> tuple[np.ndarray, ...]:
 
         def signal(name: str):
             if name not in present:
-                raise K2GenError(f"{path.name}: channel {name!r}",
-                                 f"one of {sorted(present)}", None)
+                option = next(f"--{k}" for k, v in names.items() if v == name)
+                raise K2GenError(f"{path.name}: {option} channel",
+                                 f"one of {sorted(present)[:12]}", name)
             return mdf.get(name)
 
         u, p = signal(names["input"]), signal(names["output"])

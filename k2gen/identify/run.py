@@ -37,15 +37,17 @@ class Identification:
         return fit
 
 
-def run_identification(log_path: str | Path, validate_path: str | Path | None,
+def run_identification(log_path: str | Path | ActuatorLog,
+                       validate_path: str | Path | ActuatorLog | None,
                        settings: IdentifySettings, names: dict[str, str]) -> Identification:
     """Read the logs (both first, so a bad one stops everything), fit, measure.
 
-    ``names`` holds the ``time``, ``input`` and ``output`` column or channel names.
+    A log already read is taken as it is. ``names`` holds the ``time``, ``input`` and
+    ``output`` column or channel names.
     """
-    logs = [read_log(log_path, u_max_ma=settings.u_max_ma, **names)]
-    if validate_path is not None:
-        logs.append(read_log(validate_path, u_max_ma=settings.u_max_ma, **names))
+    logs = [log if isinstance(log, ActuatorLog)
+            else read_log(log, u_max_ma=settings.u_max_ma, **names)
+            for log in (log_path, validate_path) if log is not None]
     model = identify(logs[0], settings)
     roles = ("identification", "validation")[:len(logs)]
     return Identification(model, [(role, fit_figures(model, log))

@@ -13,6 +13,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from k2gen.controllers import catalogue  # noqa: E402
+from k2gen.sil.criterion import (  # noqa: E402
+    ESS_MAX_PCT_PMAX,
+    OVERSHOOT_MAX_PCT,
+    Limits,
+    failure_reason,
+    passes,
+)
 from k2gen.sil.loop import Trajectory  # noqa: E402
 from k2gen.sil.metrics import StepMetrics, TrackingMetrics  # noqa: E402
 
@@ -39,6 +46,25 @@ class StepRow:
     optimal_rise_ms: float
     #: RMS of u(k) - u(k-1) over the hold after settling, mA (docs/requirements.md §9)
     du_rms_ma: float = math.nan
+    #: the plant's own bounds of the criterion (docs/requirements.md §7); None: no verdict
+    limits: Limits | None = None
+
+    @property
+    def passed(self) -> bool | None:
+        """The verdict of docs/requirements.md §7; None without limits or out of reach."""
+        if self.limits is None or not self.limits.reachable:
+            return None
+        return passes(self.metrics, self.limits)
+
+    @property
+    def verdict(self) -> str:
+        """``pass``, ``FAIL: <the bounds missed>`` or ``out of reach`` (not counted)."""
+        if self.limits is None:
+            return "–"
+        if not self.limits.reachable:
+            return "out of reach (not counted)"
+        reason = failure_reason(self.metrics, self.limits)
+        return f"FAIL: {reason}" if reason else "pass"
 
 
 @dataclass(frozen=True)
@@ -55,27 +81,38 @@ def _fmt(value: float, digits: int = 1) -> str:
     return "n/a" if math.isnan(value) else f"{value:.{digits}f}"
 
 
-def step_table(rows: Sequence[StepRow]) -> str:
-    """Markdown table of the steps, with the physical limit and the thesis beside them.
+def step_table(rows: Sequence[StepRow], thesis: bool = True) -> str:
+    """Markdown table of the steps, with the plant's own bounds and the verdict beside them.
 
-    With the hold's RMS command change (docs/requirements.md §9) beside settling, when the rows
-    carry it.
+    The rise and settling bounds are the plant's (docs/requirements.md §7: max(120 ms, 1.5 x
+    its time-optimal rise), max(120 ms, 2 x its time to 90 % at U_max)); the hold's RMS
+    command change (§9) is shown when the rows carry it, the thesis's result of the
+    architecture when ``thesis`` (not for a user's own valve).
     """
     du = any(not math.isnan(r.du_rms_ma) for r in rows)
-    head = ("| controller | plant | step % P_max | overshoot % (≤ 10) | T_r ms (≤ 120) "
-            "| time-optimal T_r ms | T_s ms (≤ 120) | " + ("RMS du mA | " if du else "")
-            + "e_ss % P_max | thesis ŝ % / T_r / T_s |\n"
-            "|---|---|---|---|---|---|---|---|---|" + ("---|" if du else "") + "\n")
-    lines = []
+    judged = any(r.limits is not None for r in rows)
+    cols = ["controller", "plant", "step % P_max", f"overshoot % (≤ {OVERSHOOT_MAX_PCT:g})",
+            "T_r ms", "time-optimal T_r ms"]
+    cols += ["T_r bound ms"] if judged else []
+    cols += ["T_s ms"] + (["T_s bound ms"] if judged else [])
+    cols += ["RMS du mA"] if du else []
+    cols += [f"e_ss % P_max (≤ {ESS_MAX_PCT_PMAX:g})"]
+    cols += ["verdict"] if judged else []
+    cols += ["thesis ŝ % / T_r / T_s"] if thesis else []
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
-        m = r.metrics
-        thesis = thesis_cell(r.controller, r.level_pct)
-        du_cell = f"| {_fmt(r.du_rms_ma, 1)} " if du else ""
-        lines.append(f"| {r.controller} | {r.plant} | {r.level_pct} | {_fmt(m.overshoot_pct)} "
-                     f"| {_fmt(m.rise_ms, 0)} | {_fmt(r.optimal_rise_ms, 0)} "
-                     f"| {_fmt(m.settle_ms, 0)} {du_cell}| {_fmt(m.ess_pct_pmax, 3)} "
-                     f"| {thesis} |")
-    return head + "\n".join(lines) + "\n"
+        m, lim = r.metrics, r.limits
+        cells = [r.controller, r.plant, str(r.level_pct), _fmt(m.overshoot_pct),
+                 _fmt(m.rise_ms, 0), _fmt(r.optimal_rise_ms, 0)]
+        cells += [_fmt(lim.rise_limit_ms, 0) if lim else "–"] if judged else []
+        cells += [_fmt(m.settle_ms, 0)]
+        cells += [_fmt(lim.settle_limit_ms, 0) if lim else "–"] if judged else []
+        cells += [_fmt(r.du_rms_ma, 1)] if du else []
+        cells += [_fmt(m.ess_pct_pmax, 3)]
+        cells += [r.verdict] if judged else []
+        cells += [thesis_cell(r.controller, r.level_pct)] if thesis else []
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def tracking_table(rows: Sequence[TrackingRow]) -> str:

@@ -21,6 +21,7 @@ from k2gen.controllers.spec import ControllerSpec
 from k2gen.identify.logs import write_mdf
 from k2gen.native.build import BUILD_DIR, GENERATED_DIR
 from k2gen.native.ffi import CController
+from k2gen.sil.criterion import plant_limits
 from k2gen.sil.loop import Trajectory, run_closed_loop
 from k2gen.sil.metrics import hold_metrics, leak_window, step_metrics, tracking_metrics
 from k2gen.sil.report import StepRow, TrackingRow, plot_trajectory, step_table, tracking_table
@@ -169,6 +170,8 @@ class SuiteResult:
     """What the suite measured; ``report_md`` is the text written to disk."""
 
     step_rows: list[StepRow] = field(default_factory=list)
+    #: whether the reports set the thesis's result beside the steps (not for a user's valve)
+    thesis: bool = True
     tracking_rows: list[TrackingRow] = field(default_factory=list)
     bit_exact: dict[str, bool] = field(default_factory=dict)
     f32_max_dw_ma: dict[str, float] = field(default_factory=dict)
@@ -192,8 +195,9 @@ def _record(result: SuiteResult, label: str, case: PlantCase, sc: Scenario, tr: 
         # the model's, as docs/requirements.md §2 defines it
         limit_ms = (optimal_rise_ms(plant, seg.to_bar) if pert.hydraulics
                     else time_optimal_rise_s(model_for_limit, seg.to_bar) * 1e3)
+        # the verdict's bounds: the plant's own, every effect included (§7)
         result.step_rows.append(StepRow(label, case.name, level, m, limit_ms,
-                                        hold.du_rms_ma))
+                                        hold.du_rms_ma, plant_limits(plant, seg.to_bar)))
     else:
         result.tracking_rows.append(
             TrackingRow(label, case.name, sc.name, tracking_metrics(tr.p_bar, tr.r_bar, tr.u_ma,
@@ -231,14 +235,15 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
                   scenarios: Sequence[Scenario] | None = None,
                   plant_cases: Sequence[PlantCase] = PLANT_CASES,
                   calibration: Mapping[str, float] | None = None,
-                  generated: Generated = Generated(), mdf_dir: Path | None = None
-                  ) -> SuiteResult:
+                  generated: Generated = Generated(), mdf_dir: Path | None = None,
+                  thesis: bool = True) -> SuiteResult:
     """Closed loop of ``prefix`` (C) and its Python reference on every plant and scenario.
 
     The float64 C build must equal the reference bit for bit; the float32 twin is fed
     the same measurements and references and its largest command difference is kept.
     Writes ``report.md`` and one PNG per run into ``out_dir`` when given, and every run
-    as an ``.mf4`` into ``mdf_dir``.
+    as an ``.mf4`` into ``mdf_dir``. Every step gets the verdict of docs/requirements.md §7
+    (:mod:`k2gen.sil.criterion`); ``thesis`` False leaves the thesis's column out.
     """
     def controller(p: str) -> CController:
         return CController(p, calibration, generated.directory, generated.specs.get(p))
@@ -246,7 +251,7 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
     c64, c32 = controller(prefix), controller(catalogue.controller(prefix).twin("float"))
     ref = ReferenceController(prefix, calibration, generated.specs.get(prefix))
     scenarios = list(scenarios or all_scenarios(c64.spec.limits))
-    result = SuiteResult()
+    result = SuiteResult(thesis=thesis)
     u_dz = closed_below_ma(c64.calibration)
     for case in plant_cases:
         case_scenarios = (scenarios if case.levels is None else
@@ -272,6 +277,24 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
     return result
 
 
+def failing_steps(rows: Sequence[StepRow]) -> list[StepRow]:
+    """The step runs that fail the verdict (out-of-reach levels are not counted)."""
+    return [r for r in rows if r.passed is False]
+
+
+def verdict_line(rows: Sequence[StepRow]) -> str:
+    """One sentence: how many judged steps pass, and which fail."""
+    judged = [r for r in rows if r.passed is not None]
+    failed = failing_steps(rows)
+    text = f"Verdict: {len(judged) - len(failed)} of {len(judged)} judged steps pass"
+    if len(judged) != len(rows):
+        text += f" ({len(rows) - len(judged)} out of reach, not counted)"
+    if failed:
+        text += "; failing: " + "; ".join(f"{r.controller} on {r.plant} at {r.level_pct} %"
+                                          for r in failed)
+    return text + "."
+
+
 def suite_markdown(prefix: str, result: SuiteResult) -> str:
     """The SIL report: step metrics, tracking metrics, bit-exactness and float32 deviation."""
     n_exact = sum(result.bit_exact.values())
@@ -281,8 +304,12 @@ def suite_markdown(prefix: str, result: SuiteResult) -> str:
         "",
         "Closed loop of the generated C (float64) against the reference plants, with the "
         "Python reference (the same CasADi function) run alongside. Physical limit: "
-        "10-90 % rise with u held at U_max (docs/requirements.md §2). Thesis: the result of the "
-        "same architecture (Table 4, adaptive MPC; Table 1, multi-MPC for the constrained MPC).",
+        "10-90 % rise with u held at U_max (docs/requirements.md §2). Verdict: "
+        "docs/requirements.md §7's criterion, the rise and settling bounds the plant's own "
+        "(max(120 ms, 1.5 x its time-optimal rise), max(120 ms, 2 x its time to 90 % at "
+        "U_max)), every effect of the plant included."
+        + (" Thesis: the result of the same architecture (Table 4, adaptive MPC; Table 1, "
+           "multi-MPC for the constrained MPC)." if result.thesis else ""),
         "The perturbed plant: noise sigma 0.05 bar, 2-sample delay, 3 ms current lag, "
         "dead zone +10 %. A plant named `+ effect` has one effect of the clutch's hydraulics "
         f"(docs/requirements.md §8) and {HYDRAULIC_NOISE_BAR} bar of noise; its time-optimal rise "
@@ -291,8 +318,12 @@ def suite_markdown(prefix: str, result: SuiteResult) -> str:
         "",
         "## Steps from 0",
         "",
-        step_table(result.step_rows),
+        step_table(result.step_rows, thesis=result.thesis),
+        verdict_line(result.step_rows),
+        "",
         "## Ramps, stairs, step sequence",
+        "",
+        "Tracking errors over the whole run, reported without a verdict.",
         "",
         tracking_table(result.tracking_rows),
         "## Bit-exactness and float32",

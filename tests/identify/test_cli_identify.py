@@ -27,7 +27,7 @@ def _csv(path, n=400, **override):
 
 
 @pytest.mark.parametrize("case,expect", [
-    ("missing column", "column 'u_ma'"),
+    ("missing column", "--input column = 'u_ma'"),
     ("nan", "p_bar at line 12"),
     ("inf", "u_ma at line 7"),
     ("time back", "t_s at line 22"),
@@ -77,7 +77,7 @@ def test_bad_logs_are_one_line_exit_2_and_no_model_file(tmp_path, capsys, case, 
 def test_missing_mdf_channel_names_it(bench_logs, tmp_path, capsys) -> None:
     steps, _ = bench_logs["three"]
     code, cap = _identify(capsys, steps, "--output", "p_clutch", "--out", tmp_path / "v.toml")
-    assert code == 2 and "channel 'p_clutch'" in cap.err
+    assert code == 2 and "--output channel = 'p_clutch'" in cap.err
 
 
 def test_poor_fit_exits_3_and_writes_nothing_unless_forced(bench_logs, tmp_path, capsys):
@@ -125,7 +125,7 @@ def test_codegen_model_refuses_generated_and_bad_files(tmp_path, capsys) -> None
     bad.write_text(read_bad_model())
     assert main(["codegen", "--model", str(bad), "--out", str(tmp_path / "g")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["k2gen: error: bad.toml: region[1].pole = 1.02 is invalid: allowed "
+    assert err == ["k2gen codegen: error: bad.toml: region[1].pole = 1.02 is invalid: allowed "
                    "0 < pole < 1"]
     assert not (tmp_path / "g").exists()
     good = tmp_path / "good.toml"
