@@ -8,6 +8,7 @@ files beside this module and are read from them.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -154,6 +155,12 @@ class HammersteinModel:
         return self.regions[-1]
 
 
+#: a model's name goes into file and folder names, C comments, the A2L and Markdown: it
+#: is held to these characters (docs/model-file.md §1)
+MODEL_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9 _.+-]{0,63}")
+MODEL_NAME_ALLOWED = ("1 to 64 of the characters A-Z a-z 0-9 space _ . + -, starting with a "
+                      "letter or digit")
+
 _TOP_KEYS = {"name": str, "ts_s": float, "u_max_ma": float, "p_max_bar": float,
              "delay_samples": int, "lag_s": float}
 _REGION_KEYS = ("p_upper_bar", "u_dz_ma", "pole", "gain_bar_per_ma")
@@ -222,8 +229,9 @@ def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> Hammers
         if unknown:
             raise K2GenError(unknown[0], f"one of {sorted(allowed)}", doc[unknown[0]])
         name = doc.get("name")
-        if not isinstance(name, str) or not name.strip():
-            raise K2GenError("name", "a non-empty string", name)
+        if not isinstance(name, str) or not MODEL_NAME.fullmatch(name.strip()):
+            raise K2GenError("name", MODEL_NAME_ALLOWED, name if not isinstance(name, str)
+                             else name[:80])
         limits = Limits(**{k: _number(doc, k, "") for k in ("u_max_ma", "p_max_bar", "ts_s")})
         regions_doc = doc.get("region")
         if not isinstance(regions_doc, list) or not regions_doc:

@@ -58,6 +58,12 @@ def _cmd_identify(args: argparse.Namespace) -> int:
                          "boundaries, --regions lets the fit choose them",
                          f"--regions {args.regions} --bands {args.bands}")
     bands = _parse_bands(args.bands)
+    from k2gen.actuator.model import MODEL_NAME, MODEL_NAME_ALLOWED
+
+    name = args.name or Path(args.out).stem
+    if not MODEL_NAME.fullmatch(name):
+        raise K2GenError("--name" if args.name else "--name (default: the --out file's stem)",
+                         MODEL_NAME_ALLOWED, name[:80])
     from k2gen.identify.logs import read_log
 
     names = {"time": args.time, "input": args.input, "output": args.output}
@@ -71,7 +77,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     out = Path(args.out)
     settings = IdentifySettings(regions=args.regions or 1, bands=bands,
                                 u_max_ma=args.u_max, p_max_bar=args.p_max,
-                                name=args.name or out.stem,
+                                name=name,
                                 max_delay_samples=args.max_delay)
     result = run_identification(logs[0], logs[1] if len(logs) > 1 else None, settings, names)
     print(figures_markdown(result.model, result.figures))

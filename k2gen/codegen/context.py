@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from k2gen import __version__
+from k2gen.codegen.escape import Code
 from k2gen.codegen.options import DEFAULT_OPTIONS, CodegenOptions
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.errors import K2GenError
@@ -88,7 +89,7 @@ def header_context(spec: ControllerSpec,
         "status_bits": [{"bit": b.bit, "name": b.name, "doc": b.doc} for b in spec.status_bits],
         "n_calib": n_calib,
         "step_calib": [{"name": n, "index": 1 + i} for i, n in enumerate(spec.step_calib_names)],
-        "calib_test_expr": " &&\n            ".join(tests),
+        "calib_test_expr": Code(" &&\n            ".join(tests)),
         "arg_calib_ok": 1 + n_step_calib,
         "arg_p_meas": 2 + n_step_calib,
         "arg_p_ref": 3 + n_step_calib,

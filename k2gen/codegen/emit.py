@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from k2gen.codegen.escape import Code
 from k2gen.codegen.sx_c import function_c
 from k2gen.controllers.spec import ControllerSpec
 
@@ -53,4 +54,4 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
                          STATE_IN_PLACE if role in UPDATES_STATE else None,
                          calib_struct if role == "init" else None)
               for role, fn in casadi_functions(spec)]
-    return "\n".join(parts)
+    return Code("\n".join(parts))

@@ -1,4 +1,4 @@
-"""Jinja2 rendering of the templates: strict, no autoescape, LF endings."""
+"""Jinja2 rendering of the templates: strict, LF endings; C escaped (k2gen.codegen.escape)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,11 @@ from typing import Any
 
 import jinja2
 
+from k2gen.codegen.escape import c_comment_text
 from k2gen.native.shipped import shipped_path
+
+#: the templates whose output is C: every value they print is comment-safe unless Code
+C_TEMPLATE_SUFFIXES = (".h.jinja", ".c.jinja", ".cdef.jinja")
 
 
 def templates_dir() -> Path:
@@ -17,8 +21,9 @@ def templates_dir() -> Path:
 
 
 @cache
-def _environment() -> jinja2.Environment:
+def _environment(c_output: bool = False) -> jinja2.Environment:
     return jinja2.Environment(
+        finalize=c_comment_text if c_output else None,
         loader=jinja2.FileSystemLoader(str(templates_dir())),
         undefined=jinja2.StrictUndefined,
         autoescape=False,
@@ -38,4 +43,5 @@ def render(template_name: str, context: dict[str, Any]) -> str:
         When the template asks for a name the context does not have.
 
     """
-    return _environment().get_template(template_name).render(**context)
+    c_output = template_name.endswith(C_TEMPLATE_SUFFIXES)
+    return _environment(c_output).get_template(template_name).render(**context)

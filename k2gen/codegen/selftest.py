@@ -6,6 +6,7 @@ from typing import Any
 
 from k2gen import __version__
 from k2gen.actuator.model import SINGLE_MODEL, HammersteinModel
+from k2gen.codegen.escape import Code
 from k2gen.codegen.render import render
 from k2gen.codegen.vectors import (
     FNV_OFFSET,
@@ -28,7 +29,7 @@ def _array(values: list[int], digits: int) -> str:
     for i in range(0, len(values), PER_LINE):
         chunk = values[i:i + PER_LINE]
         lines.append("    " + ", ".join(f"0x{v:0{digits}X}" for v in chunk))
-    return ",\n".join(lines)
+    return Code(",\n".join(lines))
 
 
 def selftest_context(spec: ControllerSpec, rec: Recording) -> dict[str, Any]:
