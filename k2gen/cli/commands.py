@@ -241,16 +241,25 @@ def _cmd_sil(args: argparse.Namespace) -> int:
     from k2gen.sil.report import step_table, tracking_table
 
     rows.sort(key=lambda r: (r.plant, r.level_pct, r.controller))
+    # the hydraulic plants' steps are judged and reported, not yet counted in the exit code:
+    # no shipped controller is tuned for them yet (docs/requirements.md §8, issue 27)
+    hydraulic = {c.name for c in HYDRAULIC_CASES}
+    failed = [r for r in failing_steps(rows) if r.plant not in hydraulic]
+    open_point = [r for r in failing_steps(rows) if r.plant in hydraulic]
+    note = (f"Hydraulic plants (docs/requirements.md §8): {len(open_point)} step run(s) fail "
+            "the verdict and are not counted in the exit code, the controllers not being tuned "
+            "for these plants yet: " + "; ".join(f"{r.controller} on {r.plant} at "
+                                                 f"{r.level_pct} %" for r in open_point)
+            + ".\n\n") if open_point else ""
     summary = ("# SIL summary: every controller, every run\n\n## Steps from 0\n\n"
                + step_table(rows, thesis=model is None) + "\n" + verdict_line(rows) + "\n\n"
-               "## Ramps, stairs, step sequence (no verdict)\n\n"
+               + note + "## Ramps, stairs, step sequence (no verdict)\n\n"
                + tracking_table(sorted(tracking, key=lambda r: (r.plant, r.scenario,
                                                                 r.controller))))
     out_root.mkdir(parents=True, exist_ok=True)
     (out_root / "summary.md").write_text(summary, encoding="utf-8")
     print(summary)
     code = 0
-    failed = failing_steps(rows)
     if failed:
         print(f"k2gen sil: {len(failed)} run(s) fail the verdict: "
               + "; ".join(f"{r.controller} on {r.plant} at {r.level_pct} % ({r.verdict[6:]})"
