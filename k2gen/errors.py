@@ -27,3 +27,14 @@ class K2GenError(ValueError):
         self.allowed = allowed
         self.got = got
         super().__init__(f"{field} = {got!r} is invalid: allowed {allowed}")
+
+
+class RefusedFitError(K2GenError):
+    """A fit that ran but cannot be trusted (``k2gen identify`` exits 3, not 2).
+
+    Examples
+    --------
+    >>> isinstance(RefusedFitError("region[0] time constant", "<= 1 s", 5.0), K2GenError)
+    True
+
+    """

@@ -11,7 +11,7 @@ import sys
 
 from k2gen.cli.commands import EXIT_POOR_FIT, EXIT_USAGE
 from k2gen.cli.parser import make_parser
-from k2gen.errors import K2GenError
+from k2gen.errors import K2GenError, RefusedFitError
 
 __all__ = ["EXIT_POOR_FIT", "EXIT_USAGE", "main", "make_parser"]
 
@@ -24,6 +24,9 @@ def main(argv: list[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     try:
         return int(args.func(args))
+    except RefusedFitError as exc:  # the fit ran but cannot be trusted: nothing written
+        print(f"k2gen {args.command}: refused: {_one_line(str(exc))}", file=sys.stderr)
+        return EXIT_POOR_FIT
     except K2GenError as exc:
         print(f"k2gen {args.command}: error: {_one_line(str(exc))}", file=sys.stderr)
         return EXIT_USAGE

@@ -21,7 +21,8 @@ if TYPE_CHECKING:  # the spec needs CasADi: not imported before the arguments ar
 #: sil: a run fails its verdict or differs from its reference; codegen-check, ecu: a check
 EXIT_VERDICT = 1
 EXIT_USAGE = 2
-#: identify: the fit is below --min-fit (nothing written unless --force)
+#: identify: the fit is below --min-fit (nothing written unless --force), or refused
+#: (k2gen.errors.RefusedFitError: a time constant the log is too short to show)
 EXIT_POOR_FIT = 3
 
 
@@ -70,6 +71,10 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     # both logs read (and refused) before the fit's scipy is imported
     logs = [read_log(path, u_max_ma=args.u_max, **names)
             for path in (args.log, args.validate) if path is not None]
+    from k2gen.identify.admissible import check_log
+
+    # what the logs cannot identify is refused before the fit's scipy is imported too
+    check_log(logs[0], len(bands) + 1 if bands else args.regions or 1, args.u_max, args.p_max)
     from k2gen.identify.fit import IdentifySettings
     from k2gen.identify.report import figures_markdown
     from k2gen.identify.run import run_identification, write_outputs

@@ -37,7 +37,7 @@ DESCRIPTION = (
     f"the jobs around them. Exit codes: 0 done; {EXIT_VERDICT} a check failed (sil: a run "
     "fails its verdict or differs from its reference; codegen-check, ecu); "
     f"{EXIT_USAGE} bad input (one line on stderr); {EXIT_POOR_FIT} identify refused a fit "
-    "below --min-fit.")
+    "(below --min-fit, or a time constant longer than a fifth of the log).")
 
 
 class _Formatter(argparse.HelpFormatter):

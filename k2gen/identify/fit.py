@@ -24,6 +24,7 @@ from scipy.optimize import least_squares
 
 from k2gen.actuator.model import FirstOrderRegion, HammersteinModel, Limits
 from k2gen.errors import K2GenError
+from k2gen.identify.admissible import MIN_SAMPLES, check_fit, check_log  # noqa: F401 (public)
 from k2gen.identify.logs import ActuatorLog
 from k2gen.identify.simulate import lag_pole_of, simulate_arrays
 
@@ -33,7 +34,6 @@ MAX_LAG_S = 0.05
 LAG_POLE_START = 0.5
 #: pressure levels (fractions of the excited range) tried as region boundaries
 BOUNDARY_GRID = 12
-MIN_SAMPLES = 200
 #: a region needs at least this many samples of the log in it to be fitted
 MIN_REGION_SAMPLES = 50
 
@@ -224,15 +224,8 @@ def _model_of(fit: _Fit, log: ActuatorLog, settings: IdentifySettings) -> Hammer
 
 
 def check_excitation(log: ActuatorLog, settings: IdentifySettings) -> None:
-    """Refuse a log that cannot identify the model: too short, or the valve never opens."""
-    if len(log) < MIN_SAMPLES:
-        raise K2GenError(f"{log.source}: samples", f"at least {MIN_SAMPLES} for the fit",
-                         len(log))
-    p_rise = float(np.percentile(log.p_bar, 99) - np.percentile(log.p_bar, 1))
-    if p_rise < 0.01 * settings.p_max_bar:
-        raise K2GenError(f"{log.source}: {'u_ma'}", "a current that leaves the dead zone (the "
-                         "pressure must rise by at least 1 % of p_max)",
-                         f"pressure range {p_rise:.3g} bar")
+    """Refuse a log that cannot identify the model (``k2gen.identify.admissible.check_log``)."""
+    check_log(log, settings.n_regions, settings.u_max_ma, settings.p_max_bar)
 
 
 def identify(log: ActuatorLog, settings: IdentifySettings | None = None) -> HammersteinModel:
@@ -253,7 +246,9 @@ def identify(log: ActuatorLog, settings: IdentifySettings | None = None) -> Hamm
     Raises
     ------
     K2GenError
-        When the log is too short or never opens the valve.
+        When the log cannot identify the model (``k2gen.identify.admissible.check_log``).
+    RefusedFitError
+        When the fitted model's time constants are too long for the log to show.
 
     """
     settings = settings or IdentifySettings()
@@ -271,4 +266,6 @@ def identify(log: ActuatorLog, settings: IdentifySettings | None = None) -> Hamm
             fit = _choose_boundaries(log, settings, fit.delay)
             fit = _fit_bands(log, fit.upper, settings, delays)
             fit = _local_boundaries(log, settings, fit)
-    return _model_of(fit, log, settings)
+    model = _model_of(fit, log, settings)
+    check_fit(model, log)
+    return model

@@ -8,6 +8,7 @@ the column and the row (CSV: the line of the file; MDF4: the sample index), neve
 from __future__ import annotations
 
 import csv
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,10 @@ from k2gen.errors import K2GenError
 
 #: the largest deviation of one sampling interval from the log's period, as a fraction
 MAX_JITTER = 0.01
+#: a log may pass a full scale (--u-max, --p-max) by this many deviations of its noise ...
+NOISE_DEVIATIONS = 5.0
+#: ... and by at least this fraction of the full scale (an ADC step on a noise-free log)
+MIN_TOLERANCE = 1e-3
 DEFAULT_NAMES = {"time": "t_s", "input": "u_ma", "output": "p_bar"}
 
 
@@ -65,7 +70,8 @@ def validate_log(source: str, t_s: np.ndarray, u_ma: np.ndarray, p_bar: np.ndarr
     ------
     K2GenError
         On NaN or Inf, time that does not increase uniformly (jitter above 1 % of the
-        period), fewer than 3 samples, or a current outside ``[0, u_max_ma]``.
+        period), fewer than 3 samples, or a current outside ``[0, u_max_ma]`` by more than
+        its noise (``full_scale_tolerance``).
 
     """
     for key, values in (("time", t_s), ("input", u_ma), ("output", p_bar)):
@@ -85,12 +91,36 @@ def validate_log(source: str, t_s: np.ndarray, u_ma: np.ndarray, p_bar: np.ndarr
         raise K2GenError(f"{source}: {names['time']} at {row_of(i)}",
                          f"uniform sampling, interval {ts_s:.6g} s +- 1 %",
                          f"interval {float(dt[i - 1]):.6g} s")
-    out = np.flatnonzero((u_ma < 0.0) | (u_ma > u_max_ma))
+    tol_ma = full_scale_tolerance(u_ma, u_max_ma)
+    out = np.flatnonzero((u_ma < -tol_ma) | (u_ma > u_max_ma + tol_ma))
     if out.size:
         raise K2GenError(f"{source}: {names['input']} at {row_of(int(out[0]))}",
-                         f"0 <= current <= u_max = {u_max_ma:g} mA", float(u_ma[out[0]]))
-    return ActuatorLog(source, np.asarray(t_s, float), np.asarray(u_ma, float),
+                         f"0 <= current <= u_max = {u_max_ma:g} mA, give or take the log's "
+                         f"noise ({tol_ma:.2g} mA); a valve with a larger full scale: --u-max",
+                         float(u_ma[out[0]]))
+    # within the noise: clamped as the plant clamps its command (docs/model-file.md §1.2)
+    return ActuatorLog(source, np.asarray(t_s, float),
+                       np.clip(np.asarray(u_ma, float), 0.0, u_max_ma),
                        np.asarray(p_bar, float), ts_s)
+
+
+def noise_sigma(values: np.ndarray) -> float:
+    """The white noise on ``values``, estimated from their second differences.
+
+    The second difference of white noise of deviation s has deviation sqrt(6) s; steps and
+    ramps add to only a few of them, so their median absolute deviation (robust) ignores
+    the signal.
+    """
+    d2 = np.diff(np.asarray(values, float), 2)
+    if d2.size == 0:
+        return 0.0
+    mad = float(np.median(np.abs(d2 - np.median(d2))))
+    return 1.4826 * mad / math.sqrt(6.0)
+
+
+def full_scale_tolerance(values: np.ndarray, full_scale: float) -> float:
+    """How far a log may pass a full scale by noise: 5 deviations, at least 0.1 % of it."""
+    return max(NOISE_DEVIATIONS * noise_sigma(values), MIN_TOLERANCE * full_scale)
 
 
 def _read_csv(path: Path, names: Mapping[str, str]) -> tuple[np.ndarray, ...]:
