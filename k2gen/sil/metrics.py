@@ -56,6 +56,18 @@ def _kept(seg: StepSegment, exclude: tuple[int, int] | None) -> np.ndarray:
     return (k < exclude[0]) | (k >= exclude[1])
 
 
+def rise_marks(p_bar: np.ndarray, seg: StepSegment) -> tuple[int | None, int | None]:
+    """The first samples of ``seg`` (counted from its start) at 10 % and 90 % of the step.
+
+    None where the pressure never gets there. The rise is the time between them.
+    """
+    y = np.asarray(p_bar[seg.start:seg.stop], dtype=float)
+    size = seg.to_bar - seg.from_bar
+    progress = (y - seg.from_bar) / size if size else np.zeros_like(y)
+    marks = [np.flatnonzero(progress >= f) for f in (0.1, 0.9)]
+    return tuple(int(m[0]) if len(m) else None for m in marks)  # type: ignore[return-value]
+
+
 def step_metrics(p_bar: np.ndarray, seg: StepSegment, ts_s: float, p_max_bar: float,
                  window_s: float = SS_WINDOW_S, exclude: tuple[int, int] | None = None
                  ) -> StepMetrics:
@@ -76,9 +88,8 @@ def step_metrics(p_bar: np.ndarray, seg: StepSegment, ts_s: float, p_max_bar: fl
     size = seg.to_bar - seg.from_bar
     progress = (y - seg.from_bar) / size if size else np.zeros_like(y)
     overshoot = max(0.0, float(np.max(progress)) - 1.0) * 100.0
-    i10 = np.flatnonzero(progress >= 0.1)
-    i90 = np.flatnonzero(progress >= 0.9)
-    rise = (i90[0] - i10[0]) * ts_s * 1e3 if len(i90) and len(i10) else math.nan
+    i10, i90 = rise_marks(p_bar, seg)
+    rise = (i90 - i10) * ts_s * 1e3 if i10 is not None and i90 is not None else math.nan
     kept = _kept(seg, exclude)
     outside = np.flatnonzero((np.abs(y - seg.to_bar) > SETTLING_BAND * abs(size)) & kept)
     if len(outside) == 0:

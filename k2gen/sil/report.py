@@ -21,7 +21,13 @@ from k2gen.sil.criterion import (  # noqa: E402
     passes,
 )
 from k2gen.sil.loop import Trajectory  # noqa: E402
-from k2gen.sil.metrics import StepMetrics, TrackingMetrics  # noqa: E402
+from k2gen.sil.metrics import (  # noqa: E402
+    SETTLING_BAND,
+    StepMetrics,
+    TrackingMetrics,
+    rise_marks,
+)
+from k2gen.sil.scenarios import StepSegment  # noqa: E402
 
 
 def thesis_cell(controller: str, level_pct: int) -> str:
@@ -126,17 +132,38 @@ def tracking_table(rows: Sequence[TrackingRow]) -> str:
     return head + "\n".join(lines) + "\n"
 
 
-def plot_trajectory(traj: Trajectory, path: Path, title: str) -> Path:
-    """Pressure, reference and command over time, in one PNG."""
+def plot_trajectory(traj: Trajectory, path: Path, title: str,
+                    step: StepSegment | None = None, row: StepRow | None = None) -> Path:
+    """Pressure, reference and command over time, in one PNG.
+
+    With the run's ``step``: the 5 % settling band around its target and the 10 % and 90 %
+    marks of the rise; with its ``row``, the figures and the verdict in the title.
+    """
     fig, (ax_p, ax_u) = plt.subplots(2, 1, figsize=(8, 5), sharex=True,
                                      gridspec_kw={"height_ratios": [2, 1]})
+    if step is not None:
+        size = step.to_bar - step.from_bar
+        band = SETTLING_BAND * abs(size)
+        ax_p.axhspan(step.to_bar - band, step.to_bar + band, color="C2", alpha=0.15, lw=0,
+                     label=f"±{SETTLING_BAND:.0%} band")
+        for frac, k in zip((0.1, 0.9), rise_marks(traj.p_bar, step), strict=True):
+            level = step.from_bar + frac * size
+            ax_p.axhline(level, color="C1", ls=":", lw=0.8)
+            if k is not None:
+                t = traj.t_s[step.start + k]
+                ax_p.plot([t], [level], "o", color="C1", ms=4,
+                          label="10 / 90 % of the step" if frac == 0.1 else None)
     ax_p.plot(traj.t_s, traj.r_bar, "k--", lw=1, label="reference")
     ax_p.plot(traj.t_s, traj.p_meas_bar, color="0.7", lw=0.6, label="measured")
     ax_p.plot(traj.t_s, traj.p_bar, "C0", lw=1.2, label="pressure")
     ax_p.set_ylabel("p [bar]")
     ax_p.legend(loc="upper right", fontsize=8)
     ax_p.grid(alpha=0.3)
-    ax_p.set_title(title, fontsize=10)
+    if row is not None:
+        m = row.metrics
+        title += (f"\novershoot {m.overshoot_pct:.1f} %, rise {m.rise_ms:.0f} ms, settling "
+                  f"{m.settle_ms:.0f} ms, e_ss {m.ess_pct_pmax:.3f} % P_max: {row.verdict}")
+    ax_p.set_title(title, fontsize=9)
     ax_u.plot(traj.t_s, traj.u_ma, "C3", lw=1)
     ax_u.set_ylabel("u [mA]")
     ax_u.set_xlabel("t [s]")

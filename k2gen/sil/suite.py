@@ -181,7 +181,8 @@ class SuiteResult:
 
 
 def _record(result: SuiteResult, label: str, case: PlantCase, sc: Scenario, tr: Trajectory
-            ) -> None:
+            ) -> StepRow | None:
+    """Judge a step run (its row, also returned) or measure the tracking of another."""
     plant = case.make()
     model_for_limit, pert = plant.model, plant.pert
     p_max = model_for_limit.limits.p_max_bar
@@ -196,12 +197,14 @@ def _record(result: SuiteResult, label: str, case: PlantCase, sc: Scenario, tr: 
         limit_ms = (optimal_rise_ms(plant, seg.to_bar) if pert.hydraulics
                     else time_optimal_rise_s(model_for_limit, seg.to_bar) * 1e3)
         # the verdict's bounds: the plant's own, every effect included (§7)
-        result.step_rows.append(StepRow(label, case.name, level, m, limit_ms,
-                                        hold.du_rms_ma, plant_limits(plant, seg.to_bar)))
-    else:
-        result.tracking_rows.append(
-            TrackingRow(label, case.name, sc.name, tracking_metrics(tr.p_bar, tr.r_bar, tr.u_ma,
-                                                               p_max)))
+        row = StepRow(label, case.name, level, m, limit_ms, hold.du_rms_ma,
+                      plant_limits(plant, seg.to_bar))
+        result.step_rows.append(row)
+        return row
+    result.tracking_rows.append(
+        TrackingRow(label, case.name, sc.name, tracking_metrics(tr.p_bar, tr.r_bar, tr.u_ma,
+                                                           p_max)))
+    return None
 
 
 @dataclass(frozen=True)
@@ -263,13 +266,14 @@ def run_sil_suite(prefix: str = "k2_ampc", out_dir: Path | None = None,
             result.bit_exact[key] = trajectories_identical(tr, tr_ref)
             result.f32_max_dw_ma[key] = float(np.max(np.abs(
                 effective_current(replay(c32, tr), u_dz) - effective_current(tr.u_ma, u_dz))))
-            _record(result, prefix, case, sc, tr)
+            row = _record(result, prefix, case, sc, tr)
             name = f"{prefix}_{case.name}_{sc.name}".replace(" ", "_").replace("%", "pct")
             if mdf_dir is not None:
                 result.mdf_files.append(write_run_mdf(mdf_dir / f"{name}.mf4", c64, tr))
             if out_dir is not None:
-                result.plots.append(plot_trajectory(tr, out_dir / f"{name}.png",
-                                                    f"{prefix} on {case.name}: {sc.name}"))
+                result.plots.append(plot_trajectory(
+                    tr, out_dir / f"{name}.png", f"{prefix} on {case.name}: {sc.name}",
+                    step=sc.steps[0] if row is not None else None, row=row))
     result.report_md = suite_markdown(prefix, result)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
