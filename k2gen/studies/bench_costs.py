@@ -21,6 +21,11 @@ from k2gen.errors import K2GenError
 
 CALIBRATION_CHECK = "calibration range check (every sample)"
 CONTRACT = "contract around the CasADi functions (pointer guards, argument tables, status)"
+#: the C contract's own functions around the CasADi ones (templates/k2_ctrl.c.jinja)
+CONTRACT_PARTS = {"read_calib": "calibration read into its slot (every sample)",
+                  "state_ok": "state check for NaN, infinities and ranges (every sample)",
+                  "in_use": CONTRACT, "before": CONTRACT, "after": CONTRACT, "run": CONTRACT,
+                  "reset": CONTRACT}
 
 
 def run_callgrind(binary: Path, function: str, args: list[str], per_line: bool = False) -> str:
@@ -76,8 +81,11 @@ def _line_kinds(source: str, prefix: str) -> dict[int, str]:
     kinds: dict[int, str] = {}
     region = None
     for number, line in enumerate(source.splitlines(), start=1):
+        contract = re.match(rf"static [\w ]+\*?{prefix}_(\w+)\(", line)
         if re.match(rf"static \w+ {prefix}_calib_ok\(", line):
             region = CALIBRATION_CHECK
+        elif contract and contract.group(1) in CONTRACT_PARTS:
+            region = CONTRACT_PARTS[contract.group(1)]
         elif re.match(rf"static void {prefix}_casadi_f\d+\(", line):
             region = "casadi"
         elif line.startswith(f"void {prefix}_step("):

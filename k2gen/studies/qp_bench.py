@@ -270,9 +270,12 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "in closed loop; every 4th of its QPs (1000) is recorded and solved by OSQP's code "
         "generation (embedded mode 2, matrices updated and warm-started every sample, the "
         "loosest eps that keeps the first move within 0.1 % of U_max) and by DAQP's C "
-        "sources (exact). k2_cmpc counts a whole step (guards, valve bank, estimator, QP "
-        f"construction, {N_ITERATIONS} dual active-set steps, the move); OSQP and DAQP count "
-        "the solve alone.",
+        "sources (exact), called cold as `daqp_quadprog`: every solve sets up and frees its "
+        "workspace and starts from an empty working set, so DAQP's figure is its setup and a "
+        "cold solve, not what a warm-started DAQP in a controller costs (not measured here "
+        "yet). k2_cmpc counts a whole step (the calibration contract, guards, valve bank, "
+        f"estimator, QP construction, {N_ITERATIONS} dual active-set steps, the move); OSQP "
+        "counts its solve.",
         "",
         "| Hp | k2_cmpc instr/step | k2_cmpc_f32 instr/step | k2_cmpc code bytes "
         "| k2_cmpc first-move error mA | OSQP instr/solve (eps) | OSQP first-move error mA "

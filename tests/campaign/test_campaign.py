@@ -99,7 +99,7 @@ def test_a_chunk_whose_worker_dies_is_retried(tmp_path) -> None:
 @pytest.mark.parametrize("argv,expect", [
     (["--controllers", "k2_nope"], "controller"),
     (["--samples", "0"], "--samples"),
-    (["--model", "missing.toml"], "model file"),
+    (["--model", "missing.toml"], "--model"),
     (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler"),
 ])
 def test_bad_input_is_one_line_and_exit_2_before_any_work(argv, expect, tmp_path, capsys):
