@@ -17,7 +17,7 @@ PPC_LIBC := /usr/powerpc-linux-gnu/include
 GENERATED_INPUTS := $(shell find k2gen templates -name '*.py' -o -name '*.jinja') pyproject.toml
 
 .PHONY: venv tools codegen codegen-check build sil-test test check bench ecu study cmpc-validation \
-	qp-bench alqr-check identification mmpc campaign campaign-doc robustness readme lint clean
+	qp-bench alqr-check identification mmpc campaign campaign-doc robustness hydraulics readme lint clean
 
 venv: $(STAMP)
 
@@ -113,6 +113,10 @@ qp-bench: build
 
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md
+
+# docs/hydraulics.md: every shipped controller on the clutch's own hydraulics (about 2 min)
+hydraulics: build
+	$(PY) -m k2gen hydraulics --out docs/hydraulics.md
 
 # the README's table of controllers, from the catalogue and the measured pages
 readme: $(STAMP)

@@ -105,3 +105,12 @@ def test_a_removed_make_target_is_found(tmp_path: Path) -> None:
     makefile = tmp_path / "Makefile"
     makefile.write_text("X := 1\nbuild: venv\n\techo\nvenv:\n", encoding="utf-8")
     assert make_targets(makefile) == {"build", "venv"}
+
+
+def test_every_make_target_is_in_the_readme_table() -> None:
+    import re
+
+    targets = re.findall(r"^([a-z][a-z-]*):", (REPO / "Makefile").read_text(), re.MULTILINE)
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    missing = [t for t in targets if f"| `make {t}` |" not in readme]
+    assert targets and missing == []
