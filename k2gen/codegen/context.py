@@ -193,18 +193,6 @@ def state_bytes(spec: ControllerSpec) -> int:
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 
-def a2l_string(text: str) -> str:
-    r"""A description as a2ltool writes it inside ``"..."``: backslash, quotes escaped.
-
-    Examples
-    --------
-    >>> print(a2l_string('the model\'s "steady" state'))
-    the model\'s \"steady\" state
-
-    """
-    return text.replace("\\", "\\\\").replace('"', '\\"').replace("'", "\\'")
-
-
 def a2l_context(spec: ControllerSpec,
                 options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
     """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions.
@@ -220,7 +208,7 @@ def a2l_context(spec: ControllerSpec,
     lim = spec.limits
     big = 1e30
     characteristics = [
-        {"name": f"{calib_object}.{f.name}", "doc": a2l_string(f.doc),
+        {"name": f"{calib_object}.{f.name}", "doc": f.doc,
          "unit": f.unit,
          "conversion": cm_name[f.unit], "lo": a2l_number(f.lo), "hi": a2l_number(f.hi)}
         for f in spec.calib
@@ -231,7 +219,7 @@ def a2l_context(spec: ControllerSpec,
         {"name": f"{spec.prefix}_out_inst.status", "doc": "status bits (see header)",
          "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
     ] + [
-        {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": a2l_string(s.doc), "dtype": dtype,
+        {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
          "conversion": cm_name[s.unit], "lo": a2l_number(-big), "hi": a2l_number(big)}
         for s in spec.outputs
     ]

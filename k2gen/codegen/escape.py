@@ -1,4 +1,8 @@
-"""The one place where text becomes part of generated C: every ``{{ }}`` of a C template.
+"""The one place where text becomes part of a generated file: every ``{{ }}`` of a template.
+
+C templates print through :func:`c_comment_text`, the A2L through :func:`a2l_text`, the
+integrator's Markdown guide through :func:`markdown_text` (the environment's ``finalize``,
+:mod:`k2gen.codegen.render`, by the template's file type).
 
 A C template's values pass through :func:`c_comment_text` when they are rendered (the
 environment's ``finalize``, :mod:`k2gen.codegen.render`), so a string from a model file,
@@ -52,6 +56,57 @@ def c_comment_text(value: Any) -> Any:
             out.append(f"<U+{code:04X}>")
         elif ch == "/" and out and out[-1].endswith("*") or ch == "*" and out and out[-1] == "/":
             out.append(" " + ch)
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+def _plain(value: str) -> str:
+    """Control characters as spaces and comment delimiters split: one line, no ``*/``."""
+    text = "".join(" " if ord(ch) < 32 or ord(ch) == 127 else ch for ch in value)
+    return text.replace("*/", "* /").replace("/*", "/ *")
+
+
+def a2l_text(value: Any) -> Any:
+    r"""``value`` made safe in the A2L: in a ``"..."`` string and in a ``/* */`` comment.
+
+    One line, no comment delimiter, and backslash and quotes escaped as a2ltool writes
+    them; :class:`Code` and non-strings unchanged.
+
+    Examples
+    --------
+    >>> print(a2l_text('the model\'s "steady" state */ x\n/begin'))
+    the model\'s \"steady\" state * / x /begin
+
+    """
+    if isinstance(value, Code) or not isinstance(value, str):
+        return value
+    return _plain(value).replace("\\", "\\\\").replace('"', '\\"').replace("'", "\\'")
+
+
+def markdown_text(value: Any) -> Any:
+    r"""``value`` made safe in a Markdown table cell or line of the integrator's guide.
+
+    One line (a newline would end a table row), ``|`` escaped (it would open a cell), and
+    ``<`` before a letter, ``/``, ``!`` or ``?`` written as ``&lt;`` (it would open HTML);
+    ``<=`` and the like stay as they are. :class:`Code` and non-strings unchanged.
+
+    Examples
+    --------
+    >>> markdown_text("a | b <script> 0 <= x\n# heading")
+    'a \\| b &lt;script> 0 <= x # heading'
+
+    """
+    if isinstance(value, Code) or not isinstance(value, str):
+        return value
+    text = "".join(" " if ord(ch) < 32 or ord(ch) == 127 else ch for ch in value)
+    out = []
+    for i, ch in enumerate(text):
+        nxt = text[i + 1:i + 2]
+        if ch == "|":
+            out.append("\\|")
+        elif ch == "<" and (nxt.isalpha() or nxt in "/!?"):
+            out.append("&lt;")
         else:
             out.append(ch)
     return "".join(out)

@@ -8,11 +8,21 @@ from typing import Any
 
 import jinja2
 
-from k2gen.codegen.escape import c_comment_text
+from k2gen.codegen.escape import a2l_text, c_comment_text, markdown_text
 from k2gen.native.shipped import shipped_path
 
 #: the templates whose output is C: every value they print is comment-safe unless Code
 C_TEMPLATE_SUFFIXES = (".h.jinja", ".c.jinja", ".cdef.jinja")
+#: how the values of each kind of template are escaped (k2gen.codegen.escape)
+FINALIZE = {"c": c_comment_text, "a2l": a2l_text, "md": markdown_text}
+
+
+def _language(template_name: str) -> str | None:
+    if template_name.endswith(C_TEMPLATE_SUFFIXES):
+        return "c"
+    if template_name.endswith(".a2l.jinja"):
+        return "a2l"
+    return "md" if template_name.endswith(".md.jinja") else None
 
 
 def templates_dir() -> Path:
@@ -21,9 +31,9 @@ def templates_dir() -> Path:
 
 
 @cache
-def _environment(c_output: bool = False) -> jinja2.Environment:
+def _environment(language: str | None = None) -> jinja2.Environment:
     return jinja2.Environment(
-        finalize=c_comment_text if c_output else None,
+        finalize=FINALIZE.get(language) if language else None,
         loader=jinja2.FileSystemLoader(str(templates_dir())),
         undefined=jinja2.StrictUndefined,
         autoescape=False,
@@ -43,5 +53,4 @@ def render(template_name: str, context: dict[str, Any]) -> str:
         When the template asks for a name the context does not have.
 
     """
-    c_output = template_name.endswith(C_TEMPLATE_SUFFIXES)
-    return _environment(c_output).get_template(template_name).render(**context)
+    return _environment(_language(template_name)).get_template(template_name).render(**context)

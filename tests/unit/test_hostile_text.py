@@ -63,3 +63,31 @@ def test_hostile_text_compiles_and_defines_nothing(tmp_path, text) -> None:
     tokens = subprocess.run(["cc", "-std=c99", "-E", "-P", str(folder / "k2_ampc.h")],
                             check=True, capture_output=True, text=True).stdout
     assert "evil" not in tokens.lower()  # every occurrence stayed inside a comment
+
+
+@pytest.mark.parametrize("text", HOSTILE + ['quote " and \\ and | pipe <b>bold</b>'],
+                         ids=range(len(HOSTILE) + 1))
+def test_hostile_text_keeps_the_a2l_and_the_guide_whole(tmp_path, text) -> None:
+    from k2gen.codegen.context import a2l_context
+    from k2gen.codegen.readme import readme_context
+    from k2gen.ecu.a2l import strict_check
+
+    spec = _hostile_spec(text)
+    plain = _hostile_spec("benign")  # the same structure, harmless text
+    a2l = render("k2_ctrl.a2l.jinja", a2l_context(spec))
+    assert a2l.count("/begin CHARACTERISTIC") == len(spec.calib)
+    assert len(a2l.splitlines()) == len(render("k2_ctrl.a2l.jinja",
+                                               a2l_context(plain)).splitlines())
+    path = tmp_path / "k2_ampc.a2l"
+    path.write_text(a2l, encoding="utf-8")
+    ok, said = strict_check(path)
+    assert ok, said
+    guide = render("README.md.jinja", readme_context([spec]))
+    reference = render("README.md.jinja", readme_context([plain]))
+    # every table row keeps its cells, and no line or HTML tag comes from the text
+    cells = [line.count("|") - line.count("\\|") for line in guide.splitlines()
+             if line.startswith("|")]
+    assert cells == [line.count("|") for line in reference.splitlines() if line.startswith("|")]
+    assert len(guide.splitlines()) == len(reference.splitlines())
+    assert "<b>" not in guide  # HTML from the text is escaped
+    assert not any(line.startswith(("#define", "# define")) for line in guide.splitlines())
