@@ -46,12 +46,17 @@ def test_the_cli_offers_the_envelopes_and_the_summary_pastes_into_the_sil(tmp_pa
     assert "envelope hydraulics" in summary and "quiet %" in summary
     plant = re.search(r"`(\{\"base\".*?\})`", summary).group(1)
     assert "line_freq_hz" in plant
-    assert main(["sil", "--controllers", "k2_ampc", "--plant", plant, "--out",
-                 str(tmp_path / "sil")]) == 0
     capsys.readouterr()
-    with pytest.raises(SystemExit) as exc:  # argparse: one usage line, exit 2
-        main(["campaign", "--envelope", "hydraulic", "--out", str(out)])
-    assert exc.value.code == 2 and "hydraulics" in capsys.readouterr().err
+    # the worst run replayed: the SIL gives its own verdict, exit 1 naming the run if it fails
+    code = main(["sil", "--controllers", "k2_ampc", "--plant", plant, "--out",
+                 str(tmp_path / "sil")])
+    err = capsys.readouterr().err
+    assert code in (0, 1) and (code == 0) == ("fail the verdict" not in err)
+    assert (tmp_path / "sil" / "summary.md").is_file()
+    # a wrong envelope: one line naming the choices, exit 2
+    assert main(["campaign", "--envelope", "hydraulic", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "hydraulics" in err
 
 
 def test_the_hydraulic_corners_are_one_effect_each_at_each_end() -> None:
