@@ -3044,7 +3044,8 @@ static void k2_cmpc_f32_reset(k2_cmpc_f32_state *s, const k2_cmpc_f32_calib *cal
 
 /* 1 when every state entry is finite and inside the range it can hold, and the command
  * sent last is a valid one: a NaN or an infinity makes the sum of the entries NaN or
- * infinite, and then sum - sum is not 0 (no state entry comes near the overflow) */
+ * infinite, and then sum - sum is not 0; so does a sum that overflows, which only entries
+ * near the largest real (a broken state too) can make */
 static int k2_cmpc_f32_state_ok(const k2_cmpc_f32_state *s)
 {
     const k2_cmpc_f32_real sum = s->x[0] + s->x[1] + s->x[2] + s->x[3] + s->x[4] + s->x[5] + s->x[6] + s->x[7] + s->x[8] + s->x[9] + s->x[10] + s->x[11] + s->x[12] + s->x[13] + s->x[14] + s->x[15] + s->x[16] + s->x[17] + s->x[18] + s->x[19] + s->x[20] + s->x[21] + s->x[22] + s->x[23] + s->x[24] + s->x[25] + s->x[26] + s->x[27] + s->x[28] + s->x[29] + s->x[30] + s->x[31] + s->x[32] + s->x[33] + s->x[34] + s->x[35] + s->x[36] + s->x[37] + s->x[38] + s->x[39] + s->x[40] + s->x[41] + s->x[42] + s->x[43] + s->x[44] + s->x[45] + s->x[46];

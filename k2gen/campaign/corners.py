@@ -88,6 +88,3 @@ def corner_name(sample: EnvelopeSample) -> str:
             return name
     return "-"
 
-
-#: the corners of each envelope of :data:`k2gen.actuator.envelope.ENVELOPES`
-CORNERS = {"standard": corner_samples, "hydraulics": hydraulic_corner_samples}

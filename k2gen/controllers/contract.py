@@ -11,14 +11,19 @@ in float64, so that the Python reference equals the float64 C bit for bit.
 
 from __future__ import annotations
 
-import math
+import functools
+import operator
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from k2gen.controllers.front_end_fields import STATUS_BITS
 from k2gen.controllers.spec import ControllerSpec
 
-#: status bits the contract sets itself (the step function sets bits 0-2 and the law's)
-CALIB_INVALID, CALIB_SAFE_REACTION, STATE_RESTARTED = 1 << 2, 1 << 3, 1 << 4
+_BIT = {b.name: 1 << b.bit for b in STATUS_BITS}
+#: status bits the contract sets itself (bit 2 also comes from the step function while no
+#: valid calibration has been seen since init)
+CALIB_INVALID, CALIB_SAFE_REACTION, STATE_RESTARTED = (
+    _BIT["CALIB_INVALID"], _BIT["CALIB_SAFE_REACTION"], _BIT["STATE_RESTARTED"])
 #: the C's saturating sample counter
 COUNTER_MAX = 0xFFFFFFFF
 
@@ -59,9 +64,14 @@ class Contract:
         return self.valid, 1.0, status
 
     def state_ok(self, x: list[float]) -> bool:
-        """Every entry finite and inside its range, and the last command a valid one."""
+        """Every entry finite and inside its range, and the last command a valid one.
+
+        As the C: the entries summed in order, and the sum minus itself is 0 only when no
+        entry is NaN or infinite and the sum does not overflow (a broken state either way).
+        """
         u_max = self.spec.limits.u_max_ma
-        return (all(math.isfinite(v) for v in x) and 0.0 <= self.u_sent <= u_max
+        total = functools.reduce(operator.add, x)
+        return (total - total == 0.0 and 0.0 <= self.u_sent <= u_max
                 and all(lo <= x[i] <= hi for i, lo, hi in self._bounds))
 
     def restarted(self, use: Mapping[str, float]) -> None:

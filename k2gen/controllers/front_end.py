@@ -176,10 +176,11 @@ class FrontEnd:
 
     @staticmethod
     def gate(u_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX) -> ca.SX:
-        """The current sent: the law's ``u_ma``, or 0 mA for an open clutch or a bad calibration.
+        """The current sent: the law's ``u_ma``, or 0 mA for an open clutch or no calibration.
 
-        A reference at or below ``r_open_bar`` means "clutch open"; an invalid calibration
-        closes the valve too.
+        A reference at or below ``r_open_bar`` means "clutch open"; ``calib_ok`` is 0 only
+        while no valid calibration has been seen since init (the C contract goes on with the
+        last valid one otherwise), and closes the valve too.
         """
         return ca.if_else(both(calib_ok, c["r_open_bar"] < r_bar), u_ma, 0.0)
 

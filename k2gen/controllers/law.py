@@ -11,8 +11,8 @@ its move in one of two ways:
   and the solver's start from the front end, ``iteration`` is one solver step the C calls a
   fixed number of times, ``finish`` turns the solution into the move).
 
-Either way the law returns the current *before* the front end's gate (clutch open, invalid
-calibration: 0 mA) and, where it has a solver, whether the solver held (status bit 8, the
+Either way the law returns the current *before* the front end's gate (clutch open, no valid
+calibration since init: 0 mA) and, where it has a solver, whether the solver held (status bit 8, the
 first of a law's own).
 """
 

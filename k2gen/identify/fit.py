@@ -24,7 +24,7 @@ from scipy.optimize import least_squares
 
 from k2gen.actuator.model import FirstOrderRegion, HammersteinModel, Limits
 from k2gen.errors import K2GenError
-from k2gen.identify.admissible import MIN_SAMPLES, check_fit, check_log  # noqa: F401 (public)
+from k2gen.identify.admissible import check_fit, check_log
 from k2gen.identify.logs import ActuatorLog
 from k2gen.identify.simulate import lag_pole_of, simulate_arrays
 
