@@ -17,15 +17,11 @@ from collections.abc import Mapping
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import EnvelopeSample
-from k2gen.campaign.runner import LEVELS
+from k2gen.campaign.runner import LEVELS, campaign_row
 from k2gen.campaign.verdict import (
     REACH_MARGIN,
     RUN_S,
     Limits,
-    leak_recovered,
-    passes,
-    quiet,
-    stable,
 )
 from k2gen.native.batch import BatchController
 from k2gen.native.chunk import Level, RunConstants, run_levels
@@ -34,8 +30,6 @@ from k2gen.sil.metrics import (
     SS_WINDOW_S,
     HoldMetrics,
     StepMetrics,
-    du_limit_ma,
-    hold_p2p_limit_bar,
     leak_window,
 )
 from k2gen.sil.scenarios import step
@@ -102,26 +96,9 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
             recovery = float(c["leak_recovery_ms"])
             lim = Limits(float(c["optimal_rise_ms"]), float(c["optimal_t90_ms"]),
                          bool(c["reachable"]))
-            ok7 = passes(m, lim) if lim.reachable else False
-            verdicts = {"passed": ok7, "stable": stable(hold, s.pert),
-                        "leak_ok": leak_recovered(recovery),
-                        "activity_ok": quiet(hold, s.pert)}
             rows.append({
-                **plant_rows[i], "controller": prefix, "level_pct": int(round(level * 100)),
-                "overshoot_pct": m.overshoot_pct, "rise_ms": m.rise_ms,
-                "settle_ms": m.settle_ms, "ess_pct_pmax": m.ess_pct_pmax,
-                "optimal_rise_ms": lim.optimal_rise_ms,
-                "optimal_t90_ms": lim.optimal_t90_ms,
-                "reachable": lim.reachable,
-                **verdicts,
-                "passed_all": all(verdicts.values()),
-                "hold_p2p_bar": hold.p2p_bar,
-                "hold_p2p_limit_bar": hold_p2p_limit_bar(s.pert.noise_sigma_bar,
-                                                         s.pert.quant_step_bar),
-                "leak_recovery_ms": recovery,
-                "du_rms_ma": hold.du_rms_ma, "du_limit_ma": du_limit_ma(s.pert.noise_sigma_bar),
-                "u_max_seen_ma": float(c["u_max_seen_ma"]),
-                "p_max_seen_bar": float(c["p_max_seen_bar"]),
+                **campaign_row(plant_rows[i], s.pert, prefix, level, m, hold, recovery, lim,
+                               float(c["u_max_seen_ma"]), float(c["p_max_seen_bar"])),
                 "status_samples": int(c["status_samples"]),
                 "status_bits": int(c["status_bits"]),
             })

@@ -9,8 +9,10 @@ import numpy as np
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import EnvelopeSample
+from k2gen.actuator.plant import Perturbations
 from k2gen.campaign.verdict import (
     RUN_S,
+    Limits,
     leak_recovered,
     passes,
     quiet,
@@ -19,6 +21,8 @@ from k2gen.campaign.verdict import (
 )
 from k2gen.native.batch import BatchController
 from k2gen.sil.metrics import (
+    HoldMetrics,
+    StepMetrics,
     du_limit_ma,
     hold_metrics,
     hold_p2p_limit_bar,
@@ -73,27 +77,36 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
             m = step_metrics(p[:, i], seg, ts, p_max, exclude=leak)
             hold = hold_metrics(p[:, i], u_all[:, i], seg, ts, m.settle_ms, exclude=leak)
             recovery = leak_recovery_ms(p[:, i], seg, ts, leak)
-            lim = best[i][j]
-            ok7 = passes(m, lim) if lim.reachable else False
-            verdicts = {"passed": ok7, "stable": stable(hold, s.pert),
-                        "leak_ok": leak_recovered(recovery),
-                        "activity_ok": quiet(hold, s.pert)}
-            rows.append({
-                **s.row(), "controller": prefix, "level_pct": int(round(level * 100)),
-                "overshoot_pct": float(m.overshoot_pct), "rise_ms": float(m.rise_ms),
-                "settle_ms": float(m.settle_ms), "ess_pct_pmax": float(m.ess_pct_pmax),
-                "optimal_rise_ms": float(lim.optimal_rise_ms),
-                "optimal_t90_ms": float(lim.optimal_t90_ms),
-                "reachable": lim.reachable,
-                **verdicts,
-                "passed_all": all(verdicts.values()),
-                "hold_p2p_bar": hold.p2p_bar,
-                "hold_p2p_limit_bar": hold_p2p_limit_bar(s.pert.noise_sigma_bar,
-                                                         s.pert.quant_step_bar),
-                "leak_recovery_ms": recovery,
-                "du_rms_ma": hold.du_rms_ma, "du_limit_ma": du_limit_ma(s.pert.noise_sigma_bar),
-                "u_max_seen_ma": float(u_max[i]),
-                "p_max_seen_bar": float(np.max(p[:, i])) if np.all(np.isfinite(p[:, i]))
-                else math.nan,
-            })
+            p_seen = float(np.max(p[:, i])) if np.all(np.isfinite(p[:, i])) else math.nan
+            rows.append(campaign_row(s.row(), s.pert, prefix, level, m, hold, recovery,
+                                     best[i][j], float(u_max[i]), p_seen))
     return rows
+
+
+def campaign_row(plant_row: dict, pert: Perturbations, prefix: str, level: float, m: StepMetrics,
+                 hold: HoldMetrics, recovery_ms: float, lim: Limits, u_max_seen_ma: float,
+                 p_max_seen_bar: float) -> dict:
+    """One run's row: the plant's parameters, its metrics and every verdict on them.
+
+    Both engines (this module's and :mod:`k2gen.campaign.c_runner`) build their rows here,
+    so that a verdict or a column cannot change in one of them only.
+    """
+    verdicts = {"passed": passes(m, lim) if lim.reachable else False,
+                "stable": stable(hold, pert), "leak_ok": leak_recovered(recovery_ms),
+                "activity_ok": quiet(hold, pert)}
+    return {
+        **plant_row, "controller": prefix, "level_pct": int(round(level * 100)),
+        "overshoot_pct": float(m.overshoot_pct), "rise_ms": float(m.rise_ms),
+        "settle_ms": float(m.settle_ms), "ess_pct_pmax": float(m.ess_pct_pmax),
+        "optimal_rise_ms": float(lim.optimal_rise_ms),
+        "optimal_t90_ms": float(lim.optimal_t90_ms),
+        "reachable": lim.reachable,
+        **verdicts,
+        "passed_all": all(verdicts.values()),
+        "hold_p2p_bar": hold.p2p_bar,
+        "hold_p2p_limit_bar": hold_p2p_limit_bar(pert.noise_sigma_bar, pert.quant_step_bar),
+        "leak_recovery_ms": recovery_ms,
+        "du_rms_ma": hold.du_rms_ma, "du_limit_ma": du_limit_ma(pert.noise_sigma_bar),
+        "u_max_seen_ma": u_max_seen_ma,
+        "p_max_seen_bar": p_max_seen_bar,
+    }

@@ -71,10 +71,10 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     # both logs read (and refused) before the fit's scipy is imported
     logs = [read_log(path, u_max_ma=args.u_max, **names)
             for path in (args.log, args.validate) if path is not None]
-    from k2gen.identify.admissible import check_log
+    from k2gen.identify.admissible import check_log, region_count
 
     # what the logs cannot identify is refused before the fit's scipy is imported too
-    check_log(logs[0], len(bands) + 1 if bands else args.regions or 1, args.u_max, args.p_max)
+    check_log(logs[0], region_count(args.regions or 1, bands), args.u_max, args.p_max)
     from k2gen.identify.fit import IdentifySettings
     from k2gen.identify.report import figures_markdown
     from k2gen.identify.run import run_identification, write_outputs

@@ -27,7 +27,6 @@ from k2gen.native.build import (
     CROSS_CC,
     CROSS_TARGETS,
     GENERATED_DIR,
-    compiler,
     require_tool,
 )
 
@@ -175,7 +174,3 @@ def check_ram_instance(prefix: str, build_dir: Path = BUILD_DIR,
     return CalibWriteResult(prefix, addresses, name, literal, address, unwritten, written,
                             host_hash.group(1) if host_hash else "")
 
-
-def host_compiler() -> list[str]:
-    """The host compiler, as :func:`check_addresses` and :func:`field_layout` take it."""
-    return [compiler()]

@@ -21,6 +21,11 @@ from k2gen.errors import K2GenError, RefusedFitError
 from k2gen.identify.logs import ActuatorLog, full_scale_tolerance
 
 MIN_SAMPLES = 200
+
+
+def region_count(regions: int, bands: tuple[float, ...] | list[float]) -> int:
+    """Regions of the model to fit: one more than the band boundaries, else ``regions``."""
+    return len(bands) + 1 if bands else regions
 #: the pressure must move by this fraction of p_max, or the valve never left its dead zone
 MIN_RISE = 0.01
 #: the current is binned at this fraction of u_max before its levels and changes are counted

@@ -24,7 +24,7 @@ from scipy.optimize import least_squares
 
 from k2gen.actuator.model import FirstOrderRegion, HammersteinModel, Limits
 from k2gen.errors import K2GenError
-from k2gen.identify.admissible import check_fit, check_log
+from k2gen.identify.admissible import check_fit, check_log, region_count
 from k2gen.identify.logs import ActuatorLog
 from k2gen.identify.simulate import lag_pole_of, simulate_arrays
 
@@ -78,7 +78,7 @@ class IdentifySettings:
     @property
     def n_regions(self) -> int:
         """Regions of the fitted model."""
-        return len(self.bands) + 1 if self.bands else self.regions
+        return region_count(self.regions, self.bands)
 
 
 @dataclass(frozen=True)

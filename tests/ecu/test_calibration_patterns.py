@@ -15,8 +15,8 @@ from k2gen.cli import main
 from k2gen.codegen.options import DEFAULT_OPTIONS, CodegenOptions
 from k2gen.controllers import get_spec
 from k2gen.ecu import a2l
-from k2gen.ecu.calibration import check_addresses, host_compiler
-from k2gen.native.build import BUILD_FLAGS, GENERATED_DIR, REPO_ROOT
+from k2gen.ecu.calibration import check_addresses
+from k2gen.native.build import BUILD_FLAGS, GENERATED_DIR, REPO_ROOT, compiler
 from tests.conftest import need_tool
 
 SYMBOL = "k2_calib_ram"
@@ -46,7 +46,7 @@ def _program(prefix: str, folder: Path, exe: Path, symbol: str | None,
         copy=f"{symbol} = {prefix}_calib_default;" if symbol else "",
         calib=f"&{symbol}" if symbol else f"&{prefix}_calib_default"))
     sources = [folder / f"{prefix}.c", folder / f"{prefix}_calib.c", main_c]
-    subprocess.run([*(cc or host_compiler()), *BUILD_FLAGS, "-g", f"-I{folder}",
+    subprocess.run([*(cc or [compiler()]), *BUILD_FLAGS, "-g", f"-I{folder}",
                     *map(str, sources), *extra, "-o", str(exe), "-lm"], check=True,
                    capture_output=True, text=True)
     return exe
@@ -85,7 +85,7 @@ def test_ram_instance_addresses_from_the_host_elf(prefix: str, ram_generated: Pa
                                                   tmp_path: Path) -> None:
     folder = ram_generated / prefix
     exe = _program(prefix, folder, tmp_path / "app", SYMBOL)
-    check = check_addresses(prefix, exe, CodegenOptions(calib_symbol=SYMBOL), host_compiler(),
+    check = check_addresses(prefix, exe, CodegenOptions(calib_symbol=SYMBOL), [compiler()],
                             "nm", tmp_path, source=folder / f"{prefix}.a2l", include_dir=folder)
     assert check.findings == []
     assert check.characteristics == len(get_spec(prefix).calib)
@@ -98,7 +98,7 @@ def test_ram_instance_addresses_from_the_host_elf(prefix: str, ram_generated: Pa
 def test_page_switching_addresses_from_the_host_elf(prefix: str, tmp_path: Path) -> None:
     folder = GENERATED_DIR / prefix
     exe = _program(prefix, folder, tmp_path / "app", None)
-    check = check_addresses(prefix, exe, DEFAULT_OPTIONS, host_compiler(), "nm", tmp_path,
+    check = check_addresses(prefix, exe, DEFAULT_OPTIONS, [compiler()], "nm", tmp_path,
                             source=folder / f"{prefix}.a2l")
     assert check.findings == [] and check.symbol == f"{prefix}_calib_default"
     text = (folder / f"{prefix}.a2l").read_text()
@@ -109,7 +109,7 @@ def test_page_switching_addresses_from_the_host_elf(prefix: str, tmp_path: Path)
 def test_an_address_outside_the_object_is_found(tmp_path: Path) -> None:
     prefix = "k2_ampc"
     exe = _program(prefix, GENERATED_DIR / prefix, tmp_path / "app", None)
-    check = check_addresses(prefix, exe, DEFAULT_OPTIONS, host_compiler(), "nm", tmp_path,
+    check = check_addresses(prefix, exe, DEFAULT_OPTIONS, [compiler()], "nm", tmp_path,
                             source=GENERATED_DIR / prefix / f"{prefix}.a2l")
     text = (tmp_path / f"{prefix}.{prefix}_calib_default.updated.a2l").read_text()
     moved = text.replace(f"VALUE 0x{check.base:X} ", f"VALUE 0x{check.base + 4:X} ", 1)
