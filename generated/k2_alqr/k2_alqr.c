@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_alqr_prepare:(x[52],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(carry[53],iterate[10]) SXFunction */
+/* k2_alqr_prepare:(x[52],gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,meas_gain,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(carry[53],iterate[10]) SXFunction */
 static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *const *res)
 {
   k2_alqr_real a000;
@@ -118,12 +118,12 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   bool b027;
   bool b028;
   bool b029;
-  a000 = arg[31][0];
-  a001 = arg[34][0];
-  a002 = arg[32][0];
+  a000 = arg[32][0];
+  a001 = arg[35][0];
+  a002 = arg[33][0];
   b000 = ((a000 <= a001) && (a001 <= a002));
   res[0][0] = (b000 ? 1.0 : 0.0);
-  a002 = arg[35][0];
+  a002 = arg[36][0];
   b001 = ((0.0 <= a002) && (a002 <= 42.0));
   res[0][1] = (b001 ? 1.0 : 0.0);
   a000 = arg[0][4];
@@ -654,22 +654,26 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   b027 = (9.0 <= a016);
   b026 = (6.0 <= a016);
   b025 = (3.0 <= a016);
+  a075 = arg[27][0];
+  a075 = 1.0 - a075;
+  a075 = a075 * a047;
+  a075 = a001 - a075;
   a006 = b029 ? a006 : 0.0;
-  a075 = b028 ? 1000000.0 : 0.0;
-  a006 = a006 + a075;
-  a051 = a001 - a006;
-  a051 = a051 / a008;
-  a051 = a051 + 0.5;
-  a051 = (a051 >= 0.0) ? a051 : 0.0;
-  a051 = (a051 <= 1.0) ? a051 : 1.0;
+  a051 = b028 ? 1000000.0 : 0.0;
+  a006 = a006 + a051;
+  a074 = a075 - a006;
+  a074 = a074 / a008;
+  a074 = a074 + 0.5;
+  a074 = (a074 >= 0.0) ? a074 : 0.0;
+  a074 = (a074 <= 1.0) ? a074 : 1.0;
   a009 = b029 ? a009 : 0.0;
   a009 = a009 + a015;
-  a074 = a009 - a004;
-  a025 = a051 * a074;
-  a025 = a004 + a025;
+  a025 = a009 - a004;
+  a072 = a074 * a025;
+  a072 = a004 + a072;
   a011 = b029 ? a011 : 0.0;
-  a075 = a011 + a075;
-  a011 = a001 - a075;
+  a051 = a011 + a051;
+  a011 = a075 - a051;
   a011 = a011 / a008;
   a011 = a011 + 0.5;
   a011 = (a011 >= 0.0) ? a011 : 0.0;
@@ -678,51 +682,51 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a015 = a013 + a015;
   a009 = a015 - a009;
   a015 = a011 * a009;
-  a015 = a025 + a015;
-  a025 = arg[33][0];
-  a025 = a002 * a025;
+  a015 = a072 + a015;
+  a072 = arg[34][0];
+  a072 = a002 * a072;
   a002 = arg[3][0];
   a013 = fabs(a047);
-  a013 = a025 * ((a002 < a013) ? 1.0 : 0.0);
+  a013 = a072 * ((a002 < a013) ? 1.0 : 0.0);
   a002 = arg[1][0];
-  a072 = a001 - a018;
-  a072 = a072 / 42.0;
+  a001 = a001 - a018;
+  a001 = a001 / 42.0;
   a005 = a005 / 42.0;
   a017 = a017 * a005;
   a073 = 23.80952380952381 * a026;
   a012 = a012 / 1000.0;
   a073 = a073 * a012;
   a073 = a017 + a073;
-  a073 = a072 - a073;
+  a073 = a001 - a073;
   a073 = a002 * a073;
   a002 = a005 * a005;
-  a072 = a012 * a012;
-  a072 = a002 + a072;
+  a001 = a012 * a012;
+  a001 = a002 + a001;
   a002 = arg[2][0];
-  a002 = a072 + a002;
+  a002 = a001 + a002;
   a002 = a073 / a002;
   a005 = a002 * a005;
   a005 = a010 + a005;
   a073 = arg[4][0];
-  a072 = -(a073);
-  a072 = ((a005 >= a072) || (a072 != a072)) ? a005 : a072;
-  a073 = ((a072 <= a073) || (a073 != a073)) ? a072 : a073;
+  a001 = -(a073);
+  a001 = ((a005 >= a001) || (a001 != a001)) ? a005 : a001;
+  a073 = ((a001 <= a073) || (a073 != a073)) ? a001 : a073;
   a010 = ((a013 != 0.0) ? a073 : a010) + 0.0;
   a015 = a015 + a010;
-  a015 = a015 * a001;
+  a015 = a015 * a075;
   a019 = b029 ? a019 : 0.0;
   a024 = b028 ? a024 : 0.0;
   a019 = a019 + a024;
   a020 = b029 ? a020 : 0.0;
   a020 = a020 + a024;
   a073 = a020 - a019;
-  a072 = a051 * a073;
-  a072 = a019 + a072;
+  a001 = a074 * a073;
+  a001 = a019 + a001;
   a022 = b029 ? a022 : 0.0;
   a024 = a022 + a024;
   a020 = a024 - a020;
   a024 = a011 * a020;
-  a024 = a072 + a024;
+  a024 = a001 + a024;
   a012 = a002 * a012;
   a012 = 0.042 * a012;
   a026 = a012 / a026;
@@ -765,44 +769,44 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a037 = b029 ? a037 : 0.0;
   a037 = a037 + a042;
   a027 = a037 - a035;
-  a051 = a051 * a027;
-  a051 = a035 + a051;
+  a074 = a074 * a027;
+  a074 = a035 + a074;
   a007 = b029 ? a007 : 0.0;
   a042 = a007 + a042;
   a037 = a042 - a037;
   a011 = a011 * a037;
-  a011 = a051 + a011;
+  a011 = a074 + a011;
   a011 = a026 - a011;
   a011 = (a011 >= 0.0) ? a011 : 0.0;
   a011 = a024 * a011;
   a011 = a015 + a011;
-  a015 = arg[27][0];
+  a015 = arg[28][0];
   a047 = a015 * a047;
   a047 = a018 + a047;
-  a018 = ((a025 != 0.0) ? a047 : a018) + 0.0;
+  a018 = ((a072 != 0.0) ? a047 : a018) + 0.0;
   a011 = a011 + a018;
-  a011 = (b025 ? a011 : a001) + 0.0;
+  a011 = (b025 ? a011 : a075) + 0.0;
   a047 = a011 - a006;
   a047 = a047 / a008;
   a047 = a047 + 0.5;
   a047 = (a047 >= 0.0) ? a047 : 0.0;
   a047 = (a047 <= 1.0) ? a047 : 1.0;
-  a025 = a047 * a074;
-  a025 = a004 + a025;
-  a015 = a011 - a075;
+  a072 = a047 * a025;
+  a072 = a004 + a072;
+  a015 = a011 - a051;
   a015 = a015 / a008;
   a015 = a015 + 0.5;
   a015 = (a015 >= 0.0) ? a015 : 0.0;
   a015 = (a015 <= 1.0) ? a015 : 1.0;
   a024 = a015 * a009;
-  a024 = a025 + a024;
+  a024 = a072 + a024;
   a024 = a024 + a010;
   a024 = a024 * a011;
-  a025 = a047 * a073;
-  a025 = a019 + a025;
-  a051 = a015 * a020;
-  a051 = a025 + a051;
-  a051 = a051 * a021;
+  a072 = a047 * a073;
+  a072 = a019 + a072;
+  a074 = a015 * a020;
+  a074 = a072 + a074;
+  a074 = a074 * a021;
   a016 = (b025 ? a026 : a016) + 0.0;
   a026 = a029 * a016;
   a043 = (b027 ? a043 : a048) + 0.0;
@@ -814,7 +818,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a015 = a047 + a015;
   a015 = a043 - a015;
   a015 = (a015 >= 0.0) ? a015 : 0.0;
-  a015 = a051 * a015;
+  a015 = a074 * a015;
   a015 = a024 + a015;
   a015 = a015 + a018;
   a011 = (b026 ? a015 : a011) + 0.0;
@@ -823,20 +827,20 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a015 = a015 + 0.5;
   a015 = (a015 >= 0.0) ? a015 : 0.0;
   a015 = (a015 <= 1.0) ? a015 : 1.0;
-  a024 = a015 * a074;
+  a024 = a015 * a025;
   a024 = a004 + a024;
-  a051 = a011 - a075;
-  a051 = a051 / a008;
-  a051 = a051 + 0.5;
-  a051 = (a051 >= 0.0) ? a051 : 0.0;
-  a051 = (a051 <= 1.0) ? a051 : 1.0;
-  a047 = a051 * a009;
+  a074 = a011 - a051;
+  a074 = a074 / a008;
+  a074 = a074 + 0.5;
+  a074 = (a074 >= 0.0) ? a074 : 0.0;
+  a074 = (a074 <= 1.0) ? a074 : 1.0;
+  a047 = a074 * a009;
   a047 = a024 + a047;
   a047 = a047 + a010;
   a047 = a047 * a011;
   a024 = a015 * a073;
   a024 = a019 + a024;
-  a026 = a051 * a020;
+  a026 = a074 * a020;
   a026 = a024 + a026;
   a026 = a026 * a021;
   a016 = (b026 ? a043 : a016) + 0.0;
@@ -845,28 +849,28 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a048 = a043 + a048;
   a015 = a015 * a027;
   a015 = a035 + a015;
-  a051 = a051 * a037;
-  a051 = a015 + a051;
-  a051 = a048 - a051;
-  a051 = (a051 >= 0.0) ? a051 : 0.0;
-  a051 = a026 * a051;
-  a051 = a047 + a051;
-  a051 = a051 + a018;
-  a011 = (b027 ? a051 : a011) + 0.0;
+  a074 = a074 * a037;
+  a074 = a015 + a074;
+  a074 = a048 - a074;
+  a074 = (a074 >= 0.0) ? a074 : 0.0;
+  a074 = a026 * a074;
+  a074 = a047 + a074;
+  a074 = a074 + a018;
+  a011 = (b027 ? a074 : a011) + 0.0;
   a006 = a011 - a006;
   a006 = a006 / a008;
   a006 = a006 + 0.5;
   a006 = (a006 >= 0.0) ? a006 : 0.0;
   a006 = (a006 <= 1.0) ? a006 : 1.0;
-  a074 = a006 * a074;
-  a074 = a004 + a074;
-  a075 = a011 - a075;
-  a008 = a075 / a008;
+  a025 = a006 * a025;
+  a025 = a004 + a025;
+  a051 = a011 - a051;
+  a008 = a051 / a008;
   a008 = a008 + 0.5;
   a008 = (a008 >= 0.0) ? a008 : 0.0;
   a008 = (a008 <= 1.0) ? a008 : 1.0;
   a009 = a008 * a009;
-  a009 = a074 + a009;
+  a009 = a025 + a009;
   a009 = a009 + a010;
   res[0][4] = a009;
   res[0][5] = a029;
@@ -897,7 +901,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[0][9] = a020;
   res[0][10] = a010;
   res[0][11] = a021;
-  res[0][12] = a001;
+  res[0][12] = a075;
   res[0][13] = a018;
   res[0][14] = a000;
   res[0][15] = (b000 ? 1.0 : 0.0);
@@ -946,10 +950,10 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[1][4] = a028;
   res[1][5] = a028;
   res[1][6] = a028;
-  a028 = arg[28][0];
+  a028 = arg[29][0];
   res[1][7] = a028;
   res[1][8] = 0.0;
-  a028 = arg[29][0];
+  a028 = arg[30][0];
   res[1][9] = a028;
 }
 
@@ -1371,7 +1375,7 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[0][9] = a002;
 }
 
-/* k2_alqr_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[52]) SXFunction */
+/* k2_alqr_casadi_init:(gamma,eps_norm,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,meas_gain,bias_gain,q_x,q_i,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[52]) SXFunction */
 static void k2_alqr_casadi_f3(const k2_alqr_calib *in, k2_alqr_real *const *res)
 {
   (void)in;
@@ -1487,6 +1491,8 @@ static k2_alqr_real k2_alqr_calib_ok(const k2_alqr_calib *c)
             (c->select_memory < 1.0) &&
             (c->switch_ratio > 0.0) &&
             (c->switch_ratio <= 1.0) &&
+            (c->meas_gain > 0.0) &&
+            (c->meas_gain <= 1.0) &&
             (c->bias_gain >= 0.0) &&
             (c->bias_gain <= 1.0) &&
             (c->q_x > 0.0) &&
@@ -1543,6 +1549,7 @@ static void k2_alqr_read_calib(k2_alqr_calib *to, const k2_alqr_calib *from)
     to->blend_width_bar = from->blend_width_bar;
     to->select_memory = from->select_memory;
     to->switch_ratio = from->switch_ratio;
+    to->meas_gain = from->meas_gain;
     to->bias_gain = from->bias_gain;
     to->q_x = from->q_x;
     to->q_i = from->q_i;
@@ -1599,7 +1606,7 @@ static uint32_t k2_alqr_run(k2_alqr_state *s, const k2_alqr_calib *use,
                             k2_alqr_real calib_ok, k2_alqr_real p_meas,
                             k2_alqr_real p_ref, k2_alqr_out *out)
 {
-    const k2_alqr_real *arg[36];
+    const k2_alqr_real *arg[37];
     k2_alqr_real *res[4];
     k2_alqr_real status; /* written by k2_alqr_casadi_f2 */
     const k2_alqr_real *farg[5];
@@ -1631,15 +1638,16 @@ static uint32_t k2_alqr_run(k2_alqr_state *s, const k2_alqr_calib *use,
     arg[24] = &use->blend_width_bar;
     arg[25] = &use->select_memory;
     arg[26] = &use->switch_ratio;
-    arg[27] = &use->bias_gain;
-    arg[28] = &use->q_x;
-    arg[29] = &use->q_i;
-    arg[30] = &use->r_open_bar;
-    arg[31] = &use->p_meas_min_bar;
-    arg[32] = &use->p_meas_max_bar;
-    arg[33] = &calib_ok;
-    arg[34] = &p_meas;
-    arg[35] = &p_ref;
+    arg[27] = &use->meas_gain;
+    arg[28] = &use->bias_gain;
+    arg[29] = &use->q_x;
+    arg[30] = &use->q_i;
+    arg[31] = &use->r_open_bar;
+    arg[32] = &use->p_meas_min_bar;
+    arg[33] = &use->p_meas_max_bar;
+    arg[34] = &calib_ok;
+    arg[35] = &p_meas;
+    arg[36] = &p_ref;
     /* prepare: guards, estimator and the solver's starting point */
     res[0] = s->carry;
     res[1] = s->iterate[0];

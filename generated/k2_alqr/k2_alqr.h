@@ -79,6 +79,7 @@ typedef struct {
     k2_alqr_real blend_width_bar; /* bar, 0.0 < blend_width_bar <= 42.0: the model's regions blend linearly over this width around each boundary */
     k2_alqr_real select_memory; /* -, 0.0 <= select_memory < 1.0: forgetting factor of the hypotheses' squared errors */
     k2_alqr_real switch_ratio; /* -, 0.0 < switch_ratio <= 1.0: another hypothesis takes over when its error is below this fraction of the one in use */
+    k2_alqr_real meas_gain; /* -, 0.0 < meas_gain <= 1.0: pressure estimate: share of each one-step error taken into the predicted pressure (1: the measurement itself) */
     k2_alqr_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
     k2_alqr_real q_x; /* -, 0.0 < q_x <= 1000000.0: pressure weight Q_x (5.5), against a weight of 1 on the pressure a move drives per sample (both in bar) */
     k2_alqr_real q_i; /* -, 0.0 <= q_i <= 1000000.0: weight of the lagged current's deviation from the steady state, in the pressure it drives per sample: damps the current lag */

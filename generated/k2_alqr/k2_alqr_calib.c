@@ -36,6 +36,7 @@ const k2_alqr_calib k2_alqr_calib_default = {
     2.0, /* blend_width_bar */
     0.9, /* select_memory */
     0.3, /* switch_ratio */
+    1.0, /* meas_gain */
     0.04, /* bias_gain */
     0.7, /* q_x */
     4.0, /* q_i */

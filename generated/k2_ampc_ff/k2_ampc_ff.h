@@ -80,6 +80,7 @@ typedef struct {
     k2_ampc_ff_real blend_width_bar; /* bar, 0.0 < blend_width_bar <= 42.0: the model's regions blend linearly over this width around each boundary */
     k2_ampc_ff_real select_memory; /* -, 0.0 <= select_memory < 1.0: forgetting factor of the hypotheses' squared errors */
     k2_ampc_ff_real switch_ratio; /* -, 0.0 < switch_ratio <= 1.0: another hypothesis takes over when its error is below this fraction of the one in use */
+    k2_ampc_ff_real meas_gain; /* -, 0.0 < meas_gain <= 1.0: pressure estimate: share of each one-step error taken into the predicted pressure (1: the measurement itself) */
     k2_ampc_ff_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
     k2_ampc_ff_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: dead-beat at the coincidence point) */
     k2_ampc_ff_real move_weight; /* bar^2/mA^2, 0.0 <= move_weight <= 1.0: weight of the change of the current against the coincidence error (0: exact coincidence) */

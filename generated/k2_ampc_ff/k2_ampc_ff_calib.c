@@ -38,6 +38,7 @@ const k2_ampc_ff_calib k2_ampc_ff_calib_default = {
     2.0, /* blend_width_bar */
     0.9, /* select_memory */
     0.3, /* switch_ratio */
+    1.0, /* meas_gain */
     0.04, /* bias_gain */
     0.7, /* ref_pole */
     3e-07, /* move_weight */

@@ -38,6 +38,7 @@ const k2_ampc_ff_f32_calib k2_ampc_ff_f32_calib_default = {
     2.0e+00f, /* blend_width_bar */
     9.0e-01f, /* select_memory */
     3.0e-01f, /* switch_ratio */
+    1.0e+00f, /* meas_gain */
     4.0e-02f, /* bias_gain */
     7.0e-01f, /* ref_pole */
     3.0e-07f, /* move_weight */

@@ -80,9 +80,11 @@ typedef struct {
     k2_cmpc_real blend_width_bar; /* bar, 0.0 < blend_width_bar <= 42.0: the model's regions blend linearly over this width around each boundary */
     k2_cmpc_real select_memory; /* -, 0.0 <= select_memory < 1.0: forgetting factor of the hypotheses' squared errors */
     k2_cmpc_real switch_ratio; /* -, 0.0 < switch_ratio <= 1.0: another hypothesis takes over when its error is below this fraction of the one in use */
+    k2_cmpc_real meas_gain; /* -, 0.0 < meas_gain <= 1.0: pressure estimate: share of each one-step error taken into the predicted pressure (1: the measurement itself) */
     k2_cmpc_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
     k2_cmpc_real q_p; /* 1/bar^2, 0.0 < q_p <= 1000000000000.0: pressure tracking weight Q_p */
     k2_cmpc_real r_dw; /* 1/mA^2, 0.0 <= r_dw <= 1000000000000.0: weight of the change of the current per sample */
+    k2_cmpc_real r_dw_gain_ref; /* bar/mA, 0.0 <= r_dw_gain_ref <= 1.0: the move weight is r_dw x (r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain) */
     k2_cmpc_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_cmpc_real rho_slack; /* 1/bar^2, 0.0 < rho_slack <= 1e+16: penalty of the output-constraint slack */
     k2_cmpc_real overshoot_frac; /* -, 0.0 <= overshoot_frac <= 1.0: pressure ceiling above the reference (inside the 5 % settling band, so that riding it counts as settled) */

@@ -36,6 +36,7 @@ const k2_mmpc_calib k2_mmpc_calib_default = {
     2.0, /* blend_width_bar */
     0.9, /* select_memory */
     0.3, /* switch_ratio */
+    1.0, /* meas_gain */
     0.04, /* bias_gain */
     100000000.0, /* q_p_1 */
     10000.0, /* r_dw_1 */
@@ -89,6 +90,7 @@ const k2_mmpc_calib k2_mmpc_calib_default = {
     1000.0, /* u_max_ma_10 */
     10000000000.0, /* rho_slack */
     0.04, /* overshoot_frac */
+    0.0, /* r_dw_gain_ref */
     0.5, /* p_hyst_bar */
     0.25, /* r_hyst_bar */
     0.0, /* r_open_bar */

@@ -152,7 +152,7 @@ class FrontEnd:
         model = vb.Model(_regions(c, self.bases), 1.0 / c["blend_width_bar"], lag_poles,
                          offset, factor, bias)
         sel = vb.update(layout, bank, model, p_meas, meas_ok, p_prev, prev_valid,
-                        c["select_memory"], c["switch_ratio"])
+                        c["select_memory"], c["switch_ratio"], c["meas_gain"])
         # an invalid calibration learns nothing (the valve is closed, the state frozen)
         learning = both(sel.valid, calib_ok)
         offset_new, factor_new, cov_new = _estimate(option, sel, cov_entries, c, learning,
@@ -274,7 +274,7 @@ def _estimate(option: EstimatorOption, sel: vb.Selection, cov_entries: list[ca.S
     offset, factor, p_prev, bias = old
     loc = sel.used_prev
     w_acting = ca.fmax(sel.used_acting_ma - loc.u_dz, 0.0)
-    reg = regression(loc.pole, loc.gain, p_prev, w_acting, sel.p_used - bias, limits)
+    reg = regression(loc.pole, loc.gain, p_prev, w_acting, sel.p_observed - bias, limits)
     cov = Covariance(*cov_entries) if option.has_covariance else None
     d_pole, d_gain_n, cov_upd = option.update(reg, cov, c)
     learn = both(learning, ca.fabs(sel.error_bar) > c["est_deadband_bar"])

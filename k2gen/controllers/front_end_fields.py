@@ -144,6 +144,8 @@ def bank_fields(bases: Sequence[HammersteinModel], limits: Limits
           "forgetting factor of the hypotheses' squared errors", hi_open=True),
         f("switch_ratio", 0.3, 0.0, 1.0, "-", "another hypothesis takes over when its "
           "error is below this fraction of the one in use", lo_open=True),
+        f("meas_gain", 1.0, 0.0, 1.0, "-", "pressure estimate: share of each one-step "
+          "error taken into the predicted pressure (1: the measurement itself)", lo_open=True),
         f("bias_gain", 0.04, 0.0, 1.0, "-", "output bias: share of each one-step error "
           "it takes up (the integral action)"),
     ]

@@ -68,7 +68,7 @@ def controller_fields(limits: Limits) -> tuple[CalibField, ...]:
                                      f"controller {k}: {base.doc}", lo_open=base.lo_open,
                                      hi_open=base.hi_open))
     return (
-        *fields, law["rho_slack"], law["overshoot_frac"],
+        *fields, law["rho_slack"], law["overshoot_frac"], law["r_dw_gain_ref"],
         CalibField("p_hyst_bar", table.P_HYSTERESIS_BAR, 0.0, 2.0, "bar",
                    "hysteresis of the switch's pressure thresholds"),
         CalibField("r_hyst_bar", table.R_HYSTERESIS_BAR, 0.0, 2.0, "bar",
@@ -122,7 +122,8 @@ def _picked(weights: list[ca.SX], c: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """The active controller's tuning under k2_cmpc's names, and the shared settings."""
     out = {key: sum((w * c[f"{key}_{k}"] for w, k in zip(weights, QP_NUMBERS, strict=True)),
                     ca.SX(0)) for key in TUNED}
-    return {**out, "rho_slack": c["rho_slack"], "overshoot_frac": c["overshoot_frac"]}
+    return {**out, "rho_slack": c["rho_slack"], "overshoot_frac": c["overshoot_frac"],
+            "r_dw_gain_ref": c["r_dw_gain_ref"]}
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,8 @@ def law_fields() -> tuple[CalibField, ...]:
     return (
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
         f("r_dw", 1e4, 0.0, 1e12, "1/mA^2", "weight of the change of the current per sample"),
+        f("r_dw_gain_ref", 0.0, 0.0, 1.0, "bar/mA", "the move weight is r_dw x "
+          "(r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain)"),
         f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
           "(0: the reference itself at every step)", hi_open=True),
         f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
@@ -70,7 +72,9 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
     (U_max by default).
     """
     actuator = Actuator(lag_pole, current_ma)
-    weights = QpWeights(c["q_p"], 0.0, 0.0, c["r_dw"], c["rho_slack"], c["overshoot_frac"],
+    ratio = c["r_dw_gain_ref"] / loc.gain
+    r_dw = ca.if_else(c["r_dw_gain_ref"] > 0.0, c["r_dw"] * ratio * ratio, c["r_dw"])
+    weights = QpWeights(c["q_p"], 0.0, 0.0, r_dw, c["rho_slack"], c["overshoot_frac"],
                         c["dw_max_ma"])
     ceiling = limits.u_max_ma if u_ceiling_ma is None else u_ceiling_ma
     return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, ceiling,

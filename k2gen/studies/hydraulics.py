@@ -21,6 +21,7 @@ from k2gen.campaign.corners import HYDRAULIC_CORNERS, corner_name, hydraulic_cor
 from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
+from k2gen.studies.hydraulics_alternatives import alternatives_lines
 
 SAMPLES, SEED = 300, 27
 #: the sensor noise of the holds: §9's two points
@@ -170,5 +171,6 @@ def hydraulics_markdown() -> str:
         "",
         *hold_lines(runs["holds"]),
         "",
+        *alternatives_lines(hold_samples()),
     ]
     return "\n".join(lines)

@@ -19,7 +19,13 @@ another explains the recent samples clearly better (``J < switch_ratio * J_in_us
 steady state every hypothesis predicts the same and noise alone cannot make it flip. The
 first hypothesis in use is the most cautious one (the last base, the longest delay and lag).
 
-:func:`predict` then runs the selected hypothesis through its delay: from the measured
+The pressure the law starts from is an estimate, ``p_hat = p_h(k) + meas_gain (p(k) -
+p_h(k))`` with ``p_h`` the prediction of the hypothesis in use from the previous estimate:
+``meas_gain`` 1 (the default) is the measurement itself; below 1 the sensor's noise reaches
+the law attenuated, at the price of trusting the model (docs/hydraulics.md measures both).
+The errors, the estimator and the bias always see the measurement.
+
+:func:`predict` then runs the selected hypothesis through its delay: from the estimated
 pressure, the moves still on their way give the pressure and the acting current at the
 time the next move starts to act (a Smith predictor on the hypothesis that fits).
 """
@@ -234,7 +240,8 @@ class Selection:
     now: Which                     # the hypothesis now in use,
     lag_pole: ca.SX                # its lag pole
     acting_ma: ca.SX               # and the current acting now under it
-    p_used: ca.SX                  # the measurement, or the prediction when rejected
+    p_used: ca.SX                  # the pressure estimate (the observation at meas_gain 1)
+    p_observed: ca.SX              # the measurement, or the prediction when rejected
     valid: ca.SX                   # 1 when the errors are measured ones
     error_bar: ca.SX               # one-step error of the hypothesis in use for this sample,
     used_prev: Local               # its base at p(k-1)
@@ -243,7 +250,7 @@ class Selection:
 
 def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
            meas_ok: ca.SX, p_prev_bar: ca.SX, prev_valid: ca.SX, rho: ca.SX,
-           switch_ratio: ca.SX) -> Selection:
+           switch_ratio: ca.SX, meas_gain: ca.SX) -> Selection:
     """One sample of the bank: acting currents, errors, the hypothesis in use.
 
     A rejected measurement (``meas_ok`` 0) is replaced by the prediction of the hypothesis
@@ -265,9 +272,12 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
                         for f in ("pole", "gain", "u_dz")))
     used_acting = in_use.of_current(currents)
     used_predicted = model.step(used_prev, p_prev_bar, used_acting)
-    p_used = select(meas_ok, p_meas_bar, used_predicted)
+    p_observed = select(meas_ok, p_meas_bar, used_predicted)
+    innovation = p_observed - used_predicted
+    # written from the observation so that a gain of 1 gives the measurement exactly
+    p_used = p_observed - (1.0 - meas_gain) * innovation
     valid = both(meas_ok, prev_valid)
-    errors = [p_used - q for q in predicted]
+    errors = [p_observed - q for q in predicted]
     # filtered only when valid: then rho j + e^2, else 1 j + 0 (exactly j), one select
     # for all the hypotheses instead of one each
     memory = select(valid, rho, 1.0)
@@ -290,8 +300,8 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
     return Selection(
         state=BankState(st.u_past, currents, new_j, selected),
         now=now, lag_pole=now.of_lag(model.lag_poles), acting_ma=now.of_current(currents),
-        p_used=p_used, valid=valid,
-        error_bar=p_used - used_predicted, used_prev=used_prev, used_acting_ma=used_acting)
+        p_used=p_used, p_observed=p_observed, valid=valid,
+        error_bar=innovation, used_prev=used_prev, used_acting_ma=used_acting)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,111 @@
+"""The quieter and slower tunings tried against §7, §8 and §9 together (docs/hydraulics.md).
+
+Each candidate is a calibration of one architecture's representative (k2_ampc, k2_cmpc,
+k2_alqr), measured on the same sets: the 32 corners of §7 (the gate every shipped default
+must pass, ``tests/campaign/test_robustness.py``), a fixed-seed draw of the standard and
+the hydraulics envelopes, §8's corners and §9's holds. The table says what each buys and
+what it costs; a default changes only when a candidate passes §7's corners and wins.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from k2gen.actuator.envelope import sample_envelope
+from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples
+from k2gen.campaign.runner import run_chunk
+
+#: plants per envelope draw, and its seed (the hydraulics page's)
+SAMPLES, SEED = 100, 27
+
+#: per representative: the candidates, each a calibration override ({} is the default)
+CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
+    "k2_ampc": ({}, {"ref_pole": 0.9}, {"meas_gain": 0.5},
+                {"ref_pole": 0.9, "meas_gain": 0.5},
+                {"ref_pole": 0.9, "meas_gain": 0.5, "bias_gain": 0.08}),
+    "k2_cmpc": ({}, {"r_dw": 1e5}, {"meas_gain": 0.5},
+                {"r_dw": 1e5, "ref_pole": 0.9, "meas_gain": 0.5}),
+    "k2_alqr": ({}, {"q_x": 0.03}, {"q_x": 0.03, "meas_gain": 0.5}),
+}
+
+HEAD = ["| controller | calibration | §7 corners failed | §7 % | stable % | quiet % "
+        "| §9 holds quiet | hydraulics §7 + §8 % | §8 corners §7 + §8 | rise / time-optimal "
+        "(median) |",
+        "|---|---|---|---|---|---|---|---|---|---|"]
+
+
+def _label(cal: Mapping[str, float]) -> str:
+    return ", ".join(f"{k} = {v:g}" for k, v in cal.items()) or "default"
+
+
+def _reachable(rows: list[dict]) -> list[dict]:
+    return [r for r in rows if r["reachable"]]
+
+
+def _pct(rows: list[dict], key) -> str:
+    return f"{100.0 * float(np.mean([bool(key(r)) for r in rows])):.1f}" if rows else "n/a"
+
+
+def _with_hydraulics(r: dict) -> bool:
+    return bool(r["passed"] and r["stable"] and r["leak_ok"])
+
+
+def _corner(r: dict) -> str:
+    return (f"{r['base']} delay {r['delay_samples']} lag {r['current_lag_s'] * 1e3:g} ms "
+            f"gain x{r['gain_factor']:g} tau x{r['time_constant_factor']:g} at {r['level_pct']} %")
+
+
+def candidate_line(prefix: str, cal: Mapping[str, float], holds: list) -> tuple[str, list[str]]:
+    """One table line, every set measured with ``prefix`` at ``cal``; the §7 corners it fails."""
+    corners = _reachable(run_chunk(prefix, corner_samples(), calibration=cal))
+    std = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED), calibration=cal))
+    hyd = _reachable(run_chunk(prefix, sample_envelope(SAMPLES, SEED, envelope="hydraulics"),
+                               calibration=cal))
+    hyd_corners = _reachable(run_chunk(prefix, hydraulic_corner_samples(), calibration=cal))
+    hold_rows = run_chunk(prefix, holds, calibration=cal)
+    ratios = [r["rise_ms"] / r["optimal_rise_ms"] for r in std
+              if math.isfinite(r["rise_ms"]) and r["optimal_rise_ms"] > 0]
+    failed = [_corner(r) for r in corners if not r["passed"]]
+    line = (f"| {prefix} | {_label(cal)} | {len(failed)}/{len(corners)} "
+            f"| {_pct(std, lambda r: r['passed'])} | {_pct(std, lambda r: r['stable'])} "
+            f"| {_pct(std, lambda r: r['activity_ok'])} "
+            f"| {sum(bool(r['activity_ok']) for r in hold_rows)}/{len(hold_rows)} "
+            f"| {_pct(hyd, _with_hydraulics)} "
+            f"| {sum(_with_hydraulics(r) for r in hyd_corners)}/{len(hyd_corners)} "
+            f"| {float(np.median(ratios)):.2f} |")
+    return line, failed
+
+
+def alternatives_lines(holds: list) -> list[str]:
+    """The section of docs/hydraulics.md: every candidate of :data:`CANDIDATES`."""
+    lines, failing = [], {}
+    for prefix, cands in CANDIDATES.items():
+        for cal in cands:
+            line, failed = candidate_line(prefix, cal, holds)
+            lines.append(line)
+            for corner in failed:
+                failing.setdefault(corner, []).append(f"{prefix} ({_label(cal)})")
+    return [
+        "## Quieter and slower tunings tried",
+        "",
+        f"Each line is one calibration of an architecture's representative, on the 32 corners "
+        f"of §7 (every shipped default must pass all of them), {SAMPLES} plants of each "
+        f"envelope (seed {SEED}), §8's corners and §9's 12 holds. `meas_gain` is the front "
+        "end's pressure estimate (1: the measurement; 0.5: half of each one-step error taken "
+        "in, k2gen/symbolic/valve_bank.py), `ref_pole` the reference trajectory's pole, "
+        "`r_dw` k2_cmpc's move weight, `q_x` k2_alqr's pressure weight, `bias_gain` the "
+        "output bias's integral gain. *quiet %* is §9 on the standard envelope's runs. "
+        "A default changes only for a candidate that fails none of §7's corners.",
+        "",
+        *HEAD,
+        *lines,
+        "",
+        "The §7 corners the candidates fail, and which fail them:",
+        "",
+        *(f"- {corner}: {', '.join(who)}" for corner, who in sorted(failing.items())),
+        *([] if failing else ["- none"]),
+        "",
+    ]
