@@ -2,8 +2,15 @@
 
 Every shipped controller must meet the requirements over these envelopes. A sample is one
 plant: a base model and one value of every perturbation. Samples come from a Latin
-hypercube (``scipy.stats.qmc``), so that a few hundred already cover every range evenly,
-and the same seed always gives the same plants.
+hypercube, so that a few hundred already cover every range evenly, and the same seed always
+gives the same plants.
+
+The hypercube is counter-based (:func:`unit_rows`): sample ``i`` of an ``n``-plant campaign
+falls, in dimension ``d``, in the stratum ``perm_d(i)`` of ``n``, where ``perm_d`` is a keyed
+bijection of ``0 .. n - 1`` (a Feistel network over the next power of four, walked until it
+lands inside), and inside its stratum at a uniform of ``(seed, d, i)``. Any slice of the
+campaign is drawn on its own (:func:`sample_slice`), in memory of the slice's size, and is
+bit for bit the same slice of the whole draw: a worker draws only the plants of its chunks.
 
 Two envelopes (:data:`ENVELOPES`): ``standard`` is §7 alone; ``hydraulics`` is
 §8's effects (fill, dump, flow limit, line, sensor filter, leak change) drawn
@@ -88,13 +95,138 @@ class EnvelopeSample:
         return out
 
 
+#: rounds of the Feistel network of the strata permutations
+FEISTEL_ROUNDS = 4
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+#: noise seeds are drawn in [0, NOISE_SEED_END)
+NOISE_SEED_END = 2**31 - 1
+
+
+def _mix64(z: np.ndarray) -> np.ndarray:
+    """splitmix64's finaliser (a bijection of 64-bit words with full avalanche)."""
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+def _key(*words: int) -> np.uint64:
+    """One 64-bit key of a tuple of integers (chained through :func:`_mix64`)."""
+    h = np.uint64(0)
+    with np.errstate(over="ignore"):
+        for w in words:
+            h = _mix64(np.atleast_1d(h + np.uint64(w % 2**64) * _GOLDEN + _GOLDEN))[0]
+    return h
+
+
+def _hash(key: np.uint64, index: np.ndarray) -> np.ndarray:
+    """64 bits of ``(key, index)`` for every index."""
+    with np.errstate(over="ignore"):
+        return _mix64(key ^ _mix64(index.astype(np.uint64) * _GOLDEN + _GOLDEN))
+
+
+def _permute(index: np.ndarray, n: int, key: np.uint64) -> np.ndarray:
+    """A keyed bijection of ``0 .. n - 1``, at ``index``.
+
+    A balanced Feistel network on ``2 * half`` bits (at most four times ``n``), walked until
+    it lands below ``n`` (cycle walking keeps it a bijection).
+
+    Examples
+    --------
+    >>> p = _permute(np.arange(10), 10, _key(1, 2))
+    >>> sorted(p.tolist()) == list(range(10))
+    True
+
+    """
+    half = max(1, (max(n - 1, 1).bit_length() + 1) // 2)
+    mask = np.uint64((1 << half) - 1)
+    shift = np.uint64(half)
+    keys = [_key(int(key), r) for r in range(FEISTEL_ROUNDS)]
+    x = index.astype(np.uint64)
+    todo = np.ones(x.shape, dtype=bool)
+    while True:
+        y = x[todo]
+        left, right = y >> shift, y & mask
+        for k in keys:
+            left, right = right, left ^ (_hash(k, right) & mask)
+        x[todo] = (left << shift) | right
+        todo &= x >= np.uint64(n)
+        if not np.any(todo):
+            return x.astype(np.int64)
+
+
+def unit_rows(n: int, seed: int, start: int, stop: int, dims: int) -> np.ndarray:
+    """Rows ``start .. stop - 1`` of an ``n x dims`` Latin hypercube in [0, 1).
+
+    Each row is a function of ``(n, seed, row)`` alone: any slice is the same slice of the
+    whole hypercube, and every column has exactly one row in each of its ``n`` strata.
+
+    Examples
+    --------
+    >>> whole = unit_rows(12, 3, 0, 12, 2)
+    >>> bool(np.array_equal(unit_rows(12, 3, 5, 9, 2), whole[5:9]))
+    True
+    >>> sorted((whole[:, 1] * 12).astype(int).tolist()) == list(range(12))
+    True
+
+    """
+    index = np.arange(start, stop, dtype=np.int64)
+    out = np.empty((len(index), dims))
+    for d in range(dims):
+        strata = _permute(index, n, _key(seed, d, 1))
+        jitter = (_hash(_key(seed, d, 2), index) >> np.uint64(11)).astype(np.float64) * 2.0**-53
+        out[:, d] = (strata + jitter) / n
+    return out
+
+
+def noise_seeds(seed: int, start: int, stop: int) -> np.ndarray:
+    """The noise seeds of samples ``start .. stop - 1`` (a function of ``(seed, sample)``)."""
+    index = np.arange(start, stop, dtype=np.int64)
+    return (_hash(_key(seed, 0, 3), index) % np.uint64(NOISE_SEED_END)).astype(np.int64)
+
+
+def sample_slice(n: int, seed: int, start: int, stop: int,
+                 bases: dict[str, HammersteinModel] | None = None,
+                 envelope: str = "standard") -> list[EnvelopeSample]:
+    """Samples ``start .. stop - 1`` of :func:`sample_envelope` ``(n, seed, ...)``, drawn alone.
+
+    Raises
+    ------
+    K2GenError
+        When ``n`` is not a positive integer, the slice is not inside ``0 .. n``, or
+        ``envelope`` is not one of :data:`ENVELOPES`.
+
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
+        raise K2GenError("samples", "an integer > 0", n)
+    if not (isinstance(start, int) and isinstance(stop, int) and 0 <= start <= stop <= n):
+        raise K2GenError("slice", f"0 <= start <= stop <= {n}", (start, stop))
+    if envelope not in ENVELOPES:
+        raise K2GenError("envelope", f"one of {sorted(ENVELOPES)}", envelope)
+    ranges = ENVELOPES[envelope]
+    bases = bases or {name: MODELS[name] for name in BASE_MODELS}
+    names = sorted(bases)
+    unit = unit_rows(n, seed, start, stop, 2 + len(ranges))
+    seeds = noise_seeds(seed, start, stop)
+    samples = []
+    for i, row in enumerate(unit):
+        base = names[min(int(row[0] * len(names)), len(names) - 1)]
+        delay = min(int(row[1] * (MAX_DELAY_SAMPLES + 1)), MAX_DELAY_SAMPLES)
+        values = {name: draw(lo, hi, u) for (name, lo, hi), u in
+                  zip(ranges, row[2:], strict=True)}
+        pert = Perturbations(delay_samples=delay, seed=int(seeds[i]), **values)
+        samples.append(EnvelopeSample(start + i, base, pert, bases[base]))
+    return samples
+
+
 def sample_envelope(n: int, seed: int, bases: dict[str, HammersteinModel] | None = None,
                     envelope: str = "standard") -> list[EnvelopeSample]:
     """``n`` plants of the envelope, the same for the same seed.
 
     One Latin-hypercube dimension picks the base model (the thesis's two, or ``bases``) and
     one the delay (0..3 samples), each in equal shares; the others the continuous ranges of
-    ``envelope`` (:data:`ENVELOPES`). Each plant's noise has a seed of its own.
+    ``envelope`` (:data:`ENVELOPES`). Each plant's noise has a seed of its own. The whole of
+    :func:`sample_slice`: a campaign's chunk draws its slice alone.
 
     Raises
     ------
@@ -103,27 +235,10 @@ def sample_envelope(n: int, seed: int, bases: dict[str, HammersteinModel] | None
 
     Examples
     --------
-    >>> [s.base for s in sample_envelope(4, seed=1)]
-    ['single', 'single', 'three-region', 'three-region']
+    >>> sorted({s.base for s in sample_envelope(4, seed=1)})
+    ['single', 'three-region']
 
     """
     if isinstance(n, bool) or not isinstance(n, int) or n <= 0:
         raise K2GenError("samples", "an integer > 0", n)
-    if envelope not in ENVELOPES:
-        raise K2GenError("envelope", f"one of {sorted(ENVELOPES)}", envelope)
-    ranges = ENVELOPES[envelope]
-    from scipy.stats import qmc  # here: the CLI reads ENVELOPES without loading scipy
-
-    bases = bases or {name: MODELS[name] for name in BASE_MODELS}
-    names = sorted(bases)
-    unit = qmc.LatinHypercube(d=2 + len(ranges), seed=seed).random(n)
-    noise_seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=n)
-    samples = []
-    for i, row in enumerate(unit):
-        base = names[min(int(row[0] * len(names)), len(names) - 1)]
-        delay = min(int(row[1] * (MAX_DELAY_SAMPLES + 1)), MAX_DELAY_SAMPLES)
-        values = {name: draw(lo, hi, u) for (name, lo, hi), u in
-                  zip(ranges, row[2:], strict=True)}
-        pert = Perturbations(delay_samples=delay, seed=int(noise_seeds[i]), **values)
-        samples.append(EnvelopeSample(i, base, pert, bases[base]))
-    return samples
+    return sample_slice(n, seed, 0, n, bases, envelope)

@@ -7,9 +7,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from k2gen.actuator.envelope import ENVELOPES, sample_envelope
+from k2gen.actuator.envelope import ENVELOPES, sample_slice
 from k2gen.campaign.cluster import dask_client, run_all
-from k2gen.campaign.runner import LEVELS, run_chunk
+from k2gen.campaign.engine import DEFAULT_ENGINE, check_engine, run_chunk
+from k2gen.campaign.runner import LEVELS
 from k2gen.campaign.store import RESULTS, chunk_path, merge, run_key, write_chunk
 from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError
@@ -32,6 +33,7 @@ class CampaignResult:
     files: list[Path] = field(default_factory=list)
 
 
+@functools.lru_cache(maxsize=4)
 def _bases(model_path: str | None):
     if model_path is None:
         return None
@@ -39,12 +41,6 @@ def _bases(model_path: str | None):
 
     model = read_model_file(model_path)
     return {model.name: model}
-
-
-@functools.lru_cache(maxsize=4)
-def _samples(n_samples: int, seed: int, model_path: str | None, envelope: str = "standard"):
-    # a worker runs many chunks of one campaign: the envelope is drawn once per process
-    return sample_envelope(n_samples, seed, _bases(model_path), envelope)
 
 
 @functools.lru_cache(maxsize=8)
@@ -57,27 +53,35 @@ def _generated(model_path: str | None, prefix: str) -> Generated:
 
 
 def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples: int,
-              out_dir: str, model_path: str | None, key: str, envelope: str = "standard"
-              ) -> tuple[str, int, int]:
-    """Run and write one chunk (what a Dask worker executes); returns its size."""
-    samples = _samples(n_samples, seed, model_path, envelope)
-    part = samples[index * chunk_samples:(index + 1) * chunk_samples]
-    rows = run_chunk(prefix, part, LEVELS, _generated(model_path, prefix))
+              out_dir: str, model_path: str | None, key: str, envelope: str = "standard",
+              engine: str = DEFAULT_ENGINE) -> tuple[str, int, int]:
+    """Run and write one chunk (what a Dask worker executes); returns its size.
+
+    The chunk's plants are drawn alone (:func:`k2gen.actuator.envelope.sample_slice`), so a
+    worker's memory holds one chunk, whatever the campaign's size.
+    """
+    start = index * chunk_samples
+    part = sample_slice(n_samples, seed, start, min(n_samples, start + chunk_samples),
+                        _bases(model_path), envelope)
+    rows = run_chunk(prefix, part, LEVELS, _generated(model_path, prefix), engine=engine)
     write_chunk(chunk_path(Path(out_dir), prefix, key, index), rows)
     return prefix, index, len(rows)
 
 
 def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CHUNK_SAMPLES,
-                 model_path: str | None = None, envelope: str = "standard") -> str:
+                 model_path: str | None = None, envelope: str = "standard",
+                 engine: str = DEFAULT_ENGINE) -> str:
     """The key of ``prefix``'s chunks in this campaign (:func:`k2gen.campaign.store.run_key`)."""
     gen = _generated(model_path, prefix)
     source = b"".join(p.read_bytes() for p in controller_sources(prefix, gen.directory))
-    return run_key(source, n_samples, seed, chunk_samples, envelope)
+    return run_key(source, n_samples, seed, chunk_samples, envelope, engine)
 
 
 def validate(prefixes: list[str], n_samples: int, model_path: str | None,
-             soak_s: float = 0.0, envelope: str = "standard") -> None:
+             soak_s: float = 0.0, envelope: str = "standard",
+             engine: str = DEFAULT_ENGINE) -> None:
     """Refuse bad input before any work starts (one error naming the field)."""
+    check_engine(engine)
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples <= 0:
         raise K2GenError("--samples", "an integer > 0", n_samples)
     if envelope not in ENVELOPES:
@@ -93,14 +97,15 @@ def validate(prefixes: list[str], n_samples: int, model_path: str | None,
 def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
                  scheduler: str | None = None, workers: int | None = None,
                  model_path: str | None = None, chunk_samples: int = CHUNK_SAMPLES,
-                 progress: bool = True, soak_s: float = 0.0, envelope: str = "standard"
-                 ) -> CampaignResult:
+                 progress: bool = True, soak_s: float = 0.0, envelope: str = "standard",
+                 engine: str = DEFAULT_ENGINE) -> CampaignResult:
     """Every controller over ``n_samples`` plants of ``envelope`` x the three levels.
 
     Chunks already on disk are kept (resume); the merged table goes to
     ``out_dir/results.parquet``. Results do not depend on the workers or the chunking.
+    ``engine`` names the code that runs the chunks (:data:`k2gen.campaign.engine.ENGINES`).
     """
-    validate(prefixes, n_samples, model_path, soak_s, envelope)
+    validate(prefixes, n_samples, model_path, soak_s, envelope, engine)
     n_chunks = -(-n_samples // chunk_samples)
     # the cluster first: an unreachable scheduler is refused before any work
     with dask_client(scheduler, workers) as client:
@@ -110,22 +115,23 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
             # once, here: workers of a local cluster then only load it
             gen = _generated(model_path, prefix)
             build_batch(prefix, gen.directory, build_dir_for(gen.directory))
-            key = campaign_key(prefix, n_samples, seed, chunk_samples, model_path, envelope)
+            key = campaign_key(prefix, n_samples, seed, chunk_samples, model_path, envelope,
+                               engine)
             for index in range(n_chunks):
                 paths.append(chunk_path(out_dir, prefix, key, index))
                 if paths[-1].exists():
                     reused += 1
                 else:
                     jobs.append((prefix, n_samples, seed, index, chunk_samples,
-                                 str(out_dir), model_path, key, envelope))
+                                 str(out_dir), model_path, key, envelope, engine))
         t0 = time.perf_counter()
         runs = sum(min(chunk_samples, n_samples - job[3] * chunk_samples) for job in jobs)
         bar = _progress(runs * len(LEVELS), progress)
         run_all(client, chunk_job, jobs, lambda result: bar.update(result[2]))
         bar.close()
         wall = time.perf_counter() - t0
-    table = merge(paths, out_dir / RESULTS)
-    return CampaignResult(out_dir / RESULTS, table.num_rows, len(jobs), reused, wall, paths)
+    rows = merge(paths, out_dir / RESULTS)
+    return CampaignResult(out_dir / RESULTS, rows, len(jobs), reused, wall, paths)
 
 
 def _progress(total_runs: int, enabled: bool):

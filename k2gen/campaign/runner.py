@@ -10,6 +10,7 @@ import numpy as np
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import EnvelopeSample
 from k2gen.actuator.plant import Perturbations
+from k2gen.campaign.engine import LEVELS
 from k2gen.campaign.verdict import (
     RUN_S,
     Limits,
@@ -32,8 +33,6 @@ from k2gen.sil.metrics import (
 )
 from k2gen.sil.scenarios import step
 from k2gen.sil.suite import Generated
-
-LEVELS = (0.25, 0.5, 0.75)
 
 
 def run_chunk(prefix: str, samples: list[EnvelopeSample],

@@ -22,15 +22,14 @@ RESULTS = "results.parquet"
 
 
 def run_key(source_c: bytes, n_samples: int, seed: int, chunk_samples: int,
-            envelope: str = "standard") -> str:
+            envelope: str = "standard", engine: str = "numpy") -> str:
     """A short key of what a campaign's chunks of one controller depend on.
 
-    The standard envelope's keys are what they were before there was another envelope.
+    The draw of the envelope is versioned (``draw 2``: the counter-based hypercube), so chunks
+    of an older draw left in a folder are never resumed as this one's.
     """
     digest = hashlib.sha256(source_c)
-    digest.update(f"|{n_samples}|{seed}|{chunk_samples}".encode())
-    if envelope != "standard":
-        digest.update(f"|{envelope}".encode())
+    digest.update(f"|{n_samples}|{seed}|{chunk_samples}|draw 2|{envelope}|{engine}".encode())
     return digest.hexdigest()[:12]
 
 
@@ -48,10 +47,28 @@ def write_chunk(path: Path, rows: list[dict]) -> Path:
     return path
 
 
-def merge(paths: list[Path], out: Path) -> pa.Table:
-    """All chunks, in chunk order, as one table written to ``out``."""
-    table = pa.concat_tables([pq.read_table(p) for p in sorted(paths)])
-    table = table.sort_by([("controller", "ascending"), ("sample", "ascending"),
-                           ("level_pct", "ascending")])
-    pq.write_table(table, out)
-    return table
+def _chunk_order(path: Path) -> tuple[str, int]:
+    # <prefix>_<key>_<index>: the key and the index have no underscore, the prefix may
+    prefix, _, index = path.stem.rsplit("_", 2)
+    return prefix, int(index)
+
+
+def merge(paths: list[Path], out: Path) -> int:
+    """All chunks, by controller, sample and level, written to ``out``; returns the rows.
+
+    Streamed: one chunk in memory at a time (a chunk holds consecutive samples of one
+    controller, so ordering the chunks and sorting each gives the whole table's order).
+    """
+    rows, writer = 0, None
+    try:
+        for path in sorted(paths, key=_chunk_order):
+            table = pq.read_table(path).sort_by([("sample", "ascending"),
+                                                 ("level_pct", "ascending")])
+            if writer is None:
+                writer = pq.ParquetWriter(out, table.schema)
+            writer.write_table(table.cast(writer.schema))
+            rows += table.num_rows
+    finally:
+        if writer is not None:
+            writer.close()
+    return rows

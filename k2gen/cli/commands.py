@@ -293,7 +293,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     result = run_campaign(args.controllers, args.samples, args.seed, out,
                           scheduler=args.scheduler, workers=args.workers,
                           model_path=args.model, progress=not args.quiet,
-                          soak_s=args.soak_s, envelope=args.envelope)
+                          soak_s=args.soak_s, envelope=args.envelope, engine=args.engine)
     import pyarrow.parquet as pq
 
     table = pq.read_table(result.results)

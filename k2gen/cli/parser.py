@@ -10,6 +10,7 @@ import argparse
 import sys
 
 from k2gen.actuator.envelope import ENVELOPES
+from k2gen.campaign.engine import DEFAULT_ENGINE, ENGINES
 from k2gen.cli import checks
 from k2gen.cli.commands import (
     DOC_PAGES,
@@ -234,6 +235,9 @@ def _add_campaign(sub) -> None:
                    help="local worker processes (default: one per core)")
     p.add_argument("--soak-s", type=checks.nonnegative_float, default=0.0, metavar="S",
                    help="also this much simulated operation per controller, 1 %% hostile")
+    p.add_argument("--engine", default=DEFAULT_ENGINE, choices=sorted(ENGINES),
+                   help="what runs a chunk: numpy (numpy plant) or c (controller, plant and "
+                        f"metrics in one C call); default {DEFAULT_ENGINE}")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_campaign)
 

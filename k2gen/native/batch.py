@@ -98,12 +98,23 @@ class BatchController:
         self.spec = spec or get_spec(prefix)
         if isinstance(calibrations, int):
             calibrations = [{}] * calibrations
-        self.calibrations = [self.spec.calibration(c) for c in calibrations]
+        # a campaign passes one mapping for every instance: checked and packed once
+        checked: dict[int, dict] = {}
+        for c in calibrations:
+            if id(c) not in checked:
+                checked[id(c)] = self.spec.calibration(c)
+        self.calibrations = [checked[id(c)] for c in calibrations]
         self.n = len(self.calibrations)
         self.ffi, self.lib = _library(prefix, generated_dir)
         self._states = self.ffi.new(f"{prefix}_state[]", self.n)
         self._calibs = self.ffi.new(f"{prefix}_calib[]", self.n)
+        size = self.ffi.sizeof(f"{prefix}_calib")
+        packed: dict[int, int] = {}  # calibration -> the first instance that holds it
         for i, cal in enumerate(self.calibrations):
+            first = packed.setdefault(id(cal), i)
+            if first != i:
+                self.ffi.memmove(self._calibs + i, self._calibs + first, size)
+                continue
             for name, value in cal.items():
                 setattr(self._calibs[i], name, value)
         dtype = _NUMPY_REAL[self.spec.real]

@@ -17,9 +17,7 @@ import numpy as np
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.native.batch import BatchController
-from k2gen.native.plant import fill_params
-
-_NUMPY_OF_C = {"double": np.float64, "int": np.int32, "uint32_t": np.uint32}
+from k2gen.native.plant import fill_params, struct_dtype
 
 
 @dataclass(frozen=True)
@@ -49,18 +47,6 @@ class RunConstants:
     ss_window: int
     p2p_window: int
     opt_steps: int
-
-
-def _metrics_dtype(ffi) -> np.dtype:
-    """The numpy view of ``k2l_metrics`` (its C offsets, so no copy field by field)."""
-    ctype = ffi.typeof("k2l_metrics")
-    names, formats, offsets = [], [], []
-    for name, field in ctype.fields:
-        names.append(name)
-        formats.append(_NUMPY_OF_C[field.type.cname])
-        offsets.append(field.offset)
-    return np.dtype({"names": names, "formats": formats, "offsets": offsets,
-                     "itemsize": ffi.sizeof(ctype)})
 
 
 def run_levels(ctrl: BatchController, plant: BatchPlant, levels: list[Level],
@@ -119,5 +105,5 @@ def run_levels(ctrl: BatchController, plant: BatchPlant, levels: list[Level],
     getattr(ctrl.lib, f"{ctrl.prefix}_chunk")(
         n, params, ctrl._calibs, c_run, n_levels, c_levels, ptr(ex_lo, "int64_t *"),
         ptr(ex_hi, "int64_t *"), ptr(queue), ptr(scratch), out, ptr(p_tr), ptr(u_tr))
-    metrics = np.frombuffer(ffi.buffer(out), dtype=_metrics_dtype(ffi)).copy()
+    metrics = np.frombuffer(ffi.buffer(out), dtype=struct_dtype(ffi, "k2l_metrics")).copy()
     return metrics.reshape(n_levels, n), p_tr, u_tr

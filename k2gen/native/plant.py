@@ -65,33 +65,51 @@ def compile_shared(sources: Sequence[Path], out: Path, defines: Sequence[str] = 
     return out
 
 
+#: numpy's type of each C scalar type of the batch structs
+NUMPY_OF_C = {"double": np.float64, "int": np.int32, "int64_t": np.int64,
+              "uint32_t": np.uint32, "uint64_t": np.uint64}
+
+
+def struct_dtype(ffi: cffi.FFI, cname: str) -> np.dtype:
+    """The numpy view of the C struct ``cname``: its fields at their C offsets.
+
+    Fixed-size arrays become numpy subarrays, so a numpy record array and the C array of
+    structs share one layout and are copied into each other whole.
+    """
+    ctype = ffi.typeof(cname)
+    names, formats, offsets = [], [], []
+    for name, field in ctype.fields:
+        names.append(name)
+        if field.type.kind == "array":
+            formats.append((NUMPY_OF_C[field.type.item.cname], (field.type.length,)))
+        else:
+            formats.append(NUMPY_OF_C[field.type.cname])
+        offsets.append(field.offset)
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                     "itemsize": ffi.sizeof(ctype)})
+
+
 def fill_params(ffi: cffi.FFI, plant: BatchPlant):
     """A ``k2p_params[]`` of the numpy plant's instances (its own constants, bit for bit)."""
     c = plant.constants()
     n_reg = c["upper"].shape[1]
     if n_reg > max_regions():
         raise K2GenError("regions", f"at most {max_regions()} per model (the C plant)", n_reg)
+    rec = np.zeros(plant.n, dtype=struct_dtype(ffi, "k2p_params"))
+    rec["n_regions"] = n_reg
+    rec["ts_s"], rec["u_max_ma"] = plant.ts_s, plant.u_max_ma
+    for name in ("upper", "pole", "gain", "dz", "dump_pole", "tau0", "steady0", "dz0"):
+        rec[name][:, :n_reg] = c[name]
+    for name in ("model_lag_pole", "lag_pole", "half_band_ma", "tcf", "gf", "dzf",
+                 "drift_tau", "drift_gain", "blend_bar", "sigma_bar", "quant_bar", "fill_ma_s",
+                 "dump_ratio", "dp_max_bar", "filter_pole", "leak_keep", "line_a", "line_b"):
+        rec[name] = c[name]
+    for name in ("drifting", "flow_on", "line_on"):
+        rec[name] = np.asarray(c[name], dtype=bool)
+    for name in ("delay", "leak_k", "seed"):
+        rec[name] = c[name]
     params = ffi.new("k2p_params[]", plant.n)
-    per_region = ("upper", "pole", "gain", "dz", "dump_pole", "tau0", "steady0", "dz0")
-    scalars = ("model_lag_pole", "lag_pole", "half_band_ma", "tcf", "gf", "dzf", "drift_tau",
-               "drift_gain", "blend_bar", "sigma_bar", "quant_bar", "fill_ma_s", "dump_ratio",
-               "dp_max_bar", "filter_pole", "leak_keep")
-    flags = ("drifting", "flow_on", "line_on")
-    for i in range(plant.n):
-        par = params[i]
-        par.n_regions = n_reg
-        par.ts_s, par.u_max_ma = plant.ts_s, plant.u_max_ma
-        for name in per_region:
-            getattr(par, name)[0:n_reg] = [float(v) for v in c[name][i]]
-        for name in scalars:
-            setattr(par, name, float(c[name][i]))
-        for name in flags:
-            setattr(par, name, int(bool(c[name][i])))
-        par.delay = int(c["delay"][i])
-        par.leak_k = int(c["leak_k"][i])
-        par.line_a[0:4] = [float(v) for v in c["line_a"][i]]
-        par.line_b[0:2] = [float(v) for v in c["line_b"][i]]
-        par.seed = int(c["seed"][i])
+    ffi.memmove(params, rec, rec.nbytes)
     return params
 
 

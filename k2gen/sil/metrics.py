@@ -8,6 +8,7 @@ limit cycle) and the RMS of the command's change per sample (§9's command activ
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -137,6 +138,7 @@ def leak_recovery_ms(p_bar: np.ndarray, seg: StepSegment, ts_s: float,
     return float(outside[-1] + 1) * ts_s * 1e3 if len(outside) else 0.0
 
 
+@functools.lru_cache(maxsize=4096)  # a campaign asks it of every plant at every level, twice
 def du_limit_ma(noise_sigma_bar: float) -> float:
     """docs/requirements.md §9's limit on the RMS command change at sensor noise ``sigma``, mA.
 

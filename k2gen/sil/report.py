@@ -7,27 +7,22 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from k2gen.controllers import catalogue  # noqa: E402
-from k2gen.sil.criterion import (  # noqa: E402
+from k2gen.controllers import catalogue
+from k2gen.sil.criterion import (
     ESS_MAX_PCT_PMAX,
     OVERSHOOT_MAX_PCT,
     Limits,
     failure_reason,
     passes,
 )
-from k2gen.sil.loop import Trajectory  # noqa: E402
-from k2gen.sil.metrics import (  # noqa: E402
+from k2gen.sil.loop import Trajectory
+from k2gen.sil.metrics import (
     SETTLING_BAND,
     StepMetrics,
     TrackingMetrics,
     rise_marks,
 )
-from k2gen.sil.scenarios import StepSegment  # noqa: E402
+from k2gen.sil.scenarios import StepSegment
 
 
 def thesis_cell(controller: str, level_pct: int) -> str:
@@ -139,6 +134,12 @@ def plot_trajectory(traj: Trajectory, path: Path, title: str,
     With the run's ``step``: the 5 % settling band around its target and the 10 % and 90 %
     marks of the rise; with its ``row``, the figures and the verdict in the title.
     """
+    # here, not at import: a campaign's workers import the SIL's tables without plotting
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     fig, (ax_p, ax_u) = plt.subplots(2, 1, figsize=(8, 5), sharex=True,
                                      gridspec_kw={"height_ratios": [2, 1]})
     if step is not None:

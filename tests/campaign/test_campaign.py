@@ -46,6 +46,17 @@ def test_one_and_two_workers_and_any_chunking_give_identical_results(two_workers
     assert {"gain_factor", "delay_samples", "overshoot_pct", "passed"} <= set(a.column_names)
 
 
+def test_the_c_engine_gives_identical_results_for_any_workers_and_chunking(tmp_path):
+    a = run_campaign(["k2_ampc"], N, SEED, tmp_path / "two", workers=2, chunk_samples=32,
+                     progress=False, engine="c")
+    b = run_campaign(["k2_ampc"], N, SEED, tmp_path / "one", workers=1, chunk_samples=48,
+                     progress=False, engine="c")
+    ta, tb = pq.read_table(a.results), pq.read_table(b.results)
+    assert ta.num_rows == 3 * N and same(ta, tb)
+    assert "status_bits" in ta.column_names
+    assert campaign_key("k2_ampc", N, SEED, 32, engine="c") != campaign_key("k2_ampc", N, SEED, 32)
+
+
 def test_an_interrupted_campaign_resumes_from_the_chunks_on_disk(two_workers, tmp_path):
     out = tmp_path / "resume"
     out.mkdir()
@@ -132,14 +143,24 @@ def test_soak_through_the_cli(tmp_path, capsys) -> None:
 
 
 def test_a_worst_run_of_the_summary_pastes_into_the_sil(two_workers, tmp_path, capsys) -> None:
+    import json
     import re
 
     from k2gen.campaign.report import summary_markdown
 
-    summary = summary_markdown(pq.read_table(two_workers / "results.parquet"))
-    plant = re.search(r"`(\{\"base\".*?\})`", summary).group(1)
+    table = pq.read_table(two_workers / "results.parquet")
+    summary = summary_markdown(table)
+    worst = re.search(r"\| k2_ampc \| (\d+) \|.*`(\{\"base\".*?\})`", summary)
+    level, plant = int(worst.group(1)), worst.group(2)
+    seed = json.loads(plant)["pert"]["seed"]
+    row = [r for r in table.to_pylist() if r["seed"] == seed and r["level_pct"] == level][0]
     out = tmp_path / "sil"
-    assert main(["sil", "--controllers", "k2_ampc", "--plant", plant, "--out", str(out)]) == 0
+    # the SIL replays that plant (its first second) and exits with its own verdict: 1, naming
+    # the run, exactly when the campaign's run failed
+    code = main(["sil", "--controllers", "k2_ampc", "--plant", plant, "--out", str(out)])
+    assert code == (0 if row["passed"] else 1)
+    if code:
+        assert "campaign plant" in capsys.readouterr().err
     report = (out / "k2_ampc" / "report.md").read_text()
     assert report.count("campaign plant |") >= 3  # the three steps, on that plant only
     assert "| k2_ampc | single |" not in report

@@ -1,4 +1,5 @@
-"""The envelopes: the standard one's draws unchanged, the hydraulic one reproducible and whole."""
+"""The envelopes: the standard one's draws fixed, the hydraulic one reproducible and whole, any
+slice of a draw drawn alone equal to the same slice of the whole."""
 
 from __future__ import annotations
 
@@ -13,12 +14,14 @@ from k2gen.actuator.envelope import (
     HYDRAULIC_RANGES,
     RANGES,
     sample_envelope,
+    sample_slice,
 )
 from k2gen.errors import K2GenError
 
-#: SHA-256 of the standard envelope's draws (seed 11, 200 plants) before §8 was added:
-#: ``--envelope standard`` must keep giving the same plants for the same seed
-STANDARD_SEED_11_SHA256 = "62c91518fc32b55969cd1228126912eca0435107f03c1d24a3d363f5ac6e188f"
+#: SHA-256 of the standard envelope's draws (seed 11, 200 plants) since the counter-based
+#: hypercube (issue 26; the scipy hypercube's before it was 62c91518...): ``--envelope
+#: standard`` must keep giving the same plants for the same seed
+STANDARD_SEED_11_SHA256 = "8b16db99f2b5b8c26b943b9abf44d540e2cf43654135d8cd182730dcb7e71210"
 
 
 def _draws(samples) -> list[tuple]:
@@ -26,7 +29,7 @@ def _draws(samples) -> list[tuple]:
             for s in samples]
 
 
-def test_the_standard_envelope_draws_what_it_drew_before_section_10() -> None:
+def test_the_standard_envelope_draws_the_same_plants_for_a_seed() -> None:
     rows = _draws(sample_envelope(200, seed=11))
     assert hashlib.sha256(repr(rows).encode()).hexdigest() == STANDARD_SEED_11_SHA256
     assert not any(s.pert.hydraulics for s in sample_envelope(200, seed=11))
@@ -61,6 +64,19 @@ def test_chunks_are_slices_of_one_draw() -> None:
     rows = [s.row() for s in whole]
     assert [r["sample"] for r in rows] == list(range(96))
     assert set(rows[0]) >= {name for name, _, _ in HYDRAULIC_RANGES}
+
+
+def test_a_slice_drawn_alone_is_that_slice_of_the_whole_draw() -> None:
+    # what lets a worker draw only its chunk's plants: the same plants for any chunking
+    for envelope in ("standard", "hydraulics"):
+        whole = sample_envelope(100, seed=3, envelope=envelope)
+        for start, stop in ((0, 1), (37, 64), (64, 100), (99, 100), (50, 50)):
+            part = sample_slice(100, 3, start, stop, envelope=envelope)
+            assert [(s.index, s.base, s.pert) for s in part] == \
+                [(s.index, s.base, s.pert) for s in whole[start:stop]]
+    assert len({s.pert.seed for s in sample_envelope(1000, seed=3)}) == 1000
+    with pytest.raises(K2GenError, match="slice"):
+        sample_slice(10, 3, 5, 11)
 
 
 def test_an_unknown_envelope_is_refused() -> None:

@@ -1,6 +1,6 @@
 """Robust by default (issue 14): the corners of docs/requirements.md §7's envelope and a fixed-seed
 campaign per shipped controller (300 plants in ``make test``, 3000 in ``make check``), with
-its default calibration, in the batch engine.
+its default calibration, in the campaign's default engine (k2gen.campaign.engine).
 
 Every shipped controller (k2_ampc, its siblings, k2_cmpc, k2_alqr and k2_mmpc, all behind
 the valve bank) must meet the criterion on at least 98 % of the runs and on every corner
@@ -14,7 +14,7 @@ import pytest
 
 from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples
-from k2gen.campaign.runner import run_chunk
+from k2gen.campaign.engine import run_chunk
 from k2gen.controllers import catalogue
 
 ROBUST = catalogue.shipped_names()
