@@ -168,7 +168,8 @@ static void run_metrics(const k2l_run *run, const k2l_level *lv, const double *p
 
 /* verdict.time_optimal of one plant at every level: U_max from rest, the true pressure */
 static void time_optimal(const k2p_params *par, const k2l_run *run, int n_levels,
-                         const k2l_level *levels, double *queue, k2l_metrics *out, int stride)
+                         const k2l_level *levels, double *queue, double *drift,
+                         k2l_metrics *out, int stride)
 {
     k2p_params quiet = *par;
     k2p_state st;
@@ -176,6 +177,8 @@ static void time_optimal(const k2p_params *par, const k2l_run *run, int n_levels
     quiet.sigma_bar = 0.0;
     quiet.quant_bar = 0.0;
     k2p_reset(&quiet, &st, queue);
+    st.drift = drift; /* filled here, for the closed-loop runs of the same plant */
+    st.drift_len = (int64_t)run->opt_steps;
     for (j = 0; j < n_levels; ++j) {
         out[j * stride].optimal_rise_ms = -1.0; /* i10 while searching */
         out[j * stride].optimal_t90_ms = -1.0;  /* i90 */
@@ -208,7 +211,8 @@ static void time_optimal(const k2p_params *par, const k2l_run *run, int n_levels
     }
 }
 
-/* every instance at every level: out[j * n + i]; traces (if not NULL) p[(j n + i) T + k] */
+/* every instance at every level: out[j * n + i]; traces (if not NULL) p[(j n + i) T + k];
+ * scratch: 3 max(n_steps, opt_steps + 1) + 2 K2P_MAX_REGIONS opt_steps doubles */
 void PFX(_chunk)(int n, const k2p_params *par, const PFX(_calib) *calibs,
                  const k2l_run *run, int n_levels, const k2l_level *levels,
                  const int64_t *ex_lo, const int64_t *ex_hi, double *queue, double *scratch,
@@ -216,9 +220,11 @@ void PFX(_chunk)(int n, const k2p_params *par, const PFX(_calib) *calibs,
 {
     int i, j, k;
     int n_steps = levels[0].n_steps;
+    int span = (n_steps > run->opt_steps + 1) ? n_steps : run->opt_steps + 1;
     double *p_run = scratch, *u_run = scratch + n_steps, *work = scratch + 2 * n_steps;
+    double *drift = scratch + 3 * span;
     for (i = 0; i < n; ++i) {
-        time_optimal(&par[i], run, n_levels, levels, queue, &out[i], n);
+        time_optimal(&par[i], run, n_levels, levels, queue, drift, &out[i], n);
         for (j = 0; j < n_levels; ++j) {
             const k2l_level *lv = &levels[j];
             k2l_metrics *m = &out[j * n + i];
@@ -233,6 +239,9 @@ void PFX(_chunk)(int n, const k2p_params *par, const PFX(_calib) *calibs,
             m->status_samples = 0;
             m->status_bits = 0U;
             k2p_reset(&par[i], &st, queue);
+            st.drift = drift;
+            st.drift_len = (int64_t)run->opt_steps;
+            st.drift_ready = 1;
             PFX(_init)(&cs, &calibs[i]);
             for (k = 0; k < n_steps; ++k) {
                 double meas;

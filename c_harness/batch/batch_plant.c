@@ -124,6 +124,9 @@ void k2p_reset(const k2p_params *par, k2p_state *st, double *queue)
     st->k = 0;
     st->draws = 0U;
     st->queue = queue;
+    st->drift = NULL;
+    st->drift_len = 0;
+    st->drift_ready = 0;
     for (i = 0; i <= par->delay; ++i) {
         queue[i] = 0.0;
     }
@@ -159,18 +162,35 @@ static void pole_gain_dz(const k2p_params *par, const k2p_state *st, double *pol
     int r, n = par->n_regions;
     int computed = 0; /* the dump pole needs pow when the pole is not a table entry */
     if (par->drifting) {
-        double frac = (double)st->k * par->ts_s;
-        double tcf, gf;
-        frac = ((K2P_DRIFT_S < frac) ? K2P_DRIFT_S : frac) / K2P_DRIFT_S;
-        tcf = par->tcf * (1.0 + par->drift_tau * frac);
-        gf = par->gf * (1.0 + par->drift_gain * frac);
+        int tabled = (st->drift != NULL) && (st->k < st->drift_len);
+        double *row = tabled ? st->drift + st->k * 2 * K2P_MAX_REGIONS : NULL;
         for (r = 0; r < n; ++r) {
-            pl[r] = exp(-par->ts_s / (par->tau0[r] * tcf));
-            gn[r] = par->steady0[r] * gf * (1.0 - pl[r]);
             z[r] = par->dz0[r] * par->dzf;
         }
-        a_pole = pl;
-        a_gain = gn;
+        if (tabled && st->drift_ready) {
+            a_pole = row;
+            a_gain = row + K2P_MAX_REGIONS;
+        } else {
+            double frac = (double)st->k * par->ts_s;
+            double tcf, gf;
+            frac = ((K2P_DRIFT_S < frac) ? K2P_DRIFT_S : frac) / K2P_DRIFT_S;
+            tcf = par->tcf * (1.0 + par->drift_tau * frac);
+            gf = par->gf * (1.0 + par->drift_gain * frac);
+            for (r = 0; r < n; ++r) {
+                /* a padded region repeats its neighbour: the same exp, computed once */
+                pl[r] = ((r > 0) && (par->tau0[r] == par->tau0[r - 1]))
+                            ? pl[r - 1] : exp(-par->ts_s / (par->tau0[r] * tcf));
+                gn[r] = par->steady0[r] * gf * (1.0 - pl[r]);
+            }
+            a_pole = pl;
+            a_gain = gn;
+            if (tabled) {
+                for (r = 0; r < n; ++r) {
+                    row[r] = pl[r];
+                    row[K2P_MAX_REGIONS + r] = gn[r];
+                }
+            }
+        }
         a_dz = z;
         computed = 1;
     }

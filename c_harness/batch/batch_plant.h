@@ -53,6 +53,13 @@ typedef struct {
     int64_t k;                          /* steps taken */
     uint64_t draws;                     /* measurements taken */
     double *queue;                      /* delay + 1 commands, the caller's memory */
+    /* optional (NULL: none): the drifting poles and gains of steps 0 .. drift_len - 1,
+     * 2 * K2P_MAX_REGIONS doubles a step, filled by the first run that takes those steps
+     * (drift_ready 0) and read by the runs after it (1), so that a plant's runs call exp
+     * once per step and region instead of once per run; the same expressions, the same bits */
+    double *drift;
+    int64_t drift_len;
+    int drift_ready;
 } k2p_state;
 
 /* draw d of the stream `seed`: a standard normal, bit-identical to k2gen.actuator.noise */

@@ -111,48 +111,50 @@ def _mix64(z: np.ndarray) -> np.ndarray:
 
 
 def _key(*words: int) -> np.uint64:
-    """One 64-bit key of a tuple of integers (chained through :func:`_mix64`)."""
-    h = np.uint64(0)
-    with np.errstate(over="ignore"):
-        for w in words:
-            h = _mix64(np.atleast_1d(h + np.uint64(w % 2**64) * _GOLDEN + _GOLDEN))[0]
-    return h
+    """One 64-bit key of a tuple of integers (chained through splitmix64's finaliser)."""
+    h, full = 0, 2**64 - 1
+    for w in words:
+        z = (h + (w % 2**64) * int(_GOLDEN) + int(_GOLDEN)) & full
+        z = ((z ^ (z >> 30)) * int(_M1)) & full
+        z = ((z ^ (z >> 27)) * int(_M2)) & full
+        h = z ^ (z >> 31)
+    return np.uint64(h)
 
 
-def _hash(key: np.uint64, index: np.ndarray) -> np.ndarray:
-    """64 bits of ``(key, index)`` for every index."""
+def _hash(key: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """64 bits of ``(key, index)`` for every index (``key`` broadcast against it)."""
     with np.errstate(over="ignore"):
         return _mix64(key ^ _mix64(index.astype(np.uint64) * _GOLDEN + _GOLDEN))
 
 
-def _permute(index: np.ndarray, n: int, key: np.uint64) -> np.ndarray:
-    """A keyed bijection of ``0 .. n - 1``, at ``index``.
+def _permute(index: np.ndarray, n: int, keys: np.ndarray) -> np.ndarray:
+    """Keyed bijections of ``0 .. n - 1``, one per row of ``keys``, at ``index``.
 
-    A balanced Feistel network on ``2 * half`` bits (at most four times ``n``), walked until
-    it lands below ``n`` (cycle walking keeps it a bijection).
+    A balanced Feistel network on ``2 * half`` bits (at most four times ``n``), one round
+    key per column of ``keys``, walked until it lands below ``n`` (cycle walking keeps it a
+    bijection). Returns ``(len(keys), len(index))``.
 
     Examples
     --------
-    >>> p = _permute(np.arange(10), 10, _key(1, 2))
-    >>> sorted(p.tolist()) == list(range(10))
+    >>> p = _permute(np.arange(10), 10, np.array([[1, 2, 3, 4]], dtype=np.uint64))
+    >>> sorted(p[0].tolist()) == list(range(10))
     True
 
     """
     half = max(1, (max(n - 1, 1).bit_length() + 1) // 2)
     mask = np.uint64((1 << half) - 1)
     shift = np.uint64(half)
-    keys = [_key(int(key), r) for r in range(FEISTEL_ROUNDS)]
-    x = index.astype(np.uint64)
+    x = np.broadcast_to(index.astype(np.uint64), (len(keys), len(index))).copy()
+    row = np.broadcast_to(np.arange(len(keys))[:, None], x.shape)
     todo = np.ones(x.shape, dtype=bool)
-    while True:
-        y = x[todo]
+    while np.any(todo):
+        y, k = x[todo], keys[row[todo]]
         left, right = y >> shift, y & mask
-        for k in keys:
-            left, right = right, left ^ (_hash(k, right) & mask)
+        for r in range(keys.shape[1]):
+            left, right = right, left ^ (_hash(k[:, r], right) & mask)
         x[todo] = (left << shift) | right
         todo &= x >= np.uint64(n)
-        if not np.any(todo):
-            return x.astype(np.int64)
+    return x.astype(np.int64)
 
 
 def unit_rows(n: int, seed: int, start: int, stop: int, dims: int) -> np.ndarray:
@@ -171,12 +173,12 @@ def unit_rows(n: int, seed: int, start: int, stop: int, dims: int) -> np.ndarray
 
     """
     index = np.arange(start, stop, dtype=np.int64)
-    out = np.empty((len(index), dims))
-    for d in range(dims):
-        strata = _permute(index, n, _key(seed, d, 1))
-        jitter = (_hash(_key(seed, d, 2), index) >> np.uint64(11)).astype(np.float64) * 2.0**-53
-        out[:, d] = (strata + jitter) / n
-    return out
+    rounds = np.array([[_key(int(_key(seed, d, 1)), r) for r in range(FEISTEL_ROUNDS)]
+                       for d in range(dims)], dtype=np.uint64)
+    strata = _permute(index, n, rounds)
+    jitter_keys = np.array([_key(seed, d, 2) for d in range(dims)], dtype=np.uint64)[:, None]
+    jitter = (_hash(jitter_keys, index[None, :]) >> np.uint64(11)).astype(np.float64) * 2.0**-53
+    return ((strata + jitter) / n).T
 
 
 def noise_seeds(seed: int, start: int, stop: int) -> np.ndarray:

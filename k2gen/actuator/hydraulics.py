@@ -36,6 +36,7 @@ HYDRAULIC_LIMITS = (
 )
 #: the effects a model file's optional ``[hydraulics]`` table may give: the valve's, line's
 #: and sensor's own properties (a leak change is an event of a run, not of the valve)
+_LIMIT_OF = {n: (lo, hi) for n, lo, hi in HYDRAULIC_LIMITS}
 MODEL_FILE_KEYS = ("fill_volume_ma_s", "dump_ratio", "flow_limit_bar_per_s", "line_freq_hz",
                    "line_damping", "sensor_filter_s")
 
@@ -49,7 +50,7 @@ def check_hydraulic(name: str, value: object) -> float:
         Naming the field and its range (the flow limit must be > 0; ``inf`` is unlimited).
 
     """
-    lo, hi = {n: (lo, hi) for n, lo, hi in HYDRAULIC_LIMITS}[name]
+    lo, hi = _LIMIT_OF[name]
     if isinstance(value, bool) or not isinstance(value, int | float) or not lo <= value <= hi:
         raise K2GenError(name, f"{lo:g} <= {name} <= {hi:g}", value)
     if name == "flow_limit_bar_per_s" and not value > 0.0:

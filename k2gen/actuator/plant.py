@@ -123,6 +123,8 @@ def with_model_hydraulics(model: HammersteinModel, pert: Perturbations) -> Pertu
     A model file's ``[hydraulics]`` are the valve's; a perturbation that sets a field (an
     envelope's draw, a corner) replaces that field.
     """
+    if not model.hydraulics:
+        return pert
     default = Perturbations()
     own = {k: v for k, v in model.hydraulics
            if getattr(pert, k) == getattr(default, k)}

@@ -87,21 +87,19 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
     plant_rows = [s.row() for s in samples]  # once per plant, not per level
     for j, level in enumerate(levels):
         to_bar = level * p_max
+        # Python floats and ints, field by field (numpy scalars one by one are slow)
+        c = {name: metrics[name][j].tolist() for name in metrics.dtype.names}
         for i, s in enumerate(samples):
-            c = metrics[j, i]
-            m = StepMetrics(0.0, to_bar, float(c["overshoot_pct"]), float(c["rise_ms"]),
-                            float(c["settle_ms"]), float(c["ess_pct_pmax"]))
-            hold = HoldMetrics(int(c["hold_samples"]), float(c["hold_p2p_bar"]),
-                               float(c["du_rms_ma"]))
-            recovery = float(c["leak_recovery_ms"])
-            lim = Limits(float(c["optimal_rise_ms"]), float(c["optimal_t90_ms"]),
-                         bool(c["reachable"]))
+            m = StepMetrics(0.0, to_bar, c["overshoot_pct"][i], c["rise_ms"][i],
+                            c["settle_ms"][i], c["ess_pct_pmax"][i])
+            hold = HoldMetrics(c["hold_samples"][i], c["hold_p2p_bar"][i], c["du_rms_ma"][i])
+            lim = Limits(c["optimal_rise_ms"][i], c["optimal_t90_ms"][i],
+                         bool(c["reachable"][i]))
             rows.append({
-                **campaign_row(plant_rows[i], s.pert, prefix, level, m, hold, recovery, lim,
-                               float(c["u_max_seen_ma"]), float(c["p_max_seen_bar"])),
-                "status_samples": int(c["status_samples"]),
-                "status_bits": int(c["status_bits"]),
+                **campaign_row(plant_rows[i], s.pert, prefix, level, m, hold,
+                               c["leak_recovery_ms"][i], lim, c["u_max_seen_ma"][i],
+                               c["p_max_seen_bar"][i]),
+                "status_samples": c["status_samples"][i],
+                "status_bits": c["status_bits"][i],
             })
     return rows
-
-

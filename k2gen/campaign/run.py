@@ -23,7 +23,13 @@ CHUNK_SAMPLES = 256
 
 @dataclass
 class CampaignResult:
-    """What a campaign wrote and how long it took."""
+    """What a campaign wrote and how long it took.
+
+    ``wall_s``: from the first chunk sent to the last one done, on workers that have loaded
+    their controllers; ``total_s``: the whole call (the cluster's start, the build, the
+    workers' start-up, the merge); ``worker_peak_rss_mb``: each worker's peak resident
+    memory at the end.
+    """
 
     results: Path
     runs: int
@@ -31,6 +37,8 @@ class CampaignResult:
     reused_chunks: int
     wall_s: float
     files: list[Path] = field(default_factory=list)
+    total_s: float = 0.0
+    worker_peak_rss_mb: dict[str, float] = field(default_factory=dict)
 
 
 @functools.lru_cache(maxsize=4)
@@ -66,6 +74,22 @@ def chunk_job(prefix: str, n_samples: int, seed: int, index: int, chunk_samples:
     rows = run_chunk(prefix, part, LEVELS, _generated(model_path, prefix), engine=engine)
     write_chunk(chunk_path(Path(out_dir), prefix, key, index), rows)
     return prefix, index, len(rows)
+
+
+def warm_worker(prefixes: list[str], model_path: str | None) -> None:
+    """Load (or build, on a worker elsewhere) every controller a campaign's chunks will run."""
+    from k2gen.native.batch import BatchController
+
+    for prefix in prefixes:
+        gen = _generated(model_path, prefix)
+        BatchController(prefix, 1, gen.directory, gen.specs.get(prefix))
+
+
+def peak_rss_mb() -> float:
+    """The peak resident memory of the calling process, MB (Linux: ``ru_maxrss`` in kB)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CHUNK_SAMPLES,
@@ -105,6 +129,7 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
     ``out_dir/results.parquet``. Results do not depend on the workers or the chunking.
     ``engine`` names the code that runs the chunks (:data:`k2gen.campaign.engine.ENGINES`).
     """
+    start = time.perf_counter()
     validate(prefixes, n_samples, model_path, soak_s, envelope, engine)
     n_chunks = -(-n_samples // chunk_samples)
     # the cluster first: an unreachable scheduler is refused before any work
@@ -124,14 +149,18 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
                 else:
                     jobs.append((prefix, n_samples, seed, index, chunk_samples,
                                  str(out_dir), model_path, key, envelope, engine))
+        # every worker loads its controllers before the clock of the chunks starts
+        client.run(warm_worker, sorted({job[0] for job in jobs}), model_path)
         t0 = time.perf_counter()
         runs = sum(min(chunk_samples, n_samples - job[3] * chunk_samples) for job in jobs)
         bar = _progress(runs * len(LEVELS), progress)
         run_all(client, chunk_job, jobs, lambda result: bar.update(result[2]))
         bar.close()
         wall = time.perf_counter() - t0
+        rss = client.run(peak_rss_mb)
     rows = merge(paths, out_dir / RESULTS)
-    return CampaignResult(out_dir / RESULTS, rows, len(jobs), reused, wall, paths)
+    return CampaignResult(out_dir / RESULTS, rows, len(jobs), reused, wall, paths,
+                          time.perf_counter() - start, rss)
 
 
 def _progress(total_runs: int, enabled: bool):

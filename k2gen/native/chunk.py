@@ -17,7 +17,7 @@ import numpy as np
 
 from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.native.batch import BatchController
-from k2gen.native.plant import fill_params, struct_dtype
+from k2gen.native.plant import fill_params, max_regions, struct_dtype
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,8 @@ def run_levels(ctrl: BatchController, plant: BatchPlant, levels: list[Level],
     ex_lo = np.array([-1 if e is None else e[0] for e in exclude], dtype=np.int64)
     ex_hi = np.array([-1 if e is None else e[1] for e in exclude], dtype=np.int64)
     queue = np.zeros(int(max(plant.constants()["delay"])) + 1)
-    scratch = np.zeros(3 * max(n_steps, run.opt_steps + 1))
+    # the runs' traces and the metrics' work, then the drift table (batch_loop.c)
+    scratch = np.zeros(3 * max(n_steps, run.opt_steps + 1) + 2 * max_regions() * run.opt_steps)
     out = ffi.new("k2l_metrics[]", n * n_levels)
     p_tr = np.zeros((n_levels, n, n_steps)) if traces else None
     u_tr = np.zeros((n_levels, n, n_steps)) if traces else None

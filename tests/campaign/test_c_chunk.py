@@ -87,6 +87,26 @@ def test_the_c_loop_is_the_numpy_loop() -> None:
     assert np.sum(~drifting) >= 16
 
 
+def test_the_chunk_s_drift_table_changes_no_bit() -> None:
+    # a chunk's runs read the drifting poles and gains its time-optimal run tabled; the C
+    # plant stepped alone computes them every step: the same traces, bit for bit
+    from k2gen.native.plant import CBatchPlant
+
+    samples = [s for s in sample_envelope(24, seed=3) if s.pert.drift_time_constant_frac][:8]
+    prefix = "k2_ampc"
+    _, p_c, u_c, ctrl = chunk_runs(prefix, samples, traces=True)
+    j = 1
+    sc = step(LEVELS[j], ctrl.spec.limits, hold_s=RUN_S)
+    plant = CBatchPlant([(s.model, s.pert) for s in samples])
+    batch = BatchController(prefix, len(samples))
+    for k, r in enumerate(sc.r_bar):
+        assert np.array_equal(plant.p_bar, p_c[j, :, k]), k
+        u, _ = batch.step(plant.measure(), np.full(len(samples), r))
+        assert np.array_equal(u, u_c[j, :, k]), k
+        plant.step(u)
+    assert len(samples) == 8
+
+
 def test_a_chunk_s_rows_do_not_depend_on_its_other_samples() -> None:
     samples = sample_envelope(20, seed=8, envelope="hydraulics")
     whole = run_chunk("k2_ampc", samples)
