@@ -1,9 +1,10 @@
 """One chunk of a campaign in one C call: controller, C plant and metrics (issue 26).
 
-Not yet the campaign's engine (:mod:`k2gen.campaign.runner` is): its plants draw their
-noise from the counter-based stream of :mod:`k2gen.actuator.noise`, with which a marginal
-corner of the envelope fails the corner test that passes with numpy's noise, so switching
-the campaign over waits for the controllers to hold that corner under any noise (issue 27).
+The engine ``c`` of :mod:`k2gen.campaign.engine` (``--engine c``), not yet the default: its
+plants draw their noise from the counter-based stream of :mod:`k2gen.actuator.noise`, with
+which a marginal corner of the envelope fails the corner test on its fixed seed (that corner
+passes or fails by its noise draw in either engine: :mod:`k2gen.studies.corner_noise`), so
+making it the default waits for controllers that hold that corner under any noise (issue 27).
 
 The closed loop, the plant and the metrics run in C (:mod:`k2gen.native.chunk`); this module
 says what is judged (the step segment, the leak's window, the windows of
