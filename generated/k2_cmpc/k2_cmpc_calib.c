@@ -40,7 +40,7 @@ const k2_cmpc_calib k2_cmpc_calib_default = {
     0.04, /* bias_gain */
     100000000.0, /* q_p */
     10000.0, /* r_dw */
-    0.0, /* r_dw_gain_ref */
+    0.002, /* r_dw_gain_ref */
     0.7, /* ref_pole */
     10000000000.0, /* rho_slack */
     0.04, /* overshoot_frac */

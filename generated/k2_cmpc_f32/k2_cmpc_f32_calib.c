@@ -40,7 +40,7 @@ const k2_cmpc_f32_calib k2_cmpc_f32_calib_default = {
     4.0e-02f, /* bias_gain */
     1.0e+08f, /* q_p */
     1.0e+04f, /* r_dw */
-    0.0e+00f, /* r_dw_gain_ref */
+    2.0e-03f, /* r_dw_gain_ref */
     7.0e-01f, /* ref_pole */
     1.0e+10f, /* rho_slack */
     4.0e-02f, /* overshoot_frac */

@@ -90,7 +90,7 @@ const k2_mmpc_calib k2_mmpc_calib_default = {
     1000.0, /* u_max_ma_10 */
     10000000000.0, /* rho_slack */
     0.04, /* overshoot_frac */
-    0.0, /* r_dw_gain_ref */
+    0.002, /* r_dw_gain_ref */
     0.5, /* p_hyst_bar */
     0.25, /* r_hyst_bar */
     0.0, /* r_open_bar */

@@ -90,7 +90,7 @@ const k2_mmpc_f32_calib k2_mmpc_f32_calib_default = {
     1.0e+03f, /* u_max_ma_10 */
     1.0e+10f, /* rho_slack */
     4.0e-02f, /* overshoot_frac */
-    0.0e+00f, /* r_dw_gain_ref */
+    2.0e-03f, /* r_dw_gain_ref */
     5.0e-01f, /* p_hyst_bar */
     2.5e-01f, /* r_hyst_bar */
     0.0e+00f, /* r_open_bar */

@@ -49,7 +49,7 @@ def law_fields() -> tuple[CalibField, ...]:
     return (
         f("q_p", 1e8, 0.0, 1e12, "1/bar^2", "pressure tracking weight Q_p", lo_open=True),
         f("r_dw", 1e4, 0.0, 1e12, "1/mA^2", "weight of the change of the current per sample"),
-        f("r_dw_gain_ref", 0.0, 0.0, 1.0, "bar/mA", "the move weight is r_dw x "
+        f("r_dw_gain_ref", 2e-3, 0.0, 1.0, "bar/mA", "the move weight is r_dw x "
           "(r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain)"),
         f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
           "(0: the reference itself at every step)", hi_open=True),

@@ -11,30 +11,34 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 
-from k2gen.actuator.envelope import sample_envelope
+from k2gen.actuator.envelope import EnvelopeSample, sample_envelope
 from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples
 from k2gen.campaign.runner import run_chunk
 
 #: plants per envelope draw, and its seed (the hydraulics page's)
 SAMPLES, SEED = 100, 27
+#: noise seeds per §7 corner for the margin column, at 50 % (where the corners are closest)
+MARGIN_SEEDS, MARGIN_SEED, MARGIN_LEVEL = 20, 5, 0.5
 
 #: per representative: the candidates, each a calibration override ({} is the default)
 CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
     "k2_ampc": ({}, {"ref_pole": 0.9}, {"meas_gain": 0.5},
-                {"ref_pole": 0.9, "meas_gain": 0.5},
-                {"ref_pole": 0.9, "meas_gain": 0.5, "bias_gain": 0.08}),
-    "k2_cmpc": ({}, {"r_dw": 1e5}, {"meas_gain": 0.5},
-                {"r_dw": 1e5, "ref_pole": 0.9, "meas_gain": 0.5}),
-    "k2_alqr": ({}, {"q_x": 0.03}, {"q_x": 0.03, "meas_gain": 0.5}),
+                {"ref_pole": 0.9, "meas_gain": 0.5}, {"gamma": 1e-6}),
+    "k2_cmpc": ({}, {"r_dw_gain_ref": 0.0}, {"r_dw_gain_ref": 0.0, "r_dw": 1e5},
+                {"meas_gain": 0.5}, {"gamma": 0.01}, {"gamma": 1e-6},
+                {"gamma": 1e-6, "ref_pole": 0.95}),
+    "k2_alqr": ({}, {"q_x": 0.1}, {"q_x": 0.03}, {"meas_gain": 0.5}),
 }
 
-HEAD = ["| controller | calibration | §7 corners failed | §7 % | stable % | quiet % "
+HEAD = ["| controller | calibration | §7 corners failed | §7 corners over noise seeds "
+        "| §7 % | stable % | quiet % "
         "| §9 holds quiet | hydraulics §7 + §8 % | §8 corners §7 + §8 | rise / time-optimal "
         "(median) |",
-        "|---|---|---|---|---|---|---|---|---|---|"]
+        "|---|---|---|---|---|---|---|---|---|---|---|"]
 
 
 def _label(cal: Mapping[str, float]) -> str:
@@ -58,6 +62,20 @@ def _corner(r: dict) -> str:
             f"gain x{r['gain_factor']:g} tau x{r['time_constant_factor']:g} at {r['level_pct']} %")
 
 
+def corner_margin(prefix: str, cal: Mapping[str, float]) -> tuple[int, int]:
+    """Passes of the 32 §7 corners at 50 %, each under :data:`MARGIN_SEEDS` noise seeds.
+
+    A corner has one noise seed; under others the same plant may fail (the closest
+    corners pass or fail by the draw): this counts how often, as a margin.
+    """
+    rng = np.random.default_rng(MARGIN_SEED)
+    seeds = [int(s) for s in rng.integers(0, 2**31 - 1, MARGIN_SEEDS)]
+    samples = [EnvelopeSample(len(seeds) * i + j, c.base, replace(c.pert, seed=s), c.model)
+               for i, c in enumerate(corner_samples()) for j, s in enumerate(seeds)]
+    rows = _reachable(run_chunk(prefix, samples, levels=(MARGIN_LEVEL,), calibration=cal))
+    return sum(bool(r["passed"]) for r in rows), len(rows)
+
+
 def candidate_line(prefix: str, cal: Mapping[str, float], holds: list) -> tuple[str, list[str]]:
     """One table line, every set measured with ``prefix`` at ``cal``; the §7 corners it fails."""
     corners = _reachable(run_chunk(prefix, corner_samples(), calibration=cal))
@@ -69,7 +87,8 @@ def candidate_line(prefix: str, cal: Mapping[str, float], holds: list) -> tuple[
     ratios = [r["rise_ms"] / r["optimal_rise_ms"] for r in std
               if math.isfinite(r["rise_ms"]) and r["optimal_rise_ms"] > 0]
     failed = [_corner(r) for r in corners if not r["passed"]]
-    line = (f"| {prefix} | {_label(cal)} | {len(failed)}/{len(corners)} "
+    passed, runs = corner_margin(prefix, cal)
+    line = (f"| {prefix} | {_label(cal)} | {len(failed)}/{len(corners)} | {passed}/{runs} "
             f"| {_pct(std, lambda r: r['passed'])} | {_pct(std, lambda r: r['stable'])} "
             f"| {_pct(std, lambda r: r['activity_ok'])} "
             f"| {sum(bool(r['activity_ok']) for r in hold_rows)}/{len(hold_rows)} "
@@ -97,8 +116,13 @@ def alternatives_lines(holds: list) -> list[str]:
         "end's pressure estimate (1: the measurement; 0.5: half of each one-step error taken "
         "in, k2gen/symbolic/valve_bank.py), `ref_pole` the reference trajectory's pole, "
         "`r_dw` k2_cmpc's move weight, `q_x` k2_alqr's pressure weight, `bias_gain` the "
-        "output bias's integral gain. *quiet %* is §9 on the standard envelope's runs. "
-        "A default changes only for a candidate that fails none of §7's corners.",
+        "output bias's integral gain, `gamma` the estimator's speed, `r_dw_gain_ref` the "
+        "valve gain below which k2_cmpc's move weight grows (docs/tuning.md §3). *quiet %* "
+        "is §9 on the standard envelope's runs. *§7 corners over noise seeds* runs every "
+        f"corner at {MARGIN_LEVEL:.0%} under {MARGIN_SEEDS} noise seeds besides its own: "
+        "the fixed-seed corners pass or fail, for some plants, by the luck of the draw, and "
+        "this column is the margin behind the first. A default changes only for a "
+        "candidate that fails none of §7's corners and does not lower that margin.",
         "",
         *HEAD,
         *lines,

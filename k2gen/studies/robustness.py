@@ -1,7 +1,8 @@
 """``make robustness``: docs/robustness.md, every shipped controller over docs/requirements.md §7.
 
 The page has the campaign of today's controllers (10,000 envelope plants x 3 levels), the
-corners of the envelope, the nominal steps against the thesis, the tuning alternatives
+corners of the envelope, the same controllers over 10,000 plants of the hydraulics envelope
+with the command activity, the nominal steps against the thesis, the tuning alternatives
 that lost, and the rates before the valve bank (a record of commit 3d819c8, kept in
 ``docs/data/robustness_before.csv``: that code is gone, so the rates cannot be rerun here).
 """
@@ -24,6 +25,7 @@ from k2gen.campaign.report import plot_maps
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.runner import run_chunk
 from k2gen.controllers import catalogue, get_spec
+from k2gen.studies.robustness_hydraulics import hydraulics_section
 
 SHIPPED = catalogue.shipped_names()
 SAMPLES, SEED = 10000, 1
@@ -191,7 +193,7 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "# Robust by default: the shipped controllers over the actuator envelope",
         "",
         "Reproduce with `make robustness` (this page and `docs/img/robustness_after_*.png`; "
-        f"about 15 min on 2 cores). The campaign is `python -m k2gen campaign --controllers "
+        f"about 30 min on 2 cores). The campaign is `python -m k2gen campaign --controllers "
         f"{','.join(SHIPPED)} --samples {SAMPLES} --seed {SEED}`: {SAMPLES} plants of "
         "docs/requirements.md §7 x steps to 25, 50 and 75 % P_max, every controller with its "
         "default calibration. Pass criterion: overshoot <= 10 %, steady-state error <= "
@@ -229,10 +231,12 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "Delay {0, 3} x lag {0, 5 ms} x gain {0.7, 1.3} x time constant {0.7, 1.3} on both "
         "base models, 0.05 bar of noise (`k2gen.campaign.corners`); 96 runs per controller, "
         "of which the reachable ones count. `tests/campaign/test_robustness.py` asserts them "
-        "and a 500-plant campaign per controller in `make test`.",
+        "and a 300-plant campaign per controller in `make test`.",
         "",
         *corner_table(),
         "",
+        *hydraulics_section(SHIPPED, SAMPLES, SEED, work_dir / "results.parquet",
+                            work_dir / "hydraulics"),
         "## Nominal steps, and the thesis",
         "",
         "k2_ampc on the identified models (no perturbation): the rise may not exceed 1.2 x "

@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from k2gen.sil import report
 from k2gen.sil.loop import Trajectory
 from k2gen.sil.metrics import step_metrics
 from k2gen.sil.report import StepRow, plot_trajectory
 from k2gen.sil.scenarios import StepSegment
+
+
+def _pyplot():
+    """pyplot, as the report imports it when it plots (a worker never loads it)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 
 def test_a_step_plot_shows_band_reference_marks_and_figures(tmp_path, monkeypatch) -> None:
@@ -20,7 +27,7 @@ def test_a_step_plot_shows_band_reference_marks_and_figures(tmp_path, monkeypatc
     seg = StepSegment(50, n, 0.0, 20.0)
     row = StepRow("k2_x", "plant", 50, step_metrics(p, seg, ts, 40.0), 30.0)
     figs = []
-    monkeypatch.setattr(report.plt, "close", figs.append)
+    monkeypatch.setattr(_pyplot(), "close", figs.append)
     path = plot_trajectory(traj, tmp_path / "run.png", "k2_x on plant: step 50 %", seg, row)
     assert path.stat().st_size > 10_000
     ax = figs[0].axes[0]
@@ -47,7 +54,7 @@ def test_a_tracking_plot_has_no_step_marks(tmp_path, monkeypatch) -> None:
     t = np.arange(n) * 1e-3
     traj = Trajectory("ramp", "plant", t, t, t, t, np.zeros(n), np.zeros(n))
     figs = []
-    monkeypatch.setattr(report.plt, "close", figs.append)
+    monkeypatch.setattr(_pyplot(), "close", figs.append)
     plot_trajectory(traj, tmp_path / "ramp.png", "ramp")
     ax = figs[0].axes[0]
     assert not ax.patches and ax.get_title() == "ramp"
