@@ -7,9 +7,10 @@
  * normalized-gradient estimate corrects its pole and gain and an output bias gives the
  * integral action; the thesis's switch (pressure and reference thresholds with hysteresis)
  * picks one of 10 controllers, whose weights, reference trajectory, slew bound and current
- * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2, solved exactly by 7 dual active-set steps;
- * controller 11 releases the clutch. The model is shared, so a hand-over is bumpless.
- * docs/mmpc.md has the thesis's bank beside it.
+ * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2 (one tuning, k2_cmpc's, for all ten by
+ * default, calibratable per controller), solved exactly by 7 dual active-set steps; controller
+ * 11 releases the clutch. The model is shared, so a hand-over is bumpless. docs/mmpc.md has
+ * the thesis's bank beside it.
  *
  * Task: call k2_mmpc_f32_step once every 0.001 s. Units: bar, mA, s.
  * Range: 0 <= out.u <= 1000.0 mA, references are used within [0, 42.0] bar.

@@ -48,7 +48,8 @@ SUMMARY = (
     "normalized-gradient estimate corrects its pole and gain and an output bias gives the "
     "integral action; the thesis's switch (pressure and reference thresholds with "
     "hysteresis) picks one of 10 controllers, whose weights, reference trajectory, slew "
-    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc}, solved exactly by "
+    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc} (one tuning, "
+    "k2_cmpc's, for all ten by default, calibratable per controller), solved exactly by "
     "{n} dual active-set steps; controller 11 releases the clutch. The model is shared, so "
     "a hand-over is bumpless. docs/mmpc.md has the thesis's bank beside it."
 )

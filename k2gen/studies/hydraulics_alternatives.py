@@ -119,7 +119,7 @@ def alternatives_lines(holds: list) -> list[str]:
         "output bias's integral gain, `gamma` the estimator's speed, `r_dw_gain_ref` the "
         "valve gain below which k2_cmpc's move weight grows (docs/tuning.md §3). *quiet %* "
         "is §9 on the standard envelope's runs. *§7 corners over noise seeds* runs every "
-        f"corner at {MARGIN_LEVEL:.0%} under {MARGIN_SEEDS} noise seeds besides its own: "
+        f"corner at {MARGIN_LEVEL:.0%} under {MARGIN_SEEDS} other noise seeds: "
         "the fixed-seed corners pass or fail, for some plants, by the luck of the draw, and "
         "this column is the margin behind the first. A default changes only for a "
         "candidate that fails none of §7's corners and does not lower that margin.",
