@@ -167,7 +167,7 @@ typedef struct {
     k2_alqr_f32_real pole_offset; /* -: estimated pole offset after this sample */
     k2_alqr_f32_real gain_factor; /* -: estimated gain factor after this sample */
     k2_alqr_f32_real bias_bar; /* bar: output bias after this sample */
-    k2_alqr_f32_real p_used; /* bar: pressure the bank used (measurement or prediction) */
+    k2_alqr_f32_real p_used; /* bar: pressure estimate the law started from (the measurement at meas_gain 1, the prediction for a rejected one) */
     k2_alqr_f32_real hypothesis; /* -: bank hypothesis in use */
     k2_alqr_f32_real pred_error; /* bar: one-step prediction error of the hypothesis in use */
 } k2_alqr_f32_out;

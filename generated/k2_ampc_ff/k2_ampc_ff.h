@@ -162,7 +162,7 @@ typedef struct {
     k2_ampc_ff_real pole_offset; /* -: estimated pole offset after this sample */
     k2_ampc_ff_real gain_factor; /* -: estimated gain factor after this sample */
     k2_ampc_ff_real bias_bar; /* bar: output bias after this sample */
-    k2_ampc_ff_real p_used; /* bar: pressure the bank used (measurement or prediction) */
+    k2_ampc_ff_real p_used; /* bar: pressure estimate the law started from (the measurement at meas_gain 1, the prediction for a rejected one) */
     k2_ampc_ff_real hypothesis; /* -: bank hypothesis in use */
     k2_ampc_ff_real pred_error; /* bar: one-step prediction error of the hypothesis in use */
     k2_ampc_ff_real p_pred; /* bar: pressure predicted for when the move starts to act */

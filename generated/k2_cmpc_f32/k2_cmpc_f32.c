@@ -1056,6 +1056,7 @@ static void k2_cmpc_f32_casadi_f0(const k2_cmpc_f32_real *const *arg, k2_cmpc_f3
   a026 = arg[31][0];
   a084 = arg[30][0];
   a085 = a026 / a022;
+  a085 = (a085 <= 1.0e+01f) ? a085 : 1.0e+01f;
   a086 = a084 * a085;
   a085 = a086 * a085;
   a084 = ((0.0e+00f < a026) ? a085 : a084) + 0.0e+00f;

@@ -1197,6 +1197,7 @@ static void k2_mmpc_casadi_f0(const k2_mmpc_real *const *arg, k2_mmpc_real *cons
   a094 = (b017 ? 1.0 : 0.0) * a094;
   a094 = a093 + a094;
   a093 = a024 / a020;
+  a093 = (a093 <= 10.0) ? a093 : 10.0;
   a095 = a094 * a093;
   a093 = a095 * a093;
   a094 = ((0.0 < a024) ? a093 : a094) + 0.0;

@@ -227,7 +227,7 @@ typedef struct {
     k2_mmpc_real pole_offset; /* -: estimated pole offset after this sample */
     k2_mmpc_real gain_factor; /* -: estimated gain factor after this sample */
     k2_mmpc_real bias_bar; /* bar: output bias after this sample */
-    k2_mmpc_real p_used; /* bar: pressure the bank used (measurement or prediction) */
+    k2_mmpc_real p_used; /* bar: pressure estimate the law started from (the measurement at meas_gain 1, the prediction for a rejected one) */
     k2_mmpc_real hypothesis; /* -: bank hypothesis in use */
     k2_mmpc_real pred_error; /* bar: one-step prediction error of the hypothesis in use */
     k2_mmpc_real active; /* -: number of the active controller, 1..11 (thesis numbering, 11 the release) */

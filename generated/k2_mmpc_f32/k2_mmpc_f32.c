@@ -1197,6 +1197,7 @@ static void k2_mmpc_f32_casadi_f0(const k2_mmpc_f32_real *const *arg, k2_mmpc_f3
   a094 = (b017 ? 1.0e+00f : 0.0e+00f) * a094;
   a094 = a093 + a094;
   a093 = a024 / a020;
+  a093 = (a093 <= 1.0e+01f) ? a093 : 1.0e+01f;
   a095 = a094 * a093;
   a093 = a095 * a093;
   a094 = ((0.0e+00f < a024) ? a093 : a094) + 0.0e+00f;

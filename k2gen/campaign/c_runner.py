@@ -2,9 +2,10 @@
 
 The engine ``c`` of :mod:`k2gen.campaign.engine` (``--engine c``), not yet the default: its
 plants draw their noise from the counter-based stream of :mod:`k2gen.actuator.noise`, with
-which a marginal corner of the envelope fails the corner test on its fixed seed (that corner
-passes or fails by its noise draw in either engine: :mod:`k2gen.studies.corner_noise`), so
-making it the default waits for controllers that hold that corner under any noise (issue 27).
+which a marginal corner of the envelope fails the corner test on its fixed seed for every
+shipped controller (those corners pass or fail by their noise draw in either engine:
+:mod:`k2gen.studies.corner_noise`, :mod:`k2gen.campaign.engine`), so making it the default
+waits for controllers that hold them under any noise (issue 27).
 
 The closed loop, the plant and the metrics run in C (:mod:`k2gen.native.chunk`); this module
 says what is judged (the step segment, the leak's window, the windows of

@@ -11,6 +11,7 @@ of its own, fixed, so the verdicts repeat.
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 from k2gen.actuator.envelope import BASE_MODELS, MAX_DELAY_SAMPLES, EnvelopeSample
 from k2gen.actuator.model import MODELS, HammersteinModel
@@ -88,3 +89,14 @@ def corner_name(sample: EnvelopeSample) -> str:
             return name
     return "-"
 
+
+
+def under_seeds(sample: EnvelopeSample, seeds: list[int], first_index: int = 0
+                ) -> list[EnvelopeSample]:
+    """``sample``'s plant once per noise seed of ``seeds``, indexed from ``first_index``.
+
+    A corner has one noise seed; the same plant under others says whether it passes by
+    the luck of the draw (:mod:`k2gen.studies.corner_noise`, docs/hydraulics.md).
+    """
+    return [EnvelopeSample(first_index + k, sample.base, replace(sample.pert, seed=s),
+                           sample.model) for k, s in enumerate(seeds)]

@@ -7,10 +7,12 @@ with the counter-based noise of :mod:`k2gen.actuator.noise`. The two draw differ
 so their rows differ run by run (not in their statistics); a campaign's key names the
 engine, so chunks of one are never taken for the other's.
 
-:data:`DEFAULT_ENGINE` stays ``numpy`` while one corner of §7's envelope (three-region,
-delay 3, lag 5 ms, gain and time constant x0.7, at 50 %) passes or fails by the luck of its
-noise draw for every shipped controller (it fails on its fixed seed with the counter-based
-noise): switching waits for controllers that hold that corner under any noise (issue 27).
+:data:`DEFAULT_ENGINE` stays ``numpy`` while the corners of §7's envelope at the
+three-region model's 21 bar boundary (50 %, delay 3, lag 5 ms, gain x0.7) pass or fail by
+the luck of their noise draw: with the counter-based noise, one of them fails on its fixed
+seed for every shipped controller (time constant x0.7 for the k2_ampc family and k2_alqr,
+x1.3 for k2_cmpc and k2_mmpc). Switching waits for controllers that hold those corners
+under any noise (issue 27; docs/hydraulics.md counts the passes over noise seeds).
 """
 
 from __future__ import annotations

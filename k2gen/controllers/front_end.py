@@ -71,7 +71,7 @@ class FrontEndResult:
 
     @property
     def p_used_bar(self) -> ca.SX:
-        """The pressure the bank used this sample (measurement or prediction)."""
+        """The pressure estimate of this sample (the measurement at ``meas_gain`` 1)."""
         return self.head[2]
 
 

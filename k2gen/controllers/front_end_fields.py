@@ -66,7 +66,8 @@ OUTPUTS = (
     Signal("pole_offset", "-", "estimated pole offset after this sample"),
     Signal("gain_factor", "-", "estimated gain factor after this sample"),
     Signal("bias_bar", "bar", "output bias after this sample"),
-    Signal("p_used", "bar", "pressure the bank used (measurement or prediction)"),
+    Signal("p_used", "bar", "pressure estimate the law started from (the measurement at "
+           "meas_gain 1, the prediction for a rejected one)"),
     Signal("hypothesis", "-", "bank hypothesis in use"),
     Signal("pred_error", "bar", "one-step prediction error of the hypothesis in use"),
 )

@@ -43,6 +43,10 @@ SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "SOLVER_FAILED", "the QP's solution was n
                        reaction="as STATE_RESTARTED: a trouble code when it repeats")
 
 
+#: the largest ``r_dw_gain_ref / g`` the move weight takes (100 x r_dw at most)
+GAIN_RATIO_MAX = 10.0
+
+
 def law_fields() -> tuple[CalibField, ...]:
     """Weights, reference trajectory and constraint settings of the QP."""
     f = CalibField
@@ -72,7 +76,8 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
     (U_max by default).
     """
     actuator = Actuator(lag_pole, current_ma)
-    ratio = c["r_dw_gain_ref"] / loc.gain
+    # bounded, so that a mis-set gain cannot make the QP's Hessian overflow in float32
+    ratio = ca.fmin(c["r_dw_gain_ref"] / loc.gain, GAIN_RATIO_MAX)
     r_dw = ca.if_else(c["r_dw_gain_ref"] > 0.0, c["r_dw"] * ratio * ratio, c["r_dw"])
     weights = QpWeights(c["q_p"], 0.0, 0.0, r_dw, c["rho_slack"], c["overshoot_frac"],
                         c["dw_max_ma"])

@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from k2gen.campaign import engine
 from k2gen.campaign.run import CHUNK_SAMPLES, run_campaign
 from k2gen.campaign.verdict import RUN_S
 from k2gen.controllers import get_spec
@@ -24,7 +25,7 @@ CAMPAIGN_SAMPLES = 10_000
 #: the longer 2-worker campaign that the 10^5-plant time is extrapolated from
 LONG_SAMPLES = 40_000
 TARGET_SAMPLES = 100_000
-LEVELS = 3
+LEVELS = len(engine.LEVELS)
 ENGINE = "c"
 #: targets of issue 26: campaign steps/s over the step's alone, 2 workers over 1, minutes
 TARGET_RATIO = {"k2_ampc": 0.5, "k2_cmpc": 0.7}
@@ -83,7 +84,8 @@ def batch_bench_markdown() -> str:
              f"`k2gen campaign` with the C chunk engine (`--engine {ENGINE}`: controller, C "
              f"plant and metrics in one C call per chunk of {CHUNK_SAMPLES} plants), on a Dask "
              "LocalCluster, "
-             f"§7's envelope, {LEVELS} levels, {RUN_S:g} s runs at 1 ms. Its steps/s (closed-loop "
+             f"§7's envelope, {LEVELS} levels, {RUN_S:g} s runs at "
+             f"{get_spec('k2_ampc').limits.ts_s * 1e3:g} ms. Its steps/s (closed-loop "
              "steps over the whole campaign call: the cluster's start, the workers' start-up, "
              "every chunk, the merge of the Parquet chunks) against the controller's step alone "
              "(`bench_main.c`, the best of three runs, measured right before the campaign). The "

@@ -14,14 +14,15 @@ time constant x0.7, at 50 %).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from k2gen.actuator.envelope import EnvelopeSample
-from k2gen.campaign.corners import corner_samples
+from k2gen.campaign.corners import corner_samples, under_seeds
 from k2gen.campaign.engine import ENGINES, run_chunk
 from k2gen.controllers import catalogue
+from k2gen.errors import K2GenError
 
 #: the corner that fails on its own seed with the counter-based noise (issue 26)
 MARGINAL = ("three-region", 3, 5e-3, 0.7, 0.7)
@@ -48,19 +49,21 @@ def corner(key: tuple = MARGINAL) -> EnvelopeSample:
         if (c.base, p.delay_samples, p.current_lag_s, p.gain_factor,
                 p.time_constant_factor) == key:
             return c
-    raise KeyError(key)
+    raise K2GenError("corner", "a (base, delay, lag_s, gain, tau) of corner_samples()", key)
 
 
 def count(prefix: str, engine: str, n_seeds: int, sample: EnvelopeSample | None = None,
           level_pct: int = MARGINAL_LEVEL_PCT) -> CornerCount:
     """The corner under its own seed and ``n_seeds - 1`` others (fixed), in ``engine``."""
+    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
+        raise K2GenError("n_seeds", "an integer >= 1", n_seeds)
     sample = sample or corner()
     rng = np.random.default_rng(SEEDS_SEED)
     seeds = [sample.pert.seed, *(int(s) for s in rng.integers(0, 2**31 - 1, n_seeds - 1))]
-    samples = [EnvelopeSample(k, sample.base, replace(sample.pert, seed=s), sample.model)
-               for k, s in enumerate(seeds)]
-    rows = sorted((r for r in run_chunk(prefix, samples, engine=engine)
+    rows = sorted((r for r in run_chunk(prefix, under_seeds(sample, seeds), engine=engine)
                    if r["level_pct"] == level_pct), key=lambda r: r["sample"])
+    if not rows or not all(r["reachable"] for r in rows):
+        raise K2GenError("level_pct", "a level the corner's plant can reach", level_pct)
     return CornerCount(prefix, engine, bool(rows[0]["passed"]),
                        sum(bool(r["passed"]) for r in rows), len(rows),
                        max(r["overshoot_pct"] for r in rows))
@@ -76,5 +79,19 @@ def main(n_seeds: int = 200) -> None:
                   f"{c.overshoot_max_pct:.1f} %", flush=True)
 
 
+def _seeds_argument(argv: list[str]) -> int:
+    """SEEDS from the command line (200 when absent); one line and exit 2 when it is bad."""
+    if len(argv) < 2:
+        return 200
+    try:
+        n = int(argv[1])
+    except ValueError:
+        n = 0
+    if n < 1:
+        print(f"corner_noise: SEEDS must be an integer >= 1, got {argv[1]!r}", file=sys.stderr)
+        raise SystemExit(2)
+    return n
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)
+    main(_seeds_argument(sys.argv))

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import replace
 
 import numpy as np
 
-from k2gen.actuator.envelope import EnvelopeSample, sample_envelope
-from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples
+from k2gen.actuator.envelope import sample_envelope
+from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples, under_seeds
 from k2gen.campaign.runner import run_chunk
 
 #: plants per envelope draw, and its seed (the hydraulics page's)
@@ -70,8 +69,8 @@ def corner_margin(prefix: str, cal: Mapping[str, float]) -> tuple[int, int]:
     """
     rng = np.random.default_rng(MARGIN_SEED)
     seeds = [int(s) for s in rng.integers(0, 2**31 - 1, MARGIN_SEEDS)]
-    samples = [EnvelopeSample(len(seeds) * i + j, c.base, replace(c.pert, seed=s), c.model)
-               for i, c in enumerate(corner_samples()) for j, s in enumerate(seeds)]
+    samples = [s for i, c in enumerate(corner_samples())
+               for s in under_seeds(c, seeds, len(seeds) * i)]
     rows = _reachable(run_chunk(prefix, samples, levels=(MARGIN_LEVEL,), calibration=cal))
     return sum(bool(r["passed"]) for r in rows), len(rows)
 
@@ -115,8 +114,8 @@ def alternatives_lines(holds: list) -> list[str]:
         f"envelope (seed {SEED}), §8's corners and §9's 12 holds. `meas_gain` is the front "
         "end's pressure estimate (1: the measurement; 0.5: half of each one-step error taken "
         "in, k2gen/symbolic/valve_bank.py), `ref_pole` the reference trajectory's pole, "
-        "`r_dw` k2_cmpc's move weight, `q_x` k2_alqr's pressure weight, `bias_gain` the "
-        "output bias's integral gain, `gamma` the estimator's speed, `r_dw_gain_ref` the "
+        "`r_dw` k2_cmpc's move weight, `q_x` k2_alqr's pressure weight, `gamma` the "
+        "estimator's speed, `r_dw_gain_ref` the "
         "valve gain below which k2_cmpc's move weight grows (docs/tuning.md §3). *quiet %* "
         "is §9 on the standard envelope's runs. *§7 corners over noise seeds* runs every "
         f"corner at {MARGIN_LEVEL:.0%} under {MARGIN_SEEDS} other noise seeds: "

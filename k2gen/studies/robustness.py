@@ -179,17 +179,9 @@ def delay_table(before: dict[tuple[str, str, int], tuple[int, int]]) -> list[str
     return lines
 
 
-def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> str:
-    """The page's text; the maps are copied into ``img_dir``."""
-    after, maps = after_rates(work_dir)
-    img_dir.mkdir(parents=True, exist_ok=True)
-    pictures = []
-    for path in maps:
-        shutil.copyfile(path, img_dir / f"robustness_after_{path.name}")
-        pictures.append(f"![after: {path.stem}](img/robustness_after_{path.name})")
-    before_pics = [f"![before: {p}_maps](img/robustness_before_{p}_maps.png)" for p in SHIPPED
-                   if (img_dir / f"robustness_before_{p}_maps.png").exists()]
-    text = [
+def intro_lines() -> list[str]:
+    """The page's title, how to reproduce it, and the pass criterion."""
+    return [
         "# Robust by default: the shipped controllers over the actuator envelope",
         "",
         "Reproduce with `make robustness` (this page and `docs/img/robustness_after_*.png`; "
@@ -201,6 +193,21 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "<= max(120 ms, 2 x its time to 90 % at U_max); a level the plant cannot hold at "
         "U_max with 5 % margin is out of reach and not counted.",
         "",
+    ]
+
+
+def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> str:
+    """The page's text; the maps are copied into ``img_dir``."""
+    after, maps = after_rates(work_dir)
+    img_dir.mkdir(parents=True, exist_ok=True)
+    pictures = []
+    for path in maps:
+        shutil.copyfile(path, img_dir / f"robustness_after_{path.name}")
+        pictures.append(f"![after: {path.stem}](img/robustness_after_{path.name})")
+    before_pics = [f"![before: {p}_maps](img/robustness_before_{p}_maps.png)" for p in SHIPPED
+                   if (img_dir / f"robustness_before_{p}_maps.png").exists()]
+    text = [
+        *intro_lines(),
         "## Pass rates, before and after",
         "",
         "Before: the controllers of commit 3d819c8 (the same command there; the record is "

@@ -23,7 +23,9 @@ The pressure the law starts from is an estimate, ``p_hat = p_h(k) + meas_gain (p
 p_h(k))`` with ``p_h`` the prediction of the hypothesis in use from the previous estimate:
 ``meas_gain`` 1 (the default) is the measurement itself; below 1 the sensor's noise reaches
 the law attenuated, at the price of trusting the model (docs/hydraulics.md measures both).
-The errors, the estimator and the bias always see the measurement.
+The estimate is also the next sample's starting point of every hypothesis's prediction and
+of the estimator's regressor; the errors, the estimator's target and the bias see the
+measurement against those predictions.
 
 :func:`predict` then runs the selected hypothesis through its delay: from the estimated
 pressure, the moves still on their way give the pressure and the acting current at the
@@ -253,9 +255,11 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
            switch_ratio: ca.SX, meas_gain: ca.SX) -> Selection:
     """One sample of the bank: acting currents, errors, the hypothesis in use.
 
-    A rejected measurement (``meas_ok`` 0) is replaced by the prediction of the hypothesis
-    in use; errors are filtered only when this and the previous pressure were measured
-    (``prev_valid``), otherwise they and the hypothesis in use are left alone.
+    The pressure estimate (:attr:`Selection.p_used`) takes ``meas_gain`` of the hypothesis
+    in use's one-step error (1: the measurement). A rejected measurement (``meas_ok`` 0) is
+    replaced by the prediction of the hypothesis in use; errors are filtered only when this
+    and the previous pressure were measured (``prev_valid``), otherwise they and the
+    hypothesis in use are left alone.
     """
     currents = []
     for d, delay in enumerate(layout.delays):
