@@ -7,10 +7,10 @@
  * normalized-gradient estimate corrects its pole and gain, an output bias gives the integral
  * action and the pressure is predicted through the delay; then every sample the condensed QP
  * over Hp = 20, Hc = 2 with current range, slew-rate and soft overshoot constraints puts the
- * predicted pressure on a first-order reference trajectory, solved exactly by 7 steps of a
- * dual active-set method, the same operations every sample. The overshoot ceiling is a
- * constraint on the predicted pressure. docs/robustness.md has the campaign that chose this
- * design.
+ * predicted pressure on a first-order reference trajectory, solved exactly by at most 7 steps
+ * of a dual active-set method (QP_INCOMPLETE says when that was not enough). The overshoot
+ * ceiling is a constraint on the predicted pressure. docs/robustness.md has the campaign that
+ * chose this design.
  *
  * Task: call k2_cmpc_step once every 0.001 s. Units: bar, mA, s.
  * Range: 0 <= out.u <= 1000.0 mA, references are used within [0, 42.0] bar.
@@ -47,6 +47,7 @@ typedef double k2_cmpc_real;
 #define K2_CMPC_STATUS_CALIB_SAFE_REACTION (1u << 3) /* the calibration has been invalid for longer than calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s */
 #define K2_CMPC_STATUS_STATE_RESTARTED (1u << 4) /* the state held a NaN, an infinity or an entry outside its range: the estimates restarted from init this sample, and the command moves from the last one at no more than safe_ramp_ma_per_s */
 #define K2_CMPC_STATUS_SOLVER_FAILED (1u << 8) /* the QP's solution was not finite although the state passed its check: the last move is held */
+#define K2_CMPC_STATUS_QP_INCOMPLETE (1u << 9) /* the QP needed more dual steps than the solver has: the move sent is the last iterate's first move clamped into [0, U_max] and the slew bound, feasible but not the optimum */
 
 /* Calibration: change in the ECU without regenerating. Each field is checked against
  * its range every step (status bit CALIB_INVALID). Relations checked as well:
@@ -150,7 +151,7 @@ typedef struct {
      * little stack and stays reentrant */
     k2_cmpc_real qp[80];
     k2_cmpc_real carry[52];
-    k2_cmpc_real iterate[2][33];
+    k2_cmpc_real iterate[2][35];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
      * and valid, the other receives the next read; a torn write is never used */
     k2_cmpc_calib calib[2];

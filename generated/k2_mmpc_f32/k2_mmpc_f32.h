@@ -7,8 +7,8 @@
  * normalized-gradient estimate corrects its pole and gain and an output bias gives the
  * integral action; the thesis's switch (pressure and reference thresholds with hysteresis)
  * picks one of 10 controllers, whose weights, reference trajectory, slew bound and current
- * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2, solved exactly by 7 dual active-set steps;
- * controller 11 releases the clutch. The model is shared, so a hand-over is bumpless.
+ * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2, solved exactly by at most 7 dual active-set
+ * steps; controller 11 releases the clutch. The model is shared, so a hand-over is bumpless.
  * docs/mmpc.md has the thesis's bank beside it.
  *
  * Task: call k2_mmpc_f32_step once every 0.001 s. Units: bar, mA, s.
@@ -46,6 +46,7 @@ typedef float k2_mmpc_f32_real;
 #define K2_MMPC_F32_STATUS_CALIB_SAFE_REACTION (1u << 3) /* the calibration has been invalid for longer than calib_hold_s: the current ramps to 0 mA at safe_ramp_ma_per_s */
 #define K2_MMPC_F32_STATUS_STATE_RESTARTED (1u << 4) /* the state held a NaN, an infinity or an entry outside its range: the estimates restarted from init this sample, and the command moves from the last one at no more than safe_ramp_ma_per_s */
 #define K2_MMPC_F32_STATUS_SOLVER_FAILED (1u << 8) /* the QP's solution was not finite although the state passed its check: the last move is held */
+#define K2_MMPC_F32_STATUS_QP_INCOMPLETE (1u << 9) /* the QP needed more dual steps than the solver has: the move sent is the last iterate's first move clamped into [0, U_max] and the slew bound, feasible but not the optimum */
 
 /* Calibration: change in the ECU without regenerating. Each field is checked against
  * its range every step (status bit CALIB_INVALID). Relations checked as well:
@@ -207,7 +208,7 @@ typedef struct {
      * little stack and stays reentrant */
     k2_mmpc_f32_real qp[80];
     k2_mmpc_f32_real carry[61];
-    k2_mmpc_f32_real iterate[2][33];
+    k2_mmpc_f32_real iterate[2][35];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
      * and valid, the other receives the next read; a torn write is never used */
     k2_mmpc_f32_calib calib[2];

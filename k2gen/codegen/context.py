@@ -165,6 +165,7 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
         "n_carry": st.prepare.size1_out(first),
         "n_it": st.prepare.size1_out(first + 1),
         "n_iter": st.n_iter,
+        "work_index": st.work_index,
         "finish_calib": [{"name": n, "index": 3 + i} for i, n in enumerate(finish_calib)],
         "finish_calib_ok": 3 + len(finish_calib),
         "n_finish_args": 4 + len(finish_calib),

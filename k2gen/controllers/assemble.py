@@ -102,7 +102,7 @@ def _step(front: FrontEnd, law: MoveLaw, prefix: str, sym: _Symbols) -> ca.Funct
     move = law.move(fe, sym.c, x_law)
     u = front.gate(move.u_ma, fe.r_bar, sym.c, sym.calib_ok)
     x_next = ca.vertcat(*front.next_state(fe, u), *move.state)
-    status = front.status(fe.meas_ok, fe.ref_ok, sym.calib_ok, move.solver_ok)
+    status = front.status(fe.meas_ok, fe.ref_ok, sym.calib_ok, move.solver_ok) + move.flags
     copied = {o for o, _ in law.outputs_from_state}
     law_outputs = [s.name for s in law.outputs if s.name not in copied]
     if len(law_outputs) != len(move.outputs):
@@ -138,7 +138,7 @@ def _stages(front: FrontEnd, law: StagedLaw, prefix: str, real: str, sym: _Symbo
                      front.past_currents(xs_front)[0])
     u = front.gate(fin.u_ma, r_bar, sym.c, sym.calib_ok)
     x_next = ca.vertcat(*front.state_after(xs_front, carried, u), *fin.state)
-    status = front.status(meas_ok, ref_ok, sym.calib_ok, fin.solver_ok)
+    status = front.status(meas_ok, ref_ok, sym.calib_ok, fin.solver_ok) + fin.flags
     finish_names = (GATE_CALIB, *law.finish_calib)
     finish = ca.Function(f"{prefix}_finish",
                          [sym.x, carry_in, it_in, *[sym.c[n] for n in finish_names],
@@ -146,4 +146,4 @@ def _stages(front: FrontEnd, law: StagedLaw, prefix: str, real: str, sym: _Symbo
                          [x_next, u, status, error_bar],
                          ["x", "carry", "it", *finish_names, "calib_ok"],
                          ["x_next", "u", "status", "pred_error"])
-    return SolverStages(prepare, iterate, law.n_iter, finish, finish_names)
+    return SolverStages(prepare, iterate, law.n_iter, finish, finish_names, prep.work_index)

@@ -32,8 +32,9 @@ SUMMARY = (
     "integral action and the pressure is predicted through the delay; then every sample "
     "the condensed QP over Hp = {hp}, Hc = {hc} with current range, slew-rate and soft "
     "overshoot constraints puts the predicted pressure on a first-order reference "
-    "trajectory, solved exactly by {n} steps of a dual active-set method, the same "
-    "operations every sample. The overshoot ceiling is a constraint on the predicted pressure. "
+    "trajectory, solved exactly by at most {n} steps of a dual active-set method "
+    "(QP_INCOMPLETE says when that was not enough). The overshoot ceiling is a "
+    "constraint on the predicted pressure. "
     "docs/robustness.md has the campaign that chose this design."
 )
 
@@ -45,11 +46,12 @@ class QpLaw:
 
     limits: Limits
     horizons: Horizons = qp_stage.DEFAULT_HORIZONS
+    real: str = "double"
     fields: tuple[CalibField, ...] = field(default_factory=qp_stage.law_fields)
     state: tuple[Signal, ...] = ()
     outputs: tuple[Signal, ...] = ()
     outputs_from_state: tuple[tuple[str, str], ...] = ()
-    status_bits: tuple[StatusBit, ...] = (qp_stage.SOLVER_BIT,)
+    status_bits: tuple[StatusBit, ...] = qp_stage.STATUS_BITS
     n_iter: int = qp_stage.N_ITERATIONS
     #: finish does not read the slew bound (the first move's range comes in the carry); it
     #: is one of finish's arguments in the generated C, kept so that C stays as it is
@@ -67,7 +69,7 @@ class QpLaw:
     def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
                 ) -> Prepared:
         """The QP from the predicted state and the solver's start."""
-        return qp_stage.solver_start(fe, c, self.horizons, self.limits)
+        return qp_stage.solver_start(fe, c, self.horizons, self.limits, self.real)
 
     def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
         """One dual active-set step."""
@@ -76,9 +78,9 @@ class QpLaw:
     def finish(self, carry: ca.SX, it: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX,
                x_law: list[ca.SX], u_hold_ma: ca.SX) -> LawResult:
         """The first move of the solution."""
-        n = self.horizons.n
-        solver_ok, u = qp_stage.applied_move(it[:n], carry, u_hold_ma, self.limits.u_max_ma)
-        return LawResult(u, solver_ok)
+        solver_ok, u, incomplete = qp_stage.applied_move(it, carry, u_hold_ma,
+                                                         self.limits.u_max_ma)
+        return LawResult(u, solver_ok, flags=qp_stage.INCOMPLETE_FLAG * incomplete)
 
 
 def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons | None = None,
@@ -89,5 +91,5 @@ def make_spec(prefix: str = "k2_cmpc", real: str = "double", horizons: Horizons 
     ``bases`` are the base models of the valve bank (by default the thesis's two).
     """
     front = FrontEnd.create(limits, qp_stage.ESTIMATOR.key, bases)
-    law = QpLaw(front.limits, horizons or qp_stage.DEFAULT_HORIZONS)
+    law = QpLaw(front.limits, horizons or qp_stage.DEFAULT_HORIZONS, real)
     return assemble(front, law, prefix, real)

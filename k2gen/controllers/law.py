@@ -46,6 +46,8 @@ class LawResult:
     outputs : list of casadi.SX
         The step's outputs of :attr:`Law.outputs` not copied from the state, in order
         (single-stage laws only: a staged step returns only the front end's).
+    flags : casadi.SX or float
+        The law's status bits after its first (bit 8), as their sum (``2**9 * b9 + ...``).
 
     """
 
@@ -53,6 +55,7 @@ class LawResult:
     solver_ok: ca.SX | None = None
     state: Sequence[ca.SX] = ()
     outputs: Sequence[ca.SX] = ()
+    flags: ca.SX | float = 0.0
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,9 @@ class Prepared:
         Name of ``data`` among prepare's outputs.
     pattern : casadi.SX or None
         A matrix whose sparsity the iteration is built for (the QP's constraint matrix).
+    work_index : int or None
+        Where the iterate holds 1 while a further iteration would change it and 0 once not:
+        the C then ends the iterations early. None: every iteration runs.
 
     """
 
@@ -79,6 +85,7 @@ class Prepared:
     data: ca.SX | None = None
     data_name: str = "data"
     pattern: ca.SX | None = None
+    work_index: int | None = None
 
 
 @runtime_checkable

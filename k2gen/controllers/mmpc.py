@@ -48,8 +48,8 @@ SUMMARY = (
     "normalized-gradient estimate corrects its pole and gain and an output bias gives the "
     "integral action; the thesis's switch (pressure and reference thresholds with "
     "hysteresis) picks one of 10 controllers, whose weights, reference trajectory, slew "
-    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc}, solved exactly by "
-    "{n} dual active-set steps; controller 11 releases the clutch. The model is shared, so "
+    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc}, solved exactly by at "
+    "most {n} dual active-set steps; controller 11 releases the clutch. The model is shared, so "
     "a hand-over is bumpless. docs/mmpc.md has the thesis's bank beside it."
 )
 
@@ -136,7 +136,8 @@ class MultiMpcLaw:
         Signal("since_switch_s", "s", "time since the active controller last changed"))
     outputs_from_state: tuple[tuple[str, str], ...] = (("active", "active"),
                                                        ("since_switch_s", "since_switch_s"))
-    status_bits: tuple[StatusBit, ...] = (qp_stage.SOLVER_BIT,)
+    real: str = "double"
+    status_bits: tuple[StatusBit, ...] = qp_stage.STATUS_BITS
     n_iter: int = qp_stage.N_ITERATIONS
     finish_calib: tuple[str, ...] = ()
     summary: str = SUMMARY.format(hp=HORIZONS.hp, hc=HORIZONS.hc, n=qp_stage.N_ITERATIONS)
@@ -166,7 +167,7 @@ class MultiMpcLaw:
         latches, weights, number = switch(x_law[:self.n_latches], c, fe.p_used_bar, fe.r_bar,
                                           self.valve)
         tuned = _picked(weights, c)
-        return qp_stage.solver_start(fe, tuned, HORIZONS, self.valve.model.limits,
+        return qp_stage.solver_start(fe, tuned, HORIZONS, self.valve.model.limits, self.real,
                                      tuned["u_max_ma"], (*latches, number))
 
     def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
@@ -178,14 +179,16 @@ class MultiMpcLaw:
         """The first move, the switch's state (frozen by an invalid calibration)."""
         n, k = HORIZONS.n, self.n_latches
         limits = self.valve.model.limits
-        solver_ok, u = qp_stage.applied_move(it[:n], carry[:n + 2], u_hold_ma, limits.u_max_ma)
+        solver_ok, u, incomplete = qp_stage.applied_move(it, carry[:n + 2], u_hold_ma,
+                                                         limits.u_max_ma)
         switched = ca.vertsplit(carry[n + 2:])
         kept = [select(calib_ok, new, old) for new, old in zip(switched, x_law[:k + 1],
                                                                strict=True)]
         active_old, since = x_law[k], x_law[k + 1]
         since_next = select(negate(kept[-1] == active_old), 0.0,
                             ca.fmin(since + limits.ts_s, SINCE_SWITCH_MAX_S))
-        return LawResult(u, solver_ok, [*kept, since_next])
+        return LawResult(u, solver_ok, [*kept, since_next],
+                         flags=qp_stage.INCOMPLETE_FLAG * incomplete)
 
 
 def make_spec(prefix: str = "k2_mmpc", real: str = "double",
@@ -199,4 +202,4 @@ def make_spec(prefix: str = "k2_mmpc", real: str = "double",
     valve = table.Valve(model or THREE_REGION_MODEL)
     front = FrontEnd.create(valve.model.limits, qp_stage.ESTIMATOR.key,
                             (model,) if model is not None else None)
-    return assemble(front, MultiMpcLaw(valve), prefix, real)
+    return assemble(front, MultiMpcLaw(valve, real=real), prefix, real)

@@ -29,18 +29,31 @@ from k2gen.symbolic.qp_scaling import Qp, inequality_form
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
-#: dual active-set steps per sample: every QP recorded in closed loop takes at most 7
-#: (docs/cmpc.md has how many take how many; beyond, the first move stays in its range)
+#: the most dual active-set steps per sample; the C ends them as soon as the QP is solved
+#: (docs/cmpc.md has how many a closed-loop QP takes; beyond, QP_INCOMPLETE is set and the
+#: first move stays in its range)
 N_ITERATIONS = 7
-#: a violation below ``tol`` counts as satisfied (scaled units: 1e-6 of U_max is 0.001 mA),
-#: far above float32's rounding of a satisfied row
+#: a violation below ``tol`` counts as satisfied (scaled units: 1e-5 of U_max is 0.01 mA);
+#: float32's rounding leaves a satisfied row up to a few 1e-6 over its bound (1e-6 flagged 57
+#: of 3610 samples of the three-region stairs as unsolved), so its tol is 1e-5
 SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
-                   "float": das.DasSettings(tol=1e-6, eps=1e-6)}
+                   "float": das.DasSettings(tol=1e-5, eps=1e-6)}
 ESTIMATOR = ESTIMATORS["ng"]
 #: the solver's status bit, the first of the law's own
 SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "SOLVER_FAILED", "the QP's solution was not finite "
                        "although the state passed its check: the last move is held",
                        reaction="as STATE_RESTARTED: a trouble code when it repeats")
+#: the QP's steps ended before its solution (docs/cmpc.md has how often)
+INCOMPLETE_BIT = StatusBit(LAW_STATUS_BIT + 1, "QP_INCOMPLETE", "the QP needed more dual "
+                           "steps than the solver has: the move sent is the last iterate's "
+                           "first move clamped into [0, U_max] and the slew bound, feasible "
+                           "but not the optimum",
+                           reaction="none for a single sample; count it: one that repeats "
+                                    "means a calibration or a valve far from those validated "
+                                    "(docs/cmpc.md): review them")
+STATUS_BITS = (SOLVER_BIT, INCOMPLETE_BIT)
+#: QP_INCOMPLETE's value in the status word
+INCOMPLETE_FLAG = float(1 << INCOMPLETE_BIT.bit)
 
 
 def law_fields() -> tuple[CalibField, ...]:
@@ -79,9 +92,11 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
 
 
 def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
-                 limits: Limits, u_ceiling_ma: ca.SX | None = None,
+                 limits: Limits, real: str, u_ceiling_ma: ca.SX | None = None,
                  carry: tuple[ca.SX, ...] = ()) -> Prepared:
     """The QP behind the front end ``fe``, packed for the solver, and the solver's start.
+
+    ``real`` is the C real type (the solver's thresholds).
 
     The carry to finish is what :func:`applied_move` needs of the QP (the column scales,
     then the first move's range: ``horizons.n + 2`` entries), then ``carry``. The slack's
@@ -93,11 +108,12 @@ def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
                    u_ceiling_ma)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     Hinv = das.inverse(qp.H)
-    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1)
+    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1, SOLVER_SETTINGS[real])
     # row 0 is the first move alone: its bounds are its range and slew, in full scale
     to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])
     return Prepared([*ca.vertsplit(to_finish), *carry], start,
-                    data=das.pack(qp.H, qp.g, G, h, Hinv), data_name="qp", pattern=G)
+                    data=das.pack(qp.H, qp.g, G, h, Hinv), data_name="qp", pattern=G,
+                    work_index=das.Layout(horizons.n).work_index)
 
 
 def iteration(name: str, prepared: Prepared, real: str) -> ca.Function:
@@ -106,24 +122,28 @@ def iteration(name: str, prepared: Prepared, real: str) -> ca.Function:
                                   SOLVER_SETTINGS[real])
 
 
-def applied_move(x_scaled: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float
-                 ) -> tuple[ca.SX, ca.SX]:
-    """Whether the solver held, and the current it asks for (before the front end's gate).
+def applied_move(it: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float
+                 ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Whether the solver held, the current it asks for and whether the QP is unsolved.
 
-    ``x_scaled`` is the solver's solution, ``to_finish`` what :func:`solver_start` handed
-    on; ``u_hold_ma`` the move held when the solver broke down.
+    ``it`` is the solver's last state, ``to_finish`` what :func:`solver_start` handed on;
+    ``u_hold_ma`` the move held when the solver broke down. The current is before the
+    front end's gate. The third is 1 when the steps ended before the solution (status bit
+    QP_INCOMPLETE): the move is then the last iterate's first move clamped into its range
+    and slew bound.
     """
-    n = x_scaled.shape[0]
-    raw = x_scaled * to_finish[:n]  # back to full-scale units
+    n = to_finish.shape[0] - 2
+    raw = it[:n] * to_finish[:n]  # back to full-scale units
     # a solver breakdown (a non-finite solution, from a corrupted state) must not reach
     # the valve: the last move is held
     solver_ok = ca.SX(1.0)
     for i in range(n):
         solver_ok = both(solver_ok, in_range(raw[i], -1e6, 1e6))
-    # a QP that needed more steps than the solver has (none recorded, docs/cmpc.md) still
-    # keeps its first move within the current range and the slew bound
+    # the last iterate of an unsolved QP is the minimizer on fewer rows than the
+    # solution's: its first move, kept within the current range and the slew bound, is sent
     first = clamp(raw[0], to_finish[n], to_finish[n + 1])
     u0 = clamp(select(solver_ok, first * u_max_ma, u_hold_ma), 0.0, u_max_ma)
+    incomplete = both(solver_ok, das.unsolved(it, n))
     # the solver lands on a closed valve only to within its accuracy: below half a mA
     # is that residue
-    return solver_ok, ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0)
+    return solver_ok, ca.if_else(u0 > CLOSED_VALVE_MA, u0, 0.0), incomplete

@@ -151,7 +151,9 @@ class SolverStages:
     ``iterate([data,] it) -> it`` (``n_iter`` times), and
     ``finish(x, carry, it, <finish_calib>..., calib_ok) -> (x_next, u, status, pred_error)``.
     ``data`` is what every iteration reads and none changes (k2_cmpc's QP); an iteration
-    that carries all it needs in its iterate (k2_alqr's doubling) has none.
+    that carries all it needs in its iterate (k2_alqr's doubling) has none. ``work_index``,
+    when not None, is the iterate's entry that is 0 once a further iteration changes nothing
+    (the C ends the iterations there; the composition here runs them all, to the same result).
     """
 
     prepare: ca.Function
@@ -159,6 +161,7 @@ class SolverStages:
     n_iter: int
     finish: ca.Function
     finish_calib: tuple[str, ...] | list[str]
+    work_index: int | None = None
 
     @property
     def has_data(self) -> bool:

@@ -1,15 +1,21 @@
-"""k2_cmpc against OSQP's generated code and DAQP, instructions per step, one run (issues 5, 15).
+"""k2_cmpc against OSQP's generated code and DAQP, instructions per step (issues 5, 15, 28).
 
 For each prediction horizon a k2_cmpc is generated (Hc = 2), run in closed loop, and the QP
 of every sample recorded. OSQP's own code generator (embedded mode 2: matrices updated every
 sample, warm-started) and DAQP's C sources then solve that same sequence; callgrind counts
-the instructions of one k2_cmpc step (estimator and QP construction included) and of one
-OSQP or DAQP solve (the QP given). OSQP runs at the loosest tolerance that keeps its first
-move within 0.1 % of U_max of DAQP's; DAQP and k2_cmpc's dual active set are exact.
+the instructions of every call (one dump per call): of a k2_cmpc step (estimator and QP
+construction included) and of one OSQP or DAQP solve (the QP given). DAQP runs twice: cold
+(``daqp_quadprog``: its workspace set up, used and freed every solve) and as a controller
+would run it (one workspace, updated every sample and warm-started from the working set of
+the previous one). A step built on the warm DAQP is counted as it would be built: k2_cmpc's
+own front end and condensing (its step with the solver's H^-1, start and steps taken out,
+:class:`FrontEndOnlyLaw`) plus the warm solve. OSQP runs at the loosest tolerance that keeps
+its first move within 0.01 mA of DAQP's; DAQP and k2_cmpc's dual active set are exact.
 """
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -17,30 +23,31 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from k2gen.actuator.model import SINGLE_MODEL
 from k2gen.actuator.plant import Plant
 from k2gen.codegen.write import controller_files, write_tree
-from k2gen.controllers import cmpc
+from k2gen.controllers import cmpc, qp_stage
+from k2gen.controllers.law import Prepared
+from k2gen.errors import K2GenError
 from k2gen.native.build import BUILD_DIR, COMMON_FLAGS, compiler
 from k2gen.native.shipped import shipped_path
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import step_sequence
-from k2gen.studies.bench import (
-    BENCH_STEPS,
-    build_bench,
-    callgrind_instructions,
-    per_step,
-)
+from k2gen.studies.bench import BENCH_STEPS, _bench_args
+from k2gen.studies.bench_costs import total_instructions
 from k2gen.studies.qp_validation import (
-    FIRST_MOVE_TOLERANCE_MA,
+    EXACT_TOLERANCE_MA,
     Stepper,
     g_sparsity,
     solve_exact,
     unpack,
 )
+from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic.qp import Horizons
+from k2gen.symbolic.qp_scaling import inequality_form
 
 HP_VALUES = (5, 10, 20, 50)
 OUT = BUILD_DIR / "qp_bench"
@@ -51,10 +58,11 @@ def horizons(hp: int) -> Horizons:
     return Horizons(hp, 2, lagged_outputs=True)
 
 
-def qp_sequence(hp: int, every: int = 4) -> list[tuple[np.ndarray, float, float]]:
+def qp_sequence(hp: int, every: int = 1) -> list[tuple[np.ndarray, float, float]]:
     """QP instances of a closed-loop run of the Hp variant, every ``every``-th sample.
 
-    The run is the 25/50/75/0 % step sequence (4000 samples): the default records 1000.
+    The run is the 25/50/75/0 % step sequence (4000 samples): the default records every
+    one, so that a warm start starts from the previous sample's.
     """
     stepper = Stepper(spec=cmpc.make_spec(horizons=horizons(hp)), horizons=horizons(hp))
     run_closed_loop(stepper, Plant(SINGLE_MODEL), step_sequence())
@@ -147,12 +155,52 @@ def osqp_tolerance(hp: int, seq, exact: np.ndarray) -> tuple[float, float]:
             # an inaccurate solve at a loose eps is what this search measures, not an error
             result = prob.solve(raise_error=False)
             worst = max(worst, abs(result.x[0] * scale - x_exact))
-        if worst <= FIRST_MOVE_TOLERANCE_MA:
+        if worst <= EXACT_TOLERANCE_MA:
             return eps, worst
     raise RuntimeError("OSQP does not reach the tolerance at eps 1e-7")
 
 
-def osqp_instructions(hp: int, seq, eps: float) -> float:
+def per_call_instructions(binary: Path, function: str, args: list[str]) -> np.ndarray:
+    """Instructions of every call of ``function`` in one run (callgrind, a dump per call)."""
+    if shutil.which("valgrind") is None:
+        raise K2GenError("valgrind", "installed (Debian package valgrind)", None)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "cg.out"
+        subprocess.run(["valgrind", "--tool=callgrind", f"--toggle-collect={function}",
+                        f"--dump-after={function}", "--dump-instr=no",
+                        f"--callgrind-out-file={out}", str(binary), *args],
+                       check=True, capture_output=True, text=True)
+        dumps = sorted(Path(tmp).glob("cg.out.*"), key=lambda f: int(f.suffix[1:]))
+        counts = [total_instructions(f.read_text()) for f in dumps]
+    # the last dump is the run's end, after the last call (nothing counted)
+    return np.asarray(counts[:-1] if counts and counts[-1] == 0 else counts, dtype=float)
+
+
+@dataclass(frozen=True)
+class Spread:
+    """Instructions per call: mean, median, 99th percentile, largest."""
+
+    mean: float
+    median: float
+    p99: float
+    max: float
+
+    @classmethod
+    def of(cls, counts: np.ndarray) -> Spread:
+        """The spread of ``counts``."""
+        return cls(float(np.mean(counts)), float(np.median(counts)),
+                   float(np.quantile(counts, 0.99)), float(np.max(counts)))
+
+    def shifted(self, by: float) -> Spread:
+        """Every figure plus ``by`` (a constant cost on every call)."""
+        return Spread(self.mean + by, self.median + by, self.p99 + by, self.max + by)
+
+    def cells(self) -> str:
+        """``mean / median / p99 / max`` for a table."""
+        return " / ".join(f"{v:.0f}" for v in (self.mean, self.median, self.p99, self.max))
+
+
+def osqp_instructions(hp: int, seq, eps: float) -> Spread:
     """Instructions per solve of OSQP's generated code on the sequence."""
     folder = OUT / f"hp{hp}" / "osqp"
     _osqp_problem(hp, seq, eps).codegen(str(folder), prefix="bq_", parameters="matrices",
@@ -164,7 +212,7 @@ def osqp_instructions(hp: int, seq, eps: float) -> float:
     subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{folder / 'inc/public'}",
                     f"-I{folder / 'inc/private'}", *map(str, sources), "-o", str(exe), "-lm"],
                    check=True, capture_output=True, text=True)
-    return callgrind_instructions(exe, "bench_osqp_solve", []) / len(seq)
+    return Spread.of(per_call_instructions(exe, "bench_osqp_solve", []))
 
 
 def daqp_sources() -> Path:
@@ -186,67 +234,176 @@ def daqp_sources() -> Path:
     return target / "csrc"
 
 
-def daqp_instructions(hp: int, seq) -> float:
-    """Instructions per solve of DAQP's C code on the sequence."""
+def _daqp_binary(hp: int, seq, driver: str) -> Path:
     folder = OUT / f"hp{hp}" / "daqp"
     folder.mkdir(parents=True, exist_ok=True)
     write_sequence_header(folder, hp, seq, "double")
     src = daqp_sources()
-    exe = folder / "daqp_bench"
-    driver = shipped_path("c_harness/qp_bench/daqp_driver.c")
+    exe = folder / Path(driver).stem
     subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder}", f"-I{src / 'include'}",
-                    *map(str, sorted((src / "src").glob("*.c"))), str(driver),
-                    "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
-    return callgrind_instructions(exe, "bench_daqp_solve", []) / len(seq)
+                    *map(str, sorted((src / "src").glob("*.c"))),
+                    str(shipped_path(f"c_harness/qp_bench/{driver}")), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True, text=True)
+    return exe
 
 
-def cmpc_instructions(hp: int, real: str) -> tuple[float, int]:
-    """Instructions per k2_cmpc step (whole controller) and the object's code bytes."""
-    prefix = "k2_cmpc" if real == "double" else "k2_cmpc_f32"
+def daqp_instructions(hp: int, seq) -> Spread:
+    """Instructions per cold solve of DAQP's C code on the sequence (``daqp_quadprog``)."""
+    exe = _daqp_binary(hp, seq, "daqp_driver.c")
+    return Spread.of(per_call_instructions(exe, "bench_daqp_solve", []))
+
+
+@dataclass(frozen=True)
+class WarmDaqp:
+    """DAQP warm-started in one workspace: instructions per solve, iterations, first moves."""
+
+    instructions: Spread
+    mean_iterations: float
+    first_moves: np.ndarray
+
+
+def daqp_warm(hp: int, seq) -> WarmDaqp:
+    """DAQP as a controller runs it on the sequence: one workspace, warm-started."""
+    exe = _daqp_binary(hp, seq, "daqp_warm_driver.c")
+    counts = per_call_instructions(exe, "bench_daqp_warm_solve", [])
+    lines = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    rows = [line.split() for line in lines.splitlines()]
+    if any(int(r[2]) < 1 for r in rows):
+        raise RuntimeError(f"warm DAQP failed on Hp = {hp}")
+    scale = np.array([sc for _, _, sc in seq])
+    return WarmDaqp(Spread.of(counts), float(np.mean([int(r[1]) for r in rows])),
+                    np.array([float(r[0]) for r in rows]) * scale)
+
+
+@dataclass(frozen=True)
+class FrontEndOnlyLaw(cmpc.QpLaw):
+    """k2_cmpc's law without its solver: the QP built and handed on, no H^-1, start or step.
+
+    What a step built on DAQP computes before the solve (the front end and the condensing,
+    the QP in the packed form DAQP reads) and after it (the move from the solution, here
+    the zero iterate): the bench adds the warm DAQP solve to its count.
+    """
+
+    n_iter: int = 0
+
+    def prepare(self, fe, c, x_law) -> Prepared:
+        """The QP, packed with a zero H^-1 (stores only), and a zero iterate."""
+        qp = qp_stage.sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
+                                fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c,
+                                self.horizons, self.limits)
+        G, h = inequality_form(qp.A, qp.lower, qp.upper, *self.horizons.inequality_rows())
+        n = self.horizons.n
+        to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])
+        return Prepared(list(ca.vertsplit(to_finish)), ca.SX.zeros(das.Layout(n).size),
+                        data=das.pack(qp.H, qp.g, G, h, ca.SX.zeros(n, n)), data_name="qp",
+                        pattern=G)
+
+
+def _step_binary(spec, hp: int, extra: tuple[str, ...] = ()) -> Path:
     folder = OUT / f"hp{hp}" / "generated"
-    spec = cmpc.make_spec(prefix=prefix, real=real, horizons=horizons(hp))
+    prefix = spec.prefix
     write_tree(folder, {f"{prefix}/{k}": v for k, v in controller_files(spec).items()})
-    binary = build_bench(prefix, OUT / f"hp{hp}", folder)
+    exe = OUT / f"hp{hp}" / f"bench_{prefix}{'_all' if extra else ''}"
+    subprocess.run([compiler(), *COMMON_FLAGS, "-g", f"-I{folder / prefix}",
+                    f"-DBENCH_PREFIX={prefix}", f'-DBENCH_HEADER="{prefix}.h"', *extra,
+                    *map(str, sorted((folder / prefix).glob("*.c"))),
+                    str(shipped_path("c_harness/bench_main.c")), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True, text=True)
+    return exe
+
+
+def _step_counts(spec, hp: int, extra: tuple[str, ...] = ()) -> np.ndarray:
+    exe = _step_binary(spec, hp, extra)
+    return per_call_instructions(exe, f"{spec.prefix}_step", _bench_args("gen", BENCH_STEPS))
+
+
+def front_end_instructions(hp: int) -> float:
+    """Mean instructions of a step without the solver (:class:`FrontEndOnlyLaw`)."""
+    from k2gen.controllers.assemble import assemble
+    from k2gen.controllers.front_end import FrontEnd
+
+    front = FrontEnd.create(None, qp_stage.ESTIMATOR.key, None)
+    spec = assemble(front, FrontEndOnlyLaw(front.limits, horizons(hp)), "k2_cmpc_front")
+    return float(np.mean(_step_counts(spec, hp)))
+
+
+@dataclass(frozen=True)
+class CmpcCost:
+    """A k2_cmpc step: instructions per step in the bench's closed loop, the bound, code."""
+
+    steps: Spread
+    bound: float
+    code_bytes: int
+
+
+def cmpc_instructions(hp: int, real: str) -> CmpcCost:
+    """k2_cmpc's whole step: per step in closed loop, the bound, the code bytes.
+
+    The bound is the largest step compiled with ``<PREFIX>_ALL_ITERATIONS`` (every dual step
+    run, to the same result).
+    """
+    prefix = "k2_cmpc" if real == "double" else "k2_cmpc_f32"
+    spec = cmpc.make_spec(prefix=prefix, real=real, horizons=horizons(hp))
+    counts = _step_counts(spec, hp)
+    bound = float(np.max(_step_counts(spec, hp, (f"-D{prefix.upper()}_ALL_ITERATIONS",))))
+    folder = OUT / f"hp{hp}" / "generated"
     obj = folder / prefix / f"{prefix}.o"
     subprocess.run([compiler(), *COMMON_FLAGS, "-c", str(folder / prefix / f"{prefix}.c"), "-o",
                     str(obj)], check=True, capture_output=True)
     size = subprocess.run(["size", str(obj)], check=True, capture_output=True, text=True)
     text_bytes = int(size.stdout.splitlines()[1].split()[0])
-    return per_step(prefix, "gen", BENCH_STEPS, binary), text_bytes
+    return CmpcCost(Spread.of(counts), bound, text_bytes)
 
 
 @dataclass(frozen=True)
 class QpBenchRow:
-    """One horizon: instructions of k2_cmpc (double, float) and of the QP solvers.
+    """One horizon: k2_cmpc (double, float), the QP solvers and the DAQP-based step.
 
-    ``cmpc_error_ma`` and ``osqp_error_ma`` are their largest first-move differences from
-    DAQP's exact solution on the sequence.
+    The errors are the largest first-move differences from DAQP's exact solution on the
+    sequence, mA; ``front_end`` is the mean step without the solver
+    (:func:`front_end_instructions`), ``daqp_step`` it plus the warm DAQP solve.
     """
 
     hp: int
-    cmpc: float
-    cmpc_f32: float
-    code_bytes: int
+    n_qps: int
+    cmpc: CmpcCost
+    cmpc_f32: CmpcCost
     cmpc_error_ma: float
-    osqp: float
+    osqp: Spread
     osqp_eps: float
     osqp_error_ma: float
-    daqp: float
+    daqp_cold: Spread
+    daqp_warm: Spread
+    daqp_warm_iterations: float
+    daqp_warm_error_ma: float
+    front_end: float
+
+    @property
+    def daqp_step(self) -> Spread:
+        """A step built on the warm DAQP: k2_cmpc's front end and condensing, the solve."""
+        return self.daqp_warm.shifted(self.front_end)
+
+    @property
+    def beats_warm_daqp(self) -> bool:
+        """Issue 28's target: mean at most the DAQP step's mean, bound at most its p99."""
+        return (self.cmpc.steps.mean <= self.daqp_step.mean
+                and self.cmpc.bound <= self.daqp_step.p99)
 
 
-def run_qp_bench(hps: tuple[int, ...] = HP_VALUES) -> list[QpBenchRow]:
-    """Measure every horizon."""
+def run_qp_bench(hps: tuple[int, ...] = HP_VALUES, every: int = 1) -> list[QpBenchRow]:
+    """Measure every horizon on every ``every``-th QP of its closed-loop run."""
     rows = []
     for hp in hps:
-        seq = qp_sequence(hp)
+        seq = qp_sequence(hp, every)
         exact = exact_first_moves(hp, seq)
         cmpc_error = float(np.max(np.abs(np.array([gen for _, gen, _ in seq]) - exact)))
         eps, osqp_error = osqp_tolerance(hp, seq, exact)
-        c64, code = cmpc_instructions(hp, "double")
-        c32, _ = cmpc_instructions(hp, "float")
-        rows.append(QpBenchRow(hp, c64, c32, code, cmpc_error,
-                               osqp_instructions(hp, seq, eps), eps, osqp_error,
-                               daqp_instructions(hp, seq)))
+        warm = daqp_warm(hp, seq)
+        rows.append(QpBenchRow(
+            hp, len(seq), cmpc_instructions(hp, "double"), cmpc_instructions(hp, "float"),
+            cmpc_error, osqp_instructions(hp, seq, eps), eps, osqp_error,
+            daqp_instructions(hp, seq), warm.instructions, warm.mean_iterations,
+            float(np.max(np.abs(warm.first_moves - exact))), front_end_instructions(hp)))
     return rows
 
 
@@ -259,40 +416,66 @@ LOST = (
 
 
 def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
-    """The bench page: one row per horizon, ratios measured in the same run."""
+    """The bench page: one row per horizon and solver, ratios measured in the same run."""
     from k2gen.controllers.qp_stage import N_ITERATIONS
 
     lines = [
         "# Bench: k2_cmpc against OSQP's generated code and DAQP",
         "",
-        "Written by `make qp-bench` (valgrind callgrind, x86-64, "
+        "Written by `make qp-bench` (valgrind callgrind, one count per call, x86-64, "
         f"`{' '.join(COMMON_FLAGS)}`). For each Hp a k2_cmpc (Hc = 2) is generated and run "
-        "in closed loop; every 4th of its QPs (1000) is recorded and solved by OSQP's code "
-        "generation (embedded mode 2, matrices updated and warm-started every sample, the "
-        "loosest eps that keeps the first move within 0.1 % of U_max) and by DAQP's C "
-        "sources (exact), called cold as `daqp_quadprog`: every solve sets up and frees its "
-        "workspace and starts from an empty working set, so DAQP's figure is its setup and a "
-        "cold solve, not what a warm-started DAQP in a controller costs (not measured here "
-        "yet). k2_cmpc counts a whole step (the calibration contract, guards, valve bank, "
-        f"estimator, QP construction, {N_ITERATIONS} dual active-set steps, the move); OSQP "
-        "counts its solve.",
+        f"in closed loop (the 25/50/75/0 % step sequence, {rows[0].n_qps} samples); the QP "
+        "of every sample is recorded and solved by",
         "",
-        "| Hp | k2_cmpc instr/step | k2_cmpc_f32 instr/step | k2_cmpc code bytes "
-        "| k2_cmpc first-move error mA | OSQP instr/solve (eps) | OSQP first-move error mA "
-        "| DAQP instr/solve | OSQP / k2_cmpc | DAQP / k2_cmpc | target |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "- DAQP's C sources cold (`daqp_quadprog`: every solve sets up and frees its "
+        "workspace, factorizes and starts from an empty working set);",
+        "- DAQP warm, as a controller runs it (`c_harness/qp_bench/daqp_warm_driver.c`: one "
+        "workspace set up before the first sample, then every sample `daqp_update_ldp` of H, "
+        "A, f and the bounds and `daqp_solve` from the previous sample's working set);",
+        "- OSQP's code generation (embedded mode 2, matrices updated and warm-started every "
+        "sample) at the loosest eps (decades) that keeps every first move within "
+        f"{EXACT_TOLERANCE_MA:g} mA of DAQP's.",
+        "",
+        "A step built on the warm DAQP is counted as one would build it: k2_cmpc's own step "
+        "without its solver (the calibration contract, guards, valve bank, estimator, the "
+        "condensed QP packed for the solver, the move; no H⁻¹, no dual start, no step: "
+        "`FrontEndOnlyLaw` in `k2gen/studies/qp_bench.py`), its mean added to every warm "
+        "solve (that part has no branch on the data). k2_cmpc counts its whole step; its "
+        f"dual active set ends as soon as the QP is solved, after at most {N_ITERATIONS} "
+        "steps, so its count varies: *bound* is the step compiled with "
+        "`K2_CMPC_ALL_ITERATIONS` (every step run, the same result), its worst case.",
+        "",
+        "Figures are instructions per call: mean / median / 99th percentile / largest.",
+        "",
+        "| Hp | solver | instructions | first-move error to DAQP mA |",
+        "|---|---|---|---|",
     ]
     for r in rows:
-        ratio, daqp_ratio = r.osqp / r.cmpc, r.daqp / r.cmpc
-        met = ratio >= 10 and daqp_ratio >= 1
-        target = (f"OSQP ≥ 10, DAQP ≥ 1 ({'met' if met else 'MISSED'})" if r.hp == 20 else "–")
-        lines.append(f"| {r.hp} | {r.cmpc:.0f} | {r.cmpc_f32:.0f} | {r.code_bytes} "
-                     f"| {r.cmpc_error_ma:.2g} | {r.osqp:.0f} ({r.osqp_eps:g}) "
-                     f"| {r.osqp_error_ma:.2g} | {r.daqp:.0f} | {ratio:.2f} | {daqp_ratio:.2f} "
-                     f"| {target} |")
+        lines += [
+            f"| {r.hp} | k2_cmpc, whole step | {r.cmpc.steps.cells()} (bound "
+            f"{r.cmpc.bound:.0f}) | {r.cmpc_error_ma:.2g} |",
+            f"| {r.hp} | k2_cmpc_f32, whole step | {r.cmpc_f32.steps.cells()} (bound "
+            f"{r.cmpc_f32.bound:.0f}) | – |",
+            f"| {r.hp} | step on warm DAQP (front end {r.front_end:.0f} + solve) "
+            f"| {r.daqp_step.cells()} | 0 |",
+            f"| {r.hp} | DAQP warm, solve alone ({r.daqp_warm_iterations:.2f} iterations) "
+            f"| {r.daqp_warm.cells()} | {r.daqp_warm_error_ma:.2g} |",
+            f"| {r.hp} | DAQP cold (`daqp_quadprog`), solve alone | {r.daqp_cold.cells()} "
+            "| 0 |",
+            f"| {r.hp} | OSQP warm (eps {r.osqp_eps:g}), solve alone | {r.osqp.cells()} "
+            f"| {r.osqp_error_ma:.2g} |",
+        ]
+    lines += ["", "## k2_cmpc against the step on warm DAQP, same run", "",
+              "| Hp | k2_cmpc mean / DAQP step mean | k2_cmpc bound / DAQP step p99 "
+              "| k2_cmpc bound / DAQP step mean | target (mean ≤ mean, bound ≤ p99) "
+              "| k2_cmpc code bytes |",
+              "|---|---|---|---|---|---|"]
+    for r in rows:
+        d = r.daqp_step
+        lines.append(f"| {r.hp} | {r.cmpc.steps.mean / d.mean:.2f} | {r.cmpc.bound / d.p99:.2f} "
+                     f"| {r.cmpc.bound / d.mean:.2f} "
+                     f"| {'met' if r.beats_warm_daqp else 'MISSED'} | {r.cmpc.code_bytes} |")
     lines += [
-        "",
-        "The first-move errors are the largest over the recorded QPs, against DAQP.",
         "",
         "## What lost (Hp = 20, x86 instructions per whole step)",
         "",
@@ -303,7 +486,11 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "The interior-point method needs the whole Newton system (all rows, both sides) "
         "every iteration and a dozen iterations for the accuracy; the dual active set "
         "touches one row per step and is exact once its steps are done. Row scaling "
-        "(unit-norm rows), which the interior-point method needed, is gone with it.",
+        "(unit-norm rows), which the interior-point method needed, is gone with it. "
+        "Running every one of the dual steps every sample (the count of the step before "
+        "issue 28) is the bound above; a warm start of the dual active set from the previous "
+        "sample's active set (docs/cmpc.md) lost too: it cost more in the preparation than "
+        "the steps it saved.",
         "",
         "Reproduce: `make qp-bench` (downloads DAQP's source distribution once into build/, "
         "nothing of it is committed).",

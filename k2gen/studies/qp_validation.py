@@ -19,12 +19,18 @@ from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL, Hamme
 from k2gen.actuator.plant import Perturbations, Plant
 from k2gen.controllers import get_spec
 from k2gen.controllers.front_end import CARRY_HEAD
-from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, law_fields, sample_qp
+from k2gen.controllers.qp_stage import (
+    DEFAULT_HORIZONS,
+    N_ITERATIONS,
+    SOLVER_SETTINGS,
+    law_fields,
+    sample_qp,
+)
 from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
 from k2gen.symbolic import dual_active_set as das
-from k2gen.symbolic.qp import Horizons
+from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 from k2gen.symbolic.qp_scaling import inequality_form
 from k2gen.symbolic.valve_bank import Local
 
@@ -221,6 +227,79 @@ def first_move_errors(instances: list[Instance]) -> tuple[np.ndarray, np.ndarray
         err_osqp.append(abs(generated_ma - x_osqp[0] * ma_per_unit))
         slack.append(x_daqp[-1])
     return np.asarray(err_daqp), np.asarray(err_osqp), np.asarray(slack)
+
+
+@cache
+def random_qp_functions(real: str = "double") -> tuple[ca.Function, ca.Function, ca.Function]:
+    """The QP of random parameters, its solver start, one solver step (``real``'s settings).
+
+    ``qp(par, wt, lag, acting, drive) -> (H, g, G, h, first move's mA per scaled unit)``,
+    ``start(...) -> (packed, it)``, ``step(packed, it) -> it``: the unit test's instances
+    (:func:`random_instance`), far from any closed loop.
+    """
+    h = DEFAULT_HORIZONS
+    par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
+    lag, acting, drive = ca.SX.sym("lag"), ca.SX.sym("acting"), ca.SX.sym("drive")
+    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
+                      h, LIMITS, Actuator(lag, acting), drive_bar=drive, ref_decay=0.7)
+    G, hv = inequality_form(qp.A, qp.lower, qp.upper, *h.inequality_rows())
+    Hinv = das.inverse(qp.H)
+    packed = das.pack(qp.H, qp.g, G, hv, Hinv)
+    settings = SOLVER_SETTINGS[real]
+    step = das.iteration_function("it", G, packed.shape[0], settings)
+    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1, settings)
+    inputs = [par, wt, lag, acting, drive]
+    return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv, qp.col_scale[0] * LIMITS.u_max_ma]),
+            ca.Function("start", inputs, [packed, it]), step)
+
+
+def random_instance(rng: np.random.Generator) -> list:
+    """Arguments of :func:`random_qp_functions`: states and weights far from a closed loop."""
+    par = [rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
+           rng.uniform(0, 1000), rng.uniform(-0.05, 0.05), rng.uniform(0, 42), 1000.0]
+    weights = [rng.choice([1e6, 1e8, 1e10]), 0.0, 0.0, rng.choice([0.0, 1e3, 1e4, 1e6]),
+               1e10, rng.uniform(0.0, 0.1), rng.uniform(5.0, 500.0)]
+    return [par, weights, rng.uniform(0.0, 0.9), rng.uniform(0, 1000), rng.uniform(-3, 1)]
+
+
+@dataclass(frozen=True)
+class IncompleteStats:
+    """How the solver's steps end on random instances, first moves against DAQP's, mA."""
+
+    n: int
+    incomplete: int
+    worst_flagged_ma: float
+    worst_unflagged_ma: float
+    steps_needed_max: int
+
+
+def random_instance_stats(n: int = 1500, seed: int = 2,
+                          n_steps: int = N_ITERATIONS) -> IncompleteStats:
+    """The solver (float64) with ``n_steps`` steps on ``n`` random instances."""
+    import daqp
+
+    f_qp, f_start, f_step = random_qp_functions()
+    rng = np.random.default_rng(seed)
+    work = das.Layout(DEFAULT_HORIZONS.n).work_index
+    flagged, unflagged, worst_need = [0.0], [0.0], 0
+    for _ in range(n):
+        args = random_instance(rng)
+        H, g, G, hv, ma = (np.asarray(ca.densify(v)) for v in f_qp(*args))
+        exact, _, flag, _ = daqp.solve(H, g.ravel(), G, hv.ravel(), np.full(len(hv), -1e30))
+        if flag < 1:
+            raise RuntimeError(f"DAQP exit flag {flag}")
+        packed, it = f_start(*args)
+        it = np.asarray(it).ravel()
+        worst_need = max(worst_need, steps_needed(f_step, np.asarray(packed).ravel(), it,
+                                                  DEFAULT_HORIZONS.n))
+        for _ in range(n_steps):
+            it = np.asarray(f_step(packed, it)).ravel()
+        # finish's clamp into the first move's range and slew: rows 0 and the first lower one
+        low = len(DEFAULT_HORIZONS.inequality_rows()[0])
+        sent = min(max(it[0], hv[low, 0] / G[low, 0]), hv[0, 0] / G[0, 0])
+        error = abs(sent - exact[0]) * float(ma.ravel()[0])
+        (flagged if it[work] else unflagged).append(error)
+    return IncompleteStats(n, len(flagged) - 1, max(flagged), max(unflagged), worst_need)
 
 
 def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMetrics,

@@ -13,9 +13,12 @@ Written without a branch, every step costs the same: its choices are products wi
 flags, exact on the finite values of the solver's own state. The active set lives in as
 many slots as there are variables (a vertex has no more active rows); a row already
 active is satisfied to rounding, far below the tolerance, so it is never picked again; and
-a step taken after convergence changes no solution. The state of one step
-(:class:`Layout`) is the primal point, the slots and the row being added.
-``docs/cmpc.md`` has the number of steps a recorded QP takes and why a fixed count suffices.
+a step taken after convergence changes nothing. The state of one step (:class:`Layout`) is
+the primal point, the slots and the row to add next: each step finds the most violated row
+of the point it leaves, so the state itself says whether the QP is solved (its ``work``
+entry, 0 once solved), which lets the C end the steps early (:func:`work_index`) and tells
+finish whether the last iterate is the solution. ``docs/cmpc.md`` has the number of steps
+a recorded QP takes and the bound used.
 """
 
 from __future__ import annotations
@@ -24,11 +27,14 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.symbolic.logic import blend, both, negate
+from k2gen.symbolic.logic import blend, both, negate, select
 
 #: an unreachable step length and violation (finite in float32 too)
 BIG = 1e30
 PIVOT_FLOOR = 1e-7
+#: the row to add next, after its normal: its bound, its multiplier so far, pending (a
+#: partial step left it), the largest violation of the point, whether a step has work
+P_REST = ("bound", "mult", "pending", "worst", "work")
 
 
 @dataclass(frozen=True)
@@ -48,8 +54,8 @@ class Layout:
     """Where each part of the solver's state sits (``n`` variables).
 
     The primal point, per slot the row's normal ``n_k``, ``H^-1 n_k``, its multiplier and
-    whether it is active (an empty slot's normal is zero), and the row being added (its
-    normal, its bound, its multiplier so far, whether a partial step left it).
+    whether it is active (an empty slot's normal is zero), and the row to add next (its
+    normal, then :data:`P_REST`).
     """
 
     n: int
@@ -64,7 +70,7 @@ class Layout:
         """Name and size of each part, in order."""
         n, k = self.n, self.slots
         return (("x", n), ("normals", k * n), ("h_normals", k * n), ("u", k),
-                ("active", k), ("p_normal", n), ("p_rest", 3))
+                ("active", k), ("p_normal", n), ("p_rest", len(P_REST)))
 
     @property
     def size(self) -> int:
@@ -72,17 +78,22 @@ class Layout:
         return sum(size for _, size in self.parts)
 
     def progress(self) -> list[int]:
-        """Entries that only a step with work changes.
+        """Entries that only a step with work changes: all, none changes without work."""
+        return list(range(self.size))
 
-        All but the row-to-add's normal and bound, which a step after convergence still
-        overwrites (nothing is pending then, so they are not used).
-        """
-        out, pos = [], 0
+    def index(self, part: str, entry: int = 0) -> int:
+        """Position of entry ``entry`` of ``part`` in the state."""
+        pos = 0
         for name, size in self.parts:
-            keep = {"p_normal": [], "p_rest": [1, 2]}.get(name, range(size))
-            out += [pos + i for i in keep]
+            if name == part:
+                return pos + entry
             pos += size
-        return out
+        raise KeyError(part)
+
+    @property
+    def work_index(self) -> int:
+        """Position of ``work``: 1 while a step would change the state, 0 once solved."""
+        return self.index("p_rest", P_REST.index("work"))
 
     def split(self, it: ca.SX) -> dict[str, list[ca.SX]]:
         """The state's parts as lists of scalars."""
@@ -162,7 +173,8 @@ def pack(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, Hinv: ca.SX) -> ca.SX:
                       ca.reshape(Hinv, -1, 1))
 
 
-def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -> ca.SX:
+def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int,
+          settings: DasSettings) -> ca.SX:
     """The first state: the cost's minimizer with the slack on its bound.
 
     The slack is the last variable, decoupled in ``H``, and row ``slack_row`` of ``G`` its
@@ -184,7 +196,14 @@ def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -
     h_normals[n - 1] = Hinv[n - 1, n - 1] * g_ss
     u = [-g[n - 1] / g_ss] + [0.0] * (k - 1)
     active = [1.0] + [0.0] * (k - 1)
-    return ca.vertcat(x, *normals, *h_normals, *u, *active, *([0.0] * n), 0.0, 0.0, 0.0)
+    worst, normal, bound = _row_to_add(G, h, ca.vertsplit(x))
+    return ca.vertcat(x, *normals, *h_normals, *u, *active, *normal, bound, 0.0, 0.0, worst,
+                      worst > settings.tol)
+
+
+def unsolved(it: ca.SX, n: int) -> ca.SX:
+    """1 when the state ``it`` is not yet the QP's solution (a step would change it)."""
+    return it[Layout(n).work_index]
 
 
 def _first(flags: list[ca.SX]) -> list[ca.SX]:
@@ -204,23 +223,18 @@ def _dot(a, b) -> ca.SX:
 def _row_to_add(G: ca.SX, h: ca.SX, x: list[ca.SX]) -> tuple[ca.SX, list[ca.SX], ca.SX]:
     """The largest violation of ``G x <= h``, the row's normal and bound (first of equals).
 
-    A running maximum keeps the row's number (exact arithmetic on small integers); the row
-    is then gathered by products with the 0/1 match of its number, which touches only
-    ``G``'s stored entries.
+    One pass over the rows keeps the worst so far with its normal and bound: a selection
+    per stored entry of ``G``, no gather by the row's number afterwards.
     """
     n, m = G.shape[1], G.shape[0]
     viol = ca.vertsplit(ca.mtimes(G, ca.vertcat(*x)) - h)
-    worst, index = viol[0], ca.SX(0)
+    rows = [[G[i, j] for j in range(n)] for i in range(m)]
+    worst, normal, bound = viol[0], rows[0], h[0]
     for i in range(1, m):
         better = viol[i] > worst
-        worst = blend(better, viol[i], worst)
-        index = blend(better, float(i), index)
-    hit = [index == i for i in range(m)]
-    normal = [ca.SX(0)] * n
-    rows, cols = G.sparsity().get_triplet()
-    for nz, (i, j) in enumerate(zip(rows, cols, strict=True)):
-        normal[j] = normal[j] + hit[i] * G.nz[nz]
-    bound = sum((hit[i] * h[i] for i in range(m)), ca.SX(0))
+        worst = ca.fmax(worst, viol[i])
+        normal = [select(better, rows[i][j], normal[j]) for j in range(n)]
+        bound = select(better, h[i], bound)
     return worst, normal, bound
 
 
@@ -229,6 +243,8 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
 
     Once no row is violated by more than ``tol`` and no row is pending, it changes nothing.
     An active row is never picked again: it is satisfied to rounding, far below ``tol``.
+    The row to add after it is found at the point it leaves (the pending one after a
+    partial step), so that the state after any step says whether it is the solution.
     """
     n = G.shape[1]
     layout = Layout(n)
@@ -237,12 +253,8 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     x, u, active = s["x"], s["u"], s["active"]
     normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
     h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
-    p_hp, p_up, pending = s["p_rest"]
-    worst, new_normal, new_bound = _row_to_add(G, h, x)
-    npv = [blend(pending, s["p_normal"][j], new_normal[j]) for j in range(n)]
-    hp = blend(pending, p_hp, new_bound)
-    up = pending * p_up
-    working = pending + negate(pending) * (worst > settings.tol)
+    rest = dict(zip(P_REST, s["p_rest"], strict=True))
+    npv, hp, up, working = s["p_normal"], rest["bound"], rest["mult"], rest["work"]
 
     # the step directions: primal z = H^-1 n_p - H^-1 N r in the null space of the active
     # normals, dual r = (N' H^-1 N)^-1 N' H^-1 n_p on the active multipliers; an empty
@@ -290,8 +302,14 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
         out["h_normals"] += [h_normals[k][j] * keep + add[k] * h_np[j] for j in range(n)]
         out["u"].append(u_new[k] * keep + add[k] * up_new)
         out["active"].append(active[k] + add[k] - remove[k])
+    # the next row to add: the same one after a partial step, else the new point's worst;
+    # after a step without work both are what they were
+    worst, new_normal, new_bound = _row_to_add(G, h, x_new)
+    next_normal = [select(partial, npv[j], new_normal[j]) for j in range(n)]
+    work_next = ca.fmax(partial, worst > settings.tol)
     return ca.vertcat(*out["x"], *out["normals"], *out["h_normals"], *out["u"],
-                      *out["active"], *npv, hp, up_new, partial)
+                      *out["active"], *next_normal, select(partial, hp, new_bound),
+                      partial * up_new, partial, worst, work_next)
 
 
 def iteration_function(name: str, G: ca.SX, n_qp: int, settings: DasSettings) -> ca.Function:

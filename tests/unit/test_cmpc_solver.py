@@ -11,9 +11,10 @@ import pytest
 
 from k2gen.actuator.model import LIMITS, SINGLE_MODEL, THREE_REGION_MODEL
 from k2gen.actuator.plant import Plant
-from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, SOLVER_SETTINGS
+from k2gen.controllers.qp_stage import DEFAULT_HORIZONS
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import stairs, step_sequence
+from k2gen.studies.qp_validation import random_instance, random_qp_functions
 from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 from k2gen.symbolic.qp_scaling import inequality_form
@@ -102,27 +103,12 @@ def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
 
 
 def _das_functions():
-    h = DEFAULT_HORIZONS
-    par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
-    lag, acting, drive = ca.SX.sym("lag"), ca.SX.sym("acting"), ca.SX.sym("drive")
-    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
-                      h, LIMITS, Actuator(lag, acting), drive_bar=drive, ref_decay=0.7)
-    G, hv = inequality_form(qp.A, qp.lower, qp.upper, *h.inequality_rows())
-    Hinv = das.inverse(qp.H)
-    packed = das.pack(qp.H, qp.g, G, hv, Hinv)
-    step = das.iteration_function("it", G, packed.shape[0], SOLVER_SETTINGS["double"])
-    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1)
-    inputs = [par, wt, lag, acting, drive]
-    return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv]),
-            ca.Function("start", inputs, [packed, it]), step)
+    f_qp, f_start, f_step = random_qp_functions()
+    inputs = f_qp.sx_in()
+    return (ca.Function("qp4", inputs, f_qp.call(inputs)[:4]), f_start, f_step)
 
 
-def _random_instance(rng):
-    par = [rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
-           rng.uniform(0, 1000), rng.uniform(-0.05, 0.05), rng.uniform(0, 42), 1000.0]
-    weights = [rng.choice([1e6, 1e8, 1e10]), 0.0, 0.0, rng.choice([0.0, 1e3, 1e4, 1e6]),
-               1e10, rng.uniform(0.0, 0.1), rng.uniform(5.0, 500.0)]
-    return [par, weights, rng.uniform(0.0, 0.9), rng.uniform(0, 1000), rng.uniform(-3, 1)]
+_random_instance = random_instance
 
 
 #: steps that every random instance below needs (the closed loop's need at most
@@ -223,3 +209,47 @@ def test_a_corrupted_state_restarts_without_a_jump(prefix: str) -> None:
         assert bool(status & 16) == (k == 0) and not status & 256 and np.isfinite(u)
         assert abs(u - u_prev) <= ramp_ma * (1 + 1e-6)
     assert abs(plant.p_bar - 10.0) < 0.1
+
+
+def test_qp_incomplete_flags_every_unsolved_qp_and_only_those() -> None:
+    from k2gen.controllers.qp_stage import N_ITERATIONS
+    from k2gen.studies.qp_validation import steps_needed
+
+    f_qp, f_start, f_step = _das_functions()
+    n = DEFAULT_HORIZONS.n
+    work = das.Layout(n).work_index
+    rng = np.random.default_rng(2)
+    seen = {True: 0, False: 0}
+    for _ in range(200):
+        packed, it = f_start(*_random_instance(rng))
+        need = steps_needed(f_step, np.asarray(packed).ravel(), np.asarray(it).ravel(), n)
+        for _ in range(N_ITERATIONS):
+            it = f_step(packed, it)
+        incomplete = bool(np.asarray(it).ravel()[work])
+        assert incomplete == (need > N_ITERATIONS), need
+        seen[incomplete] += 1
+    # the instances have both kinds, so that the flag is tested both ways
+    assert seen[True] > 0 and seen[False] > 0
+
+
+def test_an_unsolved_qp_sets_qp_incomplete_and_sends_a_clamped_move() -> None:
+    from k2gen.controllers import get_spec
+    from k2gen.controllers.qp_stage import INCOMPLETE_BIT
+    from k2gen.studies.qp_validation import Stepper
+
+    # a jump from rest to 75 %: the first move wants U_max, the slew bound allows 100 mA;
+    # stopped before its first step, the iterate is the unconstrained minimizer
+    spec = get_spec("k2_cmpc")
+    st = spec.solver
+    stepper = Stepper(spec=spec)
+    qp, carry, it = st.prepare(stepper.x, *stepper.calib, 1.0, 0.0, 0.75 * LIMITS.p_max_bar)
+    unconstrained = float(np.asarray(it).ravel()[0])
+    _, u, status, _ = st.finish(stepper.x, carry, it, *stepper.finish_calib, 1.0)
+    assert int(status) & (1 << INCOMPLETE_BIT.bit)
+    assert unconstrained * float(np.asarray(carry).ravel()[4]) * LIMITS.u_max_ma > 100.0
+    assert float(u) == pytest.approx(spec.calibration()["dw_max_ma"])
+    for _ in range(st.n_iter):
+        it = st.iterate(qp, it)
+    _, u, status, _ = st.finish(stepper.x, carry, it, *stepper.finish_calib, 1.0)
+    assert not int(status) & (1 << INCOMPLETE_BIT.bit)
+    assert float(u) == pytest.approx(100.0, abs=1e-6)
