@@ -30,9 +30,11 @@ from k2gen.symbolic.qp_scaling import Qp, inequality_form
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
 #: the most dual active-set steps per sample; the C ends them as soon as the QP is solved
-#: (docs/cmpc.md has how many a closed-loop QP takes; beyond, QP_INCOMPLETE is set and the
-#: first move stays in its range)
-N_ITERATIONS = 7
+#: (most samples need none). On 10^4 plants of each envelope at three levels none of the
+#: campaign's closed loops needs more (at 16, 2 of the hydraulic envelope's 30,000 runs do;
+#: the standard envelope needs at most 14): docs/cmpc.md. Beyond, QP_INCOMPLETE is set and
+#: the first move stays in its range
+N_ITERATIONS = 20
 #: a violation below ``tol`` counts as satisfied (scaled units: 1e-5 of U_max is 0.01 mA);
 #: float32's rounding leaves a satisfied row up to a few 1e-6 over its bound (1e-6 flagged 57
 #: of 3610 samples of the three-region stairs as unsolved), so its tol is 1e-5

@@ -302,6 +302,60 @@ def random_instance_stats(n: int = 1500, seed: int = 2,
     return IncompleteStats(n, len(flagged) - 1, max(flagged), max(unflagged), worst_need)
 
 
+@dataclass(frozen=True)
+class EnvelopeIncomplete:
+    """Closed-loop runs on envelope plants (every plant at every level) with QP_INCOMPLETE."""
+
+    envelope: str
+    n_iter: int
+    plants: int
+    runs: int
+    runs_incomplete: int
+    runs_solver_failed: int
+
+
+#: the bound on the steps before issue 28, measured beside today's
+OLD_N_ITERATIONS = 7
+
+
+def _with_steps(n_iter: int):
+    """k2_cmpc with at most ``n_iter`` dual steps, generated under build/ (its Generated)."""
+    from dataclasses import replace
+
+    from k2gen.codegen.write import controller_files, write_tree
+    from k2gen.controllers.assemble import assemble
+    from k2gen.controllers.cmpc import QpLaw
+    from k2gen.controllers.front_end import FrontEnd
+    from k2gen.controllers.qp_stage import ESTIMATOR
+    from k2gen.native.build import BUILD_DIR
+    from k2gen.sil.suite import Generated
+
+    front = FrontEnd.create(None, ESTIMATOR.key, None)
+    spec = assemble(front, replace(QpLaw(front.limits), n_iter=n_iter), PREFIX)
+    folder = BUILD_DIR / "cmpc_validation" / f"steps{n_iter}"
+    write_tree(folder, {f"{PREFIX}/{k}": v for k, v in controller_files(spec).items()})
+    return Generated(folder, {PREFIX: spec})
+
+
+def envelope_incomplete(envelope: str, n_plants: int = 10_000, seed: int = 1,
+                        n_iter: int = N_ITERATIONS, chunk: int = 500) -> EnvelopeIncomplete:
+    """How many of the campaign's closed loops set QP_INCOMPLETE (and SOLVER_FAILED).
+
+    The campaign's C, plants and levels, k2_cmpc with at most ``n_iter`` dual steps.
+    """
+    from k2gen.actuator.envelope import sample_envelope
+    from k2gen.campaign.c_runner import run_chunk
+    from k2gen.controllers.qp_stage import INCOMPLETE_BIT, SOLVER_BIT
+
+    generated = _with_steps(n_iter)
+    samples = sample_envelope(n_plants, seed, None, envelope)
+    bits = [row["status_bits"] for i in range(0, n_plants, chunk)
+            for row in run_chunk(PREFIX, samples[i:i + chunk], generated=generated)]
+    return EnvelopeIncomplete(envelope, n_iter, n_plants, len(bits),
+                              sum(1 for b in bits if b >> INCOMPLETE_BIT.bit & 1),
+                              sum(1 for b in bits if b >> SOLVER_BIT.bit & 1))
+
+
 def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMetrics,
                                                                         StepMetrics]:
     """Step metrics of the closed loop with the generated solver and with the exact QP."""
@@ -317,14 +371,15 @@ def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMet
 
 def validation_markdown() -> str:
     """Run the whole validation and return docs/cmpc.md."""
-    from k2gen.controllers.qp_stage import N_ITERATIONS
-
     runs = recorded_runs(count_steps=True)
     instances = recorded_instances(runs=runs)
     err_daqp, err_osqp, _ = first_move_errors(instances)
     edges = edge_instances()
     counts = np.asarray([k for stepper in runs for k in stepper.steps])
-    hist = np.bincount(counts, minlength=N_ITERATIONS + 1)
+    hist = np.bincount(counts)
+    rnd = random_instance_stats()
+    envs = [envelope_incomplete(e, n_iter=k) for e in ("standard", "hydraulics")
+            for k in (N_ITERATIONS, OLD_N_ITERATIONS)]
     lines = [
         "# k2_cmpc: the generated QP solver against OSQP and DAQP",
         "",
@@ -333,13 +388,15 @@ def validation_markdown() -> str:
         f"{N_ITERATIONS} steps of Goldfarb and Idnani's dual active-set method per sample; "
         "OSQP (eps 1e-10, polished) and DAQP solve the same scaled QP exactly.",
         "",
-        "## The operation count, and why a fixed number of steps",
+        "## The operation count, and the bound on the steps",
         "",
-        "Every sample runs the same code: prepare (front end, QP, the solver's first "
-        f"state), then {N_ITERATIONS} dual steps, then finish. A step has no branch: its "
-        "choices are products with 0/1 flags, and a step after convergence changes no "
-        "solution. So the operation count is a constant of generation (the x86 and "
-        "Cortex-M counts of `make bench` and `make ecu` are the same every sample).",
+        "Every sample runs prepare (front end, QP, the solver's first state), then at most "
+        f"{N_ITERATIONS} dual steps, then finish. A step has no branch on the data beyond "
+        "its selections, and each finds the row to add at the point it leaves, so the "
+        "solver's state says whether the QP is solved: the C ends the steps there (a step "
+        "after convergence would change nothing). The step's count therefore varies with "
+        "the steps taken; its worst case is the count with every step run (`make qp-bench` "
+        "measures both).",
         "",
         "The dual method starts from the cost's minimizer with the slack on its bound, which "
         "is dual feasible, and every step either adds the most violated row (a full step) "
@@ -349,7 +406,7 @@ def validation_markdown() -> str:
         "length, so (degenerate steps of zero length aside) no active set comes back and the "
         "method ends in finitely many steps, at the exact solution. A general "
         "bound is the number of active sets (rows of at most 3 out of "
-        f"{g_sparsity().size1()}), far beyond any that occurs; the count used is measured "
+        f"{g_sparsity().size1()}), far beyond any that occurs; the bound used is measured "
         f"instead. Over every sample of the recorded runs ({len(counts)} QPs), the steps "
         "that changed the solution:",
         "",
@@ -357,11 +414,33 @@ def validation_markdown() -> str:
         "|---|" + "---|" * len(hist),
         "| QPs | " + " | ".join(str(int(v)) for v in hist) + " |",
         "",
-        f"None needs more than {int(counts.max())}; the generated code runs "
-        f"{N_ITERATIONS}. A QP that needed more (none recorded; random states far from a "
-        "closed loop do, `tests/unit/test_cmpc_solver.py`) would end on the minimizer of "
-        "fewer rows: finish then clamps the first move into its range and slew bound "
-        "(`k2gen/controllers/qp_stage.py`), so the valve never sees a move outside them.",
+        "## When the steps run out: QP_INCOMPLETE",
+        "",
+        "When the QP needs more steps than the solver has, status bit 9 (`QP_INCOMPLETE`) "
+        "is set and the move sent is the last iterate's first move (the minimizer on fewer "
+        "rows than the solution's) clamped into its current range [0, U_max] and its slew "
+        "bound (`k2gen/controllers/qp_stage.py`: `applied_move`): feasible, never silently "
+        "taken for the optimum. How often, on",
+        "",
+        f"- {rnd.n} random instances of the unit test's generator (`random_instance`: "
+        "states and weights far from any closed loop), float64, first moves against DAQP's;",
+        "- the campaign's closed loops (its C, `k2gen.campaign.c_runner`) on "
+        f"{envs[0].plants} plants of each envelope, each at the three levels:",
+        "",
+        "| QPs | incomplete | largest first-move error, flagged mA "
+        "| largest first-move error, not flagged mA (target 1e-06) |",
+        "|---|---|---|---|",
+        f"| random instances ({rnd.n}, at most {rnd.steps_needed_max} steps needed) "
+        f"| {rnd.incomplete} ({100 * rnd.incomplete / rnd.n:.1f} %) "
+        f"| {rnd.worst_flagged_ma:.3g} | {rnd.worst_unflagged_ma:.3g} |",
+        *[f"| envelope `{e.envelope}`, at most {e.n_iter} steps: {e.runs} runs "
+          f"| {e.runs_incomplete} runs with QP_INCOMPLETE ({e.runs_solver_failed} with "
+          "SOLVER_FAILED) | – | – |" for e in envs],
+        "",
+        f"The {OLD_N_ITERATIONS} steps of the solver before issue 28 are measured beside "
+        f"today's {N_ITERATIONS} on the same plants: where its rows show runs, it sent those "
+        "unsolved moves without a word. The first-move error of a flagged move on the "
+        "envelopes is not measured: the campaign's C reports the status bits, not the QPs.",
         "",
         f"## {len(instances)} QP instances recorded from closed-loop runs",
         "",

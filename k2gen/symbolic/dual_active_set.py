@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.symbolic.logic import blend, both, negate, select
+from k2gen.symbolic.logic import both, negate, select
 
 #: an unreachable step length and violation (finite in float32 too)
 BIG = 1e30
@@ -261,7 +261,8 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     # slot has a unit diagonal and no coupling, so its r is 0
     Hi = [[Hinv[i, j] for j in range(n)] for i in range(n)]
     h_np = [_dot(Hi[i], npv) for i in range(n)]
-    b = [_dot(normals[k], h_np) * active[k] for k in range(k_slots)]
+    # an empty slot's normal is zero, so is its entry of b
+    b = [_dot(normals[k], h_np) for k in range(k_slots)]
     M = ca.SX(k_slots, k_slots)
     for j in range(k_slots):
         for k in range(j + 1):
@@ -274,20 +275,21 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     curvature = _dot(z, npv)
 
     eps = settings.eps
-    ratios = [blend(both(active[k], r[k] > eps), u[k] / blend(r[k] > eps, r[k], 1.0), BIG)
+    ratios = [select(both(active[k], r[k] > eps), u[k] / select(r[k] > eps, r[k], 1.0), BIG)
               for k in range(k_slots)]
     t_dual = ratios[0]
     for q in ratios[1:]:
         t_dual = ca.fmin(t_dual, q)
     curved = curvature > eps
-    t_primal = blend(curved, (_dot(npv, x) - hp) / blend(curved, curvature, 1.0), BIG)
+    t_primal = select(curved, (_dot(npv, x) - hp) / select(curved, curvature, 1.0), BIG)
     primal_first = t_primal <= t_dual
     full = both(working, primal_first)
     partial = both(working, negate(primal_first))
-    t = working * ca.fmin(t_dual, t_primal)
+    t = select(working, ca.fmin(t_dual, t_primal), 0.0)
 
     x_new = [x[i] - t * z[i] for i in range(n)]
-    u_new = [(u[k] - t * r[k]) * active[k] for k in range(k_slots)]
+    # an empty slot has u = 0 and r = 0, so it keeps u = 0
+    u_new = [u[k] - t * r[k] for k in range(k_slots)]
     up_new = up + t
     # a full step puts the row into the first free slot, a partial one empties the slot
     # whose multiplier reached zero first
@@ -318,9 +320,19 @@ def iteration_function(name: str, G: ca.SX, n_qp: int, settings: DasSettings) ->
     qp_in = ca.SX.sym("qp", n_qp)
     it_in = ca.SX.sym("it", Layout(n).size)
     nnz = G.nnz()
-    G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
+    # entries of G that are one expression in the QP (the slack's column of the output
+    # rows) are read once, so that their products with the point are shared
+    first_of = []
+    for k in range(nnz):
+        same = [j for j in range(k) if ca.is_equal(G.nz[j], G.nz[k], 3)]
+        first_of.append(same[0] if same else k)
+    G_in = ca.SX(G.sparsity(), ca.vertcat(*[qp_in[n * n + n + j] for j in first_of]))
     h_in = qp_in[n * n + n + nnz:n * n + n + nnz + m]
+    # the slack is decoupled (:func:`start` checks it): so is it in H^-1
     Hinv = ca.reshape(qp_in[n * n + n + nnz + m:], n, n)
+    for j in range(n - 1):
+        Hinv[j, n - 1] = 0.0
+        Hinv[n - 1, j] = 0.0
     return ca.Function(name, [qp_in, it_in],
                        [ca.densify(step(Hinv, G_in, h_in, it_in, settings))],
                        ["qp", "it"], ["it_next"])

@@ -1,7 +1,9 @@
-"""Issue 15's targets, measured in one run: a whole k2_cmpc step (Hp = 20) costs at most a
-tenth of the instructions of OSQP's generated code solving the same QPs, and no more than
-DAQP's exact solve alone, at a first move at least as close to the exact solution.
-Instruction counts under callgrind do not depend on load."""
+"""Issues 15 and 28, measured in one run at Hp = 20: a k2_cmpc step costs at most a tenth of
+the instructions of OSQP's generated code solving the same QPs, at a first move at least as
+close to the exact solution, and on average no more than a step built on DAQP warm-started
+in one workspace (k2_cmpc's own front end and condensing plus the solve); its bound (every
+dual step run) is at least every step measured. Instruction counts under callgrind do not
+depend on load."""
 
 from __future__ import annotations
 
@@ -15,8 +17,9 @@ pytest.importorskip("daqp")
 
 from k2gen.studies.qp_bench import (  # noqa: E402
     cmpc_instructions,
-    daqp_instructions,
+    daqp_warm,
     exact_first_moves,
+    front_end_instructions,
     osqp_instructions,
     osqp_tolerance,
     qp_sequence,
@@ -25,20 +28,23 @@ from k2gen.studies.qp_bench import (  # noqa: E402
 HP = 20
 
 
-#: QPs of the 4000-sample step sequence: every 64th (62) in ``make test``, every 16th (250)
+#: QPs of the 4000-sample step sequence: every 64th (63) in ``make test``, every 16th (251)
 #: in ``make check``
 EVERY = [64, pytest.param(16, marks=pytest.mark.slow)]
 
 
 @pytest.mark.parametrize("every", EVERY)
-def test_ten_times_fewer_instructions_than_osqp_and_no_more_than_daqp_at_hp20(every) -> None:
+def test_cheaper_than_osqp_and_than_a_step_on_warm_daqp_at_hp20(every) -> None:
     need_tool("valgrind")
     seq = qp_sequence(HP, every=every)  # QPs spread over the whole step sequence
     exact = exact_first_moves(HP, seq)
     eps, osqp_error_ma = osqp_tolerance(HP, seq, exact)
     cmpc_error_ma = np.max(np.abs(np.array([generated for _, generated, _ in seq]) - exact))
     assert cmpc_error_ma <= osqp_error_ma
-    osqp = osqp_instructions(HP, seq, eps)
-    cmpc, _ = cmpc_instructions(HP, "double")
-    assert osqp / cmpc >= 10.0
-    assert cmpc <= daqp_instructions(HP, seq)
+    cmpc = cmpc_instructions(HP, "double")
+    assert osqp_instructions(HP, seq, eps).mean / cmpc.steps.mean >= 10.0
+    warm = daqp_warm(HP, seq)
+    assert np.max(np.abs(warm.first_moves - exact)) <= 1e-6
+    daqp_step_mean = front_end_instructions(HP) + warm.instructions.mean
+    assert cmpc.steps.mean <= daqp_step_mean
+    assert cmpc.steps.max <= cmpc.bound

@@ -211,8 +211,8 @@ def test_a_corrupted_state_restarts_without_a_jump(prefix: str) -> None:
     assert abs(plant.p_bar - 10.0) < 0.1
 
 
-def test_qp_incomplete_flags_every_unsolved_qp_and_only_those() -> None:
-    from k2gen.controllers.qp_stage import N_ITERATIONS
+@pytest.mark.parametrize("n_steps", [5, 20])
+def test_qp_incomplete_flags_every_unsolved_qp_and_only_those(n_steps: int) -> None:
     from k2gen.studies.qp_validation import steps_needed
 
     f_qp, f_start, f_step = _das_functions()
@@ -223,13 +223,13 @@ def test_qp_incomplete_flags_every_unsolved_qp_and_only_those() -> None:
     for _ in range(200):
         packed, it = f_start(*_random_instance(rng))
         need = steps_needed(f_step, np.asarray(packed).ravel(), np.asarray(it).ravel(), n)
-        for _ in range(N_ITERATIONS):
+        for _ in range(n_steps):
             it = f_step(packed, it)
         incomplete = bool(np.asarray(it).ravel()[work])
-        assert incomplete == (need > N_ITERATIONS), need
+        assert incomplete == (need > n_steps), need
         seen[incomplete] += 1
-    # the instances have both kinds, so that the flag is tested both ways
-    assert seen[True] > 0 and seen[False] > 0
+    # with 5 steps the instances have both kinds, so that the flag is tested both ways
+    assert seen[False] > 0 and (seen[True] > 0 or n_steps > 5)
 
 
 def test_an_unsolved_qp_sets_qp_incomplete_and_sends_a_clamped_move() -> None:
