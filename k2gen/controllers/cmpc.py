@@ -3,10 +3,11 @@
 The front end of k2_ampc (:mod:`k2gen.controllers.front_end`: guards, the valve bank, the
 normalized-gradient correction, the output bias and the prediction through the delay)
 feeds the QP of :mod:`k2gen.controllers.qp_stage` every sample. The QP is solved exactly by
-a fixed number of steps of a dual active-set method (:mod:`k2gen.symbolic.dual_active_set`),
-the same operations every sample. In C the step is three CasADi functions: ``prepare``
-(front end, QP, the solver's start), ``iterate`` (one solver step, called a fixed number of
-times in a loop) and ``finish`` (first move, state).
+at most a fixed number of steps of a dual active-set method
+(:mod:`k2gen.symbolic.dual_active_set`), ended as soon as the QP is solved; when they run out,
+status bit QP_INCOMPLETE says so. In C the step is three CasADi functions: ``prepare``
+(front end, QP, the solver's start), ``iterate`` (one solver step, called in a loop up to
+that number of times) and ``finish`` (first move, state).
 """
 
 from __future__ import annotations

@@ -12,9 +12,9 @@ construction; what the thesis's switch (:mod:`k2gen.controllers.mmpc_table`, wit
 hysteresis) still schedules is each controller's tuning: pressure and move weights, the
 reference trajectory, the slew bound and the current ceiling. Controller 11 is the release
 (the valve closed at or below ``r_open_bar``). The active controller's QP is k2_cmpc's
-(:func:`k2gen.controllers.qp_stage.sample_qp`), solved exactly by the same fixed number of
-dual active-set steps. In C the step is ``prepare`` (front end, switch, QP), ``iterate``
-and ``finish``.
+(:func:`k2gen.controllers.qp_stage.sample_qp`), solved exactly by the same dual
+active-set steps (at most a fixed number, QP_INCOMPLETE when they run out). In C the step
+is ``prepare`` (front end, switch, QP), ``iterate`` and ``finish``.
 """
 
 from __future__ import annotations

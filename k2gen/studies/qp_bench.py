@@ -50,6 +50,8 @@ from k2gen.symbolic.qp import Horizons
 from k2gen.symbolic.qp_scaling import inequality_form
 
 HP_VALUES = (5, 10, 20, 50)
+#: OSQP's tolerances tried, loosest first
+OSQP_EPS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10)
 OUT = BUILD_DIR / "qp_bench"
 
 
@@ -140,11 +142,13 @@ def exact_first_moves(hp: int, seq) -> np.ndarray:
 def osqp_tolerance(hp: int, seq, exact: np.ndarray) -> tuple[float, float]:
     """Loosest eps (decades) at which OSQP's first move stays within the tolerance.
 
-    Returns the eps and OSQP's largest first-move error there, mA.
+    Returns the eps and OSQP's largest first-move error there, mA; when no eps down to
+    1e-10 reaches it, 1e-10 and its error (the bench's table says so).
     """
     h = horizons(hp)
     pattern = p_pattern(hp, seq)
-    for eps in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+    worst = np.inf
+    for eps in OSQP_EPS:
         prob = _osqp_problem(hp, seq, eps)
         worst = 0.0
         sp = g_sparsity(h)
@@ -157,7 +161,7 @@ def osqp_tolerance(hp: int, seq, exact: np.ndarray) -> tuple[float, float]:
             worst = max(worst, abs(result.x[0] * scale - x_exact))
         if worst <= EXACT_TOLERANCE_MA:
             return eps, worst
-    raise RuntimeError("OSQP does not reach the tolerance at eps 1e-7")
+    return OSQP_EPS[-1], worst
 
 
 def per_call_instructions(binary: Path, function: str, args: list[str]) -> np.ndarray:
@@ -451,6 +455,8 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "|---|---|---|---|",
     ]
     for r in rows:
+        osqp_note = ("" if r.osqp_error_ma <= EXACT_TOLERANCE_MA
+                     else ", the tightest tried: not within the tolerance")
         lines += [
             f"| {r.hp} | k2_cmpc, whole step | {r.cmpc.steps.cells()} (bound "
             f"{r.cmpc.bound:.0f}) | {r.cmpc_error_ma:.2g} |",
@@ -462,8 +468,9 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
             f"| {r.daqp_warm.cells()} | {r.daqp_warm_error_ma:.2g} |",
             f"| {r.hp} | DAQP cold (`daqp_quadprog`), solve alone | {r.daqp_cold.cells()} "
             "| 0 |",
-            f"| {r.hp} | OSQP warm (eps {r.osqp_eps:g}), solve alone | {r.osqp.cells()} "
-            f"| {r.osqp_error_ma:.2g} |",
+            f"| {r.hp} | OSQP warm (eps {r.osqp_eps:g}"
+            f"{osqp_note}"
+            f"), solve alone | {r.osqp.cells()} | {r.osqp_error_ma:.2g} |",
         ]
     lines += ["", "## k2_cmpc against the step on warm DAQP, same run", "",
               "| Hp | k2_cmpc mean / DAQP step mean | k2_cmpc bound / DAQP step p99 "

@@ -377,7 +377,8 @@ def validation_markdown() -> str:
     edges = edge_instances()
     counts = np.asarray([k for stepper in runs for k in stepper.steps])
     hist = np.bincount(counts)
-    rnd = random_instance_stats()
+    rnds = [random_instance_stats(n_steps=k) for k in (N_ITERATIONS, OLD_N_ITERATIONS)]
+    rnd = rnds[0]
     envs = [envelope_incomplete(e, n_iter=k) for e in ("standard", "hydraulics")
             for k in (N_ITERATIONS, OLD_N_ITERATIONS)]
     lines = [
@@ -385,7 +386,8 @@ def validation_markdown() -> str:
         "",
         "Reproduce with `make cmpc-validation` (writes this page). Formulation: "
         "`k2gen/symbolic/qp.py`; solver: `k2gen/symbolic/dual_active_set.py`, "
-        f"{N_ITERATIONS} steps of Goldfarb and Idnani's dual active-set method per sample; "
+        f"at most {N_ITERATIONS} steps of Goldfarb and Idnani's dual active-set method per "
+        "sample; "
         "OSQP (eps 1e-10, polished) and DAQP solve the same scaled QP exactly.",
         "",
         "## The operation count, and the bound on the steps",
@@ -430,9 +432,11 @@ def validation_markdown() -> str:
         "| QPs | incomplete | largest first-move error, flagged mA "
         "| largest first-move error, not flagged mA (target 1e-06) |",
         "|---|---|---|---|",
-        f"| random instances ({rnd.n}, at most {rnd.steps_needed_max} steps needed) "
-        f"| {rnd.incomplete} ({100 * rnd.incomplete / rnd.n:.1f} %) "
-        f"| {rnd.worst_flagged_ma:.3g} | {rnd.worst_unflagged_ma:.3g} |",
+        *[f"| random instances, at most {k} steps ({r.n}; the most any needs: "
+          f"{r.steps_needed_max}) | {r.incomplete} ({100 * r.incomplete / r.n:.1f} %) "
+          f"| {r.worst_flagged_ma:.3g} | {r.worst_unflagged_ma:.3g} |".replace(
+              "| 0 (0.0 %) | 0 |", "| 0 (0.0 %) | – |")
+          for k, r in zip((N_ITERATIONS, OLD_N_ITERATIONS), rnds, strict=True)],
         *[f"| envelope `{e.envelope}`, at most {e.n_iter} steps: {e.runs} runs "
           f"| {e.runs_incomplete} runs with QP_INCOMPLETE ({e.runs_solver_failed} with "
           "SOLVER_FAILED) | – | – |" for e in envs],

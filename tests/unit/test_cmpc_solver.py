@@ -112,7 +112,7 @@ _random_instance = random_instance
 
 
 #: steps that every random instance below needs (the closed loop's need at most
-#: N_ITERATIONS, tests/unit/test_qp_validation.py)
+#: N_ITERATIONS, docs/cmpc.md)
 ENOUGH_STEPS = 30
 
 

@@ -1,5 +1,5 @@
 """k2_cmpc's generated QP solver matches OSQP and DAQP on recorded and constructed
-instances, to 0.01 mA in its fixed number of steps (issue 15), and its closed loop matches
+instances, to 0.01 mA within its steps (issue 15), and its closed loop matches
 the closed loop with the exact QP solution."""
 
 from __future__ import annotations
