@@ -7,7 +7,7 @@
  * normalized-gradient estimate corrects its pole and gain, an output bias gives the integral
  * action and the pressure is predicted through the delay; then every sample the condensed QP
  * over Hp = 20, Hc = 2 with current range, slew-rate and soft overshoot constraints puts the
- * predicted pressure on a first-order reference trajectory, solved exactly by at most 20 steps
+ * predicted pressure on a first-order reference trajectory, solved exactly by at most 21 steps
  * of a dual active-set method (QP_INCOMPLETE says when that was not enough). The overshoot
  * ceiling is a constraint on the predicted pressure. docs/robustness.md has the campaign that
  * chose this design.

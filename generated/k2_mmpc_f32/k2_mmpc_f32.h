@@ -7,7 +7,7 @@
  * normalized-gradient estimate corrects its pole and gain and an output bias gives the
  * integral action; the thesis's switch (pressure and reference thresholds with hysteresis)
  * picks one of 10 controllers, whose weights, reference trajectory, slew bound and current
- * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2, solved exactly by at most 20 dual active-set
+ * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2, solved exactly by at most 21 dual active-set
  * steps; controller 11 releases the clutch. The model is shared, so a hand-over is bumpless.
  * docs/mmpc.md has the thesis's bank beside it.
  *

@@ -29,17 +29,21 @@ from k2gen.symbolic.qp_scaling import Qp, inequality_form
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
-#: the most dual active-set steps per sample; the C ends them as soon as the QP is solved
-#: (most samples need none). On 10^4 plants of each envelope at three levels none of the
-#: campaign's closed loops needs more (at 16, 2 of the hydraulic envelope's 30,000 runs do;
-#: the standard envelope needs at most 14): docs/cmpc.md. Beyond, QP_INCOMPLETE is set and
-#: the first move stays in its range
-N_ITERATIONS = 20
-#: a violation below ``tol`` counts as satisfied (scaled units: 1e-5 of U_max is 0.01 mA);
-#: float32's rounding leaves a satisfied row up to a few 1e-6 over its bound (1e-6 flagged 57
-#: of 3610 samples of the three-region stairs as unsolved), so its tol is 1e-5
+#: the most dual active-set steps per sample, the first of which only finds the row to
+#: add (:func:`k2gen.symbolic.dual_active_set.start`); the C ends them as soon as the QP is
+#: solved (most samples need no step after the first). On 10^4 plants of each envelope at
+#: three levels none of the campaign's closed loops (float64) needs more: 20 after the
+#: first (at 16, 2 of the hydraulic envelope's 30,000 runs do; the standard envelope needs
+#: at most 14), docs/cmpc.md. Beyond, QP_INCOMPLETE is set and the first move stays in its
+#: range
+N_ITERATIONS = 21
+#: a violation below ``tol`` counts as satisfied (scaled units: 1e-6 of U_max is 0.001 mA).
+#: float32's rounding can leave a row a few 1e-6 over its bound, step after step: on the
+#: hydraulic envelope that sets QP_INCOMPLETE in some runs (docs/cmpc.md); 1e-5 would flag
+#: fewer but let the twin's first move part from float64's by up to 0.9 mA on a ramp (1e-6:
+#: 0.05 mA, issue 28's bound)
 SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
-                   "float": das.DasSettings(tol=1e-5, eps=1e-6)}
+                   "float": das.DasSettings(tol=1e-6, eps=1e-6)}
 ESTIMATOR = ESTIMATORS["ng"]
 #: the solver's status bit, the first of the law's own
 SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "SOLVER_FAILED", "the QP's solution was not finite "
@@ -110,7 +114,7 @@ def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
                    u_ceiling_ma)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     Hinv = das.inverse(qp.H)
-    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1, SOLVER_SETTINGS[real])
+    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1)
     # row 0 is the first move alone: its bounds are its range and slew, in full scale
     to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])
     return Prepared([*ca.vertsplit(to_finish), *carry], start,

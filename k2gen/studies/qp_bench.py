@@ -446,7 +446,8 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "`FrontEndOnlyLaw` in `k2gen/studies/qp_bench.py`), its mean added to every warm "
         "solve (that part has no branch on the data). k2_cmpc counts its whole step; its "
         f"dual active set ends as soon as the QP is solved, after at most {N_ITERATIONS} "
-        "steps, so its count varies: *bound* is the step compiled with "
+        "steps (the first only finds the row to add), so its count varies: *bound* is the "
+        "step compiled with "
         "`K2_CMPC_ALL_ITERATIONS` (every step run, the same result), its worst case.",
         "",
         "Figures are instructions per call: mean / median / 99th percentile / largest.",
@@ -494,10 +495,12 @@ def qp_bench_markdown(rows: list[QpBenchRow]) -> str:
         "every iteration and a dozen iterations for the accuracy; the dual active set "
         "touches one row per step and is exact once its steps are done. Row scaling "
         "(unit-norm rows), which the interior-point method needed, is gone with it. "
-        "Running every one of the dual steps every sample (the count of the step before "
-        "issue 28) is the bound above; a warm start of the dual active set from the previous "
-        "sample's active set (docs/cmpc.md) lost too: it cost more in the preparation than "
-        "the steps it saved.",
+        "Before issue 28 the step ran 7 dual steps every sample (12,711 instructions at "
+        "Hp = 20, the same every sample): too few on the hydraulic envelope (docs/cmpc.md), "
+        "and no cheaper on average. A warm start of the dual active set from the previous "
+        "sample's active set lost too: its preparation (about 2,700 instructions) cost more "
+        "than the steps it saved, and the steps that set the bound come at transient onsets, "
+        "from a new active set.",
         "",
         "Reproduce: `make qp-bench` (downloads DAQP's source distribution once into build/, "
         "nothing of it is committed).",

@@ -247,7 +247,7 @@ def random_qp_functions(real: str = "double") -> tuple[ca.Function, ca.Function,
     packed = das.pack(qp.H, qp.g, G, hv, Hinv)
     settings = SOLVER_SETTINGS[real]
     step = das.iteration_function("it", G, packed.shape[0], settings)
-    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1, settings)
+    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1)
     inputs = [par, wt, lag, acting, drive]
     return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv, qp.col_scale[0] * LIMITS.u_max_ma]),
             ca.Function("start", inputs, [packed, it]), step)
@@ -307,6 +307,7 @@ class EnvelopeIncomplete:
     """Closed-loop runs on envelope plants (every plant at every level) with QP_INCOMPLETE."""
 
     envelope: str
+    prefix: str
     n_iter: int
     plants: int
     runs: int
@@ -314,12 +315,13 @@ class EnvelopeIncomplete:
     runs_solver_failed: int
 
 
-#: the bound on the steps before issue 28, measured beside today's
-OLD_N_ITERATIONS = 7
+#: the bound on the steps before issue 28, measured beside today's: 7 steps, each finding
+#: its row first, are 8 here (the first only finds the row)
+OLD_N_ITERATIONS = 8
 
 
-def _with_steps(n_iter: int):
-    """k2_cmpc with at most ``n_iter`` dual steps, generated under build/ (its Generated)."""
+def _with_steps(n_iter: int, real: str = "double"):
+    """k2_cmpc (``real``) with at most ``n_iter`` dual steps, generated under build/."""
     from dataclasses import replace
 
     from k2gen.codegen.write import controller_files, write_tree
@@ -330,15 +332,17 @@ def _with_steps(n_iter: int):
     from k2gen.native.build import BUILD_DIR
     from k2gen.sil.suite import Generated
 
+    prefix = PREFIX + ("_f32" if real == "float" else "")
     front = FrontEnd.create(None, ESTIMATOR.key, None)
-    spec = assemble(front, replace(QpLaw(front.limits), n_iter=n_iter), PREFIX)
+    spec = assemble(front, replace(QpLaw(front.limits, real=real), n_iter=n_iter), prefix, real)
     folder = BUILD_DIR / "cmpc_validation" / f"steps{n_iter}"
-    write_tree(folder, {f"{PREFIX}/{k}": v for k, v in controller_files(spec).items()})
-    return Generated(folder, {PREFIX: spec})
+    write_tree(folder, {f"{prefix}/{k}": v for k, v in controller_files(spec).items()})
+    return prefix, Generated(folder, {prefix: spec})
 
 
 def envelope_incomplete(envelope: str, n_plants: int = 10_000, seed: int = 1,
-                        n_iter: int = N_ITERATIONS, chunk: int = 500) -> EnvelopeIncomplete:
+                        n_iter: int = N_ITERATIONS, chunk: int = 500, real: str = "double"
+                        ) -> EnvelopeIncomplete:
     """How many of the campaign's closed loops set QP_INCOMPLETE (and SOLVER_FAILED).
 
     The campaign's C, plants and levels, k2_cmpc with at most ``n_iter`` dual steps.
@@ -347,11 +351,11 @@ def envelope_incomplete(envelope: str, n_plants: int = 10_000, seed: int = 1,
     from k2gen.campaign.c_runner import run_chunk
     from k2gen.controllers.qp_stage import INCOMPLETE_BIT, SOLVER_BIT
 
-    generated = _with_steps(n_iter)
+    prefix, generated = _with_steps(n_iter, real)
     samples = sample_envelope(n_plants, seed, None, envelope)
     bits = [row["status_bits"] for i in range(0, n_plants, chunk)
-            for row in run_chunk(PREFIX, samples[i:i + chunk], generated=generated)]
-    return EnvelopeIncomplete(envelope, n_iter, n_plants, len(bits),
+            for row in run_chunk(prefix, samples[i:i + chunk], generated=generated)]
+    return EnvelopeIncomplete(envelope, prefix, n_iter, n_plants, len(bits),
                               sum(1 for b in bits if b >> INCOMPLETE_BIT.bit & 1),
                               sum(1 for b in bits if b >> SOLVER_BIT.bit & 1))
 
@@ -379,8 +383,9 @@ def validation_markdown() -> str:
     hist = np.bincount(counts)
     rnds = [random_instance_stats(n_steps=k) for k in (N_ITERATIONS, OLD_N_ITERATIONS)]
     rnd = rnds[0]
-    envs = [envelope_incomplete(e, n_iter=k) for e in ("standard", "hydraulics")
-            for k in (N_ITERATIONS, OLD_N_ITERATIONS)]
+    envs = [envelope_incomplete(e, n_iter=k, real=real) for e in ("standard", "hydraulics")
+            for k, real in ((N_ITERATIONS, "double"), (OLD_N_ITERATIONS, "double"),
+                            (N_ITERATIONS, "float"))]
     lines = [
         "# k2_cmpc: the generated QP solver against OSQP and DAQP",
         "",
@@ -393,7 +398,8 @@ def validation_markdown() -> str:
         "## The operation count, and the bound on the steps",
         "",
         "Every sample runs prepare (front end, QP, the solver's first state), then at most "
-        f"{N_ITERATIONS} dual steps, then finish. A step has no branch on the data beyond "
+        f"{N_ITERATIONS} dual steps (the first only finds the row to add), then finish. A "
+        "step has no branch on the data beyond "
         "its selections, and each finds the row to add at the point it leaves, so the "
         "solver's state says whether the QP is solved: the C ends the steps there (a step "
         "after convergence would change nothing). The step's count therefore varies with "
@@ -437,14 +443,18 @@ def validation_markdown() -> str:
           f"| {r.worst_flagged_ma:.3g} | {r.worst_unflagged_ma:.3g} |".replace(
               "| 0 (0.0 %) | 0 |", "| 0 (0.0 %) | – |")
           for k, r in zip((N_ITERATIONS, OLD_N_ITERATIONS), rnds, strict=True)],
-        *[f"| envelope `{e.envelope}`, at most {e.n_iter} steps: {e.runs} runs "
+        *[f"| envelope `{e.envelope}`, {e.prefix}, at most {e.n_iter} steps: {e.runs} runs "
           f"| {e.runs_incomplete} runs with QP_INCOMPLETE ({e.runs_solver_failed} with "
           "SOLVER_FAILED) | – | – |" for e in envs],
         "",
-        f"The {OLD_N_ITERATIONS} steps of the solver before issue 28 are measured beside "
-        f"today's {N_ITERATIONS} on the same plants: where its rows show runs, it sent those "
+        f"The solver before issue 28 (7 steps, each finding its row first: {OLD_N_ITERATIONS} "
+        f"here) is measured beside today's {N_ITERATIONS} on the same plants: where its "
+        "rows show runs, it sent those "
         "unsolved moves without a word. The first-move error of a flagged move on the "
-        "envelopes is not measured: the campaign's C reports the status bits, not the QPs.",
+        "envelopes is not measured: the campaign's C reports the status bits, not the QPs. "
+        "The float32 twin's flags on the hydraulic envelope are rounding: a row a few "
+        "1e-6 over its bound that no step removes (`SOLVER_SETTINGS` in "
+        "`k2gen/controllers/qp_stage.py` has the trade-off of its tolerance).",
         "",
         f"## {len(instances)} QP instances recorded from closed-loop runs",
         "",

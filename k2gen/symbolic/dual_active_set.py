@@ -173,8 +173,7 @@ def pack(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, Hinv: ca.SX) -> ca.SX:
                       ca.reshape(Hinv, -1, 1))
 
 
-def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int,
-          settings: DasSettings) -> ca.SX:
+def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -> ca.SX:
     """The first state: the cost's minimizer with the slack on its bound.
 
     The slack is the last variable, decoupled in ``H``, and row ``slack_row`` of ``G`` its
@@ -196,9 +195,11 @@ def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int,
     h_normals[n - 1] = Hinv[n - 1, n - 1] * g_ss
     u = [-g[n - 1] / g_ss] + [0.0] * (k - 1)
     active = [1.0] + [0.0] * (k - 1)
-    worst, normal, bound = _row_to_add(G, h, ca.vertsplit(x))
-    return ca.vertcat(x, *normals, *h_normals, *u, *active, *normal, bound, 0.0, 0.0, worst,
-                      worst > settings.tol)
+    # no row to add yet: the first step only finds it (a search here would make prepare too
+    # large for the C compiler to inline into the step, whose stack frame then grows by
+    # prepare's); its work entry is 1, so that the C runs that step
+    return ca.vertcat(x, *normals, *h_normals, *u, *active, *([0.0] * n), 0.0, 0.0, 0.0, 0.0,
+                      1.0)
 
 
 def unsolved(it: ca.SX, n: int) -> ca.SX:
@@ -254,7 +255,9 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
     h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
     rest = dict(zip(P_REST, s["p_rest"], strict=True))
-    npv, hp, up, working = s["p_normal"], rest["bound"], rest["mult"], rest["work"]
+    npv, hp, up = s["p_normal"], rest["bound"], rest["mult"]
+    # work without a pending or violated row is the start's: that step only finds the row
+    working = rest["work"] * ca.fmax(rest["pending"], rest["worst"] > settings.tol)
 
     # the step directions: primal z = H^-1 n_p - H^-1 N r in the null space of the active
     # normals, dual r = (N' H^-1 N)^-1 N' H^-1 n_p on the active multipliers; an empty
