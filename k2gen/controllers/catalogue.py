@@ -213,25 +213,27 @@ ENTRIES: tuple[Architecture, ...] = (
     _ampc("k2_ampc_ff", "ff", "adaptive MPC, forgetting-factor estimate",
           _costs((B(2640, 2710, 14750, 912), 2320), (B(2640, 2660, 13600, 432), 2290)),
           ("K2B_EST_FF",)),
-    # the valve bank and 7 dual active-set steps (issue 15): at most 15k on the M4F; the
-    # contract took k2_cmpc_f32's step frame from 504 to 536 bytes, above issue 15's 512
-    # (issue 28 asks for 512 again)
+    # the valve bank and at most 21 dual active-set steps, ended once the QP is solved
+    # (issue 28): mean and max are what the PIL run and the bench measure (most samples take
+    # one step); every step run (the worst case, docs/qp-bench.md) is about 2.2x the mean.
+    # Issue 28's 512-byte frame: k2_cmpc_f32 488
     Architecture("k2_cmpc", "constrained horizon MPC, QP by a dual active set",
                  "k2gen.controllers.cmpc:make_spec",
                  "docs/cmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(14260, 14440, 29000, 1448), 13600),
-                              (B(13690, 13830, 26250, 560), 13800))),
+                 costs=_costs((B(6790, 12820, 26500, 1040), 6400),
+                              (B(6700, 15400, 24150, 512), 6450))),
     # the valve bank in front of the Riccati solve (issue 14)
     Architecture("k2_alqr", "adaptive LQR, Riccati by doubling", "k2gen.controllers.alqr:make_spec",
                  "docs/alqr.md", thesis=THESIS_ALQR,
                  costs=_costs((B(4000, 4060, 16500, 888), 4160),
                               (B(4080, 4100, 15000, 424), 4160))),
-    # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k
+    # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k; issue
+    # 28's 512-byte frame is not met by k2_mmpc_f32 (608)
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(14980, 15130, 35100, 2760), 14500),
-                              (B(14650, 14790, 32600, 664), 14650)),
+                 costs=_costs((B(7700, 13700, 32300, 1330), 7300),
+                              (B(7680, 16400, 30500, 664), 7300)),
                  model_keyword="model", regions_needed=N_MODELS),
 )
 

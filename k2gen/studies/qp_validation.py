@@ -452,9 +452,10 @@ def validation_markdown() -> str:
         "rows show runs, it sent those "
         "unsolved moves without a word. The first-move error of a flagged move on the "
         "envelopes is not measured: the campaign's C reports the status bits, not the QPs. "
-        "The float32 twin's flags on the hydraulic envelope are rounding: a row a few "
-        "1e-6 over its bound that no step removes (`SOLVER_SETTINGS` in "
-        "`k2gen/controllers/qp_stage.py` has the trade-off of its tolerance).",
+        "The float32 twin's flags are, as far as measured, its rounding: a row a few 1e-6 "
+        "over its bound that no step removes; a tolerance of 1e-5 flags far fewer but lets "
+        "the twin's first move part from float64's by up to 0.9 mA (`SOLVER_SETTINGS` in "
+        "`k2gen/controllers/qp_stage.py`). Its moves are not measured against DAQP here.",
         "",
         f"## {len(instances)} QP instances recorded from closed-loop runs",
         "",
