@@ -117,9 +117,13 @@ def test_the_soak_with_hostile_samples_keeps_every_command_safe(prefix: str) -> 
     r = run_soak(prefix, 120.0, seed=3, instances=20)
     assert r.samples == 120_000 and r.hostile > 0.008 * r.samples
     assert r.violations == 0 and r.outside_box == 0
-    # every hostile measurement and reference was flagged, and nothing else went wrong
+    # every hostile measurement and reference was flagged, and nothing else went wrong but
+    # a rare QP_INCOMPLETE (bit 9) of the float32 twin: its rounding can leave a row a few
+    # 1e-6 over its bound (docs/cmpc.md; 9 of 120,000 samples here), the move still in range
     assert r.status_counts.get(0, 0) + r.status_counts.get(1, 0) == r.hostile
-    assert set(r.status_counts) <= {0, 1}
+    allowed = {0, 1, 9} if prefix.endswith("_f32") else {0, 1}
+    assert set(r.status_counts) <= allowed
+    assert r.status_counts.get(9, 0) <= 1e-4 * r.samples
 
 
 def test_soak_through_the_cli(tmp_path, capsys) -> None:
