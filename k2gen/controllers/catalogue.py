@@ -215,8 +215,9 @@ ENTRIES: tuple[Architecture, ...] = (
           ("K2B_EST_FF",)),
     # the valve bank and at most 21 dual active-set steps, ended once the QP is solved
     # (issue 28): mean and max are what the PIL run and the bench measure (most samples take
-    # one step); every step run (the worst case, docs/qp-bench.md) is about 2.2x the mean.
-    # Issue 28's 512-byte frame: k2_cmpc_f32 488
+    # one step). The max is the PIL run's largest sample, not the worst case: every step run
+    # costs about 4.7x the mean on x86 (27,925 at Hp = 20, docs/qp-bench.md), not measured
+    # on target yet. Issue 28's 512-byte frame: k2_cmpc_f32 488
     Architecture("k2_cmpc", "constrained horizon MPC, QP by a dual active set",
                  "k2gen.controllers.cmpc:make_spec",
                  "docs/cmpc.md", thesis=THESIS_MULTI_MPC,
