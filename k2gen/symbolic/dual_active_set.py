@@ -13,9 +13,12 @@ Written without a branch, every step costs the same: its choices are products wi
 flags, exact on the finite values of the solver's own state. The active set lives in as
 many slots as there are variables (a vertex has no more active rows); a row already
 active is satisfied to rounding, far below the tolerance, so it is never picked again; and
-a step taken after convergence changes no solution. The state of one step
-(:class:`Layout`) is the primal point, the slots and the row being added.
-``docs/cmpc.md`` has the number of steps a recorded QP takes and why a fixed count suffices.
+a step taken after convergence changes nothing. The state of one step (:class:`Layout`) is
+the primal point, the slots and the row to add next: each step finds the most violated row
+of the point it leaves, so the state itself says whether the QP is solved (its ``work``
+entry, 0 once solved), which lets the C end the steps early (:func:`work_index`) and tells
+finish whether the last iterate is the solution. ``docs/cmpc.md`` has the number of steps
+a recorded QP takes and the bound used.
 """
 
 from __future__ import annotations
@@ -24,11 +27,14 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.symbolic.logic import blend, both, negate
+from k2gen.symbolic.logic import both, negate, select
 
 #: an unreachable step length and violation (finite in float32 too)
 BIG = 1e30
 PIVOT_FLOOR = 1e-7
+#: the row to add next, after its normal: its bound, its multiplier so far, pending (a
+#: partial step left it), the largest violation of the point, whether a step has work
+P_REST = ("bound", "mult", "pending", "worst", "work")
 
 
 @dataclass(frozen=True)
@@ -48,8 +54,8 @@ class Layout:
     """Where each part of the solver's state sits (``n`` variables).
 
     The primal point, per slot the row's normal ``n_k``, ``H^-1 n_k``, its multiplier and
-    whether it is active (an empty slot's normal is zero), and the row being added (its
-    normal, its bound, its multiplier so far, whether a partial step left it).
+    whether it is active (an empty slot's normal is zero), and the row to add next (its
+    normal, then :data:`P_REST`).
     """
 
     n: int
@@ -64,7 +70,7 @@ class Layout:
         """Name and size of each part, in order."""
         n, k = self.n, self.slots
         return (("x", n), ("normals", k * n), ("h_normals", k * n), ("u", k),
-                ("active", k), ("p_normal", n), ("p_rest", 3))
+                ("active", k), ("p_normal", n), ("p_rest", len(P_REST)))
 
     @property
     def size(self) -> int:
@@ -72,17 +78,22 @@ class Layout:
         return sum(size for _, size in self.parts)
 
     def progress(self) -> list[int]:
-        """Entries that only a step with work changes.
+        """Entries that only a step with work changes: all, none changes without work."""
+        return list(range(self.size))
 
-        All but the row-to-add's normal and bound, which a step after convergence still
-        overwrites (nothing is pending then, so they are not used).
-        """
-        out, pos = [], 0
+    def index(self, part: str, entry: int = 0) -> int:
+        """Position of entry ``entry`` of ``part`` in the state."""
+        pos = 0
         for name, size in self.parts:
-            keep = {"p_normal": [], "p_rest": [1, 2]}.get(name, range(size))
-            out += [pos + i for i in keep]
+            if name == part:
+                return pos + entry
             pos += size
-        return out
+        raise KeyError(part)
+
+    @property
+    def work_index(self) -> int:
+        """Position of ``work``: 1 while a step would change the state, 0 once solved."""
+        return self.index("p_rest", P_REST.index("work"))
 
     def split(self, it: ca.SX) -> dict[str, list[ca.SX]]:
         """The state's parts as lists of scalars."""
@@ -184,7 +195,16 @@ def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -
     h_normals[n - 1] = Hinv[n - 1, n - 1] * g_ss
     u = [-g[n - 1] / g_ss] + [0.0] * (k - 1)
     active = [1.0] + [0.0] * (k - 1)
-    return ca.vertcat(x, *normals, *h_normals, *u, *active, *([0.0] * n), 0.0, 0.0, 0.0)
+    # no row to add yet: the first step only finds it (a search here would make prepare too
+    # large for the C compiler to inline into the step, whose stack frame then grows by
+    # prepare's); its work entry is 1, so that the C runs that step
+    return ca.vertcat(x, *normals, *h_normals, *u, *active, *([0.0] * n), 0.0, 0.0, 0.0, 0.0,
+                      1.0)
+
+
+def unsolved(it: ca.SX, n: int) -> ca.SX:
+    """1 when the state ``it`` is not yet the QP's solution (a step would change it)."""
+    return it[Layout(n).work_index]
 
 
 def _first(flags: list[ca.SX]) -> list[ca.SX]:
@@ -204,23 +224,18 @@ def _dot(a, b) -> ca.SX:
 def _row_to_add(G: ca.SX, h: ca.SX, x: list[ca.SX]) -> tuple[ca.SX, list[ca.SX], ca.SX]:
     """The largest violation of ``G x <= h``, the row's normal and bound (first of equals).
 
-    A running maximum keeps the row's number (exact arithmetic on small integers); the row
-    is then gathered by products with the 0/1 match of its number, which touches only
-    ``G``'s stored entries.
+    One pass over the rows keeps the worst so far with its normal and bound: a selection
+    per stored entry of ``G``, no gather by the row's number afterwards.
     """
     n, m = G.shape[1], G.shape[0]
     viol = ca.vertsplit(ca.mtimes(G, ca.vertcat(*x)) - h)
-    worst, index = viol[0], ca.SX(0)
+    rows = [[G[i, j] for j in range(n)] for i in range(m)]
+    worst, normal, bound = viol[0], rows[0], h[0]
     for i in range(1, m):
         better = viol[i] > worst
-        worst = blend(better, viol[i], worst)
-        index = blend(better, float(i), index)
-    hit = [index == i for i in range(m)]
-    normal = [ca.SX(0)] * n
-    rows, cols = G.sparsity().get_triplet()
-    for nz, (i, j) in enumerate(zip(rows, cols, strict=True)):
-        normal[j] = normal[j] + hit[i] * G.nz[nz]
-    bound = sum((hit[i] * h[i] for i in range(m)), ca.SX(0))
+        worst = ca.fmax(worst, viol[i])
+        normal = [select(better, rows[i][j], normal[j]) for j in range(n)]
+        bound = select(better, h[i], bound)
     return worst, normal, bound
 
 
@@ -229,6 +244,8 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
 
     Once no row is violated by more than ``tol`` and no row is pending, it changes nothing.
     An active row is never picked again: it is satisfied to rounding, far below ``tol``.
+    The row to add after it is found at the point it leaves (the pending one after a
+    partial step), so that the state after any step says whether it is the solution.
     """
     n = G.shape[1]
     layout = Layout(n)
@@ -237,19 +254,18 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     x, u, active = s["x"], s["u"], s["active"]
     normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
     h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
-    p_hp, p_up, pending = s["p_rest"]
-    worst, new_normal, new_bound = _row_to_add(G, h, x)
-    npv = [blend(pending, s["p_normal"][j], new_normal[j]) for j in range(n)]
-    hp = blend(pending, p_hp, new_bound)
-    up = pending * p_up
-    working = pending + negate(pending) * (worst > settings.tol)
+    rest = dict(zip(P_REST, s["p_rest"], strict=True))
+    npv, hp, up = s["p_normal"], rest["bound"], rest["mult"]
+    # work without a pending or violated row is the start's: that step only finds the row
+    working = rest["work"] * ca.fmax(rest["pending"], rest["worst"] > settings.tol)
 
     # the step directions: primal z = H^-1 n_p - H^-1 N r in the null space of the active
     # normals, dual r = (N' H^-1 N)^-1 N' H^-1 n_p on the active multipliers; an empty
     # slot has a unit diagonal and no coupling, so its r is 0
     Hi = [[Hinv[i, j] for j in range(n)] for i in range(n)]
     h_np = [_dot(Hi[i], npv) for i in range(n)]
-    b = [_dot(normals[k], h_np) * active[k] for k in range(k_slots)]
+    # an empty slot's normal is zero, so is its entry of b
+    b = [_dot(normals[k], h_np) for k in range(k_slots)]
     M = ca.SX(k_slots, k_slots)
     for j in range(k_slots):
         for k in range(j + 1):
@@ -262,20 +278,21 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     curvature = _dot(z, npv)
 
     eps = settings.eps
-    ratios = [blend(both(active[k], r[k] > eps), u[k] / blend(r[k] > eps, r[k], 1.0), BIG)
+    ratios = [select(both(active[k], r[k] > eps), u[k] / select(r[k] > eps, r[k], 1.0), BIG)
               for k in range(k_slots)]
     t_dual = ratios[0]
     for q in ratios[1:]:
         t_dual = ca.fmin(t_dual, q)
     curved = curvature > eps
-    t_primal = blend(curved, (_dot(npv, x) - hp) / blend(curved, curvature, 1.0), BIG)
+    t_primal = select(curved, (_dot(npv, x) - hp) / select(curved, curvature, 1.0), BIG)
     primal_first = t_primal <= t_dual
     full = both(working, primal_first)
     partial = both(working, negate(primal_first))
-    t = working * ca.fmin(t_dual, t_primal)
+    t = select(working, ca.fmin(t_dual, t_primal), 0.0)
 
     x_new = [x[i] - t * z[i] for i in range(n)]
-    u_new = [(u[k] - t * r[k]) * active[k] for k in range(k_slots)]
+    # an empty slot has u = 0 and r = 0, so it keeps u = 0
+    u_new = [u[k] - t * r[k] for k in range(k_slots)]
     up_new = up + t
     # a full step puts the row into the first free slot, a partial one empties the slot
     # whose multiplier reached zero first
@@ -290,8 +307,14 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
         out["h_normals"] += [h_normals[k][j] * keep + add[k] * h_np[j] for j in range(n)]
         out["u"].append(u_new[k] * keep + add[k] * up_new)
         out["active"].append(active[k] + add[k] - remove[k])
+    # the next row to add: the same one after a partial step, else the new point's worst;
+    # after a step without work both are what they were
+    worst, new_normal, new_bound = _row_to_add(G, h, x_new)
+    next_normal = [select(partial, npv[j], new_normal[j]) for j in range(n)]
+    work_next = ca.fmax(partial, worst > settings.tol)
     return ca.vertcat(*out["x"], *out["normals"], *out["h_normals"], *out["u"],
-                      *out["active"], *npv, hp, up_new, partial)
+                      *out["active"], *next_normal, select(partial, hp, new_bound),
+                      partial * up_new, partial, worst, work_next)
 
 
 def iteration_function(name: str, G: ca.SX, n_qp: int, settings: DasSettings) -> ca.Function:
@@ -300,9 +323,19 @@ def iteration_function(name: str, G: ca.SX, n_qp: int, settings: DasSettings) ->
     qp_in = ca.SX.sym("qp", n_qp)
     it_in = ca.SX.sym("it", Layout(n).size)
     nnz = G.nnz()
-    G_in = ca.SX(G.sparsity(), qp_in[n * n + n:n * n + n + nnz])
+    # entries of G that are one expression in the QP (the slack's column of the output
+    # rows) are read once, so that their products with the point are shared
+    first_of = []
+    for k in range(nnz):
+        same = [j for j in range(k) if ca.is_equal(G.nz[j], G.nz[k], 3)]
+        first_of.append(same[0] if same else k)
+    G_in = ca.SX(G.sparsity(), ca.vertcat(*[qp_in[n * n + n + j] for j in first_of]))
     h_in = qp_in[n * n + n + nnz:n * n + n + nnz + m]
+    # the slack is decoupled (:func:`start` checks it): so is it in H^-1
     Hinv = ca.reshape(qp_in[n * n + n + nnz + m:], n, n)
+    for j in range(n - 1):
+        Hinv[j, n - 1] = 0.0
+        Hinv[n - 1, j] = 0.0
     return ca.Function(name, [qp_in, it_in],
                        [ca.densify(step(Hinv, G_in, h_in, it_in, settings))],
                        ["qp", "it"], ["it_next"])
