@@ -229,11 +229,13 @@ ENTRIES: tuple[Architecture, ...] = (
                  costs=_costs((B(4000, 4060, 16500, 888), 4160),
                               (B(4080, 4100, 15000, 424), 4160))),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k; issue
-    # 28's 512-byte frame is not met by k2_mmpc_f32 (608)
+    # 28's 512-byte frame is not met by k2_mmpc_f32 (608). k2_mmpc's stack: 2272 bytes on the
+    # M7 since the move weight scales with the valve's gain (issue 27): gcc no longer inlines
+    # its prepare stage into the step (1216 bytes before that change, 2504 a session earlier)
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(7700, 13700, 32300, 1330), 7300),
+                 costs=_costs((B(7700, 13700, 32300, 2480), 7300),
                               (B(7680, 16400, 30500, 664), 7300)),
                  model_keyword="model", regions_needed=N_MODELS),
 )
