@@ -42,7 +42,7 @@ from k2gen.studies.qp_validation import (
     EXACT_TOLERANCE_MA,
     Stepper,
     g_sparsity,
-    solve_exact,
+    solve_daqp,
     unpack,
 )
 from k2gen.symbolic import dual_active_set as das
@@ -136,7 +136,7 @@ def _osqp_problem(hp: int, seq, eps: float):
 def exact_first_moves(hp: int, seq) -> np.ndarray:
     """DAQP's first move of every instance, mA."""
     h = horizons(hp)
-    return np.array([solve_exact(*unpack(qp, h))[0][0] * scale for qp, _, scale in seq])
+    return np.array([solve_daqp(*unpack(qp, h))[0] * scale for qp, _, scale in seq])
 
 
 def osqp_tolerance(hp: int, seq, exact: np.ndarray) -> tuple[float, float]:

@@ -63,22 +63,29 @@ def unpack(qp_vec: np.ndarray, horizons: Horizons = DEFAULT_HORIZONS
     return H, g, G, h
 
 
-def solve_exact(H, g, G, h) -> tuple[np.ndarray, np.ndarray]:
-    """The same QP by DAQP and by OSQP (eps 1e-10, polished)."""
+def solve_daqp(H, g, G, h) -> np.ndarray:
+    """The QP's exact solution by DAQP (``G x <= h``)."""
     import daqp
-    import osqp
-    from scipy import sparse
 
     x_daqp, _, flag, _ = daqp.solve(H, g, G, h, np.full(len(h), -1e30))
     if flag < 1:
         raise RuntimeError(f"DAQP exit flag {flag}")
+    return np.asarray(x_daqp)
+
+
+def solve_exact(H, g, G, h) -> tuple[np.ndarray, np.ndarray]:
+    """The same QP by DAQP and by OSQP (eps 1e-10, polished)."""
+    import osqp
+    from scipy import sparse
+
+    x_daqp = solve_daqp(H, g, G, h)
     # unit-norm rows (the same QP) let OSQP reach 1e-10 within its iteration limit
     norms = np.linalg.norm(G, axis=1)
     prob = osqp.OSQP()
     prob.setup(sparse.csc_matrix(np.triu(H)), g, sparse.csc_matrix(G / norms[:, None]),
                np.full(len(h), -np.inf), h / norms, eps_abs=1e-10, eps_rel=1e-10,
                max_iter=1_000_000, polishing=True, verbose=False)
-    return np.asarray(x_daqp), prob.solve(raise_error=True).x
+    return x_daqp, prob.solve(raise_error=True).x
 
 
 @dataclass
@@ -122,7 +129,7 @@ class Stepper:
         scale0 = carry[CARRY_HEAD] * LIMITS.u_max_ma
         generated = it[0] * scale0
         if self.exact:
-            x_exact, _ = solve_exact(*unpack(qp, self.horizons))
+            x_exact = solve_daqp(*unpack(qp, self.horizons))
             it = it.copy()
             it[:n] = x_exact
         self.instances.append((qp, generated, scale0))

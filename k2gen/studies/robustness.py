@@ -185,7 +185,7 @@ def intro_lines() -> list[str]:
         "# Robust by default: the shipped controllers over the actuator envelope",
         "",
         "Reproduce with `make robustness` (this page and `docs/img/robustness_after_*.png`; "
-        f"about 30 min on 2 cores). The campaign is `python -m k2gen campaign --controllers "
+        f"about 15 min on 2 cores). The campaign is `python -m k2gen campaign --controllers "
         f"{','.join(SHIPPED)} --samples {SAMPLES} --seed {SEED}`: {SAMPLES} plants of "
         "docs/requirements.md §7 x steps to 25, 50 and 75 % P_max, every controller with its "
         "default calibration. Pass criterion: overshoot <= 10 %, steady-state error <= "
