@@ -83,6 +83,8 @@ def _table_rows(runs, img_dir: Path, tag: str, title: str) -> list[str]:
 
 def mmpc_markdown(img_dir: Path) -> str:
     """The page; one plot per step and bank goes to ``img_dir``."""
+    from k2gen.controllers import qp_stage
+
     runs, wall_s = run_table_1()
     rows = _table_rows(runs, img_dir, "thesis", "exact multi-MPC bank, thesis weights")
     retuned, _ = run_table_1(ExactBank(mmpc_table.RETUNED_BANK))
@@ -103,8 +105,8 @@ def mmpc_markdown(img_dir: Path) -> str:
         f"**{wall_s:.1f} s** on this machine.",
         "- *It can not be implemented on a real vehicle's hardware*: the generated `k2_mmpc` "
         "(below, the bank behind k2_ampc's valve bank) solves the active controller's QP in "
-        "a fixed number of operations; `make ecu` runs its float32 twin on an emulated "
-        "Cortex-M4F "
+        f"a bounded number of operations (at most {qp_stage.N_ITERATIONS} dual active-set "
+        "steps); `make ecu` runs its float32 twin on an emulated Cortex-M4F "
         "within a budget of "
         f"{F32_BUDGET.max_instructions_per_step:,} "
         "instructions per step (the measured mean and maximum are in `docs/ecu-report.md`): "
@@ -214,7 +216,8 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         f"controllers 1-10 schedules its own pressure weight `q_p_k`, move weight `r_dw_k`, "
         f"reference trajectory `ref_pole_k`, slew bound `dw_max_ma_k` and current ceiling "
         f"`u_max_ma_k` on k2_cmpc's QP (Hp = {mmpc.HORIZONS.hp}, Hc = {mmpc.HORIZONS.hc}, "
-        f"one slack), solved exactly by {qp_stage.N_ITERATIONS} dual active-set steps; "
+        f"one slack), solved exactly by dual active-set steps that end once it is solved (at "
+        f"most {qp_stage.N_ITERATIONS}); "
         "controller 11 "
         "releases the clutch (valve closed at or below `r_open_bar`). Float64 C equals its "
         "CasADi reference bit for bit (`make sil-test`).", "",
@@ -226,7 +229,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         "commands: the switch only chooses which calibration fields the QP reads. The "
         "weakest level of the campaign is "
         "50 % P_max, where controller 7 (below 21 bar) and controller 10 (above) act; "
-        f"scheduled differently there, on the {SCHEDULE_SAMPLES}-plant campaign of `make test` "
+        f"scheduled differently there, on a {SCHEDULE_SAMPLES}-plant campaign "
         f"(seed {SCHEDULE_SEED}) and the 32 corners:", "",
         "| tuning | pass % | 25 / 50 / 75 % | corners |", "|---|---|---|---|",
         *_schedule_rows(), "",

@@ -54,6 +54,7 @@ CMPC_ALTERNATIVES = (
     ("reference trajectory pole 0.8", {"ref_pole": 0.8}),
     ("the reference itself at every step (ref_pole 0)", {"ref_pole": 0.0}),
     ("pressure ceiling 3 % above the reference", {"overshoot_frac": 0.03}),
+    ("the same move weight at every gain (r_dw_gain_ref 0)", {"r_dw_gain_ref": 0.0}),
 )
 #: k2_alqr's default and the alternatives measured against it
 ALQR_ALTERNATIVES = (
@@ -330,10 +331,13 @@ def cmpc_section() -> list[str]:
         "the horizon instead of `r` at every step, as the coincidence move of k2_ampc "
         "does. The overshoot ceiling stays 4 % above `r`.",
         "",
-        "Its QP is now solved exactly, by a fixed number of dual active-set steps (issue 15, "
-        "`docs/cmpc.md`): the interior-point iterations it had, 10 and then 12, had let the "
-        "float32 twin part from float64 once the bank picked another hypothesis on a "
-        "solver difference of a few mA.",
+        "Its QP is now solved exactly, by dual active-set steps that end once it is solved, "
+        "at most 21 (issues 15 and 28, `docs/cmpc.md`): the interior-point iterations it "
+        "had, 10 and then 12, had let the float32 twin part from float64 once the bank "
+        "picked another hypothesis on a solver difference of a few mA. Its move weight is "
+        "`r_dw` times `(r_dw_gain_ref / g)^2` at the valve's local gain `g` (issue 27): the "
+        "single valve, with 3 to 8.5 times less gain, weighs its moves more and keeps "
+        "docs/requirements.md §9's command activity (the hydraulics section below).",
         "",
         f"Alternatives, one field changed at a time ({ALT_SAMPLES} plants, seed {ALT_SEED}, "
         "and the 32 corners):",
