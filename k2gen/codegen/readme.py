@@ -28,7 +28,8 @@ EXAMPLE_PREFIX = "k2_ampc"
 
 #: what the README's budget table lists, and in which order
 BUDGET_ROWS = (("instructions per step, mean", "mean_instructions_per_step"),
-               ("instructions per step, worst sample", "max_instructions_per_step"),
+               ("instructions per step, largest sample of the emulated-ECU run (not a bound: "
+                "k2_cmpc and k2_mmpc end their solver early)", "max_instructions_per_step"),
                ("code + constant data, bytes", "code_bytes"),
                ("stack, bytes (libm leaves included)", "stack_bytes"))
 

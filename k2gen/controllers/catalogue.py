@@ -216,7 +216,7 @@ ENTRIES: tuple[Architecture, ...] = (
     # the valve bank and at most 21 dual active-set steps, ended once the QP is solved
     # (issue 28): mean and max are what the PIL run and the bench measure (most samples take
     # one step). The max is the PIL run's largest sample, not the worst case: every step run
-    # costs about 4.7x the mean on x86 (27,925 at Hp = 20, docs/qp-bench.md), not measured
+    # costs about 5x the mean on x86 (28,150 at Hp = 20, docs/qp-bench.md), not measured
     # on target yet. Issue 28's 512-byte frame: k2_cmpc_f32 488
     Architecture("k2_cmpc", "constrained horizon MPC, QP by a dual active set",
                  "k2gen.controllers.cmpc:make_spec",
