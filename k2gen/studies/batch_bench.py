@@ -25,6 +25,8 @@ CAMPAIGN_SAMPLES = 10_000
 #: the longer 2-worker campaign that the 10^5-plant time is extrapolated from
 LONG_SAMPLES = 40_000
 TARGET_SAMPLES = 100_000
+#: the untimed campaign per controller before the timed ones (the parent's first imports)
+WARM_UP_SAMPLES = 16
 LEVELS = len(engine.LEVELS)
 ENGINE = "c"
 #: targets of issue 26: campaign steps/s over the step's alone, 2 workers over 1, minutes
@@ -88,13 +90,18 @@ def batch_bench_markdown() -> str:
              f"{get_spec('k2_ampc').limits.ts_s * 1e3:g} ms. Its steps/s (closed-loop "
              "steps over the whole campaign call: the cluster's start, the workers' start-up, "
              "every chunk, the merge of the Parquet chunks) against the controller's step alone "
-             "(`bench_main.c`, the best of three runs, measured right before the campaign). The "
+             "(`bench_main.c`, the best of three runs, measured right before the campaign). "
+             f"A campaign of {WARM_UP_SAMPLES} plants of each controller runs first, timed by "
+             "none: the parent process's first imports of Dask and the engine would otherwise "
+             "fall on whichever campaign comes first. The "
              "machine is shared, so only the ratios of this run mean something; the steps/s "
              "themselves move with the load.", "",
              "| controller | step alone, steps/s | campaign of 10,000 plants, 1 worker | "
              "steps/s | ratio | target |", "|---|---|---|---|---|---|"]
     runs = {}
-    for prefix in ("k2_ampc", "k2_cmpc"):
+    for prefix in TARGET_RATIO:
+        campaign(prefix, WARM_UP_SAMPLES, 1)
+    for prefix in TARGET_RATIO:
         alone = step_alone(prefix)
         run = runs[prefix] = campaign(prefix, CAMPAIGN_SAMPLES, 1)
         rate = run.steps / run.total_s
