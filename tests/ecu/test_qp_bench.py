@@ -28,9 +28,10 @@ from k2gen.studies.qp_bench import (  # noqa: E402
 HP = 20
 
 
-#: QPs of the 4000-sample step sequence: every 64th (63) in ``make test``, every 16th (251)
-#: in ``make check``
-EVERY = [64, pytest.param(16, marks=pytest.mark.slow)]
+#: QPs of the 4000-sample step sequence: every 16th (251), in ``make check`` only. The
+#: test costs about a minute whatever the sampling (the callgrind runs of k2_cmpc's whole
+#: closed loop, its bound and the front end alone), too much of ``make test``'s 5 minutes
+EVERY = [pytest.param(16, marks=pytest.mark.slow)]
 
 
 @pytest.mark.parametrize("every", EVERY)
