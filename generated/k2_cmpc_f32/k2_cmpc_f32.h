@@ -80,6 +80,7 @@ typedef struct {
     k2_cmpc_f32_real lag_pole_3; /* -, 0.0 <= lag_pole_3 < 1.0: current-lag hypothesis 3: pole exp(-Ts/tau), tau = 8 ms by default (0: no lag) */
     k2_cmpc_f32_real blend_width_bar; /* bar, 0.0 < blend_width_bar <= 42.0: the model's regions blend linearly over this width around each boundary */
     k2_cmpc_f32_real select_memory; /* -, 0.0 <= select_memory < 1.0: forgetting factor of the hypotheses' squared errors */
+    k2_cmpc_f32_real bank_nominal_others; /* -, 0.0 <= bank_nominal_others <= 1.0: share of the estimator's correction the bank leaves out when it judges another base than the one in use */
     k2_cmpc_f32_real switch_ratio; /* -, 0.0 < switch_ratio <= 1.0: another hypothesis takes over when its error is below this fraction of the one in use */
     k2_cmpc_f32_real meas_gain; /* -, 0.0 < meas_gain <= 1.0: pressure estimate: share of each one-step error taken into the predicted pressure (1: the measurement itself) */
     k2_cmpc_f32_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */

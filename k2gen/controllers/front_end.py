@@ -152,7 +152,8 @@ class FrontEnd:
         model = vb.Model(_regions(c, self.bases), 1.0 / c["blend_width_bar"], lag_poles,
                          offset, factor, bias)
         sel = vb.update(layout, bank, model, p_meas, meas_ok, p_prev, prev_valid,
-                        c["select_memory"], c["switch_ratio"], c["meas_gain"])
+                        c["select_memory"], c["switch_ratio"], c["meas_gain"],
+                        c["bank_nominal_others"])
         # an invalid calibration learns nothing (the valve is closed, the state frozen)
         learning = both(sel.valid, calib_ok)
         offset_new, factor_new, cov_new = _estimate(option, sel, cov_entries, c, learning,
@@ -284,5 +285,10 @@ def _estimate(option: EstimatorOption, sel: vb.Selection, cov_entries: list[ca.S
     d_gain = d_gain_n * (limits.p_max_bar / limits.u_max_ma)
     factor_new = clamp(factor * (1.0 + d_gain / loc.gain), c["gain_factor_min"],
                        c["gain_factor_max"])
-    return (select(learn, offset_new, offset), select(learn, factor_new, factor),
+    offset_new = select(learn, offset_new, offset)
+    factor_new = select(learn, factor_new, factor)
+    # a correction learnt on another base means nothing on this one: the base now in use
+    # starts from its identified model, as the bank judged it
+    return (select(sel.base_changed, 0.0, offset_new),
+            select(sel.base_changed, 1.0, factor_new),
             option.next_state(cov_upd, cov_entries, learn, c))

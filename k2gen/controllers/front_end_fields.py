@@ -143,6 +143,8 @@ def bank_fields(bases: Sequence[HammersteinModel], limits: Limits
           lo_open=True),
         f("select_memory", 0.9, 0.0, 1.0, "-",
           "forgetting factor of the hypotheses' squared errors", hi_open=True),
+        f("bank_nominal_others", 0.75, 0.0, 1.0, "-", "share of the estimator's "
+          "correction the bank leaves out when it judges another base than the one in use"),
         f("switch_ratio", 0.3, 0.0, 1.0, "-", "another hypothesis takes over when its "
           "error is below this fraction of the one in use", lo_open=True),
         f("meas_gain", 1.0, 0.0, 1.0, "-", "pressure estimate: share of each one-step "

@@ -171,6 +171,30 @@ def hydraulics_markdown() -> str:
         "",
         *hold_lines(runs["holds"]),
         "",
+        *BANK_SECTION,
         *alternatives_lines(hold_samples()),
     ]
     return "\n".join(lines)
+
+
+#: why the bank judges the other base without the correction (docs/tuning.md §2)
+BANK_SECTION = [
+    "## The valve bank in the fill",
+    "",
+    "Traced run by run, many three-region runs of the hydraulics envelope failed this "
+    "way. In the fill the pressure stays at the kiss point whatever the current, which the "
+    "single model (the low-gain one) explains best: the bank switched to it. The estimator "
+    "then drove the gain factor to its box edge to fit the three-region valve once the "
+    "pressure rose, and with that correction the single model kept fitting better than the "
+    "three-region one, which the correction made worse: the loop held a relay oscillation "
+    "from 0 to 1000 mA (18 to 38 bar on a 31.5 bar step, traced). The bank now judges the base "
+    "model not in use with a quarter of the correction only (`bank_nominal_others` 0.75) and "
+    "starts the correction again from none when it changes base. The lines "
+    "`bank_nominal_others = 0` (the bank before) and `= 1` of the table below measure it: "
+    "the hydraulics envelope and §8's corners gain for each representative, the standard "
+    "envelope stays, and at 1 one §7 corner fails. The stored trajectories of the "
+    "`single_perturbed_steps` scenario (every controller) and k2_ampc_ug_f32's "
+    "`three_region_stairs`, where the bank changes base, were regenerated for it "
+    "(`tests/golden/data`).",
+    "",
+]

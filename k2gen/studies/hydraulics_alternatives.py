@@ -22,15 +22,20 @@ from k2gen.campaign.runner import run_chunk
 SAMPLES, SEED = 100, 27
 #: noise seeds per §7 corner for the margin column, at 50 % (where the corners are closest)
 MARGIN_SEEDS, MARGIN_SEED, MARGIN_LEVEL = 20, 5, 0.5
+#: the margin a default may lose for a win on the hydraulics: 10 of its 640 runs (1.6 %)
+MARGIN_SLACK = 10
 
 #: per representative: the candidates, each a calibration override ({} is the default)
 CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
-    "k2_ampc": ({}, {"ref_pole": 0.9}, {"meas_gain": 0.5},
+    "k2_ampc": ({}, {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
+                {"ref_pole": 0.9}, {"meas_gain": 0.5},
                 {"ref_pole": 0.9, "meas_gain": 0.5}, {"gamma": 1e-6}),
-    "k2_cmpc": ({}, {"r_dw_gain_ref": 0.0}, {"r_dw_gain_ref": 0.0, "r_dw": 1e5},
+    "k2_cmpc": ({}, {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
+                {"r_dw_gain_ref": 0.0}, {"r_dw_gain_ref": 0.0, "r_dw": 1e5},
                 {"meas_gain": 0.5}, {"gamma": 0.01}, {"gamma": 1e-6},
                 {"gamma": 1e-6, "ref_pole": 0.95}),
-    "k2_alqr": ({}, {"q_x": 0.1}, {"q_x": 0.03}, {"meas_gain": 0.5}),
+    "k2_alqr": ({}, {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
+                {"q_x": 0.1}, {"q_x": 0.03}, {"meas_gain": 0.5}),
 }
 
 HEAD = ["| controller | calibration | §7 corners failed | §7 corners over noise seeds "
@@ -115,13 +120,16 @@ def alternatives_lines(holds: list) -> list[str]:
         "end's pressure estimate (1: the measurement; 0.5: half of each one-step error taken "
         "in, k2gen/symbolic/valve_bank.py), `ref_pole` the reference trajectory's pole, "
         "`r_dw` k2_cmpc's move weight, `q_x` k2_alqr's pressure weight, `gamma` the "
-        "estimator's speed, `r_dw_gain_ref` the "
+        "estimator's speed, `bank_nominal_others` the share of the estimator's correction "
+        "the valve bank leaves out when it judges the base model not in use (0: judged with "
+        "the whole correction), `r_dw_gain_ref` the "
         "valve gain below which k2_cmpc's move weight grows (docs/tuning.md §3). *quiet %* "
         "is §9 on the standard envelope's runs. *§7 corners over noise seeds* runs every "
         f"corner at {MARGIN_LEVEL:.0%} under {MARGIN_SEEDS} other noise seeds: "
         "the fixed-seed corners pass or fail, for some plants, by the luck of the draw, and "
         "this column is the margin behind the first. A default changes only for a "
-        "candidate that fails none of §7's corners and does not lower that margin.",
+        "candidate that fails none of §7's corners, does not lower that margin by more "
+        f"than {MARGIN_SLACK} runs and wins on the hydraulics.",
         "",
         *HEAD,
         *lines,

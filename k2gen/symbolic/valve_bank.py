@@ -248,11 +248,12 @@ class Selection:
     error_bar: ca.SX               # one-step error of the hypothesis in use for this sample,
     used_prev: Local               # its base at p(k-1)
     used_acting_ma: ca.SX          # and its acting current: what the estimator learns from
+    base_changed: ca.SX            # 1 when the hypothesis now in use has another base
 
 
 def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
            meas_ok: ca.SX, p_prev_bar: ca.SX, prev_valid: ca.SX, rho: ca.SX,
-           switch_ratio: ca.SX, meas_gain: ca.SX) -> Selection:
+           switch_ratio: ca.SX, meas_gain: ca.SX, nominal_others: ca.SX) -> Selection:
     """One sample of the bank: acting currents, errors, the hypothesis in use.
 
     The pressure estimate (:attr:`Selection.p_used`) takes ``meas_gain`` of the hypothesis
@@ -267,11 +268,12 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
             i_old = st.currents[d * layout.n_lags + li]
             currents.append(c * i_old + (1.0 - c) * st.u_past[delay])
     prev = [model.local(b, p_prev_bar) for b in range(layout.n_bases)]
-    predicted = [model.step(prev[h // layout.n_currents], p_prev_bar,
-                            currents[h % layout.n_currents]) for h in range(layout.n)]
     # the hypothesis in use for this sample: its prediction replaces a rejected measurement,
     # and the estimator learns from its error
     in_use = which(st.selected, layout)
+    judged = _judged_bases(layout, model, in_use, prev, p_prev_bar, nominal_others)
+    predicted = [model.step(judged[h // layout.n_currents], p_prev_bar,
+                            currents[h % layout.n_currents]) for h in range(layout.n)]
     used_prev = Local(*(in_use.of_base([getattr(q, f) for q in prev])
                         for f in ("pole", "gain", "u_dz")))
     used_acting = in_use.of_current(currents)
@@ -301,11 +303,42 @@ def update(layout: Hypotheses, st: BankState, model: Model, p_meas_bar: ca.SX,
     clearly_better = best_j + ERROR_FLOOR_BAR2 < switch_ratio * (j_in_use + ERROR_FLOOR_BAR2)
     selected = select(clearly_better, best, st.selected)
     now = which(selected, layout)
+    base_changed = _other_base(in_use, now)
     return Selection(
         state=BankState(st.u_past, currents, new_j, selected),
         now=now, lag_pole=now.of_lag(model.lag_poles), acting_ma=now.of_current(currents),
         p_used=p_used, p_observed=p_observed, valid=valid,
-        error_bar=innovation, used_prev=used_prev, used_acting_ma=used_acting)
+        error_bar=innovation, used_prev=used_prev, used_acting_ma=used_acting,
+        base_changed=base_changed)
+
+
+def _other_base(a: Which, b: Which) -> ca.SX:
+    """1 when the hypotheses ``a`` and ``b`` have different bases."""
+    out = ca.SX(0.0)
+    for fa, fb in zip(a.base_from, b.base_from, strict=True):
+        out = ca.fmax(out, ca.fabs(fa - fb))
+    return out
+
+
+def _judged_bases(layout: Hypotheses, model: Model, in_use: Which, corrected: list[Local],
+                  p_bar: ca.SX, nominal_others: ca.SX) -> list[Local]:
+    """Each base as its hypotheses are judged: the one in use with the correction.
+
+    The estimator's correction is learnt on the base in use, so it makes that base fit
+    better and any other worse: judged with it, a base chosen wrongly (in the fill, say)
+    would keep itself. ``nominal_others`` 1 judges every other base as identified.
+    """
+    if layout.n_bases == 1:
+        return corrected
+    out = []
+    for b, cor in enumerate(corrected):
+        nom = scheduled(model.bases[b], p_bar, model.inv_blend)
+        above = in_use.base_from[b - 1] if b > 0 else ca.SX(1.0)
+        below = 1.0 - in_use.base_from[b] if b < layout.n_bases - 1 else ca.SX(1.0)
+        other = nominal_others * (1.0 - above * below)
+        out.append(Local(cor.pole + other * (nom.pole - cor.pole),
+                         cor.gain + other * (nom.gain - cor.gain), cor.u_dz))
+    return out
 
 
 @dataclass(frozen=True)
