@@ -2,23 +2,22 @@
 
 k2_cmpc and k2_mmpc weigh their moves by the valve's local gain (``r_dw_gain_ref``), and
 their current stays within §9's limit on every hold of docs/hydraulics.md (both base models,
-25/50/75 %, sigma 0.02 and 0.05 bar) and on nearly every plant of a standard campaign. The
+25/50/75 %, sigma 0.02 and 0.05 bar) and on nearly every plant of a standard campaign
+(asserted in tests/campaign/test_robustness.py, on the campaign it runs anyway). The
 other shipped controllers do not meet §9 yet (issue 27 stays open for them; their figures
 are on docs/hydraulics.md), so they are not asserted here.
 """
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.runner import run_chunk
 from k2gen.studies.hydraulics import hold_samples
 
 #: the shipped controllers that meet §9 with their default calibration
 QUIET = ("k2_cmpc", "k2_mmpc")
-#: share of a standard campaign's reachable runs within §9 (measured 98.9 % on seed 14)
+#: share of a standard campaign's reachable runs within §9 (measured 98.8 % on seed 14)
 REQUIRED_QUIET = 0.97
 
 
@@ -29,13 +28,6 @@ def test_every_hold_is_within_the_activity_limit(prefix: str) -> None:
             f"{r['du_rms_ma']:.1f} mA > {r['du_limit_ma']:g}" for r in rows
             if not r["activity_ok"]]
     assert len(rows) == 12 and not loud, loud
-
-
-@pytest.mark.parametrize("prefix", QUIET)
-def test_nearly_every_envelope_plant_is_quiet(prefix: str) -> None:
-    rows = [r for r in run_chunk(prefix, sample_envelope(300, 14)) if r["reachable"]]
-    rate = float(np.mean([r["activity_ok"] for r in rows]))
-    assert rate >= REQUIRED_QUIET, f"{prefix}: {100 * rate:.1f} %"
 
 
 def test_without_the_gain_scaled_weight_k2_cmpc_is_louder() -> None:

@@ -9,6 +9,8 @@ the valve bank) must meet the criterion on at least 98 % of the runs and on ever
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples
 from k2gen.campaign.engine import run_chunk
 from k2gen.controllers import catalogue
+from tests.campaign.test_activity import QUIET, REQUIRED_QUIET
 
 ROBUST = catalogue.shipped_names()
 REQUIRED_PASS = 0.98
@@ -26,6 +29,12 @@ SEED = 14
 
 def _reachable(rows: list[dict]) -> list[dict]:
     return [r for r in rows if r["reachable"]]
+
+
+@functools.cache
+def _campaign(prefix: str, samples: int) -> tuple[dict, ...]:
+    """The reachable runs of the fixed-seed campaign, run once for every test of it."""
+    return tuple(_reachable(run_chunk(prefix, sample_envelope(samples, SEED))))
 
 
 def _describe(r: dict) -> str:
@@ -54,6 +63,13 @@ def test_every_corner_meets_the_criterion(prefix: str) -> None:
 @pytest.mark.parametrize("samples", SAMPLES)
 @pytest.mark.parametrize("prefix", ROBUST)
 def test_at_least_98_percent_of_a_fixed_seed_campaign(prefix: str, samples: int) -> None:
-    rows = _reachable(run_chunk(prefix, sample_envelope(samples, SEED)))
-    rate = float(np.mean([r["passed"] for r in rows]))
+    rate = float(np.mean([r["passed"] for r in _campaign(prefix, samples)]))
     assert rate >= REQUIRED_PASS, f"{prefix}: {100 * rate:.2f} %"
+
+
+@pytest.mark.parametrize("prefix", QUIET)
+def test_nearly_every_envelope_plant_is_quiet(prefix: str) -> None:
+    # docs/requirements.md §9 on the same campaign (tests/campaign/test_activity.py has
+    # the holds)
+    rate = float(np.mean([r["activity_ok"] for r in _campaign(prefix, 300)]))
+    assert rate >= REQUIRED_QUIET, f"{prefix}: {100 * rate:.1f} %"
