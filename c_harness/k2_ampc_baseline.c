@@ -14,6 +14,7 @@
  * (forgetting factor) for the siblings k2_ampc_ug, _kf, _ff.
  */
 #include <math.h>
+#include <string.h>
 
 #include K2B_HEADER
 
@@ -344,6 +345,16 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
 #define LIMIT 2u
 #define TS K2B_UP(_TS_S)
 
+/* a slot of the state's calibration holds the struct's fields end to end (every field is
+ * a real: the struct has no padding), so the struct is copied in whole and read back */
+typedef char slot_holds_the_struct[(sizeof(K2B(_calib)) == sizeof(((K2B(_state) *)0)->calib[0]))
+                                   ? 1 : -1];
+
+static const K2B(_calib) *slot_calib(const K2B(_state) *s, uint32_t k)
+{
+    return (const K2B(_calib) *)(const void *)s->calib[k];
+}
+
 /* the state init gives: no correction, no bias, the most cautious hypothesis, at rest */
 static void reset_state(K2B(_state) *s, const K2B(_calib) *c)
 {
@@ -386,8 +397,9 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
     int whole, react = 0;
     real u_law, u, step_ma;
 
-    s->calib[fresh] = *c; /* every field read once; the last valid one is kept */
-    whole = calib_ok(&s->calib[fresh]);
+    /* every field read once; the last valid one is kept */
+    (void)memcpy(s->calib[fresh], c, sizeof(*c));
+    whole = calib_ok(slot_calib(s, fresh));
     if (whole) {
         s->slot = fresh;
         s->flags |= SEEN;
@@ -398,7 +410,7 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
             s->calib_invalid_n++;
         }
     }
-    use = (s->flags & SEEN) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
+    use = slot_calib(s, (s->flags & SEEN) ? (s->slot & 1u) : fresh);
     if (!state_ok(s)) {
         reset_state(s, use);
         if (!(s->u_sent >= (real)0 && s->u_sent <= U_MAX)) {

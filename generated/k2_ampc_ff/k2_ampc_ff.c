@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_ff_casadi_step:(x[50],lambda_ff,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,meas_gain,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_ff_casadi_step:(x[50],calib[38],calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_real *const *res)
 {
   k2_ampc_ff_real a000;
@@ -91,8 +91,6 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   k2_ampc_ff_real a076;
   k2_ampc_ff_real a077;
   k2_ampc_ff_real a078;
-  k2_ampc_ff_real a079;
-  k2_ampc_ff_real a080;
   bool b000;
   bool b001;
   bool b002;
@@ -124,58 +122,59 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   bool b028;
   bool b029;
   bool b030;
-  a000 = arg[33][0];
-  a001 = arg[36][0];
-  a002 = arg[34][0];
+  a000 = arg[1][33];
+  a001 = arg[3][0];
+  a002 = arg[1][34];
   b000 = ((a000 <= a001) && (a001 <= a002));
   a002 = arg[0][5];
+  res[0][5] = (b000 ? 1.0 : 0.0);
   a002 = (b000 ? 1.0 : 0.0) * a002;
-  a000 = arg[35][0];
+  a000 = arg[2][0];
   a003 = a002 * a000;
-  a004 = arg[4][0];
+  a004 = arg[1][4];
   a005 = arg[0][6];
   b001 = (12.0 <= a005);
-  a006 = arg[12][0];
+  a006 = arg[1][12];
   a007 = arg[0][2];
-  a008 = arg[14][0];
+  a008 = arg[1][14];
   a009 = a007 - a008;
-  a010 = arg[25][0];
+  a010 = arg[1][25];
   a009 = a009 / a010;
   a009 = a009 + 0.5;
   a009 = (a009 >= 0.0) ? a009 : 0.0;
   a009 = (a009 <= 1.0) ? a009 : 1.0;
-  a011 = arg[16][0];
+  a011 = arg[1][16];
   a012 = a011 - a006;
   a012 = a009 * a012;
   a012 = a006 + a012;
-  a013 = arg[18][0];
+  a013 = arg[1][18];
   a014 = a007 - a013;
   a014 = a014 / a010;
   a014 = a014 + 0.5;
   a014 = (a014 >= 0.0) ? a014 : 0.0;
   a014 = (a014 <= 1.0) ? a014 : 1.0;
-  a015 = arg[20][0];
+  a015 = arg[1][20];
   a016 = a015 - a011;
   a016 = a014 * a016;
   a016 = a012 + a016;
   a012 = arg[0][0];
   a016 = a016 + a012;
-  a017 = arg[9][0];
+  a017 = arg[1][9];
   a018 = a017 + a012;
   a019 = (b001 ? a016 : a018) + 0.0;
   a020 = a019 * a007;
-  a021 = arg[13][0];
-  a022 = arg[17][0];
+  a021 = arg[1][13];
+  a022 = arg[1][17];
   a023 = a022 - a021;
   a023 = a009 * a023;
   a023 = a021 + a023;
-  a024 = arg[21][0];
+  a024 = arg[1][21];
   a025 = a024 - a022;
   a025 = a014 * a025;
   a025 = a023 + a025;
   a023 = arg[0][1];
   a025 = a025 * a023;
-  a026 = arg[10][0];
+  a026 = arg[1][10];
   a027 = a026 * a023;
   a028 = (b001 ? a025 : a027) + 0.0;
   a029 = 12.0 * (b001 ? 1.0 : 0.0);
@@ -188,86 +187,101 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a030 = 3.0 * a030;
   a030 = a029 - a030;
   b005 = (2.0 <= a030);
-  a029 = arg[24][0];
+  a029 = arg[1][24];
   a031 = arg[0][25];
   a031 = a029 * a031;
   a032 = 1.0 - a029;
   a033 = arg[0][13];
   a034 = a032 * a033;
   a034 = a031 + a034;
+  res[0][25] = a034;
   b006 = (1.0 <= a030);
-  a030 = arg[23][0];
+  a030 = arg[1][23];
   a031 = arg[0][24];
   a031 = a030 * a031;
   a035 = 1.0 - a030;
   a036 = a035 * a033;
   a036 = a031 + a036;
-  a031 = arg[22][0];
+  res[0][24] = a036;
+  a031 = arg[1][22];
   a037 = arg[0][23];
   a037 = a031 * a037;
   a038 = 1.0 - a031;
   a033 = a038 * a033;
   a033 = a037 + a033;
+  res[0][23] = a033;
   a037 = (b006 ? a036 : a033) + 0.0;
   a037 = (b005 ? a034 : a037) + 0.0;
   a039 = arg[0][22];
   a039 = a029 * a039;
   a040 = arg[0][12];
+  res[0][13] = a040;
   a041 = a032 * a040;
   a041 = a039 + a041;
+  res[0][22] = a041;
   a039 = arg[0][21];
   a039 = a030 * a039;
   a042 = a035 * a040;
   a042 = a039 + a042;
+  res[0][21] = a042;
   a039 = arg[0][20];
   a039 = a031 * a039;
   a043 = a038 * a040;
   a043 = a039 + a043;
+  res[0][20] = a043;
   a039 = (b006 ? a042 : a043) + 0.0;
   a039 = (b005 ? a041 : a039) + 0.0;
   a044 = arg[0][19];
   a044 = a029 * a044;
   a045 = arg[0][11];
+  res[0][12] = a045;
   a046 = a032 * a045;
   a046 = a044 + a046;
+  res[0][19] = a046;
   a044 = arg[0][18];
   a044 = a030 * a044;
   a047 = a035 * a045;
   a047 = a044 + a047;
+  res[0][18] = a047;
   a044 = arg[0][17];
   a044 = a031 * a044;
   a048 = a038 * a045;
   a048 = a044 + a048;
+  res[0][17] = a048;
   a044 = (b006 ? a047 : a048) + 0.0;
   a044 = (b005 ? a046 : a044) + 0.0;
   a049 = arg[0][16];
   a049 = a029 * a049;
   a050 = arg[0][10];
+  res[0][11] = a050;
   a032 = a032 * a050;
   a032 = a049 + a032;
+  res[0][16] = a032;
   a049 = arg[0][15];
   a049 = a030 * a049;
   a035 = a035 * a050;
   a035 = a049 + a035;
+  res[0][15] = a035;
   a049 = arg[0][14];
   a049 = a031 * a049;
   a038 = a038 * a050;
   a038 = a049 + a038;
+  res[0][14] = a038;
   a049 = (b006 ? a035 : a038) + 0.0;
   a049 = (b005 ? a032 : a049) + 0.0;
   a049 = (b003 ? a044 : a049) + 0.0;
   a049 = (b004 ? a039 : a049) + 0.0;
   a049 = (b002 ? a037 : a049) + 0.0;
-  a037 = arg[11][0];
-  a039 = arg[15][0];
+  a037 = arg[1][11];
+  a039 = arg[1][15];
   a044 = a039 - a037;
   a044 = a009 * a044;
   a044 = a037 + a044;
-  a009 = arg[19][0];
+  a009 = arg[1][19];
   a051 = a009 - a039;
   a051 = a014 * a051;
   a051 = a044 + a051;
-  a044 = arg[8][0];
+  a044 = arg[1][8];
   a014 = (b001 ? a051 : a044) + 0.0;
   a014 = a049 - a014;
   a014 = (a014 >= 0.0) ? a014 : 0.0;
@@ -305,7 +319,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a014 = a061 - a014;
   a057 = a057 * a014;
   a057 = a012 + a057;
-  a061 = arg[5][0];
+  a061 = arg[1][5];
   a053 = -(a061);
   a053 = ((a057 >= a053) || (a053 != a053)) ? a057 : a053;
   a061 = ((a053 <= a061) || (a061 != a061)) ? a053 : a061;
@@ -317,31 +331,30 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a028 = a014 / a028;
   a028 = 1.0 + a028;
   a028 = a023 * a028;
-  a014 = arg[6][0];
+  a014 = arg[1][6];
   a014 = ((a028 >= a014) || (a014 != a014)) ? a028 : a014;
-  a028 = arg[7][0];
+  a028 = arg[1][7];
   a028 = ((a014 <= a028) || (a028 != a028)) ? a014 : a028;
   a023 = ((a052 != 0.0) ? a028 : a023) + 0.0;
   res[0][1] = a023;
-  a028 = arg[28][0];
+  a028 = arg[1][28];
   a028 = 1.0 - a028;
   a028 = a028 * a049;
   a028 = a001 - a028;
   res[0][2] = a028;
-  a014 = arg[29][0];
+  a014 = arg[1][29];
   a014 = a014 * a049;
   a014 = a020 + a014;
   a014 = ((a003 != 0.0) ? a014 : a020) + 0.0;
   res[0][3] = a014;
-  a003 = arg[37][0];
+  a003 = arg[4][0];
   b007 = ((0.0 <= a003) && (a003 <= 42.0));
   a061 = arg[0][4];
   a061 = (!(a003 < 0.0)) ? a061 : 0.0;
   a061 = ((42.0 < a003) ? 42.0 : a061) + 0.0;
   a061 = (b007 ? a003 : a061) + 0.0;
   res[0][4] = a061;
-  res[0][5] = (b000 ? 1.0 : 0.0);
-  a003 = arg[26][0];
+  a003 = arg[1][26];
   a003 = ((a002 != 0.0) ? a003 : 1.0) + 0.0;
   a053 = arg[0][49];
   a053 = a003 * a053;
@@ -355,6 +368,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a057 = a002 * a057;
   a057 = a057 * a057;
   a057 = a053 + a057;
+  res[0][49] = a057;
   a053 = arg[0][48];
   a053 = a003 * a053;
   a019 = a036 - a051;
@@ -366,6 +380,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a019 = a002 * a019;
   a019 = a019 * a019;
   a019 = a053 + a019;
+  res[0][48] = a019;
   a053 = arg[0][47];
   a053 = a003 * a053;
   a062 = a033 - a051;
@@ -377,6 +392,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a062 = a002 * a062;
   a062 = a062 * a062;
   a062 = a053 + a062;
+  res[0][47] = a062;
   a053 = arg[0][46];
   a053 = a003 * a053;
   a063 = a041 - a051;
@@ -388,6 +404,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a063 = a002 * a063;
   a063 = a063 * a063;
   a063 = a053 + a063;
+  res[0][46] = a063;
   a053 = arg[0][45];
   a053 = a003 * a053;
   a064 = a042 - a051;
@@ -399,6 +416,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a064 = a002 * a064;
   a064 = a064 * a064;
   a064 = a053 + a064;
+  res[0][45] = a064;
   a053 = arg[0][44];
   a053 = a003 * a053;
   a065 = a043 - a051;
@@ -410,6 +428,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a065 = a002 * a065;
   a065 = a065 * a065;
   a065 = a053 + a065;
+  res[0][44] = a065;
   a053 = arg[0][43];
   a053 = a003 * a053;
   a066 = a046 - a051;
@@ -421,6 +440,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a066 = a002 * a066;
   a066 = a066 * a066;
   a066 = a053 + a066;
+  res[0][43] = a066;
   a053 = arg[0][42];
   a053 = a003 * a053;
   a067 = a047 - a051;
@@ -432,6 +452,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a067 = a002 * a067;
   a067 = a067 * a067;
   a067 = a053 + a067;
+  res[0][42] = a067;
   a053 = arg[0][41];
   a053 = a003 * a053;
   a068 = a048 - a051;
@@ -443,6 +464,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a068 = a002 * a068;
   a068 = a068 * a068;
   a068 = a053 + a068;
+  res[0][41] = a068;
   a053 = arg[0][40];
   a053 = a003 * a053;
   a069 = a032 - a051;
@@ -454,6 +476,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a069 = a002 * a069;
   a069 = a069 * a069;
   a069 = a053 + a069;
+  res[0][40] = a069;
   a053 = arg[0][39];
   a053 = a003 * a053;
   a070 = a035 - a051;
@@ -465,6 +488,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a070 = a002 * a070;
   a070 = a070 * a070;
   a070 = a053 + a070;
+  res[0][39] = a070;
   a053 = arg[0][38];
   a053 = a003 * a053;
   a051 = a038 - a051;
@@ -476,6 +500,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a051 = a002 * a051;
   a051 = a051 * a051;
   a051 = a053 + a051;
+  res[0][38] = a051;
   a053 = arg[0][37];
   a053 = a003 * a053;
   a007 = a018 * a007;
@@ -488,6 +513,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a018 = a002 * a018;
   a018 = a018 * a018;
   a018 = a053 + a018;
+  res[0][37] = a018;
   a053 = arg[0][36];
   a053 = a003 * a053;
   a016 = a036 - a044;
@@ -499,6 +525,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a016 = a002 * a016;
   a016 = a016 * a016;
   a016 = a053 + a016;
+  res[0][36] = a016;
   a053 = arg[0][35];
   a053 = a003 * a053;
   a025 = a033 - a044;
@@ -510,6 +537,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a025 = a002 * a025;
   a025 = a025 * a025;
   a025 = a053 + a025;
+  res[0][35] = a025;
   a053 = arg[0][34];
   a053 = a003 * a053;
   a071 = a041 - a044;
@@ -521,6 +549,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a071 = a002 * a071;
   a071 = a071 * a071;
   a071 = a053 + a071;
+  res[0][34] = a071;
   a053 = arg[0][33];
   a053 = a003 * a053;
   a072 = a042 - a044;
@@ -532,6 +561,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a072 = a002 * a072;
   a072 = a072 * a072;
   a072 = a053 + a072;
+  res[0][33] = a072;
   a053 = arg[0][32];
   a053 = a003 * a053;
   a073 = a043 - a044;
@@ -543,6 +573,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a073 = a002 * a073;
   a073 = a073 * a073;
   a073 = a053 + a073;
+  res[0][32] = a073;
   a053 = arg[0][31];
   a053 = a003 * a053;
   a074 = a046 - a044;
@@ -554,6 +585,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a074 = a002 * a074;
   a074 = a074 * a074;
   a074 = a053 + a074;
+  res[0][31] = a074;
   a053 = arg[0][30];
   a053 = a003 * a053;
   a075 = a047 - a044;
@@ -565,6 +597,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a075 = a002 * a075;
   a075 = a075 * a075;
   a075 = a053 + a075;
+  res[0][30] = a075;
   a053 = arg[0][29];
   a053 = a003 * a053;
   a076 = a048 - a044;
@@ -576,6 +609,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a076 = a002 * a076;
   a076 = a076 * a076;
   a076 = a053 + a076;
+  res[0][29] = a076;
   a053 = arg[0][28];
   a053 = a003 * a053;
   a077 = a032 - a044;
@@ -587,6 +621,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a077 = a002 * a077;
   a077 = a077 * a077;
   a077 = a053 + a077;
+  res[0][28] = a077;
   a053 = arg[0][27];
   a053 = a003 * a053;
   a078 = a035 - a044;
@@ -598,6 +633,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a078 = a002 * a078;
   a078 = a078 * a078;
   a078 = a053 + a078;
+  res[0][27] = a078;
   a053 = arg[0][26];
   a053 = a003 * a053;
   a003 = a038 - a044;
@@ -609,6 +645,7 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a020 = a002 * a020;
   a020 = a020 * a020;
   a020 = a053 + a020;
+  res[0][26] = a020;
   b008 = (a078 < a020);
   a053 = (b008 ? a078 : a020) + 0.0;
   b009 = (a077 < a053);
@@ -656,32 +693,32 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   b030 = (a057 < a053);
   a053 = (b030 ? a057 : a053) + 0.0;
   a053 = a053 + 0.0001;
-  a001 = arg[27][0];
-  a003 = (b006 ? a019 : a062) + 0.0;
-  a003 = (b005 ? a057 : a003) + 0.0;
-  a007 = (b006 ? a064 : a065) + 0.0;
-  a007 = (b005 ? a063 : a007) + 0.0;
-  a027 = (b006 ? a067 : a068) + 0.0;
-  a027 = (b005 ? a066 : a027) + 0.0;
-  a079 = (b006 ? a070 : a051) + 0.0;
-  a079 = (b005 ? a069 : a079) + 0.0;
-  a079 = (b003 ? a027 : a079) + 0.0;
-  a079 = (b004 ? a007 : a079) + 0.0;
-  a079 = (b002 ? a003 : a079) + 0.0;
-  a003 = (b006 ? a016 : a025) + 0.0;
-  a003 = (b005 ? a018 : a003) + 0.0;
-  a007 = (b006 ? a072 : a073) + 0.0;
-  a007 = (b005 ? a071 : a007) + 0.0;
-  a027 = (b006 ? a075 : a076) + 0.0;
-  a027 = (b005 ? a074 : a027) + 0.0;
-  a080 = (b006 ? a078 : a020) + 0.0;
-  a080 = (b005 ? a077 : a080) + 0.0;
-  a080 = (b003 ? a027 : a080) + 0.0;
-  a080 = (b004 ? a007 : a080) + 0.0;
-  a080 = (b002 ? a003 : a080) + 0.0;
-  a080 = (b001 ? a079 : a080) + 0.0;
-  a080 = a080 + 0.0001;
-  a080 = a001 * a080;
+  a001 = arg[1][27];
+  a062 = (b006 ? a019 : a062) + 0.0;
+  a062 = (b005 ? a057 : a062) + 0.0;
+  a065 = (b006 ? a064 : a065) + 0.0;
+  a065 = (b005 ? a063 : a065) + 0.0;
+  a068 = (b006 ? a067 : a068) + 0.0;
+  a068 = (b005 ? a066 : a068) + 0.0;
+  a051 = (b006 ? a070 : a051) + 0.0;
+  a051 = (b005 ? a069 : a051) + 0.0;
+  a051 = (b003 ? a068 : a051) + 0.0;
+  a051 = (b004 ? a065 : a051) + 0.0;
+  a051 = (b002 ? a062 : a051) + 0.0;
+  a025 = (b006 ? a016 : a025) + 0.0;
+  a025 = (b005 ? a018 : a025) + 0.0;
+  a073 = (b006 ? a072 : a073) + 0.0;
+  a073 = (b005 ? a071 : a073) + 0.0;
+  a076 = (b006 ? a075 : a076) + 0.0;
+  a076 = (b005 ? a074 : a076) + 0.0;
+  a020 = (b006 ? a078 : a020) + 0.0;
+  a020 = (b005 ? a077 : a020) + 0.0;
+  a020 = (b003 ? a076 : a020) + 0.0;
+  a020 = (b004 ? a073 : a020) + 0.0;
+  a020 = (b002 ? a025 : a020) + 0.0;
+  a020 = (b001 ? a051 : a020) + 0.0;
+  a020 = a020 + 0.0001;
+  a020 = a001 * a020;
   a001 = b008 ? 1.0 : 0.0;
   a001 = (b009 ? 2.0 : a001) + 0.0;
   a001 = (b010 ? 3.0 : a001) + 0.0;
@@ -705,15 +742,15 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a001 = (b028 ? 21.0 : a001) + 0.0;
   a001 = (b029 ? 22.0 : a001) + 0.0;
   a001 = (b030 ? 23.0 : a001) + 0.0;
-  a005 = ((a053 < a080) ? a001 : a005) + 0.0;
+  a005 = ((a053 < a020) ? a001 : a005) + 0.0;
   res[0][6] = a005;
   a001 = a056 * a056;
   a001 = a001 / a058;
   a001 = a004 - a001;
   a001 = a001 / a054;
-  a080 = arg[2][0];
-  a001 = ((a001 >= a080) || (a080 != a080)) ? a001 : a080;
-  a053 = arg[3][0];
+  a020 = arg[1][2];
+  a001 = ((a001 >= a020) || (a020 != a020)) ? a001 : a020;
+  a053 = arg[1][3];
   a001 = ((a001 <= a053) || (a053 != a053)) ? a001 : a053;
   a004 = ((a052 != 0.0) ? a001 : a004) + 0.0;
   res[0][7] = a004;
@@ -725,19 +762,19 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a058 = a060 / a058;
   a058 = a059 - a058;
   a054 = a058 / a054;
-  a080 = ((a054 >= a080) || (a080 != a080)) ? a054 : a080;
-  a053 = ((a080 <= a053) || (a053 != a053)) ? a080 : a053;
+  a020 = ((a054 >= a020) || (a020 != a020)) ? a054 : a020;
+  a053 = ((a020 <= a053) || (a053 != a053)) ? a020 : a053;
   a001 = a001 * a053;
   a001 = sqrt(a001);
   a001 = 0.99 * a001;
-  a080 = -(a001);
-  a080 = ((a056 >= a080) || (a080 != a080)) ? a056 : a080;
-  a001 = ((a080 <= a001) || (a001 != a001)) ? a080 : a001;
+  a020 = -(a001);
+  a020 = ((a056 >= a020) || (a020 != a020)) ? a056 : a020;
+  a001 = ((a020 <= a001) || (a001 != a001)) ? a020 : a001;
   a055 = ((a052 != 0.0) ? a001 : a055) + 0.0;
   res[0][8] = a055;
   a059 = ((a052 != 0.0) ? a053 : a059) + 0.0;
   res[0][9] = a059;
-  a059 = arg[32][0];
+  a059 = arg[1][32];
   a059 = a000 * ((a059 < a061) ? 1.0 : 0.0);
   b030 = (12.0 <= a005);
   a006 = b030 ? a006 : 0.0;
@@ -798,37 +835,37 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   b024 = (1.0 <= a015);
   a031 = (b024 ? a030 : a031) + 0.0;
   a031 = (b025 ? a029 : a031) + 0.0;
-  a029 = (b024 ? a036 : a033) + 0.0;
-  a029 = (b025 ? a034 : a029) + 0.0;
-  a030 = (b024 ? a042 : a043) + 0.0;
-  a030 = (b025 ? a041 : a030) + 0.0;
-  a015 = (b024 ? a047 : a048) + 0.0;
-  a015 = (b025 ? a046 : a015) + 0.0;
-  a053 = (b024 ? a035 : a038) + 0.0;
-  a053 = (b025 ? a032 : a053) + 0.0;
-  a053 = (b026 ? a015 : a053) + 0.0;
-  a053 = (b027 ? a030 : a053) + 0.0;
-  a053 = (b028 ? a029 : a053) + 0.0;
-  a029 = a031 * a053;
-  a030 = 1.0 - a031;
-  a015 = (b027 ? a045 : a050) + 0.0;
-  a015 = (b028 ? a040 : a015) + 0.0;
-  a015 = a030 * a015;
-  a015 = a029 + a015;
+  a033 = (b024 ? a036 : a033) + 0.0;
+  a033 = (b025 ? a034 : a033) + 0.0;
+  a043 = (b024 ? a042 : a043) + 0.0;
+  a043 = (b025 ? a041 : a043) + 0.0;
+  a048 = (b024 ? a047 : a048) + 0.0;
+  a048 = (b025 ? a046 : a048) + 0.0;
+  a038 = (b024 ? a035 : a038) + 0.0;
+  a038 = (b025 ? a032 : a038) + 0.0;
+  a038 = (b026 ? a048 : a038) + 0.0;
+  a038 = (b027 ? a043 : a038) + 0.0;
+  a038 = (b028 ? a033 : a038) + 0.0;
+  a033 = a031 * a038;
+  a043 = 1.0 - a031;
+  a048 = (b027 ? a045 : a050) + 0.0;
+  a048 = (b028 ? a040 : a048) + 0.0;
+  a048 = a043 * a048;
+  a048 = a033 + a048;
   a037 = b030 ? a037 : 0.0;
   a044 = b029 ? a044 : 0.0;
   a037 = a037 + a044;
   a039 = b030 ? a039 : 0.0;
   a039 = a039 + a044;
-  a029 = a039 - a037;
-  a052 = a052 * a029;
+  a033 = a039 - a037;
+  a052 = a052 * a033;
   a052 = a037 + a052;
   a009 = b030 ? a009 : 0.0;
   a044 = a009 + a044;
   a039 = a044 - a039;
   a013 = a013 * a039;
   a013 = a052 + a013;
-  a013 = a015 - a013;
+  a013 = a048 - a013;
   a013 = (a013 >= 0.0) ? a013 : 0.0;
   a013 = a026 * a013;
   a013 = a017 + a013;
@@ -855,16 +892,16 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a044 = a026 * a022;
   a044 = a017 + a044;
   a044 = a044 * a023;
-  a053 = (b026 ? a015 : a053) + 0.0;
-  a015 = a031 * a053;
-  a017 = (b028 ? a045 : a050) + 0.0;
-  a017 = a030 * a017;
-  a017 = a015 + a017;
-  a013 = a013 * a029;
+  a038 = (b026 ? a048 : a038) + 0.0;
+  a048 = a031 * a038;
+  a045 = (b028 ? a045 : a050) + 0.0;
+  a045 = a043 * a045;
+  a045 = a048 + a045;
+  a013 = a013 * a033;
   a013 = a037 + a013;
   a026 = a026 * a039;
   a026 = a013 + a026;
-  a026 = a017 - a026;
+  a026 = a045 - a026;
   a026 = (a026 >= 0.0) ? a026 : 0.0;
   a026 = a044 * a026;
   a026 = a052 + a026;
@@ -888,23 +925,24 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a013 = a013 * a028;
   a052 = a026 * a001;
   a052 = a021 + a052;
-  a015 = a044 * a022;
-  a015 = a052 + a015;
-  a015 = a015 * a023;
-  a053 = (b027 ? a017 : a053) + 0.0;
-  a017 = a031 * a053;
-  a052 = a030 * a050;
-  a052 = a017 + a052;
-  a026 = a026 * a029;
+  a048 = a044 * a022;
+  a048 = a052 + a048;
+  a048 = a048 * a023;
+  a038 = (b027 ? a045 : a038) + 0.0;
+  a045 = a031 * a038;
+  a052 = a043 * a050;
+  a052 = a045 + a052;
+  a026 = a026 * a033;
   a026 = a037 + a026;
   a044 = a044 * a039;
   a044 = a026 + a044;
   a044 = a052 - a044;
   a044 = (a044 >= 0.0) ? a044 : 0.0;
-  a044 = a015 * a044;
+  a044 = a048 * a044;
   a044 = a013 + a044;
   a044 = a044 + a014;
   a028 = (b028 ? a044 : a028) + 0.0;
+  res[4][0] = a028;
   a008 = a028 - a008;
   a008 = a008 / a010;
   a008 = a008 + 0.5;
@@ -925,129 +963,80 @@ static void k2_ampc_ff_casadi_f0(const k2_ampc_ff_real *const *arg, k2_ampc_ff_r
   a022 = a010 * a022;
   a022 = a001 + a022;
   a023 = a022 * a023;
-  a022 = a023 * a030;
+  a022 = a023 * a043;
   a022 = a012 * a022;
-  a001 = a031 * a030;
-  a001 = a001 + a030;
+  a001 = a031 * a043;
+  a001 = a001 + a043;
   a021 = a023 * a001;
   a021 = a022 + a021;
   a021 = a012 * a021;
   a001 = a031 * a001;
-  a030 = a001 + a030;
-  a030 = a023 * a030;
-  a030 = a021 + a030;
-  a021 = arg[30][0];
+  a043 = a001 + a043;
+  a043 = a023 * a043;
+  a043 = a021 + a043;
+  a021 = arg[1][30];
   a001 = a021 * a021;
   a001 = a021 * a001;
   a021 = a061 - a028;
   a021 = a001 * a021;
   a021 = a061 - a021;
-  a061 = a012 * a028;
-  a053 = (b028 ? a052 : a053) + 0.0;
-  a053 = a031 * a053;
-  a029 = a008 * a029;
-  a029 = a037 + a029;
+  a028 = a012 * a028;
+  a038 = (b028 ? a052 : a038) + 0.0;
+  a038 = a031 * a038;
+  a033 = a008 * a033;
+  a033 = a037 + a033;
   a039 = a010 * a039;
-  a039 = a029 + a039;
-  a029 = a053 - a039;
-  a029 = a023 * a029;
-  a029 = a061 + a029;
-  a029 = a029 + a014;
-  a029 = a012 * a029;
-  a053 = a031 * a053;
-  a061 = a053 - a039;
-  a061 = a023 * a061;
-  a061 = a029 + a061;
-  a061 = a061 + a014;
-  a061 = a012 * a061;
-  a053 = a031 * a053;
-  a039 = a053 - a039;
+  a039 = a033 + a039;
+  a033 = a038 - a039;
+  a033 = a023 * a033;
+  a033 = a028 + a033;
+  a033 = a033 + a014;
+  a033 = a012 * a033;
+  a038 = a031 * a038;
+  a028 = a038 - a039;
+  a028 = a023 * a028;
+  a028 = a033 + a028;
+  a028 = a028 + a014;
+  a028 = a012 * a028;
+  a038 = a031 * a038;
+  a039 = a038 - a039;
   a039 = a023 * a039;
-  a039 = a061 + a039;
+  a039 = a028 + a039;
   a014 = a039 + a014;
   a014 = a021 - a014;
-  a014 = a030 * a014;
-  a021 = arg[31][0];
-  a039 = a021 * a050;
-  a039 = a014 + a039;
-  a030 = a030 * a030;
-  a021 = a030 + a021;
-  a021 = a039 / a021;
+  a014 = a043 * a014;
+  a021 = arg[1][31];
+  a050 = a021 * a050;
+  a050 = a014 + a050;
+  a043 = a043 * a043;
+  a021 = a043 + a021;
+  a021 = a050 / a021;
   a021 = (a021 >= 0.0) ? a021 : 0.0;
   a021 = (a021 <= 1000.0) ? a021 : 1000.0;
   a021 = (a059 != 0.0) ? a021 : 0.0;
   res[0][10] = a021;
-  res[0][11] = a050;
-  res[0][12] = a045;
-  res[0][13] = a040;
-  res[0][14] = a038;
-  res[0][15] = a035;
-  res[0][16] = a032;
-  res[0][17] = a048;
-  res[0][18] = a047;
-  res[0][19] = a046;
-  res[0][20] = a043;
-  res[0][21] = a042;
-  res[0][22] = a041;
-  res[0][23] = a033;
-  res[0][24] = a036;
-  res[0][25] = a034;
-  res[0][26] = a020;
-  res[0][27] = a078;
-  res[0][28] = a077;
-  res[0][29] = a076;
-  res[0][30] = a075;
-  res[0][31] = a074;
-  res[0][32] = a073;
-  res[0][33] = a072;
-  res[0][34] = a071;
-  res[0][35] = a025;
-  res[0][36] = a016;
-  res[0][37] = a018;
-  res[0][38] = a051;
-  res[0][39] = a070;
-  res[0][40] = a069;
-  res[0][41] = a068;
-  res[0][42] = a067;
-  res[0][43] = a066;
-  res[0][44] = a065;
-  res[0][45] = a064;
-  res[0][46] = a063;
-  res[0][47] = a062;
-  res[0][48] = a019;
-  res[0][49] = a057;
   res[1][0] = a021;
   a021 = 7.0 - (b000 ? 1.0 : 0.0);
-  a057 = 2.0 * (b007 ? 1.0 : 0.0);
-  a057 = a021 - a057;
+  a059 = 2.0 * (b007 ? 1.0 : 0.0);
+  a059 = a021 - a059;
   a000 = 4.0 * a000;
-  a000 = a057 - a000;
+  a000 = a059 - a000;
   res[2][0] = a000;
   a049 = a002 * a049;
   res[3][0] = a049;
-  res[4][0] = a028;
 }
 
-/* k2_ampc_ff_casadi_init:(lambda_ff,cov_init,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,meas_gain,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[50]) SXFunction */
-static void k2_ampc_ff_casadi_f1(const k2_ampc_ff_calib *in, k2_ampc_ff_real *const *res)
+/* k2_ampc_ff_casadi_init:(calib[38])->(x0[50]) SXFunction */
+static void k2_ampc_ff_casadi_f1(const k2_ampc_ff_real *const *arg, k2_ampc_ff_real *const *res)
 {
   k2_ampc_ff_real a000;
   k2_ampc_ff_real a001;
   res[0][0] = 0.0;
-  res[0][1] = 1.0;
   res[0][2] = 0.0;
   res[0][3] = 0.0;
   res[0][4] = 0.0;
   res[0][5] = 0.0;
-  res[0][6] = 23.0;
-  a000 = in->cov_init;
-  a001 = in->cov_min;
-  a001 = ((a000 >= a001) || (a001 != a001)) ? a000 : a001;
-  a000 = in->cov_max;
-  a000 = ((a001 <= a000) || (a000 != a000)) ? a001 : a000;
-  res[0][7] = a000;
   res[0][8] = 0.0;
-  res[0][9] = a000;
   res[0][10] = 0.0;
   res[0][11] = 0.0;
   res[0][12] = 0.0;
@@ -1088,91 +1077,140 @@ static void k2_ampc_ff_casadi_f1(const k2_ampc_ff_calib *in, k2_ampc_ff_real *co
   res[0][47] = 0.0;
   res[0][48] = 0.0;
   res[0][49] = 0.0;
+  res[0][1] = 1.0;
+  res[0][6] = 23.0;
+  a000 = arg[0][1];
+  a001 = arg[0][2];
+  a001 = ((a000 >= a001) || (a001 != a001)) ? a000 : a001;
+  a000 = arg[0][3];
+  a000 = ((a001 <= a000) || (a000 != a000)) ? a001 : a000;
+  res[0][7] = a000;
+  res[0][9] = a000;
 }
 
 /* ---- C contract ---- */
 
+/* where each field of k2_ampc_ff_calib is in a slot of the state's calib[] */
+#define K2_AMPC_FF_C_LAMBDA_FF 0
+#define K2_AMPC_FF_C_COV_INIT 1
+#define K2_AMPC_FF_C_COV_MIN 2
+#define K2_AMPC_FF_C_COV_MAX 3
+#define K2_AMPC_FF_C_EST_DEADBAND_BAR 4
+#define K2_AMPC_FF_C_POLE_OFFSET_MAX 5
+#define K2_AMPC_FF_C_GAIN_FACTOR_MIN 6
+#define K2_AMPC_FF_C_GAIN_FACTOR_MAX 7
+#define K2_AMPC_FF_C_M0_R0_U_DZ_MA 8
+#define K2_AMPC_FF_C_M0_R0_POLE 9
+#define K2_AMPC_FF_C_M0_R0_GAIN_BAR_PER_MA 10
+#define K2_AMPC_FF_C_M1_R0_U_DZ_MA 11
+#define K2_AMPC_FF_C_M1_R0_POLE 12
+#define K2_AMPC_FF_C_M1_R0_GAIN_BAR_PER_MA 13
+#define K2_AMPC_FF_C_M1_R0_P_UPPER_BAR 14
+#define K2_AMPC_FF_C_M1_R1_U_DZ_MA 15
+#define K2_AMPC_FF_C_M1_R1_POLE 16
+#define K2_AMPC_FF_C_M1_R1_GAIN_BAR_PER_MA 17
+#define K2_AMPC_FF_C_M1_R1_P_UPPER_BAR 18
+#define K2_AMPC_FF_C_M1_R2_U_DZ_MA 19
+#define K2_AMPC_FF_C_M1_R2_POLE 20
+#define K2_AMPC_FF_C_M1_R2_GAIN_BAR_PER_MA 21
+#define K2_AMPC_FF_C_LAG_POLE_1 22
+#define K2_AMPC_FF_C_LAG_POLE_2 23
+#define K2_AMPC_FF_C_LAG_POLE_3 24
+#define K2_AMPC_FF_C_BLEND_WIDTH_BAR 25
+#define K2_AMPC_FF_C_SELECT_MEMORY 26
+#define K2_AMPC_FF_C_SWITCH_RATIO 27
+#define K2_AMPC_FF_C_MEAS_GAIN 28
+#define K2_AMPC_FF_C_BIAS_GAIN 29
+#define K2_AMPC_FF_C_REF_POLE 30
+#define K2_AMPC_FF_C_MOVE_WEIGHT 31
+#define K2_AMPC_FF_C_R_OPEN_BAR 32
+#define K2_AMPC_FF_C_P_MEAS_MIN_BAR 33
+#define K2_AMPC_FF_C_P_MEAS_MAX_BAR 34
+#define K2_AMPC_FF_C_CALIB_HOLD_S 35
+#define K2_AMPC_FF_C_SAFE_RAMP_MA_PER_S 36
+#define K2_AMPC_FF_C_RESTART_S 37
+
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
-static k2_ampc_ff_real k2_ampc_ff_calib_ok(const k2_ampc_ff_calib *c)
+static k2_ampc_ff_real k2_ampc_ff_calib_ok(const k2_ampc_ff_real *c)
 {
-    return ((c->lambda_ff >= 0.9) &&
-            (c->lambda_ff <= 1.0) &&
-            (c->cov_min > 0.0) &&
-            (c->cov_min <= 1000000.0) &&
-            (c->cov_max > 0.0) &&
-            (c->cov_max <= 1000000.0) &&
-            (c->est_deadband_bar >= 0.0) &&
-            (c->est_deadband_bar <= 42.0) &&
-            (c->pole_offset_max >= 0.0) &&
-            (c->pole_offset_max <= 0.5) &&
-            (c->gain_factor_min > 0.0) &&
-            (c->gain_factor_min <= 1.0) &&
-            (c->gain_factor_max >= 1.0) &&
-            (c->gain_factor_max <= 10.0) &&
-            (c->m0_r0_u_dz_ma >= 0.0) &&
-            (c->m0_r0_u_dz_ma < 1000.0) &&
-            (c->m0_r0_pole > 0.0) &&
-            (c->m0_r0_pole < 1.0) &&
-            (c->m0_r0_gain_bar_per_ma > 0.0) &&
-            (c->m0_r0_gain_bar_per_ma <= 1.0) &&
-            (c->m1_r0_u_dz_ma >= 0.0) &&
-            (c->m1_r0_u_dz_ma < 1000.0) &&
-            (c->m1_r0_pole > 0.0) &&
-            (c->m1_r0_pole < 1.0) &&
-            (c->m1_r0_gain_bar_per_ma > 0.0) &&
-            (c->m1_r0_gain_bar_per_ma <= 1.0) &&
-            (c->m1_r0_p_upper_bar > 0.0) &&
-            (c->m1_r0_p_upper_bar <= 42.0) &&
-            (c->m1_r1_u_dz_ma >= 0.0) &&
-            (c->m1_r1_u_dz_ma < 1000.0) &&
-            (c->m1_r1_pole > 0.0) &&
-            (c->m1_r1_pole < 1.0) &&
-            (c->m1_r1_gain_bar_per_ma > 0.0) &&
-            (c->m1_r1_gain_bar_per_ma <= 1.0) &&
-            (c->m1_r1_p_upper_bar > 0.0) &&
-            (c->m1_r1_p_upper_bar <= 42.0) &&
-            (c->m1_r2_u_dz_ma >= 0.0) &&
-            (c->m1_r2_u_dz_ma < 1000.0) &&
-            (c->m1_r2_pole > 0.0) &&
-            (c->m1_r2_pole < 1.0) &&
-            (c->m1_r2_gain_bar_per_ma > 0.0) &&
-            (c->m1_r2_gain_bar_per_ma <= 1.0) &&
-            (c->lag_pole_1 >= 0.0) &&
-            (c->lag_pole_1 < 1.0) &&
-            (c->lag_pole_2 >= 0.0) &&
-            (c->lag_pole_2 < 1.0) &&
-            (c->lag_pole_3 >= 0.0) &&
-            (c->lag_pole_3 < 1.0) &&
-            (c->blend_width_bar > 0.0) &&
-            (c->blend_width_bar <= 42.0) &&
-            (c->select_memory >= 0.0) &&
-            (c->select_memory < 1.0) &&
-            (c->switch_ratio > 0.0) &&
-            (c->switch_ratio <= 1.0) &&
-            (c->meas_gain > 0.0) &&
-            (c->meas_gain <= 1.0) &&
-            (c->bias_gain >= 0.0) &&
-            (c->bias_gain <= 1.0) &&
-            (c->ref_pole >= 0.0) &&
-            (c->ref_pole < 1.0) &&
-            (c->move_weight >= 0.0) &&
-            (c->move_weight <= 1.0) &&
-            (c->r_open_bar >= 0.0) &&
-            (c->r_open_bar <= 4.2) &&
-            (c->p_meas_min_bar >= -42.0) &&
-            (c->p_meas_min_bar <= 0.0) &&
-            (c->p_meas_max_bar >= 21.0) &&
-            (c->p_meas_max_bar <= 84.0) &&
-            (c->calib_hold_s >= 0.0) &&
-            (c->calib_hold_s <= 10.0) &&
-            (c->safe_ramp_ma_per_s > 0.0) &&
-            (c->safe_ramp_ma_per_s <= 1000000.0) &&
-            (c->restart_s >= 0.0) &&
-            (c->restart_s <= 10.0) &&
-            (c->gain_factor_min < c->gain_factor_max) &&
-            (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar) &&
-            (c->cov_min < c->cov_max)) ? 1.0 : 0.0;
+    return ((c[K2_AMPC_FF_C_LAMBDA_FF] >= 0.9) &&
+            (c[K2_AMPC_FF_C_LAMBDA_FF] <= 1.0) &&
+            (c[K2_AMPC_FF_C_COV_MIN] > 0.0) &&
+            (c[K2_AMPC_FF_C_COV_MIN] <= 1000000.0) &&
+            (c[K2_AMPC_FF_C_COV_MAX] > 0.0) &&
+            (c[K2_AMPC_FF_C_COV_MAX] <= 1000000.0) &&
+            (c[K2_AMPC_FF_C_EST_DEADBAND_BAR] >= 0.0) &&
+            (c[K2_AMPC_FF_C_EST_DEADBAND_BAR] <= 42.0) &&
+            (c[K2_AMPC_FF_C_POLE_OFFSET_MAX] >= 0.0) &&
+            (c[K2_AMPC_FF_C_POLE_OFFSET_MAX] <= 0.5) &&
+            (c[K2_AMPC_FF_C_GAIN_FACTOR_MIN] > 0.0) &&
+            (c[K2_AMPC_FF_C_GAIN_FACTOR_MIN] <= 1.0) &&
+            (c[K2_AMPC_FF_C_GAIN_FACTOR_MAX] >= 1.0) &&
+            (c[K2_AMPC_FF_C_GAIN_FACTOR_MAX] <= 10.0) &&
+            (c[K2_AMPC_FF_C_M0_R0_U_DZ_MA] >= 0.0) &&
+            (c[K2_AMPC_FF_C_M0_R0_U_DZ_MA] < 1000.0) &&
+            (c[K2_AMPC_FF_C_M0_R0_POLE] > 0.0) &&
+            (c[K2_AMPC_FF_C_M0_R0_POLE] < 1.0) &&
+            (c[K2_AMPC_FF_C_M0_R0_GAIN_BAR_PER_MA] > 0.0) &&
+            (c[K2_AMPC_FF_C_M0_R0_GAIN_BAR_PER_MA] <= 1.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_U_DZ_MA] >= 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_U_DZ_MA] < 1000.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_POLE] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_POLE] < 1.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_GAIN_BAR_PER_MA] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_GAIN_BAR_PER_MA] <= 1.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_P_UPPER_BAR] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R0_P_UPPER_BAR] <= 42.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_U_DZ_MA] >= 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_U_DZ_MA] < 1000.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_POLE] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_POLE] < 1.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_GAIN_BAR_PER_MA] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_GAIN_BAR_PER_MA] <= 1.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_P_UPPER_BAR] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R1_P_UPPER_BAR] <= 42.0) &&
+            (c[K2_AMPC_FF_C_M1_R2_U_DZ_MA] >= 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R2_U_DZ_MA] < 1000.0) &&
+            (c[K2_AMPC_FF_C_M1_R2_POLE] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R2_POLE] < 1.0) &&
+            (c[K2_AMPC_FF_C_M1_R2_GAIN_BAR_PER_MA] > 0.0) &&
+            (c[K2_AMPC_FF_C_M1_R2_GAIN_BAR_PER_MA] <= 1.0) &&
+            (c[K2_AMPC_FF_C_LAG_POLE_1] >= 0.0) &&
+            (c[K2_AMPC_FF_C_LAG_POLE_1] < 1.0) &&
+            (c[K2_AMPC_FF_C_LAG_POLE_2] >= 0.0) &&
+            (c[K2_AMPC_FF_C_LAG_POLE_2] < 1.0) &&
+            (c[K2_AMPC_FF_C_LAG_POLE_3] >= 0.0) &&
+            (c[K2_AMPC_FF_C_LAG_POLE_3] < 1.0) &&
+            (c[K2_AMPC_FF_C_BLEND_WIDTH_BAR] > 0.0) &&
+            (c[K2_AMPC_FF_C_BLEND_WIDTH_BAR] <= 42.0) &&
+            (c[K2_AMPC_FF_C_SELECT_MEMORY] >= 0.0) &&
+            (c[K2_AMPC_FF_C_SELECT_MEMORY] < 1.0) &&
+            (c[K2_AMPC_FF_C_SWITCH_RATIO] > 0.0) &&
+            (c[K2_AMPC_FF_C_SWITCH_RATIO] <= 1.0) &&
+            (c[K2_AMPC_FF_C_MEAS_GAIN] > 0.0) &&
+            (c[K2_AMPC_FF_C_MEAS_GAIN] <= 1.0) &&
+            (c[K2_AMPC_FF_C_BIAS_GAIN] >= 0.0) &&
+            (c[K2_AMPC_FF_C_BIAS_GAIN] <= 1.0) &&
+            (c[K2_AMPC_FF_C_REF_POLE] >= 0.0) &&
+            (c[K2_AMPC_FF_C_REF_POLE] < 1.0) &&
+            (c[K2_AMPC_FF_C_MOVE_WEIGHT] >= 0.0) &&
+            (c[K2_AMPC_FF_C_MOVE_WEIGHT] <= 1.0) &&
+            (c[K2_AMPC_FF_C_R_OPEN_BAR] >= 0.0) &&
+            (c[K2_AMPC_FF_C_R_OPEN_BAR] <= 4.2) &&
+            (c[K2_AMPC_FF_C_P_MEAS_MIN_BAR] >= -42.0) &&
+            (c[K2_AMPC_FF_C_P_MEAS_MIN_BAR] <= 0.0) &&
+            (c[K2_AMPC_FF_C_P_MEAS_MAX_BAR] >= 21.0) &&
+            (c[K2_AMPC_FF_C_P_MEAS_MAX_BAR] <= 84.0) &&
+            (c[K2_AMPC_FF_C_CALIB_HOLD_S] >= 0.0) &&
+            (c[K2_AMPC_FF_C_CALIB_HOLD_S] <= 10.0) &&
+            (c[K2_AMPC_FF_C_SAFE_RAMP_MA_PER_S] > 0.0) &&
+            (c[K2_AMPC_FF_C_SAFE_RAMP_MA_PER_S] <= 1000000.0) &&
+            (c[K2_AMPC_FF_C_RESTART_S] >= 0.0) &&
+            (c[K2_AMPC_FF_C_RESTART_S] <= 10.0) &&
+            (c[K2_AMPC_FF_C_GAIN_FACTOR_MIN] < c[K2_AMPC_FF_C_GAIN_FACTOR_MAX]) &&
+            (c[K2_AMPC_FF_C_M1_R0_P_UPPER_BAR] < c[K2_AMPC_FF_C_M1_R1_P_UPPER_BAR]) &&
+            (c[K2_AMPC_FF_C_COV_MIN] < c[K2_AMPC_FF_C_COV_MAX])) ? 1.0 : 0.0;
 }
 
 /* the state's flags: bit 0, a calibration that was whole and valid was seen since init;
@@ -1180,55 +1218,57 @@ static k2_ampc_ff_real k2_ampc_ff_calib_ok(const k2_ampc_ff_calib *c)
 #define K2_AMPC_FF_SEEN (1u)
 #define K2_AMPC_FF_LIMIT (2u)
 
-/* every field of *from read once, into *to (field by field: no library call) */
-static void k2_ampc_ff_read_calib(k2_ampc_ff_calib *to, const k2_ampc_ff_calib *from)
+/* every field of *from read once, into the slot to (field by field: no library call) */
+static void k2_ampc_ff_read_calib(k2_ampc_ff_real *to, const k2_ampc_ff_calib *from)
 {
-    to->lambda_ff = from->lambda_ff;
-    to->cov_init = from->cov_init;
-    to->cov_min = from->cov_min;
-    to->cov_max = from->cov_max;
-    to->est_deadband_bar = from->est_deadband_bar;
-    to->pole_offset_max = from->pole_offset_max;
-    to->gain_factor_min = from->gain_factor_min;
-    to->gain_factor_max = from->gain_factor_max;
-    to->m0_r0_u_dz_ma = from->m0_r0_u_dz_ma;
-    to->m0_r0_pole = from->m0_r0_pole;
-    to->m0_r0_gain_bar_per_ma = from->m0_r0_gain_bar_per_ma;
-    to->m1_r0_u_dz_ma = from->m1_r0_u_dz_ma;
-    to->m1_r0_pole = from->m1_r0_pole;
-    to->m1_r0_gain_bar_per_ma = from->m1_r0_gain_bar_per_ma;
-    to->m1_r0_p_upper_bar = from->m1_r0_p_upper_bar;
-    to->m1_r1_u_dz_ma = from->m1_r1_u_dz_ma;
-    to->m1_r1_pole = from->m1_r1_pole;
-    to->m1_r1_gain_bar_per_ma = from->m1_r1_gain_bar_per_ma;
-    to->m1_r1_p_upper_bar = from->m1_r1_p_upper_bar;
-    to->m1_r2_u_dz_ma = from->m1_r2_u_dz_ma;
-    to->m1_r2_pole = from->m1_r2_pole;
-    to->m1_r2_gain_bar_per_ma = from->m1_r2_gain_bar_per_ma;
-    to->lag_pole_1 = from->lag_pole_1;
-    to->lag_pole_2 = from->lag_pole_2;
-    to->lag_pole_3 = from->lag_pole_3;
-    to->blend_width_bar = from->blend_width_bar;
-    to->select_memory = from->select_memory;
-    to->switch_ratio = from->switch_ratio;
-    to->meas_gain = from->meas_gain;
-    to->bias_gain = from->bias_gain;
-    to->ref_pole = from->ref_pole;
-    to->move_weight = from->move_weight;
-    to->r_open_bar = from->r_open_bar;
-    to->p_meas_min_bar = from->p_meas_min_bar;
-    to->p_meas_max_bar = from->p_meas_max_bar;
-    to->calib_hold_s = from->calib_hold_s;
-    to->safe_ramp_ma_per_s = from->safe_ramp_ma_per_s;
-    to->restart_s = from->restart_s;
+    to[K2_AMPC_FF_C_LAMBDA_FF] = from->lambda_ff;
+    to[K2_AMPC_FF_C_COV_INIT] = from->cov_init;
+    to[K2_AMPC_FF_C_COV_MIN] = from->cov_min;
+    to[K2_AMPC_FF_C_COV_MAX] = from->cov_max;
+    to[K2_AMPC_FF_C_EST_DEADBAND_BAR] = from->est_deadband_bar;
+    to[K2_AMPC_FF_C_POLE_OFFSET_MAX] = from->pole_offset_max;
+    to[K2_AMPC_FF_C_GAIN_FACTOR_MIN] = from->gain_factor_min;
+    to[K2_AMPC_FF_C_GAIN_FACTOR_MAX] = from->gain_factor_max;
+    to[K2_AMPC_FF_C_M0_R0_U_DZ_MA] = from->m0_r0_u_dz_ma;
+    to[K2_AMPC_FF_C_M0_R0_POLE] = from->m0_r0_pole;
+    to[K2_AMPC_FF_C_M0_R0_GAIN_BAR_PER_MA] = from->m0_r0_gain_bar_per_ma;
+    to[K2_AMPC_FF_C_M1_R0_U_DZ_MA] = from->m1_r0_u_dz_ma;
+    to[K2_AMPC_FF_C_M1_R0_POLE] = from->m1_r0_pole;
+    to[K2_AMPC_FF_C_M1_R0_GAIN_BAR_PER_MA] = from->m1_r0_gain_bar_per_ma;
+    to[K2_AMPC_FF_C_M1_R0_P_UPPER_BAR] = from->m1_r0_p_upper_bar;
+    to[K2_AMPC_FF_C_M1_R1_U_DZ_MA] = from->m1_r1_u_dz_ma;
+    to[K2_AMPC_FF_C_M1_R1_POLE] = from->m1_r1_pole;
+    to[K2_AMPC_FF_C_M1_R1_GAIN_BAR_PER_MA] = from->m1_r1_gain_bar_per_ma;
+    to[K2_AMPC_FF_C_M1_R1_P_UPPER_BAR] = from->m1_r1_p_upper_bar;
+    to[K2_AMPC_FF_C_M1_R2_U_DZ_MA] = from->m1_r2_u_dz_ma;
+    to[K2_AMPC_FF_C_M1_R2_POLE] = from->m1_r2_pole;
+    to[K2_AMPC_FF_C_M1_R2_GAIN_BAR_PER_MA] = from->m1_r2_gain_bar_per_ma;
+    to[K2_AMPC_FF_C_LAG_POLE_1] = from->lag_pole_1;
+    to[K2_AMPC_FF_C_LAG_POLE_2] = from->lag_pole_2;
+    to[K2_AMPC_FF_C_LAG_POLE_3] = from->lag_pole_3;
+    to[K2_AMPC_FF_C_BLEND_WIDTH_BAR] = from->blend_width_bar;
+    to[K2_AMPC_FF_C_SELECT_MEMORY] = from->select_memory;
+    to[K2_AMPC_FF_C_SWITCH_RATIO] = from->switch_ratio;
+    to[K2_AMPC_FF_C_MEAS_GAIN] = from->meas_gain;
+    to[K2_AMPC_FF_C_BIAS_GAIN] = from->bias_gain;
+    to[K2_AMPC_FF_C_REF_POLE] = from->ref_pole;
+    to[K2_AMPC_FF_C_MOVE_WEIGHT] = from->move_weight;
+    to[K2_AMPC_FF_C_R_OPEN_BAR] = from->r_open_bar;
+    to[K2_AMPC_FF_C_P_MEAS_MIN_BAR] = from->p_meas_min_bar;
+    to[K2_AMPC_FF_C_P_MEAS_MAX_BAR] = from->p_meas_max_bar;
+    to[K2_AMPC_FF_C_CALIB_HOLD_S] = from->calib_hold_s;
+    to[K2_AMPC_FF_C_SAFE_RAMP_MA_PER_S] = from->safe_ramp_ma_per_s;
+    to[K2_AMPC_FF_C_RESTART_S] = from->restart_s;
 }
 
-/* the state from a calibration, by the init function (it reads the struct's fields) */
-static void k2_ampc_ff_reset(k2_ampc_ff_state *s, const k2_ampc_ff_calib *cal)
+/* the state from the calibration in a slot, by the init function */
+static void k2_ampc_ff_reset(k2_ampc_ff_state *s, const k2_ampc_ff_real *cal)
 {
+    const k2_ampc_ff_real *arg[1];
     k2_ampc_ff_real *res[1];
+    arg[0] = cal;
     res[0] = s->x;
-    k2_ampc_ff_casadi_f1(cal, res);
+    k2_ampc_ff_casadi_f1(arg, res);
 }
 
 /* 1 when every state entry is finite and inside the range it can hold, and the command
@@ -1250,67 +1290,37 @@ void k2_ampc_ff_init(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c)
 {
     const k2_ampc_ff_calib *const cal = (c != NULL) ? c : &k2_ampc_ff_calib_default;
     if (s != NULL) {
-        k2_ampc_ff_read_calib(&s->calib[0], cal);
-        k2_ampc_ff_read_calib(&s->calib[1], &s->calib[0]);
+        uint32_t i;
+        k2_ampc_ff_read_calib(s->calib[0], cal);
+        for (i = 0u; i < K2_AMPC_FF_NCALIB; ++i) {
+            s->calib[1][i] = s->calib[0][i];
+        }
         s->slot = 0u;
         s->flags = 0u;
-        if (k2_ampc_ff_calib_ok(&s->calib[0]) != 0.0) {
+        if (k2_ampc_ff_calib_ok(s->calib[0]) != 0.0) {
             s->flags = K2_AMPC_FF_SEEN;
         }
         s->calib_invalid_n = 0u;
         s->limit_n = 0u;
         s->u_sent = 0.0;
-        k2_ampc_ff_reset(s, &s->calib[0]);
+        k2_ampc_ff_reset(s, s->calib[0]);
     }
 }
 
 /* the step function of the law on the calibration use: out->u and out's diagnostics, and
  * the status bits it computes (measurement, reference, calibration, the law's own) */
-static uint32_t k2_ampc_ff_run(k2_ampc_ff_state *s, const k2_ampc_ff_calib *use,
+static uint32_t k2_ampc_ff_run(k2_ampc_ff_state *s, const k2_ampc_ff_real *use,
                                k2_ampc_ff_real calib_ok, k2_ampc_ff_real p_meas,
                                k2_ampc_ff_real p_ref, k2_ampc_ff_out *out)
 {
-    const k2_ampc_ff_real *arg[38];
+    const k2_ampc_ff_real *arg[5];
     k2_ampc_ff_real *res[5];
     k2_ampc_ff_real status; /* written by k2_ampc_ff_casadi_f0 */
     arg[0] = s->x;
-    arg[1] = &use->lambda_ff;
-    arg[2] = &use->cov_min;
-    arg[3] = &use->cov_max;
-    arg[4] = &use->est_deadband_bar;
-    arg[5] = &use->pole_offset_max;
-    arg[6] = &use->gain_factor_min;
-    arg[7] = &use->gain_factor_max;
-    arg[8] = &use->m0_r0_u_dz_ma;
-    arg[9] = &use->m0_r0_pole;
-    arg[10] = &use->m0_r0_gain_bar_per_ma;
-    arg[11] = &use->m1_r0_u_dz_ma;
-    arg[12] = &use->m1_r0_pole;
-    arg[13] = &use->m1_r0_gain_bar_per_ma;
-    arg[14] = &use->m1_r0_p_upper_bar;
-    arg[15] = &use->m1_r1_u_dz_ma;
-    arg[16] = &use->m1_r1_pole;
-    arg[17] = &use->m1_r1_gain_bar_per_ma;
-    arg[18] = &use->m1_r1_p_upper_bar;
-    arg[19] = &use->m1_r2_u_dz_ma;
-    arg[20] = &use->m1_r2_pole;
-    arg[21] = &use->m1_r2_gain_bar_per_ma;
-    arg[22] = &use->lag_pole_1;
-    arg[23] = &use->lag_pole_2;
-    arg[24] = &use->lag_pole_3;
-    arg[25] = &use->blend_width_bar;
-    arg[26] = &use->select_memory;
-    arg[27] = &use->switch_ratio;
-    arg[28] = &use->meas_gain;
-    arg[29] = &use->bias_gain;
-    arg[30] = &use->ref_pole;
-    arg[31] = &use->move_weight;
-    arg[32] = &use->r_open_bar;
-    arg[33] = &use->p_meas_min_bar;
-    arg[34] = &use->p_meas_max_bar;
-    arg[35] = &calib_ok;
-    arg[36] = &p_meas;
-    arg[37] = &p_ref;
+    arg[1] = use; /* the calibration, one vector */
+    arg[2] = &calib_ok;
+    arg[3] = &p_meas;
+    arg[4] = &p_ref;
     res[0] = s->x; /* updated in place: each entry written after it is read */
     res[1] = &out->u;
     res[2] = &status;
@@ -1322,10 +1332,10 @@ static uint32_t k2_ampc_ff_run(k2_ampc_ff_state *s, const k2_ampc_ff_calib *use,
 
 /* the calibration in use: the last valid one, or while none has been seen since init the
  * one read this sample (it is in the other slot, which the read did not make the valid one) */
-static const k2_ampc_ff_calib *k2_ampc_ff_in_use(const k2_ampc_ff_state *s)
+static const k2_ampc_ff_real *k2_ampc_ff_in_use(const k2_ampc_ff_state *s)
 {
     const uint32_t valid = s->slot & 1u;
-    return ((s->flags & K2_AMPC_FF_SEEN) != 0u) ? &s->calib[valid] : &s->calib[1u - valid];
+    return ((s->flags & K2_AMPC_FF_SEEN) != 0u) ? s->calib[valid] : s->calib[1u - valid];
 }
 
 /* before the law: read and check the calibration, restart a broken state; the status bits
@@ -1335,8 +1345,8 @@ static uint32_t k2_ampc_ff_before(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
     /* every field read once, into the slot that does not hold the last valid one */
-    k2_ampc_ff_read_calib(&s->calib[fresh], cal);
-    if (k2_ampc_ff_calib_ok(&s->calib[fresh]) != 0.0) {
+    k2_ampc_ff_read_calib(s->calib[fresh], cal);
+    if (k2_ampc_ff_calib_ok(s->calib[fresh]) != 0.0) {
         s->slot = fresh;
         s->flags |= K2_AMPC_FF_SEEN;
         s->calib_invalid_n = 0u;
@@ -1347,8 +1357,8 @@ static uint32_t k2_ampc_ff_before(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c
         }
     }
     if (k2_ampc_ff_state_ok(s) == 0) {
-        const k2_ampc_ff_calib *const use = k2_ampc_ff_in_use(s);
-        const k2_ampc_ff_real samples = use->restart_s / K2_AMPC_FF_TS_S;
+        const k2_ampc_ff_real *const use = k2_ampc_ff_in_use(s);
+        const k2_ampc_ff_real samples = use[K2_AMPC_FF_C_RESTART_S] / K2_AMPC_FF_TS_S;
         k2_ampc_ff_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0) && (s->u_sent <= 1000.0)) ? s->u_sent : 0.0;
         s->flags |= K2_AMPC_FF_LIMIT;
@@ -1362,14 +1372,14 @@ static uint32_t k2_ampc_ff_before(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c
  * more than the safe rate) and the status word */
 static void k2_ampc_ff_after(k2_ampc_ff_state *s, uint32_t status, k2_ampc_ff_out *out)
 {
-    const k2_ampc_ff_calib *const use = k2_ampc_ff_in_use(s);
+    const k2_ampc_ff_real *const use = k2_ampc_ff_in_use(s);
     const k2_ampc_ff_real u_law = out->u;
-    const k2_ampc_ff_real step_ma = use->safe_ramp_ma_per_s * K2_AMPC_FF_TS_S;
+    const k2_ampc_ff_real step_ma = use[K2_AMPC_FF_C_SAFE_RAMP_MA_PER_S] * K2_AMPC_FF_TS_S;
     const k2_ampc_ff_real samples = (k2_ampc_ff_real)s->calib_invalid_n;
     k2_ampc_ff_real u = u_law;
     uint32_t word = status;
     if (((status & K2_AMPC_FF_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_AMPC_FF_SEEN) != 0u)
-        && ((samples * K2_AMPC_FF_TS_S) > use->calib_hold_s)) {
+        && ((samples * K2_AMPC_FF_TS_S) > use[K2_AMPC_FF_C_CALIB_HOLD_S])) {
         /* the safe reaction: the current ramps to 0 mA */
         u = ((s->u_sent - step_ma) > 0.0) ? (s->u_sent - step_ma) : 0.0;
         s->flags |= K2_AMPC_FF_LIMIT;

@@ -96,6 +96,7 @@ typedef struct {
 
 /* Persistent memory of one controller instance: x[K2_AMPC_KF_X_...] */
 #define K2_AMPC_KF_NX 50
+#define K2_AMPC_KF_NCALIB 40 /* the fields of k2_ampc_kf_calib */
 #define K2_AMPC_KF_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_AMPC_KF_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_AMPC_KF_X_P_PREV 2 /* bar: pressure used at the previous sample */
@@ -149,8 +150,9 @@ typedef struct {
 typedef struct {
     k2_ampc_kf_real x[K2_AMPC_KF_NX];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
-     * and valid, the other receives the next read; a torn write is never used */
-    k2_ampc_kf_calib calib[2];
+     * and valid, the other receives the next read; a torn write is never used. A slot
+     * holds the struct's fields in their order, the vector the step's functions read */
+    k2_ampc_kf_real calib[2][K2_AMPC_KF_NCALIB];
     k2_ampc_kf_real u_sent;    /* mA: the command sent last sample */
     uint32_t calib_invalid_n;    /* samples since the calibration read was last valid */
     uint32_t limit_n;            /* samples the command's rate stays limited after a restart */

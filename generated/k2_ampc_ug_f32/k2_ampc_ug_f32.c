@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_ug_f32_casadi_step:(x[47],gamma,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,meas_gain,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(x_next[47],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_ug_f32_casadi_step:(x[47],calib[35],calib_ok,p_meas,p_ref)->(x_next[47],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_ampc_ug_f32_real *const *res)
 {
   k2_ampc_ug_f32_real a000;
@@ -83,8 +83,6 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   k2_ampc_ug_f32_real a068;
   k2_ampc_ug_f32_real a069;
   k2_ampc_ug_f32_real a070;
-  k2_ampc_ug_f32_real a071;
-  k2_ampc_ug_f32_real a072;
   bool b000;
   bool b001;
   bool b002;
@@ -116,58 +114,59 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   bool b028;
   bool b029;
   bool b030;
-  a000 = arg[31][0];
-  a001 = arg[34][0];
-  a002 = arg[32][0];
+  a000 = arg[1][30];
+  a001 = arg[3][0];
+  a002 = arg[1][31];
   b000 = ((a000 <= a001) && (a001 <= a002));
   a002 = arg[0][5];
+  res[0][5] = (b000 ? 1.0e+00f : 0.0e+00f);
   a002 = (b000 ? 1.0e+00f : 0.0e+00f) * a002;
-  a000 = arg[33][0];
+  a000 = arg[2][0];
   a003 = a002 * a000;
-  a004 = arg[2][0];
+  a004 = arg[1][1];
   a005 = arg[0][6];
   b001 = (1.2e+01f <= a005);
-  a006 = arg[10][0];
+  a006 = arg[1][9];
   a007 = arg[0][2];
-  a008 = arg[12][0];
+  a008 = arg[1][11];
   a009 = a007 - a008;
-  a010 = arg[23][0];
+  a010 = arg[1][22];
   a009 = a009 / a010;
   a009 = a009 + 5.0e-01f;
   a009 = (a009 >= 0.0e+00f) ? a009 : 0.0e+00f;
   a009 = (a009 <= 1.0e+00f) ? a009 : 1.0e+00f;
-  a011 = arg[14][0];
+  a011 = arg[1][13];
   a012 = a011 - a006;
   a012 = a009 * a012;
   a012 = a006 + a012;
-  a013 = arg[16][0];
+  a013 = arg[1][15];
   a014 = a007 - a013;
   a014 = a014 / a010;
   a014 = a014 + 5.0e-01f;
   a014 = (a014 >= 0.0e+00f) ? a014 : 0.0e+00f;
   a014 = (a014 <= 1.0e+00f) ? a014 : 1.0e+00f;
-  a015 = arg[18][0];
+  a015 = arg[1][17];
   a016 = a015 - a011;
   a016 = a014 * a016;
   a016 = a012 + a016;
   a012 = arg[0][0];
   a016 = a016 + a012;
-  a017 = arg[7][0];
+  a017 = arg[1][6];
   a018 = a017 + a012;
   a019 = (b001 ? a016 : a018) + 0.0e+00f;
   a020 = a019 * a007;
-  a021 = arg[11][0];
-  a022 = arg[15][0];
+  a021 = arg[1][10];
+  a022 = arg[1][14];
   a023 = a022 - a021;
   a023 = a009 * a023;
   a023 = a021 + a023;
-  a024 = arg[19][0];
+  a024 = arg[1][18];
   a025 = a024 - a022;
   a025 = a014 * a025;
   a025 = a023 + a025;
   a023 = arg[0][1];
   a025 = a025 * a023;
-  a026 = arg[8][0];
+  a026 = arg[1][7];
   a027 = a026 * a023;
   a028 = (b001 ? a025 : a027) + 0.0e+00f;
   a029 = 1.2e+01f * (b001 ? 1.0e+00f : 0.0e+00f);
@@ -180,86 +179,101 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a030 = 3.0e+00f * a030;
   a030 = a029 - a030;
   b005 = (2.0e+00f <= a030);
-  a029 = arg[22][0];
+  a029 = arg[1][21];
   a031 = arg[0][22];
   a031 = a029 * a031;
   a032 = 1.0e+00f - a029;
   a033 = arg[0][10];
   a034 = a032 * a033;
   a034 = a031 + a034;
+  res[0][22] = a034;
   b006 = (1.0e+00f <= a030);
-  a030 = arg[21][0];
+  a030 = arg[1][20];
   a031 = arg[0][21];
   a031 = a030 * a031;
   a035 = 1.0e+00f - a030;
   a036 = a035 * a033;
   a036 = a031 + a036;
-  a031 = arg[20][0];
+  res[0][21] = a036;
+  a031 = arg[1][19];
   a037 = arg[0][20];
   a037 = a031 * a037;
   a038 = 1.0e+00f - a031;
   a033 = a038 * a033;
   a033 = a037 + a033;
+  res[0][20] = a033;
   a037 = (b006 ? a036 : a033) + 0.0e+00f;
   a037 = (b005 ? a034 : a037) + 0.0e+00f;
   a039 = arg[0][19];
   a039 = a029 * a039;
   a040 = arg[0][9];
+  res[0][10] = a040;
   a041 = a032 * a040;
   a041 = a039 + a041;
+  res[0][19] = a041;
   a039 = arg[0][18];
   a039 = a030 * a039;
   a042 = a035 * a040;
   a042 = a039 + a042;
+  res[0][18] = a042;
   a039 = arg[0][17];
   a039 = a031 * a039;
   a043 = a038 * a040;
   a043 = a039 + a043;
+  res[0][17] = a043;
   a039 = (b006 ? a042 : a043) + 0.0e+00f;
   a039 = (b005 ? a041 : a039) + 0.0e+00f;
   a044 = arg[0][16];
   a044 = a029 * a044;
   a045 = arg[0][8];
+  res[0][9] = a045;
   a046 = a032 * a045;
   a046 = a044 + a046;
+  res[0][16] = a046;
   a044 = arg[0][15];
   a044 = a030 * a044;
   a047 = a035 * a045;
   a047 = a044 + a047;
+  res[0][15] = a047;
   a044 = arg[0][14];
   a044 = a031 * a044;
   a048 = a038 * a045;
   a048 = a044 + a048;
+  res[0][14] = a048;
   a044 = (b006 ? a047 : a048) + 0.0e+00f;
   a044 = (b005 ? a046 : a044) + 0.0e+00f;
   a049 = arg[0][13];
   a049 = a029 * a049;
   a050 = arg[0][7];
+  res[0][8] = a050;
   a032 = a032 * a050;
   a032 = a049 + a032;
+  res[0][13] = a032;
   a049 = arg[0][12];
   a049 = a030 * a049;
   a035 = a035 * a050;
   a035 = a049 + a035;
+  res[0][12] = a035;
   a049 = arg[0][11];
   a049 = a031 * a049;
   a038 = a038 * a050;
   a038 = a049 + a038;
+  res[0][11] = a038;
   a049 = (b006 ? a035 : a038) + 0.0e+00f;
   a049 = (b005 ? a032 : a049) + 0.0e+00f;
   a049 = (b003 ? a044 : a049) + 0.0e+00f;
   a049 = (b004 ? a039 : a049) + 0.0e+00f;
   a049 = (b002 ? a037 : a049) + 0.0e+00f;
-  a037 = arg[9][0];
-  a039 = arg[13][0];
+  a037 = arg[1][8];
+  a039 = arg[1][12];
   a044 = a039 - a037;
   a044 = a009 * a044;
   a044 = a037 + a044;
-  a009 = arg[17][0];
+  a009 = arg[1][16];
   a051 = a009 - a039;
   a051 = a014 * a051;
   a051 = a044 + a051;
-  a044 = arg[6][0];
+  a044 = arg[1][5];
   a014 = (b001 ? a051 : a044) + 0.0e+00f;
   a014 = a049 - a014;
   a014 = (a014 >= 0.0e+00f) ? a014 : 0.0e+00f;
@@ -284,7 +298,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a055 = a004 * a055;
   a054 = a055 * a054;
   a054 = a012 + a054;
-  a004 = arg[3][0];
+  a004 = arg[1][2];
   a053 = -(a004);
   a053 = ((a054 >= a053) || (a053 != a053)) ? a054 : a053;
   a004 = ((a053 <= a004) || (a004 != a004)) ? a053 : a004;
@@ -295,31 +309,30 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a028 = a014 / a028;
   a028 = 1.0e+00f + a028;
   a028 = a023 * a028;
-  a014 = arg[4][0];
+  a014 = arg[1][3];
   a014 = ((a028 >= a014) || (a014 != a014)) ? a028 : a014;
-  a028 = arg[5][0];
+  a028 = arg[1][4];
   a028 = ((a014 <= a028) || (a028 != a028)) ? a014 : a028;
   a023 = ((a052 != 0.0e+00f) ? a028 : a023) + 0.0e+00f;
   res[0][1] = a023;
-  a028 = arg[26][0];
+  a028 = arg[1][25];
   a028 = 1.0e+00f - a028;
   a028 = a028 * a049;
   a028 = a001 - a028;
   res[0][2] = a028;
-  a052 = arg[27][0];
+  a052 = arg[1][26];
   a052 = a052 * a049;
   a052 = a020 + a052;
   a052 = ((a003 != 0.0e+00f) ? a052 : a020) + 0.0e+00f;
   res[0][3] = a052;
-  a003 = arg[35][0];
+  a003 = arg[4][0];
   b007 = ((0.0e+00f <= a003) && (a003 <= 4.2e+01f));
   a014 = arg[0][4];
   a014 = (!(a003 < 0.0e+00f)) ? a014 : 0.0e+00f;
   a014 = ((4.2e+01f < a003) ? 4.2e+01f : a014) + 0.0e+00f;
   a014 = (b007 ? a003 : a014) + 0.0e+00f;
   res[0][4] = a014;
-  res[0][5] = (b000 ? 1.0e+00f : 0.0e+00f);
-  a003 = arg[24][0];
+  a003 = arg[1][23];
   a003 = ((a002 != 0.0e+00f) ? a003 : 1.0e+00f) + 0.0e+00f;
   a055 = arg[0][46];
   a055 = a003 * a055;
@@ -333,6 +346,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a004 = a002 * a004;
   a004 = a004 * a004;
   a004 = a055 + a004;
+  res[0][46] = a004;
   a055 = arg[0][45];
   a055 = a003 * a055;
   a053 = a036 - a051;
@@ -344,6 +358,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a053 = a002 * a053;
   a053 = a053 * a053;
   a053 = a055 + a053;
+  res[0][45] = a053;
   a055 = arg[0][44];
   a055 = a003 * a055;
   a054 = a033 - a051;
@@ -355,6 +370,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a054 = a002 * a054;
   a054 = a054 * a054;
   a054 = a055 + a054;
+  res[0][44] = a054;
   a055 = arg[0][43];
   a055 = a003 * a055;
   a019 = a041 - a051;
@@ -366,6 +382,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a019 = a002 * a019;
   a019 = a019 * a019;
   a019 = a055 + a019;
+  res[0][43] = a019;
   a055 = arg[0][42];
   a055 = a003 * a055;
   a056 = a042 - a051;
@@ -377,6 +394,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a056 = a002 * a056;
   a056 = a056 * a056;
   a056 = a055 + a056;
+  res[0][42] = a056;
   a055 = arg[0][41];
   a055 = a003 * a055;
   a057 = a043 - a051;
@@ -388,6 +406,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a057 = a002 * a057;
   a057 = a057 * a057;
   a057 = a055 + a057;
+  res[0][41] = a057;
   a055 = arg[0][40];
   a055 = a003 * a055;
   a058 = a046 - a051;
@@ -399,6 +418,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a058 = a002 * a058;
   a058 = a058 * a058;
   a058 = a055 + a058;
+  res[0][40] = a058;
   a055 = arg[0][39];
   a055 = a003 * a055;
   a059 = a047 - a051;
@@ -410,6 +430,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a059 = a002 * a059;
   a059 = a059 * a059;
   a059 = a055 + a059;
+  res[0][39] = a059;
   a055 = arg[0][38];
   a055 = a003 * a055;
   a060 = a048 - a051;
@@ -421,6 +442,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a060 = a002 * a060;
   a060 = a060 * a060;
   a060 = a055 + a060;
+  res[0][38] = a060;
   a055 = arg[0][37];
   a055 = a003 * a055;
   a061 = a032 - a051;
@@ -432,6 +454,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a061 = a002 * a061;
   a061 = a061 * a061;
   a061 = a055 + a061;
+  res[0][37] = a061;
   a055 = arg[0][36];
   a055 = a003 * a055;
   a062 = a035 - a051;
@@ -443,6 +466,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a062 = a002 * a062;
   a062 = a062 * a062;
   a062 = a055 + a062;
+  res[0][36] = a062;
   a055 = arg[0][35];
   a055 = a003 * a055;
   a051 = a038 - a051;
@@ -454,6 +478,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a051 = a002 * a051;
   a051 = a051 * a051;
   a051 = a055 + a051;
+  res[0][35] = a051;
   a055 = arg[0][34];
   a055 = a003 * a055;
   a007 = a018 * a007;
@@ -466,6 +491,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a018 = a002 * a018;
   a018 = a018 * a018;
   a018 = a055 + a018;
+  res[0][34] = a018;
   a055 = arg[0][33];
   a055 = a003 * a055;
   a016 = a036 - a044;
@@ -477,6 +503,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a016 = a002 * a016;
   a016 = a016 * a016;
   a016 = a055 + a016;
+  res[0][33] = a016;
   a055 = arg[0][32];
   a055 = a003 * a055;
   a025 = a033 - a044;
@@ -488,6 +515,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a025 = a002 * a025;
   a025 = a025 * a025;
   a025 = a055 + a025;
+  res[0][32] = a025;
   a055 = arg[0][31];
   a055 = a003 * a055;
   a063 = a041 - a044;
@@ -499,6 +527,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a063 = a002 * a063;
   a063 = a063 * a063;
   a063 = a055 + a063;
+  res[0][31] = a063;
   a055 = arg[0][30];
   a055 = a003 * a055;
   a064 = a042 - a044;
@@ -510,6 +539,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a064 = a002 * a064;
   a064 = a064 * a064;
   a064 = a055 + a064;
+  res[0][30] = a064;
   a055 = arg[0][29];
   a055 = a003 * a055;
   a065 = a043 - a044;
@@ -521,6 +551,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a065 = a002 * a065;
   a065 = a065 * a065;
   a065 = a055 + a065;
+  res[0][29] = a065;
   a055 = arg[0][28];
   a055 = a003 * a055;
   a066 = a046 - a044;
@@ -532,6 +563,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a066 = a002 * a066;
   a066 = a066 * a066;
   a066 = a055 + a066;
+  res[0][28] = a066;
   a055 = arg[0][27];
   a055 = a003 * a055;
   a067 = a047 - a044;
@@ -543,6 +575,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a067 = a002 * a067;
   a067 = a067 * a067;
   a067 = a055 + a067;
+  res[0][27] = a067;
   a055 = arg[0][26];
   a055 = a003 * a055;
   a068 = a048 - a044;
@@ -554,6 +587,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a068 = a002 * a068;
   a068 = a068 * a068;
   a068 = a055 + a068;
+  res[0][26] = a068;
   a055 = arg[0][25];
   a055 = a003 * a055;
   a069 = a032 - a044;
@@ -565,6 +599,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a069 = a002 * a069;
   a069 = a069 * a069;
   a069 = a055 + a069;
+  res[0][25] = a069;
   a055 = arg[0][24];
   a055 = a003 * a055;
   a070 = a035 - a044;
@@ -576,6 +611,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a070 = a002 * a070;
   a070 = a070 * a070;
   a070 = a055 + a070;
+  res[0][24] = a070;
   a055 = arg[0][23];
   a055 = a003 * a055;
   a003 = a038 - a044;
@@ -587,6 +623,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a020 = a002 * a020;
   a020 = a020 * a020;
   a020 = a055 + a020;
+  res[0][23] = a020;
   b008 = (a070 < a020);
   a055 = (b008 ? a070 : a020) + 0.0e+00f;
   b009 = (a069 < a055);
@@ -634,32 +671,32 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   b030 = (a004 < a055);
   a055 = (b030 ? a004 : a055) + 0.0e+00f;
   a055 = a055 + 1.0e-04f;
-  a001 = arg[25][0];
-  a003 = (b006 ? a053 : a054) + 0.0e+00f;
-  a003 = (b005 ? a004 : a003) + 0.0e+00f;
-  a007 = (b006 ? a056 : a057) + 0.0e+00f;
-  a007 = (b005 ? a019 : a007) + 0.0e+00f;
-  a027 = (b006 ? a059 : a060) + 0.0e+00f;
-  a027 = (b005 ? a058 : a027) + 0.0e+00f;
-  a071 = (b006 ? a062 : a051) + 0.0e+00f;
-  a071 = (b005 ? a061 : a071) + 0.0e+00f;
-  a071 = (b003 ? a027 : a071) + 0.0e+00f;
-  a071 = (b004 ? a007 : a071) + 0.0e+00f;
-  a071 = (b002 ? a003 : a071) + 0.0e+00f;
-  a003 = (b006 ? a016 : a025) + 0.0e+00f;
-  a003 = (b005 ? a018 : a003) + 0.0e+00f;
-  a007 = (b006 ? a064 : a065) + 0.0e+00f;
-  a007 = (b005 ? a063 : a007) + 0.0e+00f;
-  a027 = (b006 ? a067 : a068) + 0.0e+00f;
-  a027 = (b005 ? a066 : a027) + 0.0e+00f;
-  a072 = (b006 ? a070 : a020) + 0.0e+00f;
-  a072 = (b005 ? a069 : a072) + 0.0e+00f;
-  a072 = (b003 ? a027 : a072) + 0.0e+00f;
-  a072 = (b004 ? a007 : a072) + 0.0e+00f;
-  a072 = (b002 ? a003 : a072) + 0.0e+00f;
-  a072 = (b001 ? a071 : a072) + 0.0e+00f;
-  a072 = a072 + 1.0e-04f;
-  a072 = a001 * a072;
+  a001 = arg[1][24];
+  a054 = (b006 ? a053 : a054) + 0.0e+00f;
+  a054 = (b005 ? a004 : a054) + 0.0e+00f;
+  a057 = (b006 ? a056 : a057) + 0.0e+00f;
+  a057 = (b005 ? a019 : a057) + 0.0e+00f;
+  a060 = (b006 ? a059 : a060) + 0.0e+00f;
+  a060 = (b005 ? a058 : a060) + 0.0e+00f;
+  a051 = (b006 ? a062 : a051) + 0.0e+00f;
+  a051 = (b005 ? a061 : a051) + 0.0e+00f;
+  a051 = (b003 ? a060 : a051) + 0.0e+00f;
+  a051 = (b004 ? a057 : a051) + 0.0e+00f;
+  a051 = (b002 ? a054 : a051) + 0.0e+00f;
+  a025 = (b006 ? a016 : a025) + 0.0e+00f;
+  a025 = (b005 ? a018 : a025) + 0.0e+00f;
+  a065 = (b006 ? a064 : a065) + 0.0e+00f;
+  a065 = (b005 ? a063 : a065) + 0.0e+00f;
+  a068 = (b006 ? a067 : a068) + 0.0e+00f;
+  a068 = (b005 ? a066 : a068) + 0.0e+00f;
+  a020 = (b006 ? a070 : a020) + 0.0e+00f;
+  a020 = (b005 ? a069 : a020) + 0.0e+00f;
+  a020 = (b003 ? a068 : a020) + 0.0e+00f;
+  a020 = (b004 ? a065 : a020) + 0.0e+00f;
+  a020 = (b002 ? a025 : a020) + 0.0e+00f;
+  a020 = (b001 ? a051 : a020) + 0.0e+00f;
+  a020 = a020 + 1.0e-04f;
+  a020 = a001 * a020;
   a001 = b008 ? 1.0e+00f : 0.0e+00f;
   a001 = (b009 ? 2.0e+00f : a001) + 0.0e+00f;
   a001 = (b010 ? 3.0e+00f : a001) + 0.0e+00f;
@@ -683,20 +720,20 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a001 = (b028 ? 2.1e+01f : a001) + 0.0e+00f;
   a001 = (b029 ? 2.2e+01f : a001) + 0.0e+00f;
   a001 = (b030 ? 2.3e+01f : a001) + 0.0e+00f;
-  a005 = ((a055 < a072) ? a001 : a005) + 0.0e+00f;
+  a005 = ((a055 < a020) ? a001 : a005) + 0.0e+00f;
   res[0][6] = a005;
-  a001 = arg[30][0];
+  a001 = arg[1][29];
   a001 = a000 * ((a001 < a014) ? 1.0e+00f : 0.0e+00f);
   b030 = (1.2e+01f <= a005);
   a006 = b030 ? a006 : 0.0e+00f;
   b029 = (!b030);
   a017 = b029 ? a017 : 0.0e+00f;
   a006 = a006 + a017;
-  a072 = 1.2e+01f * (b030 ? 1.0e+00f : 0.0e+00f);
-  a072 = a005 - a072;
-  b028 = (9.0e+00f <= a072);
-  b027 = (6.0e+00f <= a072);
-  b026 = (3.0e+00f <= a072);
+  a020 = 1.2e+01f * (b030 ? 1.0e+00f : 0.0e+00f);
+  a020 = a005 - a020;
+  b028 = (9.0e+00f <= a020);
+  b027 = (6.0e+00f <= a020);
+  b026 = (3.0e+00f <= a020);
   a008 = b030 ? a008 : 0.0e+00f;
   a005 = b029 ? 1.0e+06f : 0.0e+00f;
   a008 = a008 + a005;
@@ -707,9 +744,9 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a055 = (a055 <= 1.0e+00f) ? a055 : 1.0e+00f;
   a011 = b030 ? a011 : 0.0e+00f;
   a011 = a011 + a017;
-  a071 = a011 - a006;
-  a003 = a055 * a071;
-  a003 = a006 + a003;
+  a051 = a011 - a006;
+  a025 = a055 * a051;
+  a025 = a006 + a025;
   a013 = b030 ? a013 : 0.0e+00f;
   a005 = a013 + a005;
   a013 = a028 - a005;
@@ -721,7 +758,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a017 = a015 + a017;
   a011 = a017 - a011;
   a017 = a013 * a011;
-  a017 = a003 + a017;
+  a017 = a025 + a017;
   a017 = a017 + a012;
   a017 = a017 * a028;
   a021 = b030 ? a021 : 0.0e+00f;
@@ -729,8 +766,8 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a021 = a021 + a026;
   a022 = b030 ? a022 : 0.0e+00f;
   a022 = a022 + a026;
-  a003 = a022 - a021;
-  a015 = a055 * a003;
+  a025 = a022 - a021;
+  a015 = a055 * a025;
   a015 = a021 + a015;
   a024 = b030 ? a024 : 0.0e+00f;
   a026 = a024 + a026;
@@ -741,42 +778,42 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a015 = (b026 ? 1.0e+00f : 0.0e+00f) + (b027 ? 1.0e+00f : 0.0e+00f);
   a015 = a015 + (b028 ? 1.0e+00f : 0.0e+00f);
   a015 = 3.0e+00f * a015;
-  a015 = a072 - a015;
+  a015 = a020 - a015;
   b025 = (2.0e+00f <= a015);
   b024 = (1.0e+00f <= a015);
   a031 = (b024 ? a030 : a031) + 0.0e+00f;
   a031 = (b025 ? a029 : a031) + 0.0e+00f;
-  a029 = (b024 ? a036 : a033) + 0.0e+00f;
-  a029 = (b025 ? a034 : a029) + 0.0e+00f;
-  a030 = (b024 ? a042 : a043) + 0.0e+00f;
-  a030 = (b025 ? a041 : a030) + 0.0e+00f;
-  a015 = (b024 ? a047 : a048) + 0.0e+00f;
-  a015 = (b025 ? a046 : a015) + 0.0e+00f;
-  a072 = (b024 ? a035 : a038) + 0.0e+00f;
-  a072 = (b025 ? a032 : a072) + 0.0e+00f;
-  a072 = (b026 ? a015 : a072) + 0.0e+00f;
-  a072 = (b027 ? a030 : a072) + 0.0e+00f;
-  a072 = (b028 ? a029 : a072) + 0.0e+00f;
-  a029 = a031 * a072;
-  a030 = 1.0e+00f - a031;
-  a015 = (b027 ? a045 : a050) + 0.0e+00f;
-  a015 = (b028 ? a040 : a015) + 0.0e+00f;
-  a015 = a030 * a015;
-  a015 = a029 + a015;
+  a033 = (b024 ? a036 : a033) + 0.0e+00f;
+  a033 = (b025 ? a034 : a033) + 0.0e+00f;
+  a043 = (b024 ? a042 : a043) + 0.0e+00f;
+  a043 = (b025 ? a041 : a043) + 0.0e+00f;
+  a048 = (b024 ? a047 : a048) + 0.0e+00f;
+  a048 = (b025 ? a046 : a048) + 0.0e+00f;
+  a038 = (b024 ? a035 : a038) + 0.0e+00f;
+  a038 = (b025 ? a032 : a038) + 0.0e+00f;
+  a038 = (b026 ? a048 : a038) + 0.0e+00f;
+  a038 = (b027 ? a043 : a038) + 0.0e+00f;
+  a038 = (b028 ? a033 : a038) + 0.0e+00f;
+  a033 = a031 * a038;
+  a043 = 1.0e+00f - a031;
+  a048 = (b027 ? a045 : a050) + 0.0e+00f;
+  a048 = (b028 ? a040 : a048) + 0.0e+00f;
+  a048 = a043 * a048;
+  a048 = a033 + a048;
   a037 = b030 ? a037 : 0.0e+00f;
   a044 = b029 ? a044 : 0.0e+00f;
   a037 = a037 + a044;
   a039 = b030 ? a039 : 0.0e+00f;
   a039 = a039 + a044;
-  a029 = a039 - a037;
-  a055 = a055 * a029;
+  a033 = a039 - a037;
+  a055 = a055 * a033;
   a055 = a037 + a055;
   a009 = b030 ? a009 : 0.0e+00f;
   a044 = a009 + a044;
   a039 = a044 - a039;
   a013 = a013 * a039;
   a013 = a055 + a013;
-  a013 = a015 - a013;
+  a013 = a048 - a013;
   a013 = (a013 >= 0.0e+00f) ? a013 : 0.0e+00f;
   a013 = a026 * a013;
   a013 = a017 + a013;
@@ -787,7 +824,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a013 = a013 + 5.0e-01f;
   a013 = (a013 >= 0.0e+00f) ? a013 : 0.0e+00f;
   a013 = (a013 <= 1.0e+00f) ? a013 : 1.0e+00f;
-  a017 = a013 * a071;
+  a017 = a013 * a051;
   a017 = a006 + a017;
   a026 = a028 - a005;
   a026 = a026 / a010;
@@ -798,21 +835,21 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a055 = a017 + a055;
   a055 = a055 + a012;
   a055 = a055 * a028;
-  a017 = a013 * a003;
+  a017 = a013 * a025;
   a017 = a021 + a017;
   a044 = a026 * a022;
   a044 = a017 + a044;
   a044 = a044 * a023;
-  a072 = (b026 ? a015 : a072) + 0.0e+00f;
-  a015 = a031 * a072;
-  a017 = (b028 ? a045 : a050) + 0.0e+00f;
-  a017 = a030 * a017;
-  a017 = a015 + a017;
-  a013 = a013 * a029;
+  a038 = (b026 ? a048 : a038) + 0.0e+00f;
+  a048 = a031 * a038;
+  a045 = (b028 ? a045 : a050) + 0.0e+00f;
+  a045 = a043 * a045;
+  a045 = a048 + a045;
+  a013 = a013 * a033;
   a013 = a037 + a013;
   a026 = a026 * a039;
   a026 = a013 + a026;
-  a026 = a017 - a026;
+  a026 = a045 - a026;
   a026 = (a026 >= 0.0e+00f) ? a026 : 0.0e+00f;
   a026 = a044 * a026;
   a026 = a055 + a026;
@@ -823,7 +860,7 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a026 = a026 + 5.0e-01f;
   a026 = (a026 >= 0.0e+00f) ? a026 : 0.0e+00f;
   a026 = (a026 <= 1.0e+00f) ? a026 : 1.0e+00f;
-  a055 = a026 * a071;
+  a055 = a026 * a051;
   a055 = a006 + a055;
   a044 = a028 - a005;
   a044 = a044 / a010;
@@ -834,159 +871,118 @@ static void k2_ampc_ug_f32_casadi_f0(const k2_ampc_ug_f32_real *const *arg, k2_a
   a013 = a055 + a013;
   a013 = a013 + a012;
   a013 = a013 * a028;
-  a055 = a026 * a003;
+  a055 = a026 * a025;
   a055 = a021 + a055;
-  a015 = a044 * a022;
-  a015 = a055 + a015;
-  a015 = a015 * a023;
-  a072 = (b027 ? a017 : a072) + 0.0e+00f;
-  a017 = a031 * a072;
-  a055 = a030 * a050;
-  a055 = a017 + a055;
-  a026 = a026 * a029;
+  a048 = a044 * a022;
+  a048 = a055 + a048;
+  a048 = a048 * a023;
+  a038 = (b027 ? a045 : a038) + 0.0e+00f;
+  a045 = a031 * a038;
+  a055 = a043 * a050;
+  a055 = a045 + a055;
+  a026 = a026 * a033;
   a026 = a037 + a026;
   a044 = a044 * a039;
   a044 = a026 + a044;
   a044 = a055 - a044;
   a044 = (a044 >= 0.0e+00f) ? a044 : 0.0e+00f;
-  a044 = a015 * a044;
+  a044 = a048 * a044;
   a044 = a013 + a044;
   a044 = a044 + a052;
   a028 = (b028 ? a044 : a028) + 0.0e+00f;
+  res[4][0] = a028;
   a008 = a028 - a008;
   a008 = a008 / a010;
   a008 = a008 + 5.0e-01f;
   a008 = (a008 >= 0.0e+00f) ? a008 : 0.0e+00f;
   a008 = (a008 <= 1.0e+00f) ? a008 : 1.0e+00f;
-  a071 = a008 * a071;
-  a071 = a006 + a071;
+  a051 = a008 * a051;
+  a051 = a006 + a051;
   a005 = a028 - a005;
   a010 = a005 / a010;
   a010 = a010 + 5.0e-01f;
   a010 = (a010 >= 0.0e+00f) ? a010 : 0.0e+00f;
   a010 = (a010 <= 1.0e+00f) ? a010 : 1.0e+00f;
   a011 = a010 * a011;
-  a011 = a071 + a011;
+  a011 = a051 + a011;
   a012 = a011 + a012;
-  a003 = a008 * a003;
-  a003 = a021 + a003;
+  a025 = a008 * a025;
+  a025 = a021 + a025;
   a022 = a010 * a022;
-  a022 = a003 + a022;
+  a022 = a025 + a022;
   a023 = a022 * a023;
-  a022 = a023 * a030;
+  a022 = a023 * a043;
   a022 = a012 * a022;
-  a003 = a031 * a030;
-  a003 = a003 + a030;
-  a021 = a023 * a003;
+  a025 = a031 * a043;
+  a025 = a025 + a043;
+  a021 = a023 * a025;
   a021 = a022 + a021;
   a021 = a012 * a021;
-  a003 = a031 * a003;
-  a030 = a003 + a030;
-  a030 = a023 * a030;
-  a030 = a021 + a030;
-  a021 = arg[28][0];
-  a003 = a021 * a021;
-  a003 = a021 * a003;
+  a025 = a031 * a025;
+  a043 = a025 + a043;
+  a043 = a023 * a043;
+  a043 = a021 + a043;
+  a021 = arg[1][27];
+  a025 = a021 * a021;
+  a025 = a021 * a025;
   a021 = a014 - a028;
-  a021 = a003 * a021;
+  a021 = a025 * a021;
   a021 = a014 - a021;
-  a014 = a012 * a028;
-  a072 = (b028 ? a055 : a072) + 0.0e+00f;
-  a072 = a031 * a072;
-  a029 = a008 * a029;
-  a029 = a037 + a029;
+  a028 = a012 * a028;
+  a038 = (b028 ? a055 : a038) + 0.0e+00f;
+  a038 = a031 * a038;
+  a033 = a008 * a033;
+  a033 = a037 + a033;
   a039 = a010 * a039;
-  a039 = a029 + a039;
-  a029 = a072 - a039;
-  a029 = a023 * a029;
-  a029 = a014 + a029;
-  a029 = a029 + a052;
-  a029 = a012 * a029;
-  a072 = a031 * a072;
-  a014 = a072 - a039;
-  a014 = a023 * a014;
-  a014 = a029 + a014;
-  a014 = a014 + a052;
-  a014 = a012 * a014;
-  a072 = a031 * a072;
-  a039 = a072 - a039;
+  a039 = a033 + a039;
+  a033 = a038 - a039;
+  a033 = a023 * a033;
+  a033 = a028 + a033;
+  a033 = a033 + a052;
+  a033 = a012 * a033;
+  a038 = a031 * a038;
+  a028 = a038 - a039;
+  a028 = a023 * a028;
+  a028 = a033 + a028;
+  a028 = a028 + a052;
+  a028 = a012 * a028;
+  a038 = a031 * a038;
+  a039 = a038 - a039;
   a039 = a023 * a039;
-  a039 = a014 + a039;
+  a039 = a028 + a039;
   a052 = a039 + a052;
   a052 = a021 - a052;
-  a052 = a030 * a052;
-  a021 = arg[29][0];
-  a039 = a021 * a050;
-  a039 = a052 + a039;
-  a030 = a030 * a030;
-  a021 = a030 + a021;
-  a021 = a039 / a021;
+  a052 = a043 * a052;
+  a021 = arg[1][28];
+  a050 = a021 * a050;
+  a050 = a052 + a050;
+  a043 = a043 * a043;
+  a021 = a043 + a021;
+  a021 = a050 / a021;
   a021 = (a021 >= 0.0e+00f) ? a021 : 0.0e+00f;
   a021 = (a021 <= 1.0e+03f) ? a021 : 1.0e+03f;
   a021 = (a001 != 0.0e+00f) ? a021 : 0.0e+00f;
   res[0][7] = a021;
-  res[0][8] = a050;
-  res[0][9] = a045;
-  res[0][10] = a040;
-  res[0][11] = a038;
-  res[0][12] = a035;
-  res[0][13] = a032;
-  res[0][14] = a048;
-  res[0][15] = a047;
-  res[0][16] = a046;
-  res[0][17] = a043;
-  res[0][18] = a042;
-  res[0][19] = a041;
-  res[0][20] = a033;
-  res[0][21] = a036;
-  res[0][22] = a034;
-  res[0][23] = a020;
-  res[0][24] = a070;
-  res[0][25] = a069;
-  res[0][26] = a068;
-  res[0][27] = a067;
-  res[0][28] = a066;
-  res[0][29] = a065;
-  res[0][30] = a064;
-  res[0][31] = a063;
-  res[0][32] = a025;
-  res[0][33] = a016;
-  res[0][34] = a018;
-  res[0][35] = a051;
-  res[0][36] = a062;
-  res[0][37] = a061;
-  res[0][38] = a060;
-  res[0][39] = a059;
-  res[0][40] = a058;
-  res[0][41] = a057;
-  res[0][42] = a056;
-  res[0][43] = a019;
-  res[0][44] = a054;
-  res[0][45] = a053;
-  res[0][46] = a004;
   res[1][0] = a021;
   a021 = 7.0e+00f - (b000 ? 1.0e+00f : 0.0e+00f);
-  a004 = 2.0e+00f * (b007 ? 1.0e+00f : 0.0e+00f);
-  a004 = a021 - a004;
+  a001 = 2.0e+00f * (b007 ? 1.0e+00f : 0.0e+00f);
+  a001 = a021 - a001;
   a000 = 4.0e+00f * a000;
-  a000 = a004 - a000;
+  a000 = a001 - a000;
   res[2][0] = a000;
   a049 = a002 * a049;
   res[3][0] = a049;
-  res[4][0] = a028;
 }
 
-/* k2_ampc_ug_f32_casadi_init:(gamma,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,switch_ratio,meas_gain,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[47]) SXFunction */
-static void k2_ampc_ug_f32_casadi_f1(const k2_ampc_ug_f32_calib *in, k2_ampc_ug_f32_real *const *res)
+/* k2_ampc_ug_f32_casadi_init:(calib[35])->(x0[47]) SXFunction */
+static void k2_ampc_ug_f32_casadi_f1(const k2_ampc_ug_f32_real *const *arg, k2_ampc_ug_f32_real *const *res)
 {
-  (void)in;
+  (void)arg;
   res[0][0] = 0.0e+00f;
-  res[0][1] = 1.0e+00f;
   res[0][2] = 0.0e+00f;
   res[0][3] = 0.0e+00f;
   res[0][4] = 0.0e+00f;
   res[0][5] = 0.0e+00f;
-  res[0][6] = 2.3e+01f;
   res[0][7] = 0.0e+00f;
   res[0][8] = 0.0e+00f;
   res[0][9] = 0.0e+00f;
@@ -1027,86 +1023,125 @@ static void k2_ampc_ug_f32_casadi_f1(const k2_ampc_ug_f32_calib *in, k2_ampc_ug_
   res[0][44] = 0.0e+00f;
   res[0][45] = 0.0e+00f;
   res[0][46] = 0.0e+00f;
+  res[0][1] = 1.0e+00f;
+  res[0][6] = 2.3e+01f;
 }
 
 /* ---- C contract ---- */
 
+/* where each field of k2_ampc_ug_f32_calib is in a slot of the state's calib[] */
+#define K2_AMPC_UG_F32_C_GAMMA 0
+#define K2_AMPC_UG_F32_C_EST_DEADBAND_BAR 1
+#define K2_AMPC_UG_F32_C_POLE_OFFSET_MAX 2
+#define K2_AMPC_UG_F32_C_GAIN_FACTOR_MIN 3
+#define K2_AMPC_UG_F32_C_GAIN_FACTOR_MAX 4
+#define K2_AMPC_UG_F32_C_M0_R0_U_DZ_MA 5
+#define K2_AMPC_UG_F32_C_M0_R0_POLE 6
+#define K2_AMPC_UG_F32_C_M0_R0_GAIN_BAR_PER_MA 7
+#define K2_AMPC_UG_F32_C_M1_R0_U_DZ_MA 8
+#define K2_AMPC_UG_F32_C_M1_R0_POLE 9
+#define K2_AMPC_UG_F32_C_M1_R0_GAIN_BAR_PER_MA 10
+#define K2_AMPC_UG_F32_C_M1_R0_P_UPPER_BAR 11
+#define K2_AMPC_UG_F32_C_M1_R1_U_DZ_MA 12
+#define K2_AMPC_UG_F32_C_M1_R1_POLE 13
+#define K2_AMPC_UG_F32_C_M1_R1_GAIN_BAR_PER_MA 14
+#define K2_AMPC_UG_F32_C_M1_R1_P_UPPER_BAR 15
+#define K2_AMPC_UG_F32_C_M1_R2_U_DZ_MA 16
+#define K2_AMPC_UG_F32_C_M1_R2_POLE 17
+#define K2_AMPC_UG_F32_C_M1_R2_GAIN_BAR_PER_MA 18
+#define K2_AMPC_UG_F32_C_LAG_POLE_1 19
+#define K2_AMPC_UG_F32_C_LAG_POLE_2 20
+#define K2_AMPC_UG_F32_C_LAG_POLE_3 21
+#define K2_AMPC_UG_F32_C_BLEND_WIDTH_BAR 22
+#define K2_AMPC_UG_F32_C_SELECT_MEMORY 23
+#define K2_AMPC_UG_F32_C_SWITCH_RATIO 24
+#define K2_AMPC_UG_F32_C_MEAS_GAIN 25
+#define K2_AMPC_UG_F32_C_BIAS_GAIN 26
+#define K2_AMPC_UG_F32_C_REF_POLE 27
+#define K2_AMPC_UG_F32_C_MOVE_WEIGHT 28
+#define K2_AMPC_UG_F32_C_R_OPEN_BAR 29
+#define K2_AMPC_UG_F32_C_P_MEAS_MIN_BAR 30
+#define K2_AMPC_UG_F32_C_P_MEAS_MAX_BAR 31
+#define K2_AMPC_UG_F32_C_CALIB_HOLD_S 32
+#define K2_AMPC_UG_F32_C_SAFE_RAMP_MA_PER_S 33
+#define K2_AMPC_UG_F32_C_RESTART_S 34
+
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
-static k2_ampc_ug_f32_real k2_ampc_ug_f32_calib_ok(const k2_ampc_ug_f32_calib *c)
+static k2_ampc_ug_f32_real k2_ampc_ug_f32_calib_ok(const k2_ampc_ug_f32_real *c)
 {
-    return ((c->gamma > 0.0e+00f) &&
-            (c->gamma <= 1.0e+00f) &&
-            (c->est_deadband_bar >= 0.0e+00f) &&
-            (c->est_deadband_bar <= 4.2e+01f) &&
-            (c->pole_offset_max >= 0.0e+00f) &&
-            (c->pole_offset_max <= 5.0e-01f) &&
-            (c->gain_factor_min > 0.0e+00f) &&
-            (c->gain_factor_min <= 1.0e+00f) &&
-            (c->gain_factor_max >= 1.0e+00f) &&
-            (c->gain_factor_max <= 1.0e+01f) &&
-            (c->m0_r0_u_dz_ma >= 0.0e+00f) &&
-            (c->m0_r0_u_dz_ma < 1.0e+03f) &&
-            (c->m0_r0_pole > 0.0e+00f) &&
-            (c->m0_r0_pole < 1.0e+00f) &&
-            (c->m0_r0_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m0_r0_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->m1_r0_u_dz_ma >= 0.0e+00f) &&
-            (c->m1_r0_u_dz_ma < 1.0e+03f) &&
-            (c->m1_r0_pole > 0.0e+00f) &&
-            (c->m1_r0_pole < 1.0e+00f) &&
-            (c->m1_r0_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m1_r0_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->m1_r0_p_upper_bar > 0.0e+00f) &&
-            (c->m1_r0_p_upper_bar <= 4.2e+01f) &&
-            (c->m1_r1_u_dz_ma >= 0.0e+00f) &&
-            (c->m1_r1_u_dz_ma < 1.0e+03f) &&
-            (c->m1_r1_pole > 0.0e+00f) &&
-            (c->m1_r1_pole < 1.0e+00f) &&
-            (c->m1_r1_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m1_r1_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->m1_r1_p_upper_bar > 0.0e+00f) &&
-            (c->m1_r1_p_upper_bar <= 4.2e+01f) &&
-            (c->m1_r2_u_dz_ma >= 0.0e+00f) &&
-            (c->m1_r2_u_dz_ma < 1.0e+03f) &&
-            (c->m1_r2_pole > 0.0e+00f) &&
-            (c->m1_r2_pole < 1.0e+00f) &&
-            (c->m1_r2_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m1_r2_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->lag_pole_1 >= 0.0e+00f) &&
-            (c->lag_pole_1 < 1.0e+00f) &&
-            (c->lag_pole_2 >= 0.0e+00f) &&
-            (c->lag_pole_2 < 1.0e+00f) &&
-            (c->lag_pole_3 >= 0.0e+00f) &&
-            (c->lag_pole_3 < 1.0e+00f) &&
-            (c->blend_width_bar > 0.0e+00f) &&
-            (c->blend_width_bar <= 4.2e+01f) &&
-            (c->select_memory >= 0.0e+00f) &&
-            (c->select_memory < 1.0e+00f) &&
-            (c->switch_ratio > 0.0e+00f) &&
-            (c->switch_ratio <= 1.0e+00f) &&
-            (c->meas_gain > 0.0e+00f) &&
-            (c->meas_gain <= 1.0e+00f) &&
-            (c->bias_gain >= 0.0e+00f) &&
-            (c->bias_gain <= 1.0e+00f) &&
-            (c->ref_pole >= 0.0e+00f) &&
-            (c->ref_pole < 1.0e+00f) &&
-            (c->move_weight >= 0.0e+00f) &&
-            (c->move_weight <= 1.0e+00f) &&
-            (c->r_open_bar >= 0.0e+00f) &&
-            (c->r_open_bar <= 4.2e+00f) &&
-            (c->p_meas_min_bar >= -4.2e+01f) &&
-            (c->p_meas_min_bar <= 0.0e+00f) &&
-            (c->p_meas_max_bar >= 2.1e+01f) &&
-            (c->p_meas_max_bar <= 8.4e+01f) &&
-            (c->calib_hold_s >= 0.0e+00f) &&
-            (c->calib_hold_s <= 1.0e+01f) &&
-            (c->safe_ramp_ma_per_s > 0.0e+00f) &&
-            (c->safe_ramp_ma_per_s <= 1.0e+06f) &&
-            (c->restart_s >= 0.0e+00f) &&
-            (c->restart_s <= 1.0e+01f) &&
-            (c->gain_factor_min < c->gain_factor_max) &&
-            (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar)) ? 1.0e+00f : 0.0e+00f;
+    return ((c[K2_AMPC_UG_F32_C_GAMMA] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_GAMMA] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_EST_DEADBAND_BAR] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_EST_DEADBAND_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_UG_F32_C_POLE_OFFSET_MAX] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_POLE_OFFSET_MAX] <= 5.0e-01f) &&
+            (c[K2_AMPC_UG_F32_C_GAIN_FACTOR_MIN] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_GAIN_FACTOR_MIN] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_GAIN_FACTOR_MAX] >= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_GAIN_FACTOR_MAX] <= 1.0e+01f) &&
+            (c[K2_AMPC_UG_F32_C_M0_R0_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M0_R0_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_UG_F32_C_M0_R0_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M0_R0_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M0_R0_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M0_R0_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_P_UPPER_BAR] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_P_UPPER_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_P_UPPER_BAR] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R1_P_UPPER_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R2_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R2_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R2_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R2_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R2_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_M1_R2_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_LAG_POLE_1] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_LAG_POLE_1] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_LAG_POLE_2] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_LAG_POLE_2] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_LAG_POLE_3] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_LAG_POLE_3] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_BLEND_WIDTH_BAR] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_BLEND_WIDTH_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_UG_F32_C_SELECT_MEMORY] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_SELECT_MEMORY] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_SWITCH_RATIO] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_SWITCH_RATIO] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_MEAS_GAIN] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_MEAS_GAIN] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_BIAS_GAIN] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_BIAS_GAIN] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_REF_POLE] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_REF_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_MOVE_WEIGHT] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_MOVE_WEIGHT] <= 1.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_R_OPEN_BAR] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_R_OPEN_BAR] <= 4.2e+00f) &&
+            (c[K2_AMPC_UG_F32_C_P_MEAS_MIN_BAR] >= -4.2e+01f) &&
+            (c[K2_AMPC_UG_F32_C_P_MEAS_MIN_BAR] <= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_P_MEAS_MAX_BAR] >= 2.1e+01f) &&
+            (c[K2_AMPC_UG_F32_C_P_MEAS_MAX_BAR] <= 8.4e+01f) &&
+            (c[K2_AMPC_UG_F32_C_CALIB_HOLD_S] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_CALIB_HOLD_S] <= 1.0e+01f) &&
+            (c[K2_AMPC_UG_F32_C_SAFE_RAMP_MA_PER_S] > 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_SAFE_RAMP_MA_PER_S] <= 1.0e+06f) &&
+            (c[K2_AMPC_UG_F32_C_RESTART_S] >= 0.0e+00f) &&
+            (c[K2_AMPC_UG_F32_C_RESTART_S] <= 1.0e+01f) &&
+            (c[K2_AMPC_UG_F32_C_GAIN_FACTOR_MIN] < c[K2_AMPC_UG_F32_C_GAIN_FACTOR_MAX]) &&
+            (c[K2_AMPC_UG_F32_C_M1_R0_P_UPPER_BAR] < c[K2_AMPC_UG_F32_C_M1_R1_P_UPPER_BAR])) ? 1.0e+00f : 0.0e+00f;
 }
 
 /* the state's flags: bit 0, a calibration that was whole and valid was seen since init;
@@ -1114,52 +1149,54 @@ static k2_ampc_ug_f32_real k2_ampc_ug_f32_calib_ok(const k2_ampc_ug_f32_calib *c
 #define K2_AMPC_UG_F32_SEEN (1u)
 #define K2_AMPC_UG_F32_LIMIT (2u)
 
-/* every field of *from read once, into *to (field by field: no library call) */
-static void k2_ampc_ug_f32_read_calib(k2_ampc_ug_f32_calib *to, const k2_ampc_ug_f32_calib *from)
+/* every field of *from read once, into the slot to (field by field: no library call) */
+static void k2_ampc_ug_f32_read_calib(k2_ampc_ug_f32_real *to, const k2_ampc_ug_f32_calib *from)
 {
-    to->gamma = from->gamma;
-    to->est_deadband_bar = from->est_deadband_bar;
-    to->pole_offset_max = from->pole_offset_max;
-    to->gain_factor_min = from->gain_factor_min;
-    to->gain_factor_max = from->gain_factor_max;
-    to->m0_r0_u_dz_ma = from->m0_r0_u_dz_ma;
-    to->m0_r0_pole = from->m0_r0_pole;
-    to->m0_r0_gain_bar_per_ma = from->m0_r0_gain_bar_per_ma;
-    to->m1_r0_u_dz_ma = from->m1_r0_u_dz_ma;
-    to->m1_r0_pole = from->m1_r0_pole;
-    to->m1_r0_gain_bar_per_ma = from->m1_r0_gain_bar_per_ma;
-    to->m1_r0_p_upper_bar = from->m1_r0_p_upper_bar;
-    to->m1_r1_u_dz_ma = from->m1_r1_u_dz_ma;
-    to->m1_r1_pole = from->m1_r1_pole;
-    to->m1_r1_gain_bar_per_ma = from->m1_r1_gain_bar_per_ma;
-    to->m1_r1_p_upper_bar = from->m1_r1_p_upper_bar;
-    to->m1_r2_u_dz_ma = from->m1_r2_u_dz_ma;
-    to->m1_r2_pole = from->m1_r2_pole;
-    to->m1_r2_gain_bar_per_ma = from->m1_r2_gain_bar_per_ma;
-    to->lag_pole_1 = from->lag_pole_1;
-    to->lag_pole_2 = from->lag_pole_2;
-    to->lag_pole_3 = from->lag_pole_3;
-    to->blend_width_bar = from->blend_width_bar;
-    to->select_memory = from->select_memory;
-    to->switch_ratio = from->switch_ratio;
-    to->meas_gain = from->meas_gain;
-    to->bias_gain = from->bias_gain;
-    to->ref_pole = from->ref_pole;
-    to->move_weight = from->move_weight;
-    to->r_open_bar = from->r_open_bar;
-    to->p_meas_min_bar = from->p_meas_min_bar;
-    to->p_meas_max_bar = from->p_meas_max_bar;
-    to->calib_hold_s = from->calib_hold_s;
-    to->safe_ramp_ma_per_s = from->safe_ramp_ma_per_s;
-    to->restart_s = from->restart_s;
+    to[K2_AMPC_UG_F32_C_GAMMA] = from->gamma;
+    to[K2_AMPC_UG_F32_C_EST_DEADBAND_BAR] = from->est_deadband_bar;
+    to[K2_AMPC_UG_F32_C_POLE_OFFSET_MAX] = from->pole_offset_max;
+    to[K2_AMPC_UG_F32_C_GAIN_FACTOR_MIN] = from->gain_factor_min;
+    to[K2_AMPC_UG_F32_C_GAIN_FACTOR_MAX] = from->gain_factor_max;
+    to[K2_AMPC_UG_F32_C_M0_R0_U_DZ_MA] = from->m0_r0_u_dz_ma;
+    to[K2_AMPC_UG_F32_C_M0_R0_POLE] = from->m0_r0_pole;
+    to[K2_AMPC_UG_F32_C_M0_R0_GAIN_BAR_PER_MA] = from->m0_r0_gain_bar_per_ma;
+    to[K2_AMPC_UG_F32_C_M1_R0_U_DZ_MA] = from->m1_r0_u_dz_ma;
+    to[K2_AMPC_UG_F32_C_M1_R0_POLE] = from->m1_r0_pole;
+    to[K2_AMPC_UG_F32_C_M1_R0_GAIN_BAR_PER_MA] = from->m1_r0_gain_bar_per_ma;
+    to[K2_AMPC_UG_F32_C_M1_R0_P_UPPER_BAR] = from->m1_r0_p_upper_bar;
+    to[K2_AMPC_UG_F32_C_M1_R1_U_DZ_MA] = from->m1_r1_u_dz_ma;
+    to[K2_AMPC_UG_F32_C_M1_R1_POLE] = from->m1_r1_pole;
+    to[K2_AMPC_UG_F32_C_M1_R1_GAIN_BAR_PER_MA] = from->m1_r1_gain_bar_per_ma;
+    to[K2_AMPC_UG_F32_C_M1_R1_P_UPPER_BAR] = from->m1_r1_p_upper_bar;
+    to[K2_AMPC_UG_F32_C_M1_R2_U_DZ_MA] = from->m1_r2_u_dz_ma;
+    to[K2_AMPC_UG_F32_C_M1_R2_POLE] = from->m1_r2_pole;
+    to[K2_AMPC_UG_F32_C_M1_R2_GAIN_BAR_PER_MA] = from->m1_r2_gain_bar_per_ma;
+    to[K2_AMPC_UG_F32_C_LAG_POLE_1] = from->lag_pole_1;
+    to[K2_AMPC_UG_F32_C_LAG_POLE_2] = from->lag_pole_2;
+    to[K2_AMPC_UG_F32_C_LAG_POLE_3] = from->lag_pole_3;
+    to[K2_AMPC_UG_F32_C_BLEND_WIDTH_BAR] = from->blend_width_bar;
+    to[K2_AMPC_UG_F32_C_SELECT_MEMORY] = from->select_memory;
+    to[K2_AMPC_UG_F32_C_SWITCH_RATIO] = from->switch_ratio;
+    to[K2_AMPC_UG_F32_C_MEAS_GAIN] = from->meas_gain;
+    to[K2_AMPC_UG_F32_C_BIAS_GAIN] = from->bias_gain;
+    to[K2_AMPC_UG_F32_C_REF_POLE] = from->ref_pole;
+    to[K2_AMPC_UG_F32_C_MOVE_WEIGHT] = from->move_weight;
+    to[K2_AMPC_UG_F32_C_R_OPEN_BAR] = from->r_open_bar;
+    to[K2_AMPC_UG_F32_C_P_MEAS_MIN_BAR] = from->p_meas_min_bar;
+    to[K2_AMPC_UG_F32_C_P_MEAS_MAX_BAR] = from->p_meas_max_bar;
+    to[K2_AMPC_UG_F32_C_CALIB_HOLD_S] = from->calib_hold_s;
+    to[K2_AMPC_UG_F32_C_SAFE_RAMP_MA_PER_S] = from->safe_ramp_ma_per_s;
+    to[K2_AMPC_UG_F32_C_RESTART_S] = from->restart_s;
 }
 
-/* the state from a calibration, by the init function (it reads the struct's fields) */
-static void k2_ampc_ug_f32_reset(k2_ampc_ug_f32_state *s, const k2_ampc_ug_f32_calib *cal)
+/* the state from the calibration in a slot, by the init function */
+static void k2_ampc_ug_f32_reset(k2_ampc_ug_f32_state *s, const k2_ampc_ug_f32_real *cal)
 {
+    const k2_ampc_ug_f32_real *arg[1];
     k2_ampc_ug_f32_real *res[1];
+    arg[0] = cal;
     res[0] = s->x;
-    k2_ampc_ug_f32_casadi_f1(cal, res);
+    k2_ampc_ug_f32_casadi_f1(arg, res);
 }
 
 /* 1 when every state entry is finite and inside the range it can hold, and the command
@@ -1179,65 +1216,37 @@ void k2_ampc_ug_f32_init(k2_ampc_ug_f32_state *s, const k2_ampc_ug_f32_calib *c)
 {
     const k2_ampc_ug_f32_calib *const cal = (c != NULL) ? c : &k2_ampc_ug_f32_calib_default;
     if (s != NULL) {
-        k2_ampc_ug_f32_read_calib(&s->calib[0], cal);
-        k2_ampc_ug_f32_read_calib(&s->calib[1], &s->calib[0]);
+        uint32_t i;
+        k2_ampc_ug_f32_read_calib(s->calib[0], cal);
+        for (i = 0u; i < K2_AMPC_UG_F32_NCALIB; ++i) {
+            s->calib[1][i] = s->calib[0][i];
+        }
         s->slot = 0u;
         s->flags = 0u;
-        if (k2_ampc_ug_f32_calib_ok(&s->calib[0]) != 0.0e+00f) {
+        if (k2_ampc_ug_f32_calib_ok(s->calib[0]) != 0.0e+00f) {
             s->flags = K2_AMPC_UG_F32_SEEN;
         }
         s->calib_invalid_n = 0u;
         s->limit_n = 0u;
         s->u_sent = 0.0e+00f;
-        k2_ampc_ug_f32_reset(s, &s->calib[0]);
+        k2_ampc_ug_f32_reset(s, s->calib[0]);
     }
 }
 
 /* the step function of the law on the calibration use: out->u and out's diagnostics, and
  * the status bits it computes (measurement, reference, calibration, the law's own) */
-static uint32_t k2_ampc_ug_f32_run(k2_ampc_ug_f32_state *s, const k2_ampc_ug_f32_calib *use,
+static uint32_t k2_ampc_ug_f32_run(k2_ampc_ug_f32_state *s, const k2_ampc_ug_f32_real *use,
                                    k2_ampc_ug_f32_real calib_ok, k2_ampc_ug_f32_real p_meas,
                                    k2_ampc_ug_f32_real p_ref, k2_ampc_ug_f32_out *out)
 {
-    const k2_ampc_ug_f32_real *arg[36];
+    const k2_ampc_ug_f32_real *arg[5];
     k2_ampc_ug_f32_real *res[5];
     k2_ampc_ug_f32_real status; /* written by k2_ampc_ug_f32_casadi_f0 */
     arg[0] = s->x;
-    arg[1] = &use->gamma;
-    arg[2] = &use->est_deadband_bar;
-    arg[3] = &use->pole_offset_max;
-    arg[4] = &use->gain_factor_min;
-    arg[5] = &use->gain_factor_max;
-    arg[6] = &use->m0_r0_u_dz_ma;
-    arg[7] = &use->m0_r0_pole;
-    arg[8] = &use->m0_r0_gain_bar_per_ma;
-    arg[9] = &use->m1_r0_u_dz_ma;
-    arg[10] = &use->m1_r0_pole;
-    arg[11] = &use->m1_r0_gain_bar_per_ma;
-    arg[12] = &use->m1_r0_p_upper_bar;
-    arg[13] = &use->m1_r1_u_dz_ma;
-    arg[14] = &use->m1_r1_pole;
-    arg[15] = &use->m1_r1_gain_bar_per_ma;
-    arg[16] = &use->m1_r1_p_upper_bar;
-    arg[17] = &use->m1_r2_u_dz_ma;
-    arg[18] = &use->m1_r2_pole;
-    arg[19] = &use->m1_r2_gain_bar_per_ma;
-    arg[20] = &use->lag_pole_1;
-    arg[21] = &use->lag_pole_2;
-    arg[22] = &use->lag_pole_3;
-    arg[23] = &use->blend_width_bar;
-    arg[24] = &use->select_memory;
-    arg[25] = &use->switch_ratio;
-    arg[26] = &use->meas_gain;
-    arg[27] = &use->bias_gain;
-    arg[28] = &use->ref_pole;
-    arg[29] = &use->move_weight;
-    arg[30] = &use->r_open_bar;
-    arg[31] = &use->p_meas_min_bar;
-    arg[32] = &use->p_meas_max_bar;
-    arg[33] = &calib_ok;
-    arg[34] = &p_meas;
-    arg[35] = &p_ref;
+    arg[1] = use; /* the calibration, one vector */
+    arg[2] = &calib_ok;
+    arg[3] = &p_meas;
+    arg[4] = &p_ref;
     res[0] = s->x; /* updated in place: each entry written after it is read */
     res[1] = &out->u;
     res[2] = &status;
@@ -1249,10 +1258,10 @@ static uint32_t k2_ampc_ug_f32_run(k2_ampc_ug_f32_state *s, const k2_ampc_ug_f32
 
 /* the calibration in use: the last valid one, or while none has been seen since init the
  * one read this sample (it is in the other slot, which the read did not make the valid one) */
-static const k2_ampc_ug_f32_calib *k2_ampc_ug_f32_in_use(const k2_ampc_ug_f32_state *s)
+static const k2_ampc_ug_f32_real *k2_ampc_ug_f32_in_use(const k2_ampc_ug_f32_state *s)
 {
     const uint32_t valid = s->slot & 1u;
-    return ((s->flags & K2_AMPC_UG_F32_SEEN) != 0u) ? &s->calib[valid] : &s->calib[1u - valid];
+    return ((s->flags & K2_AMPC_UG_F32_SEEN) != 0u) ? s->calib[valid] : s->calib[1u - valid];
 }
 
 /* before the law: read and check the calibration, restart a broken state; the status bits
@@ -1262,8 +1271,8 @@ static uint32_t k2_ampc_ug_f32_before(k2_ampc_ug_f32_state *s, const k2_ampc_ug_
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
     /* every field read once, into the slot that does not hold the last valid one */
-    k2_ampc_ug_f32_read_calib(&s->calib[fresh], cal);
-    if (k2_ampc_ug_f32_calib_ok(&s->calib[fresh]) != 0.0e+00f) {
+    k2_ampc_ug_f32_read_calib(s->calib[fresh], cal);
+    if (k2_ampc_ug_f32_calib_ok(s->calib[fresh]) != 0.0e+00f) {
         s->slot = fresh;
         s->flags |= K2_AMPC_UG_F32_SEEN;
         s->calib_invalid_n = 0u;
@@ -1274,8 +1283,8 @@ static uint32_t k2_ampc_ug_f32_before(k2_ampc_ug_f32_state *s, const k2_ampc_ug_
         }
     }
     if (k2_ampc_ug_f32_state_ok(s) == 0) {
-        const k2_ampc_ug_f32_calib *const use = k2_ampc_ug_f32_in_use(s);
-        const k2_ampc_ug_f32_real samples = use->restart_s / K2_AMPC_UG_F32_TS_S;
+        const k2_ampc_ug_f32_real *const use = k2_ampc_ug_f32_in_use(s);
+        const k2_ampc_ug_f32_real samples = use[K2_AMPC_UG_F32_C_RESTART_S] / K2_AMPC_UG_F32_TS_S;
         k2_ampc_ug_f32_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0e+00f) && (s->u_sent <= 1.0e+03f)) ? s->u_sent : 0.0e+00f;
         s->flags |= K2_AMPC_UG_F32_LIMIT;
@@ -1289,14 +1298,14 @@ static uint32_t k2_ampc_ug_f32_before(k2_ampc_ug_f32_state *s, const k2_ampc_ug_
  * more than the safe rate) and the status word */
 static void k2_ampc_ug_f32_after(k2_ampc_ug_f32_state *s, uint32_t status, k2_ampc_ug_f32_out *out)
 {
-    const k2_ampc_ug_f32_calib *const use = k2_ampc_ug_f32_in_use(s);
+    const k2_ampc_ug_f32_real *const use = k2_ampc_ug_f32_in_use(s);
     const k2_ampc_ug_f32_real u_law = out->u;
-    const k2_ampc_ug_f32_real step_ma = use->safe_ramp_ma_per_s * K2_AMPC_UG_F32_TS_S;
+    const k2_ampc_ug_f32_real step_ma = use[K2_AMPC_UG_F32_C_SAFE_RAMP_MA_PER_S] * K2_AMPC_UG_F32_TS_S;
     const k2_ampc_ug_f32_real samples = (k2_ampc_ug_f32_real)s->calib_invalid_n;
     k2_ampc_ug_f32_real u = u_law;
     uint32_t word = status;
     if (((status & K2_AMPC_UG_F32_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_AMPC_UG_F32_SEEN) != 0u)
-        && ((samples * K2_AMPC_UG_F32_TS_S) > use->calib_hold_s)) {
+        && ((samples * K2_AMPC_UG_F32_TS_S) > use[K2_AMPC_UG_F32_C_CALIB_HOLD_S])) {
         /* the safe reaction: the current ramps to 0 mA */
         u = ((s->u_sent - step_ma) > 0.0e+00f) ? (s->u_sent - step_ma) : 0.0e+00f;
         s->flags |= K2_AMPC_UG_F32_LIMIT;

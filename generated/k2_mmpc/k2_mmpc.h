@@ -148,6 +148,7 @@ typedef struct {
 
 /* Persistent memory of one controller instance: x[K2_MMPC_X_...] */
 #define K2_MMPC_NX 57
+#define K2_MMPC_NCALIB 89 /* the fields of k2_mmpc_calib */
 #define K2_MMPC_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_MMPC_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_MMPC_X_P_PREV 2 /* bar: pressure used at the previous sample */
@@ -213,8 +214,9 @@ typedef struct {
     k2_mmpc_real carry[61];
     k2_mmpc_real iterate[2][35];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
-     * and valid, the other receives the next read; a torn write is never used */
-    k2_mmpc_calib calib[2];
+     * and valid, the other receives the next read; a torn write is never used. A slot
+     * holds the struct's fields in their order, the vector the step's functions read */
+    k2_mmpc_real calib[2][K2_MMPC_NCALIB];
     k2_mmpc_real u_sent;    /* mA: the command sent last sample */
     uint32_t calib_invalid_n;    /* samples since the calibration read was last valid */
     uint32_t limit_n;            /* samples the command's rate stays limited after a restart */

@@ -49,6 +49,8 @@ def header_context(spec: ControllerSpec,
     calib = [
         {
             "name": f.name,
+            "NAME": f.name.upper(),
+            "index": i,
             "unit": f.unit,
             "doc": f.doc,
             "allowed": f.allowed(),
@@ -56,14 +58,15 @@ def header_context(spec: ControllerSpec,
             "lo": repr(f.lo),
             "hi": repr(f.hi),
         }
-        for f in spec.calib
+        for i, f in enumerate(spec.calib)
     ]
     n_calib = len(spec.calib)
-    n_step_calib = len(spec.step_calib_names)
+    entry = f"c[{spec.prefix.upper()}_C_{{}}]"
     tests = []
     for t in spec.step_tests:
-        rhs = f"c->{t.bound}" if isinstance(t.bound, str) else c_literal(t.bound, real)
-        tests.append(f"(c->{t.field} {t.op} {rhs})")
+        rhs = (entry.format(t.bound.upper()) if isinstance(t.bound, str)
+               else c_literal(t.bound, real))
+        tests.append(f"({entry.format(t.field.upper())} {t.op} {rhs})")
     outputs = [{"name": s.name, "unit": s.unit, "doc": s.doc} for s in spec.outputs]
     return {
         "prefix": spec.prefix,
@@ -88,12 +91,7 @@ def header_context(spec: ControllerSpec,
         "outputs": outputs,
         "status_bits": [{"bit": b.bit, "name": b.name, "doc": b.doc} for b in spec.status_bits],
         "n_calib": n_calib,
-        "step_calib": [{"name": n, "index": 1 + i} for i, n in enumerate(spec.step_calib_names)],
         "calib_test_expr": Code(" &&\n            ".join(tests)),
-        "arg_calib_ok": 1 + n_step_calib,
-        "arg_p_meas": 2 + n_step_calib,
-        "arg_p_ref": 3 + n_step_calib,
-        "n_step_args": 4 + n_step_calib,
         "one": c_literal(1.0, real),
         "zero": c_literal(0.0, real),
         "n_step_res": 3 + len(spec.step_outputs),
@@ -158,7 +156,6 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
                 raise K2GenError(f"{fn.name()} output {fn.name_out(i)}", "a dense vector "
                                  "(ca.densify it)", f"{fn.nnz_out(i)} of {fn.numel_out(i)} "
                                  "entries stored")
-    finish_calib = list(st.finish_calib)
     first = 1 if st.has_data else 0  # prepare's outputs: [data,] carry, iterate
     return {
         "n_qp": st.prepare.size1_out(0) if st.has_data else 0,
@@ -166,9 +163,6 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
         "n_it": st.prepare.size1_out(first + 1),
         "n_iter": st.n_iter,
         "work_index": st.work_index,
-        "finish_calib": [{"name": n, "index": 3 + i} for i, n in enumerate(finish_calib)],
-        "finish_calib_ok": 3 + len(finish_calib),
-        "n_finish_args": 4 + len(finish_calib),
     }
 
 

@@ -43,15 +43,12 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
     """The static C functions of ``spec``, to go into ``<prefix>.c`` after its header.
 
     They compute in ``<prefix>_real``; the float32 twin's literals and libm calls are
-    single precision. ``init`` reads the calibration struct's fields directly (its inputs
-    are the fields, in order), so that a step that restarts its state needs no array of
-    pointers on the stack.
+    single precision. Each takes the calibration as one input, the vector of the state's
+    slot, so that a call needs one pointer for it, not one per field.
     """
     names = static_names(spec)
     parts = ["#include <math.h>", "#include <stdbool.h>", ""]
-    calib_struct = (f"{spec.prefix}_calib", spec.calib_names)
     parts += [function_c(fn, names[role], spec.real, f"{spec.prefix}_real",
-                         STATE_IN_PLACE if role in UPDATES_STATE else None,
-                         calib_struct if role == "init" else None)
+                         STATE_IN_PLACE if role in UPDATES_STATE else None)
               for role, fn in casadi_functions(spec)]
     return Code("\n".join(parts))

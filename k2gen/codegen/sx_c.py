@@ -121,12 +121,48 @@ def _use_counts(code: _Code) -> dict[int, int]:
     return uses
 
 
-def _read_later(code: _Code,
-                in_place: tuple[int, int] | None) -> set[int]:
-    """Entries of the in-place input that are read (none without ``in_place``)."""
-    if in_place is None:
-        return set()
-    return {ins[1] for op, ins, _, _ in code if op == ca.OP_INPUT and ins[0] == in_place[0]}
+@dataclass
+class _Writes:
+    """The output writes, each placed right after its value is computed.
+
+    A value then dies at once instead of living until CasADi's output instructions at the
+    end (the compiler spills fewer registers). A write to the in-place output waits until
+    the in-place input's same entry has had its last read.
+    """
+
+    by_value: dict[int, list[tuple[int, int]]]
+    in_place: tuple[int, int] | None
+    reads_left: dict[int, int]
+    pending: dict[int, list[str]] = field(default_factory=dict)
+
+    @classmethod
+    def plan(cls, code: _Code, uses: dict[int, int],
+             in_place: tuple[int, int] | None) -> _Writes:
+        by_value: dict[int, list[tuple[int, int]]] = {}
+        reads_left: dict[int, int] = {}
+        for op, ins, outs, _ in code:
+            if op == ca.OP_OUTPUT:
+                by_value.setdefault(ins[0], []).append((outs[0], outs[1]))
+            elif (op == ca.OP_INPUT and in_place is not None and ins[0] == in_place[0]
+                  and uses.get(outs[0], 0) > 0):
+                reads_left[ins[1]] = reads_left.get(ins[1], 0) + 1
+        return cls(by_value, in_place, reads_left)
+
+    def after_read(self, entry: int, lines: list) -> None:
+        """The in-place input's ``entry`` was read: the writes waiting for its last read."""
+        self.reads_left[entry] -= 1
+        if self.reads_left[entry] == 0:
+            lines += [(None, None, text) for text in self.pending.pop(entry, [])]
+
+    def after_value(self, w: int, expr: str, lines: list) -> None:
+        """Value ``w`` (C expression ``expr``) is computed: the outputs that hold it."""
+        for o, nz in self.by_value.get(w, []):
+            text = f"res[{o}][{nz}] = {expr};"
+            if (self.in_place is not None and o == self.in_place[1]
+                    and self.reads_left.get(nz, 0) > 0):
+                self.pending.setdefault(nz, []).append(text)
+            else:
+                lines.append((None, None, text))
 
 
 def _live_use_counts(code: _Code,
@@ -172,17 +208,13 @@ def _fused_selections(code: _Code,
 
 
 def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
-               in_place: tuple[int, int] | None = None,
-               struct_inputs: tuple[str, tuple[str, ...]] | None = None) -> str:
+               in_place: tuple[int, int] | None = None) -> str:
     """``static void <c_name>(const <ctype> *const *arg, <ctype> *const *res)``.
 
     ``arg[i]`` points at input ``i``'s entries and ``res[i]`` at output ``i``'s, as in a
     CasADi function; every output is written, dense. With ``in_place = (i, o)`` output
     ``o`` may be the same memory as input ``i`` (the state updated where it is): an entry
     of the output is then written only after the same entry of the input has been read.
-    With ``struct_inputs = (struct_type, fields)`` every input is a scalar field of one
-    struct, read as ``in->field``: the function takes ``const struct_type *in`` instead of
-    ``arg``, and its caller needs no array of pointers.
 
     Raises
     ------
@@ -196,34 +228,29 @@ def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
     fused = _fused_selections(code, uses)
     uses = _live_use_counts(code, fused)
     em = _Emitter(g, real, ctype)
+    writes = _Writes.plan(code, uses, in_place)
     reads_arg = False
-    unread = _read_later(code, in_place)
-    deferred: list[tuple[str | None, str | None, str]] = []
     for op, ins, outs, const in code:
         w = outs[0]
         if op == ca.OP_OUTPUT:
-            line = (None, None, f"res[{outs[0]}][{outs[1]}] = {em.as_real(ins[0])};")
-            overwrites_unread = (in_place is not None and outs[0] == in_place[1]
-                                 and outs[1] in unread)
-            (deferred if overwrites_unread else em.lines).append(line)
-        elif op == ca.OP_CONST:
+            continue  # written after its value (_Writes)
+        if op == ca.OP_CONST:
             em.values[w] = _Value(em.lit(const), constant=True)
         elif uses.get(w, 0) == 0:
             continue  # read only by the products of a fused selection
         elif op == ca.OP_INPUT:
             reads_arg = True
-            em.define(w, f"in->{struct_inputs[1][ins[0]]}" if struct_inputs
-                      else f"arg[{ins[0]}][{ins[1]}]")
+            em.define(w, f"arg[{ins[0]}][{ins[1]}]")
             if in_place is not None and ins[0] == in_place[0]:
-                unread.discard(ins[1])
+                writes.after_read(ins[1], em.lines)
         else:
             _emit_operation(em, op, ins, w, uses.get(w, 0), fused.get(w))
-    body = _reuse_locals([*em.lines, *deferred], ctype)
-    inputs = (f"const {struct_inputs[0]} *in" if struct_inputs
-              else f"const {ctype} *const *arg")
+        writes.after_value(w, em.as_real(w), em.lines)
+    body = _reuse_locals(em.lines, ctype)
     if not reads_arg:
-        body.insert(0, f"  (void){'in' if struct_inputs else 'arg'};")
-    head = f"/* {fn} */\nstatic void {c_name}({inputs}, {ctype} *const *res)\n{{"
+        body.insert(0, "  (void)arg;")
+    head = (f"/* {fn} */\nstatic void {c_name}(const {ctype} *const *arg, {ctype} *const *res)"
+            "\n{")
     return "\n".join([head, *body, "}"]) + "\n"
 
 

@@ -2,8 +2,10 @@
 
 Every architecture is :func:`assemble` of the front end
 (:class:`k2gen.controllers.front_end.FrontEnd`) and its law (:mod:`k2gen.controllers.law`).
-The step's inputs are the same for all: ``(x, <step calibration>..., calib_ok, p_meas,
-p_ref)``; its outputs ``(x_next, u, status, pred_error, <the law's outputs>...)``. The state
+The step's inputs are the same for all: ``(x, calib, calib_ok, p_meas, p_ref)``, ``calib``
+one vector of every calibration field in the struct's order (the C passes the state's slot
+of reals that holds it); its outputs ``(x_next, u, status, pred_error, <the law's
+outputs>...)``. The state
 is the front end's entries, then the law's. A staged law's step is three functions:
 ``prepare`` (front end and the law's problem; the carry to finish is the front end's carry
 head, the law's carry, the front end's state after the sample), the law's ``iterate`` and
@@ -21,16 +23,13 @@ from k2gen.controllers.law import Law, MoveLaw, StagedLaw
 from k2gen.controllers.spec import REAL_TYPES, CalibField, ControllerSpec, SolverStages
 from k2gen.errors import K2GenError
 
-#: the calibration field the front end's gate reads in finish
-GATE_CALIB = "r_open_bar"
-
 
 @dataclass(frozen=True)
 class _Symbols:
     """The step's symbolic inputs, and the state split between front end and law."""
 
     c: dict[str, ca.SX]
-    step_names: list[str]
+    calib: ca.SX
     x: ca.SX
     calib_ok: ca.SX
     p_meas: ca.SX
@@ -39,12 +38,11 @@ class _Symbols:
 
     @property
     def inputs(self) -> list[ca.SX]:
-        return [self.x, *[self.c[k] for k in self.step_names], self.calib_ok, self.p_meas,
-                self.p_ref]
+        return [self.x, self.calib, self.calib_ok, self.p_meas, self.p_ref]
 
     @property
     def input_names(self) -> list[str]:
-        return ["x", *self.step_names, "calib_ok", "p_meas", "p_ref"]
+        return ["x", "calib", "calib_ok", "p_meas", "p_ref"]
 
     def parts(self) -> tuple[list[ca.SX], list[ca.SX]]:
         """The front end's state entries and the law's."""
@@ -70,12 +68,11 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
     state = (*front.state, *law.state)
     names = {f.name for f in fields}
     init_only = tuple(n for n in front.init_only if n in names)
-    sym = _symbols(fields, (*init_only, *front.contract_only), len(state), len(front.state))
+    sym = _symbols(fields, len(state), len(front.state))
     stages = _stages(front, law, prefix, real, sym) if staged else None
     step = stages.composed_step(prefix) if stages else _step(front, law, prefix, sym)
     x0 = ca.vertcat(front.initial_state(sym.c), *law.initial_state(sym.c))
-    init = ca.Function(f"{prefix}_casadi_init", [sym.c[f.name] for f in fields], [x0],
-                       [f.name for f in fields], ["x0"])
+    init = ca.Function(f"{prefix}_casadi_init", [sym.calib], [x0], ["calib"], ["x0"])
     return ControllerSpec(
         prefix=prefix, real=real, limits=front.limits, calib=fields, cross_checks=checks,
         state=state, outputs=(*front.outputs, *law.outputs),
@@ -87,12 +84,12 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
     )
 
 
-def _symbols(fields: tuple[CalibField, ...], not_step: tuple[str, ...], n_state: int,
-             n_front: int) -> _Symbols:
-    c = {f.name: ca.SX.sym(f.name) for f in fields}
-    return _Symbols(c, [f.name for f in fields if f.name not in not_step],
-                    ca.SX.sym("x", n_state), ca.SX.sym("calib_ok"), ca.SX.sym("p_meas"),
-                    ca.SX.sym("p_ref"), n_front)
+def _symbols(fields: tuple[CalibField, ...], n_state: int, n_front: int) -> _Symbols:
+    """The inputs; the calibration is one vector, each field an entry of its own."""
+    calib = ca.SX.sym("calib", len(fields))
+    c = {f.name: calib[i] for i, f in enumerate(fields)}
+    return _Symbols(c, calib, ca.SX.sym("x", n_state), ca.SX.sym("calib_ok"),
+                    ca.SX.sym("p_meas"), ca.SX.sym("p_ref"), n_front)
 
 
 def _step(front: FrontEnd, law: MoveLaw, prefix: str, sym: _Symbols) -> ca.Function:
@@ -139,11 +136,9 @@ def _stages(front: FrontEnd, law: StagedLaw, prefix: str, real: str, sym: _Symbo
     u = front.gate(fin.u_ma, r_bar, sym.c, sym.calib_ok)
     x_next = ca.vertcat(*front.state_after(xs_front, carried, u), *fin.state)
     status = front.status(meas_ok, ref_ok, sym.calib_ok, fin.solver_ok) + fin.flags
-    finish_names = (GATE_CALIB, *law.finish_calib)
     finish = ca.Function(f"{prefix}_finish",
-                         [sym.x, carry_in, it_in, *[sym.c[n] for n in finish_names],
-                          sym.calib_ok],
+                         [sym.x, carry_in, it_in, sym.calib, sym.calib_ok],
                          [x_next, u, status, error_bar],
-                         ["x", "carry", "it", *finish_names, "calib_ok"],
+                         ["x", "carry", "it", "calib", "calib_ok"],
                          ["x_next", "u", "status", "pred_error"])
-    return SolverStages(prepare, iterate, law.n_iter, finish, finish_names, prep.work_index)
+    return SolverStages(prepare, iterate, law.n_iter, finish, prep.work_index)

@@ -122,12 +122,11 @@ class MoveLaw(Law, Protocol):
 class StagedLaw(Law, Protocol):
     """A law with an iterative solver: prepare, ``n_iter`` iterations, finish.
 
-    ``finish_calib`` are calibration fields finish takes besides ``r_open_bar`` (which the
-    front end's gate reads).
+    Prepare and finish read the calibration fields they need from ``c`` (entries of the one
+    calibration vector the stages take).
     """
 
     n_iter: int
-    finish_calib: tuple[str, ...]
 
     def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
                 ) -> Prepared:

@@ -47,8 +47,8 @@ class ReferenceController:
         self.calibration = merged
 
     def _init_state(self, calibration: dict[str, float]) -> np.ndarray:
-        args = [calibration[n] for n in self.spec.calib_names]
-        return np.asarray(self.spec.init(*args), dtype=float).ravel()
+        return np.asarray(self.spec.init(self.spec.calib_vector(calibration)),
+                          dtype=float).ravel()
 
     def reset(self) -> None:
         """Reset the state from the calibration, as ``<prefix>_init`` does."""
@@ -62,8 +62,8 @@ class ReferenceController:
             self._x = self._init_state(use)
             self._contract.restarted(use)
             status |= STATE_RESTARTED
-        res = self.spec.step(self._x, *[use[n] for n in self.spec.step_calib_names], calib_ok,
-                             p_meas_bar, p_ref_bar)
+        res = self.spec.step(self._x, self.spec.calib_vector(use), calib_ok, p_meas_bar,
+                             p_ref_bar)
         self._x = np.asarray(res[0], dtype=float).ravel()
         self._last = {n: float(v) for n, v in zip(self._out_names, res[1:], strict=True)}
         u_law = self._last["u"]

@@ -147,9 +147,10 @@ class StatusBit:
 class SolverStages:
     """A step made of three CasADi functions, the middle one called a fixed number of times.
 
-    ``prepare(x, calib..., calib_ok, p_meas, p_ref) -> ([data,] carry, iterate)``,
+    ``prepare(x, calib, calib_ok, p_meas, p_ref) -> ([data,] carry, iterate)``,
     ``iterate([data,] it) -> it`` (``n_iter`` times), and
-    ``finish(x, carry, it, <finish_calib>..., calib_ok) -> (x_next, u, status, pred_error)``.
+    ``finish(x, carry, it, calib, calib_ok) -> (x_next, u, status, pred_error)``, ``calib``
+    the calibration vector (every field, in the struct's order).
     ``data`` is what every iteration reads and none changes (k2_cmpc's QP); an iteration
     that carries all it needs in its iterate (k2_alqr's doubling) has none. ``work_index``,
     when not None, is the iterate's entry that is 0 once a further iteration changes nothing
@@ -160,7 +161,6 @@ class SolverStages:
     iterate: ca.Function
     n_iter: int
     finish: ca.Function
-    finish_calib: tuple[str, ...] | list[str]
     work_index: int | None = None
 
     @property
@@ -179,8 +179,7 @@ class SolverStages:
             it = self.iterate(*data, it)
         names = [self.prepare.name_in(i) for i in range(self.prepare.n_in())]
         by_name = dict(zip(names, prep_in, strict=True))
-        finish_args = [by_name["x"], carry, it, *[by_name[k] for k in self.finish_calib],
-                       by_name["calib_ok"]]
+        finish_args = [by_name["x"], carry, it, by_name["calib"], by_name["calib_ok"]]
         outs = self.finish(*finish_args)
         return ca.Function(f"{prefix}_casadi_step", prep_in, list(outs), names,
                            ["x_next", "u", "status", "pred_error"])
@@ -209,9 +208,10 @@ class ControllerSpec:
     status_bits : tuple of StatusBit
         Meaning of each bit of ``out.status``.
     step, init : casadi.Function
-        ``step(x, calib..., calib_ok, p_meas, p_ref) -> (x_next, u, status, outputs...)``
-        and ``init(calib...) -> x0``. ``calib_ok`` is 1 when every test of
-        ``step_tests`` holds: the C contract layer computes it with plain comparisons
+        ``step(x, calib, calib_ok, p_meas, p_ref) -> (x_next, u, status, outputs...)``
+        and ``init(calib) -> x0``: ``calib`` is one vector, every field of ``calib`` in
+        order (:meth:`calib_vector`), the C's slot of reals. ``calib_ok`` is 1 when every
+        test of ``step_tests`` holds: the C contract layer computes it with plain comparisons
         (cheap, readable C) and the Python reference with :meth:`calib_ok`.
     summary : str
         One paragraph for the header comment: what the controller does and why its
@@ -221,7 +221,7 @@ class ControllerSpec:
         The step function does not return them a second time.
     contract_only : tuple of str
         Calibration fields only the C contract around the step reads (the safe reaction,
-        the restart): checked every step with the others, not inputs of the step function.
+        the restart): checked every step with the others, never read by the step function.
     init_only : tuple of str
         Calibration fields only init reads; init projects them, step does not check them.
     solver : SolverStages or None
@@ -260,9 +260,13 @@ class ControllerSpec:
 
     @property
     def step_calib_names(self) -> tuple[str, ...]:
-        """Calibration fields the step function takes, in order."""
+        """Calibration fields the step function reads, in order (not init's or the contract's)."""
         skip = {*self.init_only, *self.contract_only}
         return tuple(n for n in self.calib_names if n not in skip)
+
+    def calib_vector(self, values: Mapping[str, float]) -> list[float]:
+        """The calibration input of the step and init functions: every field, in order."""
+        return [values[n] for n in self.calib_names]
 
     def calib_ok(self, values: Mapping[str, float]) -> bool:
         """The per-step calibration check on plain numbers, as the C computes it."""

@@ -116,10 +116,10 @@ def _samples_to_tolerance(spec: ControllerSpec, x: np.ndarray, cal: Mapping[str,
     Returns the state, the samples it took (None: not within ``max_samples``) and the
     error after the first sample.
     """
-    step_args = [cal[n] for n in spec.step_calib_names]
+    calib = spec.calib_vector(cal)
     first = None
     for k in range(max_samples):
-        x = np.asarray(spec.step(x, *step_args, 1.0, 10.0, 10.0)[0]).ravel()
+        x = np.asarray(spec.step(x, calib, 1.0, 10.0, 10.0)[0]).ravel()
         error = relative_gain_error(spec, x, cal, model)
         first = error if first is None else first
         if error <= GAIN_TOLERANCE:
@@ -137,7 +137,7 @@ def reconvergence(model_from: tuple[float, float], model_to: tuple[float, float]
     """
     spec = get_spec(prefix)
     cal = held_calibration(spec, *model_from, overrides)
-    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    x = np.asarray(spec.init(spec.calib_vector(cal))).ravel()
     x, settled, _ = _samples_to_tolerance(spec, x, cal, model_from, 10 * max_samples)
     if settled is None:
         raise RuntimeError("the gain did not converge on the first model")
@@ -151,7 +151,7 @@ def cold_start(model: tuple[float, float], overrides: Mapping[str, float] | None
     """Samples from init (Riccati solution zero) until the gain is the DARE's."""
     spec = get_spec(prefix)
     cal = held_calibration(spec, *model, overrides)
-    x = np.asarray(spec.init(*[cal[n] for n in spec.calib_names])).ravel()
+    x = np.asarray(spec.init(spec.calib_vector(cal))).ravel()
     _, samples, first = _samples_to_tolerance(spec, x, cal, model, max_samples)
     return Reconvergence(samples, first, closed_loop_spectral_radius(*model, cal))
 

@@ -103,9 +103,8 @@ class Stepper:
     def __post_init__(self) -> None:
         self.spec = self.spec or get_spec(PREFIX)
         cal = {**self.spec.default_calibration(), **self.calibration}
-        self.calib = [cal[n] for n in self.spec.step_calib_names]
-        self.finish_calib = [cal[n] for n in self.spec.solver.finish_calib]
-        self.init_args = [cal[n] for n in self.spec.calib_names]
+        #: the calibration input of init and of every stage
+        self.calib = self.spec.calib_vector(cal)
         #: (qp, generated first move mA, mA per scaled unit of the first move)
         self.instances: list[tuple[np.ndarray, float, float]] = []
         #: per sample, the dual steps that changed the solver's state (count_steps)
@@ -114,13 +113,13 @@ class Stepper:
 
     def reset(self) -> None:
         """Back to the initial state."""
-        self.x = np.asarray(self.spec.init(*self.init_args)).ravel()
+        self.x = np.asarray(self.spec.init(self.calib)).ravel()
 
     def step(self, p_meas: float, p_ref: float) -> tuple[float, int]:
         """One sample; records (qp, generated first move mA, mA per scaled unit)."""
         st = self.spec.solver
         qp, carry, it = (np.asarray(v).ravel()
-                         for v in st.prepare(self.x, *self.calib, 1.0, p_meas, p_ref))
+                         for v in st.prepare(self.x, self.calib, 1.0, p_meas, p_ref))
         if self.count_steps:
             self.steps.append(steps_needed(st.iterate, qp, it, self.horizons.n))
         for _ in range(st.n_iter):
@@ -133,7 +132,7 @@ class Stepper:
             it = it.copy()
             it[:n] = x_exact
         self.instances.append((qp, generated, scale0))
-        x_next, u, status, _ = st.finish(self.x, carry, it, *self.finish_calib, 1.0)
+        x_next, u, status, _ = st.finish(self.x, carry, it, self.calib, 1.0)
         self.x = np.asarray(x_next).ravel()
         return float(u), int(status)
 

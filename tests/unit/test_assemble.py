@@ -48,7 +48,6 @@ class CountingLaw:
     outputs_from_state: tuple[tuple[str, str], ...] = (("n_samples", "n_samples"),)
     status_bits: tuple[StatusBit, ...] = (StatusBit(8, "TEST_FAILED", "never"),)
     n_iter: int = 3
-    finish_calib: tuple[str, ...] = ()
 
     def initial_state(self, c):
         return [0.0]
@@ -84,7 +83,7 @@ def test_a_staged_law_iterates_and_keeps_its_state_after_the_front_ends() -> Non
     spec = assemble(FRONT, CountingLaw(), "k2_test", "float")
     assert spec.real == "float" and spec.solver.n_iter == 3
     assert spec.state[-1].name == "n_samples" and spec.state[:-1] == FRONT.state
-    assert spec.solver.finish_calib == ("r_open_bar",)
+    assert spec.solver.finish.name_in() == ["x", "carry", "it", "calib", "calib_ok"]
     ref = ReferenceController("k2_test", spec=spec)
     for n in (1, 2):
         assert ref.step(0.0, 10.0) == (30.0, 0)

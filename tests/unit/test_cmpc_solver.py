@@ -242,14 +242,14 @@ def test_an_unsolved_qp_sets_qp_incomplete_and_sends_a_clamped_move() -> None:
     spec = get_spec("k2_cmpc")
     st = spec.solver
     stepper = Stepper(spec=spec)
-    qp, carry, it = st.prepare(stepper.x, *stepper.calib, 1.0, 0.0, 0.75 * LIMITS.p_max_bar)
+    qp, carry, it = st.prepare(stepper.x, stepper.calib, 1.0, 0.0, 0.75 * LIMITS.p_max_bar)
     unconstrained = float(np.asarray(it).ravel()[0])
-    _, u, status, _ = st.finish(stepper.x, carry, it, *stepper.finish_calib, 1.0)
+    _, u, status, _ = st.finish(stepper.x, carry, it, stepper.calib, 1.0)
     assert int(status) & (1 << INCOMPLETE_BIT.bit)
     assert unconstrained * float(np.asarray(carry).ravel()[4]) * LIMITS.u_max_ma > 100.0
     assert float(u) == pytest.approx(spec.calibration()["dw_max_ma"])
     for _ in range(st.n_iter):
         it = st.iterate(qp, it)
-    _, u, status, _ = st.finish(stepper.x, carry, it, *stepper.finish_calib, 1.0)
+    _, u, status, _ = st.finish(stepper.x, carry, it, stepper.calib, 1.0)
     assert not int(status) & (1 << INCOMPLETE_BIT.bit)
     assert float(u) == pytest.approx(100.0, abs=1e-6)

@@ -103,6 +103,29 @@ def test_in_place_output_never_overwrites_an_unread_input(tmp_path: Path) -> Non
     assert list(state) == [20.0, 101.0, -9.0]
 
 
+def test_each_output_is_written_once_its_value_is_computed() -> None:
+    x = ca.SX.sym("x", 8)
+    # eight products, each an output: written at once, each needs no local beyond its own
+    # (written at CasADi's output instructions, all eight would be alive at the end)
+    fn = ca.Function("products", [x], [ca.vertcat(*[x[k] * x[(k + 1) % 8] for k in range(8)])])
+    text = function_c(fn, "t_fn", "double", "t_real")
+    body = [line.strip() for line in text.splitlines()[3:] if "=" in line]
+    first_write = next(i for i, line in enumerate(body) if line.startswith("res[0][0]"))
+    assert body[first_write - 1].endswith("* a001;") and "a004" not in text
+
+
+def test_an_in_place_write_waits_for_the_last_read_of_its_entry(tmp_path: Path) -> None:
+    x = ca.SX.sym("x", 3)
+    # x_next[0] is known first; x[0] is read again for x_next[2], after it
+    fn = ca.Function("late", [x], [ca.vertcat(x[1] * 2.0, x[1] + x[2], x[2] - x[0])])
+    ffi, lib, text = _compile(fn, "double", tmp_path, in_place=(0, 0))
+    state = ffi.new("double[3]", [1.0, 10.0, 100.0])
+    lib.t_call(state, state)
+    assert list(state) == [20.0, 110.0, 99.0]
+    body = text.split("t_fn(const", 1)[1]
+    assert body.index("arg[0][0]") < body.index("res[0][0] =")
+
+
 def test_an_unknown_operation_is_a_clear_error() -> None:
     x = ca.SX.sym("x")
     with pytest.raises(K2GenError, match="OP_SIN"):
