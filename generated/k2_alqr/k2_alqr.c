@@ -1621,11 +1621,9 @@ void k2_alqr_init(k2_alqr_state *s, const k2_alqr_calib *c)
 {
     const k2_alqr_calib *const cal = (c != NULL) ? c : &k2_alqr_calib_default;
     if (s != NULL) {
-        uint32_t i;
         k2_alqr_read_calib(s->calib[0], cal);
-        for (i = 0u; i < K2_ALQR_NCALIB; ++i) {
-            s->calib[1][i] = s->calib[0][i];
-        }
+        /* the other slot too: the first step's read overwrites it before anything uses it */
+        k2_alqr_read_calib(s->calib[1], cal);
         s->slot = 0u;
         s->flags = 0u;
         if (k2_alqr_calib_ok(s->calib[0]) != 0.0) {

@@ -1290,11 +1290,9 @@ void k2_ampc_ff_init(k2_ampc_ff_state *s, const k2_ampc_ff_calib *c)
 {
     const k2_ampc_ff_calib *const cal = (c != NULL) ? c : &k2_ampc_ff_calib_default;
     if (s != NULL) {
-        uint32_t i;
         k2_ampc_ff_read_calib(s->calib[0], cal);
-        for (i = 0u; i < K2_AMPC_FF_NCALIB; ++i) {
-            s->calib[1][i] = s->calib[0][i];
-        }
+        /* the other slot too: the first step's read overwrites it before anything uses it */
+        k2_ampc_ff_read_calib(s->calib[1], cal);
         s->slot = 0u;
         s->flags = 0u;
         if (k2_ampc_ff_calib_ok(s->calib[0]) != 0.0) {
