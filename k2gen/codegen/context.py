@@ -188,6 +188,14 @@ def state_bytes(spec: ControllerSpec) -> int:
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 
+def _status_bit_measurements(spec: ControllerSpec) -> list[dict[str, str]]:
+    """One MEASUREMENT per bit of ``out.status``: its name, description, mask and symbol."""
+    return [{"name": f"{spec.prefix}_out_inst.status.{b.name}",
+             "doc": f"status bit {b.bit}, {spec.prefix.upper()}_STATUS_{b.name}: {b.doc}",
+             "mask": f"0x{1 << b.bit:X}", "symbol": f"{spec.prefix}_out_inst.status"}
+            for b in spec.status_bits]
+
+
 def a2l_context(spec: ControllerSpec,
                 options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
     """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions.
@@ -211,7 +219,8 @@ def a2l_context(spec: ControllerSpec,
     measurements = [
         {"name": f"{spec.prefix}_out_inst.u", "doc": "valve current command", "dtype": dtype,
          "conversion": cm_name["mA"], "lo": "0", "hi": a2l_number(lim.u_max_ma)},
-        {"name": f"{spec.prefix}_out_inst.status", "doc": "status bits (see header)",
+        {"name": f"{spec.prefix}_out_inst.status",
+         "doc": "status bits (see header); each bit is also a MEASUREMENT of its own",
          "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
     ] + [
         {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
@@ -228,6 +237,12 @@ def a2l_context(spec: ControllerSpec,
         "compu_methods": [{"name": cm_name[u], "unit": u} for u in units],
         "characteristics": characteristics,
         "measurements": measurements,
+        # each bit of out.status is a MEASUREMENT of its own at the status word's address:
+        # BIT_MASK its bit (ASAP2 shifts the masked value down to 0 or 1), converted by a
+        # TAB_VERB method, 0 "clear" and 1 "set"
+        "flag_method": f"{spec.prefix}_cm_flag",
+        "flag_table": f"{spec.prefix}_vtab_flag",
+        "status_bits": _status_bit_measurements(spec),
         "calib_object": calib_object,
         "page_switching": options.page_switching,
         "byte_order": options.byte_order,

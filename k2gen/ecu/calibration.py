@@ -20,7 +20,7 @@ from k2gen.codegen.options import CodegenOptions
 from k2gen.codegen.render import render
 from k2gen.codegen.vectors import calib_field
 from k2gen.controllers import get_spec
-from k2gen.ecu import a2l, pil
+from k2gen.ecu import a2l, a2l_status, pil
 from k2gen.errors import K2GenError
 from k2gen.native.build import (
     BUILD_DIR,
@@ -88,6 +88,9 @@ def check_addresses(prefix: str, elf: Path, options: CodegenOptions, cc: list[st
                     include_dir: Path | None = None) -> AddressCheck:
     """Fill an A2L from ``elf`` and check every address against the calibration object.
 
+    The status bits' MEASUREMENTs must sit at the status word's address, each masking its
+    bit (:func:`k2gen.ecu.a2l_status.status_findings`).
+
     ``source``: the A2L (by default the built-in one generated with ``options``);
     ``include_dir``: the folder of ``<prefix>.h`` the image was built from.
     """
@@ -105,6 +108,8 @@ def check_addresses(prefix: str, elf: Path, options: CodegenOptions, cc: list[st
         raise K2GenError("calibration object", f"a symbol of {elf.name}", symbol)
     base = addresses[symbol]
     findings = a2l.address_findings(text, symbol, base, offsets, size)
+    findings += a2l_status.status_findings(text, f"{prefix}_out_inst.status",
+                                           get_spec(prefix).status_bits)
     if update.other_changes or update.addresses_left_zero:
         findings.append(f"the address update changed more than addresses: {update}")
     return AddressCheck(symbol, base, size, len(a2l.characteristic_addresses(text)), findings,
