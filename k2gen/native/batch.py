@@ -151,6 +151,16 @@ class BatchController:
         """The state vector of instance ``i``."""
         return list(self._states[i].x)
 
+    def solver_work(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Instance ``i``'s solver arrays after its last step: QP, carry, both iterates.
+
+        For a controller with an iterative solver (its state has them); float64 copies.
+        """
+        s = self._states[i]
+        qp = np.asarray(list(s.qp), dtype=float) if hasattr(s, "qp") else np.zeros(0)
+        return (qp, np.asarray(list(s.carry), dtype=float),
+                np.asarray([list(s.iterate[0]), list(s.iterate[1])], dtype=float))
+
     def states_array(self) -> np.ndarray:
         """Every instance's state vector, (n, nx), a view of the C structs (no copy)."""
         dtype = np.dtype(_NUMPY_REAL[self.spec.real])

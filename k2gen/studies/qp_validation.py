@@ -22,7 +22,6 @@ from k2gen.controllers.front_end import CARRY_HEAD
 from k2gen.controllers.qp_stage import (
     DEFAULT_HORIZONS,
     N_ITERATIONS,
-    SOLVER_SETTINGS,
     law_fields,
     sample_qp,
 )
@@ -30,7 +29,7 @@ from k2gen.controllers.spec import ControllerSpec
 from k2gen.sil.metrics import StepMetrics, step_metrics
 from k2gen.sil.scenarios import Scenario, ramp, stairs, step, step_sequence
 from k2gen.symbolic import dual_active_set as das
-from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
+from k2gen.symbolic.qp import Horizons
 from k2gen.symbolic.qp_scaling import inequality_form
 from k2gen.symbolic.valve_bank import Local
 
@@ -235,137 +234,6 @@ def first_move_errors(instances: list[Instance]) -> tuple[np.ndarray, np.ndarray
     return np.asarray(err_daqp), np.asarray(err_osqp), np.asarray(slack)
 
 
-@cache
-def random_qp_functions(real: str = "double") -> tuple[ca.Function, ca.Function, ca.Function]:
-    """The QP of random parameters, its solver start, one solver step (``real``'s settings).
-
-    ``qp(par, wt, lag, acting, drive) -> (H, g, G, h, first move's mA per scaled unit)``,
-    ``start(...) -> (packed, it)``, ``step(packed, it) -> it``: the unit test's instances
-    (:func:`random_instance`), far from any closed loop.
-    """
-    h = DEFAULT_HORIZONS
-    par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
-    lag, acting, drive = ca.SX.sym("lag"), ca.SX.sym("acting"), ca.SX.sym("drive")
-    qp = condensed_qp(*[par[i] for i in range(7)], QpWeights(*[wt[i] for i in range(7)]),
-                      h, LIMITS, Actuator(lag, acting), drive_bar=drive, ref_decay=0.7)
-    G, hv = inequality_form(qp.A, qp.lower, qp.upper, *h.inequality_rows())
-    Hinv = das.inverse(qp.H)
-    packed = das.pack(qp.H, qp.g, G, hv, Hinv)
-    settings = SOLVER_SETTINGS[real]
-    step = das.iteration_function("it", G, packed.shape[0], settings)
-    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1)
-    inputs = [par, wt, lag, acting, drive]
-    return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv, qp.col_scale[0] * LIMITS.u_max_ma]),
-            ca.Function("start", inputs, [packed, it]), step)
-
-
-def random_instance(rng: np.random.Generator) -> list:
-    """Arguments of :func:`random_qp_functions`: states and weights far from a closed loop."""
-    par = [rng.uniform(0.95, 0.999), rng.uniform(3e-4, 4e-3), rng.uniform(0, 35),
-           rng.uniform(0, 1000), rng.uniform(-0.05, 0.05), rng.uniform(0, 42), 1000.0]
-    weights = [rng.choice([1e6, 1e8, 1e10]), 0.0, 0.0, rng.choice([0.0, 1e3, 1e4, 1e6]),
-               1e10, rng.uniform(0.0, 0.1), rng.uniform(5.0, 500.0)]
-    return [par, weights, rng.uniform(0.0, 0.9), rng.uniform(0, 1000), rng.uniform(-3, 1)]
-
-
-@dataclass(frozen=True)
-class IncompleteStats:
-    """How the solver's steps end on random instances, first moves against DAQP's, mA."""
-
-    n: int
-    incomplete: int
-    worst_flagged_ma: float
-    worst_unflagged_ma: float
-    steps_needed_max: int
-
-
-def random_instance_stats(n: int = 1500, seed: int = 2,
-                          n_steps: int = N_ITERATIONS) -> IncompleteStats:
-    """The solver (float64) with ``n_steps`` steps on ``n`` random instances."""
-    import daqp
-
-    f_qp, f_start, f_step = random_qp_functions()
-    rng = np.random.default_rng(seed)
-    work = das.Layout(DEFAULT_HORIZONS.n).work_index
-    flagged, unflagged, worst_need = [0.0], [0.0], 0
-    for _ in range(n):
-        args = random_instance(rng)
-        H, g, G, hv, ma = (np.asarray(ca.densify(v)) for v in f_qp(*args))
-        exact, _, flag, _ = daqp.solve(H, g.ravel(), G, hv.ravel(), np.full(len(hv), -1e30))
-        if flag < 1:
-            raise RuntimeError(f"DAQP exit flag {flag}")
-        packed, it = f_start(*args)
-        it = np.asarray(it).ravel()
-        worst_need = max(worst_need, steps_needed(f_step, np.asarray(packed).ravel(), it,
-                                                  DEFAULT_HORIZONS.n))
-        for _ in range(n_steps):
-            it = np.asarray(f_step(packed, it)).ravel()
-        # finish's clamp into the first move's range and slew: rows 0 and the first lower one
-        low = len(DEFAULT_HORIZONS.inequality_rows()[0])
-        sent = min(max(it[0], hv[low, 0] / G[low, 0]), hv[0, 0] / G[0, 0])
-        error = abs(sent - exact[0]) * float(ma.ravel()[0])
-        (flagged if it[work] else unflagged).append(error)
-    return IncompleteStats(n, len(flagged) - 1, max(flagged), max(unflagged), worst_need)
-
-
-@dataclass(frozen=True)
-class EnvelopeIncomplete:
-    """Closed-loop runs on envelope plants (every plant at every level) with QP_INCOMPLETE."""
-
-    envelope: str
-    prefix: str
-    n_iter: int
-    plants: int
-    runs: int
-    runs_incomplete: int
-    runs_solver_failed: int
-
-
-#: the bound on the steps before issue 28, measured beside today's: 7 steps, each finding
-#: its row first, are 8 here (the first only finds the row)
-OLD_N_ITERATIONS = 8
-
-
-def _with_steps(n_iter: int, real: str = "double"):
-    """k2_cmpc (``real``) with at most ``n_iter`` dual steps, generated under build/."""
-    from dataclasses import replace
-
-    from k2gen.codegen.write import controller_files, write_tree
-    from k2gen.controllers.assemble import assemble
-    from k2gen.controllers.cmpc import QpLaw
-    from k2gen.controllers.front_end import FrontEnd
-    from k2gen.controllers.qp_stage import ESTIMATOR
-    from k2gen.native.build import BUILD_DIR
-    from k2gen.sil.suite import Generated
-
-    prefix = PREFIX + ("_f32" if real == "float" else "")
-    front = FrontEnd.create(None, ESTIMATOR.key, None)
-    spec = assemble(front, replace(QpLaw(front.limits, real=real), n_iter=n_iter), prefix, real)
-    folder = BUILD_DIR / "cmpc_validation" / f"steps{n_iter}"
-    write_tree(folder, {f"{prefix}/{k}": v for k, v in controller_files(spec).items()})
-    return prefix, Generated(folder, {prefix: spec})
-
-
-def envelope_incomplete(envelope: str, n_plants: int = 10_000, seed: int = 1,
-                        n_iter: int = N_ITERATIONS, chunk: int = 500, real: str = "double"
-                        ) -> EnvelopeIncomplete:
-    """How many of the campaign's closed loops set QP_INCOMPLETE (and SOLVER_FAILED).
-
-    The campaign's C, plants and levels, k2_cmpc with at most ``n_iter`` dual steps.
-    """
-    from k2gen.actuator.envelope import sample_envelope
-    from k2gen.campaign.c_runner import run_chunk
-    from k2gen.controllers.qp_stage import INCOMPLETE_BIT, SOLVER_BIT
-
-    prefix, generated = _with_steps(n_iter, real)
-    samples = sample_envelope(n_plants, seed, None, envelope)
-    bits = [row["status_bits"] for i in range(0, n_plants, chunk)
-            for row in run_chunk(prefix, samples[i:i + chunk], generated=generated)]
-    return EnvelopeIncomplete(envelope, prefix, n_iter, n_plants, len(bits),
-                              sum(1 for b in bits if b >> INCOMPLETE_BIT.bit & 1),
-                              sum(1 for b in bits if b >> SOLVER_BIT.bit & 1))
-
-
 def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMetrics,
                                                                         StepMetrics]:
     """Step metrics of the closed loop with the generated solver and with the exact QP."""
@@ -381,17 +249,14 @@ def closed_loop_against_exact(level: float, model=SINGLE_MODEL) -> tuple[StepMet
 
 def validation_markdown() -> str:
     """Run the whole validation and return docs/cmpc.md."""
+    from k2gen.studies.qp_incomplete import incomplete_section
+
     runs = recorded_runs(count_steps=True)
     instances = recorded_instances(runs=runs)
     err_daqp, err_osqp, _ = first_move_errors(instances)
     edges = edge_instances()
     counts = np.asarray([k for stepper in runs for k in stepper.steps])
     hist = np.bincount(counts)
-    rnds = [random_instance_stats(n_steps=k) for k in (N_ITERATIONS, OLD_N_ITERATIONS)]
-    rnd = rnds[0]
-    envs = [envelope_incomplete(e, n_iter=k, real=real) for e in ("standard", "hydraulics")
-            for k, real in ((N_ITERATIONS, "double"), (OLD_N_ITERATIONS, "double"),
-                            (N_ITERATIONS, "float"))]
     lines = [
         "# k2_cmpc: the generated QP solver against OSQP and DAQP",
         "",
@@ -428,41 +293,7 @@ def validation_markdown() -> str:
         "|---|" + "---|" * len(hist),
         "| QPs | " + " | ".join(str(int(v)) for v in hist) + " |",
         "",
-        "## When the steps run out: QP_INCOMPLETE",
-        "",
-        "When the QP needs more steps than the solver has, status bit 9 (`QP_INCOMPLETE`) "
-        "is set and the move sent is the last iterate's first move (the minimizer on fewer "
-        "rows than the solution's) clamped into its current range [0, U_max] and its slew "
-        "bound (`k2gen/controllers/qp_stage.py`: `applied_move`): feasible, never silently "
-        "taken for the optimum. How often, on",
-        "",
-        f"- {rnd.n} random instances of the unit test's generator (`random_instance`: "
-        "states and weights far from any closed loop), float64, first moves against DAQP's;",
-        "- the campaign's closed loops (its C, `k2gen.campaign.c_runner`) on "
-        f"{envs[0].plants} plants of each envelope, each at the three levels:",
-        "",
-        "| QPs | incomplete | largest first-move error, flagged mA "
-        "| largest first-move error, not flagged mA (target 1e-06) |",
-        "|---|---|---|---|",
-        *[f"| random instances, at most {k} steps ({r.n}; the most any needs: "
-          f"{r.steps_needed_max}) | {r.incomplete} ({100 * r.incomplete / r.n:.1f} %) "
-          f"| {r.worst_flagged_ma:.3g} | {r.worst_unflagged_ma:.3g} |".replace(
-              "| 0 (0.0 %) | 0 |", "| 0 (0.0 %) | – |")
-          for k, r in zip((N_ITERATIONS, OLD_N_ITERATIONS), rnds, strict=True)],
-        *[f"| envelope `{e.envelope}`, {e.prefix}, at most {e.n_iter} steps: {e.runs} runs "
-          f"| {e.runs_incomplete} runs with QP_INCOMPLETE ({e.runs_solver_failed} with "
-          "SOLVER_FAILED) | – | – |" for e in envs],
-        "",
-        f"The solver before issue 28 (7 steps, each finding its row first: {OLD_N_ITERATIONS} "
-        f"here) is measured beside today's {N_ITERATIONS} on the same plants: where its "
-        "rows show runs, it sent those "
-        "unsolved moves without a word. The first-move error of a flagged move on the "
-        "envelopes is not measured: the campaign's C reports the status bits, not the QPs. "
-        "The float32 twin's flags are, as far as measured, its rounding: a row a few 1e-6 "
-        "over its bound that no step removes; a tolerance of 1e-5 flags far fewer but lets "
-        "the twin's first move part from float64's by up to 0.9 mA (`SOLVER_SETTINGS` in "
-        "`k2gen/controllers/qp_stage.py`). Its moves are not measured against DAQP here.",
-        "",
+        *incomplete_section(),
         f"## {len(instances)} QP instances recorded from closed-loop runs",
         "",
         "Every 10th sample of: " + "; ".join(run.label for run in RUNS) + ".",

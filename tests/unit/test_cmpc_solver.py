@@ -14,7 +14,7 @@ from k2gen.actuator.plant import Plant
 from k2gen.controllers.qp_stage import DEFAULT_HORIZONS
 from k2gen.sil.loop import run_closed_loop
 from k2gen.sil.scenarios import stairs, step_sequence
-from k2gen.studies.qp_validation import random_instance, random_qp_functions
+from k2gen.studies.qp_incomplete import random_instance, random_qp_functions
 from k2gen.symbolic import dual_active_set as das
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 from k2gen.symbolic.qp_scaling import inequality_form
