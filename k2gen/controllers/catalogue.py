@@ -217,7 +217,7 @@ ENTRIES: tuple[Architecture, ...] = (
     # (issue 28): mean and max are what the PIL run and the bench measure (most samples take
     # one step). The max is the PIL run's largest sample, not the worst case: every step run
     # costs about 5x the mean on x86 (28,150 at Hp = 20, docs/qp-bench.md), not measured
-    # on target yet. Issue 28's 512-byte frame: k2_cmpc_f32 488
+    # on target yet. Issue 28's 512-byte frame: k2_cmpc_f32 400 (make ecu)
     Architecture("k2_cmpc", "constrained horizon MPC, QP by a dual active set",
                  "k2gen.controllers.cmpc:make_spec",
                  "docs/cmpc.md", thesis=THESIS_MULTI_MPC,
@@ -228,15 +228,16 @@ ENTRIES: tuple[Architecture, ...] = (
                  "docs/alqr.md", thesis=THESIS_ALQR,
                  costs=_costs((B(4000, 4060, 16500, 888), 4160),
                               (B(4080, 4100, 15000, 424), 4160))),
-    # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k; issue
-    # 28's 512-byte frame is not met by k2_mmpc_f32 (608). k2_mmpc's stack: 2272 bytes on the
-    # M7 since the move weight scales with the valve's gain (issue 27): gcc no longer inlines
-    # its prepare stage into the step (1216 bytes before that change, 2504 a session earlier)
+    # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k. Issue
+    # 28's 512-byte frame: k2_mmpc_f32 480 (make ecu; 608 while the step took one pointer per
+    # calibration field and the emitter wrote the outputs at the end), so its budget is 512.
+    # k2_mmpc's M7 stack fell from 2272 to 1712 bytes with the same change: its budget is
+    # back to about 9 % above it
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(7700, 13700, 32300, 2480), 7300),
-                              (B(7680, 16400, 30500, 664), 7300)),
+                 costs=_costs((B(7700, 13700, 32300, 1870), 7300),
+                              (B(7680, 16400, 30500, 512), 7300)),
                  model_keyword="model", regions_needed=N_MODELS),
 )
 
