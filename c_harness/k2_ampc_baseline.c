@@ -14,6 +14,7 @@
  * (forgetting factor) for the siblings k2_ampc_ug, _kf, _ff.
  */
 #include <math.h>
+#include <string.h>
 
 #include K2B_HEADER
 
@@ -222,6 +223,7 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
     real *err = &x[X_ERR];
     real predicted[N_HYP];
     local_t prev[N_BASES];
+    local_t judged[N_BASES];
     uint32_t status = 0u;
     real r, p, e_used, u, best_err;
     int h, d, l, b, best, sel;
@@ -241,10 +243,18 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
     }
     for (b = 0; b < N_BASES; b++) {
         prev[b] = local_at(c, b, p_prev, inv_blend, offset, factor);
+        judged[b] = prev[b];
+        if (b != used / (N_DELAYS * N_LAGS)) {
+            /* the correction was learnt on the base in use: another base is judged part
+             * of the way back to its identified model */
+            const local_t nominal = local_at(c, b, p_prev, inv_blend, (real)0, (real)1);
+            judged[b].pole += c->bank_nominal_others * (nominal.pole - prev[b].pole);
+            judged[b].gain += c->bank_nominal_others * (nominal.gain - prev[b].gain);
+        }
     }
     for (h = 0; h < N_HYP; h++) {
         b = h / (N_DELAYS * N_LAGS);
-        predicted[h] = model_step(&prev[b], p_prev, cur[h % (N_DELAYS * N_LAGS)], bias);
+        predicted[h] = model_step(&judged[b], p_prev, cur[h % (N_DELAYS * N_LAGS)], bias);
     }
     if (meas_ok) {
         p = p_meas;
@@ -281,6 +291,11 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
                             c->gain_factor_min, c->gain_factor_max);
         }
         bias += c->bias_gain * e_used;
+    }
+    if (sel / (N_DELAYS * N_LAGS) != used / (N_DELAYS * N_LAGS)) {
+        /* a correction learnt on one base means nothing on another */
+        offset = (real)0;
+        factor = (real)1;
     }
 
     /* the hypothesis now in use, through its delay, then the coincidence move */
@@ -344,6 +359,16 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
 #define LIMIT 2u
 #define TS K2B_UP(_TS_S)
 
+/* a slot of the state's calibration holds the struct's fields end to end (every field is
+ * a real: the struct has no padding), so the struct is copied in whole and read back */
+typedef char slot_holds_the_struct[(sizeof(K2B(_calib)) == sizeof(((K2B(_state) *)0)->calib[0]))
+                                   ? 1 : -1];
+
+static const K2B(_calib) *slot_calib(const K2B(_state) *s, uint32_t k)
+{
+    return (const K2B(_calib) *)(const void *)s->calib[k];
+}
+
 /* the state init gives: no correction, no bias, the most cautious hypothesis, at rest */
 static void reset_state(K2B(_state) *s, const K2B(_calib) *c)
 {
@@ -386,8 +411,9 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
     int whole, react = 0;
     real u_law, u, step_ma;
 
-    s->calib[fresh] = *c; /* every field read once; the last valid one is kept */
-    whole = calib_ok(&s->calib[fresh]);
+    /* every field read once; the last valid one is kept */
+    (void)memcpy(s->calib[fresh], c, sizeof(*c));
+    whole = calib_ok(slot_calib(s, fresh));
     if (whole) {
         s->slot = fresh;
         s->flags |= SEEN;
@@ -398,7 +424,7 @@ void K2B(_baseline_step)(K2B(_state) *s, const K2B(_calib) *c, real p_meas, real
             s->calib_invalid_n++;
         }
     }
-    use = (s->flags & SEEN) ? &s->calib[s->slot & 1u] : &s->calib[fresh];
+    use = slot_calib(s, (s->flags & SEEN) ? (s->slot & 1u) : fresh);
     if (!state_ok(s)) {
         reset_state(s, use);
         if (!(s->u_sent >= (real)0 && s->u_sent <= U_MAX)) {

@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_ff_f32_casadi_step:(x[50],lambda_ff,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,bank_nominal_others,switch_ratio,meas_gain,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_ff_f32_casadi_step:(x[50],calib[39],calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_ampc_ff_f32_real *const *res)
 {
   k2_ampc_ff_f32_real a000;
@@ -83,16 +83,6 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   k2_ampc_ff_f32_real a068;
   k2_ampc_ff_f32_real a069;
   k2_ampc_ff_f32_real a070;
-  k2_ampc_ff_f32_real a071;
-  k2_ampc_ff_f32_real a072;
-  k2_ampc_ff_f32_real a073;
-  k2_ampc_ff_f32_real a074;
-  k2_ampc_ff_f32_real a075;
-  k2_ampc_ff_f32_real a076;
-  k2_ampc_ff_f32_real a077;
-  k2_ampc_ff_f32_real a078;
-  k2_ampc_ff_f32_real a079;
-  k2_ampc_ff_f32_real a080;
   bool b000;
   bool b001;
   bool b002;
@@ -125,57 +115,58 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   bool b029;
   a000 = arg[0][6];
   b000 = (1.2e+01f <= a000);
-  a001 = arg[34][0];
-  a002 = arg[37][0];
-  a003 = arg[35][0];
+  a001 = arg[1][34];
+  a002 = arg[3][0];
+  a003 = arg[1][35];
   b001 = ((a001 <= a002) && (a002 <= a003));
   a003 = arg[0][5];
+  res[0][5] = (b001 ? 1.0e+00f : 0.0e+00f);
   a003 = (b001 ? 1.0e+00f : 0.0e+00f) * a003;
-  a001 = arg[26][0];
+  a001 = arg[1][26];
   a001 = ((a003 != 0.0e+00f) ? a001 : 1.0e+00f) + 0.0e+00f;
   a004 = arg[0][49];
   a004 = a001 * a004;
-  a005 = arg[12][0];
+  a005 = arg[1][12];
   a006 = arg[0][2];
-  a007 = arg[14][0];
+  a007 = arg[1][14];
   a008 = a006 - a007;
-  a009 = arg[25][0];
+  a009 = arg[1][25];
   a008 = a008 / a009;
   a008 = a008 + 5.0e-01f;
   a008 = (a008 >= 0.0e+00f) ? a008 : 0.0e+00f;
   a008 = (a008 <= 1.0e+00f) ? a008 : 1.0e+00f;
-  a010 = arg[16][0];
+  a010 = arg[1][16];
   a011 = a010 - a005;
   a011 = a008 * a011;
   a011 = a005 + a011;
-  a012 = arg[18][0];
+  a012 = arg[1][18];
   a013 = a006 - a012;
   a013 = a013 / a009;
   a013 = a013 + 5.0e-01f;
   a013 = (a013 >= 0.0e+00f) ? a013 : 0.0e+00f;
   a013 = (a013 <= 1.0e+00f) ? a013 : 1.0e+00f;
-  a014 = arg[20][0];
+  a014 = arg[1][20];
   a015 = a014 - a010;
   a015 = a013 * a015;
   a015 = a011 + a015;
   a011 = arg[0][0];
   a015 = a015 + a011;
-  a016 = arg[9][0];
+  a016 = arg[1][9];
   a017 = a016 + a011;
   a018 = (b000 ? a015 : a017) + 0.0e+00f;
   a019 = a018 * a006;
-  a020 = arg[13][0];
-  a021 = arg[17][0];
+  a020 = arg[1][13];
+  a021 = arg[1][17];
   a022 = a021 - a020;
   a022 = a008 * a022;
   a022 = a020 + a022;
-  a023 = arg[21][0];
+  a023 = arg[1][21];
   a024 = a023 - a021;
   a024 = a013 * a024;
   a024 = a022 + a024;
   a022 = arg[0][1];
   a025 = a024 * a022;
-  a026 = arg[10][0];
+  a026 = arg[1][10];
   a027 = a026 * a022;
   a028 = (b000 ? a025 : a027) + 0.0e+00f;
   a029 = 1.2e+01f * (b000 ? 1.0e+00f : 0.0e+00f);
@@ -188,86 +179,101 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a030 = 3.0e+00f * a030;
   a030 = a029 - a030;
   b005 = (2.0e+00f <= a030);
-  a029 = arg[24][0];
+  a029 = arg[1][24];
   a031 = arg[0][25];
   a031 = a029 * a031;
   a032 = 1.0e+00f - a029;
   a033 = arg[0][13];
   a034 = a032 * a033;
   a034 = a031 + a034;
+  res[0][25] = a034;
   b006 = (1.0e+00f <= a030);
-  a030 = arg[23][0];
+  a030 = arg[1][23];
   a031 = arg[0][24];
   a031 = a030 * a031;
   a035 = 1.0e+00f - a030;
   a036 = a035 * a033;
   a036 = a031 + a036;
-  a031 = arg[22][0];
+  res[0][24] = a036;
+  a031 = arg[1][22];
   a037 = arg[0][23];
   a037 = a031 * a037;
   a038 = 1.0e+00f - a031;
   a033 = a038 * a033;
   a033 = a037 + a033;
+  res[0][23] = a033;
   a037 = (b006 ? a036 : a033) + 0.0e+00f;
   a037 = (b005 ? a034 : a037) + 0.0e+00f;
   a039 = arg[0][22];
   a039 = a029 * a039;
   a040 = arg[0][12];
+  res[0][13] = a040;
   a041 = a032 * a040;
   a041 = a039 + a041;
+  res[0][22] = a041;
   a039 = arg[0][21];
   a039 = a030 * a039;
   a042 = a035 * a040;
   a042 = a039 + a042;
+  res[0][21] = a042;
   a039 = arg[0][20];
   a039 = a031 * a039;
   a043 = a038 * a040;
   a043 = a039 + a043;
+  res[0][20] = a043;
   a039 = (b006 ? a042 : a043) + 0.0e+00f;
   a039 = (b005 ? a041 : a039) + 0.0e+00f;
   a044 = arg[0][19];
   a044 = a029 * a044;
   a045 = arg[0][11];
+  res[0][12] = a045;
   a046 = a032 * a045;
   a046 = a044 + a046;
+  res[0][19] = a046;
   a044 = arg[0][18];
   a044 = a030 * a044;
   a047 = a035 * a045;
   a047 = a044 + a047;
+  res[0][18] = a047;
   a044 = arg[0][17];
   a044 = a031 * a044;
   a048 = a038 * a045;
   a048 = a044 + a048;
+  res[0][17] = a048;
   a044 = (b006 ? a047 : a048) + 0.0e+00f;
   a044 = (b005 ? a046 : a044) + 0.0e+00f;
   a049 = arg[0][16];
   a049 = a029 * a049;
   a050 = arg[0][10];
+  res[0][11] = a050;
   a032 = a032 * a050;
   a032 = a049 + a032;
+  res[0][16] = a032;
   a049 = arg[0][15];
   a049 = a030 * a049;
   a035 = a035 * a050;
   a035 = a049 + a035;
+  res[0][15] = a035;
   a049 = arg[0][14];
   a049 = a031 * a049;
   a038 = a038 * a050;
   a038 = a049 + a038;
+  res[0][14] = a038;
   a049 = (b006 ? a035 : a038) + 0.0e+00f;
   a049 = (b005 ? a032 : a049) + 0.0e+00f;
   a049 = (b003 ? a044 : a049) + 0.0e+00f;
   a049 = (b004 ? a039 : a049) + 0.0e+00f;
   a049 = (b002 ? a037 : a049) + 0.0e+00f;
-  a037 = arg[11][0];
-  a039 = arg[15][0];
+  a037 = arg[1][11];
+  a039 = arg[1][15];
   a044 = a039 - a037;
   a044 = a008 * a044;
   a044 = a037 + a044;
-  a008 = arg[19][0];
+  a008 = arg[1][19];
   a051 = a008 - a039;
   a051 = a013 * a051;
   a051 = a044 + a051;
-  a044 = arg[8][0];
+  a044 = arg[1][8];
   a013 = (b000 ? a051 : a044) + 0.0e+00f;
   a013 = a049 - a013;
   a013 = (a013 >= 0.0e+00f) ? a013 : 0.0e+00f;
@@ -276,7 +282,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a019 = arg[0][3];
   a049 = a049 + a019;
   a002 = (b001 ? a002 : a049) + 0.0e+00f;
-  a052 = arg[27][0];
+  a052 = arg[1][27];
   a053 = 1.0e+00f - (b000 ? 1.0e+00f : 0.0e+00f);
   a054 = a052 * a053;
   a055 = a054 * a011;
@@ -294,6 +300,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a025 = a003 * a025;
   a025 = a025 * a025;
   a025 = a004 + a025;
+  res[0][49] = a025;
   a004 = arg[0][48];
   a004 = a001 * a004;
   a054 = a036 - a051;
@@ -305,6 +312,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a054 = a003 * a054;
   a054 = a054 * a054;
   a054 = a004 + a054;
+  res[0][48] = a054;
   a004 = arg[0][47];
   a004 = a001 * a004;
   a015 = a033 - a051;
@@ -316,6 +324,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a015 = a003 * a015;
   a015 = a015 * a015;
   a015 = a004 + a015;
+  res[0][47] = a015;
   a004 = arg[0][46];
   a004 = a001 * a004;
   a056 = a041 - a051;
@@ -327,6 +336,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a056 = a003 * a056;
   a056 = a056 * a056;
   a056 = a004 + a056;
+  res[0][46] = a056;
   a004 = arg[0][45];
   a004 = a001 * a004;
   a057 = a042 - a051;
@@ -338,6 +348,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a057 = a003 * a057;
   a057 = a057 * a057;
   a057 = a004 + a057;
+  res[0][45] = a057;
   a004 = arg[0][44];
   a004 = a001 * a004;
   a058 = a043 - a051;
@@ -349,6 +360,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a058 = a003 * a058;
   a058 = a058 * a058;
   a058 = a004 + a058;
+  res[0][44] = a058;
   a004 = arg[0][43];
   a004 = a001 * a004;
   a059 = a046 - a051;
@@ -360,6 +372,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a059 = a003 * a059;
   a059 = a059 * a059;
   a059 = a004 + a059;
+  res[0][43] = a059;
   a004 = arg[0][42];
   a004 = a001 * a004;
   a060 = a047 - a051;
@@ -371,6 +384,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a060 = a003 * a060;
   a060 = a060 * a060;
   a060 = a004 + a060;
+  res[0][42] = a060;
   a004 = arg[0][41];
   a004 = a001 * a004;
   a061 = a048 - a051;
@@ -382,6 +396,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a061 = a003 * a061;
   a061 = a061 * a061;
   a061 = a004 + a061;
+  res[0][41] = a061;
   a004 = arg[0][40];
   a004 = a001 * a004;
   a062 = a032 - a051;
@@ -393,6 +408,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a062 = a003 * a062;
   a062 = a062 * a062;
   a062 = a004 + a062;
+  res[0][40] = a062;
   a004 = arg[0][39];
   a004 = a001 * a004;
   a063 = a035 - a051;
@@ -404,6 +420,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a063 = a003 * a063;
   a063 = a063 * a063;
   a063 = a004 + a063;
+  res[0][39] = a063;
   a004 = arg[0][38];
   a004 = a001 * a004;
   a051 = a038 - a051;
@@ -415,6 +432,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a051 = a003 * a051;
   a051 = a051 * a051;
   a051 = a004 + a051;
+  res[0][38] = a051;
   a004 = arg[0][37];
   a004 = a001 * a004;
   a053 = 1.0e+00f - a053;
@@ -434,6 +452,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a027 = a003 * a027;
   a027 = a027 * a027;
   a027 = a004 + a027;
+  res[0][37] = a027;
   a004 = arg[0][36];
   a004 = a001 * a004;
   a053 = a036 - a044;
@@ -445,6 +464,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a053 = a003 * a053;
   a053 = a053 * a053;
   a053 = a004 + a053;
+  res[0][36] = a053;
   a004 = arg[0][35];
   a004 = a001 * a004;
   a055 = a033 - a044;
@@ -456,6 +476,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a055 = a003 * a055;
   a055 = a055 * a055;
   a055 = a004 + a055;
+  res[0][35] = a055;
   a004 = arg[0][34];
   a004 = a001 * a004;
   a024 = a041 - a044;
@@ -467,6 +488,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a024 = a003 * a024;
   a024 = a024 * a024;
   a024 = a004 + a024;
+  res[0][34] = a024;
   a004 = arg[0][33];
   a004 = a001 * a004;
   a064 = a042 - a044;
@@ -478,6 +500,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a064 = a003 * a064;
   a064 = a064 * a064;
   a064 = a004 + a064;
+  res[0][33] = a064;
   a004 = arg[0][32];
   a004 = a001 * a004;
   a065 = a043 - a044;
@@ -489,6 +512,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a065 = a003 * a065;
   a065 = a065 * a065;
   a065 = a004 + a065;
+  res[0][32] = a065;
   a004 = arg[0][31];
   a004 = a001 * a004;
   a066 = a046 - a044;
@@ -500,6 +524,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a066 = a003 * a066;
   a066 = a066 * a066;
   a066 = a004 + a066;
+  res[0][31] = a066;
   a004 = arg[0][30];
   a004 = a001 * a004;
   a067 = a047 - a044;
@@ -511,6 +536,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a067 = a003 * a067;
   a067 = a067 * a067;
   a067 = a004 + a067;
+  res[0][30] = a067;
   a004 = arg[0][29];
   a004 = a001 * a004;
   a068 = a048 - a044;
@@ -522,6 +548,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a068 = a003 * a068;
   a068 = a068 * a068;
   a068 = a004 + a068;
+  res[0][29] = a068;
   a004 = arg[0][28];
   a004 = a001 * a004;
   a069 = a032 - a044;
@@ -533,6 +560,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a069 = a003 * a069;
   a069 = a069 * a069;
   a069 = a004 + a069;
+  res[0][28] = a069;
   a004 = arg[0][27];
   a004 = a001 * a004;
   a070 = a035 - a044;
@@ -544,6 +572,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a070 = a003 * a070;
   a070 = a070 * a070;
   a070 = a004 + a070;
+  res[0][27] = a070;
   a004 = arg[0][26];
   a004 = a001 * a004;
   a001 = a038 - a044;
@@ -555,6 +584,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a001 = a003 * a001;
   a001 = a001 * a001;
   a001 = a004 + a001;
+  res[0][26] = a001;
   b007 = (a070 < a001);
   a004 = (b007 ? a070 : a001) + 0.0e+00f;
   b008 = (a069 < a004);
@@ -602,32 +632,32 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   b029 = (a025 < a004);
   a004 = (b029 ? a025 : a004) + 0.0e+00f;
   a004 = a004 + 1.0e-04f;
-  a052 = arg[28][0];
-  a017 = (b006 ? a054 : a015) + 0.0e+00f;
-  a017 = (b005 ? a025 : a017) + 0.0e+00f;
-  a071 = (b006 ? a057 : a058) + 0.0e+00f;
-  a071 = (b005 ? a056 : a071) + 0.0e+00f;
-  a072 = (b006 ? a060 : a061) + 0.0e+00f;
-  a072 = (b005 ? a059 : a072) + 0.0e+00f;
-  a073 = (b006 ? a063 : a051) + 0.0e+00f;
-  a073 = (b005 ? a062 : a073) + 0.0e+00f;
-  a073 = (b003 ? a072 : a073) + 0.0e+00f;
-  a073 = (b004 ? a071 : a073) + 0.0e+00f;
-  a073 = (b002 ? a017 : a073) + 0.0e+00f;
-  a017 = (b006 ? a053 : a055) + 0.0e+00f;
-  a017 = (b005 ? a027 : a017) + 0.0e+00f;
-  a071 = (b006 ? a064 : a065) + 0.0e+00f;
-  a071 = (b005 ? a024 : a071) + 0.0e+00f;
-  a072 = (b006 ? a067 : a068) + 0.0e+00f;
-  a072 = (b005 ? a066 : a072) + 0.0e+00f;
-  a074 = (b006 ? a070 : a001) + 0.0e+00f;
-  a074 = (b005 ? a069 : a074) + 0.0e+00f;
-  a074 = (b003 ? a072 : a074) + 0.0e+00f;
-  a074 = (b004 ? a071 : a074) + 0.0e+00f;
-  a074 = (b002 ? a017 : a074) + 0.0e+00f;
-  a074 = (b000 ? a073 : a074) + 0.0e+00f;
-  a074 = a074 + 1.0e-04f;
-  a074 = a052 * a074;
+  a052 = arg[1][28];
+  a015 = (b006 ? a054 : a015) + 0.0e+00f;
+  a015 = (b005 ? a025 : a015) + 0.0e+00f;
+  a058 = (b006 ? a057 : a058) + 0.0e+00f;
+  a058 = (b005 ? a056 : a058) + 0.0e+00f;
+  a061 = (b006 ? a060 : a061) + 0.0e+00f;
+  a061 = (b005 ? a059 : a061) + 0.0e+00f;
+  a051 = (b006 ? a063 : a051) + 0.0e+00f;
+  a051 = (b005 ? a062 : a051) + 0.0e+00f;
+  a051 = (b003 ? a061 : a051) + 0.0e+00f;
+  a051 = (b004 ? a058 : a051) + 0.0e+00f;
+  a051 = (b002 ? a015 : a051) + 0.0e+00f;
+  a055 = (b006 ? a053 : a055) + 0.0e+00f;
+  a055 = (b005 ? a027 : a055) + 0.0e+00f;
+  a065 = (b006 ? a064 : a065) + 0.0e+00f;
+  a065 = (b005 ? a024 : a065) + 0.0e+00f;
+  a068 = (b006 ? a067 : a068) + 0.0e+00f;
+  a068 = (b005 ? a066 : a068) + 0.0e+00f;
+  a001 = (b006 ? a070 : a001) + 0.0e+00f;
+  a001 = (b005 ? a069 : a001) + 0.0e+00f;
+  a001 = (b003 ? a068 : a001) + 0.0e+00f;
+  a001 = (b004 ? a065 : a001) + 0.0e+00f;
+  a001 = (b002 ? a055 : a001) + 0.0e+00f;
+  a001 = (b000 ? a051 : a001) + 0.0e+00f;
+  a001 = a001 + 1.0e-04f;
+  a001 = a052 * a001;
   a052 = b007 ? 1.0e+00f : 0.0e+00f;
   a052 = (b008 ? 2.0e+00f : a052) + 0.0e+00f;
   a052 = (b009 ? 3.0e+00f : a052) + 0.0e+00f;
@@ -651,114 +681,113 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a052 = (b027 ? 2.1e+01f : a052) + 0.0e+00f;
   a052 = (b028 ? 2.2e+01f : a052) + 0.0e+00f;
   a052 = (b029 ? 2.3e+01f : a052) + 0.0e+00f;
-  a000 = ((a004 < a074) ? a052 : a000) + 0.0e+00f;
+  a000 = ((a004 < a001) ? a052 : a000) + 0.0e+00f;
+  res[0][6] = a000;
   b029 = (1.2e+01f <= a000);
   a052 = (b000 ? 1.0e+00f : 0.0e+00f) - (b029 ? 1.0e+00f : 0.0e+00f);
   a052 = fabsf(a052);
   a052 = ((0.0e+00f >= a052) || (a052 != a052)) ? 0.0e+00f : a052;
-  a074 = arg[36][0];
-  a004 = a003 * a074;
-  a073 = arg[4][0];
+  a001 = arg[2][0];
+  a004 = a003 * a001;
+  a051 = arg[1][4];
   a049 = a002 - a049;
-  a017 = fabsf(a049);
-  a017 = a004 * ((a073 < a017) ? 1.0e+00f : 0.0e+00f);
-  a073 = arg[0][7];
+  a055 = fabsf(a049);
+  a055 = a004 * ((a051 < a055) ? 1.0e+00f : 0.0e+00f);
+  a051 = arg[0][7];
   a006 = a006 / 4.2e+01f;
-  a071 = a073 * a006;
-  a072 = arg[0][8];
+  a065 = a051 * a006;
+  a068 = arg[0][8];
   a013 = a013 / 1.0e+03f;
-  a075 = a072 * a013;
-  a075 = a071 + a075;
-  a071 = arg[1][0];
-  a076 = a006 * a075;
-  a076 = a071 + a076;
-  a077 = a072 * a006;
-  a078 = arg[0][9];
-  a079 = a078 * a013;
-  a079 = a077 + a079;
-  a077 = a013 * a079;
-  a077 = a076 + a077;
-  a076 = a075 / a077;
-  a080 = a002 - a019;
-  a080 = a080 / 4.2e+01f;
+  a069 = a068 * a013;
+  a069 = a065 + a069;
+  a065 = arg[1][0];
+  a070 = a006 * a069;
+  a070 = a065 + a070;
+  a066 = a068 * a006;
+  a067 = arg[0][9];
+  a024 = a067 * a013;
+  a024 = a066 + a024;
+  a066 = a013 * a024;
+  a066 = a070 + a066;
+  a070 = a069 / a066;
+  a064 = a002 - a019;
+  a064 = a064 / 4.2e+01f;
   a006 = a018 * a006;
   a018 = 2.3809525e+01f * a028;
   a013 = a018 * a013;
   a013 = a006 + a013;
-  a013 = a080 - a013;
-  a076 = a076 * a013;
-  a076 = a011 + a076;
-  a080 = arg[5][0];
-  a006 = -(a080);
-  a006 = ((a076 >= a006) || (a006 != a006)) ? a076 : a006;
-  a080 = ((a006 <= a080) || (a080 != a080)) ? a006 : a080;
-  a011 = ((a017 != 0.0e+00f) ? a080 : a011) + 0.0e+00f;
+  a013 = a064 - a013;
+  a070 = a070 * a013;
+  a070 = a011 + a070;
+  a064 = arg[1][5];
+  a006 = -(a064);
+  a006 = ((a070 >= a006) || (a006 != a006)) ? a070 : a006;
+  a064 = ((a006 <= a064) || (a064 != a064)) ? a006 : a064;
+  a011 = ((a055 != 0.0e+00f) ? a064 : a011) + 0.0e+00f;
   a011 = (a052 == 0.0e+00f) ? a011 : 0.0e+00f;
   res[0][0] = a011;
-  a080 = a079 / a077;
-  a013 = a080 * a013;
+  a064 = a024 / a066;
+  a013 = a064 * a013;
   a013 = 4.2e-02f * a013;
   a028 = a013 / a028;
   a028 = 1.0e+00f + a028;
   a028 = a022 * a028;
-  a013 = arg[6][0];
+  a013 = arg[1][6];
   a013 = ((a028 >= a013) || (a013 != a013)) ? a028 : a013;
-  a028 = arg[7][0];
+  a028 = arg[1][7];
   a028 = ((a013 <= a028) || (a028 != a028)) ? a013 : a028;
-  a022 = ((a017 != 0.0e+00f) ? a028 : a022) + 0.0e+00f;
+  a022 = ((a055 != 0.0e+00f) ? a028 : a022) + 0.0e+00f;
   a022 = ((a052 != 0.0e+00f) ? 1.0e+00f : a022) + 0.0e+00f;
   res[0][1] = a022;
-  a052 = arg[29][0];
+  a052 = arg[1][29];
   a052 = 1.0e+00f - a052;
   a052 = a052 * a049;
   a052 = a002 - a052;
   res[0][2] = a052;
-  a002 = arg[30][0];
+  a002 = arg[1][30];
   a002 = a002 * a049;
   a002 = a019 + a002;
   a019 = ((a004 != 0.0e+00f) ? a002 : a019) + 0.0e+00f;
   res[0][3] = a019;
-  a002 = arg[38][0];
+  a002 = arg[4][0];
   b000 = ((0.0e+00f <= a002) && (a002 <= 4.2e+01f));
   a004 = arg[0][4];
   a004 = (!(a002 < 0.0e+00f)) ? a004 : 0.0e+00f;
   a004 = ((4.2e+01f < a002) ? 4.2e+01f : a004) + 0.0e+00f;
   a004 = (b000 ? a002 : a004) + 0.0e+00f;
   res[0][4] = a004;
-  res[0][5] = (b001 ? 1.0e+00f : 0.0e+00f);
-  res[0][6] = a000;
-  a002 = a075 * a075;
-  a002 = a002 / a077;
-  a002 = a073 - a002;
-  a002 = a002 / a071;
-  a028 = arg[2][0];
+  a002 = a069 * a069;
+  a002 = a002 / a066;
+  a002 = a051 - a002;
+  a002 = a002 / a065;
+  a028 = arg[1][2];
   a002 = ((a002 >= a028) || (a028 != a028)) ? a002 : a028;
-  a013 = arg[3][0];
+  a013 = arg[1][3];
   a002 = ((a002 <= a013) || (a013 != a013)) ? a002 : a013;
-  a073 = ((a017 != 0.0e+00f) ? a002 : a073) + 0.0e+00f;
-  res[0][7] = a073;
-  a075 = a075 * a079;
-  a075 = a075 / a077;
-  a075 = a072 - a075;
-  a075 = a075 / a071;
-  a079 = a079 * a079;
-  a077 = a079 / a077;
-  a077 = a078 - a077;
-  a071 = a077 / a071;
-  a028 = ((a071 >= a028) || (a028 != a028)) ? a071 : a028;
+  a051 = ((a055 != 0.0e+00f) ? a002 : a051) + 0.0e+00f;
+  res[0][7] = a051;
+  a069 = a069 * a024;
+  a069 = a069 / a066;
+  a069 = a068 - a069;
+  a069 = a069 / a065;
+  a024 = a024 * a024;
+  a066 = a024 / a066;
+  a066 = a067 - a066;
+  a065 = a066 / a065;
+  a028 = ((a065 >= a028) || (a028 != a028)) ? a065 : a028;
   a013 = ((a028 <= a013) || (a013 != a013)) ? a028 : a013;
   a002 = a002 * a013;
   a002 = sqrtf(a002);
   a002 = 9.9e-01f * a002;
   a028 = -(a002);
-  a028 = ((a075 >= a028) || (a028 != a028)) ? a075 : a028;
+  a028 = ((a069 >= a028) || (a028 != a028)) ? a069 : a028;
   a002 = ((a028 <= a002) || (a002 != a002)) ? a028 : a002;
-  a072 = ((a017 != 0.0e+00f) ? a002 : a072) + 0.0e+00f;
-  res[0][8] = a072;
-  a078 = ((a017 != 0.0e+00f) ? a013 : a078) + 0.0e+00f;
-  res[0][9] = a078;
-  a078 = arg[33][0];
-  a078 = a074 * ((a078 < a004) ? 1.0e+00f : 0.0e+00f);
+  a068 = ((a055 != 0.0e+00f) ? a002 : a068) + 0.0e+00f;
+  res[0][8] = a068;
+  a067 = ((a055 != 0.0e+00f) ? a013 : a067) + 0.0e+00f;
+  res[0][9] = a067;
+  a067 = arg[1][33];
+  a067 = a001 * ((a067 < a004) ? 1.0e+00f : 0.0e+00f);
   a005 = b029 ? a005 : 0.0e+00f;
   b028 = (!b029);
   a016 = b028 ? a016 : 0.0e+00f;
@@ -771,15 +800,15 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a007 = b029 ? a007 : 0.0e+00f;
   a000 = b028 ? 1.0e+06f : 0.0e+00f;
   a007 = a007 + a000;
-  a017 = a052 - a007;
-  a017 = a017 / a009;
-  a017 = a017 + 5.0e-01f;
-  a017 = (a017 >= 0.0e+00f) ? a017 : 0.0e+00f;
-  a017 = (a017 <= 1.0e+00f) ? a017 : 1.0e+00f;
+  a055 = a052 - a007;
+  a055 = a055 / a009;
+  a055 = a055 + 5.0e-01f;
+  a055 = (a055 >= 0.0e+00f) ? a055 : 0.0e+00f;
+  a055 = (a055 <= 1.0e+00f) ? a055 : 1.0e+00f;
   a010 = b029 ? a010 : 0.0e+00f;
   a010 = a010 + a016;
-  a072 = a010 - a005;
-  a002 = a017 * a072;
+  a068 = a010 - a005;
+  a002 = a055 * a068;
   a002 = a005 + a002;
   a012 = b029 ? a012 : 0.0e+00f;
   a000 = a012 + a000;
@@ -801,7 +830,7 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a021 = b029 ? a021 : 0.0e+00f;
   a021 = a021 + a026;
   a002 = a021 - a020;
-  a014 = a017 * a002;
+  a014 = a055 * a002;
   a014 = a020 + a014;
   a023 = b029 ? a023 : 0.0e+00f;
   a026 = a023 + a026;
@@ -817,37 +846,37 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   b023 = (1.0e+00f <= a014);
   a031 = (b023 ? a030 : a031) + 0.0e+00f;
   a031 = (b024 ? a029 : a031) + 0.0e+00f;
-  a029 = (b023 ? a036 : a033) + 0.0e+00f;
-  a029 = (b024 ? a034 : a029) + 0.0e+00f;
-  a030 = (b023 ? a042 : a043) + 0.0e+00f;
-  a030 = (b024 ? a041 : a030) + 0.0e+00f;
-  a014 = (b023 ? a047 : a048) + 0.0e+00f;
-  a014 = (b024 ? a046 : a014) + 0.0e+00f;
-  a013 = (b023 ? a035 : a038) + 0.0e+00f;
-  a013 = (b024 ? a032 : a013) + 0.0e+00f;
-  a013 = (b025 ? a014 : a013) + 0.0e+00f;
-  a013 = (b026 ? a030 : a013) + 0.0e+00f;
-  a013 = (b027 ? a029 : a013) + 0.0e+00f;
-  a029 = a031 * a013;
-  a030 = 1.0e+00f - a031;
-  a014 = (b026 ? a045 : a050) + 0.0e+00f;
-  a014 = (b027 ? a040 : a014) + 0.0e+00f;
-  a014 = a030 * a014;
-  a014 = a029 + a014;
+  a033 = (b023 ? a036 : a033) + 0.0e+00f;
+  a033 = (b024 ? a034 : a033) + 0.0e+00f;
+  a043 = (b023 ? a042 : a043) + 0.0e+00f;
+  a043 = (b024 ? a041 : a043) + 0.0e+00f;
+  a048 = (b023 ? a047 : a048) + 0.0e+00f;
+  a048 = (b024 ? a046 : a048) + 0.0e+00f;
+  a038 = (b023 ? a035 : a038) + 0.0e+00f;
+  a038 = (b024 ? a032 : a038) + 0.0e+00f;
+  a038 = (b025 ? a048 : a038) + 0.0e+00f;
+  a038 = (b026 ? a043 : a038) + 0.0e+00f;
+  a038 = (b027 ? a033 : a038) + 0.0e+00f;
+  a033 = a031 * a038;
+  a043 = 1.0e+00f - a031;
+  a048 = (b026 ? a045 : a050) + 0.0e+00f;
+  a048 = (b027 ? a040 : a048) + 0.0e+00f;
+  a048 = a043 * a048;
+  a048 = a033 + a048;
   a037 = b029 ? a037 : 0.0e+00f;
   a044 = b028 ? a044 : 0.0e+00f;
   a037 = a037 + a044;
   a039 = b029 ? a039 : 0.0e+00f;
   a039 = a039 + a044;
-  a029 = a039 - a037;
-  a017 = a017 * a029;
-  a017 = a037 + a017;
+  a033 = a039 - a037;
+  a055 = a055 * a033;
+  a055 = a037 + a055;
   a008 = b029 ? a008 : 0.0e+00f;
   a044 = a008 + a044;
   a039 = a044 - a039;
   a012 = a012 * a039;
-  a012 = a017 + a012;
-  a012 = a014 - a012;
+  a012 = a055 + a012;
+  a012 = a048 - a012;
   a012 = (a012 >= 0.0e+00f) ? a012 : 0.0e+00f;
   a012 = a026 * a012;
   a012 = a016 + a012;
@@ -858,35 +887,35 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a012 = a012 + 5.0e-01f;
   a012 = (a012 >= 0.0e+00f) ? a012 : 0.0e+00f;
   a012 = (a012 <= 1.0e+00f) ? a012 : 1.0e+00f;
-  a016 = a012 * a072;
+  a016 = a012 * a068;
   a016 = a005 + a016;
   a026 = a052 - a000;
   a026 = a026 / a009;
   a026 = a026 + 5.0e-01f;
   a026 = (a026 >= 0.0e+00f) ? a026 : 0.0e+00f;
   a026 = (a026 <= 1.0e+00f) ? a026 : 1.0e+00f;
-  a017 = a026 * a010;
-  a017 = a016 + a017;
-  a017 = a017 + a011;
-  a017 = a017 * a052;
+  a055 = a026 * a010;
+  a055 = a016 + a055;
+  a055 = a055 + a011;
+  a055 = a055 * a052;
   a016 = a012 * a002;
   a016 = a020 + a016;
   a044 = a026 * a021;
   a044 = a016 + a044;
   a044 = a044 * a022;
-  a013 = (b025 ? a014 : a013) + 0.0e+00f;
-  a014 = a031 * a013;
-  a016 = (b027 ? a045 : a050) + 0.0e+00f;
-  a016 = a030 * a016;
-  a016 = a014 + a016;
-  a012 = a012 * a029;
+  a038 = (b025 ? a048 : a038) + 0.0e+00f;
+  a048 = a031 * a038;
+  a045 = (b027 ? a045 : a050) + 0.0e+00f;
+  a045 = a043 * a045;
+  a045 = a048 + a045;
+  a012 = a012 * a033;
   a012 = a037 + a012;
   a026 = a026 * a039;
   a026 = a012 + a026;
-  a026 = a016 - a026;
+  a026 = a045 - a026;
   a026 = (a026 >= 0.0e+00f) ? a026 : 0.0e+00f;
   a026 = a044 * a026;
-  a026 = a017 + a026;
+  a026 = a055 + a026;
   a026 = a026 + a019;
   a052 = (b026 ? a026 : a052) + 0.0e+00f;
   a026 = a052 - a007;
@@ -894,179 +923,131 @@ static void k2_ampc_ff_f32_casadi_f0(const k2_ampc_ff_f32_real *const *arg, k2_a
   a026 = a026 + 5.0e-01f;
   a026 = (a026 >= 0.0e+00f) ? a026 : 0.0e+00f;
   a026 = (a026 <= 1.0e+00f) ? a026 : 1.0e+00f;
-  a017 = a026 * a072;
-  a017 = a005 + a017;
+  a055 = a026 * a068;
+  a055 = a005 + a055;
   a044 = a052 - a000;
   a044 = a044 / a009;
   a044 = a044 + 5.0e-01f;
   a044 = (a044 >= 0.0e+00f) ? a044 : 0.0e+00f;
   a044 = (a044 <= 1.0e+00f) ? a044 : 1.0e+00f;
   a012 = a044 * a010;
-  a012 = a017 + a012;
+  a012 = a055 + a012;
   a012 = a012 + a011;
   a012 = a012 * a052;
-  a017 = a026 * a002;
-  a017 = a020 + a017;
-  a014 = a044 * a021;
-  a014 = a017 + a014;
-  a014 = a014 * a022;
-  a013 = (b026 ? a016 : a013) + 0.0e+00f;
-  a016 = a031 * a013;
-  a017 = a030 * a050;
-  a017 = a016 + a017;
-  a026 = a026 * a029;
+  a055 = a026 * a002;
+  a055 = a020 + a055;
+  a048 = a044 * a021;
+  a048 = a055 + a048;
+  a048 = a048 * a022;
+  a038 = (b026 ? a045 : a038) + 0.0e+00f;
+  a045 = a031 * a038;
+  a055 = a043 * a050;
+  a055 = a045 + a055;
+  a026 = a026 * a033;
   a026 = a037 + a026;
   a044 = a044 * a039;
   a044 = a026 + a044;
-  a044 = a017 - a044;
+  a044 = a055 - a044;
   a044 = (a044 >= 0.0e+00f) ? a044 : 0.0e+00f;
-  a044 = a014 * a044;
+  a044 = a048 * a044;
   a044 = a012 + a044;
   a044 = a044 + a019;
   a052 = (b027 ? a044 : a052) + 0.0e+00f;
+  res[4][0] = a052;
   a007 = a052 - a007;
   a007 = a007 / a009;
   a007 = a007 + 5.0e-01f;
   a007 = (a007 >= 0.0e+00f) ? a007 : 0.0e+00f;
   a007 = (a007 <= 1.0e+00f) ? a007 : 1.0e+00f;
-  a072 = a007 * a072;
-  a072 = a005 + a072;
+  a068 = a007 * a068;
+  a068 = a005 + a068;
   a000 = a052 - a000;
   a009 = a000 / a009;
   a009 = a009 + 5.0e-01f;
   a009 = (a009 >= 0.0e+00f) ? a009 : 0.0e+00f;
   a009 = (a009 <= 1.0e+00f) ? a009 : 1.0e+00f;
   a010 = a009 * a010;
-  a010 = a072 + a010;
+  a010 = a068 + a010;
   a011 = a010 + a011;
   a002 = a007 * a002;
   a002 = a020 + a002;
   a021 = a009 * a021;
   a021 = a002 + a021;
   a022 = a021 * a022;
-  a021 = a022 * a030;
+  a021 = a022 * a043;
   a021 = a011 * a021;
-  a002 = a031 * a030;
-  a002 = a002 + a030;
+  a002 = a031 * a043;
+  a002 = a002 + a043;
   a020 = a022 * a002;
   a020 = a021 + a020;
   a020 = a011 * a020;
   a002 = a031 * a002;
-  a030 = a002 + a030;
-  a030 = a022 * a030;
-  a030 = a020 + a030;
-  a020 = arg[31][0];
+  a043 = a002 + a043;
+  a043 = a022 * a043;
+  a043 = a020 + a043;
+  a020 = arg[1][31];
   a002 = a020 * a020;
   a002 = a020 * a002;
   a020 = a004 - a052;
   a020 = a002 * a020;
   a020 = a004 - a020;
-  a004 = a011 * a052;
-  a013 = (b027 ? a017 : a013) + 0.0e+00f;
-  a013 = a031 * a013;
-  a029 = a007 * a029;
-  a029 = a037 + a029;
+  a052 = a011 * a052;
+  a038 = (b027 ? a055 : a038) + 0.0e+00f;
+  a038 = a031 * a038;
+  a033 = a007 * a033;
+  a033 = a037 + a033;
   a039 = a009 * a039;
-  a039 = a029 + a039;
-  a029 = a013 - a039;
-  a029 = a022 * a029;
-  a029 = a004 + a029;
-  a029 = a029 + a019;
-  a029 = a011 * a029;
-  a013 = a031 * a013;
-  a004 = a013 - a039;
-  a004 = a022 * a004;
-  a004 = a029 + a004;
-  a004 = a004 + a019;
-  a004 = a011 * a004;
-  a013 = a031 * a013;
-  a039 = a013 - a039;
+  a039 = a033 + a039;
+  a033 = a038 - a039;
+  a033 = a022 * a033;
+  a033 = a052 + a033;
+  a033 = a033 + a019;
+  a033 = a011 * a033;
+  a038 = a031 * a038;
+  a052 = a038 - a039;
+  a052 = a022 * a052;
+  a052 = a033 + a052;
+  a052 = a052 + a019;
+  a052 = a011 * a052;
+  a038 = a031 * a038;
+  a039 = a038 - a039;
   a039 = a022 * a039;
-  a039 = a004 + a039;
+  a039 = a052 + a039;
   a019 = a039 + a019;
   a019 = a020 - a019;
-  a019 = a030 * a019;
-  a020 = arg[32][0];
-  a039 = a020 * a050;
-  a039 = a019 + a039;
-  a030 = a030 * a030;
-  a020 = a030 + a020;
-  a020 = a039 / a020;
+  a019 = a043 * a019;
+  a020 = arg[1][32];
+  a050 = a020 * a050;
+  a050 = a019 + a050;
+  a043 = a043 * a043;
+  a020 = a043 + a020;
+  a020 = a050 / a020;
   a020 = (a020 >= 0.0e+00f) ? a020 : 0.0e+00f;
   a020 = (a020 <= 1.0e+03f) ? a020 : 1.0e+03f;
-  a020 = (a078 != 0.0e+00f) ? a020 : 0.0e+00f;
+  a020 = (a067 != 0.0e+00f) ? a020 : 0.0e+00f;
   res[0][10] = a020;
-  res[0][11] = a050;
-  res[0][12] = a045;
-  res[0][13] = a040;
-  res[0][14] = a038;
-  res[0][15] = a035;
-  res[0][16] = a032;
-  res[0][17] = a048;
-  res[0][18] = a047;
-  res[0][19] = a046;
-  res[0][20] = a043;
-  res[0][21] = a042;
-  res[0][22] = a041;
-  res[0][23] = a033;
-  res[0][24] = a036;
-  res[0][25] = a034;
-  res[0][26] = a001;
-  res[0][27] = a070;
-  res[0][28] = a069;
-  res[0][29] = a068;
-  res[0][30] = a067;
-  res[0][31] = a066;
-  res[0][32] = a065;
-  res[0][33] = a064;
-  res[0][34] = a024;
-  res[0][35] = a055;
-  res[0][36] = a053;
-  res[0][37] = a027;
-  res[0][38] = a051;
-  res[0][39] = a063;
-  res[0][40] = a062;
-  res[0][41] = a061;
-  res[0][42] = a060;
-  res[0][43] = a059;
-  res[0][44] = a058;
-  res[0][45] = a057;
-  res[0][46] = a056;
-  res[0][47] = a015;
-  res[0][48] = a054;
-  res[0][49] = a025;
   res[1][0] = a020;
   a020 = 7.0e+00f - (b001 ? 1.0e+00f : 0.0e+00f);
-  a025 = 2.0e+00f * (b000 ? 1.0e+00f : 0.0e+00f);
-  a025 = a020 - a025;
-  a074 = 4.0e+00f * a074;
-  a074 = a025 - a074;
-  res[2][0] = a074;
+  a067 = 2.0e+00f * (b000 ? 1.0e+00f : 0.0e+00f);
+  a067 = a020 - a067;
+  a001 = 4.0e+00f * a001;
+  a001 = a067 - a001;
+  res[2][0] = a001;
   a049 = a003 * a049;
   res[3][0] = a049;
-  res[4][0] = a052;
 }
 
-/* k2_ampc_ff_f32_casadi_init:(lambda_ff,cov_init,cov_min,cov_max,est_deadband_bar,pole_offset_max,gain_factor_min,gain_factor_max,m0_r0_u_dz_ma,m0_r0_pole,m0_r0_gain_bar_per_ma,m1_r0_u_dz_ma,m1_r0_pole,m1_r0_gain_bar_per_ma,m1_r0_p_upper_bar,m1_r1_u_dz_ma,m1_r1_pole,m1_r1_gain_bar_per_ma,m1_r1_p_upper_bar,m1_r2_u_dz_ma,m1_r2_pole,m1_r2_gain_bar_per_ma,lag_pole_1,lag_pole_2,lag_pole_3,blend_width_bar,select_memory,bank_nominal_others,switch_ratio,meas_gain,bias_gain,ref_pole,move_weight,r_open_bar,p_meas_min_bar,p_meas_max_bar,calib_hold_s,safe_ramp_ma_per_s,restart_s)->(x0[50]) SXFunction */
-static void k2_ampc_ff_f32_casadi_f1(const k2_ampc_ff_f32_calib *in, k2_ampc_ff_f32_real *const *res)
+/* k2_ampc_ff_f32_casadi_init:(calib[39])->(x0[50]) SXFunction */
+static void k2_ampc_ff_f32_casadi_f1(const k2_ampc_ff_f32_real *const *arg, k2_ampc_ff_f32_real *const *res)
 {
   k2_ampc_ff_f32_real a000;
   k2_ampc_ff_f32_real a001;
   res[0][0] = 0.0e+00f;
-  res[0][1] = 1.0e+00f;
   res[0][2] = 0.0e+00f;
   res[0][3] = 0.0e+00f;
   res[0][4] = 0.0e+00f;
   res[0][5] = 0.0e+00f;
-  res[0][6] = 2.3e+01f;
-  a000 = in->cov_init;
-  a001 = in->cov_min;
-  a001 = ((a000 >= a001) || (a001 != a001)) ? a000 : a001;
-  a000 = in->cov_max;
-  a000 = ((a001 <= a000) || (a000 != a000)) ? a001 : a000;
-  res[0][7] = a000;
   res[0][8] = 0.0e+00f;
-  res[0][9] = a000;
   res[0][10] = 0.0e+00f;
   res[0][11] = 0.0e+00f;
   res[0][12] = 0.0e+00f;
@@ -1107,93 +1088,143 @@ static void k2_ampc_ff_f32_casadi_f1(const k2_ampc_ff_f32_calib *in, k2_ampc_ff_
   res[0][47] = 0.0e+00f;
   res[0][48] = 0.0e+00f;
   res[0][49] = 0.0e+00f;
+  res[0][1] = 1.0e+00f;
+  res[0][6] = 2.3e+01f;
+  a000 = arg[0][1];
+  a001 = arg[0][2];
+  a001 = ((a000 >= a001) || (a001 != a001)) ? a000 : a001;
+  a000 = arg[0][3];
+  a000 = ((a001 <= a000) || (a000 != a000)) ? a001 : a000;
+  res[0][7] = a000;
+  res[0][9] = a000;
 }
 
 /* ---- C contract ---- */
 
+/* where each field of k2_ampc_ff_f32_calib is in a slot of the state's calib[] */
+#define K2_AMPC_FF_F32_C_LAMBDA_FF 0
+#define K2_AMPC_FF_F32_C_COV_INIT 1
+#define K2_AMPC_FF_F32_C_COV_MIN 2
+#define K2_AMPC_FF_F32_C_COV_MAX 3
+#define K2_AMPC_FF_F32_C_EST_DEADBAND_BAR 4
+#define K2_AMPC_FF_F32_C_POLE_OFFSET_MAX 5
+#define K2_AMPC_FF_F32_C_GAIN_FACTOR_MIN 6
+#define K2_AMPC_FF_F32_C_GAIN_FACTOR_MAX 7
+#define K2_AMPC_FF_F32_C_M0_R0_U_DZ_MA 8
+#define K2_AMPC_FF_F32_C_M0_R0_POLE 9
+#define K2_AMPC_FF_F32_C_M0_R0_GAIN_BAR_PER_MA 10
+#define K2_AMPC_FF_F32_C_M1_R0_U_DZ_MA 11
+#define K2_AMPC_FF_F32_C_M1_R0_POLE 12
+#define K2_AMPC_FF_F32_C_M1_R0_GAIN_BAR_PER_MA 13
+#define K2_AMPC_FF_F32_C_M1_R0_P_UPPER_BAR 14
+#define K2_AMPC_FF_F32_C_M1_R1_U_DZ_MA 15
+#define K2_AMPC_FF_F32_C_M1_R1_POLE 16
+#define K2_AMPC_FF_F32_C_M1_R1_GAIN_BAR_PER_MA 17
+#define K2_AMPC_FF_F32_C_M1_R1_P_UPPER_BAR 18
+#define K2_AMPC_FF_F32_C_M1_R2_U_DZ_MA 19
+#define K2_AMPC_FF_F32_C_M1_R2_POLE 20
+#define K2_AMPC_FF_F32_C_M1_R2_GAIN_BAR_PER_MA 21
+#define K2_AMPC_FF_F32_C_LAG_POLE_1 22
+#define K2_AMPC_FF_F32_C_LAG_POLE_2 23
+#define K2_AMPC_FF_F32_C_LAG_POLE_3 24
+#define K2_AMPC_FF_F32_C_BLEND_WIDTH_BAR 25
+#define K2_AMPC_FF_F32_C_SELECT_MEMORY 26
+#define K2_AMPC_FF_F32_C_BANK_NOMINAL_OTHERS 27
+#define K2_AMPC_FF_F32_C_SWITCH_RATIO 28
+#define K2_AMPC_FF_F32_C_MEAS_GAIN 29
+#define K2_AMPC_FF_F32_C_BIAS_GAIN 30
+#define K2_AMPC_FF_F32_C_REF_POLE 31
+#define K2_AMPC_FF_F32_C_MOVE_WEIGHT 32
+#define K2_AMPC_FF_F32_C_R_OPEN_BAR 33
+#define K2_AMPC_FF_F32_C_P_MEAS_MIN_BAR 34
+#define K2_AMPC_FF_F32_C_P_MEAS_MAX_BAR 35
+#define K2_AMPC_FF_F32_C_CALIB_HOLD_S 36
+#define K2_AMPC_FF_F32_C_SAFE_RAMP_MA_PER_S 37
+#define K2_AMPC_FF_F32_C_RESTART_S 38
+
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
-static k2_ampc_ff_f32_real k2_ampc_ff_f32_calib_ok(const k2_ampc_ff_f32_calib *c)
+static k2_ampc_ff_f32_real k2_ampc_ff_f32_calib_ok(const k2_ampc_ff_f32_real *c)
 {
-    return ((c->lambda_ff >= 9.0e-01f) &&
-            (c->lambda_ff <= 1.0e+00f) &&
-            (c->cov_min > 0.0e+00f) &&
-            (c->cov_min <= 1.0e+06f) &&
-            (c->cov_max > 0.0e+00f) &&
-            (c->cov_max <= 1.0e+06f) &&
-            (c->est_deadband_bar >= 0.0e+00f) &&
-            (c->est_deadband_bar <= 4.2e+01f) &&
-            (c->pole_offset_max >= 0.0e+00f) &&
-            (c->pole_offset_max <= 5.0e-01f) &&
-            (c->gain_factor_min > 0.0e+00f) &&
-            (c->gain_factor_min <= 1.0e+00f) &&
-            (c->gain_factor_max >= 1.0e+00f) &&
-            (c->gain_factor_max <= 1.0e+01f) &&
-            (c->m0_r0_u_dz_ma >= 0.0e+00f) &&
-            (c->m0_r0_u_dz_ma < 1.0e+03f) &&
-            (c->m0_r0_pole > 0.0e+00f) &&
-            (c->m0_r0_pole < 1.0e+00f) &&
-            (c->m0_r0_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m0_r0_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->m1_r0_u_dz_ma >= 0.0e+00f) &&
-            (c->m1_r0_u_dz_ma < 1.0e+03f) &&
-            (c->m1_r0_pole > 0.0e+00f) &&
-            (c->m1_r0_pole < 1.0e+00f) &&
-            (c->m1_r0_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m1_r0_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->m1_r0_p_upper_bar > 0.0e+00f) &&
-            (c->m1_r0_p_upper_bar <= 4.2e+01f) &&
-            (c->m1_r1_u_dz_ma >= 0.0e+00f) &&
-            (c->m1_r1_u_dz_ma < 1.0e+03f) &&
-            (c->m1_r1_pole > 0.0e+00f) &&
-            (c->m1_r1_pole < 1.0e+00f) &&
-            (c->m1_r1_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m1_r1_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->m1_r1_p_upper_bar > 0.0e+00f) &&
-            (c->m1_r1_p_upper_bar <= 4.2e+01f) &&
-            (c->m1_r2_u_dz_ma >= 0.0e+00f) &&
-            (c->m1_r2_u_dz_ma < 1.0e+03f) &&
-            (c->m1_r2_pole > 0.0e+00f) &&
-            (c->m1_r2_pole < 1.0e+00f) &&
-            (c->m1_r2_gain_bar_per_ma > 0.0e+00f) &&
-            (c->m1_r2_gain_bar_per_ma <= 1.0e+00f) &&
-            (c->lag_pole_1 >= 0.0e+00f) &&
-            (c->lag_pole_1 < 1.0e+00f) &&
-            (c->lag_pole_2 >= 0.0e+00f) &&
-            (c->lag_pole_2 < 1.0e+00f) &&
-            (c->lag_pole_3 >= 0.0e+00f) &&
-            (c->lag_pole_3 < 1.0e+00f) &&
-            (c->blend_width_bar > 0.0e+00f) &&
-            (c->blend_width_bar <= 4.2e+01f) &&
-            (c->select_memory >= 0.0e+00f) &&
-            (c->select_memory < 1.0e+00f) &&
-            (c->bank_nominal_others >= 0.0e+00f) &&
-            (c->bank_nominal_others <= 1.0e+00f) &&
-            (c->switch_ratio > 0.0e+00f) &&
-            (c->switch_ratio <= 1.0e+00f) &&
-            (c->meas_gain > 0.0e+00f) &&
-            (c->meas_gain <= 1.0e+00f) &&
-            (c->bias_gain >= 0.0e+00f) &&
-            (c->bias_gain <= 1.0e+00f) &&
-            (c->ref_pole >= 0.0e+00f) &&
-            (c->ref_pole < 1.0e+00f) &&
-            (c->move_weight >= 0.0e+00f) &&
-            (c->move_weight <= 1.0e+00f) &&
-            (c->r_open_bar >= 0.0e+00f) &&
-            (c->r_open_bar <= 4.2e+00f) &&
-            (c->p_meas_min_bar >= -4.2e+01f) &&
-            (c->p_meas_min_bar <= 0.0e+00f) &&
-            (c->p_meas_max_bar >= 2.1e+01f) &&
-            (c->p_meas_max_bar <= 8.4e+01f) &&
-            (c->calib_hold_s >= 0.0e+00f) &&
-            (c->calib_hold_s <= 1.0e+01f) &&
-            (c->safe_ramp_ma_per_s > 0.0e+00f) &&
-            (c->safe_ramp_ma_per_s <= 1.0e+06f) &&
-            (c->restart_s >= 0.0e+00f) &&
-            (c->restart_s <= 1.0e+01f) &&
-            (c->gain_factor_min < c->gain_factor_max) &&
-            (c->m1_r0_p_upper_bar < c->m1_r1_p_upper_bar) &&
-            (c->cov_min < c->cov_max)) ? 1.0e+00f : 0.0e+00f;
+    return ((c[K2_AMPC_FF_F32_C_LAMBDA_FF] >= 9.0e-01f) &&
+            (c[K2_AMPC_FF_F32_C_LAMBDA_FF] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_COV_MIN] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_COV_MIN] <= 1.0e+06f) &&
+            (c[K2_AMPC_FF_F32_C_COV_MAX] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_COV_MAX] <= 1.0e+06f) &&
+            (c[K2_AMPC_FF_F32_C_EST_DEADBAND_BAR] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_EST_DEADBAND_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_FF_F32_C_POLE_OFFSET_MAX] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_POLE_OFFSET_MAX] <= 5.0e-01f) &&
+            (c[K2_AMPC_FF_F32_C_GAIN_FACTOR_MIN] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_GAIN_FACTOR_MIN] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_GAIN_FACTOR_MAX] >= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_GAIN_FACTOR_MAX] <= 1.0e+01f) &&
+            (c[K2_AMPC_FF_F32_C_M0_R0_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M0_R0_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_FF_F32_C_M0_R0_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M0_R0_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M0_R0_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M0_R0_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_P_UPPER_BAR] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_P_UPPER_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_P_UPPER_BAR] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R1_P_UPPER_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R2_U_DZ_MA] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R2_U_DZ_MA] < 1.0e+03f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R2_POLE] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R2_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R2_GAIN_BAR_PER_MA] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_M1_R2_GAIN_BAR_PER_MA] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_LAG_POLE_1] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_LAG_POLE_1] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_LAG_POLE_2] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_LAG_POLE_2] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_LAG_POLE_3] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_LAG_POLE_3] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_BLEND_WIDTH_BAR] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_BLEND_WIDTH_BAR] <= 4.2e+01f) &&
+            (c[K2_AMPC_FF_F32_C_SELECT_MEMORY] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_SELECT_MEMORY] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_BANK_NOMINAL_OTHERS] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_BANK_NOMINAL_OTHERS] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_SWITCH_RATIO] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_SWITCH_RATIO] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_MEAS_GAIN] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_MEAS_GAIN] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_BIAS_GAIN] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_BIAS_GAIN] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_REF_POLE] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_REF_POLE] < 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_MOVE_WEIGHT] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_MOVE_WEIGHT] <= 1.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_R_OPEN_BAR] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_R_OPEN_BAR] <= 4.2e+00f) &&
+            (c[K2_AMPC_FF_F32_C_P_MEAS_MIN_BAR] >= -4.2e+01f) &&
+            (c[K2_AMPC_FF_F32_C_P_MEAS_MIN_BAR] <= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_P_MEAS_MAX_BAR] >= 2.1e+01f) &&
+            (c[K2_AMPC_FF_F32_C_P_MEAS_MAX_BAR] <= 8.4e+01f) &&
+            (c[K2_AMPC_FF_F32_C_CALIB_HOLD_S] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_CALIB_HOLD_S] <= 1.0e+01f) &&
+            (c[K2_AMPC_FF_F32_C_SAFE_RAMP_MA_PER_S] > 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_SAFE_RAMP_MA_PER_S] <= 1.0e+06f) &&
+            (c[K2_AMPC_FF_F32_C_RESTART_S] >= 0.0e+00f) &&
+            (c[K2_AMPC_FF_F32_C_RESTART_S] <= 1.0e+01f) &&
+            (c[K2_AMPC_FF_F32_C_GAIN_FACTOR_MIN] < c[K2_AMPC_FF_F32_C_GAIN_FACTOR_MAX]) &&
+            (c[K2_AMPC_FF_F32_C_M1_R0_P_UPPER_BAR] < c[K2_AMPC_FF_F32_C_M1_R1_P_UPPER_BAR]) &&
+            (c[K2_AMPC_FF_F32_C_COV_MIN] < c[K2_AMPC_FF_F32_C_COV_MAX])) ? 1.0e+00f : 0.0e+00f;
 }
 
 /* the state's flags: bit 0, a calibration that was whole and valid was seen since init;
@@ -1201,56 +1232,58 @@ static k2_ampc_ff_f32_real k2_ampc_ff_f32_calib_ok(const k2_ampc_ff_f32_calib *c
 #define K2_AMPC_FF_F32_SEEN (1u)
 #define K2_AMPC_FF_F32_LIMIT (2u)
 
-/* every field of *from read once, into *to (field by field: no library call) */
-static void k2_ampc_ff_f32_read_calib(k2_ampc_ff_f32_calib *to, const k2_ampc_ff_f32_calib *from)
+/* every field of *from read once, into the slot to (field by field: no library call) */
+static void k2_ampc_ff_f32_read_calib(k2_ampc_ff_f32_real *to, const k2_ampc_ff_f32_calib *from)
 {
-    to->lambda_ff = from->lambda_ff;
-    to->cov_init = from->cov_init;
-    to->cov_min = from->cov_min;
-    to->cov_max = from->cov_max;
-    to->est_deadband_bar = from->est_deadband_bar;
-    to->pole_offset_max = from->pole_offset_max;
-    to->gain_factor_min = from->gain_factor_min;
-    to->gain_factor_max = from->gain_factor_max;
-    to->m0_r0_u_dz_ma = from->m0_r0_u_dz_ma;
-    to->m0_r0_pole = from->m0_r0_pole;
-    to->m0_r0_gain_bar_per_ma = from->m0_r0_gain_bar_per_ma;
-    to->m1_r0_u_dz_ma = from->m1_r0_u_dz_ma;
-    to->m1_r0_pole = from->m1_r0_pole;
-    to->m1_r0_gain_bar_per_ma = from->m1_r0_gain_bar_per_ma;
-    to->m1_r0_p_upper_bar = from->m1_r0_p_upper_bar;
-    to->m1_r1_u_dz_ma = from->m1_r1_u_dz_ma;
-    to->m1_r1_pole = from->m1_r1_pole;
-    to->m1_r1_gain_bar_per_ma = from->m1_r1_gain_bar_per_ma;
-    to->m1_r1_p_upper_bar = from->m1_r1_p_upper_bar;
-    to->m1_r2_u_dz_ma = from->m1_r2_u_dz_ma;
-    to->m1_r2_pole = from->m1_r2_pole;
-    to->m1_r2_gain_bar_per_ma = from->m1_r2_gain_bar_per_ma;
-    to->lag_pole_1 = from->lag_pole_1;
-    to->lag_pole_2 = from->lag_pole_2;
-    to->lag_pole_3 = from->lag_pole_3;
-    to->blend_width_bar = from->blend_width_bar;
-    to->select_memory = from->select_memory;
-    to->bank_nominal_others = from->bank_nominal_others;
-    to->switch_ratio = from->switch_ratio;
-    to->meas_gain = from->meas_gain;
-    to->bias_gain = from->bias_gain;
-    to->ref_pole = from->ref_pole;
-    to->move_weight = from->move_weight;
-    to->r_open_bar = from->r_open_bar;
-    to->p_meas_min_bar = from->p_meas_min_bar;
-    to->p_meas_max_bar = from->p_meas_max_bar;
-    to->calib_hold_s = from->calib_hold_s;
-    to->safe_ramp_ma_per_s = from->safe_ramp_ma_per_s;
-    to->restart_s = from->restart_s;
+    to[K2_AMPC_FF_F32_C_LAMBDA_FF] = from->lambda_ff;
+    to[K2_AMPC_FF_F32_C_COV_INIT] = from->cov_init;
+    to[K2_AMPC_FF_F32_C_COV_MIN] = from->cov_min;
+    to[K2_AMPC_FF_F32_C_COV_MAX] = from->cov_max;
+    to[K2_AMPC_FF_F32_C_EST_DEADBAND_BAR] = from->est_deadband_bar;
+    to[K2_AMPC_FF_F32_C_POLE_OFFSET_MAX] = from->pole_offset_max;
+    to[K2_AMPC_FF_F32_C_GAIN_FACTOR_MIN] = from->gain_factor_min;
+    to[K2_AMPC_FF_F32_C_GAIN_FACTOR_MAX] = from->gain_factor_max;
+    to[K2_AMPC_FF_F32_C_M0_R0_U_DZ_MA] = from->m0_r0_u_dz_ma;
+    to[K2_AMPC_FF_F32_C_M0_R0_POLE] = from->m0_r0_pole;
+    to[K2_AMPC_FF_F32_C_M0_R0_GAIN_BAR_PER_MA] = from->m0_r0_gain_bar_per_ma;
+    to[K2_AMPC_FF_F32_C_M1_R0_U_DZ_MA] = from->m1_r0_u_dz_ma;
+    to[K2_AMPC_FF_F32_C_M1_R0_POLE] = from->m1_r0_pole;
+    to[K2_AMPC_FF_F32_C_M1_R0_GAIN_BAR_PER_MA] = from->m1_r0_gain_bar_per_ma;
+    to[K2_AMPC_FF_F32_C_M1_R0_P_UPPER_BAR] = from->m1_r0_p_upper_bar;
+    to[K2_AMPC_FF_F32_C_M1_R1_U_DZ_MA] = from->m1_r1_u_dz_ma;
+    to[K2_AMPC_FF_F32_C_M1_R1_POLE] = from->m1_r1_pole;
+    to[K2_AMPC_FF_F32_C_M1_R1_GAIN_BAR_PER_MA] = from->m1_r1_gain_bar_per_ma;
+    to[K2_AMPC_FF_F32_C_M1_R1_P_UPPER_BAR] = from->m1_r1_p_upper_bar;
+    to[K2_AMPC_FF_F32_C_M1_R2_U_DZ_MA] = from->m1_r2_u_dz_ma;
+    to[K2_AMPC_FF_F32_C_M1_R2_POLE] = from->m1_r2_pole;
+    to[K2_AMPC_FF_F32_C_M1_R2_GAIN_BAR_PER_MA] = from->m1_r2_gain_bar_per_ma;
+    to[K2_AMPC_FF_F32_C_LAG_POLE_1] = from->lag_pole_1;
+    to[K2_AMPC_FF_F32_C_LAG_POLE_2] = from->lag_pole_2;
+    to[K2_AMPC_FF_F32_C_LAG_POLE_3] = from->lag_pole_3;
+    to[K2_AMPC_FF_F32_C_BLEND_WIDTH_BAR] = from->blend_width_bar;
+    to[K2_AMPC_FF_F32_C_SELECT_MEMORY] = from->select_memory;
+    to[K2_AMPC_FF_F32_C_BANK_NOMINAL_OTHERS] = from->bank_nominal_others;
+    to[K2_AMPC_FF_F32_C_SWITCH_RATIO] = from->switch_ratio;
+    to[K2_AMPC_FF_F32_C_MEAS_GAIN] = from->meas_gain;
+    to[K2_AMPC_FF_F32_C_BIAS_GAIN] = from->bias_gain;
+    to[K2_AMPC_FF_F32_C_REF_POLE] = from->ref_pole;
+    to[K2_AMPC_FF_F32_C_MOVE_WEIGHT] = from->move_weight;
+    to[K2_AMPC_FF_F32_C_R_OPEN_BAR] = from->r_open_bar;
+    to[K2_AMPC_FF_F32_C_P_MEAS_MIN_BAR] = from->p_meas_min_bar;
+    to[K2_AMPC_FF_F32_C_P_MEAS_MAX_BAR] = from->p_meas_max_bar;
+    to[K2_AMPC_FF_F32_C_CALIB_HOLD_S] = from->calib_hold_s;
+    to[K2_AMPC_FF_F32_C_SAFE_RAMP_MA_PER_S] = from->safe_ramp_ma_per_s;
+    to[K2_AMPC_FF_F32_C_RESTART_S] = from->restart_s;
 }
 
-/* the state from a calibration, by the init function (it reads the struct's fields) */
-static void k2_ampc_ff_f32_reset(k2_ampc_ff_f32_state *s, const k2_ampc_ff_f32_calib *cal)
+/* the state from the calibration in a slot, by the init function */
+static void k2_ampc_ff_f32_reset(k2_ampc_ff_f32_state *s, const k2_ampc_ff_f32_real *cal)
 {
+    const k2_ampc_ff_f32_real *arg[1];
     k2_ampc_ff_f32_real *res[1];
+    arg[0] = cal;
     res[0] = s->x;
-    k2_ampc_ff_f32_casadi_f1(cal, res);
+    k2_ampc_ff_f32_casadi_f1(arg, res);
 }
 
 /* 1 when every state entry is finite and inside the range it can hold, and the command
@@ -1272,68 +1305,35 @@ void k2_ampc_ff_f32_init(k2_ampc_ff_f32_state *s, const k2_ampc_ff_f32_calib *c)
 {
     const k2_ampc_ff_f32_calib *const cal = (c != NULL) ? c : &k2_ampc_ff_f32_calib_default;
     if (s != NULL) {
-        k2_ampc_ff_f32_read_calib(&s->calib[0], cal);
-        k2_ampc_ff_f32_read_calib(&s->calib[1], &s->calib[0]);
+        k2_ampc_ff_f32_read_calib(s->calib[0], cal);
+        /* the other slot too: the first step's read overwrites it before anything uses it */
+        k2_ampc_ff_f32_read_calib(s->calib[1], cal);
         s->slot = 0u;
         s->flags = 0u;
-        if (k2_ampc_ff_f32_calib_ok(&s->calib[0]) != 0.0e+00f) {
+        if (k2_ampc_ff_f32_calib_ok(s->calib[0]) != 0.0e+00f) {
             s->flags = K2_AMPC_FF_F32_SEEN;
         }
         s->calib_invalid_n = 0u;
         s->limit_n = 0u;
         s->u_sent = 0.0e+00f;
-        k2_ampc_ff_f32_reset(s, &s->calib[0]);
+        k2_ampc_ff_f32_reset(s, s->calib[0]);
     }
 }
 
 /* the step function of the law on the calibration use: out->u and out's diagnostics, and
  * the status bits it computes (measurement, reference, calibration, the law's own) */
-static uint32_t k2_ampc_ff_f32_run(k2_ampc_ff_f32_state *s, const k2_ampc_ff_f32_calib *use,
+static uint32_t k2_ampc_ff_f32_run(k2_ampc_ff_f32_state *s, const k2_ampc_ff_f32_real *use,
                                    k2_ampc_ff_f32_real calib_ok, k2_ampc_ff_f32_real p_meas,
                                    k2_ampc_ff_f32_real p_ref, k2_ampc_ff_f32_out *out)
 {
-    const k2_ampc_ff_f32_real *arg[39];
+    const k2_ampc_ff_f32_real *arg[5];
     k2_ampc_ff_f32_real *res[5];
     k2_ampc_ff_f32_real status; /* written by k2_ampc_ff_f32_casadi_f0 */
     arg[0] = s->x;
-    arg[1] = &use->lambda_ff;
-    arg[2] = &use->cov_min;
-    arg[3] = &use->cov_max;
-    arg[4] = &use->est_deadband_bar;
-    arg[5] = &use->pole_offset_max;
-    arg[6] = &use->gain_factor_min;
-    arg[7] = &use->gain_factor_max;
-    arg[8] = &use->m0_r0_u_dz_ma;
-    arg[9] = &use->m0_r0_pole;
-    arg[10] = &use->m0_r0_gain_bar_per_ma;
-    arg[11] = &use->m1_r0_u_dz_ma;
-    arg[12] = &use->m1_r0_pole;
-    arg[13] = &use->m1_r0_gain_bar_per_ma;
-    arg[14] = &use->m1_r0_p_upper_bar;
-    arg[15] = &use->m1_r1_u_dz_ma;
-    arg[16] = &use->m1_r1_pole;
-    arg[17] = &use->m1_r1_gain_bar_per_ma;
-    arg[18] = &use->m1_r1_p_upper_bar;
-    arg[19] = &use->m1_r2_u_dz_ma;
-    arg[20] = &use->m1_r2_pole;
-    arg[21] = &use->m1_r2_gain_bar_per_ma;
-    arg[22] = &use->lag_pole_1;
-    arg[23] = &use->lag_pole_2;
-    arg[24] = &use->lag_pole_3;
-    arg[25] = &use->blend_width_bar;
-    arg[26] = &use->select_memory;
-    arg[27] = &use->bank_nominal_others;
-    arg[28] = &use->switch_ratio;
-    arg[29] = &use->meas_gain;
-    arg[30] = &use->bias_gain;
-    arg[31] = &use->ref_pole;
-    arg[32] = &use->move_weight;
-    arg[33] = &use->r_open_bar;
-    arg[34] = &use->p_meas_min_bar;
-    arg[35] = &use->p_meas_max_bar;
-    arg[36] = &calib_ok;
-    arg[37] = &p_meas;
-    arg[38] = &p_ref;
+    arg[1] = use; /* the calibration, one vector */
+    arg[2] = &calib_ok;
+    arg[3] = &p_meas;
+    arg[4] = &p_ref;
     res[0] = s->x; /* updated in place: each entry written after it is read */
     res[1] = &out->u;
     res[2] = &status;
@@ -1345,10 +1345,10 @@ static uint32_t k2_ampc_ff_f32_run(k2_ampc_ff_f32_state *s, const k2_ampc_ff_f32
 
 /* the calibration in use: the last valid one, or while none has been seen since init the
  * one read this sample (it is in the other slot, which the read did not make the valid one) */
-static const k2_ampc_ff_f32_calib *k2_ampc_ff_f32_in_use(const k2_ampc_ff_f32_state *s)
+static const k2_ampc_ff_f32_real *k2_ampc_ff_f32_in_use(const k2_ampc_ff_f32_state *s)
 {
     const uint32_t valid = s->slot & 1u;
-    return ((s->flags & K2_AMPC_FF_F32_SEEN) != 0u) ? &s->calib[valid] : &s->calib[1u - valid];
+    return ((s->flags & K2_AMPC_FF_F32_SEEN) != 0u) ? s->calib[valid] : s->calib[1u - valid];
 }
 
 /* before the law: read and check the calibration, restart a broken state; the status bits
@@ -1358,8 +1358,8 @@ static uint32_t k2_ampc_ff_f32_before(k2_ampc_ff_f32_state *s, const k2_ampc_ff_
     const uint32_t fresh = 1u - (s->slot & 1u);
     uint32_t status = 0u;
     /* every field read once, into the slot that does not hold the last valid one */
-    k2_ampc_ff_f32_read_calib(&s->calib[fresh], cal);
-    if (k2_ampc_ff_f32_calib_ok(&s->calib[fresh]) != 0.0e+00f) {
+    k2_ampc_ff_f32_read_calib(s->calib[fresh], cal);
+    if (k2_ampc_ff_f32_calib_ok(s->calib[fresh]) != 0.0e+00f) {
         s->slot = fresh;
         s->flags |= K2_AMPC_FF_F32_SEEN;
         s->calib_invalid_n = 0u;
@@ -1370,8 +1370,8 @@ static uint32_t k2_ampc_ff_f32_before(k2_ampc_ff_f32_state *s, const k2_ampc_ff_
         }
     }
     if (k2_ampc_ff_f32_state_ok(s) == 0) {
-        const k2_ampc_ff_f32_calib *const use = k2_ampc_ff_f32_in_use(s);
-        const k2_ampc_ff_f32_real samples = use->restart_s / K2_AMPC_FF_F32_TS_S;
+        const k2_ampc_ff_f32_real *const use = k2_ampc_ff_f32_in_use(s);
+        const k2_ampc_ff_f32_real samples = use[K2_AMPC_FF_F32_C_RESTART_S] / K2_AMPC_FF_F32_TS_S;
         k2_ampc_ff_f32_reset(s, use);
         s->u_sent = ((s->u_sent >= 0.0e+00f) && (s->u_sent <= 1.0e+03f)) ? s->u_sent : 0.0e+00f;
         s->flags |= K2_AMPC_FF_F32_LIMIT;
@@ -1385,14 +1385,14 @@ static uint32_t k2_ampc_ff_f32_before(k2_ampc_ff_f32_state *s, const k2_ampc_ff_
  * more than the safe rate) and the status word */
 static void k2_ampc_ff_f32_after(k2_ampc_ff_f32_state *s, uint32_t status, k2_ampc_ff_f32_out *out)
 {
-    const k2_ampc_ff_f32_calib *const use = k2_ampc_ff_f32_in_use(s);
+    const k2_ampc_ff_f32_real *const use = k2_ampc_ff_f32_in_use(s);
     const k2_ampc_ff_f32_real u_law = out->u;
-    const k2_ampc_ff_f32_real step_ma = use->safe_ramp_ma_per_s * K2_AMPC_FF_F32_TS_S;
+    const k2_ampc_ff_f32_real step_ma = use[K2_AMPC_FF_F32_C_SAFE_RAMP_MA_PER_S] * K2_AMPC_FF_F32_TS_S;
     const k2_ampc_ff_f32_real samples = (k2_ampc_ff_f32_real)s->calib_invalid_n;
     k2_ampc_ff_f32_real u = u_law;
     uint32_t word = status;
     if (((status & K2_AMPC_FF_F32_STATUS_CALIB_INVALID) != 0u) && ((s->flags & K2_AMPC_FF_F32_SEEN) != 0u)
-        && ((samples * K2_AMPC_FF_F32_TS_S) > use->calib_hold_s)) {
+        && ((samples * K2_AMPC_FF_F32_TS_S) > use[K2_AMPC_FF_F32_C_CALIB_HOLD_S])) {
         /* the safe reaction: the current ramps to 0 mA */
         u = ((s->u_sent - step_ma) > 0.0e+00f) ? (s->u_sent - step_ma) : 0.0e+00f;
         s->flags |= K2_AMPC_FF_F32_LIMIT;

@@ -49,6 +49,8 @@ def header_context(spec: ControllerSpec,
     calib = [
         {
             "name": f.name,
+            "NAME": f.name.upper(),
+            "index": i,
             "unit": f.unit,
             "doc": f.doc,
             "allowed": f.allowed(),
@@ -56,14 +58,15 @@ def header_context(spec: ControllerSpec,
             "lo": repr(f.lo),
             "hi": repr(f.hi),
         }
-        for f in spec.calib
+        for i, f in enumerate(spec.calib)
     ]
     n_calib = len(spec.calib)
-    n_step_calib = len(spec.step_calib_names)
+    entry = f"c[{spec.prefix.upper()}_C_{{}}]"
     tests = []
     for t in spec.step_tests:
-        rhs = f"c->{t.bound}" if isinstance(t.bound, str) else c_literal(t.bound, real)
-        tests.append(f"(c->{t.field} {t.op} {rhs})")
+        rhs = (entry.format(t.bound.upper()) if isinstance(t.bound, str)
+               else c_literal(t.bound, real))
+        tests.append(f"({entry.format(t.field.upper())} {t.op} {rhs})")
     outputs = [{"name": s.name, "unit": s.unit, "doc": s.doc} for s in spec.outputs]
     return {
         "prefix": spec.prefix,
@@ -88,12 +91,7 @@ def header_context(spec: ControllerSpec,
         "outputs": outputs,
         "status_bits": [{"bit": b.bit, "name": b.name, "doc": b.doc} for b in spec.status_bits],
         "n_calib": n_calib,
-        "step_calib": [{"name": n, "index": 1 + i} for i, n in enumerate(spec.step_calib_names)],
         "calib_test_expr": Code(" &&\n            ".join(tests)),
-        "arg_calib_ok": 1 + n_step_calib,
-        "arg_p_meas": 2 + n_step_calib,
-        "arg_p_ref": 3 + n_step_calib,
-        "n_step_args": 4 + n_step_calib,
         "one": c_literal(1.0, real),
         "zero": c_literal(0.0, real),
         "n_step_res": 3 + len(spec.step_outputs),
@@ -158,7 +156,6 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
                 raise K2GenError(f"{fn.name()} output {fn.name_out(i)}", "a dense vector "
                                  "(ca.densify it)", f"{fn.nnz_out(i)} of {fn.numel_out(i)} "
                                  "entries stored")
-    finish_calib = list(st.finish_calib)
     first = 1 if st.has_data else 0  # prepare's outputs: [data,] carry, iterate
     return {
         "n_qp": st.prepare.size1_out(0) if st.has_data else 0,
@@ -166,9 +163,6 @@ def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
         "n_it": st.prepare.size1_out(first + 1),
         "n_iter": st.n_iter,
         "work_index": st.work_index,
-        "finish_calib": [{"name": n, "index": 3 + i} for i, n in enumerate(finish_calib)],
-        "finish_calib_ok": 3 + len(finish_calib),
-        "n_finish_args": 4 + len(finish_calib),
     }
 
 
@@ -194,6 +188,14 @@ def state_bytes(spec: ControllerSpec) -> int:
 _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 
+def _status_bit_measurements(spec: ControllerSpec) -> list[dict[str, str]]:
+    """One MEASUREMENT per bit of ``out.status``: its name, description, mask and symbol."""
+    return [{"name": f"{spec.prefix}_out_inst.status.{b.name}",
+             "doc": f"status bit {b.bit}, {spec.prefix.upper()}_STATUS_{b.name}: {b.doc}",
+             "mask": f"0x{1 << b.bit:X}", "symbol": f"{spec.prefix}_out_inst.status"}
+            for b in spec.status_bits]
+
+
 def a2l_context(spec: ControllerSpec,
                 options: CodegenOptions = DEFAULT_OPTIONS) -> dict[str, Any]:
     """Everything ``<prefix>.a2l`` prints: characteristics, measurements, conversions.
@@ -217,7 +219,8 @@ def a2l_context(spec: ControllerSpec,
     measurements = [
         {"name": f"{spec.prefix}_out_inst.u", "doc": "valve current command", "dtype": dtype,
          "conversion": cm_name["mA"], "lo": "0", "hi": a2l_number(lim.u_max_ma)},
-        {"name": f"{spec.prefix}_out_inst.status", "doc": "status bits (see header)",
+        {"name": f"{spec.prefix}_out_inst.status",
+         "doc": "status bits (see header); each bit is also a MEASUREMENT of its own",
          "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
     ] + [
         {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
@@ -234,6 +237,12 @@ def a2l_context(spec: ControllerSpec,
         "compu_methods": [{"name": cm_name[u], "unit": u} for u in units],
         "characteristics": characteristics,
         "measurements": measurements,
+        # each bit of out.status is a MEASUREMENT of its own at the status word's address:
+        # BIT_MASK its bit (ASAP2 shifts the masked value down to 0 or 1), converted by a
+        # TAB_VERB method, 0 "clear" and 1 "set"
+        "flag_method": f"{spec.prefix}_cm_flag",
+        "flag_table": f"{spec.prefix}_vtab_flag",
+        "status_bits": _status_bit_measurements(spec),
         "calib_object": calib_object,
         "page_switching": options.page_switching,
         "byte_order": options.byte_order,

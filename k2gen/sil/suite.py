@@ -102,16 +102,24 @@ def model_plant_cases(model: HammersteinModel) -> tuple[PlantCase, ...]:
 
 
 def recorded_outputs(controller: CController, traj: Trajectory) -> dict[str, np.ndarray]:
-    """Every output field of ``controller`` over ``traj``, by its A2L measurement name."""
+    """Every output field of ``controller`` over ``traj``, by its A2L measurement name.
+
+    Each status bit is a channel of its own too (0 or 1), named as the A2L's MEASUREMENT
+    of that bit (``<prefix>_out_inst.status.<BIT>``).
+    """
     controller.reset()
     rows = []
     for pm, r in zip(traj.p_meas_bar, traj.r_bar, strict=True):
         controller.step(float(pm), float(r))
         rows.append(controller.outputs())
     prefix = controller.spec.prefix
-    return {f"{prefix}_out_inst.{name}": np.array([row[name] for row in rows],
-                                                  dtype=np.uint32 if name == "status" else float)
-            for name in rows[0]}
+    out = {f"{prefix}_out_inst.{name}": np.array([row[name] for row in rows],
+                                                 dtype=np.uint32 if name == "status" else float)
+           for name in rows[0]}
+    status = out[f"{prefix}_out_inst.status"]
+    out.update({f"{prefix}_out_inst.status.{b.name}": ((status >> b.bit) & 1).astype(np.uint8)
+                for b in controller.spec.status_bits})
+    return out
 
 
 def write_run_mdf(path: Path, controller: CController, traj: Trajectory) -> Path:

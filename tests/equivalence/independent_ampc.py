@@ -36,7 +36,7 @@ class IndependentAmpc:
         self.currents = [[0.0] * N_LAGS for _ in DELAYS]
         self.errors = [0.0] * self.n_hyp
 
-    def _local(self, b: int, p: float) -> tuple[float, float, float]:
+    def _local(self, b: int, p: float, corrected: bool = True) -> tuple[float, float, float]:
         """Pole, gain, dead zone of base b at p, regions blended, correction applied."""
         c = self.c
 
@@ -52,7 +52,18 @@ class IndependentAmpc:
             pole += share * (hi[0] - lo[0])
             gain += share * (hi[1] - lo[1])
             dz += share * (hi[2] - lo[2])
+        if not corrected:
+            return pole, gain, dz
         return pole + self.offset, gain * self.factor, dz
+
+    def _judged(self, b: int, p: float) -> tuple[float, float, float]:
+        """Base b as the bank judges it: a base not in use part of the way back to nominal."""
+        pole, gain, dz = self._local(b, p)
+        if b == self.hyp // (len(DELAYS) * N_LAGS):
+            return pole, gain, dz
+        nominal = self._local(b, p, corrected=False)
+        back = self.c["bank_nominal_others"]
+        return pole + back * (nominal[0] - pole), gain + back * (nominal[1] - gain), dz
 
     def _model(self, loc: tuple[float, float, float], p: float, i: float) -> float:
         return loc[0] * p + loc[1] * max(i - loc[2], 0.0) + self.bias
@@ -74,7 +85,8 @@ class IndependentAmpc:
         hyps = [(b, d, li) for b in range(len(REGIONS)) for d in range(len(DELAYS))
                 for li in range(N_LAGS)]
         prev = [self._local(b, self.p_prev) for b in range(len(REGIONS))]
-        predicted = [self._model(prev[b], self.p_prev, self.currents[d][li])
+        judged = [self._judged(b, self.p_prev) for b in range(len(REGIONS))]
+        predicted = [self._model(judged[b], self.p_prev, self.currents[d][li])
                      for b, d, li in hyps]
         p = p_meas if meas_ok else predicted[self.hyp]
         if not meas_ok:
@@ -110,6 +122,9 @@ class IndependentAmpc:
                                     c["gain_factor_max"])
                 self.offset, self.factor = new_offset, new_factor
             self.bias += c["bias_gain"] * e_used
+        if hyps[self.hyp][0] != hyps[used][0]:
+            # a correction learnt on one base means nothing on another
+            self.offset, self.factor = 0.0, 1.0
         # prediction through the delay of the hypothesis now in use
         b, d, li = hyps[self.hyp]
         lp = lags[li]
