@@ -143,11 +143,26 @@ def a2l_number(value: float) -> str:
     return repr(value)
 
 
+#: the inputs the C template passes, in its order (arg[] and farg[] of <prefix>_run)
+STEP_INPUTS = ["x", "calib", "calib_ok", "p_meas", "p_ref"]
+FINISH_INPUTS = ["x", "carry", "it", "calib", "calib_ok"]
+
+
+def _check_inputs(fn: ca.Function, expected: list[str], spec: ControllerSpec) -> None:
+    """Raise unless ``fn`` takes ``expected`` in order, the calibration as one vector."""
+    if fn.name_in() != expected or fn.size1_in(fn.index_in("calib")) != len(spec.calib):
+        raise K2GenError(f"the inputs of {fn.name()}", f"{expected}, calib of "
+                         f"{len(spec.calib)} entries", fn.name_in())
+
+
 def _solver_context(spec: ControllerSpec) -> dict[str, Any] | None:
-    """Sizes and argument layout of a staged step (prepare, iterate x N, finish)."""
+    """What the template needs of a staged step (prepare, iterate x N, finish): sizes."""
     st = spec.solver
     if st is None:
+        _check_inputs(spec.step, STEP_INPUTS, spec)
         return None
+    _check_inputs(st.prepare, STEP_INPUTS, spec)
+    _check_inputs(st.finish, FINISH_INPUTS, spec)
     # CasADi writes a sparse output compressed: the buffers between the stages would then
     # not line up with the entries the next stage reads
     for fn in (st.prepare, st.iterate):
@@ -190,7 +205,7 @@ _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 def _status_bit_measurements(spec: ControllerSpec) -> list[dict[str, str]]:
     """One MEASUREMENT per bit of ``out.status``: its name, description, mask and symbol."""
-    return [{"name": f"{spec.prefix}_out_inst.status.{b.name}",
+    return [{"name": b.measurement(f"{spec.prefix}_out_inst.status"),
              "doc": f"status bit {b.bit}, {spec.prefix.upper()}_STATUS_{b.name}: {b.doc}",
              "mask": f"0x{1 << b.bit:X}", "symbol": f"{spec.prefix}_out_inst.status"}
             for b in spec.status_bits]

@@ -43,8 +43,9 @@ def emit_casadi_c(spec: ControllerSpec) -> str:
     """The static C functions of ``spec``, to go into ``<prefix>.c`` after its header.
 
     They compute in ``<prefix>_real``; the float32 twin's literals and libm calls are
-    single precision. Each takes the calibration as one input, the vector of the state's
-    slot, so that a call needs one pointer for it, not one per field.
+    single precision. Each that reads the calibration (all but the solver's iteration)
+    takes it as one input, the vector of the state's slot, so that a call needs one
+    pointer for it, not one per field.
     """
     names = static_names(spec)
     parts = ["#include <math.h>", "#include <stdbool.h>", ""]

@@ -246,6 +246,9 @@ def function_c(fn: ca.Function, c_name: str, real: str, ctype: str,
         else:
             _emit_operation(em, op, ins, w, uses.get(w, 0), fused.get(w))
         writes.after_value(w, em.as_real(w), em.lines)
+    if writes.pending:  # every entry of the in-place input is read, so none can be left
+        raise K2GenError(f"the in-place writes of {fn.name()}", "all emitted",
+                         sorted(writes.pending))
     body = _reuse_locals(em.lines, ctype)
     if not reads_arg:
         body.insert(0, "  (void)arg;")

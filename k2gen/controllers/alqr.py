@@ -114,7 +114,6 @@ class LqrLaw:
     outputs_from_state: tuple[tuple[str, str], ...] = ()
     status_bits: tuple[StatusBit, ...] = (SOLVER_BIT,)
     n_iter: int = N_DOUBLINGS
-    finish_calib: tuple[str, ...] = ()
     summary: str = SUMMARY.format(n=N_DOUBLINGS, iters=2 ** N_DOUBLINGS)
 
     def initial_state(self, c: dict[str, ca.SX]) -> list:

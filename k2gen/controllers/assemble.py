@@ -29,6 +29,7 @@ class _Symbols:
     """The step's symbolic inputs, and the state split between front end and law."""
 
     c: dict[str, ca.SX]
+    index: dict[str, int]
     calib: ca.SX
     x: ca.SX
     calib_ok: ca.SX
@@ -73,6 +74,8 @@ def assemble(front: FrontEnd, law: Law, prefix: str, real: str = "double") -> Co
     step = stages.composed_step(prefix) if stages else _step(front, law, prefix, sym)
     x0 = ca.vertcat(front.initial_state(sym.c), *law.initial_state(sym.c))
     init = _function(f"{prefix}_casadi_init", [sym.calib], [x0], ["calib"], ["x0"])
+    _check_unread((stages.prepare, stages.finish) if stages else (step,), sym,
+                  (*init_only, *front.contract_only))
     return ControllerSpec(
         prefix=prefix, real=real, limits=front.limits, calib=fields, cross_checks=checks,
         state=state, outputs=(*front.outputs, *law.outputs),
@@ -95,11 +98,29 @@ def _function(name: str, inputs: list[ca.SX], outputs: list[ca.SX], input_names:
     return ca.Function(name, inputs, outputs, input_names, output_names, {"cse": True})
 
 
+def _check_unread(functions: tuple[ca.Function, ...], sym: _Symbols,
+                  names: tuple[str, ...]) -> None:
+    """Raise when a step function reads a field that only init or the contract may read.
+
+    The step gets the whole calibration vector, but the C checks only the step's fields
+    every sample (``step_tests``): a field init or the contract alone reads is not checked
+    then, and a torn write of it would reach the law.
+    """
+    for fn in functions:
+        outs = ca.vertcat(*fn.call(fn.sx_in()))
+        calib_in = fn.sx_in(fn.index_in("calib"))
+        for name in names:
+            if ca.depends_on(outs, calib_in[sym.index[name]]):
+                raise K2GenError(f"the calibration fields {fn.name()} reads",
+                                 "none that only init or the contract reads", name)
+
+
 def _symbols(fields: tuple[CalibField, ...], n_state: int, n_front: int) -> _Symbols:
     """The inputs; the calibration is one vector, each field an entry of its own."""
     calib = ca.SX.sym("calib", len(fields))
     c = {f.name: calib[i] for i, f in enumerate(fields)}
-    return _Symbols(c, calib, ca.SX.sym("x", n_state), ca.SX.sym("calib_ok"),
+    index = {f.name: i for i, f in enumerate(fields)}
+    return _Symbols(c, index, calib, ca.SX.sym("x", n_state), ca.SX.sym("calib_ok"),
                     ca.SX.sym("p_meas"), ca.SX.sym("p_ref"), n_front)
 
 
@@ -135,7 +156,10 @@ def _stages(front: FrontEnd, law: StagedLaw, prefix: str, real: str, sym: _Symbo
     prepare = _function(f"{prefix}_prepare", sym.inputs,
                         [ca.densify(v) for v in (*data, carry, prep.start)], sym.input_names,
                         [*([prep.data_name] if data else []), "carry", "iterate"])
-    iterate = law.iteration(f"{prefix}_iterate", prep, real)
+    law_iterate = law.iteration(f"{prefix}_iterate", prep, real)
+    iterate = _function(law_iterate.name(), law_iterate.sx_in(),
+                        law_iterate.call(law_iterate.sx_in()), law_iterate.name_in(),
+                        law_iterate.name_out())
 
     carry_in = ca.SX.sym("carry", carry.shape[0])
     it_in = ca.SX.sym("it", iterate.size1_in(iterate.n_in() - 1))

@@ -54,9 +54,6 @@ class QpLaw:
     outputs_from_state: tuple[tuple[str, str], ...] = ()
     status_bits: tuple[StatusBit, ...] = qp_stage.STATUS_BITS
     n_iter: int = qp_stage.N_ITERATIONS
-    #: finish does not read the slew bound (the first move's range comes in the carry); it
-    #: is one of finish's arguments in the generated C, kept so that C stays as it is
-    finish_calib: tuple[str, ...] = ("dw_max_ma",)
 
     @property
     def summary(self) -> str:

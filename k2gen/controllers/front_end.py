@@ -202,7 +202,8 @@ class FrontEnd:
         """The front end's state after the sample, with ``u_ma`` sent.
 
         With an invalid calibration nothing was learned (correction, bias and covariance
-        kept); pressure, reference, validity and the bank keep tracking the inputs.
+        kept, except that a change of the bank's base restarts the correction);
+        pressure, reference, validity and the bank keep tracking the inputs.
         """
         return _with_delay_line(self.carried_state(fe), fe.bank.u_past, u_ma,
                                 len(fe.head) + len(fe.estimator))

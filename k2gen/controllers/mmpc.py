@@ -141,7 +141,6 @@ class MultiMpcLaw:
     real: str = "double"
     status_bits: tuple[StatusBit, ...] = qp_stage.STATUS_BITS
     n_iter: int = qp_stage.N_ITERATIONS
-    finish_calib: tuple[str, ...] = ()
     summary: str = SUMMARY.format(hp=HORIZONS.hp, hc=HORIZONS.hc, n=qp_stage.N_ITERATIONS)
 
     @property

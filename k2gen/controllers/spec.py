@@ -142,6 +142,14 @@ class StatusBit:
     doc: str
     reaction: str = ""
 
+    def measurement(self, word: str) -> str:
+        """The name of this bit's own A2L MEASUREMENT (and MDF channel) in status ``word``.
+
+        >>> StatusBit(9, "QP_INCOMPLETE", "").measurement("k2_cmpc_out_inst.status")
+        'k2_cmpc_out_inst.status.QP_INCOMPLETE'
+        """
+        return f"{word}.{self.name}"
+
 
 @dataclass(frozen=True)
 class SolverStages:

@@ -92,7 +92,7 @@ def status_findings(text: str, status_name: str, spec_bits: Sequence[StatusBit])
     if word is None or word[1] is None:
         return [f"no MEASUREMENT {status_name} with an address"]
     by_name = {b.name: b for b in status_bits(text, status_name)}
-    expected = {f"{status_name}.{b.name}": 1 << b.bit for b in spec_bits}
+    expected = {b.measurement(status_name): 1 << b.bit for b in spec_bits}
     found = []
     if sorted(by_name) != sorted(expected):
         found.append(f"status bit MEASUREMENTs {sorted(by_name)}, the header's bits are "

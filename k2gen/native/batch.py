@@ -17,6 +17,7 @@ import numpy as np
 
 from k2gen.controllers import get_spec
 from k2gen.controllers.spec import ControllerSpec
+from k2gen.errors import K2GenError
 from k2gen.native.build import (
     BUILD_DIR,
     GENERATED_DIR,
@@ -155,7 +156,16 @@ class BatchController:
         """Instance ``i``'s solver arrays after its last step: QP, carry, both iterates.
 
         For a controller with an iterative solver (its state has them); float64 copies.
+
+        Raises
+        ------
+        K2GenError
+            For a controller without one.
+
         """
+        if self.spec.solver is None:
+            raise K2GenError("controller", "one with an iterative solver (its spec's solver)",
+                             self.spec.prefix)
         s = self._states[i]
         qp = np.asarray(list(s.qp), dtype=float) if hasattr(s, "qp") else np.zeros(0)
         return (qp, np.asarray(list(s.carry), dtype=float),

@@ -116,8 +116,8 @@ def recorded_outputs(controller: CController, traj: Trajectory) -> dict[str, np.
     out = {f"{prefix}_out_inst.{name}": np.array([row[name] for row in rows],
                                                  dtype=np.uint32 if name == "status" else float)
            for name in rows[0]}
-    status = out[f"{prefix}_out_inst.status"]
-    out.update({f"{prefix}_out_inst.status.{b.name}": ((status >> b.bit) & 1).astype(np.uint8)
+    word = f"{prefix}_out_inst.status"
+    out.update({b.measurement(word): ((out[word] >> b.bit) & 1).astype(np.uint8)
                 for b in controller.spec.status_bits})
     return out
 

@@ -84,6 +84,9 @@ def float32_function(fn: ca.Function, name: str) -> Callable[..., list[np.ndarra
     The callable takes ``fn``'s inputs (rounded to float32, dense) and returns its outputs
     as dense float32 arrays (column-major, as CasADi stores them).
     """
+    if any(fn.size2_in(i) != 1 or not fn.sparsity_in(i).is_dense() for i in range(fn.n_in())):
+        raise ValueError(f"{fn.name()}: every input must be a dense column (they are passed "
+                         "flat)")
     folder = BUILD_DIR / "qp_incomplete"
     folder.mkdir(parents=True, exist_ok=True)
     source, lib_path = folder / f"{name}.c", folder / f"lib{name}.so"
@@ -327,7 +330,8 @@ def incomplete_section(n_random: int = 1500, n_plants: int = 10_000) -> list[str
         "rows than the solution's) clamped into its current range [0, U_max] and its slew "
         "bound (`k2gen/controllers/qp_stage.py`: `applied_move`): feasible, never silently "
         "taken for the optimum. How often, and how far the move sent is from DAQP's exact "
-        "one (`k2gen/studies/qp_incomplete.py`), on",
+        "one (`k2gen/studies/qp_incomplete.py`; the move before finish rounds one below "
+        "0.5 mA to a closed valve, which it does to the exact move too), on",
         "",
         f"- {n_random} random instances of the unit test's generator (`random_instance`: "
         "states and weights far from any closed loop), against DAQP on the float64 QP: "

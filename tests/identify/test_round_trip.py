@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from k2gen.actuator.model_file import write_model_file
@@ -58,4 +59,9 @@ def test_sil_runs_are_mdf4_with_the_a2l_measurement_names(round_trip) -> None:
         u = mdf.get("k2_ampc_out_inst.u")
         assert u.unit == "mA" and len(u.samples) == len(mdf.get("p_ref_bar").samples) > 500
         assert float(u.samples.max()) <= 1000.0
+        # each status bit's channel is that bit of the status word
+        status = mdf.get("k2_ampc_out_inst.status").samples.astype(np.uint32)
+        for bit, name in ((0, "MEAS_REJECTED"), (1, "REF_CLAMPED")):
+            channel = mdf.get(f"k2_ampc_out_inst.status.{name}").samples
+            assert np.array_equal(channel, (status >> bit) & 1)
     assert measurements | {"p_meas_bar", "p_ref_bar", "p_bar"} <= names

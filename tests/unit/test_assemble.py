@@ -102,3 +102,18 @@ def test_bad_precision_and_incomplete_laws_are_refused() -> None:
 def test_unknown_estimator_is_refused() -> None:
     with pytest.raises(K2GenError, match="estimator"):
         FrontEnd.create(estimator="rls")
+
+
+@dataclass(frozen=True)
+class ReadsContractLaw(ConstantLaw):
+    """Asks for a current read from a field only the C contract may read."""
+
+    def move(self, fe: FrontEndResult, c, x_law) -> LawResult:
+        return LawResult(c[FRONT.contract_only[0]], outputs=[c["u_test_ma"]])
+
+
+def test_a_law_that_reads_a_field_the_step_does_not_check_is_refused() -> None:
+    # the C checks only the step's fields every sample: a torn write of a contract-only or
+    # init-only field would reach the law unchecked
+    with pytest.raises(K2GenError, match=FRONT.contract_only[0]):
+        assemble(FRONT, ReadsContractLaw(), "k2_test")

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pytest
 
+from k2gen.errors import K2GenError
+from k2gen.native.batch import BatchController
 from k2gen.studies.qp_incomplete import (
     UNFLAGGED_TARGET_MA,
     envelope_incomplete,
@@ -37,7 +40,9 @@ def test_random_instances_in_float64_meet_their_target_and_fewer_steps_flag() ->
 
 def test_float32_random_instances_are_measured_in_float32() -> None:
     r = random_instance_stats(60, real="float")
-    # rounding leaves an error, far below a whole step's, never exactly DAQP's
+    # rounding leaves an error, never exactly DAQP's, and on these ill-conditioned
+    # instances (weights up to 1e10) above issue 28's 0.05 mA on some: 10 of 300 and up to
+    # 11.8 mA unflagged when measured (docs/cmpc.md has the 1500), far below a whole step's
     assert 0.0 < r.worst_unflagged_ma < 100.0 and r.n == 60
 
 
@@ -48,3 +53,8 @@ def test_flagged_envelope_runs_are_run_again_and_their_moves_measured() -> None:
     counted = envelope_incomplete("hydraulics", n_plants=60, chunk=60, real="float",
                                   errors=False)
     assert counted.runs_incomplete == e.runs_incomplete and counted.flagged_samples is None
+
+
+def test_solver_work_is_refused_for_a_controller_without_a_solver() -> None:
+    with pytest.raises(K2GenError, match="k2_ampc"):
+        BatchController("k2_ampc", 1).solver_work(0)
