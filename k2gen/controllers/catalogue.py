@@ -216,8 +216,8 @@ ENTRIES: tuple[Architecture, ...] = (
     # the valve bank and at most 21 dual active-set steps, ended once the QP is solved
     # (issue 28): mean and max are what the PIL run and the bench measure (most samples take
     # one step). The max is the PIL run's largest sample, not the worst case: every step run
-    # costs about 5x the mean on x86 (28,150 at Hp = 20, docs/qp-bench.md), not measured
-    # on target yet. Issue 28's 512-byte frame: k2_cmpc_f32 400 (make ecu)
+    # costs about 5x the mean on x86 (28,382 at Hp = 20, docs/qp-bench.md), not measured
+    # on target yet. Issue 28's 512-byte frame: k2_cmpc_f32 408 (make ecu)
     Architecture("k2_cmpc", "constrained horizon MPC, QP by a dual active set",
                  "k2gen.controllers.cmpc:make_spec",
                  "docs/cmpc.md", thesis=THESIS_MULTI_MPC,
@@ -231,8 +231,8 @@ ENTRIES: tuple[Architecture, ...] = (
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k. Issue
     # 28's 512-byte frame: k2_mmpc_f32 480 (make ecu; 608 while the step took one pointer per
     # calibration field and the emitter wrote the outputs at the end), so its budget is 512.
-    # k2_mmpc's M7 stack fell from 2272 to 1712 bytes with the same change: its budget is
-    # back to about 9 % above it
+    # k2_mmpc's M7 stack fell from 2272 to 1728 bytes with the same change: its budget is
+    # back to about 8 % above it
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,

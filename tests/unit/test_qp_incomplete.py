@@ -41,8 +41,8 @@ def test_random_instances_in_float64_meet_their_target_and_fewer_steps_flag() ->
 def test_float32_random_instances_are_measured_in_float32() -> None:
     r = random_instance_stats(60, real="float")
     # rounding leaves an error, never exactly DAQP's, and on these ill-conditioned
-    # instances (weights up to 1e10) above issue 28's 0.05 mA on some: 10 of 300 and up to
-    # 11.8 mA unflagged when measured (docs/cmpc.md has the 1500), far below a whole step's
+    # instances (weights up to 1e10, the QP itself built in float32) above issue 28's
+    # 0.05 mA on some: docs/cmpc.md measures 1500 (49 over, up to 107 mA unflagged)
     assert 0.0 < r.worst_unflagged_ma < 100.0 and r.n == 60
 
 
