@@ -191,8 +191,9 @@ BANK_SECTION = [
     "model not in use with a quarter of the correction only (`bank_nominal_others` 0.75) and "
     "starts the correction again from none when it changes base. The lines "
     "`bank_nominal_others = 0` (the bank before) and `= 1` of the table below measure it: "
-    "the hydraulics envelope and §8's corners gain for each representative, the standard "
-    "envelope stays, and at 1 one §7 corner fails. The stored trajectories of the "
+    "the hydraulics envelope and §8's corners gain for each representative and the standard "
+    "envelope stays. At 1 k2_ampc and k2_alqr gain a little more, but k2_cmpc fails one §7 "
+    "corner; the field has one default for every controller. The stored trajectories of the "
     "`single_perturbed_steps` scenario (every controller) and k2_ampc_ug_f32's "
     "`three_region_stairs`, where the bank changes base, were regenerated for it "
     "(`tests/golden/data`).",
