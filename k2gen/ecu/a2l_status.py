@@ -67,7 +67,8 @@ def status_bits(text: str, status_name: str) -> list[BitMeasurement]:
     Raises
     ------
     K2GenError
-        When a bit MEASUREMENT has no ``BIT_MASK``, no address or no verbal conversion.
+        When a bit MEASUREMENT has no ``BIT_MASK`` of a single bit, no address or no verbal
+        conversion.
 
     """
     tables = _tables(text)
@@ -75,9 +76,10 @@ def status_bits(text: str, status_name: str) -> list[BitMeasurement]:
     for name, (mask, address, conversion) in measurements(text).items():
         if not name.startswith(f"{status_name}."):
             continue
-        if mask is None or address is None or conversion not in tables:
-            raise K2GenError(f"MEASUREMENT {name}", "a BIT_MASK, an ECU_ADDRESS and a "
-                             "TAB_VERB conversion", (mask, address, conversion))
+        single_bit = mask is not None and mask > 0 and mask & (mask - 1) == 0
+        if not single_bit or address is None or conversion not in tables:
+            raise K2GenError(f"MEASUREMENT {name}", "a BIT_MASK of one bit, an ECU_ADDRESS "
+                             "and a TAB_VERB conversion", (mask, address, conversion))
         bits.append(BitMeasurement(name, mask, address, tables[conversion]))
     return bits
 
@@ -91,7 +93,10 @@ def status_findings(text: str, status_name: str, spec_bits: Sequence[StatusBit])
     word = measurements(text).get(status_name)
     if word is None or word[1] is None:
         return [f"no MEASUREMENT {status_name} with an address"]
-    by_name = {b.name: b for b in status_bits(text, status_name)}
+    try:
+        by_name = {b.name: b for b in status_bits(text, status_name)}
+    except K2GenError as err:  # a malformed bit MEASUREMENT is a finding, not a crash
+        return [str(err)]
     expected = {b.measurement(status_name): 1 << b.bit for b in spec_bits}
     found = []
     if sorted(by_name) != sorted(expected):

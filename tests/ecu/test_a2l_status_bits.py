@@ -78,6 +78,9 @@ def test_a_wrong_mask_a_missing_bit_or_a_wrong_table_is_found(tmp_path: Path) ->
     missing = a2l_status.status_findings(text.replace("status.SOLVER_FAILED", "status_x"),
                                          status, spec.status_bits)
     assert any("status bit MEASUREMENTs" in f for f in missing)
+    two_bits = a2l_status.status_findings(moved.replace("BIT_MASK 0x400", "BIT_MASK 0x600"),
+                                          status, spec.status_bits)
+    assert len(two_bits) == 1 and "BIT_MASK of one bit" in two_bits[0]
     swapped = text.replace('0 "clear"', '0 "set"')
     assert any("verbal table" in f
                for f in a2l_status.status_findings(swapped, status, spec.status_bits))
