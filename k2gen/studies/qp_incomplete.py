@@ -19,10 +19,14 @@ the first move's range and slew bound, rows 0 and the first lower row) against D
 
 from __future__ import annotations
 
+import hashlib
+import os
 import subprocess
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cache
+from pathlib import Path
 
 import casadi as ca
 import cffi
@@ -87,16 +91,11 @@ def float32_function(fn: ca.Function, name: str) -> Callable[..., list[np.ndarra
     if any(fn.size2_in(i) != 1 or not fn.sparsity_in(i).is_dense() for i in range(fn.n_in())):
         raise ValueError(f"{fn.name()}: every input must be a dense column (they are passed "
                          "flat)")
-    folder = BUILD_DIR / "qp_incomplete"
-    folder.mkdir(parents=True, exist_ok=True)
-    source, lib_path = folder / f"{name}.c", folder / f"lib{name}.so"
-    source.write_text("#include <math.h>\n#include <stdbool.h>\n"
-                      + function_c(fn, f"{name}_f", "float", "float")
-                      + f"void {name}(const float *const *arg, float *const *res)\n"
-                        f"{{\n    {name}_f(arg, res);\n}}\n")
-    subprocess.run([compiler(), *COMMON_FLAGS, *strict_flags("float"), "-fPIC", "-shared",
-                    str(source), "-o", str(lib_path), "-lm"], check=True, capture_output=True,
-                   text=True)
+    code = ("#include <math.h>\n#include <stdbool.h>\n"
+            + function_c(fn, f"{name}_f", "float", "float")
+            + f"void {name}(const float *const *arg, float *const *res)\n"
+              f"{{\n    {name}_f(arg, res);\n}}\n")
+    lib_path = _compiled(code, name)
     ffi = cffi.FFI()
     ffi.cdef(f"void {name}(const float *const *arg, float *const *res);")
     lib = ffi.dlopen(str(lib_path))
@@ -111,6 +110,27 @@ def float32_function(fn: ca.Function, name: str) -> Callable[..., list[np.ndarra
                 .ravel(order="F") for i, o in enumerate(outs)]
 
     return call
+
+
+def _compiled(code: str, name: str) -> Path:
+    """The shared library of ``code``, compiled once per distinct source.
+
+    Named after the source's hash, so that another function of the same name never loads
+    an old library, and moved into place whole, so that concurrent runs do not race.
+    """
+    folder = BUILD_DIR / "qp_incomplete"
+    folder.mkdir(parents=True, exist_ok=True)
+    digest = hashlib.sha256(code.encode()).hexdigest()[:16]
+    lib_path = folder / f"lib{name}_{digest}.so"
+    if not lib_path.exists():
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            source, built = Path(tmp) / f"{name}.c", Path(tmp) / "lib.so"
+            source.write_text(code)
+            subprocess.run([compiler(), *COMMON_FLAGS, *strict_flags("float"), "-fPIC",
+                            "-shared", str(source), "-o", str(built), "-lm"], check=True,
+                           capture_output=True, text=True)
+            os.replace(built, lib_path)
+    return lib_path
 
 
 def sent_move(it0: float, G: np.ndarray, hv: np.ndarray) -> float:
