@@ -69,7 +69,10 @@ def _w_moves(bank: ExactBank, u: np.ndarray) -> list[tuple[int, float, float]]:
 
 
 #: the switched runs of the retuned bank in ``make test``, of both banks in ``make check``
-@pytest.fixture(scope="module", params=["retuned", pytest.param("thesis", marks=pytest.mark.slow)])
+#: the switched stairs and ramp of the exact bank (DAQP every sample, about 20 s a bank) run
+#: in make check; make test keeps the switch's logic, Table 1 and the retuned bank's steps
+@pytest.fixture(scope="module", params=[pytest.param("retuned", marks=pytest.mark.slow),
+                                        pytest.param("thesis", marks=pytest.mark.slow)])
 def switched_runs(request):
     noisy = Perturbations(noise_sigma_bar=0.05, seed=2)
     runs = {}
@@ -97,6 +100,7 @@ def test_no_switch_moves_the_command_beyond_the_active_dw_bound(switched_runs) -
             assert dw >= dw_min - 1e-6, (number, dw, dw_min)
 
 
+@pytest.mark.slow
 def test_a_switch_shows_no_pressure_transient_beyond_the_run_without_switching() -> None:
     sc = step(0.25)
     switched, fixed = ExactBank(), ExactBank(switching=False)
