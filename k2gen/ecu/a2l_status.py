@@ -71,9 +71,14 @@ def status_bits(text: str, status_name: str) -> list[BitMeasurement]:
         conversion.
 
     """
-    tables = _tables(text)
+    return _bits(measurements(text), _tables(text), status_name)
+
+
+def _bits(found: dict[str, tuple[int | None, int | None, str]],
+          tables: dict[str, dict[int, str]], status_name: str) -> list[BitMeasurement]:
+    """:func:`status_bits` of the MEASUREMENTs and verbal tables already read."""
     bits = []
-    for name, (mask, address, conversion) in measurements(text).items():
+    for name, (mask, address, conversion) in found.items():
         if not name.startswith(f"{status_name}."):
             continue
         single_bit = mask is not None and mask > 0 and mask & (mask - 1) == 0
@@ -90,11 +95,12 @@ def status_findings(text: str, status_name: str, spec_bits: Sequence[StatusBit])
     Every bit of ``spec_bits`` must have its MEASUREMENT, masking exactly that bit, at the
     status word's own (filled) address, with the table 0 ``clear``, 1 ``set``; and no other.
     """
-    word = measurements(text).get(status_name)
+    found = measurements(text)
+    word = found.get(status_name)
     if word is None or word[1] is None:
         return [f"no MEASUREMENT {status_name} with an address"]
     try:
-        by_name = {b.name: b for b in status_bits(text, status_name)}
+        by_name = {b.name: b for b in _bits(found, _tables(text), status_name)}
     except K2GenError as err:  # a malformed bit MEASUREMENT is a finding, not a crash
         return [str(err)]
     expected = {b.measurement(status_name): 1 << b.bit for b in spec_bits}
