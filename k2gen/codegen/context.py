@@ -205,9 +205,10 @@ _A2L_TYPES = {"double": ("FLOAT64_IEEE", 8), "float": ("FLOAT32_IEEE", 4)}
 
 def _status_bit_measurements(spec: ControllerSpec) -> list[dict[str, str]]:
     """One MEASUREMENT per bit of ``out.status``: its name, description, mask and symbol."""
-    return [{"name": b.measurement(f"{spec.prefix}_out_inst.status"),
+    word = spec.measurement("status")
+    return [{"name": b.measurement(word),
              "doc": f"status bit {b.bit}, {spec.prefix.upper()}_STATUS_{b.name}: {b.doc}",
-             "mask": f"0x{1 << b.bit:X}", "symbol": f"{spec.prefix}_out_inst.status"}
+             "mask": f"0x{1 << b.bit:X}", "symbol": word}
             for b in spec.status_bits]
 
 
@@ -232,13 +233,13 @@ def a2l_context(spec: ControllerSpec,
         for f in spec.calib
     ]
     measurements = [
-        {"name": f"{spec.prefix}_out_inst.u", "doc": "valve current command", "dtype": dtype,
+        {"name": spec.measurement("u"), "doc": "valve current command", "dtype": dtype,
          "conversion": cm_name["mA"], "lo": "0", "hi": a2l_number(lim.u_max_ma)},
-        {"name": f"{spec.prefix}_out_inst.status",
+        {"name": spec.measurement("status"),
          "doc": "status bits (see header); each bit is also a MEASUREMENT of its own",
          "dtype": "ULONG", "conversion": "NO_COMPU_METHOD", "lo": "0", "hi": "4294967295"},
     ] + [
-        {"name": f"{spec.prefix}_out_inst.{s.name}", "doc": s.doc, "dtype": dtype,
+        {"name": spec.measurement(s.name), "doc": s.doc, "dtype": dtype,
          "conversion": cm_name[s.unit], "lo": a2l_number(-big), "hi": a2l_number(big)}
         for s in spec.outputs
     ]

@@ -272,6 +272,13 @@ class ControllerSpec:
         skip = {*self.init_only, *self.contract_only}
         return tuple(n for n in self.calib_names if n not in skip)
 
+    def measurement(self, output: str) -> str:
+        """The A2L MEASUREMENT (and MDF channel) of field ``output`` of the output instance.
+
+        The integrator's ``<prefix>_out`` instance must be called ``<prefix>_out_inst``.
+        """
+        return f"{self.prefix}_out_inst.{output}"
+
     def calib_vector(self, values: Mapping[str, float]) -> list[float]:
         """The calibration input of the step and init functions: every field, in order."""
         return [values[n] for n in self.calib_names]

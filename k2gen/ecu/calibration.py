@@ -108,8 +108,8 @@ def check_addresses(prefix: str, elf: Path, options: CodegenOptions, cc: list[st
         raise K2GenError("calibration object", f"a symbol of {elf.name}", symbol)
     base = addresses[symbol]
     findings = a2l.address_findings(text, symbol, base, offsets, size)
-    findings += a2l_status.status_findings(text, f"{prefix}_out_inst.status",
-                                           get_spec(prefix).status_bits)
+    spec = get_spec(prefix)
+    findings += a2l_status.status_findings(text, spec.measurement("status"), spec.status_bits)
     if update.other_changes or update.addresses_left_zero:
         findings.append(f"the address update changed more than addresses: {update}")
     return AddressCheck(symbol, base, size, len(a2l.characteristic_addresses(text)), findings,

@@ -112,13 +112,13 @@ def recorded_outputs(controller: CController, traj: Trajectory) -> dict[str, np.
     for pm, r in zip(traj.p_meas_bar, traj.r_bar, strict=True):
         controller.step(float(pm), float(r))
         rows.append(controller.outputs())
-    prefix = controller.spec.prefix
-    out = {f"{prefix}_out_inst.{name}": np.array([row[name] for row in rows],
-                                                 dtype=np.uint32 if name == "status" else float)
+    spec = controller.spec
+    out = {spec.measurement(name): np.array([row[name] for row in rows],
+                                            dtype=np.uint32 if name == "status" else float)
            for name in rows[0]}
-    word = f"{prefix}_out_inst.status"
+    word = spec.measurement("status")
     out.update({b.measurement(word): ((out[word] >> b.bit) & 1).astype(np.uint8)
-                for b in controller.spec.status_bits})
+                for b in spec.status_bits})
     return out
 
 
@@ -127,9 +127,9 @@ def write_run_mdf(path: Path, controller: CController, traj: Trajectory) -> Path
 
     Beside them: the measured and the true pressure and the reference, in bar.
     """
-    units = {f"{controller.spec.prefix}_out_inst.{s.name}": s.unit
-             for s in controller.spec.outputs}
-    units[f"{controller.spec.prefix}_out_inst.u"] = "mA"
+    spec = controller.spec
+    units = {spec.measurement(s.name): s.unit for s in spec.outputs}
+    units[spec.measurement("u")] = "mA"
     channels = {"p_meas_bar": traj.p_meas_bar, "p_ref_bar": traj.r_bar, "p_bar": traj.p_bar,
                 **recorded_outputs(controller, traj)}
     units.update(p_meas_bar="bar", p_ref_bar="bar", p_bar="bar")

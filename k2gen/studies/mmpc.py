@@ -185,6 +185,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
     from k2gen.sil.suite import recorded_outputs
 
     rows = []
+    recorder = CController("k2_mmpc")  # recorded_outputs resets it for every run
     for level in STEP_LEVELS:
         sc = step(level)
         tr = run_closed_loop(CController("k2_mmpc"), Plant(THREE_REGION_MODEL), sc)
@@ -193,7 +194,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         ex = exact_runs[lv][0]
         th = THESIS_TABLE_1[lv]
         active = [int(a) for a in
-                  recorded_outputs(CController("k2_mmpc"), tr)["k2_mmpc_out_inst.active"]]
+                  recorded_outputs(recorder, tr)[recorder.spec.measurement("active")]]
         used = " -> ".join(str(a) for i, a in enumerate(active) if i == 0 or a != active[i - 1])
         rows.append(f"| {lv} | {m.overshoot_pct:.2f} / {m.rise_ms:.0f} / {m.settle_ms:.0f} | "
                     f"{ex.overshoot_pct:.2f} / {ex.rise_ms:.0f} / {ex.settle_ms:.0f} | "
