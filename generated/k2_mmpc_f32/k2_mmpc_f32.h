@@ -213,7 +213,7 @@ typedef struct {
      * little stack and stays reentrant */
     k2_mmpc_f32_real qp[80];
     k2_mmpc_f32_real carry[61];
-    k2_mmpc_f32_real iterate[2][35];
+    k2_mmpc_f32_real iterate[2][38];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
      * and valid, the other receives the next read; a torn write is never used. A slot
      * holds the struct's fields in their order, the vector the step's functions read */

@@ -77,7 +77,7 @@ class QpLaw:
                x_law: list[ca.SX], u_hold_ma: ca.SX) -> LawResult:
         """The first move of the solution."""
         solver_ok, u, incomplete = qp_stage.applied_move(it, carry, u_hold_ma,
-                                                         self.limits.u_max_ma)
+                                                         self.limits.u_max_ma, self.real)
         return LawResult(u, solver_ok, flags=qp_stage.INCOMPLETE_FLAG * incomplete)
 
 

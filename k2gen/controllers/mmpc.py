@@ -181,7 +181,7 @@ class MultiMpcLaw:
         n, k = HORIZONS.n, self.n_latches
         limits = self.valve.model.limits
         solver_ok, u, incomplete = qp_stage.applied_move(it, carry[:n + 2], u_hold_ma,
-                                                         limits.u_max_ma)
+                                                         limits.u_max_ma, self.real)
         switched = ca.vertsplit(carry[n + 2:])
         kept = [select(calib_ok, new, old) for new, old in zip(switched, x_law[:k + 1],
                                                                strict=True)]

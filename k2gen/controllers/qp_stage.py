@@ -41,9 +41,11 @@ N_ITERATIONS = 21
 #: float32's rounding can leave a row a few 1e-6 over its bound, step after step: on the
 #: hydraulic envelope that sets QP_INCOMPLETE in some runs (docs/cmpc.md); 1e-5 would flag
 #: fewer but let the twin's first move part from float64's by up to 0.9 mA on a ramp (1e-6:
-#: 0.05 mA, issue 28's bound)
+#: 0.05 mA, issue 28's bound). float32 also puts the point back onto its active rows in
+#: finish (``polish``): the steps' own point drifts off them by up to 100 mA on
+#: ill-conditioned weights, in float64 by 4e-7 mA at most (docs/cmpc.md)
 SOLVER_SETTINGS = {"double": das.DasSettings(tol=1e-10, eps=1e-12),
-                   "float": das.DasSettings(tol=1e-6, eps=1e-6)}
+                   "float": das.DasSettings(tol=1e-6, eps=1e-6, polish=True)}
 ESTIMATOR = ESTIMATORS["ng"]
 #: the solver's status bit, the first of the law's own
 SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "SOLVER_FAILED", "the QP's solution was not finite "
@@ -123,7 +125,8 @@ def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
                    u_ceiling_ma)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     Hinv = das.inverse(qp.H)
-    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1)
+    polish = SOLVER_SETTINGS[real].polish
+    start = das.start(qp.H, Hinv, qp.g, G, h, G.shape[0] - 1, bounds=polish)
     # row 0 is the first move alone: its bounds are its range and slew, in full scale
     to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])
     return Prepared([*ca.vertsplit(to_finish), *carry], start,
@@ -137,18 +140,21 @@ def iteration(name: str, prepared: Prepared, real: str) -> ca.Function:
                                   SOLVER_SETTINGS[real])
 
 
-def applied_move(it: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float
+def applied_move(it: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float, real: str
                  ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """Whether the solver held, the current it asks for and whether the QP is unsolved.
 
     ``it`` is the solver's last state, ``to_finish`` what :func:`solver_start` handed on;
-    ``u_hold_ma`` the move held when the solver broke down. The current is before the
-    front end's gate. The third is 1 when the steps ended before the solution (status bit
-    QP_INCOMPLETE): the move is then the last iterate's first move clamped into its range
-    and slew bound.
+    ``u_hold_ma`` the move held when the solver broke down; ``real`` the C real type. The
+    current is before the front end's gate. The third is 1 when the steps ended before the
+    solution (status bit QP_INCOMPLETE): the move is then the last iterate's first move
+    clamped into its range and slew bound. Where the solver polishes (float32), the point
+    is first put back onto the last active rows
+    (:func:`k2gen.symbolic.dual_active_set.polished`).
     """
     n = to_finish.shape[0] - 2
-    raw = it[:n] * to_finish[:n]  # back to full-scale units
+    point = das.polished(it, n) if SOLVER_SETTINGS[real].polish else it[:n]
+    raw = point * to_finish[:n]  # back to full-scale units
     # a solver breakdown (a non-finite solution, from a corrupted state) must not reach
     # the valve: the last move is held
     solver_ok = ca.SX(1.0)

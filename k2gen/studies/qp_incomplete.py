@@ -13,8 +13,9 @@ Two sources of QPs, each in float64 and float32:
   bit for bit, and at every flagged sample the QP and the last iterate are read from the
   controller's state and the QP solved exactly (DAQP).
 
-A first-move error is the move the solver sent (its last iterate's first move, clamped into
-the first move's range and slew bound, rows 0 and the first lower row) against DAQP's, in mA.
+A first-move error is the move the solver sent (its last iterate's first move, put back onto
+its active rows in float32, clamped into the first move's range and slew bound, rows 0 and
+the first lower row) against DAQP's, in mA.
 """
 
 from __future__ import annotations
@@ -50,12 +51,15 @@ OLD_N_ITERATIONS = 8
 
 
 @cache
-def random_qp_functions(real: str = "double") -> tuple[ca.Function, ca.Function, ca.Function]:
-    """The QP of random parameters, its solver start, one solver step (``real``'s settings).
+def random_qp_functions(real: str = "double", passes: int | None = None
+                        ) -> tuple[ca.Function, ...]:
+    """The QP of random parameters, its solver start, one solver step, the point finish sends.
 
     ``qp(par, wt, lag, acting, drive) -> (H, g, G, h, first move's mA per scaled unit)``,
-    ``start(...) -> (packed, it)``, ``step(packed, it) -> it``: the unit test's instances
-    (:func:`random_instance`), far from any closed loop.
+    ``start(...) -> (packed, it)``, ``step(packed, it) -> it`` and ``point(it) -> x`` (the
+    last iterate's point, put back onto its active rows where ``real``'s solver polishes:
+    :func:`k2gen.controllers.qp_stage.applied_move`; ``passes`` of that instead of the C's):
+    the unit test's instances (:func:`random_instance`), far from any closed loop.
     """
     h = DEFAULT_HORIZONS
     par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
@@ -67,10 +71,15 @@ def random_qp_functions(real: str = "double") -> tuple[ca.Function, ca.Function,
     packed = das.pack(qp.H, qp.g, G, hv, Hinv)
     settings = SOLVER_SETTINGS[real]
     step = das.iteration_function("it", G, packed.shape[0], settings)
-    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1)
+    it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1, bounds=settings.polish)
     inputs = [par, wt, lag, acting, drive]
+    it_sym = ca.SX.sym("it", it.shape[0])
+    if passes is None:
+        passes = das.PASSES if settings.polish else 0
+    point = das.polished(it_sym, h.n, passes) if passes else it_sym[:h.n]
     return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv, qp.col_scale[0] * LIMITS.u_max_ma]),
-            ca.Function("start", inputs, [packed, it]), step)
+            ca.Function("start", inputs, [packed, it]), step,
+            ca.Function("point", [it_sym], [point]))
 
 
 def random_instance(rng: np.random.Generator) -> list:
@@ -151,6 +160,8 @@ class IncompleteStats:
     worst_unflagged_ma: float
     unflagged_over_target: int
     steps_needed_max: int
+    #: passes of the point's polish, None for the C's
+    passes: int | None = None
 
 
 def _solved(f_qp: ca.Function, args: list) -> tuple[np.ndarray, float]:
@@ -160,13 +171,14 @@ def _solved(f_qp: ca.Function, args: list) -> tuple[np.ndarray, float]:
 
 
 def random_instance_stats(n: int = 1500, seed: int = 2, n_steps: int = N_ITERATIONS,
-                          real: str = "double") -> IncompleteStats:
+                          real: str = "double", passes: int | None = None) -> IncompleteStats:
     """The solver in ``real`` with ``n_steps`` steps on ``n`` random instances.
 
     The reference is DAQP on the float64 QP of the same instance: a float32 error includes
-    the rounding of the QP's construction, as in the float32 twin.
+    the rounding of the QP's construction, as in the float32 twin. ``passes``: the point's
+    polish (:func:`finish_point`), the C's by default.
     """
-    f_qp, f_start, f_step = random_qp_functions(real)
+    f_qp, f_start, f_step, _ = random_qp_functions(real)
     f64_qp = random_qp_functions("double")[0]
     if real == "float":
         qp32, start32 = float32_function(f_qp, "rnd_qp"), float32_function(f_start, "rnd_start")
@@ -190,11 +202,11 @@ def random_instance_stats(n: int = 1500, seed: int = 2, n_steps: int = N_ITERATI
             worst_need = max(worst_need, steps_needed(f_step, packed, it, DEFAULT_HORIZONS.n))
             for _ in range(n_steps):
                 it = np.asarray(f_step(packed, it)).ravel()
-        error = abs(sent_move(float(it[0]), G, hv) - exact[0]) * ma
+        error = abs(sent_move(float(finish_point(real, passes)(it)[0]), G, hv) - exact[0]) * ma
         (flagged if it[work] else unflagged).append(error)
     target = UNFLAGGED_TARGET_MA[real]
     return IncompleteStats(real, n_steps, n, len(flagged) - 1, max(flagged), max(unflagged),
-                           sum(1 for e in unflagged if e > target), worst_need)
+                           sum(1 for e in unflagged if e > target), worst_need, passes)
 
 
 @dataclass(frozen=True)
@@ -274,7 +286,22 @@ def _flagged_error(batch, i: int, n_iter: int) -> float:
     it = iterates[n_iter % 2]  # every step ran: the buffer of the last iterate
     H, g, G, hv = unpack(qp)
     exact = solve_daqp(H, g, G, hv)
-    return abs(sent_move(float(it[0]), G, hv) - exact[0]) * carry[CARRY_HEAD] * LIMITS.u_max_ma
+    x0 = float(finish_point(batch.spec.real)(it)[0])
+    return abs(sent_move(x0, G, hv) - exact[0]) * carry[CARRY_HEAD] * LIMITS.u_max_ma
+
+
+@cache
+def finish_point(real: str, passes: int | None = None) -> Callable[[np.ndarray], np.ndarray]:
+    """The point finish takes from a last iterate, in ``real`` as the C computes it.
+
+    ``passes``: of :func:`k2gen.symbolic.dual_active_set.polished` instead of the C's (0:
+    the steps' own point).
+    """
+    point = random_qp_functions(real, passes)[3]
+    if real == "float":
+        point32 = float32_function(point, f"finish_point{'' if passes is None else passes}")
+        return lambda it: point32(it)[0]
+    return lambda it: np.asarray(point(it)).ravel()
 
 
 def envelope_incomplete(envelope: str, n_plants: int = 10_000, seed: int = 1,
@@ -313,6 +340,10 @@ def envelope_incomplete(envelope: str, n_plants: int = 10_000, seed: int = 1,
 
 def _random_row(r: IncompleteStats) -> str:
     label = "float64" if r.real == "double" else "float32"
+    if r.passes == 0:
+        label += ", the steps' own point (not sent)"
+    elif r.passes is not None:
+        label += f", {r.passes} polish pass{'es' if r.passes > 1 else ''} (not sent)"
     need = f"; the most any needs: {r.steps_needed_max}" if r.real == "double" else ""
     flagged = f"{r.worst_flagged_ma:.3g}" if r.incomplete else "–"
     return (f"| random instances, {label}, at most {r.n_steps} steps ({r.n}{need}) "
@@ -335,9 +366,12 @@ def _envelope_row(e: EnvelopeIncomplete) -> str:
 
 def incomplete_section(n_random: int = 1500, n_plants: int = 10_000) -> list[str]:
     """docs/cmpc.md's section on QP_INCOMPLETE: the measurements and their table."""
-    rnds = [random_instance_stats(n_random, n_steps=k, real=real)
-            for k, real in ((N_ITERATIONS, "double"), (OLD_N_ITERATIONS, "double"),
-                            (N_ITERATIONS, "float"))]
+    rnds = [random_instance_stats(n_random, n_steps=k, real=real, passes=passes)
+            for k, real, passes in ((N_ITERATIONS, "double", None),
+                                    (OLD_N_ITERATIONS, "double", None),
+                                    (N_ITERATIONS, "float", None), (N_ITERATIONS, "float", 0),
+                                    (N_ITERATIONS, "float", 1))]
+    unpolished, one_pass = rnds[3], rnds[4]
     envs = [envelope_incomplete(e, n_plants, n_iter=k, real=real, errors=k == N_ITERATIONS)
             for e in ("standard", "hydraulics")
             for k, real in ((N_ITERATIONS, "double"), (OLD_N_ITERATIONS, "double"),
@@ -377,5 +411,21 @@ def incomplete_section(n_random: int = 1500, n_plants: int = 10_000) -> list[str
         "counted, not run again). The float32 twin's flags are, as far as measured, its "
         "rounding: a row a few 1e-6 over its bound that no step removes (its tolerance is "
         "`SOLVER_SETTINGS` in `k2gen/controllers/qp_stage.py`).",
+        "",
+        "In float32 the point the steps reach is not the one sent. Each step moves the "
+        "point by a step length times a direction, and in single precision those updates "
+        "add up: on the random instances with the smallest pressure weight and no move "
+        f"weight, the steps' own point is up to {unpolished.worst_unflagged_ma:.3g} mA of "
+        f"the first move from DAQP's ({unpolished.unflagged_over_target} of {unpolished.n} "
+        "over 0.05 mA, not flagged), while its active set is the solution's (checked "
+        "when this was found: on every one of those the minimizer on the steps' active set, "
+        "solved in float64, was within 2e-4 mA of DAQP's). The float32 solver therefore "
+        "keeps each active row's bound in its state, and finish puts the point back onto "
+        f"its active rows, {das.PASSES} times (`polished` in "
+        "`k2gen/symbolic/dual_active_set.py`; one pass leaves up to "
+        f"{one_pass.worst_unflagged_ma:.3g} mA, {one_pass.unflagged_over_target} over, in "
+        "the rows above). The float32 row without a note is the move sent. float64 sends "
+        "the steps' own point: its drift is the table's first row, and its C and goldens "
+        "are unchanged by this.",
         "",
     ]

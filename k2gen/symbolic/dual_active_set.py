@@ -19,6 +19,12 @@ of the point it leaves, so the state itself says whether the QP is solved (its `
 entry, 0 once solved), which lets the C end the steps early (:func:`work_index`) and tells
 finish whether the last iterate is the solution. ``docs/cmpc.md`` has the number of steps
 a recorded QP takes and the bound used.
+
+Each step moves the point by a step length times a direction, so its rounding adds up. In
+float64 that stays below 4e-7 mA of the first move; in float32, on ill-conditioned weights,
+the point drifts off its active rows by up to 100 mA while the active set is the solution's.
+With :attr:`DasSettings.polish` the state also holds each slot's bound, and finish puts the
+point back onto its active rows (:func:`polished`).
 """
 
 from __future__ import annotations
@@ -42,11 +48,14 @@ class DasSettings:
     """Thresholds of the generated code, in the scaled units of the QP.
 
     ``tol``: a row violated by less counts as satisfied; ``eps``: a smaller curvature of the
-    step or dual direction counts as zero.
+    step or dual direction counts as zero; ``polish``: the state also holds the active rows'
+    bounds, so that finish can solve for the minimizer on the last active set directly
+    (:func:`polished`) instead of taking the point the steps reached.
     """
 
     tol: float
     eps: float
+    polish: bool = False
 
 
 @dataclass(frozen=True)
@@ -55,10 +64,11 @@ class Layout:
 
     The primal point, per slot the row's normal ``n_k``, ``H^-1 n_k``, its multiplier and
     whether it is active (an empty slot's normal is zero), and the row to add next (its
-    normal, then :data:`P_REST`).
+    normal, then :data:`P_REST`); with ``bounds``, then each slot's bound (0 when empty).
     """
 
     n: int
+    bounds: bool = False
 
     @property
     def slots(self) -> int:
@@ -69,8 +79,10 @@ class Layout:
     def parts(self) -> tuple[tuple[str, int], ...]:
         """Name and size of each part, in order."""
         n, k = self.n, self.slots
-        return (("x", n), ("normals", k * n), ("h_normals", k * n), ("u", k),
-                ("active", k), ("p_normal", n), ("p_rest", len(P_REST)))
+        parts = (("x", n), ("normals", k * n), ("h_normals", k * n), ("u", k),
+                 ("active", k), ("p_normal", n), ("p_rest", len(P_REST)))
+        # last, so that every other entry sits where it does without them
+        return (*parts, ("bounds", k)) if self.bounds else parts
 
     @property
     def size(self) -> int:
@@ -173,12 +185,14 @@ def pack(H: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, Hinv: ca.SX) -> ca.SX:
                       ca.reshape(Hinv, -1, 1))
 
 
-def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -> ca.SX:
+def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int,
+          bounds: bool = False) -> ca.SX:
     """The first state: the cost's minimizer with the slack on its bound.
 
     The slack is the last variable, decoupled in ``H``, and row ``slack_row`` of ``G`` its
     bound ``G_ss s <= h_s`` (``G_ss < 0``, a multiple of ``-s <= 0`` once scaled); ``Hinv``
     is ``H^-1``. Its multiplier ``-g_s / G_ss`` is positive when the slack's linear weight is.
+    ``bounds``: the state of :attr:`DasSettings.polish`.
     """
     n = H.shape[0]
     if not all(H[n - 1, j].is_zero() for j in range(n - 1)):
@@ -198,8 +212,58 @@ def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int) -
     # no row to add yet: the first step only finds it (a search here would make prepare too
     # large for the C compiler to inline into the step, whose stack frame then grows by
     # prepare's); its work entry is 1, so that the C runs that step
+    slot_bounds = [h[slack_row]] + [0.0] * (k - 1) if bounds else []
     return ca.vertcat(x, *normals, *h_normals, *u, *active, *([0.0] * n), 0.0, 0.0, 0.0, 0.0,
-                      1.0)
+                      1.0, *slot_bounds)
+
+
+#: passes of :func:`polished`: in float32 the first leaves up to 5 mA of the first move on
+#: random instances, three leave 0.03 mA at most (docs/cmpc.md); in exact arithmetic one is
+#: the result and the others change nothing
+PASSES = 3
+
+
+def polished(it: ca.SX, n: int, passes: int = PASSES) -> ca.SX:
+    """The point of the state ``it`` put back onto its active rows.
+
+    ``it`` is a state with bounds (:attr:`DasSettings.polish`). With the active rows
+    ``N x = b``, the point ``x`` moves in the metric of ``H`` to the nearest point on them:
+    ``x - H^-1 N' l`` with ``(N H^-1 N') l = N x - b``, from the slots' ``H^-1 n_k`` (an
+    empty slot has a unit diagonal, a zero normal and bound, so its ``l`` is 0). Each step
+    moves the point by a step length times a direction, and in float32 those updates add
+    up: on ill-conditioned weights the point left its active rows by up to 100 mA of the
+    first move although the active set was the solution's (docs/cmpc.md). At a vertex (as
+    many active rows as variables) the result is the vertex. In float32 one pass leaves the
+    rounding of ``N x - b`` amplified by the conditioning of ``N H^-1 N'``: the correction
+    is repeated (``passes``, :data:`PASSES` in the C), each from the point the last one
+    left; 0 passes return the point itself.
+    """
+    layout = Layout(n, bounds=True)
+    k_slots = layout.slots
+    s = layout.split(it)
+    x = s["x"]
+    normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
+    h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
+    M = _active_gram(normals, h_normals, s["active"])
+    for _ in range(passes):
+        rhs = [_dot(normals[k], x) - s["bounds"][k] for k in range(k_slots)]
+        lam = solve_ldl(M, rhs)
+        x = [x[i] - sum((lam[k] * h_normals[k][i] for k in range(k_slots)), ca.SX(0))
+             for i in range(n)]
+    return ca.vertcat(*x)
+
+
+def _active_gram(normals: list[list[ca.SX]], h_normals: list[list[ca.SX]],
+                 active: list[ca.SX]) -> ca.SX:
+    """``N H^-1 N'`` of the slots, with a unit diagonal where a slot is empty."""
+    k_slots = len(normals)
+    M = ca.SX(k_slots, k_slots)
+    for j in range(k_slots):
+        for k in range(j + 1):
+            M[j, k] = _dot(normals[j], h_normals[k])
+            M[k, j] = M[j, k]
+        M[j, j] = M[j, j] + (1.0 - active[j])
+    return M
 
 
 def unsolved(it: ca.SX, n: int) -> ca.SX:
@@ -248,7 +312,7 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     partial step), so that the state after any step says whether it is the solution.
     """
     n = G.shape[1]
-    layout = Layout(n)
+    layout = Layout(n, settings.polish)
     k_slots = layout.slots
     s = layout.split(it)
     x, u, active = s["x"], s["u"], s["active"]
@@ -266,13 +330,7 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     h_np = [_dot(Hi[i], npv) for i in range(n)]
     # an empty slot's normal is zero, so is its entry of b
     b = [_dot(normals[k], h_np) for k in range(k_slots)]
-    M = ca.SX(k_slots, k_slots)
-    for j in range(k_slots):
-        for k in range(j + 1):
-            M[j, k] = _dot(normals[j], h_normals[k])
-            M[k, j] = M[j, k]
-        M[j, j] = M[j, j] + (1.0 - active[j])
-    r = solve_ldl(M, b)
+    r = solve_ldl(_active_gram(normals, h_normals, active), b)
     z = [h_np[i] - sum((r[k] * h_normals[k][i] for k in range(k_slots)), ca.SX(0))
          for i in range(n)]
     curvature = _dot(z, npv)
@@ -300,13 +358,15 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     remove = [both(partial, d) for d in _first([q == t_dual for q in ratios])]
     # an empty slot holds zeros, so that it adds nothing to N' H^-1 N: then filling and
     # emptying are products with the 0/1 flags, exact for finite entries
-    out = {"x": x_new, "normals": [], "h_normals": [], "u": [], "active": []}
+    out = {"x": x_new, "normals": [], "h_normals": [], "u": [], "active": [], "bounds": []}
     for k in range(k_slots):
         keep = 1.0 - remove[k]
         out["normals"] += [normals[k][j] * keep + add[k] * npv[j] for j in range(n)]
         out["h_normals"] += [h_normals[k][j] * keep + add[k] * h_np[j] for j in range(n)]
         out["u"].append(u_new[k] * keep + add[k] * up_new)
         out["active"].append(active[k] + add[k] - remove[k])
+        if settings.polish:
+            out["bounds"].append(s["bounds"][k] * keep + add[k] * hp)
     # the next row to add: the same one after a partial step, else the new point's worst;
     # after a step without work both are what they were
     worst, new_normal, new_bound = _row_to_add(G, h, x_new)
@@ -314,14 +374,14 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     work_next = ca.fmax(partial, worst > settings.tol)
     return ca.vertcat(*out["x"], *out["normals"], *out["h_normals"], *out["u"],
                       *out["active"], *next_normal, select(partial, hp, new_bound),
-                      partial * up_new, partial, worst, work_next)
+                      partial * up_new, partial, worst, work_next, *out["bounds"])
 
 
 def iteration_function(name: str, G: ca.SX, n_qp: int, settings: DasSettings) -> ca.Function:
     """One step as a CasADi function of the packed QP (:func:`pack`) and the state."""
     m, n = G.shape
     qp_in = ca.SX.sym("qp", n_qp)
-    it_in = ca.SX.sym("it", Layout(n).size)
+    it_in = ca.SX.sym("it", Layout(n, settings.polish).size)
     nnz = G.nnz()
     # entries of G that are one expression in the QP (the slack's column of the output
     # rows) are read once, so that their products with the point are shared

@@ -38,20 +38,27 @@ def test_random_instances_in_float64_meet_their_target_and_fewer_steps_flag() ->
     assert few.worst_unflagged_ma <= UNFLAGGED_TARGET_MA["double"]
 
 
-def test_float32_random_instances_are_measured_in_float32() -> None:
-    r = random_instance_stats(60, real="float")
-    # rounding leaves an error, never exactly DAQP's, and on these ill-conditioned
-    # instances (weights up to 1e10, the QP itself built in float32) above issue 28's
-    # 0.05 mA on some: docs/cmpc.md measures 1500 (49 over, up to 107 mA unflagged)
-    assert 0.0 < r.worst_unflagged_ma < 100.0 and r.n == 60
+def test_float32_random_instances_meet_their_target_once_polished() -> None:
+    r = random_instance_stats(400, real="float")
+    # rounding leaves an error, never exactly DAQP's; the steps' own point is off by more
+    # than issue 28's 0.05 mA on about 3 % of these ill-conditioned instances (weights up to
+    # 1e10, the QP itself built in float32), the point put back onto its active rows on none
+    assert r.n == 400 and 0.0 < r.worst_unflagged_ma <= UNFLAGGED_TARGET_MA["float"]
+    assert r.unflagged_over_target == 0
+
+
+def test_without_the_polish_float32_misses_the_target() -> None:
+    r = random_instance_stats(400, real="float", passes=0)
+    assert r.unflagged_over_target > 0 and r.passes == 0
 
 
 def test_flagged_envelope_runs_are_run_again_and_their_moves_measured() -> None:
-    e = envelope_incomplete("hydraulics", n_plants=60, chunk=60, real="float")
+    # 8 steps (the solver before issue 28) leave enough of these 60 plants' QPs unsolved
+    e = envelope_incomplete("hydraulics", n_plants=60, chunk=60, real="float", n_iter=8)
     assert e.runs == 180 and e.runs_incomplete > 0
-    assert e.flagged_samples >= e.runs_incomplete and 0.0 < e.worst_flagged_ma < 10.0
+    assert e.flagged_samples >= e.runs_incomplete and 0.0 < e.worst_flagged_ma < 1000.0
     counted = envelope_incomplete("hydraulics", n_plants=60, chunk=60, real="float",
-                                  errors=False)
+                                  n_iter=8, errors=False)
     assert counted.runs_incomplete == e.runs_incomplete and counted.flagged_samples is None
 
 
