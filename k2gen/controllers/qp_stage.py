@@ -140,6 +140,18 @@ def iteration(name: str, prepared: Prepared, real: str) -> ca.Function:
                                   SOLVER_SETTINGS[real])
 
 
+def sent_point(it: ca.SX, n: int, real: str, passes: int | None = None) -> ca.SX:
+    """The point finish takes from the solver's last state ``it`` (``n`` variables).
+
+    The steps' own point, or where ``real``'s solver polishes, that point put back onto
+    its active rows (:func:`k2gen.symbolic.dual_active_set.polished`). ``passes`` of that
+    instead of the C's is for measuring them (0: the steps' own point).
+    """
+    if passes is None:
+        passes = das.PASSES if SOLVER_SETTINGS[real].polish else 0
+    return das.polished(it, n, passes) if passes else it[:n]
+
+
 def applied_move(it: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float, real: str
                  ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """Whether the solver held, the current it asks for and whether the QP is unsolved.
@@ -148,13 +160,10 @@ def applied_move(it: ca.SX, to_finish: ca.SX, u_hold_ma: ca.SX, u_max_ma: float,
     ``u_hold_ma`` the move held when the solver broke down; ``real`` the C real type. The
     current is before the front end's gate. The third is 1 when the steps ended before the
     solution (status bit QP_INCOMPLETE): the move is then the last iterate's first move
-    clamped into its range and slew bound. Where the solver polishes (float32), the point
-    is first put back onto the last active rows
-    (:func:`k2gen.symbolic.dual_active_set.polished`).
+    clamped into its range and slew bound. The point is :func:`sent_point`'s.
     """
     n = to_finish.shape[0] - 2
-    point = das.polished(it, n) if SOLVER_SETTINGS[real].polish else it[:n]
-    raw = point * to_finish[:n]  # back to full-scale units
+    raw = sent_point(it, n, real) * to_finish[:n]  # back to full-scale units
     # a solver breakdown (a non-finite solution, from a corrupted state) must not reach
     # the valve: the last move is held
     solver_ok = ca.SX(1.0)

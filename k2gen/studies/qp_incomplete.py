@@ -36,7 +36,12 @@ import numpy as np
 from k2gen.actuator.model import LIMITS
 from k2gen.codegen.sx_c import function_c
 from k2gen.controllers.front_end import CARRY_HEAD
-from k2gen.controllers.qp_stage import DEFAULT_HORIZONS, N_ITERATIONS, SOLVER_SETTINGS
+from k2gen.controllers.qp_stage import (
+    DEFAULT_HORIZONS,
+    N_ITERATIONS,
+    SOLVER_SETTINGS,
+    sent_point,
+)
 from k2gen.native.build import BUILD_DIR, COMMON_FLAGS, compiler, strict_flags
 from k2gen.studies.qp_validation import PREFIX, solve_daqp, steps_needed, unpack
 from k2gen.symbolic import dual_active_set as das
@@ -51,15 +56,13 @@ OLD_N_ITERATIONS = 8
 
 
 @cache
-def random_qp_functions(real: str = "double", passes: int | None = None
-                        ) -> tuple[ca.Function, ...]:
-    """The QP of random parameters, its solver start, one solver step, the point finish sends.
+def random_qp_functions(real: str = "double") -> tuple[ca.Function, ca.Function, ca.Function]:
+    """The QP of random parameters, its solver start, one solver step (``real``'s settings).
 
     ``qp(par, wt, lag, acting, drive) -> (H, g, G, h, first move's mA per scaled unit)``,
-    ``start(...) -> (packed, it)``, ``step(packed, it) -> it`` and ``point(it) -> x`` (the
-    last iterate's point, put back onto its active rows where ``real``'s solver polishes:
-    :func:`k2gen.controllers.qp_stage.applied_move`; ``passes`` of that instead of the C's):
-    the unit test's instances (:func:`random_instance`), far from any closed loop.
+    ``start(...) -> (packed, it)``, ``step(packed, it) -> it``: the unit test's instances
+    (:func:`random_instance`), far from any closed loop. :func:`finish_point` gives the
+    point finish sends from the last ``it``.
     """
     h = DEFAULT_HORIZONS
     par, wt = ca.SX.sym("par", 7), ca.SX.sym("wt", 7)
@@ -73,13 +76,8 @@ def random_qp_functions(real: str = "double", passes: int | None = None
     step = das.iteration_function("it", G, packed.shape[0], settings)
     it = das.start(qp.H, Hinv, qp.g, G, hv, G.shape[0] - 1, bounds=settings.polish)
     inputs = [par, wt, lag, acting, drive]
-    it_sym = ca.SX.sym("it", it.shape[0])
-    if passes is None:
-        passes = das.PASSES if settings.polish else 0
-    point = das.polished(it_sym, h.n, passes) if passes else it_sym[:h.n]
     return (ca.Function("qp", inputs, [qp.H, qp.g, G, hv, qp.col_scale[0] * LIMITS.u_max_ma]),
-            ca.Function("start", inputs, [packed, it]), step,
-            ca.Function("point", [it_sym], [point]))
+            ca.Function("start", inputs, [packed, it]), step)
 
 
 def random_instance(rng: np.random.Generator) -> list:
@@ -178,7 +176,7 @@ def random_instance_stats(n: int = 1500, seed: int = 2, n_steps: int = N_ITERATI
     the rounding of the QP's construction, as in the float32 twin. ``passes``: the point's
     polish (:func:`finish_point`), the C's by default.
     """
-    f_qp, f_start, f_step, _ = random_qp_functions(real)
+    f_qp, f_start, f_step = random_qp_functions(real)
     f64_qp = random_qp_functions("double")[0]
     if real == "float":
         qp32, start32 = float32_function(f_qp, "rnd_qp"), float32_function(f_start, "rnd_start")
@@ -294,10 +292,12 @@ def _flagged_error(batch, i: int, n_iter: int) -> float:
 def finish_point(real: str, passes: int | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """The point finish takes from a last iterate, in ``real`` as the C computes it.
 
-    ``passes``: of :func:`k2gen.symbolic.dual_active_set.polished` instead of the C's (0:
-    the steps' own point).
+    :func:`k2gen.controllers.qp_stage.sent_point`; ``passes`` of its polish instead of the
+    C's (0: the steps' own point).
     """
-    point = random_qp_functions(real, passes)[3]
+    n = DEFAULT_HORIZONS.n
+    it = ca.SX.sym("it", das.Layout(n, SOLVER_SETTINGS[real].polish).size)
+    point = ca.Function("point", [it], [sent_point(it, n, real, passes)])
     if real == "float":
         point32 = float32_function(point, f"finish_point{'' if passes is None else passes}")
         return lambda it: point32(it)[0]

@@ -49,8 +49,8 @@ class DasSettings:
 
     ``tol``: a row violated by less counts as satisfied; ``eps``: a smaller curvature of the
     step or dual direction counts as zero; ``polish``: the state also holds the active rows'
-    bounds, so that finish can solve for the minimizer on the last active set directly
-    (:func:`polished`) instead of taking the point the steps reached.
+    bounds, so that finish can put the point back onto them (:func:`polished`) instead of
+    taking the point the steps reached.
     """
 
     tol: float
@@ -106,6 +106,11 @@ class Layout:
     def work_index(self) -> int:
         """Position of ``work``: 1 while a step would change the state, 0 once solved."""
         return self.index("p_rest", P_REST.index("work"))
+
+    def slot_vectors(self, parts: dict[str, list[ca.SX]], part: str) -> list[list[ca.SX]]:
+        """``normals`` or ``h_normals`` of :meth:`split`'s ``parts``, one list per slot."""
+        n = self.n
+        return [parts[part][k * n:(k + 1) * n] for k in range(self.slots)]
 
     def split(self, it: ca.SX) -> dict[str, list[ca.SX]]:
         """The state's parts as lists of scalars."""
@@ -217,9 +222,9 @@ def start(H: ca.SX, Hinv: ca.SX, g: ca.SX, G: ca.SX, h: ca.SX, slack_row: int,
                       1.0, *slot_bounds)
 
 
-#: passes of :func:`polished`: in float32 the first leaves up to 5 mA of the first move on
-#: random instances, three leave 0.03 mA at most (docs/cmpc.md); in exact arithmetic one is
-#: the result and the others change nothing
+#: passes of :func:`polished`: in float32 one leaves up to 5 mA of the first move on
+#: docs/cmpc.md's random instances, three 0.009 mA; in exact arithmetic one is the result and
+#: the others change nothing
 PASSES = 3
 
 
@@ -242,15 +247,18 @@ def polished(it: ca.SX, n: int, passes: int = PASSES) -> ca.SX:
     k_slots = layout.slots
     s = layout.split(it)
     x = s["x"]
-    normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
-    h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
+    normals, h_normals = layout.slot_vectors(s, "normals"), layout.slot_vectors(s, "h_normals")
     M = _active_gram(normals, h_normals, s["active"])
     for _ in range(passes):
         rhs = [_dot(normals[k], x) - s["bounds"][k] for k in range(k_slots)]
-        lam = solve_ldl(M, rhs)
-        x = [x[i] - sum((lam[k] * h_normals[k][i] for k in range(k_slots)), ca.SX(0))
-             for i in range(n)]
+        x = _less(x, solve_ldl(M, rhs), h_normals)
     return ca.vertcat(*x)
+
+
+def _less(v: list[ca.SX], coeffs: list[ca.SX], vectors: list[list[ca.SX]]) -> list[ca.SX]:
+    """``v - sum_k coeffs_k vectors_k`` (``v`` minus ``H^-1 N'`` times the coefficients)."""
+    return [v[i] - sum((c * vec[i] for c, vec in zip(coeffs, vectors, strict=True)), ca.SX(0))
+            for i in range(len(v))]
 
 
 def _active_gram(normals: list[list[ca.SX]], h_normals: list[list[ca.SX]],
@@ -316,8 +324,7 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     k_slots = layout.slots
     s = layout.split(it)
     x, u, active = s["x"], s["u"], s["active"]
-    normals = [s["normals"][k * n:(k + 1) * n] for k in range(k_slots)]
-    h_normals = [s["h_normals"][k * n:(k + 1) * n] for k in range(k_slots)]
+    normals, h_normals = layout.slot_vectors(s, "normals"), layout.slot_vectors(s, "h_normals")
     rest = dict(zip(P_REST, s["p_rest"], strict=True))
     npv, hp, up = s["p_normal"], rest["bound"], rest["mult"]
     # work without a pending or violated row is the start's: that step only finds the row
@@ -331,8 +338,7 @@ def step(Hinv: ca.SX, G: ca.SX, h: ca.SX, it: ca.SX, settings: DasSettings) -> c
     # an empty slot's normal is zero, so is its entry of b
     b = [_dot(normals[k], h_np) for k in range(k_slots)]
     r = solve_ldl(_active_gram(normals, h_normals, active), b)
-    z = [h_np[i] - sum((r[k] * h_normals[k][i] for k in range(k_slots)), ca.SX(0))
-         for i in range(n)]
+    z = _less(h_np, r, h_normals)
     curvature = _dot(z, npv)
 
     eps = settings.eps

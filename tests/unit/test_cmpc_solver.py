@@ -103,7 +103,7 @@ def test_written_out_qp_equals_the_differentiated_horizon_cost() -> None:
 
 
 def _das_functions():
-    f_qp, f_start, f_step, _ = random_qp_functions()
+    f_qp, f_start, f_step = random_qp_functions()
     inputs = f_qp.sx_in()
     return (ca.Function("qp4", inputs, f_qp.call(inputs)[:4]), f_start, f_step)
 
