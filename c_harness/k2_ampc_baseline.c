@@ -157,6 +157,7 @@ static int calib_ok(const K2B(_calib) *c)
            (c->switch_ratio > (real)0 && c->switch_ratio <= (real)1) &&
            (c->bias_gain >= (real)0 && c->bias_gain <= (real)1) &&
            (c->ref_pole >= (real)0 && c->ref_pole < (real)1) &&
+           (c->ref_pole_gain_ref >= (real)0 && c->ref_pole_gain_ref <= (real)1) &&
            (c->move_weight >= (real)0 && c->move_weight <= (real)1) &&
            (c->r_open_bar >= (real)0 && c->r_open_bar <= (real)0.1 * P_MAX) &&
            (c->p_meas_min_bar >= -P_MAX && c->p_meas_min_bar <= (real)0) &&
@@ -305,6 +306,7 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
         const real lp = lag[sel % N_LAGS];
         real pp = p, ii = cur[sel % (N_DELAYS * N_LAGS)];
         real free_p, free_i, forced_p = (real)0, forced_i = (real)0, target, u_free;
+        real share = (real)1, traj;
         local_t ln;
         int j;
         for (j = 0; j < ds; j++) {
@@ -321,7 +323,12 @@ static void law_step(K2B(_state) *s, const K2B(_calib) *c, int cal_ok, real p_me
             free_p = ln.pole * free_p + ln.gain * (free_i - ln.dz) + bias;
             forced_p = ln.pole * forced_p + ln.gain * forced_i;
         }
-        target = r - c->ref_pole * c->ref_pole * c->ref_pole * (r - pp);
+        /* below ref_pole_gain_ref the trajectory closes the error more slowly */
+        if (c->ref_pole_gain_ref > (real)0 && ln.gain < c->ref_pole_gain_ref) {
+            share = ln.gain / c->ref_pole_gain_ref;
+        }
+        traj = (real)1 - ((real)1 - c->ref_pole) * share;
+        target = r - traj * traj * traj * (r - pp);
         u_free = (forced_p * (target - free_p) + c->move_weight * past[0]) /
                  (forced_p * forced_p + c->move_weight);
         u = clampr(u_free, (real)0, U_MAX);

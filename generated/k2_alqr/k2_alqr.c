@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_alqr_prepare:(x[52],calib[37],calib_ok,p_meas,p_ref)->(carry[53],iterate[10]) SXFunction */
+/* k2_alqr_prepare:(x[53],calib[38],calib_ok,p_meas,p_ref)->(carry[54],iterate[10]) SXFunction */
 static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *const *res)
 {
   k2_alqr_real a000;
@@ -113,12 +113,12 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   bool b026;
   bool b027;
   bool b028;
-  a000 = arg[1][32];
+  a000 = arg[1][33];
   a001 = arg[3][0];
-  a002 = arg[1][33];
+  a002 = arg[1][34];
   b000 = ((a000 <= a001) && (a001 <= a002));
   res[0][0] = (b000 ? 1.0 : 0.0);
-  res[0][15] = (b000 ? 1.0 : 0.0);
+  res[0][16] = (b000 ? 1.0 : 0.0);
   res[1][1] = 0.0;
   res[1][8] = 0.0;
   a002 = arg[4][0];
@@ -129,7 +129,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a000 = ((42.0 < a002) ? 42.0 : a000) + 0.0;
   a000 = (b001 ? a002 : a000) + 0.0;
   res[0][2] = a000;
-  res[0][14] = a000;
+  res[0][15] = a000;
   a002 = arg[0][5];
   a002 = (b000 ? 1.0 : 0.0) * a002;
   a003 = arg[0][6];
@@ -194,7 +194,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a032 = arg[0][10];
   a033 = a031 * a032;
   a033 = a030 + a033;
-  res[0][28] = a033;
+  res[0][29] = a033;
   b006 = (1.0 <= a029);
   a029 = arg[1][21];
   a030 = arg[0][21];
@@ -202,14 +202,14 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a034 = 1.0 - a029;
   a035 = a034 * a032;
   a035 = a030 + a035;
-  res[0][27] = a035;
+  res[0][28] = a035;
   a030 = arg[1][20];
   a036 = arg[0][20];
   a036 = a030 * a036;
   a037 = 1.0 - a030;
   a032 = a037 * a032;
   a032 = a036 + a032;
-  res[0][26] = a032;
+  res[0][27] = a032;
   a036 = (b006 ? a035 : a032) + 0.0;
   a036 = (b005 ? a033 : a036) + 0.0;
   a038 = arg[0][19];
@@ -217,17 +217,17 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a039 = arg[0][9];
   a040 = a031 * a039;
   a040 = a038 + a040;
-  res[0][25] = a040;
+  res[0][26] = a040;
   a038 = arg[0][18];
   a038 = a029 * a038;
   a041 = a034 * a039;
   a041 = a038 + a041;
-  res[0][24] = a041;
+  res[0][25] = a041;
   a038 = arg[0][17];
   a038 = a030 * a038;
   a042 = a037 * a039;
   a042 = a038 + a042;
-  res[0][23] = a042;
+  res[0][24] = a042;
   a038 = (b006 ? a041 : a042) + 0.0;
   a038 = (b005 ? a040 : a038) + 0.0;
   a043 = arg[0][16];
@@ -235,17 +235,17 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a044 = arg[0][8];
   a045 = a031 * a044;
   a045 = a043 + a045;
-  res[0][22] = a045;
+  res[0][23] = a045;
   a043 = arg[0][15];
   a043 = a029 * a043;
   a046 = a034 * a044;
   a046 = a043 + a046;
-  res[0][21] = a046;
+  res[0][22] = a046;
   a043 = arg[0][14];
   a043 = a030 * a043;
   a047 = a037 * a044;
   a047 = a043 + a047;
-  res[0][20] = a047;
+  res[0][21] = a047;
   a043 = (b006 ? a046 : a047) + 0.0;
   a043 = (b005 ? a045 : a043) + 0.0;
   a048 = arg[0][13];
@@ -253,17 +253,17 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a049 = arg[0][7];
   a031 = a031 * a049;
   a031 = a048 + a031;
-  res[0][19] = a031;
+  res[0][20] = a031;
   a048 = arg[0][12];
   a048 = a029 * a048;
   a034 = a034 * a049;
   a034 = a048 + a034;
-  res[0][18] = a034;
+  res[0][19] = a034;
   a048 = arg[0][11];
   a048 = a030 * a048;
   a037 = a037 * a049;
   a037 = a048 + a037;
-  res[0][17] = a037;
+  res[0][18] = a037;
   a048 = (b006 ? a034 : a037) + 0.0;
   a048 = (b005 ? a031 : a048) + 0.0;
   a048 = (b003 ? a043 : a048) + 0.0;
@@ -312,7 +312,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a024 = a002 * a024;
   a024 = a024 * a024;
   a024 = a052 + a024;
-  res[0][52] = a024;
+  res[0][53] = a024;
   a052 = arg[0][45];
   a052 = a051 * a052;
   a055 = a035 - a050;
@@ -324,7 +324,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a055 = a002 * a055;
   a055 = a055 * a055;
   a055 = a052 + a055;
-  res[0][51] = a055;
+  res[0][52] = a055;
   a052 = arg[0][44];
   a052 = a051 * a052;
   a014 = a032 - a050;
@@ -336,7 +336,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a014 = a002 * a014;
   a014 = a014 * a014;
   a014 = a052 + a014;
-  res[0][50] = a014;
+  res[0][51] = a014;
   a052 = arg[0][43];
   a052 = a051 * a052;
   a057 = a040 - a050;
@@ -348,7 +348,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a057 = a002 * a057;
   a057 = a057 * a057;
   a057 = a052 + a057;
-  res[0][49] = a057;
+  res[0][50] = a057;
   a052 = arg[0][42];
   a052 = a051 * a052;
   a058 = a041 - a050;
@@ -360,7 +360,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a058 = a002 * a058;
   a058 = a058 * a058;
   a058 = a052 + a058;
-  res[0][48] = a058;
+  res[0][49] = a058;
   a052 = arg[0][41];
   a052 = a051 * a052;
   a059 = a042 - a050;
@@ -372,7 +372,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a059 = a002 * a059;
   a059 = a059 * a059;
   a059 = a052 + a059;
-  res[0][47] = a059;
+  res[0][48] = a059;
   a052 = arg[0][40];
   a052 = a051 * a052;
   a060 = a045 - a050;
@@ -384,7 +384,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a060 = a002 * a060;
   a060 = a060 * a060;
   a060 = a052 + a060;
-  res[0][46] = a060;
+  res[0][47] = a060;
   a052 = arg[0][39];
   a052 = a051 * a052;
   a061 = a046 - a050;
@@ -396,7 +396,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a061 = a002 * a061;
   a061 = a061 * a061;
   a061 = a052 + a061;
-  res[0][45] = a061;
+  res[0][46] = a061;
   a052 = arg[0][38];
   a052 = a051 * a052;
   a062 = a047 - a050;
@@ -408,7 +408,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a062 = a002 * a062;
   a062 = a062 * a062;
   a062 = a052 + a062;
-  res[0][44] = a062;
+  res[0][45] = a062;
   a052 = arg[0][37];
   a052 = a051 * a052;
   a063 = a031 - a050;
@@ -420,7 +420,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a063 = a002 * a063;
   a063 = a063 * a063;
   a063 = a052 + a063;
-  res[0][43] = a063;
+  res[0][44] = a063;
   a052 = arg[0][36];
   a052 = a051 * a052;
   a064 = a034 - a050;
@@ -432,7 +432,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a064 = a002 * a064;
   a064 = a064 * a064;
   a064 = a052 + a064;
-  res[0][42] = a064;
+  res[0][43] = a064;
   a052 = arg[0][35];
   a052 = a051 * a052;
   a050 = a037 - a050;
@@ -444,7 +444,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a050 = a002 * a050;
   a050 = a050 * a050;
   a050 = a052 + a050;
-  res[0][41] = a050;
+  res[0][42] = a050;
   a052 = arg[0][34];
   a052 = a051 * a052;
   a054 = 1.0 - a054;
@@ -464,7 +464,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a026 = a002 * a026;
   a026 = a026 * a026;
   a026 = a052 + a026;
-  res[0][40] = a026;
+  res[0][41] = a026;
   a052 = arg[0][33];
   a052 = a051 * a052;
   a054 = a035 - a043;
@@ -476,7 +476,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a054 = a002 * a054;
   a054 = a054 * a054;
   a054 = a052 + a054;
-  res[0][39] = a054;
+  res[0][40] = a054;
   a052 = arg[0][32];
   a052 = a051 * a052;
   a056 = a032 - a043;
@@ -488,7 +488,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a056 = a002 * a056;
   a056 = a056 * a056;
   a056 = a052 + a056;
-  res[0][38] = a056;
+  res[0][39] = a056;
   a052 = arg[0][31];
   a052 = a051 * a052;
   a023 = a040 - a043;
@@ -500,7 +500,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a023 = a002 * a023;
   a023 = a023 * a023;
   a023 = a052 + a023;
-  res[0][37] = a023;
+  res[0][38] = a023;
   a052 = arg[0][30];
   a052 = a051 * a052;
   a065 = a041 - a043;
@@ -512,7 +512,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a065 = a002 * a065;
   a065 = a065 * a065;
   a065 = a052 + a065;
-  res[0][36] = a065;
+  res[0][37] = a065;
   a052 = arg[0][29];
   a052 = a051 * a052;
   a066 = a042 - a043;
@@ -524,7 +524,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a066 = a002 * a066;
   a066 = a066 * a066;
   a066 = a052 + a066;
-  res[0][35] = a066;
+  res[0][36] = a066;
   a052 = arg[0][28];
   a052 = a051 * a052;
   a067 = a045 - a043;
@@ -536,7 +536,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a067 = a002 * a067;
   a067 = a067 * a067;
   a067 = a052 + a067;
-  res[0][34] = a067;
+  res[0][35] = a067;
   a052 = arg[0][27];
   a052 = a051 * a052;
   a068 = a046 - a043;
@@ -548,7 +548,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a068 = a002 * a068;
   a068 = a068 * a068;
   a068 = a052 + a068;
-  res[0][33] = a068;
+  res[0][34] = a068;
   a052 = arg[0][26];
   a052 = a051 * a052;
   a069 = a047 - a043;
@@ -560,7 +560,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a069 = a002 * a069;
   a069 = a069 * a069;
   a069 = a052 + a069;
-  res[0][32] = a069;
+  res[0][33] = a069;
   a052 = arg[0][25];
   a052 = a051 * a052;
   a070 = a031 - a043;
@@ -572,7 +572,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a070 = a002 * a070;
   a070 = a070 * a070;
   a070 = a052 + a070;
-  res[0][31] = a070;
+  res[0][32] = a070;
   a052 = arg[0][24];
   a052 = a051 * a052;
   a071 = a034 - a043;
@@ -584,7 +584,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a071 = a002 * a071;
   a071 = a071 * a071;
   a071 = a052 + a071;
-  res[0][30] = a071;
+  res[0][31] = a071;
   a052 = arg[0][23];
   a052 = a051 * a052;
   a051 = a037 - a043;
@@ -596,7 +596,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a051 = a002 * a051;
   a051 = a051 * a051;
   a051 = a052 + a051;
-  res[0][29] = a051;
+  res[0][30] = a051;
   b000 = (a071 < a051);
   a052 = (b000 ? a071 : a051) + 0.0;
   b007 = (a070 < a052);
@@ -694,7 +694,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a053 = (b027 ? 22.0 : a053) + 0.0;
   a053 = (b028 ? 23.0 : a053) + 0.0;
   a003 = ((a052 < a051) ? a053 : a003) + 0.0;
-  res[0][16] = a003;
+  res[0][17] = a003;
   b028 = (12.0 <= a003);
   a004 = b028 ? a004 : 0.0;
   b027 = (!b028);
@@ -709,7 +709,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a003 = 1.0 - a003;
   a003 = a003 * a048;
   a003 = a001 - a003;
-  res[0][12] = a003;
+  res[0][13] = a003;
   a006 = b028 ? a006 : 0.0;
   a051 = b027 ? 1000000.0 : 0.0;
   a006 = a006 + a051;
@@ -768,7 +768,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a069 = ((a001 <= a069) || (a069 != a069)) ? a001 : a069;
   a010 = ((a066 != 0.0) ? a069 : a010) + 0.0;
   a010 = (a056 == 0.0) ? a010 : 0.0;
-  res[0][10] = a010;
+  res[0][11] = a010;
   a015 = a015 + a010;
   a015 = a015 * a003;
   a019 = b028 ? a019 : 0.0;
@@ -795,7 +795,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a027 = ((a012 <= a027) || (a027 != a027)) ? a012 : a027;
   a021 = ((a066 != 0.0) ? a027 : a021) + 0.0;
   a021 = ((a056 != 0.0) ? 1.0 : a021) + 0.0;
-  res[0][11] = a021;
+  res[0][12] = a021;
   a025 = a025 * a021;
   a056 = (b024 ? 1.0 : 0.0) + (b025 ? 1.0 : 0.0);
   a056 = a056 + (b026 ? 1.0 : 0.0);
@@ -846,7 +846,7 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a048 = a015 * a048;
   a048 = a018 + a048;
   a018 = ((a013 != 0.0) ? a048 : a018) + 0.0;
-  res[0][13] = a018;
+  res[0][14] = a018;
   a011 = a011 + a018;
   a003 = (b024 ? a011 : a003) + 0.0;
   a011 = a003 - a006;
@@ -937,14 +937,21 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a010 = a009 + a010;
   res[0][4] = a010;
   res[1][0] = a010;
-  a003 = a003 - a000;
-  a003 = a003 / 42.0;
-  res[0][6] = a003;
+  a009 = arg[1][31];
   a069 = a006 * a069;
   a069 = a019 + a069;
   a020 = a008 * a020;
   a020 = a069 + a020;
   a021 = a020 * a021;
+  a020 = (a009 >= 1e-12) ? a009 : 1e-12;
+  a020 = a021 / a020;
+  a020 = (a020 <= 1.0) ? a020 : 1.0;
+  a020 = ((0.0 < a009) ? a020 : 1.0) + 0.0;
+  a020 = a020 * a020;
+  res[0][6] = a020;
+  a003 = a003 - a000;
+  a003 = a003 / 42.0;
+  res[0][7] = a003;
   a037 = (b026 ? a049 : a037) + 0.0;
   a032 = a006 * a032;
   a032 = a036 + a032;
@@ -955,21 +962,23 @@ static void k2_alqr_casadi_f0(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a018 = a000 - a018;
   a018 = a018 / a021;
   a018 = a038 + a018;
-  res[0][8] = a018;
+  res[0][9] = a018;
   a018 = a037 - a018;
   a018 = a021 * a018;
   a018 = a018 / 42.0;
-  res[0][7] = a018;
+  res[0][8] = a018;
   a021 = 42.0 / a021;
-  res[0][9] = a021;
+  res[0][10] = a021;
   a042 = a042 * a042;
   res[1][4] = a042;
   res[1][5] = a042;
   res[1][6] = a042;
   a042 = arg[1][29];
+  a042 = a042 * a020;
   res[1][7] = a042;
   a042 = arg[1][30];
-  res[1][9] = a042;
+  a020 = a042 * a020;
+  res[1][9] = a020;
 }
 
 /* k2_alqr_iterate:(it[10])->(it_next[10]) SXFunction */
@@ -1127,7 +1136,7 @@ static void k2_alqr_casadi_f1(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[0][9] = a011;
 }
 
-/* k2_alqr_finish:(x[52],carry[53],it[10],calib[37],calib_ok)->(x_next[52],u,status,pred_error) SXFunction */
+/* k2_alqr_finish:(x[53],carry[54],it[10],calib[38],calib_ok)->(x_next[53],u,status,pred_error) SXFunction */
 static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *const *res)
 {
   k2_alqr_real a000;
@@ -1153,26 +1162,26 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   k2_alqr_real a020;
   bool b000;
   bool b001;
-  a000 = arg[1][10];
-  res[0][0] = a000;
   a000 = arg[1][11];
-  res[0][1] = a000;
+  res[0][0] = a000;
   a000 = arg[1][12];
-  res[0][2] = a000;
+  res[0][1] = a000;
   a000 = arg[1][13];
-  res[0][3] = a000;
+  res[0][2] = a000;
   a000 = arg[1][14];
-  res[0][4] = a000;
+  res[0][3] = a000;
   a000 = arg[1][15];
-  res[0][5] = a000;
+  res[0][4] = a000;
   a000 = arg[1][16];
+  res[0][5] = a000;
+  a000 = arg[1][17];
   res[0][6] = a000;
   a000 = arg[4][0];
-  a001 = arg[3][31];
+  a001 = arg[3][32];
   a002 = arg[1][2];
   a002 = a000 * ((a001 < a002) ? 1.0 : 0.0);
-  a001 = arg[1][8];
-  a003 = arg[1][9];
+  a001 = arg[1][9];
+  a003 = arg[1][10];
   a004 = arg[1][5];
   a005 = 1.0 - a004;
   a006 = arg[2][7];
@@ -1257,7 +1266,7 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a017 = a015 + a017;
   a017 = a017 + 1.0;
   a014 = a014 / a017;
-  a015 = arg[1][6];
+  a015 = arg[1][7];
   a015 = a014 * a015;
   a014 = a011 * a004;
   a007 = a016 * a004;
@@ -1268,7 +1277,7 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a020 = a005 * a020;
   a020 = a014 + a020;
   a017 = a020 / a017;
-  a020 = arg[1][7];
+  a020 = arg[1][8];
   a020 = a017 * a020;
   a020 = a015 + a020;
   a020 = a003 * a020;
@@ -1286,77 +1295,77 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a001 = arg[0][9];
   res[0][9] = a020;
   res[0][10] = a001;
-  a001 = arg[1][17];
-  res[0][11] = a001;
   a001 = arg[1][18];
-  res[0][12] = a001;
+  res[0][11] = a001;
   a001 = arg[1][19];
-  res[0][13] = a001;
+  res[0][12] = a001;
   a001 = arg[1][20];
-  res[0][14] = a001;
+  res[0][13] = a001;
   a001 = arg[1][21];
-  res[0][15] = a001;
+  res[0][14] = a001;
   a001 = arg[1][22];
-  res[0][16] = a001;
+  res[0][15] = a001;
   a001 = arg[1][23];
-  res[0][17] = a001;
+  res[0][16] = a001;
   a001 = arg[1][24];
-  res[0][18] = a001;
+  res[0][17] = a001;
   a001 = arg[1][25];
-  res[0][19] = a001;
+  res[0][18] = a001;
   a001 = arg[1][26];
-  res[0][20] = a001;
+  res[0][19] = a001;
   a001 = arg[1][27];
-  res[0][21] = a001;
+  res[0][20] = a001;
   a001 = arg[1][28];
-  res[0][22] = a001;
+  res[0][21] = a001;
   a001 = arg[1][29];
-  res[0][23] = a001;
+  res[0][22] = a001;
   a001 = arg[1][30];
-  res[0][24] = a001;
+  res[0][23] = a001;
   a001 = arg[1][31];
-  res[0][25] = a001;
+  res[0][24] = a001;
   a001 = arg[1][32];
-  res[0][26] = a001;
+  res[0][25] = a001;
   a001 = arg[1][33];
-  res[0][27] = a001;
+  res[0][26] = a001;
   a001 = arg[1][34];
-  res[0][28] = a001;
+  res[0][27] = a001;
   a001 = arg[1][35];
-  res[0][29] = a001;
+  res[0][28] = a001;
   a001 = arg[1][36];
-  res[0][30] = a001;
+  res[0][29] = a001;
   a001 = arg[1][37];
-  res[0][31] = a001;
+  res[0][30] = a001;
   a001 = arg[1][38];
-  res[0][32] = a001;
+  res[0][31] = a001;
   a001 = arg[1][39];
-  res[0][33] = a001;
+  res[0][32] = a001;
   a001 = arg[1][40];
-  res[0][34] = a001;
+  res[0][33] = a001;
   a001 = arg[1][41];
-  res[0][35] = a001;
+  res[0][34] = a001;
   a001 = arg[1][42];
-  res[0][36] = a001;
+  res[0][35] = a001;
   a001 = arg[1][43];
-  res[0][37] = a001;
+  res[0][36] = a001;
   a001 = arg[1][44];
-  res[0][38] = a001;
+  res[0][37] = a001;
   a001 = arg[1][45];
-  res[0][39] = a001;
+  res[0][38] = a001;
   a001 = arg[1][46];
-  res[0][40] = a001;
+  res[0][39] = a001;
   a001 = arg[1][47];
-  res[0][41] = a001;
+  res[0][40] = a001;
   a001 = arg[1][48];
-  res[0][42] = a001;
+  res[0][41] = a001;
   a001 = arg[1][49];
-  res[0][43] = a001;
+  res[0][42] = a001;
   a001 = arg[1][50];
-  res[0][44] = a001;
+  res[0][43] = a001;
   a001 = arg[1][51];
-  res[0][45] = a001;
+  res[0][44] = a001;
   a001 = arg[1][52];
+  res[0][45] = a001;
+  a001 = arg[1][53];
   res[0][46] = a001;
   a001 = a000 * (b000 ? 1.0 : 0.0);
   b001 = (a000 == 0.0);
@@ -1375,22 +1384,26 @@ static void k2_alqr_casadi_f2(const k2_alqr_real *const *arg, k2_alqr_real *cons
   a013 = arg[0][51];
   a013 = ((a000 != 0.0) ? a004 : a013) + 0.0;
   res[0][51] = a013;
-  a013 = arg[1][0];
-  a013 = 263.0 - a013;
-  a004 = arg[1][1];
-  a004 = 2.0 * a004;
-  a004 = a013 - a004;
-  a013 = 4.0 * a000;
+  a013 = arg[1][6];
+  a004 = arg[0][52];
+  a004 = ((a000 != 0.0) ? a013 : a004) + 0.0;
+  res[0][52] = a004;
+  a004 = arg[1][0];
+  a004 = 263.0 - a004;
+  a013 = arg[1][1];
+  a013 = 2.0 * a013;
   a013 = a004 - a013;
+  a004 = 4.0 * a000;
+  a004 = a013 - a004;
   a000 = ((a000 != 0.0) ? (b000 ? 1.0 : 0.0) : 1.0) + 0.0;
   a000 = 256.0 * a000;
-  a000 = a013 - a000;
+  a000 = a004 - a000;
   res[2][0] = a000;
   a000 = arg[1][3];
   res[3][0] = a000;
 }
 
-/* k2_alqr_casadi_init:(calib[37])->(x0[52]) SXFunction */
+/* k2_alqr_casadi_init:(calib[38])->(x0[53]) SXFunction */
 static void k2_alqr_casadi_f3(const k2_alqr_real *const *arg, k2_alqr_real *const *res)
 {
   (void)arg;
@@ -1444,6 +1457,7 @@ static void k2_alqr_casadi_f3(const k2_alqr_real *const *arg, k2_alqr_real *cons
   res[0][49] = 0.0;
   res[0][50] = 0.0;
   res[0][51] = 0.0;
+  res[0][52] = 0.0;
   res[0][1] = 1.0;
   res[0][6] = 23.0;
 }
@@ -1482,12 +1496,13 @@ static void k2_alqr_casadi_f3(const k2_alqr_real *const *arg, k2_alqr_real *cons
 #define K2_ALQR_C_BIAS_GAIN 28
 #define K2_ALQR_C_Q_X 29
 #define K2_ALQR_C_Q_I 30
-#define K2_ALQR_C_R_OPEN_BAR 31
-#define K2_ALQR_C_P_MEAS_MIN_BAR 32
-#define K2_ALQR_C_P_MEAS_MAX_BAR 33
-#define K2_ALQR_C_CALIB_HOLD_S 34
-#define K2_ALQR_C_SAFE_RAMP_MA_PER_S 35
-#define K2_ALQR_C_RESTART_S 36
+#define K2_ALQR_C_Q_GAIN_REF 31
+#define K2_ALQR_C_R_OPEN_BAR 32
+#define K2_ALQR_C_P_MEAS_MIN_BAR 33
+#define K2_ALQR_C_P_MEAS_MAX_BAR 34
+#define K2_ALQR_C_CALIB_HOLD_S 35
+#define K2_ALQR_C_SAFE_RAMP_MA_PER_S 36
+#define K2_ALQR_C_RESTART_S 37
 
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
@@ -1555,6 +1570,8 @@ static k2_alqr_real k2_alqr_calib_ok(const k2_alqr_real *c)
             (c[K2_ALQR_C_Q_X] <= 1000000.0) &&
             (c[K2_ALQR_C_Q_I] >= 0.0) &&
             (c[K2_ALQR_C_Q_I] <= 1000000.0) &&
+            (c[K2_ALQR_C_Q_GAIN_REF] >= 0.0) &&
+            (c[K2_ALQR_C_Q_GAIN_REF] <= 1.0) &&
             (c[K2_ALQR_C_R_OPEN_BAR] >= 0.0) &&
             (c[K2_ALQR_C_R_OPEN_BAR] <= 4.2) &&
             (c[K2_ALQR_C_P_MEAS_MIN_BAR] >= -42.0) &&
@@ -1610,6 +1627,7 @@ static void k2_alqr_read_calib(k2_alqr_real *to, const k2_alqr_calib *from)
     to[K2_ALQR_C_BIAS_GAIN] = from->bias_gain;
     to[K2_ALQR_C_Q_X] = from->q_x;
     to[K2_ALQR_C_Q_I] = from->q_i;
+    to[K2_ALQR_C_Q_GAIN_REF] = from->q_gain_ref;
     to[K2_ALQR_C_R_OPEN_BAR] = from->r_open_bar;
     to[K2_ALQR_C_P_MEAS_MIN_BAR] = from->p_meas_min_bar;
     to[K2_ALQR_C_P_MEAS_MAX_BAR] = from->p_meas_max_bar;
@@ -1634,7 +1652,7 @@ static void k2_alqr_reset(k2_alqr_state *s, const k2_alqr_real *cal)
  * near the largest real (a broken state too) can make */
 static int k2_alqr_state_ok(const k2_alqr_state *s)
 {
-    const k2_alqr_real sum = s->x[0] + s->x[1] + s->x[2] + s->x[3] + s->x[4] + s->x[5] + s->x[6] + s->x[7] + s->x[8] + s->x[9] + s->x[10] + s->x[11] + s->x[12] + s->x[13] + s->x[14] + s->x[15] + s->x[16] + s->x[17] + s->x[18] + s->x[19] + s->x[20] + s->x[21] + s->x[22] + s->x[23] + s->x[24] + s->x[25] + s->x[26] + s->x[27] + s->x[28] + s->x[29] + s->x[30] + s->x[31] + s->x[32] + s->x[33] + s->x[34] + s->x[35] + s->x[36] + s->x[37] + s->x[38] + s->x[39] + s->x[40] + s->x[41] + s->x[42] + s->x[43] + s->x[44] + s->x[45] + s->x[46] + s->x[47] + s->x[48] + s->x[49] + s->x[50] + s->x[51];
+    const k2_alqr_real sum = s->x[0] + s->x[1] + s->x[2] + s->x[3] + s->x[4] + s->x[5] + s->x[6] + s->x[7] + s->x[8] + s->x[9] + s->x[10] + s->x[11] + s->x[12] + s->x[13] + s->x[14] + s->x[15] + s->x[16] + s->x[17] + s->x[18] + s->x[19] + s->x[20] + s->x[21] + s->x[22] + s->x[23] + s->x[24] + s->x[25] + s->x[26] + s->x[27] + s->x[28] + s->x[29] + s->x[30] + s->x[31] + s->x[32] + s->x[33] + s->x[34] + s->x[35] + s->x[36] + s->x[37] + s->x[38] + s->x[39] + s->x[40] + s->x[41] + s->x[42] + s->x[43] + s->x[44] + s->x[45] + s->x[46] + s->x[47] + s->x[48] + s->x[49] + s->x[50] + s->x[51] + s->x[52];
     return ((sum - sum) == 0.0) && (s->u_sent >= 0.0) && (s->u_sent <= 1000.0) &&
            (s->x[K2_ALQR_X_GAIN_FACTOR] >= 0.0) &&
            (s->x[K2_ALQR_X_PREV_VALID] >= 0.0) && (s->x[K2_ALQR_X_PREV_VALID] <= 1.0) &&

@@ -84,6 +84,7 @@ typedef struct {
     k2_alqr_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
     k2_alqr_real q_x; /* -, 0.0 < q_x <= 1000000.0: pressure weight Q_x (5.5), against a weight of 1 on the pressure a move drives per sample (both in bar) */
     k2_alqr_real q_i; /* -, 0.0 <= q_i <= 1000000.0: weight of the lagged current's deviation from the steady state, in the pressure it drives per sample: damps the current lag */
+    k2_alqr_real q_gain_ref; /* bar/mA, 0.0 <= q_gain_ref <= 1.0: below this valve gain g both weights shrink by (g / q_gain_ref)^2 (0: the same weights at every gain) */
     k2_alqr_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed (0 mA) */
     k2_alqr_real p_meas_min_bar; /* bar, -42.0 <= p_meas_min_bar <= 0.0: plausible measurement: lowest */
     k2_alqr_real p_meas_max_bar; /* bar, 21.0 <= p_meas_max_bar <= 84.0: plausible measurement: highest */
@@ -93,8 +94,8 @@ typedef struct {
 } k2_alqr_calib;
 
 /* Persistent memory of one controller instance: x[K2_ALQR_X_...] */
-#define K2_ALQR_NX 52
-#define K2_ALQR_NCALIB 37 /* the fields of k2_alqr_calib */
+#define K2_ALQR_NX 53
+#define K2_ALQR_NCALIB 38 /* the fields of k2_alqr_calib */
 #define K2_ALQR_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_ALQR_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_ALQR_X_P_PREV 2 /* bar: pressure used at the previous sample */
@@ -147,11 +148,12 @@ typedef struct {
 #define K2_ALQR_X_RIC_S_22 49 /* -: Riccati solution, current entry */
 #define K2_ALQR_X_LQR_POLE 50 /* -: pole of the model the Riccati solution is for */
 #define K2_ALQR_X_LQR_LAG_POLE 51 /* -: current-lag pole of the model the solution is for */
+#define K2_ALQR_X_LQR_Q_FACTOR 52 /* -: (g / q_gain_ref)^2 (at most 1) the state weights were scaled by for the solution */
 typedef struct {
     k2_alqr_real x[K2_ALQR_NX];
     /* the solver's work arrays: rewritten every step, kept here so that the step needs
      * little stack and stays reentrant */
-    k2_alqr_real carry[53];
+    k2_alqr_real carry[54];
     k2_alqr_real iterate[2][10];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
      * and valid, the other receives the next read; a torn write is never used. A slot

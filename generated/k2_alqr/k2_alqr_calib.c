@@ -41,6 +41,7 @@ const k2_alqr_calib k2_alqr_calib_default = {
     0.04, /* bias_gain */
     0.7, /* q_x */
     4.0, /* q_i */
+    0.002, /* q_gain_ref */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */
     46.2, /* p_meas_max_bar */

@@ -41,6 +41,7 @@ const k2_alqr_f32_calib k2_alqr_f32_calib_default = {
     4.0e-02f, /* bias_gain */
     7.0e-01f, /* q_x */
     4.0e+00f, /* q_i */
+    2.0e-03f, /* q_gain_ref */
     0.0e+00f, /* r_open_bar */
     -2.1e+00f, /* p_meas_min_bar */
     4.62e+01f, /* p_meas_max_bar */

@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_casadi_step:(x[47],calib[37],calib_ok,p_meas,p_ref)->(x_next[47],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_casadi_step:(x[47],calib[38],calib_ok,p_meas,p_ref)->(x_next[47],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_casadi_f0(const k2_ampc_real *const *arg, k2_ampc_real *const *res)
 {
   k2_ampc_real a000;
@@ -115,9 +115,9 @@ static void k2_ampc_casadi_f0(const k2_ampc_real *const *arg, k2_ampc_real *cons
   bool b029;
   a000 = arg[0][6];
   b000 = (12.0 <= a000);
-  a001 = arg[1][32];
+  a001 = arg[1][33];
   a002 = arg[3][0];
-  a003 = arg[1][33];
+  a003 = arg[1][34];
   b001 = ((a001 <= a002) && (a002 <= a003));
   a003 = arg[0][5];
   res[0][5] = (b001 ? 1.0 : 0.0);
@@ -748,7 +748,7 @@ static void k2_ampc_casadi_f0(const k2_ampc_real *const *arg, k2_ampc_real *cons
   a004 = ((42.0 < a002) ? 42.0 : a004) + 0.0;
   a004 = (b000 ? a002 : a004) + 0.0;
   res[0][4] = a004;
-  a002 = arg[1][31];
+  a002 = arg[1][32];
   a002 = a001 * ((a002 < a004) ? 1.0 : 0.0);
   a005 = b029 ? a005 : 0.0;
   b028 = (!b029);
@@ -948,11 +948,19 @@ static void k2_ampc_casadi_f0(const k2_ampc_real *const *arg, k2_ampc_real *cons
   a043 = a022 * a043;
   a043 = a020 + a043;
   a020 = arg[1][29];
-  a051 = a020 * a020;
-  a051 = a020 * a051;
-  a020 = a004 - a052;
-  a020 = a051 * a020;
-  a020 = a004 - a020;
+  a020 = 1.0 - a020;
+  a051 = arg[1][30];
+  a021 = (a051 >= 1e-12) ? a051 : 1e-12;
+  a021 = a022 / a021;
+  a021 = (a021 <= 1.0) ? a021 : 1.0;
+  a021 = ((0.0 < a051) ? a021 : 1.0) + 0.0;
+  a021 = a020 * a021;
+  a021 = 1.0 - a021;
+  a020 = a021 * a021;
+  a020 = a021 * a020;
+  a021 = a004 - a052;
+  a021 = a020 * a021;
+  a021 = a004 - a021;
   a052 = a011 * a052;
   a038 = (b027 ? a055 : a038) + 0.0;
   a038 = a031 * a038;
@@ -976,22 +984,22 @@ static void k2_ampc_casadi_f0(const k2_ampc_real *const *arg, k2_ampc_real *cons
   a039 = a022 * a039;
   a039 = a052 + a039;
   a019 = a039 + a019;
-  a019 = a020 - a019;
+  a019 = a021 - a019;
   a019 = a043 * a019;
-  a020 = arg[1][30];
-  a050 = a020 * a050;
+  a021 = arg[1][31];
+  a050 = a021 * a050;
   a050 = a019 + a050;
   a043 = a043 * a043;
-  a020 = a043 + a020;
-  a020 = a050 / a020;
-  a020 = (a020 >= 0.0) ? a020 : 0.0;
-  a020 = (a020 <= 1000.0) ? a020 : 1000.0;
-  a020 = (a002 != 0.0) ? a020 : 0.0;
-  res[0][7] = a020;
-  res[1][0] = a020;
-  a020 = 7.0 - (b001 ? 1.0 : 0.0);
+  a021 = a043 + a021;
+  a021 = a050 / a021;
+  a021 = (a021 >= 0.0) ? a021 : 0.0;
+  a021 = (a021 <= 1000.0) ? a021 : 1000.0;
+  a021 = (a002 != 0.0) ? a021 : 0.0;
+  res[0][7] = a021;
+  res[1][0] = a021;
+  a021 = 7.0 - (b001 ? 1.0 : 0.0);
   a002 = 2.0 * (b000 ? 1.0 : 0.0);
-  a002 = a020 - a002;
+  a002 = a021 - a002;
   a001 = 4.0 * a001;
   a001 = a002 - a001;
   res[2][0] = a001;
@@ -999,7 +1007,7 @@ static void k2_ampc_casadi_f0(const k2_ampc_real *const *arg, k2_ampc_real *cons
   res[3][0] = a049;
 }
 
-/* k2_ampc_casadi_init:(calib[37])->(x0[47]) SXFunction */
+/* k2_ampc_casadi_init:(calib[38])->(x0[47]) SXFunction */
 static void k2_ampc_casadi_f1(const k2_ampc_real *const *arg, k2_ampc_real *const *res)
 {
   (void)arg;
@@ -1085,13 +1093,14 @@ static void k2_ampc_casadi_f1(const k2_ampc_real *const *arg, k2_ampc_real *cons
 #define K2_AMPC_C_MEAS_GAIN 27
 #define K2_AMPC_C_BIAS_GAIN 28
 #define K2_AMPC_C_REF_POLE 29
-#define K2_AMPC_C_MOVE_WEIGHT 30
-#define K2_AMPC_C_R_OPEN_BAR 31
-#define K2_AMPC_C_P_MEAS_MIN_BAR 32
-#define K2_AMPC_C_P_MEAS_MAX_BAR 33
-#define K2_AMPC_C_CALIB_HOLD_S 34
-#define K2_AMPC_C_SAFE_RAMP_MA_PER_S 35
-#define K2_AMPC_C_RESTART_S 36
+#define K2_AMPC_C_REF_POLE_GAIN_REF 30
+#define K2_AMPC_C_MOVE_WEIGHT 31
+#define K2_AMPC_C_R_OPEN_BAR 32
+#define K2_AMPC_C_P_MEAS_MIN_BAR 33
+#define K2_AMPC_C_P_MEAS_MAX_BAR 34
+#define K2_AMPC_C_CALIB_HOLD_S 35
+#define K2_AMPC_C_SAFE_RAMP_MA_PER_S 36
+#define K2_AMPC_C_RESTART_S 37
 
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
@@ -1157,6 +1166,8 @@ static k2_ampc_real k2_ampc_calib_ok(const k2_ampc_real *c)
             (c[K2_AMPC_C_BIAS_GAIN] <= 1.0) &&
             (c[K2_AMPC_C_REF_POLE] >= 0.0) &&
             (c[K2_AMPC_C_REF_POLE] < 1.0) &&
+            (c[K2_AMPC_C_REF_POLE_GAIN_REF] >= 0.0) &&
+            (c[K2_AMPC_C_REF_POLE_GAIN_REF] <= 1.0) &&
             (c[K2_AMPC_C_MOVE_WEIGHT] >= 0.0) &&
             (c[K2_AMPC_C_MOVE_WEIGHT] <= 1.0) &&
             (c[K2_AMPC_C_R_OPEN_BAR] >= 0.0) &&
@@ -1213,6 +1224,7 @@ static void k2_ampc_read_calib(k2_ampc_real *to, const k2_ampc_calib *from)
     to[K2_AMPC_C_MEAS_GAIN] = from->meas_gain;
     to[K2_AMPC_C_BIAS_GAIN] = from->bias_gain;
     to[K2_AMPC_C_REF_POLE] = from->ref_pole;
+    to[K2_AMPC_C_REF_POLE_GAIN_REF] = from->ref_pole_gain_ref;
     to[K2_AMPC_C_MOVE_WEIGHT] = from->move_weight;
     to[K2_AMPC_C_R_OPEN_BAR] = from->r_open_bar;
     to[K2_AMPC_C_P_MEAS_MIN_BAR] = from->p_meas_min_bar;

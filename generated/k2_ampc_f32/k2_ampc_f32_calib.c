@@ -39,8 +39,9 @@ const k2_ampc_f32_calib k2_ampc_f32_calib_default = {
     3.0e-01f, /* switch_ratio */
     1.0e+00f, /* meas_gain */
     4.0e-02f, /* bias_gain */
-    7.0e-01f, /* ref_pole */
-    3.0e-07f, /* move_weight */
+    7.5e-01f, /* ref_pole */
+    2.0e-03f, /* ref_pole_gain_ref */
+    2.0e-06f, /* move_weight */
     0.0e+00f, /* r_open_bar */
     -2.1e+00f, /* p_meas_min_bar */
     4.62e+01f, /* p_meas_max_bar */

@@ -83,7 +83,8 @@ typedef struct {
     k2_ampc_ff_real switch_ratio; /* -, 0.0 < switch_ratio <= 1.0: another hypothesis takes over when its error is below this fraction of the one in use */
     k2_ampc_ff_real meas_gain; /* -, 0.0 < meas_gain <= 1.0: pressure estimate: share of each one-step error taken into the predicted pressure (1: the measurement itself) */
     k2_ampc_ff_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
-    k2_ampc_ff_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: dead-beat at the coincidence point) */
+    k2_ampc_ff_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample at valve gains from ref_pole_gain_ref up (0: dead-beat at the coincidence point) */
+    k2_ampc_ff_real ref_pole_gain_ref; /* bar/mA, 0.0 <= ref_pole_gain_ref <= 1.0: at a valve gain g below it the trajectory's pole is 1 - (1 - ref_pole) g / ref_pole_gain_ref (0: ref_pole at every gain) */
     k2_ampc_ff_real move_weight; /* bar^2/mA^2, 0.0 <= move_weight <= 1.0: weight of the change of the current against the coincidence error (0: exact coincidence) */
     k2_ampc_ff_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed (0 mA) */
     k2_ampc_ff_real p_meas_min_bar; /* bar, -42.0 <= p_meas_min_bar <= 0.0: plausible measurement: lowest */
@@ -95,7 +96,7 @@ typedef struct {
 
 /* Persistent memory of one controller instance: x[K2_AMPC_FF_X_...] */
 #define K2_AMPC_FF_NX 50
-#define K2_AMPC_FF_NCALIB 39 /* the fields of k2_ampc_ff_calib */
+#define K2_AMPC_FF_NCALIB 40 /* the fields of k2_ampc_ff_calib */
 #define K2_AMPC_FF_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_AMPC_FF_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_AMPC_FF_X_P_PREV 2 /* bar: pressure used at the previous sample */

@@ -41,8 +41,9 @@ const k2_ampc_ff_calib k2_ampc_ff_calib_default = {
     0.3, /* switch_ratio */
     1.0, /* meas_gain */
     0.04, /* bias_gain */
-    0.7, /* ref_pole */
-    3e-07, /* move_weight */
+    0.75, /* ref_pole */
+    0.002, /* ref_pole_gain_ref */
+    2e-06, /* move_weight */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */
     46.2, /* p_meas_max_bar */

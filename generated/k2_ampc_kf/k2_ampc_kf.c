@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stdbool.h>
 
-/* k2_ampc_kf_casadi_step:(x[50],calib[41],calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
+/* k2_ampc_kf_casadi_step:(x[50],calib[42],calib_ok,p_meas,p_ref)->(x_next[50],u,status,pred_error,p_pred) SXFunction */
 static void k2_ampc_kf_casadi_f0(const k2_ampc_kf_real *const *arg, k2_ampc_kf_real *const *res)
 {
   k2_ampc_kf_real a000;
@@ -115,9 +115,9 @@ static void k2_ampc_kf_casadi_f0(const k2_ampc_kf_real *const *arg, k2_ampc_kf_r
   bool b029;
   a000 = arg[0][6];
   b000 = (12.0 <= a000);
-  a001 = arg[1][36];
+  a001 = arg[1][37];
   a002 = arg[3][0];
-  a003 = arg[1][37];
+  a003 = arg[1][38];
   b001 = ((a001 <= a002) && (a002 <= a003));
   a003 = arg[0][5];
   res[0][5] = (b001 ? 1.0 : 0.0);
@@ -787,7 +787,7 @@ static void k2_ampc_kf_casadi_f0(const k2_ampc_kf_real *const *arg, k2_ampc_kf_r
   res[0][8] = a068;
   a066 = ((a055 != 0.0) ? a013 : a066) + 0.0;
   res[0][9] = a066;
-  a066 = arg[1][35];
+  a066 = arg[1][36];
   a066 = a001 * ((a066 < a004) ? 1.0 : 0.0);
   a005 = b029 ? a005 : 0.0;
   b028 = (!b029);
@@ -987,11 +987,19 @@ static void k2_ampc_kf_casadi_f0(const k2_ampc_kf_real *const *arg, k2_ampc_kf_r
   a043 = a022 * a043;
   a043 = a020 + a043;
   a020 = arg[1][33];
-  a028 = a020 * a020;
-  a028 = a020 * a028;
-  a020 = a004 - a052;
-  a020 = a028 * a020;
-  a020 = a004 - a020;
+  a020 = 1.0 - a020;
+  a028 = arg[1][34];
+  a021 = (a028 >= 1e-12) ? a028 : 1e-12;
+  a021 = a022 / a021;
+  a021 = (a021 <= 1.0) ? a021 : 1.0;
+  a021 = ((0.0 < a028) ? a021 : 1.0) + 0.0;
+  a021 = a020 * a021;
+  a021 = 1.0 - a021;
+  a020 = a021 * a021;
+  a020 = a021 * a020;
+  a021 = a004 - a052;
+  a021 = a020 * a021;
+  a021 = a004 - a021;
   a052 = a011 * a052;
   a038 = (b027 ? a055 : a038) + 0.0;
   a038 = a031 * a038;
@@ -1015,22 +1023,22 @@ static void k2_ampc_kf_casadi_f0(const k2_ampc_kf_real *const *arg, k2_ampc_kf_r
   a039 = a022 * a039;
   a039 = a052 + a039;
   a019 = a039 + a019;
-  a019 = a020 - a019;
+  a019 = a021 - a019;
   a019 = a043 * a019;
-  a020 = arg[1][34];
-  a050 = a020 * a050;
+  a021 = arg[1][35];
+  a050 = a021 * a050;
   a050 = a019 + a050;
   a043 = a043 * a043;
-  a020 = a043 + a020;
-  a020 = a050 / a020;
-  a020 = (a020 >= 0.0) ? a020 : 0.0;
-  a020 = (a020 <= 1000.0) ? a020 : 1000.0;
-  a020 = (a066 != 0.0) ? a020 : 0.0;
-  res[0][10] = a020;
-  res[1][0] = a020;
-  a020 = 7.0 - (b001 ? 1.0 : 0.0);
+  a021 = a043 + a021;
+  a021 = a050 / a021;
+  a021 = (a021 >= 0.0) ? a021 : 0.0;
+  a021 = (a021 <= 1000.0) ? a021 : 1000.0;
+  a021 = (a066 != 0.0) ? a021 : 0.0;
+  res[0][10] = a021;
+  res[1][0] = a021;
+  a021 = 7.0 - (b001 ? 1.0 : 0.0);
   a066 = 2.0 * (b000 ? 1.0 : 0.0);
-  a066 = a020 - a066;
+  a066 = a021 - a066;
   a001 = 4.0 * a001;
   a001 = a066 - a001;
   res[2][0] = a001;
@@ -1038,7 +1046,7 @@ static void k2_ampc_kf_casadi_f0(const k2_ampc_kf_real *const *arg, k2_ampc_kf_r
   res[3][0] = a049;
 }
 
-/* k2_ampc_kf_casadi_init:(calib[41])->(x0[50]) SXFunction */
+/* k2_ampc_kf_casadi_init:(calib[42])->(x0[50]) SXFunction */
 static void k2_ampc_kf_casadi_f1(const k2_ampc_kf_real *const *arg, k2_ampc_kf_real *const *res)
 {
   k2_ampc_kf_real a000;
@@ -1137,13 +1145,14 @@ static void k2_ampc_kf_casadi_f1(const k2_ampc_kf_real *const *arg, k2_ampc_kf_r
 #define K2_AMPC_KF_C_MEAS_GAIN 31
 #define K2_AMPC_KF_C_BIAS_GAIN 32
 #define K2_AMPC_KF_C_REF_POLE 33
-#define K2_AMPC_KF_C_MOVE_WEIGHT 34
-#define K2_AMPC_KF_C_R_OPEN_BAR 35
-#define K2_AMPC_KF_C_P_MEAS_MIN_BAR 36
-#define K2_AMPC_KF_C_P_MEAS_MAX_BAR 37
-#define K2_AMPC_KF_C_CALIB_HOLD_S 38
-#define K2_AMPC_KF_C_SAFE_RAMP_MA_PER_S 39
-#define K2_AMPC_KF_C_RESTART_S 40
+#define K2_AMPC_KF_C_REF_POLE_GAIN_REF 34
+#define K2_AMPC_KF_C_MOVE_WEIGHT 35
+#define K2_AMPC_KF_C_R_OPEN_BAR 36
+#define K2_AMPC_KF_C_P_MEAS_MIN_BAR 37
+#define K2_AMPC_KF_C_P_MEAS_MAX_BAR 38
+#define K2_AMPC_KF_C_CALIB_HOLD_S 39
+#define K2_AMPC_KF_C_SAFE_RAMP_MA_PER_S 40
+#define K2_AMPC_KF_C_RESTART_S 41
 
 /* 1 when every field the step uses is inside its range and the relations hold
  * (NaN fails every comparison); the same tests as the Python validation */
@@ -1215,6 +1224,8 @@ static k2_ampc_kf_real k2_ampc_kf_calib_ok(const k2_ampc_kf_real *c)
             (c[K2_AMPC_KF_C_BIAS_GAIN] <= 1.0) &&
             (c[K2_AMPC_KF_C_REF_POLE] >= 0.0) &&
             (c[K2_AMPC_KF_C_REF_POLE] < 1.0) &&
+            (c[K2_AMPC_KF_C_REF_POLE_GAIN_REF] >= 0.0) &&
+            (c[K2_AMPC_KF_C_REF_POLE_GAIN_REF] <= 1.0) &&
             (c[K2_AMPC_KF_C_MOVE_WEIGHT] >= 0.0) &&
             (c[K2_AMPC_KF_C_MOVE_WEIGHT] <= 1.0) &&
             (c[K2_AMPC_KF_C_R_OPEN_BAR] >= 0.0) &&
@@ -1276,6 +1287,7 @@ static void k2_ampc_kf_read_calib(k2_ampc_kf_real *to, const k2_ampc_kf_calib *f
     to[K2_AMPC_KF_C_MEAS_GAIN] = from->meas_gain;
     to[K2_AMPC_KF_C_BIAS_GAIN] = from->bias_gain;
     to[K2_AMPC_KF_C_REF_POLE] = from->ref_pole;
+    to[K2_AMPC_KF_C_REF_POLE_GAIN_REF] = from->ref_pole_gain_ref;
     to[K2_AMPC_KF_C_MOVE_WEIGHT] = from->move_weight;
     to[K2_AMPC_KF_C_R_OPEN_BAR] = from->r_open_bar;
     to[K2_AMPC_KF_C_P_MEAS_MIN_BAR] = from->p_meas_min_bar;

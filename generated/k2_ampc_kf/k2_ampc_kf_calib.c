@@ -44,6 +44,7 @@ const k2_ampc_kf_calib k2_ampc_kf_calib_default = {
     1.0, /* meas_gain */
     0.04, /* bias_gain */
     0.7, /* ref_pole */
+    0.0, /* ref_pole_gain_ref */
     3e-07, /* move_weight */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */

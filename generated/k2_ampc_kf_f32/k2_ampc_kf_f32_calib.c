@@ -44,6 +44,7 @@ const k2_ampc_kf_f32_calib k2_ampc_kf_f32_calib_default = {
     1.0e+00f, /* meas_gain */
     4.0e-02f, /* bias_gain */
     7.0e-01f, /* ref_pole */
+    0.0e+00f, /* ref_pole_gain_ref */
     3.0e-07f, /* move_weight */
     0.0e+00f, /* r_open_bar */
     -2.1e+00f, /* p_meas_min_bar */

@@ -10,10 +10,12 @@ state for the reference, ``u_ss = u_dz + ((1 - a) r - bias) / g``, with the stat
 
 ``p`` and ``i`` the predicted pressure and acting current: ``x+ = A x + B v`` with
 ``A = [[a, c], [0, c]]``, ``B = (1 - c, 1 - c)``, ``a`` the pole, ``c`` the lag pole. The
-input is measured by the pressure it moves per sample, so that the gain ``g`` drops out:
-the loop is as fast on the single model as on the three-region one (3 to 9 times its gain),
-and the Riccati equation depends on the two poles alone. The cost is
-``q_x x_1^2 + q_i x_2^2 + v^2``; the infinite-horizon gain (5.5)-(5.6) follows from the
+input is measured by the pressure it moves per sample, so that down to the valve gain
+``q_gain_ref`` the gain drops out and the loop is equally fast at every gain; below it the
+state weights shrink with ``(g / q_gain_ref)^2``, so that a valve of little gain (the
+single model, 3 to 9 times less than the three-region one) does not turn sensor noise into
+``1 / g`` times more current. The cost is ``s^2 (q_x x_1^2 + q_i x_2^2) + v^2`` with
+``s = min(1, g / q_gain_ref)``; the infinite-horizon gain (5.5)-(5.6) follows from the
 Riccati solution of :mod:`k2gen.symbolic.riccati`: ``N_DOUBLINGS`` doublings, that is
 ``2^N_DOUBLINGS`` Riccati iterations, applied to the previous sample's solution. The
 output bias is the integral action (the thesis's integral state (5.3) wound up during
@@ -35,6 +37,7 @@ from k2gen.controllers.law import LawResult, Prepared
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.riccati import doubling_step, lqr_gain, pack, riccati_map, unpack
+from k2gen.symbolic.valve_bank import gain_share
 
 #: doublings per sample, 2^8 = 256 Riccati iterations, warm-started (docs/alqr.md has how
 #: fast the gain follows a jump of the model)
@@ -45,6 +48,8 @@ RICCATI_STATE = (
     Signal("ric_s_22", "-", "Riccati solution, current entry"),
     Signal("lqr_pole", "-", "pole of the model the Riccati solution is for"),
     Signal("lqr_lag_pole", "-", "current-lag pole of the model the solution is for"),
+    Signal("lqr_q_factor", "-", "(g / q_gain_ref)^2 (at most 1) the state weights were "
+           "scaled by for the solution"),
 )
 
 SOLVER_BIT = StatusBit(LAW_STATUS_BIT, "RICCATI_FAILED", "the Riccati solution or the gain "
@@ -70,7 +75,9 @@ def law_fields() -> tuple[CalibField, ...]:
     return (f("q_x", 0.7, 0.0, 1e6, "-", "pressure weight Q_x (5.5), against a weight of 1 "
               "on the pressure a move drives per sample (both in bar)", lo_open=True),
             f("q_i", 4.0, 0.0, 1e6, "-", "weight of the lagged current's deviation from the "
-              "steady state, in the pressure it drives per sample: damps the current lag"))
+              "steady state, in the pressure it drives per sample: damps the current lag"),
+            f("q_gain_ref", 2e-3, 0.0, 1.0, "bar/mA", "below this valve gain g both "
+              "weights shrink by (g / q_gain_ref)^2 (0: the same weights at every gain)"))
 
 
 def lqr_model(pole: ca.SX, lag_pole: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -81,8 +88,19 @@ def lqr_model(pole: ca.SX, lag_pole: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def cost_weights(c: dict[str, ca.SX]) -> ca.SX:
-    """``Q`` (the input's weight is 1)."""
+    """``Q`` as calibrated, before :func:`weight_factor` (the input's weight is 1)."""
     return ca.diag(ca.vertcat(c["q_x"], c["q_i"]))
+
+
+def weight_factor(c: dict[str, ca.SX], gain: ca.SX) -> ca.SX:
+    """The factor on ``Q`` at the valve's local gain ``gain`` (bar/mA): at most 1.
+
+    The input is weighed by the pressure it drives, so with the same ``Q`` a valve of
+    little gain would get as fast a loop and turn sensor noise into ``1 / g`` times more
+    current: below ``q_gain_ref`` the weights shrink with the square of the gain.
+    """
+    share = gain_share(gain, c["q_gain_ref"])
+    return share * share
 
 
 def solution_entries(S: ca.SX) -> list[ca.SX]:
@@ -96,7 +114,7 @@ def solution_matrix(entries: list[ca.SX]) -> ca.SX:
 
 
 #: what prepare hands to finish (after the front end's carry head)
-CARRY = ("pole", "lag_pole", "x_1", "x_2", "u_ss", "ma_per_unit")
+CARRY = ("pole", "lag_pole", "q_factor", "x_1", "x_2", "u_ss", "ma_per_unit")
 
 
 @dataclass(frozen=True)
@@ -132,8 +150,9 @@ class LqrLaw:
         x_1 = (fe.pred.p_bar - fe.r_bar) / P
         x_2 = loc.gain * (fe.pred.current_ma - u_ss) / P
         A, B = lqr_model(loc.pole, lag)
-        start = pack(A, ca.mtimes(B, B.T), cost_weights(c))
-        return Prepared([loc.pole, lag, x_1, x_2, u_ss, P / loc.gain], start)
+        factor = weight_factor(c, loc.gain)
+        start = pack(A, ca.mtimes(B, B.T), cost_weights(c) * factor)
+        return Prepared([loc.pole, lag, factor, x_1, x_2, u_ss, P / loc.gain], start)
 
     def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
         """One doubling, the same in both precisions."""
@@ -157,8 +176,9 @@ class LqrLaw:
         # invalid calibration: the Riccati solution frozen; a failed one restarts cold
         s_next = [select(both(calib_ok, ok), new, select(calib_ok, 0.0, old))
                   for new, old in zip(solution_entries(S), x_law[:3], strict=True)]
+        solved_for = (fin["pole"], fin["lag_pole"], fin["q_factor"])
         model = [select(calib_ok, new, old)
-                 for new, old in zip((fin["pole"], fin["lag_pole"]), x_law[3:], strict=True)]
+                 for new, old in zip(solved_for, x_law[3:], strict=True)]
         return LawResult(u_law, select(calib_ok, ok, 1.0), [*s_next, *model])
 
 

@@ -13,6 +13,7 @@ from k2gen.controllers.front_end import FrontEnd, FrontEndResult
 from k2gen.controllers.law import LawResult
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.pfc import coincidence_move
+from k2gen.symbolic.valve_bank import gain_share
 
 SUMMARY_NG = (
     "Adaptive predictive control of the valve (thesis ch. 4, made robust): a bank of "
@@ -36,16 +37,42 @@ SUMMARY_OTHER = (
 HORIZON = 3
 
 
-def law_fields() -> tuple[CalibField, ...]:
-    """The law's calibration: the reference trajectory and the move weight."""
+#: the law's fields that have a default per estimator (:data:`LAW_DEFAULTS`)
+TUNED_FIELDS = ("ref_pole", "ref_pole_gain_ref", "move_weight")
+#: ``TUNED_FIELDS`` (-, bar/mA, bar^2/mA^2) with the trajectory slowed below a valve gain of
+#: 2e-3 bar/mA and a heavier move weight: the current stays within §9 on every hold of
+#: docs/hydraulics.md, and every corner of §7 still passes with the normalized gradient and
+#: the forgetting factor
+QUIET_LAW = (0.75, 2e-3, 2e-6)
+#: ``TUNED_FIELDS`` before issue 27: the same trajectory at every gain. With the
+#: unnormalized gradient and the Kalman filter :data:`QUIET_LAW` fails corners of §7
+#: (docs/hydraulics.md, their lines), so they keep this
+LAW_BEFORE = (0.7, 0.0, 3e-7)
+LAW_DEFAULTS = {"ng": QUIET_LAW, "ff": QUIET_LAW, "ug": LAW_BEFORE, "kf": LAW_BEFORE}
+
+
+def law_calibration(values: tuple[float, float, float]) -> dict[str, float]:
+    """``TUNED_FIELDS`` at ``values`` as a calibration override (a study's or a test's)."""
+    return dict(zip(TUNED_FIELDS, values, strict=True))
+
+
+def law_fields(estimator: str = "ng") -> tuple[CalibField, ...]:
+    """The law's calibration: the reference trajectory and the move weight.
+
+    Their defaults depend on the ``estimator`` (:data:`LAW_DEFAULTS`).
+    """
     f = CalibField
+    ref_pole, gain_ref, move_weight = LAW_DEFAULTS[estimator]
     return (
-        f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
-          "(0: dead-beat at the coincidence point)", hi_open=True),
-        f("move_weight", 3e-7, 0.0, 1.0, "bar^2/mA^2", "weight of the change of the "
+        f("ref_pole", ref_pole, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
+          "at valve gains from ref_pole_gain_ref up (0: dead-beat at the coincidence "
+          "point)", hi_open=True),
+        f("ref_pole_gain_ref", gain_ref, 0.0, 1.0, "bar/mA", "at a valve gain g below it "
+          "the trajectory's pole is 1 - (1 - ref_pole) g / ref_pole_gain_ref (0: ref_pole "
+          "at every gain)"),
+        f("move_weight", move_weight, 0.0, 1.0, "bar^2/mA^2", "weight of the change of the "
           "current against the coincidence error (0: exact coincidence)"),
     )
-
 
 
 @dataclass(frozen=True)
@@ -67,7 +94,10 @@ class CoincidenceLaw:
 
     def move(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]) -> LawResult:
         """The coincidence move, the dead-zone inverse included; ``p_pred`` beside it."""
-        decay = c["ref_pole"] ** HORIZON
+        # a valve of little gain would turn sensor noise into 1 / g times more current:
+        # its trajectory closes the error more slowly instead
+        share = gain_share(fe.pred.local.gain, c["ref_pole_gain_ref"])
+        decay = (1.0 - (1.0 - c["ref_pole"]) * share) ** HORIZON
         u = coincidence_move(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
                              fe.pred.current_ma, fe.r_bar, decay, HORIZON, fe.bank.u_past[0],
                              c["move_weight"], self.limits.u_max_ma)
@@ -95,4 +125,5 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "n
     single and three-region models).
     """
     front = FrontEnd.create(limits, estimator, bases)
-    return assemble(front, CoincidenceLaw(front.limits, summary(front)), prefix, real)
+    law = CoincidenceLaw(front.limits, summary(front), fields=law_fields(estimator))
+    return assemble(front, law, prefix, real)

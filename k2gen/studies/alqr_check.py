@@ -34,9 +34,13 @@ def lqr_model(pole: float, lag_pole: float) -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
-def weights(calibration: Mapping[str, float]) -> np.ndarray:
-    """``Q`` (the input's weight is 1), as the controller solves it."""
-    return np.diag([calibration["q_x"], calibration["q_i"]])
+def weights(calibration: Mapping[str, float], factor: float = 1.0) -> np.ndarray:
+    """``Q`` (the input's weight is 1), as the controller solves it.
+
+    ``factor`` is the factor the controller put on the weights at its valve gain (its
+    state's ``lqr_q_factor``: ``(g / q_gain_ref)^2``, at most 1).
+    """
+    return factor * np.diag([calibration["q_x"], calibration["q_i"]])
 
 
 def _gain_row(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
@@ -44,10 +48,12 @@ def _gain_row(A: np.ndarray, B: np.ndarray, S: np.ndarray) -> np.ndarray:
     return np.linalg.solve(B.T @ S @ B + 1.0, B.T @ S @ A).ravel()
 
 
-def dare_gain(pole: float, lag_pole: float, calibration: Mapping[str, float]) -> np.ndarray:
-    """The LQR gain row of scipy's DARE solution for the model."""
+def dare_gain(pole: float, lag_pole: float, calibration: Mapping[str, float],
+              factor: float = 1.0) -> np.ndarray:
+    """The LQR gain row of scipy's DARE solution for the model (weights times ``factor``)."""
     A, B = lqr_model(pole, lag_pole)
-    return _gain_row(A, B, sl.solve_discrete_are(A, B, weights(calibration), np.eye(1)))
+    return _gain_row(A, B, sl.solve_discrete_are(A, B, weights(calibration, factor),
+                                                 np.eye(1)))
 
 
 def _entries(spec: ControllerSpec, x: np.ndarray, *names: str) -> list[float]:
@@ -61,6 +67,11 @@ def state_model(spec: ControllerSpec, x: np.ndarray) -> tuple[float, float]:
     return pole, lag
 
 
+def state_factor(spec: ControllerSpec, x: np.ndarray) -> float:
+    """The factor on the weights the Riccati solution in a state is for."""
+    return _entries(spec, x, "lqr_q_factor")[0]
+
+
 def state_gain(spec: ControllerSpec, x: np.ndarray) -> np.ndarray:
     """The gain row a state stands for: its Riccati entries and its model."""
     s_11, s_12, s_22 = _entries(spec, x, "ric_s_11", "ric_s_12", "ric_s_22")
@@ -71,16 +82,21 @@ def state_gain(spec: ControllerSpec, x: np.ndarray) -> np.ndarray:
 def relative_gain_error(spec: ControllerSpec, x: np.ndarray,
                         calibration: Mapping[str, float],
                         model: tuple[float, float] | None = None) -> float:
-    """``|K_state - K_dare| / |K_dare|``, for ``model`` (by default the state's own)."""
-    exact = dare_gain(*(model or state_model(spec, x)), calibration)
+    """``|K_state - K_dare| / |K_dare|``, for ``model`` (by default the state's own).
+
+    The weights are scaled by the state's own factor: the valve's gain, which sets it, is
+    the same in the held calibrations before and after a model step.
+    """
+    exact = dare_gain(*(model or state_model(spec, x)), calibration, state_factor(spec, x))
     return float(np.linalg.norm(state_gain(spec, x) - exact) / np.linalg.norm(exact))
 
 
 def closed_loop_spectral_radius(pole: float, lag_pole: float,
-                                calibration: Mapping[str, float]) -> float:
+                                calibration: Mapping[str, float], factor: float = 1.0
+                                ) -> float:
     """Largest closed-loop eigenvalue modulus of the LQR on the model."""
     A, B = lqr_model(pole, lag_pole)
-    K = dare_gain(pole, lag_pole, calibration)
+    K = dare_gain(pole, lag_pole, calibration, factor)
     return float(np.max(np.abs(np.linalg.eigvals(A - B @ K[None, :]))))
 
 
@@ -91,6 +107,9 @@ class Reconvergence:
     samples: int | None  #: None: not within ``max_samples``
     first_error: float  #: relative gain error after the first sample
     spectral_radius: float  #: of the new model's closed loop
+    #: the factor on the weights at the valve's gain (:func:`weights`): held_calibration
+    #: pins the poles only, so at 10 bar it is the three-region middle region's
+    factor: float
 
 
 def held_calibration(spec: ControllerSpec, pole: float, lag_pole: float,
@@ -142,8 +161,8 @@ def reconvergence(model_from: tuple[float, float], model_to: tuple[float, float]
     if settled is None:
         raise RuntimeError("the gain did not converge on the first model")
     cal_to = held_calibration(spec, *model_to, overrides)
-    _, samples, first = _samples_to_tolerance(spec, x, cal_to, model_to, max_samples)
-    return Reconvergence(samples, first, closed_loop_spectral_radius(*model_to, cal_to))
+    return _result(spec, *_samples_to_tolerance(spec, x, cal_to, model_to, max_samples),
+                   model_to, cal_to)
 
 
 def cold_start(model: tuple[float, float], overrides: Mapping[str, float] | None = None,
@@ -152,20 +171,29 @@ def cold_start(model: tuple[float, float], overrides: Mapping[str, float] | None
     spec = get_spec(prefix)
     cal = held_calibration(spec, *model, overrides)
     x = np.asarray(spec.init(spec.calib_vector(cal))).ravel()
-    _, samples, first = _samples_to_tolerance(spec, x, cal, model, max_samples)
-    return Reconvergence(samples, first, closed_loop_spectral_radius(*model, cal))
+    return _result(spec, *_samples_to_tolerance(spec, x, cal, model, max_samples), model, cal)
+
+
+def _result(spec: ControllerSpec, x: np.ndarray, samples: int | None, first: float,
+            model: tuple[float, float], calibration: Mapping[str, float]) -> Reconvergence:
+    """What :func:`reconvergence` and :func:`cold_start` return, from the final state."""
+    factor = state_factor(spec, x)
+    return Reconvergence(samples, first,
+                         closed_loop_spectral_radius(*model, calibration, factor), factor)
 
 
 def plain_iterations(model_from: tuple[float, float], model_to: tuple[float, float],
-                     calibration: Mapping[str, float], max_iterations: int = 10 ** 6) -> int:
+                     calibration: Mapping[str, float], *, factor: float = 1.0,
+                     max_iterations: int = 10 ** 6) -> int:
     """Plain Riccati iterations from the old model's solution to the new model's gain.
 
-    What a warm-started solver doing one iteration a sample would need, in samples.
+    What a warm-started solver doing one iteration a sample would need, in samples;
+    ``factor`` as in :func:`weights`.
     """
-    Q = weights(calibration)
+    Q = weights(calibration, factor)
     S = sl.solve_discrete_are(*lqr_model(*model_from), Q, np.eye(1))
     A, B = lqr_model(*model_to)
-    exact = dare_gain(*model_to, calibration)
+    exact = dare_gain(*model_to, calibration, factor)
     G = B @ B.T
     for k in range(1, max_iterations + 1):
         S = Q + A.T @ S @ np.linalg.solve(np.eye(2) + G @ S, A)

@@ -67,7 +67,7 @@ def _reconvergence_lines() -> list[str]:
              "|---|---|---|---|---|"]
     for label, before, after in MODEL_STEPS:
         r = reconvergence(before, after)
-        plain = plain_iterations(before, after, cal)
+        plain = plain_iterations(before, after, cal, factor=r.factor)
         lines.append(f"| {label} | {r.spectral_radius:.5f} | {_samples(r)} "
                      f"| {r.first_error:.2g} | {plain} |")
     return lines
@@ -142,7 +142,11 @@ def alqr_markdown() -> str:
         "The model is held at one (pole, lag pole) until the gain has converged, then jumps "
         "to another and is held there (every region and lag hypothesis set to it, learning "
         "off); counted are the samples until the gain is within 1e-6 of the new model's DARE "
-        "gain.",
+        "gain. The held models keep the calibrated gains, so at the check's 10 bar the "
+        "three-region model's middle region is in use: the DARE is solved for the weights "
+        "the controller uses at that gain, `q_x` and `q_i` times (g / q_gain_ref)^2 = "
+        f"{cold_start((SINGLE.pole, 0.0)).factor:.3f} (the state's `lqr_q_factor`, "
+        "`tests/unit/test_alqr_riccati.py` checks it against the region's gain).",
         "",
         *_reconvergence_lines(),
         "",

@@ -216,7 +216,9 @@ def run_study(doc: Path, img_dir: Path) -> str:
         "",
         "With the safeguards every estimator needs anyway (projection into a box strictly "
         f"inside the unit circle, a dead band, ε = {eps_ours:g}, a bounded covariance for "
-        "KF and FF), the four controllers differ in closed loop by this much: on the same "
+        "KF and FF), the four controllers, each with its shipped calibration (NG and FF "
+        "with the quieter trajectory and move weight of docs/tuning.md §3, UG and KF with "
+        "those of before), differ in closed loop by this much: on the same "
         "plant and step their overshoot differs by at most "
         f"{spread['overshoot_pct']:.1f} points and the 5 % settling time by at most "
         f"{spread['settle_ms']:.0f} ms; the largest overshoot of any of them is "

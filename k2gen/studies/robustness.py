@@ -247,8 +247,12 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
                             work_dir / "hydraulics"),
         "## Nominal steps, and the thesis",
         "",
-        "k2_ampc on the identified models (no perturbation): the rise may not exceed 1.2 x "
-        "its value before. The thesis's adaptive MPC (Table 4) beside it.",
+        "k2_ampc on the identified models (no perturbation), the thesis's adaptive MPC "
+        "(Table 4) beside it. The rise's bound is §7's, max(120 ms, 1.5 x the time-optimal "
+        "rise). Issue 14 also kept it within 1.2 x its value before the valve bank; the "
+        "slower trajectory below `ref_pole_gain_ref` (issue 27) costs more than that at "
+        "25 % on the three-region model (*after / before*), a few ms, and buys the quieter "
+        "current and the hydraulics rates above.",
         "",
         *nominal_table(),
         "",
@@ -292,16 +296,24 @@ def design_section() -> list[str]:
         "the hypothesis in use, from the moves still on their way.",
         "- **One move over a coincidence horizon** (`k2gen/symbolic/pfc.py`, 3 samples after "
         "the move starts to act, through the current lag): the predicted pressure there "
-        "lies on a first-order trajectory of pole `ref_pole` (0.7). It keeps the rise at "
-        "the time-optimal limit where the valve saturates anyway.",
+        "lies on a first-order trajectory of pole `ref_pole` (0.75). It keeps the rise at "
+        "the time-optimal limit where the valve saturates anyway. Below a valve gain of "
+        "`ref_pole_gain_ref` (2e-3 bar/mA) the trajectory is slower, `1 - ref_pole` times "
+        "`g / ref_pole_gain_ref` (issue 27): the single valve, with 3 to 8.5 times less gain, "
+        "would otherwise turn sensor noise into as many times more current "
+        "(docs/hydraulics.md has the candidates). k2_ampc_ff has the same; k2_ampc_ug and "
+        "k2_ampc_kf keep 0.7 at every gain and the move weight of before, since with this "
+        "tuning each fails a corner (`k2gen.controllers.ampc.LAW_DEFAULTS`).",
         "- **Blended regions** over `blend_width_bar` (2 bar): a sharp switch between the "
         "three-region model's dead zones (368 and 421 mA at 21 bar) made the law cycle at "
         "the 50 % step.",
-        "- **A move weight** (`move_weight`, 3e-7 bar^2/mA^2) attenuates sensor noise where "
-        "the model's gain is small (the single model): without it one flipped dead-band "
-        "decision of the estimator showed as tens of mA between the float32 twin and "
-        "float64. The estimators' defaults were retuned for the new law (ug: gamma 0.15; kf: "
-        "cov_init 2; ff: cov_init 0.5, cov_max 5).",
+        "- **A move weight** (`move_weight`, 2e-6 bar^2/mA^2; 3e-7 for k2_ampc_ug and "
+        "k2_ampc_kf) attenuates sensor noise where the model's gain is small (the single "
+        "model): without it one flipped dead-band decision of the estimator showed as tens "
+        "of mA between the float32 twin and float64; at 2e-6, with the slower trajectory, "
+        "the current stays within §9 on every hold (issue 27). The estimators' defaults "
+        "were retuned for the new law (ug: gamma 0.15; kf: cov_init 2; ff: cov_init 0.5, "
+        "cov_max 5).",
         "- **Float32 twin.** Near-ties between hypotheses go to the lower index "
         "(`TIE_MARGIN`) and errors are compared above a floor of (0.01 bar)^2, so that "
         "rounding cannot pick another hypothesis (on the noise-free reference plants the "
@@ -361,10 +373,14 @@ def alqr_section() -> list[str]:
         "hypothesis in use in its model. Three things changed in the law:",
         "",
         "- **The input is weighted by the pressure it drives per sample** (`g (u - u_ss)`), "
-        "not in mA. The estimated gain then drops out of the Riccati equation, so the loop "
-        "is as fast on the single model as on the three-region one, 3 to 9 times its gain. "
-        "Weighted in mA, one weight cannot suit both: it makes the loop slow on the single "
-        "model or so fast on the three-region one that a delay makes it overshoot.",
+        "not in mA, and the state weights by `(g / q_gain_ref)^2` below a valve gain of "
+        "`q_gain_ref` (2e-3 bar/mA; issue 27). Weighted in mA, one weight cannot suit "
+        "valves of 3 to 9 times each other's gain: it makes the loop slow on the single "
+        "model or so fast on the three-region one that a delay makes it overshoot. Weighted "
+        "by the pressure alone, the gain drops out of the Riccati equation and the loop is "
+        "as fast on the single model as on the three-region one, which turns sensor noise "
+        "into `1 / g` times more current there: the scaled weights keep it slower where "
+        "the gain is small (docs/hydraulics.md has the candidates).",
         "- **The second state is the lagged current, not the integral.** The output bias "
         "is the integral action, as in k2_ampc. The thesis's integral state wound up during "
         "every saturated rise. Its weight `q_i` damps the current lag: without it the "

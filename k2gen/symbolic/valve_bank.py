@@ -67,6 +67,22 @@ class Local:
     u_dz: ca.SX
 
 
+#: a reference gain below this (bar/mA) is taken as this in :func:`gain_share`: no valve has
+#: so little gain, and the division never sees a zero (an ECU may trap on one)
+GAIN_REF_FLOOR = 1e-12
+
+
+def gain_share(gain: ca.SX, gain_ref: ca.SX) -> ca.SX:
+    """``min(1, gain / gain_ref)``: how much of a reference gain (bar/mA) the valve has.
+
+    A law slows by this share where the valve's gain is small: sensor noise reaches its
+    current as ``1 / gain``. ``gain_ref`` 0 gives 1 at every gain. ``gain`` is positive
+    (the estimator's box).
+    """
+    ratio = ca.fmin(gain / ca.fmax(gain_ref, GAIN_REF_FLOOR), 1.0)
+    return select(gain_ref > 0.0, ratio, 1.0)
+
+
 def scheduled(regions: tuple[Region, ...], p_bar: ca.SX, inv_blend: ca.SX) -> Local:
     """The base's pole, gain and dead zone at ``p_bar``, blended across each boundary.
 

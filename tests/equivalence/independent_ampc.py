@@ -140,7 +140,8 @@ class IndependentAmpc:
             forced_i = lp * forced_i + (1 - lp)
             free_p = pole * free_p + gain * (free_i - dz) + self.bias
             forced_p = pole * forced_p + gain * forced_i
-        target = r - c["ref_pole"] ** 3 * (r - pp)
+        share = min(1.0, gain / c["ref_pole_gain_ref"]) if c["ref_pole_gain_ref"] > 0 else 1.0
+        target = r - (1.0 - (1.0 - c["ref_pole"]) * share) ** 3 * (r - pp)
         mw = c["move_weight"]
         u_free = (forced_p * (target - free_p) + mw * self.u_past[0]) / (forced_p ** 2 + mw)
         u = _clamp(u_free, 0.0, U_MAX)

@@ -90,7 +90,7 @@ def test_settled_gain_equals_scipy(prefix: str, model, pert, scenario) -> None:
     ((0.5, 0.0), (0.9995, LAG_8MS)),  # fastest to slowest model the projection allows
 ])
 def test_default_reconverges_in_one_sample_after_a_model_step(start, end) -> None:
-    # 2^N_DOUBLINGS iterations a sample; the default loop's radius is at most ~0.77, so one
+    # 2^N_DOUBLINGS iterations a sample; the default loop's radius is at most ~0.79, so one
     # sample brings the gain to rounding level
     result = reconvergence(start, end)
     assert result.spectral_radius < 0.8
@@ -137,3 +137,16 @@ def test_a_corrupted_solution_restarts_the_state_and_recovers(prefix: str) -> No
         plant.step(u)
     assert not status and abs(plant.p_bar - 10.0) < 0.1
     assert np.all(np.isfinite(ctrl.state))
+
+
+def test_the_weights_shrink_below_the_reference_gain() -> None:
+    # the held calibration pins the poles only: at its 10 bar the three-region model's middle
+    # region is in use, with its gain below q_gain_ref (2e-3 bar/mA); the state's factor is
+    # (g / q_gain_ref)^2 and the gain still the DARE's for the weights times that factor
+    g_ref = get_spec("k2_alqr").default_calibration()["q_gain_ref"]
+    shipped = cold_start((SINGLE.pole, 0.0))
+    expected = (THREE_REGION_MODEL.regions[1].gain_bar_per_ma / g_ref) ** 2
+    assert shipped.factor == pytest.approx(expected, rel=1e-12) and expected < 1.0
+    assert shipped.samples == 1
+    # at q_gain_ref 0 the weights are the calibrated ones
+    assert cold_start((SINGLE.pole, 0.0), {"q_gain_ref": 0.0}).factor == 1.0
