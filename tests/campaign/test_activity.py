@@ -45,13 +45,17 @@ def test_without_the_gain_scaled_weight_k2_cmpc_is_louder() -> None:
     assert not all(r["activity_ok"] for r in rows if r["base"] == "single")
 
 
+def _single_valve_holds() -> list:
+    """The holds of docs/hydraulics.md on the single model (6: 3 levels x 2 noise levels)."""
+    return [s for s in hold_samples() if s.base == "single"]
+
+
 @pytest.mark.parametrize("without", [{"ref_pole_gain_ref": 0.0},
                                      {"move_weight": LAW_BEFORE[2]}])
 def test_k2_ampc_needs_both_its_slower_trajectory_and_its_move_weight(without) -> None:
     # the trajectory's slowing below ref_pole_gain_ref and the move weight of 2e-6 together
     # keep the single valve within §9: with either set back, some of its holds exceed it
-    rows = run_chunk("k2_ampc", [s for s in hold_samples() if s.base == "single"],
-                     calibration=without)
+    rows = run_chunk("k2_ampc", _single_valve_holds(), calibration=without)
     assert len(rows) == 6 and not all(r["activity_ok"] for r in rows)
 
 
@@ -61,7 +65,7 @@ QUIETER_BY = 0.25
 
 
 def test_k2_alqr_gain_scaled_weights_quiet_the_single_valve() -> None:
-    holds = [s for s in hold_samples() if s.base == "single"]
+    holds = _single_valve_holds()
     shipped = run_chunk("k2_alqr", holds)
     before = run_chunk("k2_alqr", holds, calibration={"q_gain_ref": 0.0})
     ratios = [a["du_rms_ma"] / b["du_rms_ma"] for a, b in zip(shipped, before, strict=True)]
