@@ -12,6 +12,10 @@ from dataclasses import dataclass
 #: an adaptive MPC's generated step over its hand-written twin, instructions per step, on
 #: x86 (make bench) and on its emulated target (make ecu): issue 16
 BASELINE_RATIO = 1.2
+#: k2_mmpc's step over k2_cmpc's, instructions per step of the same precision on x86 (make
+#: bench): the thesis's switch and the ten controllers' slew bounds may cost this much on
+#: top of the QP they share (issue 27)
+MMPC_OVER_CMPC = 1.065
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,9 @@
  * the bank picks the base model, delay and current lag that predict the last samples best, the
  * normalized-gradient estimate corrects its pole and gain and an output bias gives the
  * integral action; the thesis's switch (pressure and reference thresholds with hysteresis)
- * picks one of 10 controllers, whose weights, reference trajectory, slew bound and current
- * ceiling set k2_cmpc's QP over Hp = 20, Hc = 2 (one tuning, k2_cmpc's, for all ten by
- * default, calibratable per controller), solved exactly by at most 21 dual active-set steps;
+ * picks one of 10 controllers, each with its own slew bound on k2_cmpc's QP over Hp = 20, Hc =
+ * 2 (the weights and reference trajectory shared by the ten, the slew bound calibratable per
+ * controller, all k2_cmpc's by default), solved exactly by at most 21 dual active-set steps;
  * controller 11 releases the clutch. The model is shared, so a hand-over is bumpless.
  * docs/mmpc.md has the thesis's bank beside it.
  *
@@ -84,59 +84,22 @@ typedef struct {
     k2_mmpc_real switch_ratio; /* -, 0.0 < switch_ratio <= 1.0: another hypothesis takes over when its error is below this fraction of the one in use */
     k2_mmpc_real meas_gain; /* -, 0.0 < meas_gain <= 1.0: pressure estimate: share of each one-step error taken into the predicted pressure (1: the measurement itself) */
     k2_mmpc_real bias_gain; /* -, 0.0 <= bias_gain <= 1.0: output bias: share of each one-step error it takes up (the integral action) */
-    k2_mmpc_real q_p_1; /* 1/bar^2, 0.0 < q_p_1 <= 1000000000000.0: controller 1: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_1; /* 1/mA^2, 0.0 <= r_dw_1 <= 1000000000000.0: controller 1: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_1; /* -, 0.0 <= ref_pole_1 < 1.0: controller 1: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_1; /* mA, 0.0 < dw_max_ma_1 <= 1000.0: controller 1: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_1; /* mA, 0.0 < u_max_ma_1 <= 1000.0: controller 1: largest current */
-    k2_mmpc_real q_p_2; /* 1/bar^2, 0.0 < q_p_2 <= 1000000000000.0: controller 2: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_2; /* 1/mA^2, 0.0 <= r_dw_2 <= 1000000000000.0: controller 2: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_2; /* -, 0.0 <= ref_pole_2 < 1.0: controller 2: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_2; /* mA, 0.0 < dw_max_ma_2 <= 1000.0: controller 2: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_2; /* mA, 0.0 < u_max_ma_2 <= 1000.0: controller 2: largest current */
-    k2_mmpc_real q_p_3; /* 1/bar^2, 0.0 < q_p_3 <= 1000000000000.0: controller 3: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_3; /* 1/mA^2, 0.0 <= r_dw_3 <= 1000000000000.0: controller 3: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_3; /* -, 0.0 <= ref_pole_3 < 1.0: controller 3: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_3; /* mA, 0.0 < dw_max_ma_3 <= 1000.0: controller 3: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_3; /* mA, 0.0 < u_max_ma_3 <= 1000.0: controller 3: largest current */
-    k2_mmpc_real q_p_4; /* 1/bar^2, 0.0 < q_p_4 <= 1000000000000.0: controller 4: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_4; /* 1/mA^2, 0.0 <= r_dw_4 <= 1000000000000.0: controller 4: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_4; /* -, 0.0 <= ref_pole_4 < 1.0: controller 4: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_4; /* mA, 0.0 < dw_max_ma_4 <= 1000.0: controller 4: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_4; /* mA, 0.0 < u_max_ma_4 <= 1000.0: controller 4: largest current */
-    k2_mmpc_real q_p_5; /* 1/bar^2, 0.0 < q_p_5 <= 1000000000000.0: controller 5: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_5; /* 1/mA^2, 0.0 <= r_dw_5 <= 1000000000000.0: controller 5: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_5; /* -, 0.0 <= ref_pole_5 < 1.0: controller 5: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_5; /* mA, 0.0 < dw_max_ma_5 <= 1000.0: controller 5: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_5; /* mA, 0.0 < u_max_ma_5 <= 1000.0: controller 5: largest current */
-    k2_mmpc_real q_p_6; /* 1/bar^2, 0.0 < q_p_6 <= 1000000000000.0: controller 6: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_6; /* 1/mA^2, 0.0 <= r_dw_6 <= 1000000000000.0: controller 6: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_6; /* -, 0.0 <= ref_pole_6 < 1.0: controller 6: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_6; /* mA, 0.0 < dw_max_ma_6 <= 1000.0: controller 6: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_6; /* mA, 0.0 < u_max_ma_6 <= 1000.0: controller 6: largest current */
-    k2_mmpc_real q_p_7; /* 1/bar^2, 0.0 < q_p_7 <= 1000000000000.0: controller 7: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_7; /* 1/mA^2, 0.0 <= r_dw_7 <= 1000000000000.0: controller 7: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_7; /* -, 0.0 <= ref_pole_7 < 1.0: controller 7: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_7; /* mA, 0.0 < dw_max_ma_7 <= 1000.0: controller 7: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_7; /* mA, 0.0 < u_max_ma_7 <= 1000.0: controller 7: largest current */
-    k2_mmpc_real q_p_8; /* 1/bar^2, 0.0 < q_p_8 <= 1000000000000.0: controller 8: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_8; /* 1/mA^2, 0.0 <= r_dw_8 <= 1000000000000.0: controller 8: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_8; /* -, 0.0 <= ref_pole_8 < 1.0: controller 8: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_8; /* mA, 0.0 < dw_max_ma_8 <= 1000.0: controller 8: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_8; /* mA, 0.0 < u_max_ma_8 <= 1000.0: controller 8: largest current */
-    k2_mmpc_real q_p_9; /* 1/bar^2, 0.0 < q_p_9 <= 1000000000000.0: controller 9: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_9; /* 1/mA^2, 0.0 <= r_dw_9 <= 1000000000000.0: controller 9: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_9; /* -, 0.0 <= ref_pole_9 < 1.0: controller 9: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_9; /* mA, 0.0 < dw_max_ma_9 <= 1000.0: controller 9: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_9; /* mA, 0.0 < u_max_ma_9 <= 1000.0: controller 9: largest current */
-    k2_mmpc_real q_p_10; /* 1/bar^2, 0.0 < q_p_10 <= 1000000000000.0: controller 10: pressure tracking weight Q_p */
-    k2_mmpc_real r_dw_10; /* 1/mA^2, 0.0 <= r_dw_10 <= 1000000000000.0: controller 10: weight of the change of the current per sample */
-    k2_mmpc_real ref_pole_10; /* -, 0.0 <= ref_pole_10 < 1.0: controller 10: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real dw_max_ma_10; /* mA, 0.0 < dw_max_ma_10 <= 1000.0: controller 10: slew-rate bound per sample */
-    k2_mmpc_real u_max_ma_10; /* mA, 0.0 < u_max_ma_10 <= 1000.0: controller 10: largest current */
+    k2_mmpc_real q_p; /* 1/bar^2, 0.0 < q_p <= 1000000000000.0: pressure tracking weight Q_p */
+    k2_mmpc_real r_dw; /* 1/mA^2, 0.0 <= r_dw <= 1000000000000.0: weight of the change of the current per sample */
+    k2_mmpc_real r_dw_gain_ref; /* bar/mA, 0.0 <= r_dw_gain_ref <= 1.0: the move weight is r_dw x (r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain) */
+    k2_mmpc_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: the reference itself at every step) */
     k2_mmpc_real rho_slack; /* 1/bar^2, 0.0 < rho_slack <= 1e+16: penalty of the output-constraint slack */
     k2_mmpc_real overshoot_frac; /* -, 0.0 <= overshoot_frac <= 1.0: pressure ceiling above the reference (inside the 5 % settling band, so that riding it counts as settled) */
-    k2_mmpc_real r_dw_gain_ref; /* bar/mA, 0.0 <= r_dw_gain_ref <= 1.0: the move weight is r_dw x (r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain) */
     k2_mmpc_real p_hyst_bar; /* bar, 0.0 <= p_hyst_bar <= 2.0: hysteresis of the switch's pressure thresholds */
     k2_mmpc_real r_hyst_bar; /* bar, 0.0 <= r_hyst_bar <= 2.0: hysteresis of the switch's reference thresholds */
     k2_mmpc_real r_open_bar; /* bar, 0.0 <= r_open_bar <= 4.2: clutch open at or below this reference: valve closed (0 mA) */
@@ -148,8 +111,8 @@ typedef struct {
 } k2_mmpc_calib;
 
 /* Persistent memory of one controller instance: x[K2_MMPC_X_...] */
-#define K2_MMPC_NX 57
-#define K2_MMPC_NCALIB 90 /* the fields of k2_mmpc_calib */
+#define K2_MMPC_NX 51
+#define K2_MMPC_NCALIB 53 /* the fields of k2_mmpc_calib */
 #define K2_MMPC_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_MMPC_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_MMPC_X_P_PREV 2 /* bar: pressure used at the previous sample */
@@ -197,22 +160,16 @@ typedef struct {
 #define K2_MMPC_X_J_M1_D3_L1 44 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 1 */
 #define K2_MMPC_X_J_M1_D3_L2 45 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 2 */
 #define K2_MMPC_X_J_M1_D3_L3 46 /* bar^2: filtered squared error: base three-region, delay 3, lag hypothesis 3 */
-#define K2_MMPC_X_P_LATCH_0 47 /* -: switch: above pressure threshold 5.25 bar */
-#define K2_MMPC_X_P_LATCH_1 48 /* -: switch: above pressure threshold 21 bar */
-#define K2_MMPC_X_R_LATCH_0 49 /* -: switch: above reference threshold 10.5 bar */
-#define K2_MMPC_X_R_LATCH_1 50 /* -: switch: above reference threshold 14.7 bar */
-#define K2_MMPC_X_R_LATCH_2 51 /* -: switch: above reference threshold 18.9 bar */
-#define K2_MMPC_X_R_LATCH_3 52 /* -: switch: above reference threshold 21 bar */
-#define K2_MMPC_X_R_LATCH_4 53 /* -: switch: above reference threshold 23.1 bar */
-#define K2_MMPC_X_R_LATCH_5 54 /* -: switch: above reference threshold 27.3 bar */
-#define K2_MMPC_X_ACTIVE 55 /* -: active controller, 1..11 */
-#define K2_MMPC_X_SINCE_SWITCH_S 56 /* s: time since the last switch */
+#define K2_MMPC_X_P_INDEX 47 /* -: switch: pressure thresholds latched above (5.25, 21 bar): the model group */
+#define K2_MMPC_X_R_INDEX 48 /* -: switch: reference thresholds latched above (10.5, 14.7, 18.9, 21, 23.1, 27.3 bar) */
+#define K2_MMPC_X_ACTIVE 49 /* -: active controller, 1..11 */
+#define K2_MMPC_X_SINCE_SWITCH_S 50 /* s: time since the last switch */
 typedef struct {
     k2_mmpc_real x[K2_MMPC_NX];
     /* the solver's work arrays: rewritten every step, kept here so that the step needs
      * little stack and stays reentrant */
     k2_mmpc_real qp[80];
-    k2_mmpc_real carry[61];
+    k2_mmpc_real carry[55];
     k2_mmpc_real iterate[2][35];
     /* the calibration as read, in two slots: calib[slot] is the last one that was whole
      * and valid, the other receives the next read; a torn write is never used. A slot

@@ -39,59 +39,22 @@ const k2_mmpc_f32_calib k2_mmpc_f32_calib_default = {
     3.0e-01f, /* switch_ratio */
     1.0e+00f, /* meas_gain */
     4.0e-02f, /* bias_gain */
-    1.0e+08f, /* q_p_1 */
-    1.0e+04f, /* r_dw_1 */
-    7.0e-01f, /* ref_pole_1 */
     1.0e+02f, /* dw_max_ma_1 */
-    1.0e+03f, /* u_max_ma_1 */
-    1.0e+08f, /* q_p_2 */
-    1.0e+04f, /* r_dw_2 */
-    7.0e-01f, /* ref_pole_2 */
     1.0e+02f, /* dw_max_ma_2 */
-    1.0e+03f, /* u_max_ma_2 */
-    1.0e+08f, /* q_p_3 */
-    1.0e+04f, /* r_dw_3 */
-    7.0e-01f, /* ref_pole_3 */
     1.0e+02f, /* dw_max_ma_3 */
-    1.0e+03f, /* u_max_ma_3 */
-    1.0e+08f, /* q_p_4 */
-    1.0e+04f, /* r_dw_4 */
-    7.0e-01f, /* ref_pole_4 */
     1.0e+02f, /* dw_max_ma_4 */
-    1.0e+03f, /* u_max_ma_4 */
-    1.0e+08f, /* q_p_5 */
-    1.0e+04f, /* r_dw_5 */
-    7.0e-01f, /* ref_pole_5 */
     1.0e+02f, /* dw_max_ma_5 */
-    1.0e+03f, /* u_max_ma_5 */
-    1.0e+08f, /* q_p_6 */
-    1.0e+04f, /* r_dw_6 */
-    7.0e-01f, /* ref_pole_6 */
     1.0e+02f, /* dw_max_ma_6 */
-    1.0e+03f, /* u_max_ma_6 */
-    1.0e+08f, /* q_p_7 */
-    1.0e+04f, /* r_dw_7 */
-    7.0e-01f, /* ref_pole_7 */
     1.0e+02f, /* dw_max_ma_7 */
-    1.0e+03f, /* u_max_ma_7 */
-    1.0e+08f, /* q_p_8 */
-    1.0e+04f, /* r_dw_8 */
-    7.0e-01f, /* ref_pole_8 */
     1.0e+02f, /* dw_max_ma_8 */
-    1.0e+03f, /* u_max_ma_8 */
-    1.0e+08f, /* q_p_9 */
-    1.0e+04f, /* r_dw_9 */
-    7.0e-01f, /* ref_pole_9 */
     1.0e+02f, /* dw_max_ma_9 */
-    1.0e+03f, /* u_max_ma_9 */
-    1.0e+08f, /* q_p_10 */
-    1.0e+04f, /* r_dw_10 */
-    7.0e-01f, /* ref_pole_10 */
     1.0e+02f, /* dw_max_ma_10 */
-    1.0e+03f, /* u_max_ma_10 */
+    1.0e+08f, /* q_p */
+    1.0e+04f, /* r_dw */
+    2.0e-03f, /* r_dw_gain_ref */
+    7.0e-01f, /* ref_pole */
     1.0e+10f, /* rho_slack */
     4.0e-02f, /* overshoot_frac */
-    2.0e-03f, /* r_dw_gain_ref */
     5.0e-01f, /* p_hyst_bar */
     2.5e-01f, /* r_hyst_bar */
     0.0e+00f, /* r_open_bar */

@@ -37,9 +37,9 @@ from k2gen.native.ffi import CController
 #: FNV-1a, 32 bits: the running hash of the outputs, in the C self-test too
 FNV_OFFSET = 2166136261
 FNV_PRIME = 16777619
-#: the calibration field the change and the torn write go to: the first the step reads
-#: (k2_mmpc's per-controller ref_pole_k act only while controller k does: its field is the
-#: front end's bias gain, which every controller's model uses)
+#: the calibration field the change and the torn write go to: the law's reference
+#: trajectory where it has one (k2_mmpc's ten controllers share it), else the front end's
+#: bias gain, which every controller's model uses
 CALIB_FIELD_PREFERENCE = ("ref_pole", "bias_gain")
 #: samples the torn field stays NaN
 TORN_SAMPLES = 5

@@ -229,15 +229,17 @@ ENTRIES: tuple[Architecture, ...] = (
                  costs=_costs((B(4000, 4060, 16500, 888), 4160),
                               (B(4080, 4100, 15000, 424), 4160))),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k. Issue
-    # 28's 512-byte frame: k2_mmpc_f32 480 (make ecu; 608 while the step took one pointer per
-    # calibration field and the emitter wrote the outputs at the end), so its budget is 512.
-    # k2_mmpc's M7 stack fell from 2272 to 1728 bytes with the same change: its budget is
-    # back to about 8 % above it
+    # 28's 512-byte frame: its float32 twin's budget is 512. Issue 27 left each controller
+    # only its slew bound (five fields each before) and the switch two latch counts (eight
+    # latches before): make ecu measured M7 6,313 / 9,880 per step, 26,428 bytes, 952 of
+    # stack (6,789 / 10,360, 29,372, 1,728 before), M4F 6,607 / 10,320, 25,444, 400 (7,133
+    # / 10,840, 29,084, 480), x86 6,012 and 6,469 (6,606, 7,065); the budgets are about 8 %
+    # above, the maxima with k2_cmpc's margins
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,
-                 costs=_costs((B(7700, 13700, 32300, 1870), 7300),
-                              (B(7680, 16400, 30500, 512), 7300)),
+                 costs=_costs((B(6820, 13200, 28500, 1030), 6500),
+                              (B(7140, 16000, 27500, 512), 7000)),
                  model_keyword="model", regions_needed=N_MODELS),
 )
 

@@ -9,9 +9,10 @@ that the front end of k2_ampc finds each sample (:mod:`k2gen.controllers.front_e
 valve bank's base model, delay and current lag, the estimator's correction, the output bias,
 the prediction through the delay). The model being shared, a hand-over is bumpless by
 construction; what the thesis's switch (:mod:`k2gen.controllers.mmpc_table`, with its
-hysteresis) still schedules is each controller's tuning: pressure and move weights, the
-reference trajectory, the slew bound and the current ceiling. Controller 11 is the release
-(the valve closed at or below ``r_open_bar``). The active controller's QP is k2_cmpc's
+hysteresis) still schedules is each controller's slew bound, the thesis's own difference
+between its controllers (their ``dw_min``); the weights and the reference trajectory are
+k2_cmpc's, shared. Controller 11 is the release (the valve closed at or below
+``r_open_bar``). The active controller's QP is k2_cmpc's
 (:func:`k2gen.controllers.qp_stage.sample_qp`), solved exactly by the same dual
 active-set steps (at most a fixed number, QP_INCOMPLETE when they run out). In C the step
 is ``prepare`` (front end, switch, QP), ``iterate`` and ``finish``.
@@ -30,13 +31,17 @@ from k2gen.controllers.assemble import assemble
 from k2gen.controllers.front_end import FrontEnd, FrontEndResult
 from k2gen.controllers.law import LawResult, Prepared
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
-from k2gen.symbolic.logic import both, negate, select
+from k2gen.symbolic.logic import negate, select
 
 #: the controllers with a QP (11 is the release)
 QP_NUMBERS = tuple(range(1, 11))
 RELEASE = 11
-#: what each controller schedules, with k2_cmpc's field of the same meaning
-TUNED = ("q_p", "r_dw", "ref_pole", "dw_max_ma", "u_max_ma")
+#: what each controller schedules, with k2_cmpc's field of the same meaning: one field, so
+#: that the ten controllers' fields (read, range-checked and picked every sample) keep the
+#: step within 6.5 % of k2_cmpc's instructions (docs/bench.md)
+TUNED = ("dw_max_ma",)
+#: k2_cmpc's law fields the ten controllers share
+SHARED = ("q_p", "r_dw", "r_dw_gain_ref", "ref_pole", "rho_slack", "overshoot_frac")
 #: the longest time since a switch the output counts, s (then it stays there)
 SINCE_SWITCH_MAX_S = 3600.0
 HORIZONS = qp_stage.DEFAULT_HORIZONS
@@ -47,29 +52,26 @@ SUMMARY = (
     "picks the base model, delay and current lag that predict the last samples best, the "
     "normalized-gradient estimate corrects its pole and gain and an output bias gives the "
     "integral action; the thesis's switch (pressure and reference thresholds with "
-    "hysteresis) picks one of 10 controllers, whose weights, reference trajectory, slew "
-    "bound and current ceiling set k2_cmpc's QP over Hp = {hp}, Hc = {hc} (one tuning, "
-    "k2_cmpc's, for all ten by default, calibratable per controller), solved exactly by at "
+    "hysteresis) picks one of 10 controllers, each with its own slew bound on k2_cmpc's QP "
+    "over Hp = {hp}, Hc = {hc} (the weights and reference trajectory shared by the ten, the "
+    "slew bound calibratable per controller, all k2_cmpc's by default), solved exactly by at "
     "most {n} dual active-set steps; controller 11 releases the clutch. The model is shared, so "
     "a hand-over is bumpless. docs/mmpc.md has the thesis's bank beside it."
 )
 
 
 def controller_fields(limits: Limits) -> tuple[CalibField, ...]:
-    """Each controller's tuning, then the QP's shared settings and the switch's."""
+    """Each controller's slew bound, then the QP's shared settings and the switch's."""
     law = {f.name: f for f in qp_stage.law_fields()}
-    u_max = limits.u_max_ma
-    ceiling = CalibField("u_max_ma", u_max, 0.0, u_max, "mA", "largest current",
-                         lo_open=True)
     fields = []
     for k in QP_NUMBERS:
         for key in TUNED:
-            base = ceiling if key == "u_max_ma" else law[key]
+            base = law[key]
             fields.append(CalibField(f"{key}_{k}", base.default, base.lo, base.hi, base.unit,
                                      f"controller {k}: {base.doc}", lo_open=base.lo_open,
                                      hi_open=base.hi_open))
     return (
-        *fields, law["rho_slack"], law["overshoot_frac"], law["r_dw_gain_ref"],
+        *fields, *(law[key] for key in SHARED),
         CalibField("p_hyst_bar", table.P_HYSTERESIS_BAR, 0.0, 2.0, "bar",
                    "hysteresis of the switch's pressure thresholds"),
         CalibField("r_hyst_bar", table.R_HYSTERESIS_BAR, 0.0, 2.0, "bar",
@@ -78,58 +80,67 @@ def controller_fields(limits: Limits) -> tuple[CalibField, ...]:
 
 
 def switch_signals(valve: table.Valve) -> tuple[Signal, ...]:
-    """The switch's state: one latch per threshold, the active controller, its age."""
-    latches = [Signal(f"p_latch_{i}", "-", f"switch: above pressure threshold {t:g} bar")
-               for i, t in enumerate(valve.region_bounds_bar)]
-    latches += [Signal(f"r_latch_{i}", "-", f"switch: above reference threshold {t:g} bar")
-                for i, t in enumerate(valve.r_thresholds_bar)]
-    return (*latches, Signal("active", "-", "active controller, 1..11"),
-            Signal("since_switch_s", "s", "time since the last switch"))
+    """The switch's state: its two latch counts, the active controller, its age."""
+    n_p, n_r = len(valve.region_bounds_bar), len(valve.r_thresholds_bar)
+    bounds = ", ".join(f"{t:g}" for t in valve.region_bounds_bar)
+    refs = ", ".join(f"{t:g}" for t in valve.r_thresholds_bar)
+    return (Signal("p_index", "-", f"switch: pressure thresholds latched above ({bounds} "
+                   "bar): the model group", 0.0, float(n_p)),
+            Signal("r_index", "-", f"switch: reference thresholds latched above ({refs} "
+                   "bar)", 0.0, float(n_r)),
+            Signal("active", "-", "active controller, 1..11", 1.0, float(RELEASE)),
+            Signal("since_switch_s", "s", "time since the last switch", 0.0,
+                   SINCE_SWITCH_MAX_S))
 
 
-def _latch(value: ca.SX, threshold: float, band: ca.SX, previous: ca.SX) -> ca.SX:
-    return select(value >= threshold + band, 1.0,
-                  select(value < threshold - band, 0.0, previous))
+def latched_count(value: ca.SX, thresholds: tuple[float, ...], band: ca.SX,
+                  previous: ca.SX) -> ca.SX:
+    """How many of the increasing ``thresholds`` the hysteretic latches hold above.
+
+    The count of :func:`k2gen.controllers.mmpc_table.latch` over the thresholds, with one
+    number for all of them: a latch is surely set at ``value - band >= t`` and surely
+    clear at ``value + band < t``, and a latch of a higher threshold is never set without
+    the lower ones (it sets later and clears sooner), so the count is the previous one
+    clamped between the sure ones.
+    """
+    below, above = value - band, value + band
+    surely = sum((below >= t for t in thresholds), ca.SX(0))
+    possibly = sum((above >= t for t in thresholds), ca.SX(0))
+    return ca.fmax(surely, ca.fmin(possibly, previous))
 
 
-def switch(latches: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX,
+def switch(counts: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX,
            valve: table.Valve) -> tuple[list[ca.SX], list[ca.SX], ca.SX]:
-    """New latches, the QP controller as a one-hot over :data:`QP_NUMBERS`, the number.
+    """New latch counts, the QP controller as a one-hot over :data:`QP_NUMBERS`, the number.
 
     As :func:`k2gen.controllers.mmpc_table.select_controller`: the pressure latches pick
     the group, the reference latches the member; the release (11) when ``r`` is at or
     below ``r_open_bar``, when the group's controller still sets the QP (its move is not sent).
     """
-    n_p = len(valve.region_bounds_bar)
-    p_l = [_latch(p_bar, t, c["p_hyst_bar"], old)
-           for t, old in zip(valve.region_bounds_bar, latches[:n_p], strict=True)]
-    r_l = [_latch(r_bar, t, c["r_hyst_bar"], old)
-           for t, old in zip(valve.r_thresholds_bar, latches[n_p:], strict=True)]
-    group = sum(p_l, ca.SX(0))
+    group = latched_count(p_bar, valve.region_bounds_bar, c["p_hyst_bar"], counts[0])
+    r_count = latched_count(r_bar, valve.r_thresholds_bar, c["r_hyst_bar"], counts[1])
     p_max = valve.model.limits.p_max_bar
-    onehot = {}
+    number = ca.SX(0)
     for model_k, (thresholds, members) in table.GROUPS.items():
-        member = sum((r_l[valve.r_thresholds_bar.index(t * p_max)] for t in thresholds),
+        # the group's member: how many of its own thresholds the reference is latched above
+        member = sum((r_count > valve.r_thresholds_bar.index(t * p_max) for t in thresholds),
                      ca.SX(0))
-        for pos, k in enumerate(members):
-            onehot[k] = both(group == model_k, member == pos)
-    weights = [onehot[k] for k in QP_NUMBERS]
-    number = sum((w * k for w, k in zip(weights, QP_NUMBERS, strict=True)), ca.SX(0))
+        number = number + (group == model_k) * (members[0] + member)
+    weights = [number == k for k in QP_NUMBERS]
     number = select(r_bar <= c["r_open_bar"], float(RELEASE), number)
-    return [*p_l, *r_l], weights, number
+    return [group, r_count], weights, number
 
 
 def _picked(weights: list[ca.SX], c: dict[str, ca.SX]) -> dict[str, ca.SX]:
-    """The active controller's tuning under k2_cmpc's names, and the shared settings."""
+    """The active controller's slew bound under k2_cmpc's name, and the shared settings."""
     out = {key: sum((w * c[f"{key}_{k}"] for w, k in zip(weights, QP_NUMBERS, strict=True)),
                     ca.SX(0)) for key in TUNED}
-    return {**out, "rho_slack": c["rho_slack"], "overshoot_frac": c["overshoot_frac"],
-            "r_dw_gain_ref": c["r_dw_gain_ref"]}
+    return {**out, **{key: c[key] for key in SHARED}}
 
 
 @dataclass(frozen=True)
 class MultiMpcLaw:
-    """The thesis's switch schedules the tuning of k2_cmpc's QP; 11 is the release."""
+    """The thesis's switch schedules the slew bound of k2_cmpc's QP; 11 is the release."""
 
     valve: table.Valve
     outputs: tuple[Signal, ...] = (
@@ -145,31 +156,31 @@ class MultiMpcLaw:
 
     @property
     def fields(self) -> tuple[CalibField, ...]:
-        """Each controller's tuning, the QP's shared settings, the switch's hysteresis."""
+        """Each controller's slew bound, the QP's shared settings, the switch's hysteresis."""
         return controller_fields(self.valve.model.limits)
 
     @property
     def state(self) -> tuple[Signal, ...]:
-        """The switch's latches, the active controller and its age."""
+        """The switch's latch counts, the active controller and its age."""
         return switch_signals(self.valve)
 
     @property
-    def n_latches(self) -> int:
-        """Latches in the switch's state."""
+    def n_counts(self) -> int:
+        """Latch counts in the switch's state (pressure, reference)."""
         return len(self.state) - 2
 
     def initial_state(self, c: dict[str, ca.SX]) -> list:
         """Every latch low, the release active, no time since."""
-        return [ca.DM.zeros(self.n_latches), float(RELEASE), 0.0]
+        return [ca.DM.zeros(self.n_counts), float(RELEASE), 0.0]
 
     def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
                 ) -> Prepared:
         """The switch, then the active controller's QP and the solver's start."""
-        latches, weights, number = switch(x_law[:self.n_latches], c, fe.p_used_bar, fe.r_bar,
+        counts, weights, number = switch(x_law[:self.n_counts], c, fe.p_used_bar, fe.r_bar,
                                           self.valve)
         tuned = _picked(weights, c)
         return qp_stage.solver_start(fe, tuned, HORIZONS, self.valve.model.limits, self.real,
-                                     tuned["u_max_ma"], (*latches, number))
+                                     carry=(*counts, number))
 
     def iteration(self, name: str, prepared: Prepared, real: str) -> ca.Function:
         """One dual active-set step."""
@@ -178,7 +189,7 @@ class MultiMpcLaw:
     def finish(self, carry: ca.SX, it: ca.SX, c: dict[str, ca.SX], calib_ok: ca.SX,
                x_law: list[ca.SX], u_hold_ma: ca.SX) -> LawResult:
         """The first move, the switch's state (frozen by an invalid calibration)."""
-        n, k = HORIZONS.n, self.n_latches
+        n, k = HORIZONS.n, self.n_counts
         limits = self.valve.model.limits
         solver_ok, u, incomplete = qp_stage.applied_move(it, carry[:n + 2], u_hold_ma,
                                                          limits.u_max_ma, self.real)

@@ -155,8 +155,9 @@ R_THRESHOLDS_BAR = _THESIS_VALVE.r_thresholds_bar
 def latch(value: float, threshold: float, band: float, previous: float) -> float:
     """A hysteretic comparison: 1 above ``threshold + band``, 0 below ``threshold - band``.
 
-    In between it keeps what it was. Written with comparisons only, so that the generated
-    step computes exactly this.
+    In between it keeps what it was. The band is taken from the value, not added to the
+    threshold, as k2_mmpc's generated switch does (``k2gen.controllers.mmpc.latched_count``):
+    the two then round alike.
 
     Examples
     --------
@@ -164,9 +165,9 @@ def latch(value: float, threshold: float, band: float, previous: float) -> float
     (0.0, 1.0, 1.0)
 
     """
-    if value >= threshold + band:
+    if value - band >= threshold:
         return 1.0
-    if value < threshold - band:
+    if value + band < threshold:
         return 0.0
     return previous
 

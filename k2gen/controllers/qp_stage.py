@@ -88,13 +88,12 @@ def law_fields() -> tuple[CalibField, ...]:
 
 def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
               current_ma: ca.SX, u_prev_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX],
-              horizons: Horizons, limits: Limits, u_ceiling_ma: ca.SX | None = None) -> Qp:
+              horizons: Horizons, limits: Limits) -> Qp:
     """The QP of one sample from the predicted pressure ``p_bar`` and current.
 
     From there the next move acts at once through the lag ``lag_pole``; the model's dead
     zone and the output bias are a constant drive of the model in the current ``loc``.
-    ``c`` holds the fields of :func:`law_fields`; ``u_ceiling_ma`` is the largest current
-    (U_max by default).
+    ``c`` holds the fields of :func:`law_fields`; the current's range is 0 .. U_max.
     """
     actuator = Actuator(lag_pole, current_ma)
     # bounded, so that a mis-set gain cannot make the QP's Hessian overflow in float32
@@ -102,15 +101,13 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
     r_dw = ca.if_else(c["r_dw_gain_ref"] > 0.0, c["r_dw"] * ratio * ratio, c["r_dw"])
     weights = QpWeights(c["q_p"], 0.0, 0.0, r_dw, c["rho_slack"], c["overshoot_frac"],
                         c["dw_max_ma"])
-    ceiling = limits.u_max_ma if u_ceiling_ma is None else u_ceiling_ma
-    return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, ceiling,
+    return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, limits.u_max_ma,
                         weights, horizons, limits, actuator,
                         drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
 
 
 def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
-                 limits: Limits, real: str, u_ceiling_ma: ca.SX | None = None,
-                 carry: tuple[ca.SX, ...] = ()) -> Prepared:
+                 limits: Limits, real: str, carry: tuple[ca.SX, ...] = ()) -> Prepared:
     """The QP behind the front end ``fe``, packed for the solver, and the solver's start.
 
     ``real`` is the C real type (the solver's thresholds).
@@ -121,8 +118,7 @@ def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
     sparsity pattern.
     """
     qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
-                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits,
-                   u_ceiling_ma)
+                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     Hinv = das.inverse(qp.H)
     polish = SOLVER_SETTINGS[real].polish

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from k2gen.actuator.model import SINGLE_MODEL
-from k2gen.budgets import BASELINE_RATIO
+from k2gen.budgets import BASELINE_RATIO, MMPC_OVER_CMPC
 from k2gen.controllers import catalogue, get_spec
 from k2gen.native.build import (
     BUILD_DIR,
@@ -146,8 +146,30 @@ def bench_markdown(rows: list[BenchRow]) -> str:
             target = "n/a (other law)"
         lines.append(f"| {r.prefix} | {r.generated:.1f} | hand-written {r.baseline_of} "
                      f"| {r.baseline:.1f} | {r.ratio:.2f} | {target} | {_costs_cell(r)} |")
-    lines += ["", "Reproduce: `make bench` (writes this file).", ""]
+    lines += [*_switch_cost_lines(rows), "", "Reproduce: `make bench` (writes this file).", ""]
     return "\n".join(lines)
+
+
+#: the multi-MPC and the constrained MPC whose QP it shares, per precision
+SWITCH_PAIRS = (("k2_mmpc", "k2_cmpc"), ("k2_mmpc_f32", "k2_cmpc_f32"))
+
+
+def switch_cost(rows: list[BenchRow]) -> list[tuple[str, str, float]]:
+    """k2_mmpc's step over k2_cmpc's, per precision both were measured in (same run)."""
+    by_prefix = {r.prefix: r.generated for r in rows}
+    return [(mm, cm, by_prefix[mm] / by_prefix[cm]) for mm, cm in SWITCH_PAIRS
+            if mm in by_prefix and cm in by_prefix]
+
+
+def _switch_cost_lines(rows: list[BenchRow]) -> list[str]:
+    pairs = switch_cost(rows)
+    if not pairs:
+        return []
+    cells = "; ".join(f"{mm} / {cm} {ratio:.3f} "
+                      f"({'met' if ratio <= MMPC_OVER_CMPC else 'MISSED'})"
+                      for mm, cm, ratio in pairs)
+    return ["", "The thesis's switch and the ten controllers' slew bounds on top of k2_cmpc's "
+            f"QP, k2_mmpc's step over k2_cmpc's (target <= {MMPC_OVER_CMPC}): {cells}."]
 
 
 def run_bench(out_file: Path, prefixes: tuple[str, ...] | None = None) -> str:

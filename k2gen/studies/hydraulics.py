@@ -30,7 +30,7 @@ HOLD_SIGMAS_BAR = (0.02, 0.05)
 VERDICTS = ("passed", "stable", "leak_ok", "activity_ok")
 
 
-def _criterion(r: dict) -> bool:
+def hydraulics_criterion(r: dict) -> bool:
     """Sections 7 and 10 together: the step, the hold's stability, the leak's recovery."""
     return bool(r["passed"] and r["stable"] and r["leak_ok"])
 
@@ -45,7 +45,7 @@ def envelope_line(prefix: str, rows: list[dict]) -> str:
     n = len(reach)
     counts = [sum(bool(r[v]) for r in reach) for v in VERDICTS]
     du = np.array([r["du_rms_ma"] for r in reach])
-    crit = sum(_criterion(r) for r in reach)
+    crit = sum(hydraulics_criterion(r) for r in reach)
     return (f"| {prefix} | {n} | " + " | ".join(_pct(c, n) for c in counts)
             + f" | {_pct(crit, n)} | {_pct(sum(bool(r['passed_all']) for r in reach), n)} "
             f"| {np.nanmedian(du):.1f} / {np.nanpercentile(du, 95):.0f} / {np.nanmax(du):.0f} |")
@@ -66,10 +66,10 @@ def corner_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
         for r in rows:
             if r["reachable"]:
                 by[r["effect"]].append(r)
-        cells = [f"{sum(_criterion(r) for r in by[n])}/{len(by[n])}" for n in names]
+        cells = [f"{sum(hydraulics_criterion(r) for r in by[n])}/{len(by[n])}" for n in names]
         every = [r for n in names for r in by[n]]
         lines.append(f"| {prefix} | " + " | ".join(cells)
-                     + f" | {sum(_criterion(r) for r in every)}/{len(every)} |")
+                     + f" | {sum(hydraulics_criterion(r) for r in every)}/{len(every)} |")
     return lines
 
 

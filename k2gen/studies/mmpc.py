@@ -145,37 +145,59 @@ def mmpc_markdown(img_dir: Path) -> str:
     return "\n".join(lines)
 
 
-#: tunings of the controllers around 50 % P_max (7 below 21 bar, 10 above) that the
-#: campaign compared with the default (every controller k2_cmpc's tuning)
+#: slew bounds (mA per sample, k2_cmpc's 100 by default) the campaign compared with the
+#: default: controllers 7 (below 21 bar) and 10 (above) act at 50 % P_max, the weakest
+#: level; 1-3 start every rise
 SCHEDULES = {
     "default": {},
-    "r_dw 3e4 at 7 and 10": {"r_dw_7": 3e4, "r_dw_10": 3e4},
-    "ref_pole 0.8 at 7 and 10": {"ref_pole_7": 0.8, "ref_pole_10": 0.8},
-    "ref_pole 0.85 at 7 and 10": {"ref_pole_7": 0.85, "ref_pole_10": 0.85},
-    "both 3e4 and 0.8 at 7 and 10": {"r_dw_7": 3e4, "r_dw_10": 3e4, "ref_pole_7": 0.8,
-                                     "ref_pole_10": 0.8},
+    "dw 50 at 7 and 10": {"dw_max_ma_7": 50.0, "dw_max_ma_10": 50.0},
+    "dw 30 at 7 and 10": {"dw_max_ma_7": 30.0, "dw_max_ma_10": 30.0},
+    "dw 50 at 4-10": {f"dw_max_ma_{k}": 50.0 for k in range(4, 11)},
+    "dw 200 at 1-3": {f"dw_max_ma_{k}": 200.0 for k in range(1, 4)},
 }
 SCHEDULE_SAMPLES, SCHEDULE_SEED = 500, 14
 
 
 def _schedule_rows() -> list[str]:
-    """Per tuning: pass rate of the make-test campaign, by level, and corners passed."""
+    """Per tuning: the make-test campaign by level, corners, hydraulics, quiet holds; verdict.
+
+    The last line says whether a tuning beat the default: more runs passed with no corner,
+    hydraulics run or hold lost.
+    """
     from k2gen.actuator.envelope import sample_envelope
     from k2gen.campaign.corners import corner_samples
     from k2gen.campaign.runner import run_chunk
+    from k2gen.studies import hydraulics
 
     samples = sample_envelope(SCHEDULE_SAMPLES, SCHEDULE_SEED)
-    rows = []
+    hyd = sample_envelope(hydraulics.SAMPLES, hydraulics.SEED, envelope="hydraulics")
+    rows, scores = [], {}
     for name, cal in SCHEDULES.items():
-        runs = [r for r in run_chunk("k2_mmpc", samples, calibration=cal) if r["reachable"]]
-        corners = [r for r in run_chunk("k2_mmpc", corner_samples(), calibration=cal)
-                   if r["reachable"]]
+        def reachable(chunk, cal=cal):
+            return [r for r in run_chunk("k2_mmpc", chunk, calibration=cal) if r["reachable"]]
+        runs, corners, hyd_runs = reachable(samples), reachable(corner_samples()), reachable(hyd)
+        holds = run_chunk("k2_mmpc", hydraulics.hold_samples(), calibration=cal)
         by_level = [np.mean([r["passed"] for r in runs if r["level_pct"] == lv])
                     for lv in (25, 50, 75)]
-        rows.append(f"| {name} | {100 * np.mean([r['passed'] for r in runs]):.2f} | "
+        scores[name] = (np.mean([r["passed"] for r in runs]),
+                        sum(r["passed"] for r in corners),
+                        np.mean([hydraulics.hydraulics_criterion(r) for r in hyd_runs]),
+                        sum(bool(r["activity_ok"]) for r in holds))
+        rows.append(f"| {name} | {100 * scores[name][0]:.2f} | "
                     + " / ".join(f"{100 * v:.1f}" for v in by_level)
-                    + f" | {sum(r['passed'] for r in corners)} / {len(corners)} |")
-    return rows
+                    + f" | {scores[name][1]} / {len(corners)} | {100 * scores[name][2]:.1f} | "
+                    f"{scores[name][3]} / {len(holds)} |")
+    base = scores["default"]
+    better = [n for n, s in scores.items() if s[0] > base[0]
+              and all(a >= b for a, b in zip(s[1:], base[1:], strict=True))]
+    verdict = (f"Better than the default on this campaign, with nothing lost: "
+               f"{', '.join(better)}; a candidate for the default, to be confirmed on the "
+               f"10,000-plant campaign of `docs/robustness.md`." if better else
+               "None of them passes more runs without losing a corner, a hydraulics run or a "
+               "hold, so the default keeps k2_cmpc's slew bound for all ten; the fields stay "
+               "per controller for an integrator whose valve needs them. The 10,000-plant "
+               "campaign is in `docs/robustness.md`.")
+    return [*rows, "", verdict]
 
 
 def generated_section(exact_runs, img_dir: Path) -> list[str]:
@@ -183,6 +205,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
     from k2gen.controllers import mmpc, qp_stage
     from k2gen.native.ffi import CController
     from k2gen.sil.suite import recorded_outputs
+    from k2gen.studies import hydraulics
 
     rows = []
     recorder = CController("k2_mmpc")  # recorded_outputs resets it for every run
@@ -214,29 +237,28 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         f"model from k2_ampc's front end: the valve bank's base model, delay and current lag, "
         f"the estimator's correction and the output bias, the pressure predicted through the "
         f"delay. The model is shared, so a hand-over is bumpless by construction. Each of "
-        f"controllers 1-10 schedules its own pressure weight `q_p_k`, move weight `r_dw_k`, "
-        f"reference trajectory `ref_pole_k`, slew bound `dw_max_ma_k` and current ceiling "
-        f"`u_max_ma_k` on k2_cmpc's QP (Hp = {mmpc.HORIZONS.hp}, Hc = {mmpc.HORIZONS.hc}, "
-        f"one slack), solved exactly by dual active-set steps that end once it is solved (at "
-        f"most {qp_stage.N_ITERATIONS}); "
-        "controller 11 "
-        "releases the clutch (valve closed at or below `r_open_bar`). Float64 C equals its "
-        "CasADi reference bit for bit (`make sil-test`).", "",
+        f"controllers 1-10 has its own slew bound `dw_max_ma_k`, the thesis's per-controller "
+        f"Δw_min, on k2_cmpc's QP (Hp = {mmpc.HORIZONS.hp}, Hc = {mmpc.HORIZONS.hc}, "
+        f"one slack), whose weights and reference trajectory the ten share, solved exactly "
+        f"by dual active-set steps that end once it is solved (at most "
+        f"{qp_stage.N_ITERATIONS}); controller 11 releases the clutch (valve closed at or "
+        "below `r_open_bar`). Float64 C equals its CasADi reference bit for bit "
+        "(`make sil-test`).", "",
         "### Table 1 steps (three-region plant)", "",
         "| step % P_max | generated: overshoot % / T_r ms / T_s ms | exact retuned bank | "
         "thesis Table 1 | controllers used |", "|---|---|---|---|---|", *rows, "",
         "### The default tuning", "",
-        "Every controller starts from k2_cmpc's tuning, so by default k2_mmpc sends k2_cmpc's "
-        "commands: the switch only chooses which calibration fields the QP reads. The "
-        "weakest level of the campaign is "
-        "50 % P_max, where controller 7 (below 21 bar) and controller 10 (above) act; "
-        f"scheduled differently there, on a {SCHEDULE_SAMPLES}-plant campaign "
-        f"(seed {SCHEDULE_SEED}) and the 32 corners:", "",
-        "| tuning | pass % | 25 / 50 / 75 % | corners |", "|---|---|---|---|",
-        *_schedule_rows(), "",
-        "None of them is clearly better, and each loses corners, so the default keeps one "
-        "tuning for all; the fields stay per controller for an integrator whose valve needs "
-        "them. The 10,000-plant campaign is in `docs/robustness.md`.", "",
+        "Every slew bound is k2_cmpc's by default, so k2_mmpc sends k2_cmpc's "
+        "commands: the switch only chooses which slew bound the QP reads. The weakest level "
+        "of the campaign is 50 % P_max, where controller 7 (below 21 bar) and controller 10 "
+        "(above) act; controllers 1-3 start every rise (below the first region boundary). With "
+        "the slew bounds scheduled "
+        f"differently, on a {SCHEDULE_SAMPLES}-plant campaign "
+        f"(seed {SCHEDULE_SEED}), its corners, the {hydraulics.SAMPLES} plants of "
+        f"`docs/hydraulics.md` (seed {hydraulics.SEED}, docs/requirements.md §7 and §8 "
+        "together) and its 12 holds (RMS of the move within §9's limit):", "",
+        "| tuning | pass % | 25 / 50 / 75 % | corners | hydraulics §7 + §8 % | quiet holds |",
+        "|---|---|---|---|---|---|", *_schedule_rows(), "",
         f"On target: `make ecu` runs k2_mmpc_f32 on the emulated Cortex-M4F; its budget is "
         f"{budget.max_instructions_per_step:,} instructions per step "
         "(`docs/ecu-report.md` has the measured figure).", "",

@@ -410,11 +410,11 @@ def mmpc_section() -> list[str]:
         "three-region valve wherever a delay, a lag or a drifted gain made the fixed model "
         "wrong. k2_mmpc now takes its model from the same front end as the others, and keeps "
         "of the thesis the switch (its thresholds and hysteresis) and the 11 controllers: "
-        "each of 1-10 schedules its own `q_p_k`, `r_dw_k`, `ref_pole_k`, `dw_max_ma_k` and "
-        "`u_max_ma_k` on k2_cmpc's QP, and 11 is the release. The default gives every "
-        "controller k2_cmpc's tuning, so by default k2_mmpc sends k2_cmpc's commands (the "
-        "same rates above); `docs/mmpc.md` (`make mmpc`) has the campaign of the scheduled "
-        "alternatives that did not beat it.",
+        "each of 1-10 has its own slew bound `dw_max_ma_k` (the thesis's per-controller "
+        "Δw_min) on k2_cmpc's QP, whose weights and reference trajectory they share, and 11 "
+        "is the release. By default every slew bound is k2_cmpc's, so k2_mmpc sends "
+        "k2_cmpc's commands (the same rates above); `docs/mmpc.md` (`make mmpc`) has the "
+        "campaign of the scheduled slew bounds tried against it.",
         "",
     ]
 

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from k2gen.budgets import BASELINE_RATIO
+from k2gen.budgets import BASELINE_RATIO, MMPC_OVER_CMPC
 from k2gen.controllers import catalogue, get_spec
 from k2gen.ecu.static_checks import symbol_findings, symbols
 from k2gen.native.build import COMMON_FLAGS, GENERATED_DIR, strict_flags
-from k2gen.studies.bench import measure
+from k2gen.studies.bench import SWITCH_PAIRS, measure, switch_cost
 from tests.conftest import need_tool, tiered
 
 PREFIXES = catalogue.prefixes()
@@ -74,6 +74,17 @@ def test_instructions_per_step_within_budget_and_target(prefix: str) -> None:
     assert row.same_law == (catalogue.controller(prefix).architecture.hand_written is not None)
     if row.same_law:
         assert row.ratio <= BASELINE_RATIO
+
+
+@pytest.mark.parametrize("pair", [SWITCH_PAIRS[0],
+                                  *(pytest.param(p, marks=pytest.mark.slow)
+                                    for p in SWITCH_PAIRS[1:])])
+def test_the_switch_costs_at_most_its_share_over_k2_cmpc(pair: tuple[str, str]) -> None:
+    # issue 27: the thesis's switch and the per-controller slew bounds within 6.5 % of the
+    # QP's own step; instruction counts are repeatable, so the ratio is asserted
+    need_tool("valgrind")
+    [(_, _, ratio)] = switch_cost([measure(p, n_steps=1000) for p in pair])
+    assert ratio <= MMPC_OVER_CMPC, ratio
 
 
 def test_cost_split_adds_up_to_the_measured_step() -> None:

@@ -100,15 +100,30 @@ def test_each_controller_s_slew_bound_holds_while_it_is_active() -> None:
     assert len(seen) >= 4
 
 
-def test_a_controller_s_ceiling_acts_only_while_it_is_active() -> None:
-    # controller 7 takes a step to 50 % up to 21 bar; capped at 300 mA it cannot rise fast
-    rows = _closed_loop(CController("k2_mmpc", {"u_max_ma_7": 300.0}), step(0.5), 0.0)
-    by_7 = [u for u, _, out, _ in rows if int(out["active"]) == 7]
-    others = [u for u, _, out, _ in rows if int(out["active"]) != 7]
-    assert len(by_7) >= 50 and max(by_7) <= 300.0 + 0.01
-    assert max(others) > 400.0  # controllers 1 and 4, before 7, are not capped
-    default = _closed_loop(CController("k2_mmpc"), step(0.5), 0.0)
-    assert max(u for u, _, out, _ in default if int(out["active"]) == 7) > 300.0
+def test_only_the_slew_bound_is_per_controller() -> None:
+    # issue 27: one field per controller keeps the switch within 6.5 % of k2_cmpc's step;
+    # the weights and the trajectory are k2_cmpc's, under its names
+    from k2gen.controllers import get_spec
+
+    names = set(get_spec("k2_mmpc").calib_names)
+    assert {f"dw_max_ma_{k}" for k in QP_NUMBERS} <= names
+    assert {"q_p", "r_dw", "ref_pole", "r_dw_gain_ref"} <= names
+    assert not any(n.startswith(("q_p_", "r_dw_", "ref_pole_", "u_max_ma_")) and
+                   n.rsplit("_", 1)[-1].isdigit() for n in names)
+
+
+@pytest.mark.parametrize("entry, value", [("r_index", 7.0), ("p_index", -1.0),
+                                          ("active", 0.0)])
+def test_a_switch_state_out_of_its_range_restarts(entry: str, value: float) -> None:
+    from k2gen.controllers.contract import STATE_RESTARTED
+
+    ctrl = CController("k2_mmpc")
+    plant = Plant(THREE_REGION_MODEL)
+    for _ in range(50):
+        plant.step(ctrl.step(plant.measure(), 15.0)[0])
+    ctrl.set_state_entry(entry, value)
+    u, status = ctrl.step(plant.measure(), 15.0)
+    assert status & STATE_RESTARTED and 0.0 <= u <= 1000.0
 
 
 def test_sil_suite_is_bit_exact_and_the_twin_within_a_milliamp() -> None:
