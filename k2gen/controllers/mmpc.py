@@ -38,7 +38,8 @@ QP_NUMBERS = tuple(range(1, 11))
 RELEASE = 11
 #: what each controller schedules, with k2_cmpc's field of the same meaning: one field, so
 #: that the ten controllers' fields (read, range-checked and picked every sample) keep the
-#: step within 6.5 % of k2_cmpc's instructions (docs/bench.md)
+#: step within 6.5 % of k2_cmpc's instructions on x86 (docs/bench.md; 5.3 % on the
+#: Cortex-M7, 6.7 % on the M4F, docs/ecu-report.md)
 TUNED = ("dw_max_ma",)
 #: k2_cmpc's law fields the ten controllers share
 SHARED = ("q_p", "r_dw", "r_dw_gain_ref", "ref_pole", "rho_slack", "overshoot_frac")
