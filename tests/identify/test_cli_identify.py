@@ -166,5 +166,4 @@ def test_the_multi_model_bank_follows_the_valve(bench_logs, tmp_path, capsys) ->
     assert main(["codegen", "--model", str(path), "--out", str(gen),
                  "--controllers", "k2_mmpc"]) == 0
     header = (gen / "k2_mmpc" / "k2_mmpc.h").read_text()
-    assert "switch: above pressure threshold 6 bar" in header
-    assert "switch: above pressure threshold 20 bar" in header
+    assert "switch: pressure thresholds latched above (6, 20 bar)" in header
