@@ -100,6 +100,28 @@ def test_each_controller_s_slew_bound_holds_while_it_is_active() -> None:
     assert len(seen) >= 4
 
 
+def test_a_latch_count_is_the_count_of_the_thesis_s_latches() -> None:
+    # the generated switch keeps one count per threshold list; on values that wander
+    # across the thresholds and their bands it must hold what the latches would
+    import casadi as ca
+
+    from k2gen.controllers.mmpc import latched_count
+
+    thresholds = mmpc_table.R_THRESHOLDS_BAR
+    v, band, prev = ca.SX.sym("v"), ca.SX.sym("band"), ca.SX.sym("prev")
+    count = ca.Function("count", [v, band, prev], [latched_count(v, thresholds, band, prev)])
+    rng = np.random.default_rng(27)
+    for band_bar in (0.0, 0.3, 2.0):
+        latches, n = [0.0] * len(thresholds), 0.0
+        values = np.concatenate([rng.uniform(0.0, 42.0, 400),
+                                 rng.choice(thresholds, 400) + rng.uniform(-2.5, 2.5, 400)])
+        for value in values:
+            latches = [mmpc_table.latch(value, t, band_bar, old)
+                       for t, old in zip(thresholds, latches, strict=True)]
+            n = float(count(value, band_bar, n))
+            assert n == sum(latches), (value, band_bar)
+
+
 def test_only_the_slew_bound_is_per_controller() -> None:
     # issue 27: one field per controller keeps the switch within 6.5 % of k2_cmpc's step;
     # the weights and the trajectory are k2_cmpc's, under its names
