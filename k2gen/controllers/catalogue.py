@@ -230,11 +230,11 @@ ENTRIES: tuple[Architecture, ...] = (
                               (B(4080, 4100, 15000, 424), 4160))),
     # k2_cmpc's QP behind the thesis's switch (issue 14); issue 12 asked at most 60k. Issue
     # 28's 512-byte frame: its float32 twin's budget is 512. Issue 27 left each controller
-    # only its slew bound (five fields each before) and the switch two latch counts (eight
-    # latches before): make ecu measured M7 6,313 / 9,880 per step, 26,428 bytes, 952 of
-    # stack (6,789 / 10,360, 29,372, 1,728 before), M4F 6,607 / 10,320, 25,444, 400 (7,133
-    # / 10,840, 29,084, 480), x86 6,012 and 6,469 (6,606, 7,065); the budgets are about 8 %
-    # above, the maxima with k2_cmpc's margins
+    # only its slew bound (five fields each before), picked by a chain of selections, and the
+    # switch two latch counts (eight latches before): make ecu measured M7 6,305 / 9,880 per
+    # step, 26,248 bytes, 952 of stack (6,789 / 10,360, 29,372, 1,728 before), M4F 6,596 /
+    # 10,320, 25,148, 400 (7,133 / 10,840, 29,084, 480), make bench x86 5,985 and 6,452
+    # (6,606, 7,065); the budgets are about 8 % above, the maxima with k2_cmpc's margins
     Architecture("k2_mmpc", "multi-MPC, the thesis's switch on k2_cmpc's QP",
                  "k2gen.controllers.mmpc:make_spec",
                  "docs/mmpc.md", thesis=THESIS_MULTI_MPC,

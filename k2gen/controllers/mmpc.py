@@ -20,6 +20,7 @@ is ``prepare`` (front end, switch, QP), ``iterate`` and ``finish``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -38,8 +39,8 @@ QP_NUMBERS = tuple(range(1, 11))
 RELEASE = 11
 #: what each controller schedules, with k2_cmpc's field of the same meaning: one field, so
 #: that the ten controllers' fields (read, range-checked and picked every sample) keep the
-#: step within 6.5 % of k2_cmpc's instructions on x86 (docs/bench.md; 5.3 % on the
-#: Cortex-M7, 6.7 % on the M4F, docs/ecu-report.md)
+#: step within 6.5 % of k2_cmpc's instructions (3.8 % on x86, docs/bench.md; 5.1 % on the
+#: Cortex-M7 and 6.49 % on the M4F, docs/ecu-report.md)
 TUNED = ("dw_max_ma",)
 #: k2_cmpc's law fields the ten controllers share
 SHARED = ("q_p", "r_dw", "r_dw_gain_ref", "ref_pole", "rho_slack", "overshoot_frac")
@@ -111,31 +112,40 @@ def latched_count(value: ca.SX, thresholds: tuple[float, ...], band: ca.SX,
 
 
 def switch(counts: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX,
-           valve: table.Valve) -> tuple[list[ca.SX], list[ca.SX], ca.SX]:
-    """New latch counts, the QP controller as a one-hot over :data:`QP_NUMBERS`, the number.
+           valve: table.Valve) -> tuple[list[ca.SX], Callable[[Callable[[int], ca.SX]], ca.SX],
+                                        ca.SX]:
+    """New latch counts, the pick of a per-controller value, the active controller's number.
 
     As :func:`k2gen.controllers.mmpc_table.select_controller`: the pressure latches pick
     the group, the reference latches the member; the release (11) when ``r`` is at or
-    below ``r_open_bar``, when the group's controller still sets the QP (its move is not sent).
+    below ``r_open_bar``, when the group's controller still sets the QP (its move is not
+    sent). ``pick(value_of)`` is ``value_of(k)`` of the QP controller ``k``: a chain of
+    selections, each on one latch, since a latch is never set without the ones below it.
     """
     group = latched_count(p_bar, valve.region_bounds_bar, c["p_hyst_bar"], counts[0])
     r_count = latched_count(r_bar, valve.r_thresholds_bar, c["r_hyst_bar"], counts[1])
     p_max = valve.model.limits.p_max_bar
-    number = ca.SX(0)
-    for model_k, (thresholds, members) in table.GROUPS.items():
-        # the group's member: how many of its own thresholds the reference is latched above
-        member = sum((r_count > valve.r_thresholds_bar.index(t * p_max) for t in thresholds),
-                     ca.SX(0))
-        number = number + (group == model_k) * (members[0] + member)
-    weights = [number == k for k in QP_NUMBERS]
-    number = select(r_bar <= c["r_open_bar"], float(RELEASE), number)
-    return [group, r_count], weights, number
+    # per group: whether the reference is latched above each of its own thresholds
+    above = {model_k: [r_count > valve.r_thresholds_bar.index(t * p_max) for t in thresholds]
+             for model_k, (thresholds, _) in table.GROUPS.items()}
+
+    def pick(value_of: Callable[[int], ca.SX]) -> ca.SX:
+        picked = None
+        for model_k, (_, members) in table.GROUPS.items():
+            in_group = value_of(members[0])
+            for flag, k in zip(above[model_k], members[1:], strict=True):
+                in_group = select(flag, value_of(k), in_group)
+            picked = in_group if picked is None else select(group >= model_k, in_group, picked)
+        return picked
+
+    number = select(r_bar <= c["r_open_bar"], float(RELEASE), pick(float))
+    return [group, r_count], pick, number
 
 
-def _picked(weights: list[ca.SX], c: dict[str, ca.SX]) -> dict[str, ca.SX]:
+def _picked(pick: Callable[[Callable[[int], ca.SX]], ca.SX], c: dict[str, ca.SX]
+            ) -> dict[str, ca.SX]:
     """The active controller's slew bound under k2_cmpc's name, and the shared settings."""
-    out = {key: sum((w * c[f"{key}_{k}"] for w, k in zip(weights, QP_NUMBERS, strict=True)),
-                    ca.SX(0)) for key in TUNED}
+    out = {key: pick(lambda k, key=key: c[f"{key}_{k}"]) for key in TUNED}
     return {**out, **{key: c[key] for key in SHARED}}
 
 
@@ -177,9 +187,9 @@ class MultiMpcLaw:
     def prepare(self, fe: FrontEndResult, c: dict[str, ca.SX], x_law: list[ca.SX]
                 ) -> Prepared:
         """The switch, then the active controller's QP and the solver's start."""
-        counts, weights, number = switch(x_law[:self.n_counts], c, fe.p_used_bar, fe.r_bar,
-                                          self.valve)
-        tuned = _picked(weights, c)
+        counts, pick, number = switch(x_law[:self.n_counts], c, fe.p_used_bar, fe.r_bar,
+                                      self.valve)
+        tuned = _picked(pick, c)
         return qp_stage.solver_start(fe, tuned, HORIZONS, self.valve.model.limits, self.real,
                                      carry=(*counts, number))
 
