@@ -5,9 +5,9 @@ and these derived defaults (the built-in ``make codegen`` output does not use th
 
 - every controller: the valve bank's one base model is the file's (its regions, blended,
   the delays 0-3 samples on top of the file's delay, the lags on top of its lag);
-- weights that act per sample, rescaled from the 1 ms they were tuned at: k2_cmpc's (and
-  each of k2_mmpc's controllers') slew bound by ``Ts / 1 ms`` and increment weight by
-  ``(1 ms / Ts)^2``;
+- weights that act per sample, rescaled from the 1 ms they were tuned at: k2_cmpc's and
+  k2_mmpc's increment weight by ``(1 ms / Ts)^2``, the slew bound (each of k2_mmpc's
+  controllers' own) by ``Ts / 1 ms``;
 - k2_mmpc's switch takes its pressure thresholds from the file's three regions (its low,
   medium and high pressure groups); a valve with another number of regions has no
   multi-model switch (:func:`applicable`).
@@ -50,7 +50,7 @@ def spec_for_model(prefix: str, model: HammersteinModel, actuator: str) -> Contr
     factors = per_sample_factors(model)
     fields = []
     for f in spec.calib:
-        # k2_mmpc's controllers have one such field each, ``<name>_<number>``
+        # k2_mmpc's controllers have their own slew bound, ``dw_max_ma_<number>``
         name = re.sub(r"_\d+$", "", f.name)
         if name not in factors:
             fields.append(f)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel, Limits
+from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel
 from k2gen.controllers import mmpc_table as table
 from k2gen.controllers import qp_stage
 from k2gen.controllers.assemble import assemble
@@ -39,14 +39,17 @@ QP_NUMBERS = tuple(range(1, 11))
 RELEASE = 11
 #: what each controller schedules, with k2_cmpc's field of the same meaning: one field, so
 #: that the ten controllers' fields (read, range-checked and picked every sample) keep the
-#: step within 6.5 % of k2_cmpc's instructions (3.8 % on x86, docs/bench.md; 5.1 % on the
-#: Cortex-M7 and 6.49 % on the M4F, docs/ecu-report.md)
+#: step within 6.5 % of k2_cmpc's instructions: 3.8 % on x86 (docs/bench.md, asserted by
+#: tests/ecu/test_c_contract.py), 5.1 % on the Cortex-M7 and 6.49 % on the M4F
+#: (docs/ecu-report.md), the M4F one instruction within it
 TUNED = ("dw_max_ma",)
 #: k2_cmpc's law fields the ten controllers share
 SHARED = ("q_p", "r_dw", "r_dw_gain_ref", "ref_pole", "rho_slack", "overshoot_frac")
 #: the longest time since a switch the output counts, s (then it stays there)
 SINCE_SWITCH_MAX_S = 3600.0
 HORIZONS = qp_stage.DEFAULT_HORIZONS
+#: ``pick(value_of)``: ``value_of(k)`` of the active QP controller ``k`` (see :func:`switch`)
+Pick = Callable[[Callable[[int], ca.SX]], ca.SX]
 
 SUMMARY = (
     "The thesis's multi-MPC (ch. 3, docs/requirements.md §5.2) behind the valve bank of "
@@ -62,8 +65,17 @@ SUMMARY = (
 )
 
 
-def controller_fields(limits: Limits) -> tuple[CalibField, ...]:
-    """Each controller's slew bound, then the QP's shared settings and the switch's."""
+def controller_fields() -> tuple[CalibField, ...]:
+    """Each controller's slew bound, then the QP's shared settings and the switch's.
+
+    Returns
+    -------
+    tuple of CalibField
+        ``dw_max_ma_1`` .. ``dw_max_ma_10`` (mA per sample, k2_cmpc's range and default),
+        k2_cmpc's fields of :data:`SHARED`, then the hysteresis ``p_hyst_bar`` and
+        ``r_hyst_bar`` (bar).
+
+    """
     law = {f.name: f for f in qp_stage.law_fields()}
     fields = []
     for k in QP_NUMBERS:
@@ -104,6 +116,24 @@ def latched_count(value: ca.SX, thresholds: tuple[float, ...], band: ca.SX,
     clear at ``value + band < t``, and a latch of a higher threshold is never set without
     the lower ones (it sets later and clears sooner), so the count is the previous one
     clamped between the sure ones.
+
+    Parameters
+    ----------
+    value : SX
+        The compared signal (bar), finite: the guarded pressure or reference (a NaN would
+        clear every latch, where :func:`~k2gen.controllers.mmpc_table.latch` keeps them).
+    thresholds : tuple of float
+        Increasing thresholds, bar.
+    band : SX
+        The hysteresis, bar (>= 0, a calibration field).
+    previous : SX
+        The count of the last sample, 0 .. ``len(thresholds)``.
+
+    Returns
+    -------
+    SX
+        The new count, 0 .. ``len(thresholds)``.
+
     """
     below, above = value - band, value + band
     surely = sum((below >= t for t in thresholds), ca.SX(0))
@@ -112,15 +142,35 @@ def latched_count(value: ca.SX, thresholds: tuple[float, ...], band: ca.SX,
 
 
 def switch(counts: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX,
-           valve: table.Valve) -> tuple[list[ca.SX], Callable[[Callable[[int], ca.SX]], ca.SX],
-                                        ca.SX]:
+           valve: table.Valve) -> tuple[list[ca.SX], Pick, ca.SX]:
     """New latch counts, the pick of a per-controller value, the active controller's number.
 
     As :func:`k2gen.controllers.mmpc_table.select_controller`: the pressure latches pick
     the group, the reference latches the member; the release (11) when ``r`` is at or
     below ``r_open_bar``, when the group's controller still sets the QP (its move is not
-    sent). ``pick(value_of)`` is ``value_of(k)`` of the QP controller ``k``: a chain of
-    selections, each on one latch, since a latch is never set without the ones below it.
+    sent).
+
+    Parameters
+    ----------
+    counts : list of SX
+        The last sample's latch counts, pressure then reference (:func:`latched_count`).
+    c : dict of SX
+        The calibration: ``p_hyst_bar``, ``r_hyst_bar``, ``r_open_bar`` (bar).
+    p_bar, r_bar : SX
+        The pressure the front end uses and the reference, bar.
+    valve : Valve
+        The switch's thresholds.
+
+    Returns
+    -------
+    counts : list of SX
+        The new latch counts.
+    pick : Pick
+        ``pick(value_of)`` is ``value_of(k)`` of the QP controller ``k``: a chain of
+        selections, each on one latch, since a latch is never set without the ones below.
+    number : SX
+        The active controller, 1 .. 11.
+
     """
     group = latched_count(p_bar, valve.region_bounds_bar, c["p_hyst_bar"], counts[0])
     r_count = latched_count(r_bar, valve.r_thresholds_bar, c["r_hyst_bar"], counts[1])
@@ -142,8 +192,7 @@ def switch(counts: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX,
     return [group, r_count], pick, number
 
 
-def _picked(pick: Callable[[Callable[[int], ca.SX]], ca.SX], c: dict[str, ca.SX]
-            ) -> dict[str, ca.SX]:
+def _picked(pick: Pick, c: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """The active controller's slew bound under k2_cmpc's name, and the shared settings."""
     out = {key: pick(lambda k, key=key: c[f"{key}_{k}"]) for key in TUNED}
     return {**out, **{key: c[key] for key in SHARED}}
@@ -168,7 +217,7 @@ class MultiMpcLaw:
     @property
     def fields(self) -> tuple[CalibField, ...]:
         """Each controller's slew bound, the QP's shared settings, the switch's hysteresis."""
-        return controller_fields(self.valve.model.limits)
+        return controller_fields()
 
     @property
     def state(self) -> tuple[Signal, ...]:

@@ -158,6 +158,14 @@ SCHEDULES = {
 SCHEDULE_SAMPLES, SCHEDULE_SEED = 500, 14
 
 
+def _reachable_runs(samples: list, calibration: dict[str, float]) -> list[dict]:
+    """k2_mmpc's campaign rows on ``samples`` under ``calibration``, the reachable ones."""
+    from k2gen.campaign.runner import run_chunk
+
+    return [r for r in run_chunk("k2_mmpc", samples, calibration=calibration)
+            if r["reachable"]]
+
+
 def _schedule_rows() -> list[str]:
     """Per tuning: the make-test campaign by level, corners, hydraulics, quiet holds; verdict.
 
@@ -173,9 +181,8 @@ def _schedule_rows() -> list[str]:
     hyd = sample_envelope(hydraulics.SAMPLES, hydraulics.SEED, envelope="hydraulics")
     rows, scores = [], {}
     for name, cal in SCHEDULES.items():
-        def reachable(chunk, cal=cal):
-            return [r for r in run_chunk("k2_mmpc", chunk, calibration=cal) if r["reachable"]]
-        runs, corners, hyd_runs = reachable(samples), reachable(corner_samples()), reachable(hyd)
+        runs, corners, hyd_runs = (_reachable_runs(chunk, cal)
+                                   for chunk in (samples, corner_samples(), hyd))
         holds = run_chunk("k2_mmpc", hydraulics.hold_samples(), calibration=cal)
         by_level = [np.mean([r["passed"] for r in runs if r["level_pct"] == lv])
                     for lv in (25, 50, 75)]
@@ -200,12 +207,31 @@ def _schedule_rows() -> list[str]:
     return [*rows, "", verdict]
 
 
+def _tuning_section() -> list[str]:
+    """The default tuning against the slew bounds scheduled per region (measured here)."""
+    from k2gen.studies import hydraulics
+
+    return [
+        "### The default tuning", "",
+        "Every slew bound is k2_cmpc's by default, so k2_mmpc sends k2_cmpc's "
+        "commands: the switch only chooses which slew bound the QP reads. The weakest level "
+        "of the campaign is 50 % P_max, where controller 7 (below 21 bar) and controller 10 "
+        "(above) act; controllers 1-3 start every rise (below the first region boundary). With "
+        "the slew bounds scheduled "
+        f"differently, on a {SCHEDULE_SAMPLES}-plant campaign "
+        f"(seed {SCHEDULE_SEED}), its corners, the {hydraulics.SAMPLES} plants of "
+        f"`docs/hydraulics.md` (seed {hydraulics.SEED}, docs/requirements.md §7 and §8 "
+        "together) and its 12 holds (RMS of the move within §9's limit):", "",
+        "| tuning | pass % | 25 / 50 / 75 % | corners | hydraulics §7 + §8 % | quiet holds |",
+        "|---|---|---|---|---|---|", *_schedule_rows(),
+    ]
+
+
 def generated_section(exact_runs, img_dir: Path) -> list[str]:
     """The generated k2_mmpc on the Table 1 steps beside the exact bank, and its tuning."""
     from k2gen.controllers import mmpc, qp_stage
     from k2gen.native.ffi import CController
     from k2gen.sil.suite import recorded_outputs
-    from k2gen.studies import hydraulics
 
     rows = []
     recorder = CController("k2_mmpc")  # recorded_outputs resets it for every run
@@ -247,18 +273,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         "### Table 1 steps (three-region plant)", "",
         "| step % P_max | generated: overshoot % / T_r ms / T_s ms | exact retuned bank | "
         "thesis Table 1 | controllers used |", "|---|---|---|---|---|", *rows, "",
-        "### The default tuning", "",
-        "Every slew bound is k2_cmpc's by default, so k2_mmpc sends k2_cmpc's "
-        "commands: the switch only chooses which slew bound the QP reads. The weakest level "
-        "of the campaign is 50 % P_max, where controller 7 (below 21 bar) and controller 10 "
-        "(above) act; controllers 1-3 start every rise (below the first region boundary). With "
-        "the slew bounds scheduled "
-        f"differently, on a {SCHEDULE_SAMPLES}-plant campaign "
-        f"(seed {SCHEDULE_SEED}), its corners, the {hydraulics.SAMPLES} plants of "
-        f"`docs/hydraulics.md` (seed {hydraulics.SEED}, docs/requirements.md §7 and §8 "
-        "together) and its 12 holds (RMS of the move within §9's limit):", "",
-        "| tuning | pass % | 25 / 50 / 75 % | corners | hydraulics §7 + §8 % | quiet holds |",
-        "|---|---|---|---|---|---|", *_schedule_rows(), "",
+        *_tuning_section(), "",
         f"On target: `make ecu` runs k2_mmpc_f32 on the emulated Cortex-M4F; its budget is "
         f"{budget.max_instructions_per_step:,} instructions per step "
         "(`docs/ecu-report.md` has the measured figure).", "",

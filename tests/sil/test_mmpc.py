@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -100,14 +101,13 @@ def test_each_controller_s_slew_bound_holds_while_it_is_active() -> None:
     assert len(seen) >= 4
 
 
-def test_a_latch_count_is_the_count_of_the_thesis_s_latches() -> None:
+@pytest.mark.parametrize("thresholds", [mmpc_table.REGION_BOUNDS_BAR,
+                                        mmpc_table.R_THRESHOLDS_BAR])
+def test_a_latch_count_is_the_count_of_the_thesis_s_latches(thresholds) -> None:
     # the generated switch keeps one count per threshold list; on values that wander
     # across the thresholds and their bands it must hold what the latches would
-    import casadi as ca
-
     from k2gen.controllers.mmpc import latched_count
 
-    thresholds = mmpc_table.R_THRESHOLDS_BAR
     v, band, prev = ca.SX.sym("v"), ca.SX.sym("band"), ca.SX.sym("prev")
     count = ca.Function("count", [v, band, prev], [latched_count(v, thresholds, band, prev)])
     rng = np.random.default_rng(27)
@@ -120,6 +120,29 @@ def test_a_latch_count_is_the_count_of_the_thesis_s_latches() -> None:
                        for t, old in zip(thresholds, latches, strict=True)]
             n = float(count(value, band_bar, n))
             assert n == sum(latches), (value, band_bar)
+
+
+def test_the_pick_is_the_thesis_s_controller_in_every_switch_state() -> None:
+    # every (pressure count, reference count) the latches can hold: the chain of
+    # selections must name the controller of mmpc_table and read that controller's field
+    from k2gen.controllers.mmpc import switch
+
+    valve = mmpc_table.Valve(THREE_REGION_MODEL)
+    counts = [ca.SX.sym("p_count"), ca.SX.sym("r_count")]
+    # a band wider than the range keeps every count where it was
+    c = {"p_hyst_bar": 100.0, "r_hyst_bar": 100.0, "r_open_bar": -1.0,
+         **{f"dw_max_ma_{k}": 10.0 * k for k in QP_NUMBERS}}
+    new_counts, pick, number = switch(counts, c, ca.SX(20.0), ca.SX(20.0), valve)
+    f = ca.Function("f", counts, [*new_counts, number,
+                                  pick(lambda k: c[f"dw_max_ma_{k}"])])
+    n_r = len(valve.r_thresholds_bar)
+    for group in range(len(valve.region_bounds_bar) + 1):
+        for r_count in range(n_r + 1):
+            latches = (1.0,) * r_count + (0.0,) * (n_r - r_count)
+            expected = mmpc_table.group_members(group, latches)
+            p_new, r_new, got, dw = (float(x) for x in f(group, r_count))
+            assert (p_new, r_new) == (group, r_count)
+            assert got == expected and dw == 10.0 * expected, (group, r_count)
 
 
 def test_only_the_slew_bound_is_per_controller() -> None:
