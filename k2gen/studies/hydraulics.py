@@ -22,6 +22,7 @@ from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
 from k2gen.studies.hydraulics_alternatives import alternatives_lines
+from k2gen.studies.hydraulics_fold import fold_lines, fold_sentences
 
 SAMPLES, SEED = 300, 27
 #: the sensor noise of the holds: §9's two points
@@ -155,6 +156,20 @@ def hydraulics_markdown() -> str:
         "",
         *ENVELOPE_HEAD,
         *(envelope_line(p, rows) for p, rows in runs["standard"].items()),
+        "",
+        "## Where holds cycle on the standard envelope: the fold at 21 bar",
+        "",
+        "The model's regions are scheduled on the pressure, and at a boundary the two "
+        "regions' static maps need different currents to hold it: "
+        + "; ".join(fold_sentences()) + ". Where the upper region needs less, a current "
+        "in between moves the pressure away from the boundary on either side: no current "
+        "holds it when the plant's regions switch sharply, and the hold becomes a "
+        "relaxation cycle: only a fast loop keeps it small, and a fast loop passes the "
+        "sensor's noise on to the valve (§9). Unstable holds of the standard runs above, "
+        "by base and level, and at 50 % of the three-region base by the plant's blend "
+        "width:",
+        "",
+        *fold_lines(runs["standard"]),
         "",
         "## §8's corners (§7 + §8, reachable runs)",
         "",

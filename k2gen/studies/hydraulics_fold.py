@@ -1,0 +1,73 @@
+"""Where holds cycle on the standard envelope: the three-region model's fold at 21 bar.
+
+The thesis's three-region model schedules its regions on the pressure. At a boundary the
+two regions' static maps need different currents to hold the same pressure; where the
+upper region needs less, no current holds the boundary itself when the regions switch
+sharply (a plant's ``blend_width_bar`` near 0): the pressure leaves it on either side, and
+a hold there becomes a relaxation cycle that only a fast (noisy) loop keeps small. This
+module measures where the campaign's unstable holds are and prints the fold's numbers.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
+
+#: the plant blend widths the unstable holds at the fold are split by, bar
+BLEND_EDGES_BAR = (0.5, 1.0)
+
+
+def hold_current_ma(region: FirstOrderRegion, p_bar: float) -> float:
+    """The current that holds ``p_bar`` in ``region``'s static map, mA.
+
+    Examples
+    --------
+    >>> r = FirstOrderRegion(u_dz_ma=400.0, pole=0.95, gain_bar_per_ma=0.005,
+    ...                      p_upper_bar=float("inf"))
+    >>> round(hold_current_ma(r, 20.0), 6)
+    600.0
+
+    """
+    return region.u_dz_ma + (1.0 - region.pole) * p_bar / region.gain_bar_per_ma
+
+
+def fold_sentences() -> list[str]:
+    """Each boundary of the three-region model: the hold current on either side."""
+    regions = THREE_REGION_MODEL.regions
+    out = []
+    for lower, upper in zip(regions[:-1], regions[1:], strict=True):
+        p = lower.p_upper_bar
+        out.append(f"at {p:g} bar ({100 * p / THREE_REGION_MODEL.limits.p_max_bar:.0f} % "
+                   f"P_max) the lower region holds it with {hold_current_ma(lower, p):.0f} mA, "
+                   f"the upper one with {hold_current_ma(upper, p):.0f} mA")
+    return out
+
+
+def _band(width_bar: float) -> str:
+    lo = 0.0
+    for edge in BLEND_EDGES_BAR:
+        if width_bar < edge:
+            return f"{lo:g}-{edge:g} bar"
+        lo = edge
+    return f">= {lo:g} bar"
+
+
+def fold_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
+    """Unstable holds of the standard runs by base and level, and at 50 % by blend width."""
+    keys = sorted({(r["base"], r["level_pct"]) for rows in rows_by_prefix.values()
+                   for r in rows})
+    bands = [_band(w) for w in (0.0, *BLEND_EDGES_BAR)]
+    lines = ["| controller | " + " | ".join(f"{b} {lv} %" for b, lv in keys)
+             + " | three-region 50 %, plant blend " + " / ".join(bands) + " |",
+             "|---|" + "---|" * (len(keys) + 1)]
+    for prefix, rows in rows_by_prefix.items():
+        reach = [r for r in rows if r["reachable"]]
+        total = Counter((r["base"], r["level_pct"]) for r in reach)
+        bad = Counter((r["base"], r["level_pct"]) for r in reach if not r["stable"])
+        at_fold = [r for r in reach if r["base"] == "three-region" and r["level_pct"] == 50]
+        by_band = [[r for r in at_fold if _band(r["blend_width_bar"]) == b] for b in bands]
+        cells = [f"{bad[k]}/{total[k]}" for k in keys]
+        fold = " / ".join(f"{sum(not r['stable'] for r in rs)}/{len(rs)}" for rs in by_band)
+        lines.append(f"| {prefix} | " + " | ".join(cells) + f" | {fold} |")
+    return lines
