@@ -56,12 +56,12 @@ SUMMARY = (
     "k2_ampc: the bank "
     "picks the base model, delay and current lag that predict the last samples best, the "
     "normalized-gradient estimate corrects its pole and gain and an output bias gives the "
-    "integral action; the thesis's switch (pressure and reference thresholds with "
-    "hysteresis) picks one of 10 controllers, each with its own slew bound on k2_cmpc's QP "
-    "over Hp = {hp}, Hc = {hc} (the weights and reference trajectory shared by the ten, the "
-    "slew bound calibratable per controller, all k2_cmpc's by default), solved exactly by at "
-    "most {n} dual active-set steps; controller 11 releases the clutch. The model is shared, so "
-    "a hand-over is bumpless. docs/mmpc.md has the thesis's bank beside it."
+    "integral action. On top runs the thesis's switch over one tuning, calibratable per "
+    "controller: its pressure and reference thresholds (with hysteresis) pick one of 10 "
+    "controllers on k2_cmpc's QP over Hp = {hp}, Hc = {hc}, each with its own slew bound "
+    "(k2_cmpc's by default), the weights and the reference trajectory shared, solved exactly "
+    "by at most {n} dual active-set steps; controller 11 releases the clutch. The model is "
+    "shared, so a hand-over is bumpless. docs/mmpc.md has the thesis's bank beside it."
 )
 
 
