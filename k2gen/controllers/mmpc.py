@@ -32,6 +32,7 @@ from k2gen.controllers.assemble import assemble
 from k2gen.controllers.front_end import FrontEnd, FrontEndResult
 from k2gen.controllers.law import LawResult, Prepared
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
+from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.logic import negate, select
 
 #: the controllers with a QP (11 is the release)
@@ -179,14 +180,13 @@ def switch(counts: list[ca.SX], c: dict[str, ca.SX], p_bar: ca.SX, r_bar: ca.SX,
     above = {model_k: [r_count > valve.r_thresholds_bar.index(t * p_max) for t in thresholds]
              for model_k, (thresholds, _) in table.GROUPS.items()}
 
+    # the groups in order: group k is picked once the pressure count has reached it
+    groups_passed = [group >= model_k for model_k in list(table.GROUPS)[1:]]
+
     def pick(value_of: Callable[[int], ca.SX]) -> ca.SX:
-        picked = None
-        for model_k, (_, members) in table.GROUPS.items():
-            in_group = value_of(members[0])
-            for flag, k in zip(above[model_k], members[1:], strict=True):
-                in_group = select(flag, value_of(k), in_group)
-            picked = in_group if picked is None else select(group >= model_k, in_group, picked)
-        return picked
+        return vb.by_thresholds(groups_passed, [
+            vb.by_thresholds(above[model_k], [value_of(k) for k in members])
+            for model_k, (_, members) in table.GROUPS.items()])
 
     number = select(r_bar <= c["r_open_bar"], float(RELEASE), pick(float))
     return [group, r_count], pick, number
