@@ -14,6 +14,7 @@ import re
 import socket
 import subprocess
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -77,8 +78,15 @@ class PilResult:
 def recorded_inputs() -> tuple[np.ndarray, np.ndarray]:
     """Measurements and references of a SIL run, then a tail of hostile samples.
 
-    The run is the perturbed plant on the step sequence.
+    The run is the perturbed plant on the step sequence; copies of the one run of the
+    process (every PIL, page and self-test build of every controller reads the same).
     """
+    p_meas, p_ref = _recorded_inputs()
+    return p_meas.copy(), p_ref.copy()
+
+
+@cache
+def _recorded_inputs() -> tuple[np.ndarray, np.ndarray]:
     traj = run_closed_loop(ReferenceController("k2_ampc"), Plant(SINGLE_MODEL, PERTURBED),
                            step_sequence())
     p_meas = np.concatenate([traj.p_meas_bar, [p for p, _ in HOSTILE_TAIL]])

@@ -121,7 +121,11 @@ class Stepper:
                          for v in st.prepare(self.x, self.calib, 1.0, p_meas, p_ref))
         if self.count_steps:
             self.steps.append(steps_needed(st.iterate, qp, it, self.horizons.n))
+        # as the C: the steps end once the iterate says a further one changes nothing
+        # (the reference composition runs them all, to the same result)
         for _ in range(st.n_iter):
+            if it[st.work_index] == 0.0:
+                break
             it = np.asarray(st.iterate(qp, it)).ravel()
         n = self.horizons.n
         scale0 = carry[CARRY_HEAD] * LIMITS.u_max_ma
