@@ -6,6 +6,7 @@ import fnmatch
 import os
 import re
 import subprocess
+import tempfile
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,10 +59,15 @@ def run_cppcheck(sources: list[Path]) -> list[Finding]:
     tool = require_tool("cppcheck", "cppcheck")
     # one file per core: the same findings as one process (today 696 x rule 2.5 and 28
     # uninitvar), in 103 s instead of 168 s on 2 cores
-    cmd = [tool, "--addon=misra", "--std=c99", "--enable=style", "--quiet",
-           "-j", str(os.cpu_count() or 1), "--template={file}:{line}:{id}",
-           *map(str, sources)]
-    res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
+    # without a build directory cppcheck writes its dump and CTU files for the addon beside
+    # each source, into generated/, where a concurrent reader (the golden test, the
+    # codegen check) sees them and an interrupted run leaves them; a fresh one per run
+    # keeps no cache from an earlier run (the same findings)
+    with tempfile.TemporaryDirectory(prefix="k2gen-cppcheck-") as build_dir:
+        cmd = [tool, "--addon=misra", "--std=c99", "--enable=style", "--quiet",
+               "-j", str(os.cpu_count() or 1), f"--cppcheck-build-dir={build_dir}",
+               "--template={file}:{line}:{id}", *map(str, sources)]
+        res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO_ROOT)
     findings = []
     for line in res.stderr.splitlines():
         m = _FINDING.match(line.strip())

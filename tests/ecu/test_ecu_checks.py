@@ -7,6 +7,7 @@ controller; ``make check`` checks all of them and runs the whole gate (``run_ecu
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import pytest
@@ -83,12 +84,33 @@ def test_a2l_is_strict_clean_and_the_update_fills_only_addresses(ecu_checked,
     assert c.a2l_update.addresses_filled > 20
 
 
+def _files_below(folder: Path) -> set[str]:
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()}
+
+
 def test_misra_findings_of_one_controller_are_all_deviated_and_counted(ecu_checked) -> None:
     from k2gen.ecu import misra
     from k2gen.ecu.report import ecu_markdown
     from k2gen.ecu.results import EcuResult
+    from k2gen.native.build import GENERATED_DIR
 
-    result = misra.check_misra([MISRA_SAMPLE])
+    # cppcheck's addon files must not appear in generated/ while it runs (the golden test
+    # of another worker reads the folder then): watched every 50 ms during the run
+    folder = GENERATED_DIR / MISRA_SAMPLE
+    committed, seen, done = _files_below(folder), set(), threading.Event()
+
+    def watch() -> None:
+        while not done.wait(0.05):
+            seen.update(_files_below(folder) - committed)
+
+    watcher = threading.Thread(target=watch)
+    watcher.start()
+    try:
+        result = misra.check_misra([MISRA_SAMPLE])
+    finally:
+        done.set()
+        watcher.join()
+    assert seen == set()
     assert result.undeviated == []
     assert sum(result.counts.values()) > 0
     report = ecu_markdown(EcuResult([checked(ecu_checked, p) for p in sample_prefixes()],
