@@ -124,7 +124,7 @@ class Stepper:
         # as the C: the steps end once the iterate says a further one changes nothing
         # (the reference composition runs them all, to the same result)
         for _ in range(st.n_iter):
-            if it[st.work_index] == 0.0:
+            if st.work_index is not None and it[st.work_index] == 0.0:
                 break
             it = np.asarray(st.iterate(qp, it)).ravel()
         n = self.horizons.n
