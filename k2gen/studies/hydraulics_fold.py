@@ -10,12 +10,16 @@ module measures where the campaign's unstable holds are and prints the fold's nu
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 
 from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
+from k2gen.actuator.plant import blended
 
 #: the plant blend widths the unstable holds at the fold are split by, bar
 BLEND_EDGES_BAR = (0.5, 1.0)
+#: the plant blend widths of the table of the hold's own pole, bar
+POLE_WIDTHS_BAR = (0.05, 0.1, 0.25, 0.5, 1.0, 1.5, 2.0)
 
 
 def hold_current_ma(region: FirstOrderRegion, p_bar: float) -> float:
@@ -42,6 +46,51 @@ def fold_sentences() -> list[str]:
                    f"P_max) the lower region holds it with {hold_current_ma(lower, p):.0f} mA, "
                    f"the upper one with {hold_current_ma(upper, p):.0f} mA")
     return out
+
+
+def hold_pole(regions: tuple[FirstOrderRegion, ...], p_bar: float, width_bar: float
+              ) -> tuple[float, float]:
+    """The hold of ``p_bar`` on a plant whose regions blend over ``width_bar``: current, pole.
+
+    The current is the one that holds ``p_bar``; the pole, per sample, is that of the
+    pressure around the hold with that current constant: ``p(k+1) = f(p(k))`` with the
+    plant's own blend (:func:`k2gen.actuator.plant.blended`), ``f'`` at the hold by a
+    central difference within the blend. Above 1 no constant current keeps the pressure
+    there: it leaves by that factor every sample, and only feedback faster than that
+    holds it.
+
+    Examples
+    --------
+    >>> r = FirstOrderRegion(u_dz_ma=400.0, pole=0.95, gain_bar_per_ma=0.005,
+    ...                      p_upper_bar=float("inf"))
+    >>> [round(v, 6) for v in hold_pole((r,), 20.0, 1.0)]
+    [600.0, 0.95]
+
+    """
+    pole, gain, dz = blended(list(regions), p_bar, width_bar)
+    u_ma = dz + (1.0 - pole) * p_bar / gain
+
+    def next_p(p: float) -> float:
+        a, g, z = blended(list(regions), p, width_bar)
+        return a * p + g * (u_ma - z)
+
+    h = width_bar / 20.0
+    return u_ma, (next_p(p_bar + h) - next_p(p_bar - h)) / (2.0 * h)
+
+
+def hold_pole_lines(ts_s: float = THREE_REGION_MODEL.limits.ts_s) -> list[str]:
+    """The hold at the fold per plant blend width: its current, its pole, its e-fold time."""
+    regions = THREE_REGION_MODEL.regions
+    p_bar = regions[1].p_upper_bar
+    lines = ["| plant blend width bar | current that holds it mA | pole per sample "
+             "| the pressure leaves it by e in |",
+             "|---|---|---|---|"]
+    for width in POLE_WIDTHS_BAR:
+        u_ma, pole = hold_pole(regions, p_bar, width)
+        leaves = (f"{ts_s / math.log(pole) * 1e3:.3g} ms" if pole > 1.0
+                  else "- (stable)")
+        lines.append(f"| {width:g} | {u_ma:.1f} | {pole:.4f} | {leaves} |")
+    return lines
 
 
 def _band(width_bar: float) -> str:

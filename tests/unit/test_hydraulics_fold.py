@@ -8,8 +8,13 @@ from dataclasses import replace
 import pytest
 
 from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel
-from k2gen.actuator.plant import Plant
-from k2gen.studies.hydraulics_fold import fold_lines, hold_current_ma
+from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.studies.hydraulics_fold import (
+    fold_lines,
+    hold_current_ma,
+    hold_pole,
+    hold_pole_lines,
+)
 
 
 @pytest.mark.parametrize("j", range(len(THREE_REGION_MODEL.regions)))
@@ -40,3 +45,39 @@ def test_the_table_counts_unstable_holds_by_base_level_and_blend() -> None:
     head, _, line = fold_lines({"k2_x": rows})
     assert "single 50 %" in head and "0-0.5 bar / 0.5-1 bar / >= 1 bar" in head
     assert line == "| k2_x | 0/1 | 2/4 | 1/2 / 1/1 / 0/1 |"
+
+
+@pytest.mark.parametrize("width_bar", [0.25, 0.5, 1.0, 2.0])
+def test_the_plant_leaves_the_hold_at_21_bar_at_the_hold_s_own_pole(width_bar) -> None:
+    fold_bar = THREE_REGION_MODEL.regions[1].p_upper_bar
+    u_ma, pole = hold_pole(THREE_REGION_MODEL.regions, fold_bar, width_bar)
+    plant = Plant(THREE_REGION_MODEL, Perturbations(blend_width_bar=width_bar))
+    plant.reset(fold_bar + 1e-4)
+    away = []
+    for _ in range(21):
+        plant.step(u_ma)
+        away.append(plant.p_bar - fold_bar)
+    # ten samples later the distance from the hold has grown (or shrunk) by pole^10
+    assert away[20] / away[10] == pytest.approx(pole ** 10, rel=0.02)
+
+
+def test_the_hold_s_pole_is_the_derivative_of_the_linear_blend() -> None:
+    lower, upper = THREE_REGION_MODEL.regions[1:]
+    fold_bar, width = lower.p_upper_bar, 0.5
+    # at the boundary the blend is halfway; each parameter changes by (upper - lower) / width
+    mid = [(getattr(lower, f) + getattr(upper, f)) / 2 for f in ("pole", "gain_bar_per_ma",
+                                                                  "u_dz_ma")]
+    slope = [(getattr(upper, f) - getattr(lower, f)) / width
+             for f in ("pole", "gain_bar_per_ma", "u_dz_ma")]
+    u_ma = mid[2] + (1.0 - mid[0]) * fold_bar / mid[1]
+    expected = mid[0] + fold_bar * slope[0] + slope[1] * (u_ma - mid[2]) - mid[1] * slope[2]
+    assert hold_pole(THREE_REGION_MODEL.regions, fold_bar, width) == pytest.approx(
+        (u_ma, expected), rel=1e-9)
+
+
+def test_the_pole_table_is_unstable_below_a_blend_of_about_a_bar_and_stable_above() -> None:
+    rows = [line.split(" | ") for line in hold_pole_lines()[2:]]
+    poles = [float(r[2]) for r in rows]
+    assert poles == sorted(poles, reverse=True)
+    assert poles[0] > 1.5 and poles[-1] < 1.0
+    assert rows[0][3] == "1.62 ms |" and rows[-1][3] == "- (stable) |"
