@@ -40,8 +40,10 @@ class Contract:
     u_sent: float = 0.0
     _bounds: list[tuple[int, float, float]] = field(default_factory=list)
     #: the calibration checked last, as (field, value) pairs, and whether it passed: a
-    #: calibration read again unchanged (nearly every sample) is not checked again
-    _checked: tuple[tuple[tuple[str, float], ...], bool] | None = None
+    #: calibration of plain numbers read again unchanged (nearly every sample) is not
+    #: checked again
+    _checked: tuple[tuple[tuple[str, float], ...], bool] | None = field(
+        default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self._bounds = [(i, s.lo, s.hi) for i, s in enumerate(self.spec.state) if s.bounded]
@@ -67,7 +69,15 @@ class Contract:
         return self.valid, 1.0, status
 
     def _calib_ok(self, read: dict[str, float]) -> bool:
-        """``spec.calib_ok`` of ``read``, remembered for the next read of the same values."""
+        """``spec.calib_ok`` of ``read``, remembered for the next read of the same values.
+
+        Only for Python floats and ints: their ``==`` is the comparison the check makes
+        (a NaN is equal only to itself, the same object, whose answer is the same), where
+        a numpy scalar may compare equal to a value the check tells apart, and an array
+        may change in place.
+        """
+        if not all(type(v) in (float, int) for v in read.values()):
+            return self.spec.calib_ok(read)
         key = tuple(read.items())
         if self._checked is None or self._checked[0] != key:
             self._checked = (key, self.spec.calib_ok(read))

@@ -57,12 +57,12 @@ def load_deviations(path: Path | None = None) -> list[Deviation]:
 def run_cppcheck(sources: list[Path]) -> list[Finding]:
     """Cppcheck with the MISRA addon; every finding (MISRA rules and cppcheck's own)."""
     tool = require_tool("cppcheck", "cppcheck")
-    # one file per core: the same findings as one process (today 696 x rule 2.5 and 28
-    # uninitvar), in 103 s instead of 168 s on 2 cores
-    # without a build directory cppcheck writes its dump and CTU files for the addon beside
-    # each source, into generated/, where a concurrent reader (the golden test, the
-    # codegen check) sees them and an interrupted run leaves them; a fresh one per run
-    # keeps no cache from an earlier run (the same findings)
+    # -j: one file per core, the same findings as one process (today 696 x rule 2.5 and
+    # 28 uninitvar), in 103 s instead of 168 s on 2 cores. The build directory: without
+    # one cppcheck writes its dump and CTU files for the addon beside each source, into
+    # generated/, where a concurrent reader (the golden test, the codegen check) sees them
+    # and an interrupted run leaves them; a fresh one per run keeps no cache of an earlier
+    # run (the same findings)
     with tempfile.TemporaryDirectory(prefix="k2gen-cppcheck-") as build_dir:
         cmd = [tool, "--addon=misra", "--std=c99", "--enable=style", "--quiet",
                "-j", str(os.cpu_count() or 1), f"--cppcheck-build-dir={build_dir}",

@@ -79,7 +79,8 @@ def recorded_inputs() -> tuple[np.ndarray, np.ndarray]:
     """Measurements and references of a SIL run, then a tail of hostile samples.
 
     The run is the perturbed plant on the step sequence; copies of the one run of the
-    process (every PIL, page and self-test build of every controller reads the same).
+    process (every PIL run and RAM-instance calibration check of every controller reads
+    the same).
     """
     p_meas, p_ref = _recorded_inputs()
     return p_meas.copy(), p_ref.copy()

@@ -22,7 +22,12 @@ from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
 from k2gen.studies.hydraulics_alternatives import alternatives_lines
-from k2gen.studies.hydraulics_fold import fold_lines, fold_sentences, hold_pole_lines
+from k2gen.studies.hydraulics_fold import (
+    fold_lines,
+    fold_sentences,
+    hold_pole_lines,
+    stable_from_bar,
+)
 
 SAMPLES, SEED = 300, 27
 #: the sensor noise of the holds: §9's two points
@@ -172,12 +177,13 @@ def hydraulics_markdown() -> str:
         *fold_lines(runs["standard"]),
         "",
         "Why the plant's blend width decides it: with the current that holds the "
-        "boundary, a plant whose regions blend over a narrow width leaves it, by a factor "
-        "e in the time of the table below, and a loop holds it only by correcting faster "
-        "than that (`k2gen.studies.hydraulics_fold.hold_pole`, from the plant's own "
-        "blend). Below 0.5 bar that is under about 20 ms, down to a few samples, as short "
-        "as §7's delays and lags: there the holds above cycle; from about 1.15 bar up the "
-        "hold is stable by itself:",
+        "boundary, a plant whose regions blend over a narrow width leaves it, while within "
+        "the blend by a factor e in the time of the table below, and a loop holds it only "
+        "by correcting faster than that (`k2gen.studies.hydraulics_fold.hold_pole`, from "
+        "the plant's own blend). Below 0.5 bar that is under about 20 ms, down to a few "
+        "samples, as short as §7's delays and lags: there most of the holds above cycle. "
+        f"From a blend of {stable_from_bar():.2f} bar up the plant alone, at that "
+        "current, stays at the boundary:",
         "",
         *hold_pole_lines(),
         "",

@@ -5,7 +5,9 @@ two regions' static maps need different currents to hold the same pressure; wher
 upper region needs less, no current holds the boundary itself when the regions switch
 sharply (a plant's ``blend_width_bar`` near 0): the pressure leaves it on either side, and
 a hold there becomes a relaxation cycle that only a fast (noisy) loop keeps small. This
-module measures where the campaign's unstable holds are and prints the fold's numbers.
+module measures where the campaign's unstable holds are and prints the fold's numbers,
+and, for a plant whose regions blend over a width, how fast the pressure leaves the fold
+under the current that holds it there (:func:`hold_pole`).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from collections import Counter
 
 from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
 from k2gen.actuator.plant import blended
+from k2gen.errors import K2GenError
 
 #: the plant blend widths the unstable holds at the fold are split by, bar
 BLEND_EDGES_BAR = (0.5, 1.0)
@@ -48,6 +51,23 @@ def fold_sentences() -> list[str]:
     return out
 
 
+def fold_bar(model=THREE_REGION_MODEL) -> float:
+    """The first boundary of ``model`` where the upper region holds it with less current.
+
+    Examples
+    --------
+    >>> fold_bar()
+    21.0
+
+    """
+    regions = model.regions
+    for lower, upper in zip(regions[:-1], regions[1:], strict=True):
+        p = lower.p_upper_bar
+        if hold_current_ma(upper, p) < hold_current_ma(lower, p):
+            return p
+    raise K2GenError("model", "a model whose regions fold at a boundary", model.name)
+
+
 def hold_pole(regions: tuple[FirstOrderRegion, ...], p_bar: float, width_bar: float
               ) -> tuple[float, float]:
     """The hold of ``p_bar`` on a plant whose regions blend over ``width_bar``: current, pole.
@@ -55,9 +75,10 @@ def hold_pole(regions: tuple[FirstOrderRegion, ...], p_bar: float, width_bar: fl
     The current is the one that holds ``p_bar``; the pole, per sample, is that of the
     pressure around the hold with that current constant: ``p(k+1) = f(p(k))`` with the
     plant's own blend (:func:`k2gen.actuator.plant.blended`), ``f'`` at the hold by a
-    central difference within the blend. Above 1 no constant current keeps the pressure
-    there: it leaves by that factor every sample, and only feedback faster than that
-    holds it.
+    central difference within the blend. A pole above 1 makes the hold an unstable
+    equilibrium: while the pressure is within the blend (``width_bar / 2`` of a boundary)
+    it moves away by that factor every sample, and only feedback faster than that holds it.
+    ``width_bar`` must be above 0 (a sharp switch has no derivative at the boundary).
 
     Examples
     --------
@@ -67,8 +88,11 @@ def hold_pole(regions: tuple[FirstOrderRegion, ...], p_bar: float, width_bar: fl
     [600.0, 0.95]
 
     """
+    if not width_bar > 0.0:
+        raise K2GenError("width_bar", "> 0 bar", width_bar)
     pole, gain, dz = blended(list(regions), p_bar, width_bar)
-    u_ma = dz + (1.0 - pole) * p_bar / gain
+    u_ma = hold_current_ma(FirstOrderRegion(u_dz_ma=dz, pole=pole, gain_bar_per_ma=gain),
+                           p_bar)
 
     def next_p(p: float) -> float:
         a, g, z = blended(list(regions), p, width_bar)
@@ -78,16 +102,35 @@ def hold_pole(regions: tuple[FirstOrderRegion, ...], p_bar: float, width_bar: fl
     return u_ma, (next_p(p_bar + h) - next_p(p_bar - h)) / (2.0 * h)
 
 
+def stable_from_bar(regions: tuple[FirstOrderRegion, ...] = THREE_REGION_MODEL.regions,
+                    p_bar: float | None = None) -> float:
+    """The smallest blend width at which the hold of ``p_bar`` (the fold) is stable, bar.
+
+    By bisection on :func:`hold_pole` between 0.01 and 10 bar, to 1e-3 bar.
+
+    Examples
+    --------
+    >>> round(stable_from_bar(), 2)
+    1.15
+
+    """
+    p_bar = fold_bar() if p_bar is None else p_bar
+    lo, hi = 0.01, 10.0
+    while hi - lo > 1e-3:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if abs(hold_pole(regions, p_bar, mid)[1]) > 1.0 else (lo, mid)
+    return hi
+
+
 def hold_pole_lines(ts_s: float = THREE_REGION_MODEL.limits.ts_s) -> list[str]:
     """The hold at the fold per plant blend width: its current, its pole, its e-fold time."""
-    regions = THREE_REGION_MODEL.regions
-    p_bar = regions[1].p_upper_bar
+    regions, p_bar = THREE_REGION_MODEL.regions, fold_bar()
     lines = ["| plant blend width bar | current that holds it mA | pole per sample "
-             "| the pressure leaves it by e in |",
+             "| the pressure leaves it by e in (within the blend) |",
              "|---|---|---|---|"]
     for width in POLE_WIDTHS_BAR:
         u_ma, pole = hold_pole(regions, p_bar, width)
-        leaves = (f"{ts_s / math.log(pole) * 1e3:.3g} ms" if pole > 1.0
+        leaves = (f"{ts_s / math.log(abs(pole)) * 1e3:.3g} ms" if abs(pole) > 1.0
                   else "- (stable)")
         lines.append(f"| {width:g} | {u_ma:.1f} | {pole:.4f} | {leaves} |")
     return lines

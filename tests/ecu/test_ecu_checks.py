@@ -8,6 +8,7 @@ controller; ``make check`` checks all of them and runs the whole gate (``run_ecu
 from __future__ import annotations
 
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -97,19 +98,22 @@ def test_misra_findings_of_one_controller_are_all_deviated_and_counted(ecu_check
     # cppcheck's addon files must not appear in generated/ while it runs (the golden test
     # of another worker reads the folder then): watched every 50 ms during the run
     folder = GENERATED_DIR / MISRA_SAMPLE
-    committed, seen, done = _files_below(folder), set(), threading.Event()
+    committed, done = _files_below(folder), threading.Event()
 
-    def watch() -> None:
+    def watch() -> set[str]:
+        seen: set[str] = set()
         while not done.wait(0.05):
-            seen.update(_files_below(folder) - committed)
+            seen |= _files_below(folder) - committed
+        return seen
 
-    watcher = threading.Thread(target=watch)
-    watcher.start()
-    try:
-        result = misra.check_misra([MISRA_SAMPLE])
-    finally:
-        done.set()
-        watcher.join()
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        watcher = pool.submit(watch)
+        try:
+            result = misra.check_misra([MISRA_SAMPLE])
+        finally:
+            done.set()
+        # the watcher's own failure is raised here; and nothing may stay after the run
+        seen = watcher.result() | (_files_below(folder) - committed)
     assert seen == set()
     assert result.undeviated == []
     assert sum(result.counts.values()) > 0

@@ -9,11 +9,14 @@ import pytest
 
 from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel
 from k2gen.actuator.plant import Perturbations, Plant
+from k2gen.errors import K2GenError
 from k2gen.studies.hydraulics_fold import (
+    fold_bar,
     fold_lines,
     hold_current_ma,
     hold_pole,
     hold_pole_lines,
+    stable_from_bar,
 )
 
 
@@ -81,3 +84,13 @@ def test_the_pole_table_is_unstable_below_a_blend_of_about_a_bar_and_stable_abov
     assert poles == sorted(poles, reverse=True)
     assert poles[0] > 1.5 and poles[-1] < 1.0
     assert rows[0][3] == "1.62 ms |" and rows[-1][3] == "- (stable) |"
+
+
+def test_the_width_at_which_the_hold_turns_stable_brackets_the_pole_s_crossing() -> None:
+    width = stable_from_bar()
+    regions = THREE_REGION_MODEL.regions
+    assert fold_bar() == regions[1].p_upper_bar
+    assert hold_pole(regions, fold_bar(), width - 0.01)[1] > 1.0
+    assert hold_pole(regions, fold_bar(), width + 0.01)[1] < 1.0
+    with pytest.raises(K2GenError, match="width_bar"):
+        hold_pole(regions, fold_bar(), 0.0)

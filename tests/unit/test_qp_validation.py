@@ -14,6 +14,7 @@ from k2gen.actuator.model import SINGLE_MODEL, THREE_REGION_MODEL  # noqa: E402
 from k2gen.studies.qp_validation import (  # noqa: E402
     EXACT_TOLERANCE_MA,
     FIRST_MOVE_TOLERANCE_MA,
+    Stepper,
     closed_loop_against_exact,
     edge_instances,
     first_move_errors,
@@ -50,3 +51,24 @@ def test_closed_loop_matches_the_exact_qp(model, level: float) -> None:
     assert abs(gen.rise_ms - exact.rise_ms) <= 2.0
     assert abs(gen.settle_ms - exact.settle_ms) <= 2.0
     assert np.isfinite(gen.settle_ms)
+
+
+def test_the_stepper_ending_its_steps_early_records_what_all_of_them_give() -> None:
+    """As the C, the stepper stops once the iterate says a step changes nothing: the QPs,
+    moves and states of a 50 % step of the three-region plant are those of every step run."""
+    from dataclasses import replace
+
+    from k2gen.actuator.plant import Plant
+
+    early = Stepper()
+    every = Stepper(spec=replace(early.spec, solver=replace(early.spec.solver,
+                                                             work_index=None)))
+    for stepper in (early, every):
+        plant = Plant(THREE_REGION_MODEL)
+        for k in range(250):
+            u, _ = stepper.step(plant.measure(), 0.0 if k < 10 else 21.0)
+            plant.step(u)
+    assert np.array_equal(early.x, every.x)
+    for (qp_a, move_a, scale_a), (qp_b, move_b, scale_b) in zip(
+            early.instances, every.instances, strict=True):
+        assert np.array_equal(qp_a, qp_b) and move_a == move_b and scale_a == scale_b
