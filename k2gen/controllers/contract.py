@@ -71,12 +71,12 @@ class Contract:
     def _calib_ok(self, read: dict[str, float]) -> bool:
         """``spec.calib_ok`` of ``read``, remembered for the next read of the same values.
 
-        Only for Python floats and ints: their ``==`` is the comparison the check makes
-        (a NaN is equal only to itself, the same object, whose answer is the same), where
-        a numpy scalar may compare equal to a value the check tells apart, and an array
-        may change in place.
+        Only for floats and ints (numpy's float64 is one): their ``==`` is the comparison
+        the check makes (a NaN is equal only to itself, the same object, whose answer is
+        the same), where a float32 may compare equal to a value the check tells apart, and
+        an array may change in place.
         """
-        if not all(type(v) in (float, int) for v in read.values()):
+        if not all(isinstance(v, (float, int)) for v in read.values()):
             return self.spec.calib_ok(read)
         key = tuple(read.items())
         if self._checked is None or self._checked[0] != key:

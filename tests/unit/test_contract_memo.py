@@ -31,7 +31,8 @@ def test_every_read_gets_the_check_s_own_answer() -> None:
     # a numpy scalar equal to a Python float the check tells apart, and an array changed
     # in place between two reads: neither may reuse an answer
     name = next(f.name for f in fields if f.hi == 1.0 and not f.hi_open)
-    reads += [{**default, name: np.float32(1.0)}, {**default, name: 1.0000000000000002}]
+    reads += [{**default, name: np.float64(1.0)}, {**default, name: np.float32(1.0)},
+              {**default, name: 1.0000000000000002}]
     arr = np.array(0.5)
     reads += [{**default, name: arr}]
     answers = [contract._calib_ok(r) for r in reads]
@@ -41,4 +42,4 @@ def test_every_read_gets_the_check_s_own_answer() -> None:
     expected.append(spec.calib_ok(reads[-1]))
     assert answers == expected
     assert True in answers and False in answers
-    assert answers[-4:] == [True, False, True, False]
+    assert answers[-5:] == [True, True, False, True, False]
