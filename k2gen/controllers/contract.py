@@ -39,11 +39,6 @@ class Contract:
     limit_n: int = 0
     u_sent: float = 0.0
     _bounds: list[tuple[int, float, float]] = field(default_factory=list)
-    #: the calibration checked last, as (field, value) pairs, and whether it passed: a
-    #: calibration of plain numbers read again unchanged (nearly every sample) is not
-    #: checked again
-    _checked: tuple[tuple[tuple[str, float], ...], bool] | None = field(
-        default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self._bounds = [(i, s.lo, s.hi) for i, s in enumerate(self.spec.state) if s.bounded]
@@ -51,7 +46,7 @@ class Contract:
     def init(self, calibration: Mapping[str, float]) -> dict[str, float]:
         """``<prefix>_init``'s part: the calibration init reads, the flags reset."""
         read = dict(calibration)
-        self.valid = read if self._calib_ok(read) else None
+        self.valid = read if self.spec.calib_ok(read) else None
         self.invalid_n, self.limit, self.limit_n, self.u_sent = 0, False, 0, 0.0
         return read
 
@@ -59,7 +54,7 @@ class Contract:
         """Read the calibration of a sample: the one to use, its calib_ok input, status bits."""
         read = dict(calibration)
         status = 0
-        if self._calib_ok(read):
+        if self.spec.calib_ok(read):
             self.valid, self.invalid_n = read, 0
         else:
             status |= CALIB_INVALID
@@ -67,21 +62,6 @@ class Contract:
         if self.valid is None:
             return read, 0.0, status
         return self.valid, 1.0, status
-
-    def _calib_ok(self, read: dict[str, float]) -> bool:
-        """``spec.calib_ok`` of ``read``, remembered for the next read of the same values.
-
-        Only for floats and ints (numpy's float64 is one): their ``==`` is the comparison
-        the check makes (a NaN is equal only to itself, the same object, whose answer is
-        the same), where a float32 may compare equal to a value the check tells apart, and
-        an array may change in place.
-        """
-        if not all(isinstance(v, (float, int)) for v in read.values()):
-            return self.spec.calib_ok(read)
-        key = tuple(read.items())
-        if self._checked is None or self._checked[0] != key:
-            self._checked = (key, self.spec.calib_ok(read))
-        return self._checked[1]
 
     def state_ok(self, x: list[float]) -> bool:
         """Every entry finite and inside its range, and the last command a valid one.

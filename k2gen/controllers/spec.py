@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 
@@ -261,7 +262,7 @@ class ControllerSpec:
     actuator: str = ""
     hypotheses: tuple[Hypothesis, ...] = ()
 
-    @property
+    @cached_property
     def step_tests(self) -> tuple[CalibTest, ...]:
         """The calibration check run every step (fields used by init only are left out)."""
         return calib_tests(self.calib, self.cross_checks, self.init_only)
