@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 
-from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion
+from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion, HammersteinModel
 from k2gen.actuator.plant import blended
 from k2gen.errors import K2GenError
 
@@ -39,19 +39,23 @@ def hold_current_ma(region: FirstOrderRegion, p_bar: float) -> float:
     return region.u_dz_ma + (1.0 - region.pole) * p_bar / region.gain_bar_per_ma
 
 
+def _boundaries(model: HammersteinModel) -> list[tuple[float, float, float]]:
+    """Each boundary of ``model``: its pressure, the hold current below and above it."""
+    regions = model.regions
+    return [(lower.p_upper_bar, hold_current_ma(lower, lower.p_upper_bar),
+             hold_current_ma(upper, lower.p_upper_bar))
+            for lower, upper in zip(regions[:-1], regions[1:], strict=True)]
+
+
 def fold_sentences() -> list[str]:
     """Each boundary of the three-region model: the hold current on either side."""
-    regions = THREE_REGION_MODEL.regions
-    out = []
-    for lower, upper in zip(regions[:-1], regions[1:], strict=True):
-        p = lower.p_upper_bar
-        out.append(f"at {p:g} bar ({100 * p / THREE_REGION_MODEL.limits.p_max_bar:.0f} % "
-                   f"P_max) the lower region holds it with {hold_current_ma(lower, p):.0f} mA, "
-                   f"the upper one with {hold_current_ma(upper, p):.0f} mA")
-    return out
+    p_max = THREE_REGION_MODEL.limits.p_max_bar
+    return [f"at {p:g} bar ({100 * p / p_max:.0f} % P_max) the lower region holds it with "
+            f"{below:.0f} mA, the upper one with {above:.0f} mA"
+            for p, below, above in _boundaries(THREE_REGION_MODEL)]
 
 
-def fold_bar(model=THREE_REGION_MODEL) -> float:
+def fold_bar(model: HammersteinModel = THREE_REGION_MODEL) -> float:
     """The first boundary of ``model`` where the upper region holds it with less current.
 
     Examples
@@ -60,10 +64,8 @@ def fold_bar(model=THREE_REGION_MODEL) -> float:
     21.0
 
     """
-    regions = model.regions
-    for lower, upper in zip(regions[:-1], regions[1:], strict=True):
-        p = lower.p_upper_bar
-        if hold_current_ma(upper, p) < hold_current_ma(lower, p):
+    for p, below, above in _boundaries(model):
+        if above < below:
             return p
     raise K2GenError("model", "a model whose regions fold at a boundary", model.name)
 
@@ -102,9 +104,8 @@ def hold_pole(regions: tuple[FirstOrderRegion, ...], p_bar: float, width_bar: fl
     return u_ma, (next_p(p_bar + h) - next_p(p_bar - h)) / (2.0 * h)
 
 
-def stable_from_bar(regions: tuple[FirstOrderRegion, ...] = THREE_REGION_MODEL.regions,
-                    p_bar: float | None = None) -> float:
-    """The smallest blend width at which the hold of ``p_bar`` (the fold) is stable, bar.
+def stable_from_bar(model: HammersteinModel = THREE_REGION_MODEL) -> float:
+    """The smallest blend width at which the hold of ``model``'s fold is stable, bar.
 
     By bisection on :func:`hold_pole` between 0.01 and 10 bar, to 1e-3 bar.
 
@@ -114,22 +115,21 @@ def stable_from_bar(regions: tuple[FirstOrderRegion, ...] = THREE_REGION_MODEL.r
     1.15
 
     """
-    p_bar = fold_bar() if p_bar is None else p_bar
-    lo, hi = 0.01, 10.0
+    p_bar, lo, hi = fold_bar(model), 0.01, 10.0
     while hi - lo > 1e-3:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if abs(hold_pole(regions, p_bar, mid)[1]) > 1.0 else (lo, mid)
+        lo, hi = (mid, hi) if abs(hold_pole(model.regions, p_bar, mid)[1]) > 1.0 else (lo, mid)
     return hi
 
 
-def hold_pole_lines(ts_s: float = THREE_REGION_MODEL.limits.ts_s) -> list[str]:
-    """The hold at the fold per plant blend width: its current, its pole, its e-fold time."""
-    regions, p_bar = THREE_REGION_MODEL.regions, fold_bar()
+def hold_pole_lines(model: HammersteinModel = THREE_REGION_MODEL) -> list[str]:
+    """The hold at ``model``'s fold per plant blend width: current, pole, e-fold time."""
+    p_bar, ts_s = fold_bar(model), model.limits.ts_s
     lines = ["| plant blend width bar | current that holds it mA | pole per sample "
              "| the pressure leaves it by e in (within the blend) |",
              "|---|---|---|---|"]
     for width in POLE_WIDTHS_BAR:
-        u_ma, pole = hold_pole(regions, p_bar, width)
+        u_ma, pole = hold_pole(model.regions, p_bar, width)
         leaves = (f"{ts_s / math.log(abs(pole)) * 1e3:.3g} ms" if abs(pole) > 1.0
                   else "- (stable)")
         lines.append(f"| {width:g} | {u_ma:.1f} | {pole:.4f} | {leaves} |")
