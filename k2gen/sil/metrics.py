@@ -17,7 +17,7 @@ import numpy as np
 from k2gen.sil.scenarios import StepSegment
 
 SETTLING_BAND = 0.05  #: settling band, fraction of the step size
-SS_WINDOW_S = 0.1  #: the steady-state error is the mean error over the last 100 ms of a hold
+SS_WINDOW_S = 0.2  #: the steady-state error is the mean error over the last 200 ms of a hold
 #: after a leak change, settling, steady error and the hold are measured outside this, s
 LEAK_EXCLUDE_S = 0.15
 #: within this after a leak change the pressure is back in the settling band, s

@@ -20,11 +20,22 @@ def test_first_order_step_metrics() -> None:
 
 
 def test_overshoot_and_unsettled_response() -> None:
-    y = np.concatenate([np.linspace(0, 12, 50), np.full(150, 12.0)])
-    m = step_metrics(y, StepSegment(0, 200, 0.0, 10.0), 1e-3, 42.0)
+    y = np.concatenate([np.linspace(0, 12, 50), np.full(250, 12.0)])
+    m = step_metrics(y, StepSegment(0, 300, 0.0, 10.0), 1e-3, 42.0)
     assert m.overshoot_pct == pytest.approx(20.0)
     assert math.isnan(m.settle_ms)
     assert m.ess_pct_pmax == pytest.approx(2 / 42 * 100)
+
+
+def test_the_steady_error_is_the_mean_of_the_last_200_ms() -> None:
+    # docs/requirements.md §7: 2 bar off for the last 200 samples, 0 before; a window of
+    # 100 ms would read the same, one of 300 ms two thirds of it
+    y = np.concatenate([np.full(300, 10.0), np.full(100, 10.0), np.full(200, 12.0)])
+    m = step_metrics(y, StepSegment(0, 600, 0.0, 10.0), 1e-3, 42.0)
+    assert m.ess_pct_pmax == pytest.approx(2 / 42 * 100)
+    y[-200:-100] = 10.0  # only the last 100 ms off: the window's mean is half of it
+    m = step_metrics(y, StepSegment(0, 600, 0.0, 10.0), 1e-3, 42.0)
+    assert m.ess_pct_pmax == pytest.approx(1 / 42 * 100)
 
 
 def test_scenarios_have_the_spec_shapes() -> None:
