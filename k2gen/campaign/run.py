@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import hashlib
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,7 @@ from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError
 from k2gen.native.batch import build_batch
 from k2gen.native.build import build_dir_for, controller_sources
+from k2gen.native.shipped import shipped_path
 from k2gen.sil.suite import Generated, generated_for_model
 
 CHUNK_SAMPLES = 256
@@ -91,13 +93,42 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+#: the packages whose code decides a run's row besides the controller's own C: the plants
+#: and the envelope, the engines and the verdict, the criterion and its metrics, the loaders
+JUDGING_PACKAGES = ("actuator", "campaign", "native", "sil")
+
+
+def tree_digest(roots: tuple[Path, ...]) -> bytes:
+    """SHA-256 of every file under ``roots`` (bytecode caches aside), by path and content."""
+    digest = hashlib.sha256()
+    for root in roots:
+        for path in sorted(p for p in root.rglob("*")
+                           if p.is_file() and "__pycache__" not in p.parts):
+            digest.update(f"{root.name}/{path.relative_to(root).as_posix()}|".encode())
+            digest.update(path.read_bytes())
+    return digest.digest()
+
+
+@functools.cache
+def judging_code() -> bytes:
+    """A digest of the code that plants, runs and judges a campaign's runs.
+
+    :data:`JUDGING_PACKAGES` and the C plant with the batch loop (``c_harness/batch``): a
+    chunk computed before a change of the criterion or of a plant is never resumed as
+    today's (the controller's C is keyed on its own).
+    """
+    package = Path(__file__).resolve().parents[1]
+    return tree_digest((*(package / name for name in JUDGING_PACKAGES),
+                        shipped_path("c_harness/batch")))
+
+
 def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CHUNK_SAMPLES,
                  model_path: str | None = None, envelope: str = "standard",
                  engine: str = DEFAULT_ENGINE) -> str:
     """The key of ``prefix``'s chunks in this campaign (:func:`k2gen.campaign.store.run_key`)."""
     gen = _generated(model_path, prefix)
     source = b"".join(p.read_bytes() for p in controller_sources(prefix, gen.directory))
-    return run_key(source, n_samples, seed, chunk_samples, envelope, engine)
+    return run_key(source, n_samples, seed, chunk_samples, envelope, engine, judging_code())
 
 
 def validate(prefixes: list[str], n_samples: int, model_path: str | None,

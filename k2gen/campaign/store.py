@@ -3,9 +3,9 @@
 A chunk is written to a temporary name and renamed, so a file that exists is complete: an
 interrupted campaign resumes by skipping the chunks already on disk, and never computes a
 finished run twice or loses one. A chunk's name carries a key of what produced it (the
-controller's generated C, the samples, the seed, the chunking, the envelope), so a changed
-controller or another campaign in the same folder never picks up results that are not its
-own.
+controller's generated C, the code that plants, runs and judges it, the samples, the seed,
+the chunking, the envelope), so a changed controller, plant or criterion, or another campaign
+in the same folder, never picks up results that are not its own.
 """
 
 from __future__ import annotations
@@ -22,13 +22,16 @@ RESULTS = "results.parquet"
 
 
 def run_key(source_c: bytes, n_samples: int, seed: int, chunk_samples: int,
-            envelope: str = "standard", engine: str = "numpy") -> str:
+            envelope: str = "standard", engine: str = "numpy", judging: bytes = b"") -> str:
     """A short key of what a campaign's chunks of one controller depend on.
 
-    The draw of the envelope is versioned (``draw 2``: the counter-based hypercube), so chunks
-    of an older draw left in a folder are never resumed as this one's.
+    ``source_c`` is the controller's generated C, ``judging`` a digest of the code that plants,
+    runs and judges (:func:`k2gen.campaign.run.judging_code`). The draw of the envelope is
+    versioned (``draw 2``: the counter-based hypercube), so chunks of an older draw left in a
+    folder are never resumed as this one's.
     """
     digest = hashlib.sha256(source_c)
+    digest.update(judging)
     digest.update(f"|{n_samples}|{seed}|{chunk_samples}|draw 2|{envelope}|{engine}".encode())
     return digest.hexdigest()[:12]
 

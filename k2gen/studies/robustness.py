@@ -212,7 +212,8 @@ def robustness_page(img_dir: Path, work_dir: Path = Path("out/robustness")) -> s
         "## Pass rates, before and after",
         "",
         "Before: the controllers of commit 3d819c8 (the same command there; the record is "
-        f"`{BEFORE_CSV}`). After: this commit.",
+        f"`{BEFORE_CSV}`, judged with that commit's steady-state error, the mean of the last "
+        "100 ms). After: this commit, with the requirement's last 200 ms.",
         "",
         *rate_table(before_rates("level_pct"), after),
         "",

@@ -8,7 +8,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from k2gen.campaign.run import campaign_key, run_campaign
+from k2gen.campaign.run import campaign_key, run_campaign, tree_digest
 from k2gen.campaign.store import chunk_path
 from k2gen.cli import main
 
@@ -89,6 +89,28 @@ def test_chunks_of_another_seed_or_controller_code_are_not_reused(two_workers, t
     # the key follows the generated C and the chunking
     assert campaign_key("k2_ampc", N, SEED, 32) != campaign_key("k2_ampc_ug", N, SEED, 32)
     assert campaign_key("k2_ampc", N, SEED, 32) != campaign_key("k2_ampc", N, SEED, 48)
+
+
+def test_chunks_of_another_criterion_or_plant_are_not_reused(monkeypatch, tmp_path) -> None:
+    from k2gen.campaign import run
+
+    # the code that judges is part of the key: a chunk of yesterday's criterion is not today's
+    key = campaign_key("k2_ampc", N, SEED, 32)
+    monkeypatch.setattr(run, "judging_code", lambda: b"another criterion")
+    assert campaign_key("k2_ampc", N, SEED, 32) != key
+    # and that digest follows every file's content and name, not the bytecode caches
+    (tmp_path / "sil").mkdir()
+    metrics = tmp_path / "sil" / "metrics.py"
+    metrics.write_text("SS_WINDOW_S = 0.2\n", encoding="utf-8")
+    before = tree_digest((tmp_path / "sil",))
+    (tmp_path / "sil" / "__pycache__").mkdir()
+    (tmp_path / "sil" / "__pycache__" / "metrics.pyc").write_bytes(b"cache")
+    assert tree_digest((tmp_path / "sil",)) == before
+    metrics.write_text("SS_WINDOW_S = 0.1\n", encoding="utf-8")
+    assert tree_digest((tmp_path / "sil",)) != before
+    metrics.rename(tmp_path / "sil" / "verdict.py")
+    metrics.with_name("verdict.py").write_text("SS_WINDOW_S = 0.2\n", encoding="utf-8")
+    assert tree_digest((tmp_path / "sil",)) != before
 
 
 def _dies_once(marker: str) -> int:
