@@ -94,3 +94,30 @@ def test_the_width_at_which_the_hold_turns_stable_brackets_the_pole_s_crossing()
     assert hold_pole(regions, fold_bar(), width + 0.01)[1] < 1.0
     with pytest.raises(K2GenError, match="width_bar"):
         hold_pole(regions, fold_bar(), 0.0)
+
+
+def test_the_robustness_page_counts_the_unstable_holds_at_the_fold(tmp_path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from k2gen.studies.robustness_hydraulics import COLUMNS, FOLD_COLUMNS, unstable_fold_lines
+
+    def row(base, level, blend, stable=True, reachable=True):
+        values = dict.fromkeys(COLUMNS, True)
+        values.update(controller="k2_x", reachable=reachable, stable=stable, du_rms_ma=1.0,
+                      base=base, level_pct=level, blend_width_bar=blend)
+        return values
+
+    narrow = stable_from_bar() - 0.01
+    rows = [row("three-region", 50, narrow, stable=False),  # at the unstable fold
+            row("three-region", 50, narrow),                # there, and it held
+            row("three-region", 50, narrow + 0.02, stable=False),  # wide enough: elsewhere
+            row("single", 50, narrow, stable=False),        # no fold on the single valve
+            row("three-region", 25, narrow),
+            row("three-region", 50, narrow, stable=False, reachable=False)]
+    path = tmp_path / "results.parquet"
+    pq.write_table(pa.Table.from_pylist(rows), path)
+    assert set(FOLD_COLUMNS) <= set(rows[0])
+    line = unstable_fold_lines(path, ("k2_x",))[-1]
+    # 5 reachable, 2 at the unstable fold, 3 not stable of which 1 there; elsewhere 1 of 3
+    assert line == "| k2_x | 5 | 2 | 3 | 1 | 33.33 |"
