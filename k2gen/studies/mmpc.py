@@ -18,6 +18,7 @@ from k2gen.sil.loop import Trajectory, run_closed_loop  # noqa: E402
 from k2gen.sil.metrics import StepMetrics, step_metrics  # noqa: E402
 from k2gen.sil.scenarios import STEP_LEVELS, step  # noqa: E402
 from k2gen.studies.mmpc_bank import ExactBank  # noqa: E402
+from k2gen.studies.mmpc_tuning import tuning_section  # noqa: E402
 
 #: Table 1 of the thesis: overshoot %, rise ms, settling ms
 THESIS_TABLE_1 = catalogue.THESIS_MULTI_MPC.steps
@@ -145,88 +146,6 @@ def mmpc_markdown(img_dir: Path) -> str:
     return "\n".join(lines)
 
 
-#: slew bounds (mA per sample, k2_cmpc's 100 by default) the campaign compared with the
-#: default: controllers 7 (below 21 bar) and 10 (above) act at 50 % P_max, the weakest
-#: level; 1-3 start every rise
-SCHEDULES = {
-    "default": {},
-    "dw 50 at 7 and 10": {"dw_max_ma_7": 50.0, "dw_max_ma_10": 50.0},
-    "dw 30 at 7 and 10": {"dw_max_ma_7": 30.0, "dw_max_ma_10": 30.0},
-    "dw 50 at 4-10": {f"dw_max_ma_{k}": 50.0 for k in range(4, 11)},
-    "dw 200 at 1-3": {f"dw_max_ma_{k}": 200.0 for k in range(1, 4)},
-}
-SCHEDULE_SAMPLES, SCHEDULE_SEED = 500, 14
-
-
-def _reachable_runs(samples: list, calibration: dict[str, float]) -> list[dict]:
-    """k2_mmpc's campaign rows on ``samples`` under ``calibration``, the reachable ones."""
-    from k2gen.campaign.runner import run_chunk
-
-    return [r for r in run_chunk("k2_mmpc", samples, calibration=calibration)
-            if r["reachable"]]
-
-
-def _schedule_rows() -> list[str]:
-    """Per tuning: the make-test campaign by level, corners, hydraulics, quiet holds; verdict.
-
-    The last line says whether a tuning beat the default: more runs passed with no corner,
-    hydraulics run or hold lost.
-    """
-    from k2gen.actuator.envelope import sample_envelope
-    from k2gen.campaign.corners import corner_samples
-    from k2gen.campaign.runner import run_chunk
-    from k2gen.studies import hydraulics
-
-    samples = sample_envelope(SCHEDULE_SAMPLES, SCHEDULE_SEED)
-    hyd = sample_envelope(hydraulics.SAMPLES, hydraulics.SEED, envelope="hydraulics")
-    rows, scores = [], {}
-    for name, cal in SCHEDULES.items():
-        runs, corners, hyd_runs = (_reachable_runs(chunk, cal)
-                                   for chunk in (samples, corner_samples(), hyd))
-        holds = run_chunk("k2_mmpc", hydraulics.hold_samples(), calibration=cal)
-        by_level = [np.mean([r["passed"] for r in runs if r["level_pct"] == lv])
-                    for lv in (25, 50, 75)]
-        scores[name] = (np.mean([r["passed"] for r in runs]),
-                        sum(r["passed"] for r in corners),
-                        np.mean([hydraulics.hydraulics_criterion(r) for r in hyd_runs]),
-                        sum(bool(r["activity_ok"]) for r in holds))
-        rows.append(f"| {name} | {100 * scores[name][0]:.2f} | "
-                    + " / ".join(f"{100 * v:.1f}" for v in by_level)
-                    + f" | {scores[name][1]} / {len(corners)} | {100 * scores[name][2]:.1f} | "
-                    f"{scores[name][3]} / {len(holds)} |")
-    base = scores["default"]
-    better = [n for n, s in scores.items() if s[0] > base[0]
-              and all(a >= b for a, b in zip(s[1:], base[1:], strict=True))]
-    verdict = (f"Better than the default on this campaign, with nothing lost: "
-               f"{', '.join(better)}; a candidate for the default, to be confirmed on the "
-               f"10,000-plant campaign of `docs/robustness.md`." if better else
-               "None of them passes more runs without losing a corner, a hydraulics run or a "
-               "hold, so the default keeps k2_cmpc's slew bound for all ten; the fields stay "
-               "per controller for an integrator whose valve needs them. The 10,000-plant "
-               "campaign is in `docs/robustness.md`.")
-    return [*rows, "", verdict]
-
-
-def _tuning_section() -> list[str]:
-    """The default tuning against the slew bounds scheduled per region (measured here)."""
-    from k2gen.studies import hydraulics
-
-    return [
-        "### The default tuning", "",
-        "Every slew bound is k2_cmpc's by default, so k2_mmpc sends k2_cmpc's "
-        "commands: the switch only chooses which slew bound the QP reads. The weakest level "
-        "of the campaign is 50 % P_max, where controller 7 (below 21 bar) and controller 10 "
-        "(above) act; controllers 1-3 start every rise (below the first region boundary). With "
-        "the slew bounds scheduled "
-        f"differently, on a {SCHEDULE_SAMPLES}-plant campaign "
-        f"(seed {SCHEDULE_SEED}), its corners, the {hydraulics.SAMPLES} plants of "
-        f"`docs/hydraulics.md` (seed {hydraulics.SEED}, docs/requirements.md §7 and §8 "
-        "together) and its 12 holds (RMS of the move within §9's limit):", "",
-        "| tuning | pass % | 25 / 50 / 75 % | corners | hydraulics §7 + §8 % | quiet holds |",
-        "|---|---|---|---|---|---|", *_schedule_rows(),
-    ]
-
-
 def generated_section(exact_runs, img_dir: Path) -> list[str]:
     """The generated k2_mmpc on the Table 1 steps beside the exact bank, and its tuning."""
     from k2gen.controllers import mmpc, qp_stage
@@ -273,7 +192,7 @@ def generated_section(exact_runs, img_dir: Path) -> list[str]:
         "### Table 1 steps (three-region plant)", "",
         "| step % P_max | generated: overshoot % / T_r ms / T_s ms | exact retuned bank | "
         "thesis Table 1 | controllers used |", "|---|---|---|---|---|", *rows, "",
-        *_tuning_section(), "",
+        *tuning_section(), "",
         f"On target: `make ecu` runs k2_mmpc_f32 on the emulated Cortex-M4F; its budget is "
         f"{budget.max_instructions_per_step:,} instructions per step "
         "(`docs/ecu-report.md` has the measured figure).", "",
