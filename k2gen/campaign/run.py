@@ -94,14 +94,35 @@ def peak_rss_mb() -> float:
 
 
 #: the packages whose code decides a run's row besides the controller's own C: the plants
-#: and the envelope, the engines and the verdict, the criterion and its metrics, the loaders
-JUDGING_PACKAGES = ("actuator", "campaign", "native", "sil")
+#: and the envelope, the engines and the verdict, the criterion and its metrics, the loaders,
+#: and the controllers' specs (the batch engine writes their default calibration into every
+#: instance)
+JUDGING_PACKAGES = ("actuator", "campaign", "controllers", "native", "sil")
 
 
 def tree_digest(roots: tuple[Path, ...]) -> bytes:
-    """SHA-256 of every file under ``roots`` (bytecode caches aside), by path and content."""
+    """SHA-256 of every file under ``roots`` (bytecode caches aside), by path and content.
+
+    Parameters
+    ----------
+    roots : tuple of Path
+        Folders, each of which must exist.
+
+    Returns
+    -------
+    bytes
+        The digest; it changes with any file's name or content under any root.
+
+    Raises
+    ------
+    FileNotFoundError
+        When a root is not a folder (a digest of nothing would never change).
+
+    """
     digest = hashlib.sha256()
     for root in roots:
+        if not root.is_dir():
+            raise FileNotFoundError(f"no folder {root} to key campaign chunks on")
         for path in sorted(p for p in root.rglob("*")
                            if p.is_file() and "__pycache__" not in p.parts):
             digest.update(f"{root.name}/{path.relative_to(root).as_posix()}|".encode())
@@ -109,17 +130,21 @@ def tree_digest(roots: tuple[Path, ...]) -> bytes:
     return digest.digest()
 
 
+def judging_roots() -> tuple[Path, ...]:
+    """The folders of :data:`JUDGING_PACKAGES`, then the C plant and batch loop."""
+    package = Path(__file__).resolve().parents[1]
+    return (*(package / name for name in JUDGING_PACKAGES), shipped_path("c_harness/batch"))
+
+
 @functools.cache
 def judging_code() -> bytes:
     """A digest of the code that plants, runs and judges a campaign's runs.
 
-    :data:`JUDGING_PACKAGES` and the C plant with the batch loop (``c_harness/batch``): a
-    chunk computed before a change of the criterion or of a plant is never resumed as
-    today's (the controller's C is keyed on its own).
+    :func:`tree_digest` of :func:`judging_roots`: a chunk computed before a change of the
+    criterion, a plant or a default calibration is never resumed as today's (the
+    controller's C is keyed on its own).
     """
-    package = Path(__file__).resolve().parents[1]
-    return tree_digest((*(package / name for name in JUDGING_PACKAGES),
-                        shipped_path("c_harness/batch")))
+    return tree_digest(judging_roots())
 
 
 def campaign_key(prefix: str, n_samples: int, seed: int, chunk_samples: int = CHUNK_SAMPLES,

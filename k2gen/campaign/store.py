@@ -22,7 +22,7 @@ RESULTS = "results.parquet"
 
 
 def run_key(source_c: bytes, n_samples: int, seed: int, chunk_samples: int,
-            envelope: str = "standard", engine: str = "numpy", judging: bytes = b"") -> str:
+            envelope: str, engine: str, judging: bytes) -> str:
     """A short key of what a campaign's chunks of one controller depend on.
 
     ``source_c`` is the controller's generated C, ``judging`` a digest of the code that plants,

@@ -12,11 +12,12 @@ under the current that holds it there (:func:`hold_pole`).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import Counter
 
 from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion, HammersteinModel
-from k2gen.actuator.plant import blended
+from k2gen.actuator.plant import blended, scaled_region
 from k2gen.errors import K2GenError
 
 #: the plant blend widths the unstable holds at the fold are split by, bar
@@ -120,6 +121,41 @@ def stable_from_bar(model: HammersteinModel = THREE_REGION_MODEL) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if abs(hold_pole(model.regions, p_bar, mid)[1]) > 1.0 else (lo, mid)
     return hi
+
+
+@functools.cache
+def plant_hold_unstable(time_constant_factor: float, gain_factor: float,
+                        dead_zone_factor: float, blend_width_bar: float,
+                        model: HammersteinModel = THREE_REGION_MODEL) -> bool:
+    """Whether an envelope plant of ``model`` cannot hold the fold's pressure still.
+
+    Parameters
+    ----------
+    time_constant_factor, gain_factor, dead_zone_factor : float
+        The plant's scale of every region (docs/requirements.md §7), at the start of its run
+        (its slow drift and its hysteresis aside).
+    blend_width_bar : float
+        The plant's blend of its regions; 0 is a sharp switch, which no current holds.
+    model : HammersteinModel
+        The base model the plant perturbs.
+
+    Returns
+    -------
+    bool
+        True when :func:`hold_pole` of the plant's own regions is above 1 at
+        :func:`fold_bar`: an unstable equilibrium of the plant, held only by feedback.
+
+    Examples
+    --------
+    >>> plant_hold_unstable(1.0, 1.0, 1.0, 0.5), plant_hold_unstable(1.0, 1.0, 1.0, 2.0)
+    (True, False)
+
+    """
+    if not blend_width_bar > 0.0:
+        return True
+    regions = tuple(scaled_region(r, time_constant_factor, gain_factor, dead_zone_factor,
+                                  model.limits.ts_s) for r in model.regions)
+    return abs(hold_pole(regions, fold_bar(model), blend_width_bar)[1]) > 1.0
 
 
 def hold_pole_lines(model: HammersteinModel = THREE_REGION_MODEL) -> list[str]:

@@ -82,42 +82,69 @@ FIGURES = (("standard", "§7"), ("standard", "§7 + §8"), ("standard", "quiet")
            ("hydraulics", "§7"), ("hydraulics", "§7 + §8"), ("hydraulics", "quiet"))
 
 
+#: a confirmation run's verdicts, in the order :func:`_confirm_chunk` records them
+VERDICTS = ("§7", "§7 + §8", "quiet")
+
+
 def _confirm_chunk(name: str, envelope: str, start: int) -> tuple[str, str, list[tuple]]:
     """One Dask job: k2_mmpc under ``name``'s schedule on a slice of the confirmation's draw."""
     from k2gen.actuator.envelope import sample_slice
     from k2gen.campaign.runner import run_chunk
-    from k2gen.studies.hydraulics import hydraulics_criterion
 
     samples = sample_slice(CONFIRM_SAMPLES, CONFIRM_SEED, start,
                            min(CONFIRM_SAMPLES, start + CONFIRM_CHUNK), envelope=envelope)
-    rows = run_chunk("k2_mmpc", samples, calibration=SCHEDULES[name])
-    return name, envelope, [(bool(r["passed"]), hydraulics_criterion(r), bool(r["activity_ok"]))
-                            for r in rows if r["reachable"]]
+    return name, envelope, run_verdicts(run_chunk("k2_mmpc", samples,
+                                                  calibration=SCHEDULES[name]))
+
+
+def run_verdicts(rows: list[dict]) -> list[tuple[bool, ...]]:
+    """Per reachable campaign row, its :data:`VERDICTS`."""
+    from k2gen.studies.hydraulics import hydraulics_criterion
+
+    return [(bool(r["passed"]), hydraulics_criterion(r), bool(r["activity_ok"]))
+            for r in rows if r["reachable"]]
+
+
+def figures_of(verdicts: dict[str, list[tuple[bool, ...]]], corners: list[tuple[bool, ...]]
+               ) -> tuple[float, ...]:
+    """:data:`FIGURES` in %, then §8's corners passed (§7 + §8) and reachable.
+
+    ``verdicts`` per envelope and ``corners`` are :func:`run_verdicts` of the runs.
+
+    Examples
+    --------
+    >>> figures_of({"standard": [(True, False, True), (True, True, False)],
+    ...             "hydraulics": [(False, False, True)]},
+    ...            [(True, True, True), (True, False, True)])
+    (100.0, 50.0, 50.0, 0.0, 0.0, 100.0, 1.0, 2.0)
+
+    """
+    rates = [100.0 * float(np.mean([v[VERDICTS.index(verdict)] for v in verdicts[env]]))
+             for env, verdict in FIGURES]
+    both = VERDICTS.index("§7 + §8")
+    return (*rates, float(sum(v[both] for v in corners)), float(len(corners)))
 
 
 def confirmed_figures(names: list[str]) -> dict[str, tuple[float, ...]]:
-    """Per schedule (and the default): :data:`FIGURES` in %, then §8's corners passed."""
+    """Per schedule (and the default, first): :func:`figures_of` its confirmation runs.
+
+    The draw's chunks run on a Dask LocalCluster (one worker per core), §8's corners here.
+    """
     from k2gen.campaign.cluster import dask_client, run_all
     from k2gen.campaign.corners import hydraulic_corner_samples
     from k2gen.campaign.runner import run_chunk
-    from k2gen.studies.hydraulics import hydraulics_criterion
 
     names = ["default", *names]
-    runs: dict[tuple[str, str], list[tuple]] = {}
+    runs: dict[str, dict[str, list[tuple]]] = {n: {} for n in names}
     jobs = [(n, env, start) for n in names for env in ("standard", "hydraulics")
             for start in range(0, CONFIRM_SAMPLES, CONFIRM_CHUNK)]
     with dask_client(None, None) as client:
         run_all(client, _confirm_chunk, jobs,
-                lambda done: runs.setdefault(done[:2], []).extend(done[2]))
+                lambda done: runs[done[0]].setdefault(done[1], []).extend(done[2]))
     out = {}
     for n in names:
-        rates = []
-        for env, verdict in FIGURES:
-            column = np.array(runs[(n, env)], dtype=bool)[:, ("§7", "§7 + §8", "quiet")
-                                                             .index(verdict)]
-            rates.append(100.0 * float(np.mean(column)))
         corners = run_chunk("k2_mmpc", hydraulic_corner_samples(), calibration=SCHEDULES[n])
-        out[n] = (*rates, float(sum(hydraulics_criterion(r) for r in corners if r["reachable"])))
+        out[n] = figures_of(runs[n], run_verdicts(corners))
     return out
 
 
@@ -131,12 +158,12 @@ def confirmation_lines(names: list[str],
     heads = [f"{env} {verdict} %" for env, verdict in FIGURES] + ["§8 corners §7 + §8"]
     lines = ["| tuning | " + " | ".join(heads) + " |", "|---|" + "---|" * len(heads)]
     for n, values in figures.items():
-        lines.append(f"| {n} | " + " | ".join(f"{v:.2f}" for v in values[:-1])
-                     + f" | {values[-1]:.0f} |")
+        lines.append(f"| {n} | " + " | ".join(f"{v:.2f}" for v in values[:-2])
+                     + f" | {values[-2]:.0f} / {values[-1]:.0f} |")
     lines.append("")
     base = figures["default"]
     for n in names:
-        pairs = list(zip(heads, figures[n], base, strict=True))
+        pairs = list(zip(heads, figures[n][:-1], base[:-1], strict=True))
         lost = [h for h, v, b in pairs if v < b]
         if lost:
             verdict = ("loses " + ", ".join(lost) + ", so the default keeps k2_cmpc's slew "

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from k2gen.actuator.model import THREE_REGION_MODEL
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.runner import run_chunk
 from k2gen.studies.hydraulics import (
@@ -20,15 +21,19 @@ from k2gen.studies.hydraulics import (
     hold_samples,
     hydraulics_criterion,
 )
-from k2gen.studies.hydraulics_fold import fold_bar, stable_from_bar
+from k2gen.studies.hydraulics_fold import fold_bar, plant_hold_unstable, stable_from_bar
 
 #: the columns the envelope lines read of a campaign's rows
 COLUMNS = ("controller", "reachable", "passed", "stable", "leak_ok", "activity_ok",
            "passed_all", "du_rms_ma")
-#: and those that place a run at the three-region valve's fold
-FOLD_COLUMNS = ("base", "level_pct", "blend_width_bar")
-#: the level whose hold sits on the three-region valve's fold (50 % of 42 bar: 21 bar)
-FOLD_LEVEL_PCT = 50
+#: and those that place a run at the three-region valve's fold, with the plant's own scales
+FOLD_COLUMNS = ("base", "level_pct", "blend_width_bar", "time_constant_factor", "gain_factor",
+                "dead_zone_factor")
+
+
+def fold_level_pct() -> int:
+    """The campaign level whose hold sits on the three-region valve's fold (21 bar: 50 %)."""
+    return round(100.0 * fold_bar() / THREE_REGION_MODEL.limits.p_max_bar)
 
 
 def rows_by_controller(results: Path, prefixes: tuple[str, ...],
@@ -41,43 +46,65 @@ def rows_by_controller(results: Path, prefixes: tuple[str, ...],
     return out
 
 
-def on_unstable_fold(row: dict, stable_from: float) -> bool:
-    """Whether ``row`` holds at the three-region fold with a blend too narrow to hold still.
+def on_unstable_fold(row: dict) -> bool:
+    """Whether a campaign row holds at the three-region fold where its plant cannot hold still.
 
-    Below ``stable_from`` (:func:`k2gen.studies.hydraulics_fold.stable_from_bar`, on the
-    nominal model) a constant current cannot hold the fold's pressure: the hold is an
-    unstable equilibrium of the plant itself.
+    Parameters
+    ----------
+    row : dict
+        A campaign row with :data:`FOLD_COLUMNS`.
+
+    Returns
+    -------
+    bool
+        True for a three-region plant at :func:`fold_level_pct` whose own hold is an unstable
+        equilibrium (:func:`k2gen.studies.hydraulics_fold.plant_hold_unstable`).
+
     """
-    return (row["base"] == "three-region" and row["level_pct"] == FOLD_LEVEL_PCT
-            and row["blend_width_bar"] < stable_from)
+    return (row["base"] == THREE_REGION_MODEL.name and row["level_pct"] == fold_level_pct()
+            and plant_hold_unstable(row["time_constant_factor"], row["gain_factor"],
+                                    row["dead_zone_factor"], row["blend_width_bar"]))
 
 
 def unstable_fold_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
     """Where a campaign's unstable holds are: at the fold's unstable equilibrium or elsewhere.
 
-    Per controller, over the reachable runs: the runs that fail the stability clause, how
-    many of them hold at the fold with a blend below :func:`stable_from_bar`, and §7 + §8
-    over the runs that do not.
+    Parameters
+    ----------
+    results : Path
+        A standard campaign's merged table.
+    prefixes : tuple of str
+        Its controllers, in the table's order.
+
+    Returns
+    -------
+    list of str
+        The page's lines: per controller, over the reachable runs, those held at an unstable
+        fold (:func:`on_unstable_fold`), those that fail the stability clause and how many of
+        them are held there, and §7 + §8 over the other runs.
+
     """
-    stable_from = stable_from_bar()
     by = rows_by_controller(results, prefixes, COLUMNS + FOLD_COLUMNS)
     lines = [f"Where the unstable holds are: the three-region valve's regions fold at "
-             f"{fold_bar():.1f} bar, the hold at {FOLD_LEVEL_PCT} %, and below a blend width "
-             f"of {stable_from:.2f} bar no constant current holds that pressure (an unstable "
-             "equilibrium of the plant, [hydraulics.md](hydraulics.md)). Runs there, and "
-             "§7 + §8 without them:",
+             f"{fold_bar():.1f} bar, the hold at {fold_level_pct()} %, and where a plant's "
+             "regions blend too narrowly for its own gains no constant current holds that "
+             "pressure (an unstable equilibrium of the plant, [hydraulics.md](hydraulics.md); "
+             "judged per plant from its scales and blend at the start of its run, its drift "
+             f"and hysteresis aside; {stable_from_bar():.2f} bar on the nominal model). Runs "
+             "there, and §7 + §8 without them:",
              "",
-             "| controller | reachable runs | at the unstable fold | not stable | of them at the "
+             "| controller | reachable runs | at an unstable fold | not stable | of them at an "
              "unstable fold | §7 + §8 % elsewhere |",
              "|---|---|---|---|---|---|"]
     for prefix in prefixes:
         reach = [r for r in by[prefix] if r["reachable"]]
-        fold = [on_unstable_fold(r, stable_from) for r in reach]
+        fold = [on_unstable_fold(r) for r in reach]
         unstable = [f for r, f in zip(reach, fold, strict=True) if not r["stable"]]
         rest = [r for r, f in zip(reach, fold, strict=True) if not f]
-        rate = 100.0 * sum(hydraulics_criterion(r) for r in rest) / len(rest) if rest else 0.0
+        rate = (f"{100.0 * sum(hydraulics_criterion(r) for r in rest) / len(rest):.2f}"
+                if rest else "n/a")
         lines.append(f"| {prefix} | {len(reach)} | {sum(fold)} | {len(unstable)} | "
-                     f"{sum(unstable)} | {rate:.2f} |")
+                     f"{sum(unstable)} | {rate} |")
     return lines
 
 

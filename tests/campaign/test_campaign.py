@@ -8,7 +8,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from k2gen.campaign.run import campaign_key, run_campaign, tree_digest
+from k2gen.campaign.run import campaign_key, judging_roots, run_campaign, tree_digest
 from k2gen.campaign.store import chunk_path
 from k2gen.cli import main
 
@@ -111,6 +111,13 @@ def test_chunks_of_another_criterion_or_plant_are_not_reused(monkeypatch, tmp_pa
     metrics.rename(tmp_path / "sil" / "verdict.py")
     metrics.with_name("verdict.py").write_text("SS_WINDOW_S = 0.2\n", encoding="utf-8")
     assert tree_digest((tmp_path / "sil",)) != before
+    with pytest.raises(FileNotFoundError):
+        tree_digest((tmp_path / "no such folder",))
+    # the real key covers the criterion, the plants, the defaults and the C batch plant
+    covered = [f for root in judging_roots() for f in root.rglob("*")]
+    for module in ("sil/metrics.py", "campaign/verdict.py", "actuator/batch_plant.py",
+                   "controllers/catalogue.py", "batch/batch_plant.c", "batch/batch_loop.c"):
+        assert any(f.as_posix().endswith(module) for f in covered), module
 
 
 def _dies_once(marker: str) -> int:

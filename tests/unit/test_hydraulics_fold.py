@@ -100,12 +100,13 @@ def test_the_robustness_page_counts_the_unstable_holds_at_the_fold(tmp_path) -> 
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from k2gen.studies.robustness_hydraulics import COLUMNS, FOLD_COLUMNS, unstable_fold_lines
+    from k2gen.studies.robustness_hydraulics import COLUMNS, unstable_fold_lines
 
-    def row(base, level, blend, stable=True, reachable=True):
+    def row(base, level, blend, stable=True, reachable=True, gain=1.0):
         values = dict.fromkeys(COLUMNS, True)
         values.update(controller="k2_x", reachable=reachable, stable=stable, du_rms_ma=1.0,
-                      base=base, level_pct=level, blend_width_bar=blend)
+                      base=base, level_pct=level, blend_width_bar=blend,
+                      time_constant_factor=1.0, gain_factor=gain, dead_zone_factor=1.0)
         return values
 
     narrow = stable_from_bar() - 0.01
@@ -114,10 +115,22 @@ def test_the_robustness_page_counts_the_unstable_holds_at_the_fold(tmp_path) -> 
             row("three-region", 50, narrow + 0.02, stable=False),  # wide enough: elsewhere
             row("single", 50, narrow, stable=False),        # no fold on the single valve
             row("three-region", 25, narrow),
-            row("three-region", 50, narrow, stable=False, reachable=False)]
+            row("three-region", 50, narrow, stable=False, reachable=False),
+            # a weaker valve's own hold is unstable at a blend the nominal one holds at
+            row("three-region", 50, 2.0, gain=0.7)]
     path = tmp_path / "results.parquet"
     pq.write_table(pa.Table.from_pylist(rows), path)
-    assert set(FOLD_COLUMNS) <= set(rows[0])
     line = unstable_fold_lines(path, ("k2_x",))[-1]
-    # 5 reachable, 2 at the unstable fold, 3 not stable of which 1 there; elsewhere 1 of 3
-    assert line == "| k2_x | 5 | 2 | 3 | 1 | 33.33 |"
+    # 6 reachable, 3 at an unstable fold, 3 not stable of which 1 there; elsewhere 1 of 3
+    assert line == "| k2_x | 6 | 3 | 3 | 1 | 33.33 |"
+
+
+def test_a_plant_s_own_scales_decide_whether_its_fold_holds_still() -> None:
+    from k2gen.studies.hydraulics_fold import plant_hold_unstable
+
+    wide = stable_from_bar() + 0.05
+    assert not plant_hold_unstable(1.0, 1.0, 1.0, wide)
+    assert plant_hold_unstable(1.0, 1.0, 1.0, wide - 0.1)
+    assert plant_hold_unstable(1.0, 0.7, 1.0, 2.0)  # every blend of the envelope
+    assert not plant_hold_unstable(1.0, 1.3, 1.0, 0.5)
+    assert plant_hold_unstable(1.0, 1.3, 1.0, 0.0)  # a sharp switch holds nothing
