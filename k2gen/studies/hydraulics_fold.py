@@ -124,6 +124,24 @@ def stable_from_bar(model: HammersteinModel = THREE_REGION_MODEL) -> float:
 
 
 @functools.cache
+def fold_level_pct(model: HammersteinModel = THREE_REGION_MODEL) -> int:
+    """The campaign level whose hold sits on ``model``'s fold, % P_max.
+
+    Examples
+    --------
+    >>> fold_level_pct()
+    50
+
+    """
+    return round(100.0 * fold_bar(model) / model.limits.p_max_bar)
+
+
+def at_fold(row: dict, model: HammersteinModel = THREE_REGION_MODEL) -> bool:
+    """Whether a campaign row holds on ``model``'s fold: its base, at :func:`fold_level_pct`."""
+    return row["base"] == model.name and row["level_pct"] == fold_level_pct(model)
+
+
+@functools.cache
 def plant_hold_unstable(time_constant_factor: float, gain_factor: float,
                         dead_zone_factor: float, blend_width_bar: float,
                         model: HammersteinModel = THREE_REGION_MODEL) -> bool:
@@ -187,14 +205,16 @@ def fold_lines(rows_by_prefix: dict[str, list[dict]]) -> list[str]:
                    for r in rows})
     bands = [_band(w) for w in (0.0, *BLEND_EDGES_BAR)]
     lines = ["| controller | " + " | ".join(f"{b} {lv} %" for b, lv in keys)
-             + " | three-region 50 %, plant blend " + " / ".join(bands) + " |",
+             + f" | {THREE_REGION_MODEL.name} {fold_level_pct()} %, plant blend "
+             + " / ".join(bands) + " |",
              "|---|" + "---|" * (len(keys) + 1)]
     for prefix, rows in rows_by_prefix.items():
         reach = [r for r in rows if r["reachable"]]
         total = Counter((r["base"], r["level_pct"]) for r in reach)
         bad = Counter((r["base"], r["level_pct"]) for r in reach if not r["stable"])
-        at_fold = [r for r in reach if r["base"] == "three-region" and r["level_pct"] == 50]
-        by_band = [[r for r in at_fold if _band(r["blend_width_bar"]) == b] for b in bands]
+        held_at_fold = [r for r in reach if at_fold(r)]
+        by_band = [[r for r in held_at_fold if _band(r["blend_width_bar"]) == b]
+                   for b in bands]
         cells = [f"{bad[k]}/{total[k]}" for k in keys]
         fold = " / ".join(f"{sum(not r['stable'] for r in rs)}/{len(rs)}" for rs in by_band)
         lines.append(f"| {prefix} | " + " | ".join(cells) + f" | {fold} |")

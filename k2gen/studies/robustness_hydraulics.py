@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from k2gen.actuator.model import THREE_REGION_MODEL
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.runner import run_chunk
 from k2gen.studies.hydraulics import (
@@ -21,7 +20,13 @@ from k2gen.studies.hydraulics import (
     hold_samples,
     hydraulics_criterion,
 )
-from k2gen.studies.hydraulics_fold import fold_bar, plant_hold_unstable, stable_from_bar
+from k2gen.studies.hydraulics_fold import (
+    at_fold,
+    fold_bar,
+    fold_level_pct,
+    plant_hold_unstable,
+    stable_from_bar,
+)
 
 #: the columns the envelope lines read of a campaign's rows
 COLUMNS = ("controller", "reachable", "passed", "stable", "leak_ok", "activity_ok",
@@ -29,11 +34,6 @@ COLUMNS = ("controller", "reachable", "passed", "stable", "leak_ok", "activity_o
 #: and those that place a run at the three-region valve's fold, with the plant's own scales
 FOLD_COLUMNS = ("base", "level_pct", "blend_width_bar", "time_constant_factor", "gain_factor",
                 "dead_zone_factor")
-
-
-def fold_level_pct() -> int:
-    """The campaign level whose hold sits on the three-region valve's fold (21 bar: 50 %)."""
-    return round(100.0 * fold_bar() / THREE_REGION_MODEL.limits.p_max_bar)
 
 
 def rows_by_controller(results: Path, prefixes: tuple[str, ...],
@@ -57,13 +57,12 @@ def on_unstable_fold(row: dict) -> bool:
     Returns
     -------
     bool
-        True for a three-region plant at :func:`fold_level_pct` whose own hold is an unstable
-        equilibrium (:func:`k2gen.studies.hydraulics_fold.plant_hold_unstable`).
+        True for a hold at the fold (:func:`k2gen.studies.hydraulics_fold.at_fold`) whose
+        plant's own hold is an unstable equilibrium (:func:`plant_hold_unstable`).
 
     """
-    return (row["base"] == THREE_REGION_MODEL.name and row["level_pct"] == fold_level_pct()
-            and plant_hold_unstable(row["time_constant_factor"], row["gain_factor"],
-                                    row["dead_zone_factor"], row["blend_width_bar"]))
+    return at_fold(row) and plant_hold_unstable(row["time_constant_factor"], row["gain_factor"],
+                                                row["dead_zone_factor"], row["blend_width_bar"])
 
 
 def unstable_fold_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
