@@ -142,6 +142,32 @@ def at_fold(row: dict, model: HammersteinModel = THREE_REGION_MODEL) -> bool:
 
 
 @functools.cache
+def fold_divergence_per_s(time_constant_factor: float, gain_factor: float,
+                          dead_zone_factor: float, blend_width_bar: float,
+                          model: HammersteinModel = THREE_REGION_MODEL) -> float:
+    """How fast an envelope plant's pressure leaves the fold at a constant current, 1/s.
+
+    ``ln |pole| / Ts`` of :func:`hold_pole` on the plant's own regions (the arguments as
+    :func:`plant_hold_unstable`'s): positive for an unstable hold, the inverse of its
+    e-fold time; infinite for a sharp switch (``blend_width_bar`` 0), which no current holds.
+
+    Examples
+    --------
+    >>> round(fold_divergence_per_s(1.0, 1.0, 1.0, 0.25))
+    130
+    >>> fold_divergence_per_s(1.0, 1.0, 1.0, 2.0) < 0.0
+    True
+
+    """
+    if not blend_width_bar > 0.0:
+        return math.inf
+    ts = model.limits.ts_s
+    regions = tuple(scaled_region(r, time_constant_factor, gain_factor, dead_zone_factor, ts)
+                    for r in model.regions)
+    return math.log(abs(hold_pole(regions, fold_bar(model), blend_width_bar)[1])) / ts
+
+
+@functools.cache
 def plant_hold_unstable(time_constant_factor: float, gain_factor: float,
                         dead_zone_factor: float, blend_width_bar: float,
                         model: HammersteinModel = THREE_REGION_MODEL) -> bool:
@@ -169,11 +195,8 @@ def plant_hold_unstable(time_constant_factor: float, gain_factor: float,
     (True, False)
 
     """
-    if not blend_width_bar > 0.0:
-        return True
-    regions = tuple(scaled_region(r, time_constant_factor, gain_factor, dead_zone_factor,
-                                  model.limits.ts_s) for r in model.regions)
-    return abs(hold_pole(regions, fold_bar(model), blend_width_bar)[1]) > 1.0
+    return fold_divergence_per_s(time_constant_factor, gain_factor, dead_zone_factor,
+                                 blend_width_bar, model) > 0.0
 
 
 def hold_pole_lines(model: HammersteinModel = THREE_REGION_MODEL) -> list[str]:

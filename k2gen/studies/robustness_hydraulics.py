@@ -7,10 +7,12 @@ standard campaign; then each controller's command activity on §9's holds.
 
 from __future__ import annotations
 
+import bisect
 from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from k2gen.actuator.model import THREE_REGION_MODEL
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.runner import run_chunk
 from k2gen.studies.hydraulics import (
@@ -23,6 +25,7 @@ from k2gen.studies.hydraulics import (
 from k2gen.studies.hydraulics_fold import (
     at_fold,
     fold_bar,
+    fold_divergence_per_s,
     fold_level_pct,
     plant_hold_unstable,
     stable_from_bar,
@@ -34,6 +37,10 @@ COLUMNS = ("controller", "reachable", "passed", "stable", "leak_ok", "activity_o
 #: and those that place a run at the three-region valve's fold, with the plant's own scales
 FOLD_COLUMNS = ("base", "level_pct", "blend_width_bar", "time_constant_factor", "gain_factor",
                 "dead_zone_factor")
+#: and what the loop's delay and the run's key take from them
+SPEED_COLUMNS = ("sample", "delay_samples", "current_lag_s")
+#: the edges of the table of the fold's divergence rate times the loop's delay (-)
+SPEED_EDGES = (0.5, 1.0, 2.0, 4.0)
 
 
 def rows_by_controller(results: Path, prefixes: tuple[str, ...],
@@ -107,6 +114,87 @@ def unstable_fold_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
     return lines
 
 
+def fold_speed(row: dict, ts_s: float) -> float:
+    """The plant's divergence rate at the fold times the loop's delay (dimensionless).
+
+    The loop's delay: the sample from a measurement to the move it gives, the transport
+    delay and the current lag (a first-order lag taken as its time constant), seconds. Over
+    about 1 the pressure has left the fold by a factor e before any move answers it.
+    """
+    rate = fold_divergence_per_s(row["time_constant_factor"], row["gain_factor"],
+                                 row["dead_zone_factor"], row["blend_width_bar"])
+    return rate * ((1 + row["delay_samples"]) * ts_s + row["current_lag_s"])
+
+
+def _speed_band(value: float) -> str:
+    """The band of :data:`SPEED_EDGES` ``value`` falls in, as the table's first column."""
+    k = bisect.bisect_right(SPEED_EDGES, value)
+    if k == len(SPEED_EDGES):
+        return f">= {SPEED_EDGES[-1]:g}"
+    return f"{(0.0, *SPEED_EDGES)[k]:g}-{SPEED_EDGES[k]:g}"
+
+
+def fold_speed_lines(results: Path, prefixes: tuple[str, ...],
+                     ts_s: float = THREE_REGION_MODEL.limits.ts_s) -> list[str]:
+    """The runs at an unstable fold by how fast it diverges against the loop's delay.
+
+    Parameters
+    ----------
+    results : Path
+        A standard campaign's merged table, every controller on the same runs.
+    prefixes : tuple of str
+        The controllers, in the table's order.
+    ts_s : float
+        The sample time, s (the three-region model's by default).
+
+    Returns
+    -------
+    list of str
+        A paragraph and a table: per band of :func:`fold_speed`, the runs (plant and level)
+        at an unstable fold, those no controller keeps stable, and each controller's
+        unstable holds; the paragraph gives the runs no controller holds as a share of all.
+
+    """
+    by = rows_by_controller(results, prefixes, COLUMNS + FOLD_COLUMNS + SPEED_COLUMNS)
+    runs: dict[tuple, dict[str, dict]] = {}
+    for prefix in prefixes:
+        for r in by[prefix]:
+            if r["reachable"]:
+                runs.setdefault((r["sample"], r["level_pct"]), {})[prefix] = r
+    bands = [_speed_band(v) for v in (0.0, *SPEED_EDGES)]
+    counts = {b: {"runs": 0, "none": 0, **dict.fromkeys(prefixes, 0)} for b in bands}
+    for per in runs.values():
+        first = next(iter(per.values()))
+        if len(per) < len(prefixes) or not on_unstable_fold(first):
+            continue
+        cell = counts[_speed_band(fold_speed(first, ts_s))]
+        cell["runs"] += 1
+        cell["none"] += all(not r["stable"] for r in per.values())
+        for prefix, r in per.items():
+            cell[prefix] += not r["stable"]
+    none = sum(c["none"] for c in counts.values())
+    # the bands from a rate x delay of 1 up (SPEED_EDGES[1] is 1)
+    slow = {_speed_band(v) for v in (0.0, SPEED_EDGES[0])}
+    fast = [c for b, c in counts.items() if b not in slow]
+    total = len(runs) or 1
+    return ["How fast the fold diverges against the loop's delay: the plant's rate of "
+            "divergence at the fold (1 / its e-fold time) times the sample to the move, the "
+            "transport delay and the current lag. At 1 the pressure has left the fold by a "
+            "factor e before any move answers it. Per band, the runs at an unstable fold, "
+            "those no shipped controller keeps still, and each controller's unstable holds:",
+            "",
+            "| rate x delay | runs at an unstable fold | not stable with any controller | "
+            + " | ".join(prefixes) + " |",
+            "|---|---|---|" + "---|" * len(prefixes),
+            *(f"| {b} | {c['runs']} | {c['none']} | " + " | ".join(str(c[p]) for p in prefixes)
+              + " |" for b, c in counts.items()),
+            "",
+            f"No shipped controller keeps {none} holds still ({100.0 * none / total:.2f} % of "
+            f"the {len(runs)} runs); from a rate x delay of 1 up they are "
+            f"{sum(c['none'] for c in fast)} of {sum(c['runs'] for c in fast)} runs "
+            f"({100.0 * sum(c['none'] for c in fast) / total:.2f} % of all)."]
+
+
 def hydraulics_section(prefixes: tuple[str, ...], samples: int, seed: int,
                        standard_results: Path, work_dir: Path) -> list[str]:
     """§8's envelope beside the standard one, and §9's holds, as the page's lines."""
@@ -134,6 +222,8 @@ def hydraulics_section(prefixes: tuple[str, ...], samples: int, seed: int,
         *(envelope_line(p, std[p]) for p in prefixes),
         "",
         *unstable_fold_lines(standard_results, prefixes),
+        "",
+        *fold_speed_lines(standard_results, prefixes),
         "",
         "Command activity on §9's holds: RMS of u(k) - u(k-1), mA, over the hold after "
         "settling, on each base model with sensor noise only; the worst envelope plant is "

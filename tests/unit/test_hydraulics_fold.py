@@ -134,3 +134,53 @@ def test_a_plant_s_own_scales_decide_whether_its_fold_holds_still() -> None:
     assert plant_hold_unstable(1.0, 0.7, 1.0, 2.0)  # every blend of the envelope
     assert not plant_hold_unstable(1.0, 1.3, 1.0, 0.5)
     assert plant_hold_unstable(1.0, 1.3, 1.0, 0.0)  # a sharp switch holds nothing
+
+
+def test_the_fold_s_divergence_is_the_inverse_of_its_e_fold_time() -> None:
+    from k2gen.studies.hydraulics_fold import fold_divergence_per_s, hold_pole
+
+    ts = THREE_REGION_MODEL.limits.ts_s
+    pole = hold_pole(THREE_REGION_MODEL.regions, fold_bar(), 0.25)[1]
+    assert fold_divergence_per_s(1.0, 1.0, 1.0, 0.25) == pytest.approx(math.log(pole) / ts)
+    assert fold_divergence_per_s(1.0, 1.0, 1.0, 0.0) == math.inf  # a sharp switch
+    assert fold_divergence_per_s(1.0, 1.0, 1.0, 2.0) < 0.0  # a stable hold decays
+
+
+def test_the_robustness_page_bands_the_fold_s_holds_by_rate_times_delay(tmp_path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from k2gen.studies.robustness_hydraulics import (
+        COLUMNS,
+        FOLD_COLUMNS,
+        SPEED_COLUMNS,
+        fold_speed,
+        fold_speed_lines,
+    )
+
+    def row(prefix, sample, stable, blend=0.05, delay=0, lag_s=0.0, base="three-region"):
+        values = dict.fromkeys(COLUMNS + FOLD_COLUMNS + SPEED_COLUMNS, True)
+        values.update(controller=prefix, sample=sample, reachable=True, stable=stable,
+                      du_rms_ma=1.0, base=base, level_pct=50, blend_width_bar=blend,
+                      time_constant_factor=1.0, gain_factor=1.0, dead_zone_factor=1.0,
+                      delay_samples=delay, current_lag_s=lag_s)
+        return values
+
+    ts = THREE_REGION_MODEL.limits.ts_s
+    slow, fast = row("a", 0, True), row("a", 1, True, delay=3, lag_s=0.005)
+    assert 0.5 <= fold_speed(slow, ts) < 1.0  # e-fold 1.6 ms over one sample
+    assert fold_speed(fast, ts) >= 4.0
+    rows = [row("a", 0, False), row("b", 0, True),              # 0.5-1: only a cycles
+            row("a", 1, False, delay=3, lag_s=0.005),  # >= 4: both cycle
+            row("b", 1, False, delay=3, lag_s=0.005),
+            row("a", 2, False, base="single"), row("b", 2, False, base="single"),  # no fold
+            row("a", 3, False, blend=2.0), row("b", 3, False, blend=2.0)]  # a stable hold
+    path = tmp_path / "results.parquet"
+    pq.write_table(pa.Table.from_pylist(rows), path)
+    lines = fold_speed_lines(path, ("a", "b"))
+    table = {line.split(" | ")[0]: line for line in lines if line.startswith("| ")}
+    assert table["| 0.5-1"] == "| 0.5-1 | 1 | 0 | 1 | 0 |"
+    assert table["| >= 4"] == "| >= 4 | 1 | 1 | 1 | 1 |"
+    assert table["| 0-0.5"] == "| 0-0.5 | 0 | 0 | 0 | 0 |"
+    assert lines[-1] == ("No shipped controller keeps 1 holds still (25.00 % of the 4 runs); "
+                         "from a rate x delay of 1 up they are 1 of 1 runs (25.00 % of all).")
