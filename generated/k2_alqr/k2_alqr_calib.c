@@ -35,7 +35,7 @@ const k2_alqr_calib k2_alqr_calib_default = {
     0.8824969025845955, /* lag_pole_3 */
     2.0, /* blend_width_bar */
     0.9, /* select_memory */
-    0.75, /* bank_nominal_others */
+    1.0, /* bank_nominal_others */
     0.3, /* switch_ratio */
     1.0, /* meas_gain */
     0.04, /* bias_gain */

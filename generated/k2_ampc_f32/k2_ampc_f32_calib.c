@@ -35,7 +35,7 @@ const k2_ampc_f32_calib k2_ampc_f32_calib_default = {
     8.824969e-01f, /* lag_pole_3 */
     2.0e+00f, /* blend_width_bar */
     9.0e-01f, /* select_memory */
-    7.5e-01f, /* bank_nominal_others */
+    1.0e+00f, /* bank_nominal_others */
     3.0e-01f, /* switch_ratio */
     1.0e+00f, /* meas_gain */
     4.0e-02f, /* bias_gain */

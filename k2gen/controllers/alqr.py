@@ -32,7 +32,7 @@ import casadi as ca
 from k2gen.actuator.model import HammersteinModel, Limits
 from k2gen.controllers.assemble import assemble
 from k2gen.controllers.front_end import FrontEnd, FrontEndResult
-from k2gen.controllers.front_end_fields import LAW_STATUS_BIT
+from k2gen.controllers.front_end_fields import LAW_STATUS_BIT, OTHERS_NOMINAL
 from k2gen.controllers.law import LawResult, Prepared
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.logic import both, clamp, in_range, select
@@ -188,5 +188,7 @@ def make_spec(prefix: str = "k2_alqr", real: str = "double", limits: Limits | No
 
     ``bases`` are the base models of the valve bank (by default the thesis's two).
     """
-    front = FrontEnd.create(limits, "ng", bases)
+    # the bank judges the base model not in use by its identified model alone: more of the
+    # hydraulics envelope passes, and no fewer of §7's corners (docs/hydraulics.md)
+    front = FrontEnd.create(limits, "ng", bases, OTHERS_NOMINAL)
     return assemble(front, LqrLaw(front.limits), prefix, real)

@@ -10,6 +10,7 @@ import casadi as ca
 from k2gen.actuator.model import HammersteinModel, Limits
 from k2gen.controllers.assemble import assemble
 from k2gen.controllers.front_end import FrontEnd, FrontEndResult
+from k2gen.controllers.front_end_fields import OTHERS_NOMINAL
 from k2gen.controllers.law import LawResult
 from k2gen.controllers.spec import CalibField, ControllerSpec, Signal, StatusBit
 from k2gen.symbolic.pfc import coincidence_move
@@ -49,6 +50,13 @@ QUIET_LAW = (0.75, 2e-3, 2e-6)
 #: (docs/hydraulics.md, their lines), so they keep this
 LAW_BEFORE = (0.7, 0.0, 3e-7)
 LAW_DEFAULTS = {"ng": QUIET_LAW, "ff": QUIET_LAW, "ug": LAW_BEFORE, "kf": LAW_BEFORE}
+#: front-end fields with a default of their own, per estimator: with the normalized gradient
+#: and the forgetting factor the bank judges the base model not in use by its identified
+#: model alone, which passes more of the hydraulics envelope and of §8's corners, fails none
+#: of §7's corners and passes about as many standard runs (docs/hydraulics.md,
+#: docs/robustness.md); with the unnormalized gradient it loses a §8 corner, with the Kalman
+#: filter standard runs, so they keep the front end's default
+FRONT_END_DEFAULTS = {"ng": OTHERS_NOMINAL, "ff": OTHERS_NOMINAL, "ug": {}, "kf": {}}
 
 
 def law_calibration(values: tuple[float, float, float]) -> dict[str, float]:
@@ -124,6 +132,6 @@ def make_spec(prefix: str = "k2_ampc", real: str = "double", estimator: str = "n
     ``kf``, ``ff``; ``bases`` the base models of the valve bank (by default the thesis's
     single and three-region models).
     """
-    front = FrontEnd.create(limits, estimator, bases)
+    front = FrontEnd.create(limits, estimator, bases, FRONT_END_DEFAULTS.get(estimator))
     law = CoincidenceLaw(front.limits, summary(front), fields=law_fields(estimator))
     return assemble(front, law, prefix, real)

@@ -21,7 +21,7 @@ The law then acts on the predicted pressure and the acting current.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -87,6 +87,8 @@ class FrontEnd:
     limits: Limits
     option: EstimatorOption
     bases: tuple[HammersteinModel, ...]
+    #: (field, default) of front-end fields an architecture tunes its own way
+    defaults: tuple[tuple[str, float], ...] = ()
 
     status_bits = STATUS_BITS
     outputs = OUTPUTS
@@ -96,21 +98,29 @@ class FrontEnd:
 
     @classmethod
     def create(cls, limits: Limits | None = None, estimator: str = "ng",
-               bases: Sequence[HammersteinModel] | None = None) -> FrontEnd:
+               bases: Sequence[HammersteinModel] | None = None,
+               defaults: Mapping[str, float] | None = None) -> FrontEnd:
         """The front end with ``estimator`` (``ng``, ``ug``, ``kf``, ``ff``).
 
-        ``limits`` default to the single model's, ``bases`` to the thesis's two models.
+        ``limits`` default to the single model's, ``bases`` to the thesis's two models;
+        ``defaults`` sets the default of front-end fields by name (an architecture's own
+        tuning, e.g. ``{"bank_nominal_others": 1.0}``).
 
         Raises
         ------
         K2GenError
             For an unknown estimator.
+        ValueError
+            For a name of ``defaults`` that is no front-end field, or a value outside its
+            range.
 
         """
         if estimator not in ESTIMATORS:
             raise K2GenError("estimator", f"one of {sorted(ESTIMATORS)}", estimator)
-        return cls(limits or SINGLE_MODEL.limits, ESTIMATORS[estimator],
-                   tuple(bases or DEFAULT_BASES))
+        out = cls(limits or SINGLE_MODEL.limits, ESTIMATORS[estimator],
+                  tuple(bases or DEFAULT_BASES), tuple(sorted((defaults or {}).items())))
+        out.calibration(())  # a name or value of ``defaults`` that does not fit raises here
+        return out
 
     @property
     def hypotheses(self) -> tuple[Hypothesis, ...]:
@@ -135,7 +145,8 @@ class FrontEnd:
     def calibration(self, law: tuple[CalibField, ...]
                     ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
         """The calibration fields with the ``law``'s, and the relations between them."""
-        return calibration_table(self.limits, self.option, self.bases, law)
+        return calibration_table(self.limits, self.option, self.bases, law,
+                                 dict(self.defaults))
 
     def evaluate(self, xs: list[ca.SX], c: dict[str, ca.SX], p_meas: ca.SX, p_ref: ca.SX,
                  calib_ok: ca.SX) -> FrontEndResult:

@@ -9,7 +9,7 @@ outputs it reports and the three status bits of the C contract.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 from k2gen.actuator.model import (
@@ -52,6 +52,13 @@ STATUS_BITS = (
 )
 #: the first bit of out.status a law may use for its own
 LAW_STATUS_BIT = 8
+
+#: the share of the estimator's correction the valve bank leaves out when it judges the base
+#: model not in use (docs/tuning.md §2); :data:`OTHERS_NOMINAL` is the default of the
+#: architectures that judge it by its identified model alone (docs/hydraulics.md measures
+#: both, per architecture)
+BANK_NOMINAL_OTHERS = 0.75
+OTHERS_NOMINAL = {"bank_nominal_others": 1.0}
 
 #: used by init only: init projects them into their bounds, so step need not check them
 INIT_ONLY = ("cov_init",)
@@ -143,8 +150,9 @@ def bank_fields(bases: Sequence[HammersteinModel], limits: Limits
           lo_open=True),
         f("select_memory", 0.9, 0.0, 1.0, "-",
           "forgetting factor of the hypotheses' squared errors", hi_open=True),
-        f("bank_nominal_others", 0.75, 0.0, 1.0, "-", "share of the estimator's "
-          "correction the bank leaves out when it judges another base than the one in use"),
+        f("bank_nominal_others", BANK_NOMINAL_OTHERS, 0.0, 1.0, "-", "share of the "
+          "estimator's correction the bank leaves out when it judges another base than the "
+          "one in use"),
         f("switch_ratio", 0.3, 0.0, 1.0, "-", "another hypothesis takes over when its "
           "error is below this fraction of the one in use", lo_open=True),
         f("meas_gain", 1.0, 0.0, 1.0, "-", "pressure estimate: share of each one-step "
@@ -194,15 +202,42 @@ def guard_fields(limits: Limits) -> tuple[CalibField, ...]:
 
 
 def calibration_table(limits: Limits, option: EstimatorOption,
-                      bases: Sequence[HammersteinModel], law: tuple[CalibField, ...]
+                      bases: Sequence[HammersteinModel], law: tuple[CalibField, ...],
+                      defaults: Mapping[str, float] | None = None
                       ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
     """A robust controller's calibration fields and the relations between them.
 
     The estimator's fields, the bank's, the ``law``'s and the guards', in that order.
+    ``defaults`` replaces the default of front-end fields by name: an architecture's own
+    tuning of a field every front end has (the law's fields carry their own defaults).
+
+    Raises
+    ------
+    ValueError
+        When a name of ``defaults`` is no front-end field, or its value is outside the
+        field's range.
+
     """
     bank, checks = bank_fields(bases, limits)
-    return ((*estimator_fields(option, limits), *bank, *law, *guard_fields(limits)),
+    front = (*estimator_fields(option, limits), *bank)
+    guards = guard_fields(limits)
+    defaults = defaults or {}
+    unknown = sorted(set(defaults) - {f.name for f in (*front, *guards)})
+    if unknown:
+        raise ValueError(f"{', '.join(unknown)}: not a front-end field")
+    replaced = [_with_default(f, defaults.get(f.name)) for f in (*front, *guards)]
+    front_out, guards_out = replaced[:len(front)], replaced[len(front):]
+    return ((*front_out, *law, *guards_out),
             (CrossCheck("gain_factor_min", "gain_factor_max"), *checks, *option.cross_checks))
+
+
+def _with_default(f: CalibField, value: float | None) -> CalibField:
+    """``f`` with ``value`` as its default (``f`` itself for None)."""
+    if value is None:
+        return f
+    if not f.contains(value):
+        raise ValueError(f"default {value!r} of {f.name} is outside {f.allowed()}")
+    return replace(f, default=float(value))
 
 
 def state_signals(layout: vb.Hypotheses, option: EstimatorOption,

@@ -219,14 +219,17 @@ BANK_SECTION = [
     "pressure rose, and with that correction the single model kept fitting better than the "
     "three-region one, which the correction made worse: the loop held a relay oscillation "
     "from 0 to 1000 mA (18 to 38 bar on a 31.5 bar step, traced). The bank now judges the base "
-    "model not in use with a quarter of the correction only (`bank_nominal_others` 0.75) and "
-    "starts the correction again from none when it changes base. The lines "
-    "`bank_nominal_others = 0` (the bank before) and `= 1` of the table below measure it: "
-    "the hydraulics envelope and §8's corners gain for each representative and the standard "
-    "envelope stays. At 1 k2_ampc and k2_alqr gain a little more, but k2_cmpc fails one §7 "
-    "corner; the field has one default for every controller. The stored trajectories of the "
+    "model not in use with less of the correction (`bank_nominal_others`) and starts the "
+    "correction again from none when it changes base. The lines of the table below measure "
+    "the field from 0 (the bank before) to 1 (the other base as identified): the hydraulics "
+    "envelope and §8's corners gain for each representative and the standard envelope stays. "
+    "At 1 k2_ampc, k2_ampc_ff and k2_alqr gain most and fail none of §7's corners, so 1 is "
+    "their default; k2_cmpc (and k2_mmpc, the same law by default) fails one §7 corner there, "
+    "k2_ampc_ug loses one of §8's corners and k2_ampc_kf standard runs: they keep 0.75, a "
+    "quarter of the correction. The stored trajectories of the "
     "`single_perturbed_steps` scenario (every controller) and k2_ampc_ug_f32's "
     "`three_region_stairs`, where the bank changes base, were regenerated for it "
-    "(`tests/golden/data`).",
+    "(`tests/golden/data`), and k2_alqr's and k2_alqr_f32's `single_perturbed_steps` again "
+    "for its default of 1 (those of k2_ampc and k2_ampc_ff did not change).",
     "",
 ]

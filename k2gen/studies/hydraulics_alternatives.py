@@ -1,7 +1,8 @@
 """The quieter and slower tunings tried against §7, §8 and §9 together (docs/hydraulics.md).
 
 Each candidate is a calibration of one architecture's representative (k2_ampc, k2_cmpc,
-k2_alqr; and k2_ampc_ug and k2_ampc_kf, for which k2_ampc's tuning fails corners), measured
+k2_alqr; k2_ampc_ug and k2_ampc_kf, for which k2_ampc's tuning fails corners; k2_ampc_ff,
+which shares k2_ampc's, for the valve bank's default they both take), measured
 on the same sets: the 32 corners of §7 (the gate every shipped default must pass,
 ``tests/campaign/test_robustness.py``), a fixed-seed draw of the standard and the
 hydraulics envelopes, §8's corners and §9's holds. The table says what each buys and
@@ -19,6 +20,7 @@ from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples, under_seeds
 from k2gen.campaign.runner import run_chunk
 from k2gen.controllers.ampc import LAW_BEFORE, QUIET_LAW, law_calibration
+from k2gen.controllers.front_end_fields import BANK_NOMINAL_OTHERS
 
 #: plants per envelope draw, and its seed (the hydraulics page's)
 SAMPLES, SEED = 100, 27
@@ -32,12 +34,14 @@ CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
     "k2_ampc": ({}, law_calibration(LAW_BEFORE),
                 {"move_weight": 3e-7}, {"ref_pole": 0.7, "ref_pole_gain_ref": 0.0},
                 {"move_weight": 3e-6}, {"ref_pole_gain_ref": 2.5e-3},
-                {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
+                {"bank_nominal_others": 0.0}, {"bank_nominal_others": BANK_NOMINAL_OTHERS},
                 {"ref_pole": 0.9}, {"meas_gain": 0.5},
                 {"ref_pole": 0.9, "meas_gain": 0.5}, {"gamma": 1e-6}),
-    "k2_ampc_ug": ({}, law_calibration(QUIET_LAW)),
+    "k2_ampc_ff": ({}, {"bank_nominal_others": BANK_NOMINAL_OTHERS}),
+    "k2_ampc_ug": ({}, law_calibration(QUIET_LAW), {"bank_nominal_others": 1.0}),
     "k2_ampc_kf": ({}, law_calibration(QUIET_LAW), {"ref_pole": 0.75, "ref_pole_gain_ref": 2e-3},
-                   {"ref_pole_gain_ref": 1.5e-3}, {"move_weight": 1e-6}),
+                   {"ref_pole_gain_ref": 1.5e-3}, {"move_weight": 1e-6},
+                   {"bank_nominal_others": 1.0}),
     "k2_cmpc": ({}, {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
                 {"r_dw_gain_ref": 0.0}, {"r_dw_gain_ref": 0.0, "r_dw": 1e5},
                 {"meas_gain": 0.5}, {"gamma": 0.01}, {"gamma": 1e-6},
@@ -45,7 +49,7 @@ CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
     "k2_alqr": ({}, {"q_gain_ref": 0.0}, {"q_gain_ref": 3e-3},
                 {"q_gain_ref": 3e-3, "q_x": 0.1, "q_i": 1.0, "bias_gain": 0.01,
                  "meas_gain": 0.5},
-                {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
+                {"bank_nominal_others": 0.0}, {"bank_nominal_others": BANK_NOMINAL_OTHERS},
                 {"q_x": 0.1}, {"q_x": 0.03}, {"meas_gain": 0.5}),
 }
 
@@ -126,7 +130,8 @@ def alternatives_lines(holds: list) -> list[str]:
         "## Quieter and slower tunings tried",
         "",
         f"Each line is one calibration of an architecture's representative (k2_ampc_ug and "
-        "k2_ampc_kf: the siblings that keep the tuning of before), on the 32 corners "
+        "k2_ampc_kf: the siblings that keep the tuning of before; k2_ampc_ff: the sibling "
+        "that takes k2_ampc's, for the bank's default), on the 32 corners "
         f"of §7 (every shipped default must pass all of them), {SAMPLES} plants of each "
         f"envelope (seed {SEED}), §8's corners and §9's 12 holds. `meas_gain` is the front "
         "end's pressure estimate (1: the measurement; 0.5: half of each one-step error taken "

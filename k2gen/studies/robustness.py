@@ -287,8 +287,9 @@ def design_section() -> list[str]:
         "- **Estimator on the input that acted.** Each of the four estimators now corrects "
         "the bank's models (an offset of the pole and a factor on the gain, shared by every "
         "region), regressed on the current that acted under the hypothesis in use. The "
-        "bank judges the base model not in use with only a quarter of that correction "
-        "(`bank_nominal_others` 0.75), and a switch of base starts the correction again "
+        "bank judges the base model not in use with less of that correction "
+        "(`bank_nominal_others`: none for k2_ampc, k2_ampc_ff and k2_alqr, a quarter for the "
+        "others), and a switch of base starts the correction again "
         "from none: judged with it, a base chosen wrongly kept itself (docs/tuning.md §2).",
         "- **Output bias as the integral action.** `bias += bias_gain * error` removes the "
         "steady-state error without the wind-up of an integral of the tracking error during "

@@ -117,3 +117,25 @@ def test_a_law_that_reads_a_field_the_step_does_not_check_is_refused() -> None:
     # init-only field would reach the law unchecked
     with pytest.raises(K2GenError, match=FRONT.contract_only[0]):
         assemble(FRONT, ReadsContractLaw(), "k2_test")
+
+
+def test_an_architecture_sets_the_default_of_a_front_end_field() -> None:
+    own = FrontEnd.create(defaults={"bank_nominal_others": 1.0, "r_open_bar": 0.5})
+    fields = {f.name: f for f in own.calibration((FIELD,))[0]}
+    base = {f.name: f for f in FRONT.calibration((FIELD,))[0]}
+    assert fields["bank_nominal_others"].default == 1.0
+    assert fields["r_open_bar"].default == 0.5  # a guard's field too
+    assert base["bank_nominal_others"].default == 0.75
+    # nothing else moves: the same fields in the same order, the same ranges
+    assert list(fields) == list(base)
+    assert all(fields[n] == base[n] for n in base if n not in {"bank_nominal_others",
+                                                                "r_open_bar"})
+    spec = assemble(own, ConstantLaw(), "k2_test")
+    assert spec.default_calibration()["bank_nominal_others"] == 1.0
+
+
+def test_a_default_for_no_front_end_field_or_out_of_range_is_refused() -> None:
+    with pytest.raises(ValueError, match="u_test_ma: not a front-end field"):
+        FrontEnd.create(defaults={"u_test_ma": 1.0})  # a law's field has its own default
+    with pytest.raises(ValueError, match="outside 0.0 <= bank_nominal_others <= 1.0"):
+        FrontEnd.create(defaults={"bank_nominal_others": 1.5})
