@@ -189,6 +189,7 @@ def make_spec(prefix: str = "k2_alqr", real: str = "double", limits: Limits | No
     ``bases`` are the base models of the valve bank (by default the thesis's two).
     """
     # the bank judges the base model not in use by its identified model alone: more of the
-    # hydraulics envelope passes, and no fewer of §7's corners (docs/hydraulics.md)
+    # hydraulics envelope passes (docs/hydraulics.md's candidate lines, docs/robustness.md's
+    # 10,000 plants), no fewer of §8's corners and every one of §7's
     front = FrontEnd.create(limits, "ng", bases, OTHERS_NOMINAL)
     return assemble(front, LqrLaw(front.limits), prefix, real)

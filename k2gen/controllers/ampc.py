@@ -55,7 +55,8 @@ LAW_DEFAULTS = {"ng": QUIET_LAW, "ff": QUIET_LAW, "ug": LAW_BEFORE, "kf": LAW_BE
 #: model alone, which passes more of the hydraulics envelope and of §8's corners, fails none
 #: of §7's corners and passes about as many standard runs (docs/hydraulics.md,
 #: docs/robustness.md); with the unnormalized gradient it loses a §8 corner, with the Kalman
-#: filter standard runs, so they keep the front end's default
+#: filter standard runs (the rule of docs/hydraulics.md's table), so they keep the front
+#: end's default
 FRONT_END_DEFAULTS = {"ng": OTHERS_NOMINAL, "ff": OTHERS_NOMINAL, "ug": {}, "kf": {}}
 
 

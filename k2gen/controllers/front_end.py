@@ -109,10 +109,9 @@ class FrontEnd:
         Raises
         ------
         K2GenError
-            For an unknown estimator.
-        ValueError
-            For a name of ``defaults`` that is no front-end field, or a value outside its
-            range.
+            For an unknown estimator; for a name of ``defaults`` that is no front-end
+            field, a value outside its range, or defaults that break a relation between
+            the fields.
 
         """
         if estimator not in ESTIMATORS:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
+from types import MappingProxyType
 
 from k2gen.actuator.model import (
     SINGLE_MODEL,
@@ -20,6 +21,7 @@ from k2gen.actuator.model import (
 )
 from k2gen.controllers.estimator_options import EstimatorOption
 from k2gen.controllers.spec import CalibField, CrossCheck, Signal, StatusBit
+from k2gen.errors import K2GenError
 from k2gen.symbolic import valve_bank as vb
 
 #: the common bits 0-7 of out.status (a law's own bits start at LAW_STATUS_BIT); bits 0-2
@@ -58,7 +60,7 @@ LAW_STATUS_BIT = 8
 #: architectures that judge it by its identified model alone (docs/hydraulics.md measures
 #: both, per architecture)
 BANK_NOMINAL_OTHERS = 0.75
-OTHERS_NOMINAL = {"bank_nominal_others": 1.0}
+OTHERS_NOMINAL: Mapping[str, float] = MappingProxyType({"bank_nominal_others": 1.0})
 
 #: used by init only: init projects them into their bounds, so step need not check them
 INIT_ONLY = ("cov_init",)
@@ -207,15 +209,32 @@ def calibration_table(limits: Limits, option: EstimatorOption,
                       ) -> tuple[tuple[CalibField, ...], tuple[CrossCheck, ...]]:
     """A robust controller's calibration fields and the relations between them.
 
-    The estimator's fields, the bank's, the ``law``'s and the guards', in that order.
-    ``defaults`` replaces the default of front-end fields by name: an architecture's own
-    tuning of a field every front end has (the law's fields carry their own defaults).
+    Parameters
+    ----------
+    limits : Limits
+        The valve's limits (the ranges of the bank's and the guards' fields).
+    option : EstimatorOption
+        The estimator, with its own fields and relations.
+    bases : sequence of HammersteinModel
+        The valve bank's base models (their regions' fields).
+    law : tuple of CalibField
+        The law's fields, with their own defaults.
+    defaults : mapping of str to float, optional
+        A default per front-end field: an architecture's own tuning of a field every front
+        end has (the law's fields are not among them).
+
+    Returns
+    -------
+    fields : tuple of CalibField
+        The estimator's fields, the bank's, the ``law``'s and the guards', in that order.
+    checks : tuple of CrossCheck
+        The relations between them.
 
     Raises
     ------
-    ValueError
-        When a name of ``defaults`` is no front-end field, or its value is outside the
-        field's range.
+    K2GenError
+        When a name of ``defaults`` is no front-end field, its value is outside the field's
+        range, or the defaults break a relation between the fields.
 
     """
     bank, checks = bank_fields(bases, limits)
@@ -224,11 +243,19 @@ def calibration_table(limits: Limits, option: EstimatorOption,
     defaults = defaults or {}
     unknown = sorted(set(defaults) - {f.name for f in (*front, *guards)})
     if unknown:
-        raise ValueError(f"{', '.join(unknown)}: not a front-end field")
+        raise K2GenError(unknown[0], "a field of the front end (a law's field has its own "
+                         "default)", defaults[unknown[0]])
     replaced = [_with_default(f, defaults.get(f.name)) for f in (*front, *guards)]
     front_out, guards_out = replaced[:len(front)], replaced[len(front):]
-    return ((*front_out, *law, *guards_out),
-            (CrossCheck("gain_factor_min", "gain_factor_max"), *checks, *option.cross_checks))
+    fields = (*front_out, *law, *guards_out)
+    relations = (CrossCheck("gain_factor_min", "gain_factor_max"), *checks,
+                 *option.cross_checks)
+    values = {f.name: f.default for f in fields}
+    for check in relations:
+        if not check.holds(values):
+            raise K2GenError(check.upper, f"{check.describe()} by default",
+                             values[check.upper])
+    return fields, relations
 
 
 def _with_default(f: CalibField, value: float | None) -> CalibField:
@@ -236,7 +263,7 @@ def _with_default(f: CalibField, value: float | None) -> CalibField:
     if value is None:
         return f
     if not f.contains(value):
-        raise ValueError(f"default {value!r} of {f.name} is outside {f.allowed()}")
+        raise K2GenError(f.name, f.allowed(), value)
     return replace(f, default=float(value))
 
 

@@ -6,7 +6,7 @@ which shares k2_ampc's, for the valve bank's default they both take), measured
 on the same sets: the 32 corners of §7 (the gate every shipped default must pass,
 ``tests/campaign/test_robustness.py``), a fixed-seed draw of the standard and the
 hydraulics envelopes, §8's corners and §9's holds. The table says what each buys and
-what it costs; a default changes only when a candidate passes §7's corners and wins.
+what it costs; a default changes only by the rule the page states (:func:`alternatives_lines`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples, under_seeds
 from k2gen.campaign.runner import run_chunk
 from k2gen.controllers.ampc import LAW_BEFORE, QUIET_LAW, law_calibration
-from k2gen.controllers.front_end_fields import BANK_NOMINAL_OTHERS
+from k2gen.controllers.front_end_fields import BANK_NOMINAL_OTHERS, OTHERS_NOMINAL
 
 #: plants per envelope draw, and its seed (the hydraulics page's)
 SAMPLES, SEED = 100, 27
@@ -38,11 +38,11 @@ CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
                 {"ref_pole": 0.9}, {"meas_gain": 0.5},
                 {"ref_pole": 0.9, "meas_gain": 0.5}, {"gamma": 1e-6}),
     "k2_ampc_ff": ({}, {"bank_nominal_others": BANK_NOMINAL_OTHERS}),
-    "k2_ampc_ug": ({}, law_calibration(QUIET_LAW), {"bank_nominal_others": 1.0}),
+    "k2_ampc_ug": ({}, law_calibration(QUIET_LAW), dict(OTHERS_NOMINAL)),
     "k2_ampc_kf": ({}, law_calibration(QUIET_LAW), {"ref_pole": 0.75, "ref_pole_gain_ref": 2e-3},
                    {"ref_pole_gain_ref": 1.5e-3}, {"move_weight": 1e-6},
-                   {"bank_nominal_others": 1.0}),
-    "k2_cmpc": ({}, {"bank_nominal_others": 0.0}, {"bank_nominal_others": 1.0},
+                   dict(OTHERS_NOMINAL)),
+    "k2_cmpc": ({}, {"bank_nominal_others": 0.0}, dict(OTHERS_NOMINAL),
                 {"r_dw_gain_ref": 0.0}, {"r_dw_gain_ref": 0.0, "r_dw": 1e5},
                 {"meas_gain": 0.5}, {"gamma": 0.01}, {"gamma": 1e-6},
                 {"gamma": 1e-6, "ref_pole": 0.95}),
@@ -148,7 +148,8 @@ def alternatives_lines(holds: list) -> list[str]:
         "the fixed-seed corners pass or fail, for some plants, by the luck of the draw, and "
         "this column is the margin behind the first. A default changes only for a "
         "candidate that fails none of §7's corners, does not lower that margin by more "
-        f"than {MARGIN_SLACK} runs and wins on the hydraulics.",
+        f"than {MARGIN_SLACK} runs, passes no fewer of the standard envelope's runs (§7 %) "
+        "and of §8's corners, and passes more of the hydraulics envelope (§7 + §8 %).",
         "",
         *HEAD,
         *lines,

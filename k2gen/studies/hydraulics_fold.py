@@ -147,9 +147,22 @@ def fold_divergence_per_s(time_constant_factor: float, gain_factor: float,
                           model: HammersteinModel = THREE_REGION_MODEL) -> float:
     """How fast an envelope plant's pressure leaves the fold at a constant current, 1/s.
 
-    ``ln |pole| / Ts`` of :func:`hold_pole` on the plant's own regions (the arguments as
-    :func:`plant_hold_unstable`'s): positive for an unstable hold, the inverse of its
-    e-fold time; infinite for a sharp switch (``blend_width_bar`` 0), which no current holds.
+    Parameters
+    ----------
+    time_constant_factor, gain_factor, dead_zone_factor : float
+        The plant's scale of every region, as :func:`plant_hold_unstable` takes them.
+    blend_width_bar : float
+        The plant's blend of its regions, bar.
+    model : HammersteinModel
+        The base model the plant perturbs.
+
+    Returns
+    -------
+    float
+        ``ln |pole| / Ts`` of :func:`hold_pole` on the plant's own regions at
+        :func:`fold_bar`, linearized within the blend: positive for an unstable hold (the
+        inverse of its e-fold time), negative for a stable one, infinite for a sharp switch
+        (``blend_width_bar`` 0), which no current holds.
 
     Examples
     --------
@@ -164,7 +177,8 @@ def fold_divergence_per_s(time_constant_factor: float, gain_factor: float,
     ts = model.limits.ts_s
     regions = tuple(scaled_region(r, time_constant_factor, gain_factor, dead_zone_factor, ts)
                     for r in model.regions)
-    return math.log(abs(hold_pole(regions, fold_bar(model), blend_width_bar)[1])) / ts
+    pole = abs(hold_pole(regions, fold_bar(model), blend_width_bar)[1])
+    return math.log(pole) / ts if pole > 0.0 else -math.inf  # a pole of 0: gone in a sample
 
 
 @functools.cache

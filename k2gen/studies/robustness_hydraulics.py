@@ -12,9 +12,10 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from k2gen.actuator.model import THREE_REGION_MODEL
+from k2gen.actuator.model import THREE_REGION_MODEL, HammersteinModel
 from k2gen.campaign.run import run_campaign
 from k2gen.campaign.runner import run_chunk
+from k2gen.errors import K2GenError
 from k2gen.studies.hydraulics import (
     ENVELOPE_HEAD,
     envelope_line,
@@ -45,11 +46,12 @@ SPEED_EDGES = (0.5, 1.0, 2.0, 4.0)
 
 def rows_by_controller(results: Path, prefixes: tuple[str, ...],
                        columns: tuple[str, ...] = COLUMNS) -> dict[str, list[dict]]:
-    """A campaign's merged table as rows per controller (only ``columns``)."""
+    """A campaign's merged table as rows per controller of ``prefixes`` (only ``columns``)."""
     rows = pq.read_table(results, columns=list(columns)).to_pylist()
     out: dict[str, list[dict]] = {p: [] for p in prefixes}
     for r in rows:
-        out[r["controller"]].append(r)
+        if r["controller"] in out:
+            out[r["controller"]].append(r)
     return out
 
 
@@ -114,16 +116,32 @@ def unstable_fold_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
     return lines
 
 
-def fold_speed(row: dict, ts_s: float) -> float:
+def fold_speed(row: dict, model: HammersteinModel = THREE_REGION_MODEL) -> float:
     """The plant's divergence rate at the fold times the loop's delay (dimensionless).
 
-    The loop's delay: the sample from a measurement to the move it gives, the transport
-    delay and the current lag (a first-order lag taken as its time constant), seconds. Over
-    about 1 the pressure has left the fold by a factor e before any move answers it.
+    Parameters
+    ----------
+    row : dict
+        A campaign row with :data:`FOLD_COLUMNS` and :data:`SPEED_COLUMNS`.
+    model : HammersteinModel
+        The base model the row's plant perturbs (its sample time, its own delay and lag).
+
+    Returns
+    -------
+    float
+        :func:`k2gen.studies.hydraulics_fold.fold_divergence_per_s` of the plant times the
+        loop's delay: one sample from a measurement to its move, the transport delay and the
+        current lag's whole time constant (the model's own and the plant's), s. A lag
+        counted as dead time overstates it: a move starts to act through a lag at once.
+        Negative for a stable hold, infinite for a sharp switch.
+
     """
+    ts = model.limits.ts_s
     rate = fold_divergence_per_s(row["time_constant_factor"], row["gain_factor"],
-                                 row["dead_zone_factor"], row["blend_width_bar"])
-    return rate * ((1 + row["delay_samples"]) * ts_s + row["current_lag_s"])
+                                 row["dead_zone_factor"], row["blend_width_bar"], model)
+    delay_s = ((1 + model.delay_samples + row["delay_samples"]) * ts + model.lag_s
+               + row["current_lag_s"])
+    return rate * delay_s
 
 
 def _speed_band(value: float) -> str:
@@ -134,8 +152,7 @@ def _speed_band(value: float) -> str:
     return f"{(0.0, *SPEED_EDGES)[k]:g}-{SPEED_EDGES[k]:g}"
 
 
-def fold_speed_lines(results: Path, prefixes: tuple[str, ...],
-                     ts_s: float = THREE_REGION_MODEL.limits.ts_s) -> list[str]:
+def fold_speed_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
     """The runs at an unstable fold by how fast it diverges against the loop's delay.
 
     Parameters
@@ -144,44 +161,54 @@ def fold_speed_lines(results: Path, prefixes: tuple[str, ...],
         A standard campaign's merged table, every controller on the same runs.
     prefixes : tuple of str
         The controllers, in the table's order.
-    ts_s : float
-        The sample time, s (the three-region model's by default).
 
     Returns
     -------
     list of str
         A paragraph and a table: per band of :func:`fold_speed`, the runs (plant and level)
         at an unstable fold, those no controller keeps stable, and each controller's
-        unstable holds; the paragraph gives the runs no controller holds as a share of all.
+        unstable holds; then the runs no controller holds as a share of all, and from a
+        rate x delay of 1 up.
+
+    Raises
+    ------
+    K2GenError
+        When a controller of ``prefixes`` has no row in ``results``.
 
     """
     by = rows_by_controller(results, prefixes, COLUMNS + FOLD_COLUMNS + SPEED_COLUMNS)
+    for prefix in prefixes:
+        if not by[prefix]:
+            raise K2GenError("prefixes", f"controllers of the campaign in {results}", prefix)
     runs: dict[tuple, dict[str, dict]] = {}
     for prefix in prefixes:
         for r in by[prefix]:
             if r["reachable"]:
                 runs.setdefault((r["sample"], r["level_pct"]), {})[prefix] = r
-    bands = [_speed_band(v) for v in (0.0, *SPEED_EDGES)]
-    counts = {b: {"runs": 0, "none": 0, **dict.fromkeys(prefixes, 0)} for b in bands}
+    # every count is over the runs every controller has (the same draw for each)
+    runs = {k: per for k, per in runs.items() if len(per) == len(prefixes)}
+    counts = {_speed_band(v): {"runs": 0, "none": 0, "fast": v >= 1.0,
+                               **dict.fromkeys(prefixes, 0)} for v in (0.0, *SPEED_EDGES)}
     for per in runs.values():
-        first = next(iter(per.values()))
-        if len(per) < len(prefixes) or not on_unstable_fold(first):
+        first = per[prefixes[0]]
+        if not on_unstable_fold(first):
             continue
-        cell = counts[_speed_band(fold_speed(first, ts_s))]
+        cell = counts[_speed_band(fold_speed(first))]
         cell["runs"] += 1
         cell["none"] += all(not r["stable"] for r in per.values())
         for prefix, r in per.items():
             cell[prefix] += not r["stable"]
     none = sum(c["none"] for c in counts.values())
-    # the bands from a rate x delay of 1 up (SPEED_EDGES[1] is 1)
-    slow = {_speed_band(v) for v in (0.0, SPEED_EDGES[0])}
-    fast = [c for b, c in counts.items() if b not in slow]
+    fast = [c for c in counts.values() if c["fast"]]
     total = len(runs) or 1
     return ["How fast the fold diverges against the loop's delay: the plant's rate of "
-            "divergence at the fold (1 / its e-fold time) times the sample to the move, the "
-            "transport delay and the current lag. At 1 the pressure has left the fold by a "
-            "factor e before any move answers it. Per band, the runs at an unstable fold, "
-            "those no shipped controller keeps still, and each controller's unstable holds:",
+            "divergence at the fold (1 / its e-fold time, within the blend) times the loop's "
+            "delay, counted as one sample, the transport delay and the current lag's whole "
+            "time constant (which overstates a lag: a move starts to act through it at once). "
+            "At 1 the pressure has moved away by a factor e within that delay: a rule of thumb "
+            "for how hard the hold is, not a bound on what a controller can hold. Per band, "
+            "the runs at an unstable fold, those no shipped controller keeps still, and each "
+            "controller's unstable holds:",
             "",
             "| rate x delay | runs at an unstable fold | not stable with any controller | "
             + " | ".join(prefixes) + " |",

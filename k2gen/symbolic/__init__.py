@@ -1,1 +1,1 @@
-"""CasADi builders, one concern each: guards, dead zone, estimators, control laws."""
+"""CasADi builders, one concern each: guards, estimators, control laws."""

@@ -134,8 +134,17 @@ def test_an_architecture_sets_the_default_of_a_front_end_field() -> None:
     assert spec.default_calibration()["bank_nominal_others"] == 1.0
 
 
-def test_a_default_for_no_front_end_field_or_out_of_range_is_refused() -> None:
-    with pytest.raises(ValueError, match="u_test_ma: not a front-end field"):
+def test_a_default_for_no_front_end_field_out_of_range_or_against_a_relation_is_refused(
+) -> None:
+    with pytest.raises(K2GenError, match="u_test_ma = 1.0 is invalid: allowed a field of the "
+                                         "front end"):
         FrontEnd.create(defaults={"u_test_ma": 1.0})  # a law's field has its own default
-    with pytest.raises(ValueError, match="outside 0.0 <= bank_nominal_others <= 1.0"):
+    with pytest.raises(K2GenError, match="allowed 0.0 <= bank_nominal_others <= 1.0"):
         FrontEnd.create(defaults={"bank_nominal_others": 1.5})
+    with pytest.raises(K2GenError, match="bank_nominal_others = nan"):
+        FrontEnd.create(defaults={"bank_nominal_others": float("nan")})
+    with pytest.raises(K2GenError, match="allowed 0.0 < gain_factor_min"):
+        FrontEnd.create(defaults={"gain_factor_min": 0.0})  # an open bound
+    # each value in range, the pair not: a default calibration must pass its own checks
+    with pytest.raises(K2GenError, match="gain_factor_min < gain_factor_max by default"):
+        FrontEnd.create(defaults={"gain_factor_min": 1.0, "gain_factor_max": 1.0})

@@ -136,12 +136,25 @@ def test_a_plant_s_own_scales_decide_whether_its_fold_holds_still() -> None:
     assert plant_hold_unstable(1.0, 1.3, 1.0, 0.0)  # a sharp switch holds nothing
 
 
-def test_the_fold_s_divergence_is_the_inverse_of_its_e_fold_time() -> None:
-    from k2gen.studies.hydraulics_fold import fold_divergence_per_s, hold_pole
+def test_the_fold_s_divergence_is_the_rate_a_scaled_plant_leaves_its_hold_at() -> None:
+    from k2gen.actuator.plant import scaled_region
+    from k2gen.studies.hydraulics_fold import fold_divergence_per_s
 
     ts = THREE_REGION_MODEL.limits.ts_s
-    pole = hold_pole(THREE_REGION_MODEL.regions, fold_bar(), 0.25)[1]
-    assert fold_divergence_per_s(1.0, 1.0, 1.0, 0.25) == pytest.approx(math.log(pole) / ts)
+    scales, width = (1.2, 0.9, 1.05), 0.3  # time constant, gain, dead zone; blend, bar
+    rate = fold_divergence_per_s(*scales, width)
+    regions = tuple(scaled_region(r, *scales, ts) for r in THREE_REGION_MODEL.regions)
+    u_ma = hold_pole(regions, fold_bar(), width)[0]
+    plant = Plant(THREE_REGION_MODEL, Perturbations(
+        time_constant_factor=scales[0], gain_factor=scales[1], dead_zone_factor=scales[2],
+        blend_width_bar=width))
+    plant.reset(fold_bar() + 1e-4)
+    away = []
+    for _ in range(21):
+        plant.step(u_ma)
+        away.append(plant.p_bar - fold_bar())
+    assert rate > 0.0
+    assert away[20] / away[10] == pytest.approx(math.exp(10 * rate * ts), rel=0.02)
     assert fold_divergence_per_s(1.0, 1.0, 1.0, 0.0) == math.inf  # a sharp switch
     assert fold_divergence_per_s(1.0, 1.0, 1.0, 2.0) < 0.0  # a stable hold decays
 
@@ -150,6 +163,7 @@ def test_the_robustness_page_bands_the_fold_s_holds_by_rate_times_delay(tmp_path
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    from k2gen.studies.hydraulics_fold import fold_divergence_per_s
     from k2gen.studies.robustness_hydraulics import (
         COLUMNS,
         FOLD_COLUMNS,
@@ -167,20 +181,28 @@ def test_the_robustness_page_bands_the_fold_s_holds_by_rate_times_delay(tmp_path
         return values
 
     ts = THREE_REGION_MODEL.limits.ts_s
-    slow, fast = row("a", 0, True), row("a", 1, True, delay=3, lag_s=0.005)
-    assert 0.5 <= fold_speed(slow, ts) < 1.0  # e-fold 1.6 ms over one sample
-    assert fold_speed(fast, ts) >= 4.0
+    rate = fold_divergence_per_s(1.0, 1.0, 1.0, 0.05)
+    # one sample, the transport delay and the lag's time constant
+    assert fold_speed(row("a", 1, True, delay=3, lag_s=0.005)) == pytest.approx(
+        rate * (4 * ts + 0.005))
+    assert 0.5 <= fold_speed(row("a", 0, True)) < 1.0  # e-fold 1.6 ms over one sample
+    edge_lag_s = 1.0 / rate - ts  # rate x delay exactly 1: the first band from 1 up
     rows = [row("a", 0, False), row("b", 0, True),              # 0.5-1: only a cycles
-            row("a", 1, False, delay=3, lag_s=0.005),  # >= 4: both cycle
+            row("a", 1, False, delay=3, lag_s=0.005),            # >= 4: both cycle
             row("b", 1, False, delay=3, lag_s=0.005),
             row("a", 2, False, base="single"), row("b", 2, False, base="single"),  # no fold
-            row("a", 3, False, blend=2.0), row("b", 3, False, blend=2.0)]  # a stable hold
+            row("a", 3, False, blend=2.0), row("b", 3, False, blend=2.0),  # a stable hold
+            row("a", 4, False, lag_s=edge_lag_s), row("b", 4, False, lag_s=edge_lag_s),
+            row("a", 5, False)]  # b has no row of this run: it counts nowhere
     path = tmp_path / "results.parquet"
     pq.write_table(pa.Table.from_pylist(rows), path)
     lines = fold_speed_lines(path, ("a", "b"))
     table = {line.split(" | ")[0]: line for line in lines if line.startswith("| ")}
     assert table["| 0.5-1"] == "| 0.5-1 | 1 | 0 | 1 | 0 |"
+    assert table["| 1-2"] == "| 1-2 | 1 | 1 | 1 | 1 |"
     assert table["| >= 4"] == "| >= 4 | 1 | 1 | 1 | 1 |"
     assert table["| 0-0.5"] == "| 0-0.5 | 0 | 0 | 0 | 0 |"
-    assert lines[-1] == ("No shipped controller keeps 1 holds still (25.00 % of the 4 runs); "
-                         "from a rate x delay of 1 up they are 1 of 1 runs (25.00 % of all).")
+    assert lines[-1] == ("No shipped controller keeps 2 holds still (40.00 % of the 5 runs); "
+                         "from a rate x delay of 1 up they are 2 of 2 runs (40.00 % of all).")
+    with pytest.raises(K2GenError, match="prefixes = 'c'"):
+        fold_speed_lines(path, ("a", "c"))
