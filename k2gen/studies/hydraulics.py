@@ -21,7 +21,7 @@ from k2gen.campaign.corners import HYDRAULIC_CORNERS, corner_name, hydraulic_cor
 from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
-from k2gen.studies.hydraulics_alternatives import alternatives_lines
+from k2gen.studies.hydraulics_alternatives import alternatives_lines, hydraulics_criterion
 from k2gen.studies.hydraulics_fold import (
     fold_lines,
     fold_sentences,
@@ -34,11 +34,6 @@ SAMPLES, SEED = 300, 27
 HOLD_SIGMAS_BAR = (0.02, 0.05)
 #: the verdict columns of a campaign row, in the page's order
 VERDICTS = ("passed", "stable", "leak_ok", "activity_ok")
-
-
-def hydraulics_criterion(r: dict) -> bool:
-    """Sections 7 and 10 together: the step, the hold's stability, the leak's recovery."""
-    return bool(r["passed"] and r["stable"] and r["leak_ok"])
 
 
 def _pct(n: int, d: int) -> str:

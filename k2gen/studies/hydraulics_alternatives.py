@@ -72,7 +72,12 @@ def _pct(rows: list[dict], key) -> str:
     return f"{100.0 * float(np.mean([bool(key(r)) for r in rows])):.1f}" if rows else "n/a"
 
 
-def _with_hydraulics(r: dict) -> bool:
+def hydraulics_criterion(r: dict) -> bool:
+    """Sections 7 and 10 together: the step, the hold's stability, the leak's recovery.
+
+    Every hydraulics page's §7 + §8 column counts a campaign row by this; it lives here,
+    beside the tunings, because :mod:`k2gen.studies.hydraulics` imports this module.
+    """
     return bool(r["passed"] and r["stable"] and r["leak_ok"])
 
 
@@ -111,8 +116,8 @@ def candidate_line(prefix: str, cal: Mapping[str, float], holds: list) -> tuple[
             f"| {_pct(std, lambda r: r['passed'])} | {_pct(std, lambda r: r['stable'])} "
             f"| {_pct(std, lambda r: r['activity_ok'])} "
             f"| {sum(bool(r['activity_ok']) for r in hold_rows)}/{len(hold_rows)} "
-            f"| {_pct(hyd, _with_hydraulics)} "
-            f"| {sum(_with_hydraulics(r) for r in hyd_corners)}/{len(hyd_corners)} "
+            f"| {_pct(hyd, hydraulics_criterion)} "
+            f"| {sum(hydraulics_criterion(r) for r in hyd_corners)}/{len(hyd_corners)} "
             f"| {float(np.median(ratios)):.2f} |")
     return line, failed
 
