@@ -42,6 +42,8 @@ FOLD_COLUMNS = ("base", "level_pct", "blend_width_bar", "time_constant_factor", 
 SPEED_COLUMNS = ("sample", "delay_samples", "current_lag_s")
 #: the edges of the table of the fold's divergence rate times the loop's delay (-)
 SPEED_EDGES = (0.5, 1.0, 2.0, 4.0)
+#: every column the standard campaign's tables read, in one pass over its merged table
+STANDARD_COLUMNS = COLUMNS + FOLD_COLUMNS + SPEED_COLUMNS
 
 
 def rows_by_controller(results: Path, prefixes: tuple[str, ...],
@@ -74,13 +76,14 @@ def on_unstable_fold(row: dict) -> bool:
                                                 row["dead_zone_factor"], row["blend_width_bar"])
 
 
-def unstable_fold_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
+def unstable_fold_lines(by: dict[str, list[dict]], prefixes: tuple[str, ...]) -> list[str]:
     """Where a campaign's unstable holds are: at the fold's unstable equilibrium or elsewhere.
 
     Parameters
     ----------
-    results : Path
-        A standard campaign's merged table.
+    by : dict
+        A standard campaign's rows per controller with :data:`FOLD_COLUMNS`
+        (:func:`rows_by_controller`).
     prefixes : tuple of str
         Its controllers, in the table's order.
 
@@ -92,7 +95,6 @@ def unstable_fold_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
         them are held there, and §7 + §8 over the other runs.
 
     """
-    by = rows_by_controller(results, prefixes, COLUMNS + FOLD_COLUMNS)
     lines = [f"Where the unstable holds are: the three-region valve's regions fold at "
              f"{fold_bar():.1f} bar, the hold at {fold_level_pct()} %, and where a plant's "
              "regions blend too narrowly for its own gains no constant current holds that "
@@ -152,13 +154,14 @@ def _speed_band(value: float) -> str:
     return f"{(0.0, *SPEED_EDGES)[k]:g}-{SPEED_EDGES[k]:g}"
 
 
-def fold_speed_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
+def fold_speed_lines(by: dict[str, list[dict]], prefixes: tuple[str, ...]) -> list[str]:
     """The runs at an unstable fold by how fast it diverges against the loop's delay.
 
     Parameters
     ----------
-    results : Path
-        A standard campaign's merged table, every controller on the same runs.
+    by : dict
+        A standard campaign's rows per controller with :data:`STANDARD_COLUMNS`
+        (:func:`rows_by_controller`), every controller on the same runs.
     prefixes : tuple of str
         The controllers, in the table's order.
 
@@ -173,13 +176,12 @@ def fold_speed_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
     Raises
     ------
     K2GenError
-        When a controller of ``prefixes`` has no row in ``results``.
+        When a controller of ``prefixes`` has no row in ``by``.
 
     """
-    by = rows_by_controller(results, prefixes, COLUMNS + FOLD_COLUMNS + SPEED_COLUMNS)
     for prefix in prefixes:
-        if not by[prefix]:
-            raise K2GenError("prefixes", f"controllers of the campaign in {results}", prefix)
+        if not by.get(prefix):
+            raise K2GenError("prefixes", "controllers of the campaign", prefix)
     runs: dict[tuple, dict[str, dict]] = {}
     for prefix in prefixes:
         for r in by[prefix]:
@@ -187,8 +189,10 @@ def fold_speed_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
                 runs.setdefault((r["sample"], r["level_pct"]), {})[prefix] = r
     # every count is over the runs every controller has (the same draw for each)
     runs = {k: per for k, per in runs.items() if len(per) == len(prefixes)}
-    counts = {_speed_band(v): {"runs": 0, "none": 0, "fast": v >= 1.0,
-                               **dict.fromkeys(prefixes, 0)} for v in (0.0, *SPEED_EDGES)}
+    lower_edges = (0.0, *SPEED_EDGES)
+    counts = {_speed_band(v): {"runs": 0, "none": 0, **dict.fromkeys(prefixes, 0)}
+              for v in lower_edges}
+    fast_bands = {_speed_band(v) for v in lower_edges if v >= 1.0}
     for per in runs.values():
         first = per[prefixes[0]]
         if not on_unstable_fold(first):
@@ -199,7 +203,7 @@ def fold_speed_lines(results: Path, prefixes: tuple[str, ...]) -> list[str]:
         for prefix, r in per.items():
             cell[prefix] += not r["stable"]
     none = sum(c["none"] for c in counts.values())
-    fast = [c for c in counts.values() if c["fast"]]
+    fast = [counts[b] for b in fast_bands]
     total = len(runs) or 1
     return ["How fast the fold diverges against the loop's delay: the plant's rate of "
             "divergence at the fold (1 / its e-fold time, within the blend) times the loop's "
@@ -228,7 +232,7 @@ def hydraulics_section(prefixes: tuple[str, ...], samples: int, seed: int,
     result = run_campaign(list(prefixes), samples, seed, work_dir, progress=False,
                           envelope="hydraulics")
     hyd = rows_by_controller(result.results, prefixes)
-    std = rows_by_controller(standard_results, prefixes)
+    std = rows_by_controller(standard_results, prefixes, STANDARD_COLUMNS)
     holds = {p: run_chunk(p, hold_samples()) for p in prefixes}
     return [
         "## The clutch's own hydraulics (§8) and the command activity (§9)",
@@ -248,9 +252,9 @@ def hydraulics_section(prefixes: tuple[str, ...], samples: int, seed: int,
         *ENVELOPE_HEAD,
         *(envelope_line(p, std[p]) for p in prefixes),
         "",
-        *unstable_fold_lines(standard_results, prefixes),
+        *unstable_fold_lines(std, prefixes),
         "",
-        *fold_speed_lines(standard_results, prefixes),
+        *fold_speed_lines(std, prefixes),
         "",
         "Command activity on §9's holds: RMS of u(k) - u(k-1), mA, over the hold after "
         "settling, on each base model with sensor noise only; the worst envelope plant is "

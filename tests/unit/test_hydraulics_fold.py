@@ -100,7 +100,12 @@ def test_the_robustness_page_counts_the_unstable_holds_at_the_fold(tmp_path) -> 
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from k2gen.studies.robustness_hydraulics import COLUMNS, unstable_fold_lines
+    from k2gen.studies.robustness_hydraulics import (
+        COLUMNS,
+        FOLD_COLUMNS,
+        rows_by_controller,
+        unstable_fold_lines,
+    )
 
     def row(base, level, blend, stable=True, reachable=True, gain=1.0):
         values = dict.fromkeys(COLUMNS, True)
@@ -120,7 +125,8 @@ def test_the_robustness_page_counts_the_unstable_holds_at_the_fold(tmp_path) -> 
             row("three-region", 50, 2.0, gain=0.7)]
     path = tmp_path / "results.parquet"
     pq.write_table(pa.Table.from_pylist(rows), path)
-    line = unstable_fold_lines(path, ("k2_x",))[-1]
+    line = unstable_fold_lines(rows_by_controller(path, ("k2_x",), COLUMNS + FOLD_COLUMNS),
+                               ("k2_x",))[-1]
     # 6 reachable, 3 at an unstable fold, 3 not stable of which 1 there; elsewhere 1 of 3
     assert line == "| k2_x | 6 | 3 | 3 | 1 | 33.33 |"
 
@@ -168,8 +174,10 @@ def test_the_robustness_page_bands_the_fold_s_holds_by_rate_times_delay(tmp_path
         COLUMNS,
         FOLD_COLUMNS,
         SPEED_COLUMNS,
+        STANDARD_COLUMNS,
         fold_speed,
         fold_speed_lines,
+        rows_by_controller,
     )
 
     def row(prefix, sample, stable, blend=0.05, delay=0, lag_s=0.0, base="three-region"):
@@ -196,7 +204,7 @@ def test_the_robustness_page_bands_the_fold_s_holds_by_rate_times_delay(tmp_path
             row("a", 5, False)]  # b has no row of this run: it counts nowhere
     path = tmp_path / "results.parquet"
     pq.write_table(pa.Table.from_pylist(rows), path)
-    lines = fold_speed_lines(path, ("a", "b"))
+    lines = fold_speed_lines(rows_by_controller(path, ("a", "b"), STANDARD_COLUMNS), ("a", "b"))
     table = {line.split(" | ")[0]: line for line in lines if line.startswith("| ")}
     assert table["| 0.5-1"] == "| 0.5-1 | 1 | 0 | 1 | 0 |"
     assert table["| 1-2"] == "| 1-2 | 1 | 1 | 1 | 1 |"
@@ -205,4 +213,4 @@ def test_the_robustness_page_bands_the_fold_s_holds_by_rate_times_delay(tmp_path
     assert lines[-1] == ("No shipped controller keeps 2 holds still (40.00 % of the 5 runs); "
                          "from a rate x delay of 1 up they are 2 of 2 runs (40.00 % of all).")
     with pytest.raises(K2GenError, match="prefixes = 'c'"):
-        fold_speed_lines(path, ("a", "c"))
+        fold_speed_lines(rows_by_controller(path, ("a", "c"), STANDARD_COLUMNS), ("a", "c"))
