@@ -21,7 +21,9 @@ from k2gen.campaign.corners import HYDRAULIC_CORNERS, corner_name, hydraulic_cor
 from k2gen.campaign.runner import LEVELS, run_chunk
 from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
+from k2gen.studies import hydraulics_alternatives
 from k2gen.studies.hydraulics_alternatives import alternatives_lines, hydraulics_criterion
+from k2gen.studies.hydraulics_effects import effect_lines, effect_summary, measure_effects
 from k2gen.studies.hydraulics_fold import (
     fold_lines,
     fold_sentences,
@@ -120,6 +122,9 @@ def measure(prefixes: tuple[str, ...] = catalogue.shipped_names(), samples: int 
 def hydraulics_markdown() -> str:
     """The page: what the shipped controllers do on §8's plants and holds."""
     runs = measure()
+    effect_n, effect_seed = hydraulics_alternatives.SAMPLES, hydraulics_alternatives.SEED
+    effects = measure_effects(tuple(runs["hydraulics"]),
+                              sample_envelope(effect_n, effect_seed, envelope="hydraulics"))
     lines = [
         "# The clutch's own hydraulics and the command activity: where the controllers are",
         "",
@@ -189,6 +194,19 @@ def hydraulics_markdown() -> str:
         "(`k2gen.campaign.corners.hydraulic_corner_samples`).",
         "",
         *corner_lines(runs["corners"]),
+        "",
+        "## What each effect costs",
+        "",
+        f"The first {effect_n} plants of the hydraulics envelope (seed {effect_seed}, the draw "
+        "of the tunings below) again, with effects turned off "
+        "(`k2gen.studies.hydraulics_effects`): *without* one effect, *only* one (every other "
+        "off), *none* (the plant's §7 perturbations alone). Each cell is §7 + §8 % of the "
+        "reachable runs, single / three-region base, default calibrations. "
+        + effect_summary(effects) + " Turning the leak off also drops the 150 ms the "
+        "criterion leaves out after it, so a hold that cycles only there fails *without "
+        "leak* and passes with it: that column can be below *every effect*.",
+        "",
+        *effect_lines(effects),
         "",
         "## Command activity on holds (§9)",
         "",

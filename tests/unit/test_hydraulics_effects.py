@@ -1,0 +1,82 @@
+"""The table of what each hydraulic effect costs (docs/hydraulics.md, "What each effect costs")."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from k2gen.actuator.envelope import HYDRAULIC_RANGES, RANGES, sample_envelope
+from k2gen.campaign.runner import run_chunk
+from k2gen.errors import K2GenError
+from k2gen.studies.hydraulics_alternatives import hydraulics_criterion
+from k2gen.studies.hydraulics_effects import (
+    EFFECTS,
+    costliest,
+    effect_lines,
+    effect_summary,
+    measure_effects,
+    variants,
+    without,
+)
+
+
+def test_the_effects_name_every_drawn_hydraulic_field_once() -> None:
+    fields = [f for _, names in EFFECTS for f in names]
+    assert sorted(fields) == sorted(name for name, _, _ in HYDRAULIC_RANGES)
+    assert len(set(fields)) == len(fields)
+
+
+def test_turning_effects_off_changes_their_fields_alone() -> None:
+    sample = sample_envelope(1, 3, envelope="hydraulics")[0]
+    assert sample.pert.hydraulics
+    everything = without(sample, frozenset(n for n, _ in EFFECTS))
+    assert not everything.pert.hydraulics
+    for name, _, _ in RANGES:
+        assert getattr(everything.pert, name) == getattr(sample.pert, name)
+    assert everything.pert.seed == sample.pert.seed
+    assert everything.pert.delay_samples == sample.pert.delay_samples
+    no_line = without(sample, frozenset({"line"}))
+    changed = {f.name for f in dataclasses.fields(sample.pert)
+               if getattr(no_line.pert, f.name) != getattr(sample.pert, f.name)}
+    assert changed <= {"line_freq_hz", "line_damping"} and "line_freq_hz" in changed
+    assert no_line.pert.line_freq_hz == 0.0
+
+
+def test_an_unknown_effect_is_refused_by_name() -> None:
+    sample = sample_envelope(1, 3, envelope="hydraulics")[0]
+    with pytest.raises(K2GenError, match="effect = 'valve'"):
+        without(sample, frozenset({"valve"}))
+
+
+def test_the_columns_are_every_effect_each_without_each_alone_and_none() -> None:
+    labels = [label for label, _ in variants()]
+    assert len(labels) == 2 + 2 * len(EFFECTS)
+    off = dict(variants())
+    assert off["every effect"] == frozenset() and len(off["none (§7 alone)"]) == len(EFFECTS)
+    assert off["without fill"] == {"fill"} and "fill" not in off["only fill"]
+
+
+def test_the_every_effect_column_is_the_criterion_on_the_draw_itself() -> None:
+    samples = sample_envelope(2, 27, envelope="hydraulics")
+    rates = measure_effects(["k2_ampc"], samples, levels=(0.25,))["k2_ampc"]
+    rows = [r for r in run_chunk("k2_ampc", samples, levels=(0.25,)) if r["reachable"]]
+    for base, rate in rates["every effect"].items():
+        mine = [r for r in rows if r["base"] == base]
+        want = 100.0 * sum(hydraulics_criterion(r) for r in mine) / len(mine) if mine else None
+        assert rate == pytest.approx(want) if want is not None else rate is None
+    assert all(v is None or 0.0 <= v <= 100.0 for by in rates.values() for v in by.values())
+
+
+def test_the_table_and_its_sentence_come_from_the_rates() -> None:
+    labels = [label for label, _ in variants()]
+    rates = {"k2_x": {lb: {"single": 90.0, "three-region": 50.0} for lb in labels}}
+    rates["k2_x"]["only line"] = {"single": 80.0, "three-region": 10.0}
+    rates["k2_x"]["only fill"] = {"single": 60.0, "three-region": None}
+    assert costliest(rates, "three-region") == "line"
+    assert costliest(rates, "single") == "fill"
+    lines = effect_lines(rates)
+    assert lines[0].count("|") == len(labels) + 2
+    assert "| 80 / 10 |" in lines[2] and "60 / n/a" in lines[2]
+    text = effect_summary(rates)
+    assert "three-region base the line costs most alone (10-10 % with only it" in text
