@@ -43,8 +43,10 @@ const k2_cmpc_calib k2_cmpc_calib_default = {
     10000.0, /* r_dw */
     0.002, /* r_dw_gain_ref */
     0.7, /* ref_pole */
+    80.0, /* ref_rate_max_per_s */
+    3.0, /* fold_band_bar */
     10000000000.0, /* rho_slack */
-    0.04, /* overshoot_frac */
+    0.03, /* overshoot_frac */
     100.0, /* dw_max_ma */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */

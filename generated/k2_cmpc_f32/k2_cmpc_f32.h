@@ -88,6 +88,8 @@ typedef struct {
     k2_cmpc_f32_real r_dw; /* 1/mA^2, 0.0 <= r_dw <= 1000000000000.0: weight of the change of the current per sample */
     k2_cmpc_f32_real r_dw_gain_ref; /* bar/mA, 0.0 <= r_dw_gain_ref <= 1.0: the move weight is r_dw x (r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain) */
     k2_cmpc_f32_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: the reference itself at every step) */
+    k2_cmpc_f32_real ref_rate_max_per_s; /* 1/s, 0.0 <= ref_rate_max_per_s <= 10000.0: the reference trajectory closes the error at most this much faster than the valve alone: its pole is at least the valve's local pole - Ts x this (1e4: ref_pole alone) */
+    k2_cmpc_f32_real fold_band_bar; /* bar, 0.0 <= fold_band_bar <= 1000.0: within this of a region boundary where the valve model folds, ref_pole alone (0: nowhere) */
     k2_cmpc_f32_real rho_slack; /* 1/bar^2, 0.0 < rho_slack <= 1e+16: penalty of the output-constraint slack */
     k2_cmpc_f32_real overshoot_frac; /* -, 0.0 <= overshoot_frac <= 1.0: pressure ceiling above the reference (inside the 5 % settling band, so that riding it counts as settled) */
     k2_cmpc_f32_real dw_max_ma; /* mA, 0.0 < dw_max_ma <= 1000.0: slew-rate bound per sample */
@@ -101,7 +103,7 @@ typedef struct {
 
 /* Persistent memory of one controller instance: x[K2_CMPC_F32_X_...] */
 #define K2_CMPC_F32_NX 47
-#define K2_CMPC_F32_NCALIB 42 /* the fields of k2_cmpc_f32_calib */
+#define K2_CMPC_F32_NCALIB 44 /* the fields of k2_cmpc_f32_calib */
 #define K2_CMPC_F32_X_POLE_OFFSET 0 /* -: estimated offset of every region's pole */
 #define K2_CMPC_F32_X_GAIN_FACTOR 1 /* -: estimated factor on every region's gain */
 #define K2_CMPC_F32_X_P_PREV 2 /* bar: pressure used at the previous sample */

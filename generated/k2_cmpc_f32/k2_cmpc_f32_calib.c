@@ -43,8 +43,10 @@ const k2_cmpc_f32_calib k2_cmpc_f32_calib_default = {
     1.0e+04f, /* r_dw */
     2.0e-03f, /* r_dw_gain_ref */
     7.0e-01f, /* ref_pole */
+    8.0e+01f, /* ref_rate_max_per_s */
+    3.0e+00f, /* fold_band_bar */
     1.0e+10f, /* rho_slack */
-    4.0e-02f, /* overshoot_frac */
+    3.0e-02f, /* overshoot_frac */
     1.0e+02f, /* dw_max_ma */
     0.0e+00f, /* r_open_bar */
     -2.1e+00f, /* p_meas_min_bar */

@@ -38,9 +38,10 @@ from k2gen.native.ffi import CController
 FNV_OFFSET = 2166136261
 FNV_PRIME = 16777619
 #: the calibration field the change and the torn write go to: the law's reference
-#: trajectory where it has one (k2_mmpc's ten controllers share it), else the front end's
-#: bias gain, which every controller's model uses
-CALIB_FIELD_PREFERENCE = ("ref_pole", "bias_gain")
+#: trajectory where it has one (k2_mmpc's ten controllers share it; k2_cmpc's bound on it
+#: first, since away from the valve model's fold the bound, not ``ref_pole``, sets it),
+#: else the front end's bias gain, which every controller's model uses
+CALIB_FIELD_PREFERENCE = ("ref_rate_max_per_s", "ref_pole", "bias_gain")
 #: samples the torn field stays NaN
 TORN_SAMPLES = 5
 #: the closed-loop groups run on a plant off its model, with seeded sensor noise, so that

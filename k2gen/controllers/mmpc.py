@@ -44,8 +44,8 @@ RELEASE = 11
 #: tests/ecu/test_c_contract.py), 5.1 % on the Cortex-M7 and 6.49 % on the M4F
 #: (docs/ecu-report.md), the M4F one instruction within it
 TUNED = ("dw_max_ma",)
-#: k2_cmpc's law fields the ten controllers share
-SHARED = ("q_p", "r_dw", "r_dw_gain_ref", "ref_pole", "rho_slack", "overshoot_frac")
+#: k2_cmpc's law fields the ten controllers share: every one they do not tune each
+SHARED = tuple(f.name for f in qp_stage.law_fields() if f.name not in TUNED)
 #: the longest time since a switch the output counts, s (then it stays there)
 SINCE_SWITCH_MAX_S = 3600.0
 HORIZONS = qp_stage.DEFAULT_HORIZONS

@@ -26,6 +26,7 @@ from k2gen.symbolic import valve_bank as vb
 from k2gen.symbolic.logic import both, clamp, in_range, select
 from k2gen.symbolic.qp import Actuator, Horizons, QpWeights, condensed_qp
 from k2gen.symbolic.qp_scaling import Qp, inequality_form
+from k2gen.symbolic.valve_fold import near_fold
 
 DEFAULT_HORIZONS = Horizons(hp=20, hc=2, lagged_outputs=True)
 CLOSED_VALVE_MA = 0.5
@@ -66,6 +67,17 @@ INCOMPLETE_FLAG = float(1 << INCOMPLETE_BIT.bit)
 
 #: the largest ``r_dw_gain_ref / g`` the move weight takes (100 x r_dw at most)
 GAIN_RATIO_MAX = 10.0
+#: how much faster than the valve alone the reference trajectory may close an error, 1/s
+#: (:func:`trajectory_pole`; docs/hydraulics.md has the candidates measured)
+REF_RATE_MAX_PER_S = 80.0
+#: how near a folding boundary of the valve model the trajectory keeps ``ref_pole``, bar
+FOLD_BAND_BAR = 3.0
+#: the soft pressure ceiling above the reference, a fraction of it: 3 %, not 4 %, since the
+#: slower trajectory (:data:`REF_RATE_MAX_PER_S`) with 4 % fails one of §7's corners (the
+#: single valve, delay 3, lag 5 ms, gain x1.3, tau x0.7 at 50 %: it settles late)
+OVERSHOOT_FRAC = 0.03
+#: the law before issue 27's bound on the trajectory, as a calibration: no bound, 4 % ceiling
+LAW_BEFORE = {"ref_rate_max_per_s": 1e4, "overshoot_frac": 0.04}
 
 
 def law_fields() -> tuple[CalibField, ...]:
@@ -78,22 +90,38 @@ def law_fields() -> tuple[CalibField, ...]:
           "(r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain)"),
         f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
           "(0: the reference itself at every step)", hi_open=True),
+        f("ref_rate_max_per_s", REF_RATE_MAX_PER_S, 0.0, 1e4, "1/s", "the reference "
+          "trajectory closes the error at most this much faster than the valve alone: its "
+          "pole is at least the valve's local pole - Ts x this (1e4: ref_pole alone)"),
+        f("fold_band_bar", FOLD_BAND_BAR, 0.0, 1000.0, "bar", "within this of a region "
+          "boundary where the valve model folds, ref_pole alone (0: nowhere)"),
         f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
           lo_open=True),
-        f("overshoot_frac", 0.04, 0.0, 1.0, "-", "pressure ceiling above the reference "
+        f("overshoot_frac", OVERSHOOT_FRAC, 0.0, 1.0, "-", "pressure ceiling above the reference "
           "(inside the 5 % settling band, so that riding it counts as settled)"),
         f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
     )
 
 
+def front_end_qp(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
+                 limits: Limits) -> Qp:
+    """The QP of one sample behind the front end ``fe``: :func:`sample_qp` on its prediction."""
+    fold = near_fold(fe.model.bases, fe.pred.hypothesis, fe.pred.p_bar, c["fold_band_bar"])
+    return sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
+                     fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits,
+                     fold)
+
+
 def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
               current_ma: ca.SX, u_prev_ma: ca.SX, r_bar: ca.SX, c: dict[str, ca.SX],
-              horizons: Horizons, limits: Limits) -> Qp:
+              horizons: Horizons, limits: Limits, near_fold: ca.SX) -> Qp:
     """The QP of one sample from the predicted pressure ``p_bar`` and current.
 
     From there the next move acts at once through the lag ``lag_pole``; the model's dead
     zone and the output bias are a constant drive of the model in the current ``loc``.
     ``c`` holds the fields of :func:`law_fields`; the current's range is 0 .. U_max.
+    ``near_fold`` (0/1) says the pressure is near a folding boundary of the valve model
+    (:func:`trajectory_pole`).
     """
     actuator = Actuator(lag_pole, current_ma)
     # bounded, so that a mis-set gain cannot make the QP's Hessian overflow in float32
@@ -103,7 +131,33 @@ def sample_qp(loc: vb.Local, lag_pole: ca.SX, bias_bar: ca.SX, p_bar: ca.SX,
                         c["dw_max_ma"])
     return condensed_qp(loc.pole, loc.gain, p_bar, u_prev_ma, 0.0, r_bar, limits.u_max_ma,
                         weights, horizons, limits, actuator,
-                        drive_bar=bias_bar - loc.gain * loc.u_dz, ref_decay=c["ref_pole"])
+                        drive_bar=bias_bar - loc.gain * loc.u_dz,
+                        ref_decay=trajectory_pole(loc.pole, near_fold, c, limits))
+
+
+def trajectory_pole(valve_pole: ca.SX, near_fold: ca.SX, c: dict[str, ca.SX],
+                    limits: Limits) -> ca.SX:
+    """The reference trajectory's pole per sample: ``ref_pole``, or slower than it.
+
+    Tracking the trajectory, the loop closes an error at its pole, and the faster that is
+    than the valve's own pole the more gain the feedback has. The oil line, the sensor
+    filter and the delays no model here carries (docs/requirements.md §8) need less: the
+    pole stays at least ``valve_pole - Ts * ref_rate_max_per_s``, the error closed at most
+    that rate faster than the valve alone closes it. Near a boundary where the valve model
+    folds (``near_fold`` 1, :func:`k2gen.symbolic.valve_fold.near_fold`) only a fast loop
+    holds the pressure, and the trajectory keeps ``ref_pole``.
+
+    Examples
+    --------
+    >>> c = {"ref_pole": 0.7, "ref_rate_max_per_s": 80.0}
+    >>> lim = Limits(u_max_ma=1000.0, p_max_bar=42.0, ts_s=1e-3)
+    >>> [round(float(trajectory_pole(ca.SX(a), ca.SX(f), c, lim)), 4)
+    ...  for a, f in ((0.9513, 0.0), (0.9939, 0.0), (0.9513, 1.0), (0.7, 0.0))]
+    [0.8713, 0.9139, 0.7, 0.7]
+
+    """
+    capped = ca.fmax(c["ref_pole"], valve_pole - limits.ts_s * c["ref_rate_max_per_s"])
+    return select(near_fold, c["ref_pole"], capped)
 
 
 def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
@@ -117,8 +171,7 @@ def solver_start(fe: FrontEndResult, c: dict[str, ca.SX], horizons: Horizons,
     bound is the last row of ``G`` (:meth:`Horizons.inequality_rows`), the iteration's
     sparsity pattern.
     """
-    qp = sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
-                   fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c, horizons, limits)
+    qp = front_end_qp(fe, c, horizons, limits)
     G, h = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     Hinv = das.inverse(qp.H)
     polish = SOLVER_SETTINGS[real].polish

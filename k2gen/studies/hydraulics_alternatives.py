@@ -19,6 +19,7 @@ import numpy as np
 from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples, hydraulic_corner_samples, under_seeds
 from k2gen.campaign.runner import run_chunk
+from k2gen.controllers import qp_stage
 from k2gen.controllers.ampc import LAW_BEFORE, QUIET_LAW, law_calibration
 from k2gen.controllers.front_end_fields import BANK_NOMINAL_OTHERS, OTHERS_NOMINAL
 
@@ -42,7 +43,11 @@ CANDIDATES: dict[str, tuple[Mapping[str, float], ...]] = {
     "k2_ampc_kf": ({}, law_calibration(QUIET_LAW), {"ref_pole": 0.75, "ref_pole_gain_ref": 2e-3},
                    {"ref_pole_gain_ref": 1.5e-3}, {"move_weight": 1e-6},
                    dict(OTHERS_NOMINAL)),
-    "k2_cmpc": ({}, {"bank_nominal_others": 0.0}, dict(OTHERS_NOMINAL),
+    "k2_cmpc": ({}, dict(qp_stage.LAW_BEFORE), {"overshoot_frac": 0.04},
+                {"ref_rate_max_per_s": 1e4}, {"ref_rate_max_per_s": 60.0},
+                {"ref_rate_max_per_s": 100.0},
+                {"fold_band_bar": 0.0}, {"fold_band_bar": 1.5},
+                {"bank_nominal_others": 0.0}, dict(OTHERS_NOMINAL),
                 {"r_dw_gain_ref": 0.0}, {"r_dw_gain_ref": 0.0, "r_dw": 1e5},
                 {"meas_gain": 0.5}, {"gamma": 0.01}, {"gamma": 1e-6},
                 {"gamma": 1e-6, "ref_pole": 0.95}),

@@ -19,25 +19,12 @@ from collections import Counter
 from k2gen.actuator.model import THREE_REGION_MODEL, FirstOrderRegion, HammersteinModel
 from k2gen.actuator.plant import blended, scaled_region
 from k2gen.errors import K2GenError
+from k2gen.symbolic.valve_fold import hold_current_ma
 
 #: the plant blend widths the unstable holds at the fold are split by, bar
 BLEND_EDGES_BAR = (0.5, 1.0)
 #: the plant blend widths of the table of the hold's own pole, bar
 POLE_WIDTHS_BAR = (0.05, 0.1, 0.25, 0.5, 1.0, 1.5, 2.0)
-
-
-def hold_current_ma(region: FirstOrderRegion, p_bar: float) -> float:
-    """The current that holds ``p_bar`` in ``region``'s static map, mA.
-
-    Examples
-    --------
-    >>> r = FirstOrderRegion(u_dz_ma=400.0, pole=0.95, gain_bar_per_ma=0.005,
-    ...                      p_upper_bar=float("inf"))
-    >>> round(hold_current_ma(r, 20.0), 6)
-    600.0
-
-    """
-    return region.u_dz_ma + (1.0 - region.pole) * p_bar / region.gain_bar_per_ma
 
 
 def _boundaries(model: HammersteinModel) -> list[tuple[float, float, float]]:

@@ -292,9 +292,7 @@ class FrontEndOnlyLaw(cmpc.QpLaw):
 
     def prepare(self, fe, c, x_law) -> Prepared:
         """The QP, packed with a zero H^-1 (stores only), and a zero iterate."""
-        qp = qp_stage.sample_qp(fe.pred.local, fe.lag_pole, fe.model.bias_bar, fe.pred.p_bar,
-                                fe.pred.current_ma, fe.bank.u_past[0], fe.r_bar, c,
-                                self.horizons, self.limits)
+        qp = qp_stage.front_end_qp(fe, c, self.horizons, self.limits)
         G, h = inequality_form(qp.A, qp.lower, qp.upper, *self.horizons.inequality_rows())
         n = self.horizons.n
         to_finish = ca.vertcat(qp.col_scale, qp.lower[0], qp.upper[0])

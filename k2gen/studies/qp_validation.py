@@ -45,7 +45,7 @@ def g_sparsity(horizons: Horizons = DEFAULT_HORIZONS) -> ca.Sparsity:
     c = {f.name: ca.SX.sym(f.name) for f in law_fields()}
     loc = Local(*[ca.SX.sym(k) for k in ("pole", "gain", "u_dz")])
     qp = sample_qp(loc, *[ca.SX.sym(k) for k in ("lag", "bias", "p", "i", "u_prev", "r")],
-                   c, horizons, LIMITS)
+                   c, horizons, LIMITS, ca.SX.sym("near_fold"))
     G, _ = inequality_form(qp.A, qp.lower, qp.upper, *horizons.inequality_rows())
     return G.sparsity()
 

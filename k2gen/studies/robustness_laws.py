@@ -11,6 +11,7 @@ from __future__ import annotations
 from k2gen.actuator.envelope import sample_envelope
 from k2gen.campaign.corners import corner_samples
 from k2gen.campaign.runner import run_chunk
+from k2gen.controllers import qp_stage
 
 #: k2_ampc's default and the alternatives measured against it (1000 plants, seed 7)
 ALTERNATIVES = (
@@ -31,7 +32,10 @@ CMPC_ALTERNATIVES = (
     ("increment weight 3e5 (the old default)", {"r_dw": 3e5}),
     ("reference trajectory pole 0.8", {"ref_pole": 0.8}),
     ("the reference itself at every step (ref_pole 0)", {"ref_pole": 0.0}),
-    ("pressure ceiling 3 % above the reference", {"overshoot_frac": 0.03}),
+    ("pressure ceiling 4 % above the reference", {"overshoot_frac": 0.04}),
+    ("no trajectory bound (ref_rate_max_per_s 1e4)", {"ref_rate_max_per_s": 1e4}),
+    ("the default before issue 27's trajectory bound (1e4, ceiling 4 %)",
+     dict(qp_stage.LAW_BEFORE)),
     ("the same move weight at every gain (r_dw_gain_ref 0)", {"r_dw_gain_ref": 0.0}),
 )
 #: k2_alqr's default and the alternatives measured against it
@@ -88,7 +92,7 @@ def cmpc_section() -> list[str]:
         "weight are gone, and so is the input weight (`r_w`).",
         "- **A reference trajectory.** The pressure tracks `r - ref_pole^i (r - p)` over "
         "the horizon instead of `r` at every step, as the coincidence move of k2_ampc "
-        "does. The overshoot ceiling stays 4 % above `r`.",
+        "does. The overshoot ceiling is 3 % above `r` (4 % until issue 27).",
         "",
         "Its QP is now solved exactly, by dual active-set steps that end once it is solved, "
         "at most 21 (issues 15 and 28, `docs/cmpc.md`): the interior-point iterations it "
@@ -96,7 +100,12 @@ def cmpc_section() -> list[str]:
         "picked another hypothesis on a solver difference of a few mA. Its move weight is "
         "`r_dw` times `(r_dw_gain_ref / g)^2` at the valve's local gain `g` (issue 27): the "
         "single valve, with 3 to 8.5 times less gain, weighs its moves more and keeps "
-        "docs/requirements.md §9's command activity (the hydraulics section below).",
+        "docs/requirements.md §9's command activity (the hydraulics section below). The "
+        "trajectory closes an error at most `ref_rate_max_per_s` (80/s) faster than the "
+        "valve alone, except within `fold_band_bar` of a boundary where the valve model "
+        "folds (issue 27, docs/tuning.md §3): the oil line and the sensor filter of "
+        "docs/requirements.md §8 make a loop much faster than the valve ring, and the fold "
+        "needs the fast one (docs/hydraulics.md).",
         "",
         f"Alternatives, one field changed at a time ({ALT_SAMPLES} plants, seed {ALT_SEED}, "
         "and the 32 corners):",

@@ -364,6 +364,7 @@ class Prediction:
     p_bar: ca.SX       # pressure when the next move starts to act
     current_ma: ca.SX  # acting current then
     local: Local       # the selected base at that pressure
+    hypothesis: Which  # the hypothesis in use (its base, delay and lag)
 
 
 def predict(layout: Hypotheses, sel: Selection, model: Model, p_bar: ca.SX) -> Prediction:
@@ -384,7 +385,7 @@ def predict(layout: Hypotheses, sel: Selection, model: Model, p_bar: ca.SX) -> P
         else:
             p, i = select(delay_from[first - 1], p_next, p), select(delay_from[first - 1],
                                                                     i_next, i)
-    return Prediction(p, i, model.local_of(sel.now, p))
+    return Prediction(p, i, model.local_of(sel.now, p), sel.now)
 
 
 def shifted(u_past: list[ca.SX], u_now: ca.SX) -> list[ca.SX]:

@@ -39,10 +39,17 @@ def test_every_hold_is_within_the_activity_limit(prefix: str) -> None:
 
 
 def test_without_the_gain_scaled_weight_k2_cmpc_is_louder() -> None:
-    # the weight's scaling is what makes the single valve quiet: switched off, the holds
-    # on the single model exceed the limit again
-    rows = run_chunk("k2_cmpc", hold_samples(), calibration={"r_dw_gain_ref": 0.0})
-    assert not all(r["activity_ok"] for r in rows if r["base"] == "single")
+    # the weight's scaling keeps the single valve's current quiet: switched off, every
+    # single-valve hold is at least twice as loud (measured 2.2-4.6 times); with the
+    # trajectory's bound off as well (the law before issue 27), some exceed the limit
+    holds = _single_valve_holds()
+    shipped = run_chunk("k2_cmpc", holds)
+    unscaled = run_chunk("k2_cmpc", holds, calibration={"r_dw_gain_ref": 0.0})
+    assert all(loud["du_rms_ma"] >= 2.0 * quiet["du_rms_ma"]
+               for quiet, loud in zip(shipped, unscaled, strict=True))
+    neither = run_chunk("k2_cmpc", holds,
+                        calibration={"r_dw_gain_ref": 0.0, "ref_rate_max_per_s": 1e4})
+    assert len(neither) == 6 and not all(r["activity_ok"] for r in neither)
 
 
 def _single_valve_holds() -> list:
