@@ -87,7 +87,7 @@ typedef struct {
     k2_cmpc_real q_p; /* 1/bar^2, 0.0 < q_p <= 1000000000000.0: pressure tracking weight Q_p */
     k2_cmpc_real r_dw; /* 1/mA^2, 0.0 <= r_dw <= 1000000000000.0: weight of the change of the current per sample */
     k2_cmpc_real r_dw_gain_ref; /* bar/mA, 0.0 <= r_dw_gain_ref <= 1.0: the move weight is r_dw x (r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain) */
-    k2_cmpc_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: pole of the reference trajectory per sample (0: the reference itself at every step) */
+    k2_cmpc_real ref_pole; /* -, 0.0 <= ref_pole < 1.0: fastest pole of the reference trajectory per sample, and its pole near a fold of the valve model (0: the reference itself at every step) */
     k2_cmpc_real ref_rate_max_per_s; /* 1/s, 0.0 <= ref_rate_max_per_s <= 10000.0: the reference trajectory closes the error at most this much faster than the valve alone: its pole is at least the valve's local pole - Ts x this (1e4: ref_pole alone) */
     k2_cmpc_real fold_band_bar; /* bar, 0.0 <= fold_band_bar <= 1000.0: within this of a region boundary where the valve model folds, ref_pole alone (0: nowhere) */
     k2_cmpc_real rho_slack; /* 1/bar^2, 0.0 < rho_slack <= 1e+16: penalty of the output-constraint slack */

@@ -46,7 +46,7 @@ const k2_cmpc_calib k2_cmpc_calib_default = {
     80.0, /* ref_rate_max_per_s */
     3.0, /* fold_band_bar */
     10000000000.0, /* rho_slack */
-    0.03, /* overshoot_frac */
+    0.04, /* overshoot_frac */
     100.0, /* dw_max_ma */
     0.0, /* r_open_bar */
     -2.1, /* p_meas_min_bar */

@@ -46,7 +46,7 @@ const k2_cmpc_f32_calib k2_cmpc_f32_calib_default = {
     8.0e+01f, /* ref_rate_max_per_s */
     3.0e+00f, /* fold_band_bar */
     1.0e+10f, /* rho_slack */
-    3.0e-02f, /* overshoot_frac */
+    4.0e-02f, /* overshoot_frac */
     1.0e+02f, /* dw_max_ma */
     0.0e+00f, /* r_open_bar */
     -2.1e+00f, /* p_meas_min_bar */

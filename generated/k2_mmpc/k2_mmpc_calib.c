@@ -56,7 +56,7 @@ const k2_mmpc_calib k2_mmpc_calib_default = {
     80.0, /* ref_rate_max_per_s */
     3.0, /* fold_band_bar */
     10000000000.0, /* rho_slack */
-    0.03, /* overshoot_frac */
+    0.04, /* overshoot_frac */
     0.5, /* p_hyst_bar */
     0.25, /* r_hyst_bar */
     0.0, /* r_open_bar */

@@ -56,7 +56,7 @@ const k2_mmpc_f32_calib k2_mmpc_f32_calib_default = {
     8.0e+01f, /* ref_rate_max_per_s */
     3.0e+00f, /* fold_band_bar */
     1.0e+10f, /* rho_slack */
-    3.0e-02f, /* overshoot_frac */
+    4.0e-02f, /* overshoot_frac */
     5.0e-01f, /* p_hyst_bar */
     2.5e-01f, /* r_hyst_bar */
     0.0e+00f, /* r_open_bar */

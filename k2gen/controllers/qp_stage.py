@@ -72,12 +72,8 @@ GAIN_RATIO_MAX = 10.0
 REF_RATE_MAX_PER_S = 80.0
 #: how near a folding boundary of the valve model the trajectory keeps ``ref_pole``, bar
 FOLD_BAND_BAR = 3.0
-#: the soft pressure ceiling above the reference, a fraction of it: 3 %, not 4 %, since the
-#: slower trajectory (:data:`REF_RATE_MAX_PER_S`) with 4 % fails one of §7's corners (the
-#: single valve, delay 3, lag 5 ms, gain x1.3, tau x0.7 at 50 %: it settles late)
-OVERSHOOT_FRAC = 0.03
-#: the law before issue 27's bound on the trajectory, as a calibration: no bound, 4 % ceiling
-LAW_BEFORE = {"ref_rate_max_per_s": 1e4, "overshoot_frac": 0.04}
+#: the law before issue 27's bound on the trajectory, as a calibration
+LAW_BEFORE = {"ref_rate_max_per_s": 1e4}
 
 
 def law_fields() -> tuple[CalibField, ...]:
@@ -88,8 +84,9 @@ def law_fields() -> tuple[CalibField, ...]:
         f("r_dw", 1e4, 0.0, 1e12, "1/mA^2", "weight of the change of the current per sample"),
         f("r_dw_gain_ref", 2e-3, 0.0, 1.0, "bar/mA", "the move weight is r_dw x "
           "(r_dw_gain_ref / g)^2 at the valve's local gain g (0: r_dw at every gain)"),
-        f("ref_pole", 0.7, 0.0, 1.0, "-", "pole of the reference trajectory per sample "
-          "(0: the reference itself at every step)", hi_open=True),
+        f("ref_pole", 0.7, 0.0, 1.0, "-", "fastest pole of the reference trajectory per "
+          "sample, and its pole near a fold of the valve model (0: the reference itself at "
+          "every step)", hi_open=True),
         f("ref_rate_max_per_s", REF_RATE_MAX_PER_S, 0.0, 1e4, "1/s", "the reference "
           "trajectory closes the error at most this much faster than the valve alone: its "
           "pole is at least the valve's local pole - Ts x this (1e4: ref_pole alone)"),
@@ -97,7 +94,7 @@ def law_fields() -> tuple[CalibField, ...]:
           "boundary where the valve model folds, ref_pole alone (0: nowhere)"),
         f("rho_slack", 1e10, 0.0, 1e16, "1/bar^2", "penalty of the output-constraint slack",
           lo_open=True),
-        f("overshoot_frac", OVERSHOOT_FRAC, 0.0, 1.0, "-", "pressure ceiling above the reference "
+        f("overshoot_frac", 0.04, 0.0, 1.0, "-", "pressure ceiling above the reference "
           "(inside the 5 % settling band, so that riding it counts as settled)"),
         f("dw_max_ma", 100.0, 0.0, 1000.0, "mA", "slew-rate bound per sample", lo_open=True),
     )

@@ -32,9 +32,8 @@ CMPC_ALTERNATIVES = (
     ("increment weight 3e5 (the old default)", {"r_dw": 3e5}),
     ("reference trajectory pole 0.8", {"ref_pole": 0.8}),
     ("the reference itself at every step (ref_pole 0)", {"ref_pole": 0.0}),
-    ("pressure ceiling 4 % above the reference", {"overshoot_frac": 0.04}),
-    ("no trajectory bound (ref_rate_max_per_s 1e4)", {"ref_rate_max_per_s": 1e4}),
-    ("the default before issue 27's trajectory bound (1e4, ceiling 4 %)",
+    ("pressure ceiling 3 % above the reference", {"overshoot_frac": 0.03}),
+    ("no trajectory bound (ref_rate_max_per_s 1e4, the default before issue 27)",
      dict(qp_stage.LAW_BEFORE)),
     ("the same move weight at every gain (r_dw_gain_ref 0)", {"r_dw_gain_ref": 0.0}),
 )
@@ -92,7 +91,7 @@ def cmpc_section() -> list[str]:
         "weight are gone, and so is the input weight (`r_w`).",
         "- **A reference trajectory.** The pressure tracks `r - ref_pole^i (r - p)` over "
         "the horizon instead of `r` at every step, as the coincidence move of k2_ampc "
-        "does. The overshoot ceiling is 3 % above `r` (4 % until issue 27).",
+        "does. The overshoot ceiling stays 4 % above `r`.",
         "",
         "Its QP is now solved exactly, by dual active-set steps that end once it is solved, "
         "at most 21 (issues 15 and 28, `docs/cmpc.md`): the interior-point iterations it "
