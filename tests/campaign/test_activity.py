@@ -40,7 +40,7 @@ def test_every_hold_is_within_the_activity_limit(prefix: str) -> None:
 
 def test_without_the_gain_scaled_weight_k2_cmpc_is_louder() -> None:
     # the weight's scaling keeps the single valve's current quiet: switched off, every
-    # single-valve hold is at least twice as loud (measured 2.2-4.6 times); with the
+    # single-valve hold is at least twice as loud (measured 2.2-4.5 times); with the
     # trajectory's bound off as well (the law before issue 27), some exceed the limit
     holds = _single_valve_holds()
     shipped = run_chunk("k2_cmpc", holds)
