@@ -40,9 +40,9 @@ QP_NUMBERS = tuple(range(1, 11))
 RELEASE = 11
 #: what each controller schedules, with k2_cmpc's field of the same meaning: one field, so
 #: that the ten controllers' fields (read, range-checked and picked every sample) keep the
-#: step within 6.5 % of k2_cmpc's instructions: 3.8 % on x86 (docs/bench.md, asserted by
-#: tests/ecu/test_c_contract.py), 5.1 % on the Cortex-M7 and 6.49 % on the M4F
-#: (docs/ecu-report.md), the M4F one instruction within it
+#: step within 6.5 % of k2_cmpc's instructions: 3.9 % on x86 (docs/bench.md, asserted by
+#: tests/ecu/test_c_contract.py), 5.1 % on the Cortex-M7 and 6.40 % on the M4F
+#: (docs/ecu-report.md), the M4F 6 instructions within it
 TUNED = ("dw_max_ma",)
 #: k2_cmpc's law fields the ten controllers share: every one they do not tune each
 SHARED = tuple(f.name for f in qp_stage.law_fields() if f.name not in TUNED)

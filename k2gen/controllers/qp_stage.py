@@ -33,10 +33,12 @@ CLOSED_VALVE_MA = 0.5
 #: the most dual active-set steps per sample, the first of which only finds the row to
 #: add (:func:`k2gen.symbolic.dual_active_set.start`); the C ends them as soon as the QP is
 #: solved (most samples need no step after the first). On 10^4 plants of each envelope at
-#: three levels none of the campaign's closed loops (float64) needs more: 20 after the
-#: first (at 16, 2 of the hydraulic envelope's 30,000 runs do; the standard envelope needs
-#: at most 14), docs/cmpc.md. Beyond, QP_INCOMPLETE is set and the first move stays in its
-#: range
+#: three levels none of the campaign's closed loops (float64) needs more, docs/cmpc.md;
+#: before issue 27's bound on the trajectory the hydraulic envelope's needed up to 21 (at
+#: 16, 2 of its 30,000 runs were incomplete), with it none needs more than 16 there and
+#: 14 on the standard envelope (``k2gen.studies.qp_incomplete.envelope_incomplete``), so
+#: 21 keeps a margin for other calibrations. Beyond, QP_INCOMPLETE is set and the first
+#: move stays in its range
 N_ITERATIONS = 21
 #: a violation below ``tol`` counts as satisfied (scaled units: 1e-6 of U_max is 0.001 mA).
 #: float32's rounding can leave a row a few 1e-6 over its bound, step after step: on the
