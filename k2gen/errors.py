@@ -28,6 +28,14 @@ class K2GenError(ValueError):
         self.got = got
         super().__init__(f"{field} = {got!r} is invalid: allowed {allowed}")
 
+    def __reduce__(self) -> tuple[type, tuple[str, str, object]]:
+        """Pickle by the three fields (a Dask or multiprocessing worker sends it back).
+
+        Without it the default pickle would call ``__init__`` with the message alone, which
+        fails in the receiving process and loses the error.
+        """
+        return type(self), (self.field, self.allowed, self.got)
+
 
 class RefusedFitError(K2GenError):
     """A fit that ran but cannot be trusted (``k2gen identify`` exits 3, not 2).
