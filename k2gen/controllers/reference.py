@@ -58,7 +58,8 @@ class ReferenceController:
     def step(self, p_meas_bar: float, p_ref_bar: float) -> tuple[float, int]:
         """One sample: returns the command in mA and the status bits."""
         use, calib_ok, status = self._contract.read(self.calibration)
-        if not self._contract.state_ok(list(self._x)):
+        # Python floats: the same float64 sums as numpy's, without its warning on a NaN
+        if not self._contract.state_ok(self._x.tolist()):
             self._x = self._init_state(use)
             self._contract.restarted(use)
             status |= STATE_RESTARTED
