@@ -8,7 +8,9 @@ the column and the row (CSV: the line of the file; MDF4: the sample index), neve
 from __future__ import annotations
 
 import csv
+import gc
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -154,22 +156,47 @@ def _read_csv(path: Path, names: Mapping[str, str]) -> tuple[np.ndarray, ...]:
     return data[:, 0], data[:, 1], data[:, 2]
 
 
+def _open_mdf(mdf_class, path: Path):
+    """``mdf_class(path)``; a file it cannot open is one :class:`K2GenError`.
+
+    asammdf raises many types for a file that is not MDF. A truncated one also leaves a
+    half-built object whose ``__del__`` fails when it is collected ("Exception ignored in
+    ..."): that second report is dropped, the error names the file once.
+    """
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda _unraisable: None
+    try:
+        try:
+            return mdf_class(str(path))
+        except Exception as exc:
+            failure = type(exc).__name__
+        # the except clause has let go of the traceback: the half-built object goes now
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
+    raise K2GenError(path.name, "a readable ASAM MDF file", failure)
+
+
 def _read_mdf(path: Path, names: Mapping[str, str]) -> tuple[np.ndarray, ...]:
     from asammdf import MDF  # heavy import, only when an MDF file is read
 
-    try:
-        mdf = MDF(str(path))
-    except Exception as exc:  # asammdf raises many types for a file that is not MDF
-        raise K2GenError(path.name, "a readable ASAM MDF file", type(exc).__name__) from None
-    with mdf:
+    with _open_mdf(MDF, path) as mdf:
         present = set(mdf.channels_db)
 
         def signal(name: str):
+            option = next(f"--{k}" for k, v in names.items() if v == name)
+            where = f"{path.name}: {option} channel"
             if name not in present:
-                option = next(f"--{k}" for k, v in names.items() if v == name)
-                raise K2GenError(f"{path.name}: {option} channel",
-                                 f"one of {sorted(present)[:12]}", name)
-            return mdf.get(name)
+                raise K2GenError(where, f"one of {sorted(present)[:12]}", name)
+            if len(mdf.channels_db[name]) > 1:
+                raise K2GenError(where, "a name that occurs in one group of the file",
+                                 f"{name} in {len(mdf.channels_db[name])} groups")
+            found = mdf.get(name)
+            samples = np.asarray(found.samples)
+            if samples.ndim != 1 or samples.dtype.kind not in "biuf":
+                raise K2GenError(where, "numbers, one per sample",
+                                 f"{name} of {samples.dtype} {samples.shape[1:] or ''}".strip())
+            return found
 
         u, p = signal(names["input"]), signal(names["output"])
         # the time is a channel of that name, or else the master (time) channel of the input

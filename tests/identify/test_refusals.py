@@ -105,3 +105,39 @@ def test_a_refused_fit_exits_3_and_writes_nothing(tmp_path, capsys) -> None:
     assert err[0].startswith("k2gen identify: refused: region[0] time constant"), err
     assert "log a longer record" in err[0]
     assert not out.exists()
+
+
+def _mdf(path, groups) -> None:
+    """An MDF 4.10 file of ``groups``: each a dict name -> samples, on a 1 ms time base."""
+    from asammdf import MDF, Signal
+
+    mdf = MDF(version="4.10")
+    for channels in groups:
+        n = len(next(iter(channels.values())))
+        t = np.arange(n) * 1e-3
+        mdf.append([Signal(np.asarray(v), t, name=k,
+                           encoding="utf-8" if np.asarray(v).dtype.kind == "S" else None)
+                    for k, v in channels.items()])
+    mdf.save(str(path), overwrite=True)
+    mdf.close()
+
+
+@pytest.mark.parametrize("case", ["text pressure", "current in two groups", "truncated"])
+def test_an_mdf_log_identify_cannot_read_is_one_line_naming_it(case, tmp_path, capsys) -> None:
+    u = np.linspace(0.0, 900.0, 200)
+    p = np.linspace(0.0, 20.0, 200)
+    path = tmp_path / "log.mf4"
+    if case == "text pressure":
+        _mdf(path, [{"u_ma": u, "p_bar": np.array([b"ab"] * 200)}])
+    elif case == "current in two groups":
+        _mdf(path, [{"u_ma": u, "p_bar": p}, {"u_ma": u}])
+    else:
+        _mdf(path, [{"u_ma": u, "p_bar": p}])
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    assert main(["identify", str(path), "--out", str(tmp_path / "m.toml")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    expected = {"text pressure": "--output channel", "current in two groups": "--input channel",
+                "truncated": "a readable ASAM MDF file"}[case]
+    assert expected in err
+    assert not (tmp_path / "m.toml").exists()
