@@ -24,6 +24,12 @@ BUILTIN_DIR = Path(__file__).resolve().parent / "models"
 MAX_DELAY_SAMPLES = 100
 
 
+#: the ranges a valve's limits may take (exclusive below, inclusive above): wide enough for
+#: any solenoid driver, clutch and ECU task, narrow enough that every default derived from
+#: them (a slew bound per sample, a ramp per second, a lag's pole) stays a finite number
+LIMIT_RANGES = {"u_max_ma": (0.0, 1e5), "p_max_bar": (0.0, 1e4), "ts_s": (1e-6, 1.0)}
+
+
 @dataclass(frozen=True)
 class Limits:
     """Physical range of the actuator and the controller's sampling period.
@@ -44,10 +50,10 @@ class Limits:
     ts_s: float = 1e-3
 
     def __post_init__(self) -> None:
-        for name in ("u_max_ma", "p_max_bar", "ts_s"):
+        for name, (lo, hi) in LIMIT_RANGES.items():
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise K2GenError(name, "a finite number > 0", value)
+            if not lo < value <= hi:
+                raise K2GenError(name, f"{lo:g} < {name} <= {hi:g}", value)
 
 
 @dataclass(frozen=True)
@@ -78,8 +84,10 @@ class FirstOrderRegion:
     def __post_init__(self) -> None:
         if not 0.0 < self.pole < 1.0:
             raise K2GenError("pole", "0 < pole < 1", self.pole)
-        if not self.gain_bar_per_ma > 0.0:
-            raise K2GenError("gain_bar_per_ma", "> 0", self.gain_bar_per_ma)
+        # above 1 bar per mA and sample no valve is meant, and the calibration's range ends
+        if not 0.0 < self.gain_bar_per_ma <= 1.0:
+            raise K2GenError("gain_bar_per_ma", "0 < gain_bar_per_ma <= 1",
+                             self.gain_bar_per_ma)
         if not self.u_dz_ma >= 0.0:
             raise K2GenError("u_dz_ma", ">= 0", self.u_dz_ma)
 

@@ -60,6 +60,12 @@ def _doc(**edits):
     ({"r0_p_upper_bar": None}, "region[0].p_upper_bar"),
     ({"r2_p_upper_bar": 50.0}, "region[2].p_upper_bar"),
     ({"ts_s": 0.0}, "ts_s"),
+    # beyond these a derived default (a slew per sample, a ramp per second) overflowed
+    ({"ts_s": 1e-300}, "ts_s"),
+    ({"ts_s": 2.0}, "ts_s"),
+    ({"u_max_ma": 1e308}, "u_max_ma"),
+    ({"p_max_bar": 1e300}, "p_max_bar"),
+    ({"r0_gain_bar_per_ma": 1e300}, "region[0].gain_bar_per_ma"),
     ({"delay_samples": 1.5}, "delay_samples"),
     ({"lag_s": -0.001}, "lag_s"),
     ({"colour": "red"}, "colour"),
