@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from collections import deque
 from dataclasses import dataclass, field, replace
 
@@ -104,6 +105,10 @@ class Perturbations:
                 raise K2GenError(name, "-0.5 <= fraction <= 0.5", value)
         if not (isinstance(self.delay_samples, int) and 0 <= self.delay_samples <= 1000):
             raise K2GenError("delay_samples", "an integer 0..1000", self.delay_samples)
+        # numpy's generator takes any integer >= 0; a campaign's row holds a numpy integer
+        if (isinstance(self.seed, bool) or not isinstance(self.seed, numbers.Integral)
+                or not 0 <= self.seed < 2**64):
+            raise K2GenError("seed", "an integer 0 .. 2**64 - 1", self.seed)
         for name, _, _ in HYDRAULIC_LIMITS:
             check_hydraulic(name, getattr(self, name))
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from k2gen.actuator.envelope import ENVELOPES, sample_slice
 from k2gen.campaign.cluster import dask_client, run_all
 from k2gen.campaign.engine import DEFAULT_ENGINE, LEVELS, check_engine, run_chunk
-from k2gen.campaign.store import RESULTS, chunk_path, merge, run_key, write_chunk
+from k2gen.campaign.store import RESULTS, chunk_done, chunk_path, merge, run_key, write_chunk
 from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError
 from k2gen.native.batch import build_batch
@@ -199,7 +199,7 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
                                engine)
             for index in range(n_chunks):
                 paths.append(chunk_path(out_dir, prefix, key, index))
-                if paths[-1].exists():
+                if chunk_done(paths[-1]):
                     reused += 1
                 else:
                     jobs.append((prefix, n_samples, seed, index, chunk_samples,

@@ -50,6 +50,21 @@ def write_chunk(path: Path, rows: list[dict]) -> Path:
     return path
 
 
+def chunk_done(path: Path) -> bool:
+    """Whether the chunk at ``path`` is on disk and reads as Parquet.
+
+    Chunks are written whole (:func:`write_chunk`); one damaged since (a copy cut short, a
+    disk error) is computed again rather than failing the merge.
+    """
+    if not path.is_file():
+        return False
+    try:
+        pq.read_metadata(path)
+    except (OSError, pa.ArrowException):
+        return False
+    return True
+
+
 def _chunk_order(path: Path) -> tuple[str, int]:
     # <prefix>_<key>_<index>: the key and the index have no underscore, the prefix may
     prefix, _, index = path.stem.rsplit("_", 2)

@@ -73,6 +73,13 @@ def int_in(lo: int, hi: int) -> Callable[[str], int]:
     return check
 
 
+def nonempty(text: str) -> str:
+    """A path or a name as typed, refused when empty (``--out ''`` wrote into the folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a non-empty path or name")
+    return text
+
+
 def input_file(text: str) -> str:
     """An existing, readable, non-empty regular file (its content is checked by its reader)."""
     path = Path(text)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from k2gen.controllers import get_spec
 from k2gen.errors import K2GenError
-from k2gen.native.build import GENERATED_DIR, build_shared
+from k2gen.native.build import GENERATED_DIR, build_dir_for, build_shared
 
 if TYPE_CHECKING:  # the spec needs CasADi: not imported before the arguments are checked
     from k2gen.controllers.spec import ControllerSpec
@@ -144,21 +144,28 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
 def _cmd_codegen_check(args: argparse.Namespace) -> int:
     from k2gen.codegen.write import all_files, diff_dirs, write_tree
 
+    if not Path(args.out).is_dir():  # nothing to compare: a usage error, not a stale tree
+        raise K2GenError("--out", "a folder written by k2gen codegen", args.out)
     files = all_files(args.controllers)
     with tempfile.TemporaryDirectory() as tmp:
         write_tree(Path(tmp), files)
         differing = diff_dirs(Path(tmp), Path(args.out))
     if differing:
-        print("k2gen: generated/ differs from a fresh codegen in: " + ", ".join(differing),
+        print(f"k2gen: {args.out} differs from a fresh codegen in: " + ", ".join(differing),
               file=sys.stderr)
         return 1
-    print(f"k2gen: generated/ is up to date ({len(files)} files)")
+    print(f"k2gen: {args.out} is up to date ({len(files)} files)")
     return 0
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    for prefix in args.controllers:
-        print(f"k2gen: built {build_shared(prefix, Path(args.generated))}")
+    generated = Path(args.generated)
+    for prefix in args.controllers:  # another folder than generated/ builds beside it
+        try:
+            built = build_shared(prefix, generated, build_dir_for(generated))
+        except K2GenError as exc:  # a folder without the sources, or sources that fail
+            raise K2GenError(f"--generated {exc.field}", exc.allowed, exc.got) from None
+        print(f"k2gen: built {built}")
     return 0
 
 
@@ -218,13 +225,13 @@ def _cmd_sil(args: argparse.Namespace) -> int:
         from k2gen.actuator.model import read_model_file
 
         model = read_model_file(args.model)
-    if args.plant:  # checked before anything is generated
+    if args.plant is not None:  # checked before anything is generated ('{}' too)
         plants = (_plant_case(args.plant, model),)
     specs = {}
     if args.model:
         args.controllers = _for_the_valve(args.model, args.controllers, args.all_controllers)
         generated, model_plants = generated_for_model(args.model, args.controllers)
-        plants = plants if args.plant else model_plants
+        plants = plants if args.plant is not None else model_plants
     for prefix in args.controllers:  # every calibration checked before the first run
         specs[prefix] = generated.specs.get(prefix) or get_spec(prefix)
         _parse_calibration(specs[prefix], args.calib, args.calib_file)

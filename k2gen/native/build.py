@@ -158,7 +158,7 @@ def build_dir_for(generated_dir: Path) -> Path:
     ``build/`` for the built-in ``generated/``; beside any other (a ``--model`` folder), so
     that its libraries never replace the built-in ones.
     """
-    return (BUILD_DIR if generated_dir == GENERATED_DIR
+    return (BUILD_DIR if generated_dir.resolve() == GENERATED_DIR.resolve()
             else generated_dir.parent / f"{generated_dir.name}-build")
 
 
@@ -178,6 +178,11 @@ def build_shared(prefix: str, generated_dir: Path = GENERATED_DIR,
     tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
     cmd = [compiler(), *COMMON_FLAGS, *WARNING_FLAGS, *SHARED_FLAGS,
            *map(str, sources), "-o", str(tmp), "-lm"]
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:  # an edited or foreign source: the compiler's first error
+        tmp.unlink(missing_ok=True)
+        errors = [ln for ln in done.stderr.splitlines() if "error" in ln]
+        raise K2GenError(f"{generated_dir / prefix}", f"C sources {compiler()} compiles",
+                         (errors or done.stderr.splitlines() or ["no output"])[0])
     os.replace(tmp, out)
     return out

@@ -86,7 +86,7 @@ def controllers_table(root: Path = Path(".")) -> str:
     return "\n".join(lines)
 
 
-def with_table(readme: str, table: str) -> str:
+def with_table(readme: str, table: str, name: str = "README.md") -> str:
     """``readme`` with the text between its marker lines replaced by ``table``.
 
     Raises
@@ -96,7 +96,7 @@ def with_table(readme: str, table: str) -> str:
 
     """
     if BEGIN not in readme or END not in readme or readme.index(BEGIN) > readme.index(END):
-        raise K2GenError("README.md", f"the marker lines {BEGIN} and {END}, in that order",
+        raise K2GenError(name, f"the marker lines {BEGIN} and {END}, in that order",
                          "missing")
     head, rest = readme.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
@@ -106,6 +106,10 @@ def with_table(readme: str, table: str) -> str:
 def write_readme_table(readme_path: Path = Path("README.md")) -> str:
     """Rewrite the controllers table of ``readme_path`` from the catalogue and the pages."""
     root = readme_path.resolve().parent
-    text = with_table(readme_path.read_text(encoding="utf-8"), controllers_table(root))
+    try:
+        readme = readme_path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise K2GenError(str(readme_path), "a UTF-8 text file", "other bytes") from None
+    text = with_table(readme, controllers_table(root), str(readme_path))
     readme_path.write_text(text, encoding="utf-8")
     return text

@@ -68,6 +68,8 @@ def test_an_interrupted_campaign_resumes_from_the_chunks_on_disk(two_workers, tm
         dst.parent.mkdir(parents=True, exist_ok=True)
         dst.write_bytes(src.read_bytes())
     stamp = {i: os.stat(chunk_path(out, "k2_ampc", key, i)).st_mtime_ns for i in (0, 2)}
+    # and the third damaged since: it is computed again (an ArrowInvalid traceback before)
+    chunk_path(out, "k2_ampc", key, 1).write_text("not parquet\n")
     result = run_campaign(["k2_ampc"], N, SEED, out, workers=1, chunk_samples=32,
                           progress=False)
     assert (result.computed_chunks, result.reused_chunks) == (1, 2)

@@ -19,6 +19,16 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     (("sil", "--controllers", "k2_ampc", "--calib", "gamma"), "--calib"),
     (("sil", "--calib", "gamma=0.1"), "--controllers"),
     (("frobnicate",), "invalid choice"),
+    # each of these wrote into the current folder, ran everything or raised a traceback
+    (("codegen", "--out", ""), "--out"),
+    (("sil", "--controllers", "k2_ampc", "--out", ""), "--out"),
+    (("sil", "--controllers", "k2_ampc", "--plant", "{}"), "--plant"),
+    (("sil", "--controllers", "k2_ampc", "--plant", '{"base": "single", "pert": {"seed": -1}}'),
+     "--plant seed"),
+    (("sil", "--controllers", "k2_ampc", "--plant", '{"base": "single", "pert": {"seed": "x"}}'),
+     "--plant seed"),
+    (("codegen-check", "--out", "no/such/folder"), "--out"),
+    (("build", "--generated", "no/such/folder", "--controllers", "k2_ampc"), "--generated"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
     res = _run(*args)
@@ -46,3 +56,20 @@ def test_codegen_check_fails_on_a_changed_byte(tmp_path) -> None:
     header = tmp_path / "k2_ampc" / "k2_ampc.h"
     header.write_text(header.read_text() + " ")
     assert main(["codegen-check", "--out", str(tmp_path)]) == 1
+
+
+def test_sources_the_compiler_refuses_and_a_readme_not_utf8_are_one_line(tmp_path,
+                                                                          capsys) -> None:
+    (tmp_path / "gen" / "k2_ampc").mkdir(parents=True)
+    (tmp_path / "gen" / "k2_ampc" / "k2_ampc.c").write_text("this is not C\n")
+    assert main(["build", "--generated", str(tmp_path / "gen"), "--controllers", "k2_ampc"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--generated" in err[0] and "error" in err[0]
+    # another folder than generated/ builds beside itself, never into build/
+    assert not list((tmp_path / "gen-build").rglob("*.so"))
+    readme = tmp_path / "README.md"
+    readme.write_bytes(b"\xff\xfe not utf-8")
+    assert main(["readme", "--out", str(readme)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(readme) in err[0]
+    assert readme.read_bytes() == b"\xff\xfe not utf-8"
