@@ -249,6 +249,9 @@ def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> Hammers
         fit = doc.get("fit", {})
         if not isinstance(fit, Mapping):
             raise K2GenError("fit", "a table of numbers", fit)
+        for key, value in fit.items():  # identify's figures, read back by the reports
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise K2GenError(f"fit.{key}", "a number", value)
         hyd = doc.get("hydraulics", {})
         if not isinstance(hyd, Mapping):
             raise K2GenError("hydraulics", f"a table of {list(MODEL_FILE_KEYS)}", hyd)

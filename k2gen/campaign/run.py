@@ -11,6 +11,7 @@ from pathlib import Path
 from k2gen.actuator.envelope import ENVELOPES, sample_slice
 from k2gen.campaign.cluster import dask_client, run_all
 from k2gen.campaign.engine import DEFAULT_ENGINE, LEVELS, check_engine, run_chunk
+from k2gen.campaign.soak import SOAK_MAX_S
 from k2gen.campaign.store import RESULTS, chunk_done, chunk_path, merge, run_key, write_chunk
 from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError
@@ -165,8 +166,8 @@ def validate(prefixes: list[str], n_samples: int, model_path: str | None,
         raise K2GenError("--samples", "an integer > 0", n_samples)
     if envelope not in ENVELOPES:
         raise K2GenError("--envelope", f"one of {sorted(ENVELOPES)}", envelope)
-    if not (soak_s >= 0.0 and soak_s < float("inf")):
-        raise K2GenError("--soak-s", "a duration >= 0 s", soak_s)
+    if not 0.0 <= soak_s <= SOAK_MAX_S:
+        raise K2GenError("--soak-s", f"0 <= duration <= {SOAK_MAX_S:g} s", soak_s)
     for prefix in prefixes:
         get_spec(prefix)
     if model_path is not None:

@@ -61,6 +61,9 @@ def _cmd_identify(args: argparse.Namespace) -> int:
     bands = _parse_bands(args.bands)
     from k2gen.actuator.model import MODEL_NAME, MODEL_NAME_ALLOWED
 
+    for log in (args.log, args.validate):  # a model written over its own log loses the log
+        if log is not None and Path(args.out).resolve() == Path(log).resolve():
+            raise K2GenError("--out", "another file than the logs read", args.out)
     name = args.name or Path(args.out).stem
     if not MODEL_NAME.fullmatch(name):
         raise K2GenError("--name" if args.name else "--name (default: the --out file's stem)",

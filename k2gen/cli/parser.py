@@ -11,6 +11,7 @@ import sys
 
 from k2gen.actuator.envelope import ENVELOPES
 from k2gen.campaign.engine import DEFAULT_ENGINE, ENGINES
+from k2gen.campaign.soak import SOAK_MAX_S
 from k2gen.cli import checks
 from k2gen.cli.commands import (
     DOC_PAGES,
@@ -234,7 +235,7 @@ def _add_campaign(sub) -> None:
                         "LocalCluster on this machine)")
     p.add_argument("--workers", type=checks.int_in(1, 1024), default=None, metavar="N",
                    help="local worker processes (default: one per core)")
-    p.add_argument("--soak-s", type=checks.nonnegative_float, default=0.0, metavar="S",
+    p.add_argument("--soak-s", type=checks.float_in(0.0, SOAK_MAX_S), default=0.0, metavar="S",
                    help="also this much simulated operation per controller, 1 %% hostile")
     p.add_argument("--engine", default=DEFAULT_ENGINE, choices=sorted(ENGINES),
                    help="what runs a chunk: numpy (numpy plant) or c (controller, plant and "

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from k2gen.actuator.model import LIMIT_RANGES
 from k2gen.errors import K2GenError
 
 #: the largest deviation of one sampling interval from the log's period, as a fraction
@@ -78,6 +79,13 @@ def validate_log(source: str, t_s: np.ndarray, u_ma: np.ndarray, p_bar: np.ndarr
     """
     for key, values in (("time", t_s), ("input", u_ma), ("output", p_bar)):
         _check_finite(source, names[key], values, row_of)
+    # beyond any valve a model file takes (LIMIT_RANGES): a misread cell, refused by its
+    # row before the fit's sums overflow on it
+    p_limit = LIMIT_RANGES["p_max_bar"][1]
+    wild = np.flatnonzero(np.abs(p_bar) > p_limit)
+    if wild.size:
+        raise K2GenError(f"{source}: {names['output']} at {row_of(int(wild[0]))}",
+                         f"|pressure| <= {p_limit:g} bar", float(p_bar[wild[0]]))
     if len(t_s) < 3:
         raise K2GenError(f"{source}: samples", "at least 3", len(t_s))
     dt = np.diff(t_s)
@@ -127,7 +135,8 @@ def full_scale_tolerance(values: np.ndarray, full_scale: float) -> float:
 
 def _read_csv(path: Path, names: Mapping[str, str]) -> tuple[np.ndarray, ...]:
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
+        # utf-8-sig: a spreadsheet's UTF-8 export starts with a byte-order mark
+        with open(path, newline="", encoding="utf-8-sig") as fh:
             rows = list(csv.reader(fh))
     except UnicodeDecodeError as exc:
         raise K2GenError(path.name, "a UTF-8 text CSV (save it as UTF-8, not UTF-16 or "

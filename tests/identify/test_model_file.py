@@ -66,6 +66,7 @@ def _doc(**edits):
     ({"u_max_ma": 1e308}, "u_max_ma"),
     ({"p_max_bar": 1e300}, "p_max_bar"),
     ({"r0_gain_bar_per_ma": 1e300}, "region[0].gain_bar_per_ma"),
+    ({"fit": {"identification_nrmse_pct": "abc"}}, "fit.identification_nrmse_pct"),
     ({"delay_samples": 1.5}, "delay_samples"),
     ({"lag_s": -0.001}, "lag_s"),
     ({"colour": "red"}, "colour"),

@@ -13,7 +13,7 @@ from k2gen.cli import main
 from k2gen.errors import K2GenError, RefusedFitError
 from k2gen.identify.admissible import check_fit, excitation_of
 from k2gen.identify.excitation import plant_log
-from k2gen.identify.logs import log_from_arrays, noise_sigma, write_csv
+from k2gen.identify.logs import log_from_arrays, noise_sigma, read_log, write_csv
 from tests.identify.conftest import BENCH, excitation, write_log
 
 
@@ -141,3 +141,33 @@ def test_an_mdf_log_identify_cannot_read_is_one_line_naming_it(case, tmp_path, c
                 "truncated": "a readable ASAM MDF file"}[case]
     assert expected in err
     assert not (tmp_path / "m.toml").exists()
+
+
+def test_a_csv_with_a_byte_order_mark_reads_as_without(tmp_path) -> None:
+    t = np.arange(10) * 1e-3
+    columns = {"t_s": t, "u_ma": np.full(10, 500.0), "p_bar": np.linspace(0.0, 5.0, 10)}
+    plain = write_csv(tmp_path / "plain.csv", columns)
+    marked = tmp_path / "marked.csv"  # as a spreadsheet's UTF-8 export writes it
+    marked.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    a, b = read_log(plain), read_log(marked)
+    assert np.array_equal(a.p_bar, b.p_bar) and np.array_equal(a.t_s, b.t_s)
+
+
+def test_a_wild_pressure_cell_is_refused_by_its_line(tmp_path) -> None:
+    p = np.linspace(0.0, 5.0, 10)
+    p[4] = 1e308  # finite, but the fit's sums overflowed on it and --p-max was suggested so
+    path = write_csv(tmp_path / "log.csv", {"t_s": np.arange(10) * 1e-3,
+                                            "u_ma": np.full(10, 500.0), "p_bar": p})
+    with pytest.raises(K2GenError) as exc:
+        read_log(path)
+    assert exc.value.field == "log.csv: p_bar at line 6"
+
+
+def test_a_model_written_over_its_own_log_is_refused(tmp_path, capsys) -> None:
+    path = write_csv(tmp_path / "log.csv", {"t_s": np.arange(10) * 1e-3,
+                                            "u_ma": np.full(10, 500.0),
+                                            "p_bar": np.linspace(0.0, 5.0, 10)})
+    before = path.read_bytes()
+    assert main(["identify", str(path), "--out", str(path)]) == 2
+    assert "--out" in capsys.readouterr().err
+    assert path.read_bytes() == before

@@ -28,6 +28,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     (("sil", "--controllers", "k2_ampc", "--plant", '{"base": "single", "pert": {"seed": "x"}}'),
      "--plant seed"),
     (("codegen-check", "--out", "no/such/folder"), "--out"),
+    (("campaign", "--soak-s", "1e12"), "--soak-s"),
     (("build", "--generated", "no/such/folder", "--controllers", "k2_ampc"), "--generated"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
