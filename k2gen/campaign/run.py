@@ -190,7 +190,6 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
     n_chunks = -(-n_samples // chunk_samples)
     # the cluster first: an unreachable scheduler is refused before any work
     with dask_client(scheduler, workers) as client:
-        out_dir.mkdir(parents=True, exist_ok=True)
         jobs, reused, paths = [], 0, []
         for prefix in prefixes:
             # once, here: workers of a local cluster then only load it
@@ -205,6 +204,8 @@ def run_campaign(prefixes: list[str], n_samples: int, seed: int, out_dir: Path,
                 else:
                     jobs.append((prefix, n_samples, seed, index, chunk_samples,
                                  str(out_dir), model_path, key, envelope, engine))
+        # made once every controller is generated for the valve: a refused one leaves none
+        out_dir.mkdir(parents=True, exist_ok=True)
         # every worker loads its controllers before the clock of the chunks starts
         client.run(warm_worker, sorted({job[0] for job in jobs}), model_path)
         t0 = time.perf_counter()

@@ -80,6 +80,38 @@ def nonempty(text: str) -> str:
     return text
 
 
+def _first_existing(path: Path) -> Path:
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def output_file(text: str) -> str:
+    """A file to write: its folder exists and it is no folder itself.
+
+    Checked when the command line is read, so that a page that takes minutes is not
+    computed for a path it cannot be written to.
+    """
+    path = Path(nonempty(text))
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder: allowed a file to write")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a file in an "
+                                         f"existing folder ({str(folder)!r} is not one)")
+    return text
+
+
+def output_dir(text: str) -> str:
+    """A folder to write into (made if missing): no file in its place or above it."""
+    path = Path(nonempty(text))
+    found = _first_existing(path)
+    if found.exists() and not found.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a folder "
+                                         f"({str(found)!r} is a file)")
+    return text
+
+
 def input_file(text: str) -> str:
     """An existing, readable, non-empty regular file (its content is checked by its reader)."""
     path = Path(text)

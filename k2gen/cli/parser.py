@@ -124,9 +124,9 @@ def _add_identify(sub) -> None:
                    help="identification log, .csv (UTF-8, a header row) or .mf4")
     p.add_argument("--validate", default=None, metavar="LOG", type=checks.input_file,
                    help="validation log, the same form (default: judge on the log itself)")
-    p.add_argument("--out", type=checks.nonempty, required=True, metavar="TOML",
+    p.add_argument("--out", type=checks.output_file, required=True, metavar="TOML",
                    help="model file to write")
-    p.add_argument("--report", type=checks.nonempty, default=None, metavar="DIR",
+    p.add_argument("--report", type=checks.output_dir, default=None, metavar="DIR",
                    help="write report.md and plots into DIR (default: no report)")
     p.add_argument("--regions", type=checks.int_in(1, 6), default=None, metavar="N",
                    help="pressure regions, boundaries chosen by fit; not with --bands "
@@ -159,7 +159,7 @@ def _add_pipeline(sub) -> None:
     names = catalogue.prefixes()
     p = sub.add_parser("codegen", help="generate the C of every controller")
     _with_controllers(p, names, "controllers to generate")
-    p.add_argument("--out", type=checks.nonempty, default=str(GENERATED_DIR), metavar="DIR",
+    p.add_argument("--out", type=checks.output_dir, default=str(GENERATED_DIR), metavar="DIR",
                    help="folder to write (with --model: another folder than this default)")
     p.add_argument("--model", default=None, metavar="TOML", type=checks.input_file,
                    help="generate for this actuator model file (docs/model-file.md §1) "
@@ -192,7 +192,7 @@ def _add_pipeline(sub) -> None:
              if c.real != "double"}
     _with_controllers(p, doubles, "controllers (a float32 name stands for its float64 "
                       "controller); each runs with its float32 twin", aliases=twins)
-    p.add_argument("--out", type=checks.nonempty, default=None, metavar="DIR",
+    p.add_argument("--out", type=checks.output_dir, default=None, metavar="DIR",
                    help="folder of the reports and plots (default: out/sil, or "
                         "out/sil/<model file stem> with --model)")
     p.add_argument("--calib", action="append", default=[], metavar="FIELD=NUMBER",
@@ -203,7 +203,7 @@ def _add_pipeline(sub) -> None:
     p.add_argument("--model", default=None, metavar="TOML", type=checks.input_file,
                    help="plant and controllers for this actuator model file "
                         "(default: the built-in models)")
-    p.add_argument("--mdf", type=checks.nonempty, default=None, metavar="DIR",
+    p.add_argument("--mdf", type=checks.output_dir, default=None, metavar="DIR",
                    help="also write every run as MDF4, channels named as in the A2L "
                         "(default: none)")
     p.add_argument("--plant", default=None, metavar="JSON", type=checks.json_object,
@@ -223,7 +223,7 @@ def _add_campaign(sub) -> None:
                    help="seed of the envelope's sampling")
     p.add_argument("--envelope", default="standard", choices=sorted(ENVELOPES),
                    help="standard: §7; hydraulics: §8's effects with 7's")
-    p.add_argument("--out", type=checks.nonempty, default="out/campaign", metavar="DIR",
+    p.add_argument("--out", type=checks.output_dir, default="out/campaign", metavar="DIR",
                    help="folder of the results, summary.md and maps")
     p.add_argument("--model", default=None, metavar="TOML", type=checks.input_file,
                    help="draw the envelope around this model file (default: the built-in "
@@ -248,28 +248,28 @@ def _add_studies(sub) -> None:
     """Ecu and the commands that write a page of docs/."""
     p = sub.add_parser("ecu", help="strict and cross builds, PIL on QEMU, MISRA, A2L, budgets")
     _with_controllers(p, catalogue.prefixes(), "controllers to check")
-    p.add_argument("--out", type=checks.nonempty, default="docs/ecu-report.md", metavar="MD",
+    p.add_argument("--out", type=checks.output_file, default="docs/ecu-report.md", metavar="MD",
                    help="report to write")
     p.set_defaults(func=_cmd_ecu)
 
     p = sub.add_parser("study", help="the estimator study, written to docs/estimators.md")
-    p.add_argument("--out", type=checks.nonempty, default="docs/estimators.md", metavar="MD",
+    p.add_argument("--out", type=checks.output_file, default="docs/estimators.md", metavar="MD",
                    help="page to write")
-    p.add_argument("--img", type=checks.nonempty, default="docs/img", metavar="DIR",
+    p.add_argument("--img", type=checks.output_dir, default="docs/img", metavar="DIR",
                    help="folder of the plots")
     p.set_defaults(func=_cmd_study)
 
     for command, (text, _, page, with_img) in DOC_PAGES.items():
         p = sub.add_parser(command, help=f"{text}: writes {page}")
-        p.add_argument("--out", type=checks.nonempty, default=page, metavar="MD",
+        p.add_argument("--out", type=checks.output_file, default=page, metavar="MD",
                        help="page to write")
         if with_img:
-            p.add_argument("--img", type=checks.nonempty, default="docs/img", metavar="DIR",
+            p.add_argument("--img", type=checks.output_dir, default="docs/img", metavar="DIR",
                            help="folder of the plots")
         p.set_defaults(func=_cmd_doc_page)
 
     p = sub.add_parser("qp-bench", help="k2_cmpc against OSQP's generated code and DAQP")
-    p.add_argument("--out", type=checks.nonempty, default="docs/qp-bench.md", metavar="MD",
+    p.add_argument("--out", type=checks.output_file, default="docs/qp-bench.md", metavar="MD",
                    help="page to write")
     p.set_defaults(func=_cmd_qp_bench)
 
@@ -280,6 +280,6 @@ def _add_studies(sub) -> None:
     p.set_defaults(func=_cmd_readme)
 
     p = sub.add_parser("bench", help="instructions per step under callgrind, against baseline")
-    p.add_argument("--out", type=checks.nonempty, default="docs/bench.md", metavar="MD",
+    p.add_argument("--out", type=checks.output_file, default="docs/bench.md", metavar="MD",
                    help="page to write")
     p.set_defaults(func=_cmd_bench)

@@ -29,6 +29,11 @@ def _run(*args: str) -> subprocess.CompletedProcess:
      "--plant seed"),
     (("codegen-check", "--out", "no/such/folder"), "--out"),
     (("campaign", "--soak-s", "1e12"), "--soak-s"),
+    # output paths are checked before minutes of work, not after
+    (("cmpc-validation", "--out", "no/such/folder/cmpc.md"), "--out"),
+    (("mmpc", "--img", "pyproject.toml"), "--img"),
+    (("identify", "README.md", "--out", "docs"), "--out"),
+    (("campaign", "--out", "pyproject.toml/x"), "--out"),
     (("build", "--generated", "no/such/folder", "--controllers", "k2_ampc"), "--generated"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
@@ -74,3 +79,15 @@ def test_sources_the_compiler_refuses_and_a_readme_not_utf8_are_one_line(tmp_pat
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(readme) in err[0]
     assert readme.read_bytes() == b"\xff\xfe not utf-8"
+
+
+def test_a_campaign_refused_for_the_valve_leaves_no_folder(tmp_path, capsys) -> None:
+    from k2gen.actuator.model import SINGLE_MODEL
+    from k2gen.actuator.model_file import write_model_file
+
+    model = write_model_file(SINGLE_MODEL, tmp_path / "one_region.toml")
+    out = tmp_path / "campaign"
+    assert main(["campaign", "--controllers", "k2_mmpc", "--model", str(model), "--samples",
+                 "2", "--workers", "1", "--quiet", "--out", str(out)]) == 2
+    assert "k2_mmpc" in capsys.readouterr().err
+    assert not out.exists()
