@@ -169,9 +169,21 @@ def test_the_soak_with_hostile_samples_keeps_every_command_safe(prefix: str) -> 
 
 
 def test_soak_through_the_cli(tmp_path, capsys) -> None:
+    import socket
+    import warnings
+
     out = tmp_path / "c"
-    assert main(["campaign", "--controllers", "k2_ampc", "--samples", "16", "--workers", "1",
-                 "--soak-s", "30", "--quiet", "--out", str(out)]) == 0
+    taken = socket.socket()
+    try:  # Dask's default dashboard port in use, as by another cluster: no warning for it
+        taken.bind(("", 8787))
+        taken.listen()
+    except OSError:
+        pass  # in use already
+    with taken, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["campaign", "--controllers", "k2_ampc", "--samples", "16", "--workers",
+                     "1", "--soak-s", "30", "--quiet", "--out", str(out)]) == 0
+    assert not [w for w in caught if "already in use" in str(w.message)]
     summary = (out / "summary.md").read_text()
     assert "## Soak" in summary and "| k2_ampc | 0.01 |" in summary
     assert (out / "k2_ampc_maps.png").stat().st_size > 10_000
