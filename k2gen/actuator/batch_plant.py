@@ -33,6 +33,10 @@ NOISE_BLOCK = 4096
 NOISE_SOURCES = ("generator", "counter")
 
 
+#: where a :class:`BatchPlant` may measure the pressure (its ``sensor_at``)
+SENSOR_POINTS = ("clutch", "valve")
+
+
 class BatchPlant:
     """``len(plants)`` Hammerstein plants with perturbations, stepped together.
 
@@ -42,16 +46,25 @@ class BatchPlant:
         One entry per instance. All must share ``ts_s`` and ``u_max_ma``.
     noise : str
         One of :data:`NOISE_SOURCES`.
+    sensor_at : str
+        One of :data:`SENSOR_POINTS`: where the pressure is measured. ``"clutch"`` is
+        docs/requirements.md §8's chain (after the line); ``"valve"`` measures the valve's
+        own pressure ahead of the line, through the same filter, noise and quantization,
+        for a study of what the measurement's path costs the loop. The clutch pressure
+        :attr:`p_bar` is the one the criterion judges either way.
 
     """
 
     def __init__(self, plants: Sequence[tuple[HammersteinModel, Perturbations]],
-                 noise: str = "generator") -> None:
+                 noise: str = "generator", sensor_at: str = "clutch") -> None:
         if not plants:
             raise K2GenError("plants", "at least one", 0)
         if noise not in NOISE_SOURCES:
             raise K2GenError("noise", f"one of {NOISE_SOURCES}", noise)
+        if sensor_at not in SENSOR_POINTS:
+            raise K2GenError("sensor_at", f"one of {SENSOR_POINTS}", sensor_at)
         self.noise = noise
+        self.sensor_at = sensor_at
         self.models = [m for m, _ in plants]
         self.perts = [with_model_hydraulics(m, p) for m, p in plants]
         limits = {(m.limits.ts_s, m.limits.u_max_ma) for m in self.models}
@@ -146,11 +159,15 @@ class BatchPlant:
                                     np.zeros(NOISE_BLOCK)
                                     for rng, s in zip(self._rngs, self._sigma, strict=True)])
         self._draws += 1
-        p_true = np.where(self._filter_on, self.p_sensor_bar, self.p_bar)
+        p_true = np.where(self._filter_on, self.p_sensor_bar, self._sensed())
         p = np.where(self._sigma != 0.0, p_true + self._sigma * self._noise[:, j], p_true)
         with np.errstate(divide="ignore", invalid="ignore"):
             quantized = self._quant * np.round(p / self._quant)
         return np.where(self._quant != 0.0, quantized, p)
+
+    def _sensed(self) -> np.ndarray:
+        """The pressure at the sensor's place (:data:`SENSOR_POINTS`), before its filter."""
+        return self.p_valve_bar if self.sensor_at == "valve" else self.p_bar
 
     def _pole_gain_dz(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._drifting:
@@ -215,7 +232,8 @@ class BatchPlant:
                                  0.0)
         fp = self._filter_pole
         self.p_sensor_bar = np.where(self._filter_on,
-                                     fp * self.p_sensor_bar + (1.0 - fp) * self.p_bar, 0.0)
+                                     fp * self.p_sensor_bar + (1.0 - fp) * self._sensed(),
+                                     0.0)
         self._k += 1
 
     def constants(self) -> dict[str, np.ndarray]:

@@ -37,7 +37,8 @@ from k2gen.sil.suite import Generated
 
 def run_chunk(prefix: str, samples: list[EnvelopeSample],
               levels: tuple[float, ...] = LEVELS, generated: Generated | None = None,
-              calibration: Mapping[str, float] | None = None) -> list[dict]:
+              calibration: Mapping[str, float] | None = None,
+              sensor_at: str = "clutch") -> list[dict]:
     """One row per sample and level: every plant parameter, the metrics and the verdicts.
 
     ``passed`` is docs/requirements.md §7's criterion (settling and steady error outside the 150 ms
@@ -47,7 +48,9 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
     The rows depend on the samples alone (each plant has its own noise seed, each
     controller instance its own state), never on how samples were grouped into chunks.
     ``generated`` says where the controllers come from (a ``--model`` folder);
-    ``calibration`` overrides default fields in every instance (a tuning study).
+    ``calibration`` overrides default fields in every instance (a tuning study);
+    ``sensor_at`` is where the plants measure the pressure (:class:`BatchPlant`'s; the
+    criterion judges the clutch pressure either way).
     """
     if not samples:
         return []
@@ -60,7 +63,7 @@ def run_chunk(prefix: str, samples: list[EnvelopeSample],
     rows = []
     for j, level in enumerate(levels):
         sc = step(level, limits, hold_s=RUN_S)
-        plant = BatchPlant([(s.model, s.pert) for s in samples])
+        plant = BatchPlant([(s.model, s.pert) for s in samples], sensor_at=sensor_at)
         ctrl.reset()
         p = np.empty((len(sc.r_bar), len(samples)))
         u_all = np.empty_like(p)

@@ -23,7 +23,14 @@ from k2gen.controllers import catalogue
 from k2gen.sil.metrics import du_limit_ma
 from k2gen.studies import hydraulics_alternatives
 from k2gen.studies.hydraulics_alternatives import alternatives_lines, hydraulics_criterion
-from k2gen.studies.hydraulics_effects import effect_lines, effect_summary, measure_effects
+from k2gen.studies.hydraulics_effects import (
+    SENSOR_VARIANTS,
+    effect_lines,
+    effect_summary,
+    measure_effects,
+    measure_sensor,
+    sensor_summary,
+)
 from k2gen.studies.hydraulics_fold import (
     fold_lines,
     fold_sentences,
@@ -123,8 +130,9 @@ def hydraulics_markdown() -> str:
     """The page: what the shipped controllers do on §8's plants and holds."""
     runs = measure()
     effect_n, effect_seed = hydraulics_alternatives.SAMPLES, hydraulics_alternatives.SEED
-    effects = measure_effects(tuple(runs["hydraulics"]),
-                              sample_envelope(effect_n, effect_seed, envelope="hydraulics"))
+    effect_samples = sample_envelope(effect_n, effect_seed, envelope="hydraulics")
+    effects = measure_effects(tuple(runs["hydraulics"]), effect_samples)
+    sensor = measure_sensor(tuple(runs["hydraulics"]), effect_samples)
     lines = [
         "# The clutch's own hydraulics and the command activity: where the controllers are",
         "",
@@ -207,6 +215,21 @@ def hydraulics_markdown() -> str:
         "leak* and passes with it: that column can be below *every effect*.",
         "",
         *effect_lines(effects),
+        "",
+        "## Where the pressure is measured",
+        "",
+        "§8's chain measures the clutch's pressure: after the line, through the sensor "
+        "filter. The loop then closes through the line's resonance and the filter's lag, "
+        "neither of which any controller's model carries. The same draw again, with the "
+        "sensor elsewhere (`k2gen.studies.hydraulics_effects.SENSOR_VARIANTS`): *at the "
+        "valve* measures the valve's own pressure ahead of the line, through the same "
+        "filter, noise and quantization; *no filter* turns the sensor filter off. The "
+        "criterion judges the clutch's pressure in every column, every effect on. "
+        + sensor_summary(sensor) + " No controller changed between the columns: where a "
+        "design can put the sensor in the valve block and keep its filter short, every "
+        "shipped controller passes that much more of this envelope as it is.",
+        "",
+        *effect_lines(sensor, [label for label, _, _ in SENSOR_VARIANTS]),
         "",
         "## Command activity on holds (§9)",
         "",

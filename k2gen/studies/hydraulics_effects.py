@@ -5,7 +5,8 @@ The same draw of the hydraulics envelope, run again with one effect of docs/requ
 model: what each effect costs alone, and what it costs among the others. An effect is
 turned off by setting its fields to :class:`~k2gen.actuator.plant.Perturbations`'
 defaults (the plant without it), so every other draw of the sample (its §7 perturbations,
-its noise seed) stays the same.
+its noise seed) stays the same. The same draw again with the pressure measured elsewhere
+(:data:`SENSOR_VARIANTS`) says how much of it is the measurement's path.
 """
 
 from __future__ import annotations
@@ -88,13 +89,50 @@ def measure_effects(prefixes: Sequence[str], samples: Sequence[EnvelopeSample],
     return out
 
 
+#: where the loop measures the pressure: (label, ``BatchPlant``'s ``sensor_at``, the sensor
+#: filter off); the criterion judges the clutch pressure in each
+SENSOR_VARIANTS: tuple[tuple[str, str, bool], ...] = (
+    ("at the clutch (§8)", "clutch", False),
+    ("at the clutch, no filter", "clutch", True),
+    ("at the valve", "valve", False),
+    ("at the valve, no filter", "valve", True),
+)
+
+
+def measure_sensor(prefixes: Sequence[str], samples: Sequence[EnvelopeSample],
+                   levels: tuple[float, ...] = LEVELS) -> Rates:
+    """Each controller (default calibration) on ``samples`` per :data:`SENSOR_VARIANTS`."""
+    out: Rates = {}
+    for prefix in prefixes:
+        out[prefix] = {}
+        for label, sensor_at, no_filter in SENSOR_VARIANTS:
+            off = frozenset({"sensor filter"}) if no_filter else frozenset()
+            rows = run_chunk(prefix, [without(s, off) for s in samples], levels=levels,
+                             sensor_at=sensor_at)
+            out[prefix][label] = {b: _rate(rows, b) for b in BASE_MODELS}
+    return out
+
+
+def sensor_summary(rates: Rates) -> str:
+    """What the sensor table says, from its own figures, per base."""
+    first, valve = SENSOR_VARIANTS[0][0], SENSOR_VARIANTS[2][0]
+    bare, both = SENSOR_VARIANTS[1][0], SENSOR_VARIANTS[3][0]
+    parts = [f"on the {b} base {_span(rates, first, b)} at the clutch, {_span(rates, bare, b)} "
+             f"there without the filter, {_span(rates, valve, b)} at the valve and "
+             f"{_span(rates, both, b)} at the valve without it" for b in BASE_MODELS]
+    return "Over the controllers, the runs pass " + "; ".join(parts) + "."
+
+
 def _cell(rates: Mapping[str, float | None]) -> str:
     return " / ".join("n/a" if rates[b] is None else f"{rates[b]:.0f}" for b in BASE_MODELS)
 
 
-def effect_lines(rates: Rates) -> list[str]:
-    """The table: a line per controller, a cell per column, "single / three-region" %."""
-    labels = [label for label, _ in variants()]
+def effect_lines(rates: Rates, labels: Sequence[str] | None = None) -> list[str]:
+    """The table: a line per controller, a cell per column, "single / three-region" %.
+
+    ``labels`` are the columns, by default those of :func:`variants`.
+    """
+    labels = list(labels or [label for label, _ in variants()])
     lines = ["| controller | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
     for prefix, by_label in rates.items():
         lines.append(f"| {prefix} | " + " | ".join(_cell(by_label[lb]) for lb in labels) + " |")

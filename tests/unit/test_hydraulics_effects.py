@@ -4,18 +4,23 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
+from k2gen.actuator.batch_plant import BatchPlant
 from k2gen.actuator.envelope import HYDRAULIC_RANGES, RANGES, sample_envelope
 from k2gen.campaign.runner import run_chunk
 from k2gen.errors import K2GenError
 from k2gen.studies.hydraulics_alternatives import hydraulics_criterion
 from k2gen.studies.hydraulics_effects import (
     EFFECTS,
+    SENSOR_VARIANTS,
     costliest,
     effect_lines,
     effect_summary,
     measure_effects,
+    measure_sensor,
+    sensor_summary,
     variants,
     without,
 )
@@ -80,3 +85,42 @@ def test_the_table_and_its_sentence_come_from_the_rates() -> None:
     assert "| 80 / 10 |" in lines[2] and "60 / n/a" in lines[2]
     text = effect_summary(rates)
     assert "three-region base the line costs most alone (10-10 % with only it" in text
+
+
+def test_a_sensor_at_the_valve_reads_the_valve_and_leaves_the_plant_alone() -> None:
+    sample = sample_envelope(1, 27, envelope="hydraulics")[0]
+    quiet = dataclasses.replace(sample.pert, noise_sigma_bar=0.0, quant_step_bar=0.0,
+                                sensor_filter_s=0.0, fill_volume_ma_s=0.0)
+    assert quiet.line_freq_hz > 0.0
+    at = {place: BatchPlant([(sample.model, quiet)], sensor_at=place)
+          for place in ("clutch", "valve")}
+    for _ in range(30):
+        for plant in at.values():
+            plant.step(np.array([800.0]))
+    assert at["valve"].measure()[0] == at["valve"].p_valve_bar[0]
+    assert at["clutch"].measure()[0] == at["clutch"].p_bar[0]
+    assert at["valve"].p_bar[0] == at["clutch"].p_bar[0] != at["valve"].p_valve_bar[0]
+    with pytest.raises(K2GenError, match="sensor_at"):
+        BatchPlant([(sample.model, quiet)], sensor_at="pump")
+
+
+def test_the_sensor_columns_are_the_runs_with_the_sensor_there() -> None:
+    samples = sample_envelope(2, 27, envelope="hydraulics")
+    rates = measure_sensor(["k2_ampc"], samples, levels=(0.25,))["k2_ampc"]
+    for label, place, no_filter in SENSOR_VARIANTS:
+        off = frozenset({"sensor filter"}) if no_filter else frozenset()
+        rows = [r for r in run_chunk("k2_ampc", [without(s, off) for s in samples],
+                                     levels=(0.25,), sensor_at=place) if r["reachable"]]
+        for base, rate in rates[label].items():
+            mine = [r for r in rows if r["base"] == base]
+            want = (100.0 * sum(hydraulics_criterion(r) for r in mine) / len(mine)
+                    if mine else None)
+            assert rate == pytest.approx(want) if want is not None else rate is None
+
+
+def test_the_sensor_sentence_comes_from_the_rates() -> None:
+    rates = {"k2_x": {label: {"single": 90.0 + k, "three-region": 20.0 + 10 * k}
+                      for k, (label, _, _) in enumerate(SENSOR_VARIANTS)}}
+    text = sensor_summary(rates)
+    assert "three-region base 20-20 % at the clutch" in text
+    assert "50-50 % at the valve without it" in text
