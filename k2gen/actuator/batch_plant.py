@@ -50,7 +50,8 @@ class BatchPlant:
         One of :data:`SENSOR_POINTS`: where the pressure is measured. ``"clutch"`` is
         docs/requirements.md §8's chain (after the line); ``"valve"`` measures the valve's
         own pressure ahead of the line, through the same filter, noise and quantization,
-        for a study of what the measurement's path costs the loop. The clutch pressure
+        for a study of what the measurement's path costs the loop (the numpy plant's only:
+        the C plant of :mod:`k2gen.native.plant` refuses it). The clutch pressure
         :attr:`p_bar` is the one the criterion judges either way.
 
     """

@@ -30,6 +30,11 @@ MAX_DELAY_SAMPLES = 100
 LIMIT_RANGES = {"u_max_ma": (0.0, 1e5), "p_max_bar": (0.0, 1e4), "ts_s": (1e-6, 1.0)}
 
 
+#: the largest gain of a region, bar/mA per sample: the end of the controllers' calibration
+#: range of it (identify's fit searches up to 10 and a fit beyond this is refused)
+GAIN_MAX_BAR_PER_MA = 1.0
+
+
 @dataclass(frozen=True)
 class Limits:
     """Physical range of the actuator and the controller's sampling period.
@@ -84,9 +89,8 @@ class FirstOrderRegion:
     def __post_init__(self) -> None:
         if not 0.0 < self.pole < 1.0:
             raise K2GenError("pole", "0 < pole < 1", self.pole)
-        # above 1 bar per mA and sample no valve is meant, and the calibration's range ends
-        if not 0.0 < self.gain_bar_per_ma <= 1.0:
-            raise K2GenError("gain_bar_per_ma", "0 < gain_bar_per_ma <= 1",
+        if not 0.0 < self.gain_bar_per_ma <= GAIN_MAX_BAR_PER_MA:
+            raise K2GenError("gain_bar_per_ma", f"0 < gain_bar_per_ma <= {GAIN_MAX_BAR_PER_MA:g}",
                              self.gain_bar_per_ma)
         if not self.u_dz_ma >= 0.0:
             raise K2GenError("u_dz_ma", ">= 0", self.u_dz_ma)

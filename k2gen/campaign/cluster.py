@@ -45,9 +45,9 @@ def dask_client(scheduler: str | None, workers: int | None):
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    # the dashboard on a free port: None still asks for 8787 and warns when it is taken
+    # the dashboard on a free local port: None still asks for 8787 and warns when taken
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster, Client(cluster) as client:
+                      dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
         yield client
 
 

@@ -34,20 +34,18 @@ def _number(text: str) -> float:
     return value
 
 
-def positive_float(text: str) -> float:
-    """A finite number > 0."""
-    value = _number(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a number > 0")
-    return value
+def valve_limit(name: str) -> Callable[[str], float]:
+    """A number in the model file's range of ``name`` (``LIMIT_RANGES``: lo < x <= hi)."""
+    from k2gen.actuator.model import LIMIT_RANGES
 
+    lo, hi = LIMIT_RANGES[name]
 
-def nonnegative_float(text: str) -> float:
-    """A finite number >= 0."""
-    value = _number(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a number >= 0")
-    return value
+    def check(text: str) -> float:
+        value = _number(text)
+        if not lo < value <= hi:
+            raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed {lo:g} < x <= {hi:g}")
+        return value
+    return check
 
 
 def float_in(lo: float, hi: float) -> Callable[[str], float]:
@@ -87,7 +85,7 @@ def _first_existing(path: Path) -> Path:
 
 
 def output_file(text: str) -> str:
-    """A file to write: its folder exists and it is no folder itself.
+    """A file to write: no folder in its place, and its folder exists or can be made.
 
     Checked when the command line is read, so that a page that takes minutes is not
     computed for a path it cannot be written to.
@@ -95,10 +93,10 @@ def output_file(text: str) -> str:
     path = Path(nonempty(text))
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is a folder: allowed a file to write")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a file in an "
-                                         f"existing folder ({str(folder)!r} is not one)")
+    found = _first_existing(path.parent)
+    if found.exists() and not found.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a file in a folder "
+                                         f"({str(found)!r} is a file)")
     return text
 
 

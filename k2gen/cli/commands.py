@@ -167,6 +167,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
         try:
             built = build_shared(prefix, generated, build_dir_for(generated))
         except K2GenError as exc:  # a folder without the sources, or sources that fail
+            if exc.field == "compiler":  # none on PATH: not the folder's fault
+                raise
             raise K2GenError(f"--generated {exc.field}", exc.allowed, exc.got) from None
         print(f"k2gen: built {built}")
     return 0
@@ -365,6 +367,12 @@ DOC_PAGES = {
 }
 
 
+def _write_page(path: Path, text: str) -> None:
+    """A page to ``path``, its folder made if missing (``--out`` was checked as a file)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+
+
 def _cmd_doc_page(args: argparse.Namespace) -> int:
     import importlib
 
@@ -372,7 +380,7 @@ def _cmd_doc_page(args: argparse.Namespace) -> int:
     module, function = target.split(":")
     page = getattr(importlib.import_module(module), function)
     text = page(Path(args.img)) if with_img else page()
-    Path(args.out).write_text(text, encoding="utf-8")
+    _write_page(Path(args.out), text)
     print(text)
     return 0
 
@@ -381,7 +389,7 @@ def _cmd_qp_bench(args: argparse.Namespace) -> int:
     from k2gen.studies.qp_bench import qp_bench_markdown, run_qp_bench
 
     text = qp_bench_markdown(run_qp_bench())
-    Path(args.out).write_text(text, encoding="utf-8")
+    _write_page(Path(args.out), text)
     print(text)
     return 0
 
@@ -389,7 +397,10 @@ def _cmd_qp_bench(args: argparse.Namespace) -> int:
 def _cmd_readme(args: argparse.Namespace) -> int:
     from k2gen.studies.readme_table import write_readme_table
 
-    write_readme_table(Path(args.out))
+    try:
+        write_readme_table(Path(args.out))
+    except K2GenError as exc:  # the file given is not a README this can rewrite
+        raise K2GenError(f"--out {exc.field}", exc.allowed, exc.got) from None
     print(f"k2gen: the controllers table of {args.out} rewritten from the catalogue")
     return 0
 

@@ -140,9 +140,9 @@ def _add_identify(sub) -> None:
                    help="the log's valve current column or channel, mA")
     p.add_argument("--output", default="p_bar", metavar="COLUMN",
                    help="the log's pressure column or channel, bar")
-    p.add_argument("--u-max", type=checks.positive_float, default=1000.0, metavar="MA",
+    p.add_argument("--u-max", type=checks.valve_limit("u_max_ma"), default=1000.0, metavar="MA",
                    help="current full scale, mA")
-    p.add_argument("--p-max", type=checks.positive_float, default=42.0, metavar="BAR",
+    p.add_argument("--p-max", type=checks.valve_limit("p_max_bar"), default=42.0, metavar="BAR",
                    help="pressure full scale, bar")
     p.add_argument("--max-delay", type=checks.int_in(0, 100), default=10, metavar="N",
                    help="longest delay searched, samples")

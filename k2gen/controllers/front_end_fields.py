@@ -14,6 +14,7 @@ from dataclasses import replace
 from types import MappingProxyType
 
 from k2gen.actuator.model import (
+    GAIN_MAX_BAR_PER_MA,
     SINGLE_MODEL,
     THREE_REGION_MODEL,
     HammersteinModel,
@@ -127,8 +128,8 @@ def bank_fields(bases: Sequence[HammersteinModel], limits: Limits
                   f"{label}: dead zone", hi_open=True),
                 f(region_name(b, j, "pole"), reg.pole, 0.0, 1.0, "-", f"{label}: pole",
                   lo_open=True, hi_open=True),
-                f(region_name(b, j, "gain_bar_per_ma"), reg.gain_bar_per_ma, 0.0, 1.0,
-                  "bar/mA", f"{label}: gain", lo_open=True),
+                f(region_name(b, j, "gain_bar_per_ma"), reg.gain_bar_per_ma, 0.0,
+                  GAIN_MAX_BAR_PER_MA, "bar/mA", f"{label}: gain", lo_open=True),
             ]
             if j < len(model.regions) - 1:
                 fields.append(f(region_name(b, j, "p_upper_bar"), reg.p_upper_bar, 0.0,

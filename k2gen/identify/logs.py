@@ -72,9 +72,10 @@ def validate_log(source: str, t_s: np.ndarray, u_ma: np.ndarray, p_bar: np.ndarr
     Raises
     ------
     K2GenError
-        On NaN or Inf, time that does not increase uniformly (jitter above 1 % of the
-        period), fewer than 3 samples, or a current outside ``[0, u_max_ma]`` by more than
-        its noise (``full_scale_tolerance``).
+        On NaN or Inf, a pressure beyond the model file's largest full scale, time that
+        does not increase uniformly (jitter above 1 % of the period) or at a period outside
+        the model file's range, fewer than 3 samples, or a current outside
+        ``[0, u_max_ma]`` by more than its noise (``full_scale_tolerance``).
 
     """
     for key, values in (("time", t_s), ("input", u_ma), ("output", p_bar)):
@@ -95,6 +96,10 @@ def validate_log(source: str, t_s: np.ndarray, u_ma: np.ndarray, p_bar: np.ndarr
         raise K2GenError(f"{source}: {names['time']} at {row_of(i)}",
                          "greater than the time before it", float(t_s[i]))
     ts_s = float((t_s[-1] - t_s[0]) / (len(t_s) - 1))
+    ts_lo, ts_hi = LIMIT_RANGES["ts_s"]
+    if not ts_lo < ts_s <= ts_hi:  # the model file's range: refused here, before the fit
+        raise K2GenError(f"{source}: {names['time']}",
+                         f"a sampling period {ts_lo:g} s < Ts <= {ts_hi:g} s", ts_s)
     off = np.flatnonzero(np.abs(dt - ts_s) > MAX_JITTER * ts_s)
     if off.size:
         i = int(off[0]) + 1

@@ -91,6 +91,8 @@ def struct_dtype(ffi: cffi.FFI, cname: str) -> np.dtype:
 
 def fill_params(ffi: cffi.FFI, plant: BatchPlant):
     """A ``k2p_params[]`` of the numpy plant's instances (its own constants, bit for bit)."""
+    if plant.sensor_at != "clutch":  # the C plant measures where §8's chain does only
+        raise K2GenError("sensor_at", "'clutch' (the C plant measures there)", plant.sensor_at)
     c = plant.constants()
     n_reg = c["upper"].shape[1]
     if n_reg > max_regions():

@@ -132,7 +132,7 @@ def hydraulics_markdown() -> str:
     effect_n, effect_seed = hydraulics_alternatives.SAMPLES, hydraulics_alternatives.SEED
     effect_samples = sample_envelope(effect_n, effect_seed, envelope="hydraulics")
     effects = measure_effects(tuple(runs["hydraulics"]), effect_samples)
-    sensor = measure_sensor(tuple(runs["hydraulics"]), effect_samples)
+    sensor = measure_sensor(tuple(runs["hydraulics"]), effect_samples, effects)
     lines = [
         "# The clutch's own hydraulics and the command activity: where the controllers are",
         "",
@@ -223,11 +223,10 @@ def hydraulics_markdown() -> str:
         "neither of which any controller's model carries. The same draw again, with the "
         "sensor elsewhere (`k2gen.studies.hydraulics_effects.SENSOR_VARIANTS`): *at the "
         "valve* measures the valve's own pressure ahead of the line, through the same "
-        "filter, noise and quantization; *no filter* turns the sensor filter off. The "
-        "criterion judges the clutch's pressure in every column, every effect on. "
-        + sensor_summary(sensor) + " No controller changed between the columns: where a "
-        "design can put the sensor in the valve block and keep its filter short, every "
-        "shipped controller passes that much more of this envelope as it is.",
+        "filter, noise and quantization; *no filter* turns the sensor filter off (the "
+        "clutch's columns are those of *every effect* and *without sensor filter* above). "
+        "The criterion judges the clutch's pressure in every column, every other effect "
+        "of §8 on, and no controller changes between them. " + sensor_summary(sensor),
         "",
         *effect_lines(sensor, [label for label, _, _ in SENSOR_VARIANTS]),
         "",

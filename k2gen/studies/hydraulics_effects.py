@@ -61,8 +61,8 @@ def without(sample: EnvelopeSample, effects: frozenset[str]) -> EnvelopeSample:
     return dataclasses.replace(sample, pert=dataclasses.replace(sample.pert, **off))
 
 
-#: per controller, per column label of :func:`variants`, per base model: §7 + §8 % (None:
-#: no reachable run)
+#: per controller, per column label (of :func:`variants` or :data:`SENSOR_VARIANTS`), per
+#: base model: §7 + §8 % (None: no reachable run)
 Rates = dict[str, dict[str, dict[str, float | None]]]
 
 
@@ -97,15 +97,24 @@ SENSOR_VARIANTS: tuple[tuple[str, str, bool], ...] = (
     ("at the valve", "valve", False),
     ("at the valve, no filter", "valve", True),
 )
+#: the columns of :func:`variants` that are the runs at the clutch, per filter off
+_AT_THE_CLUTCH = {False: "every effect", True: "without sensor filter"}
 
 
 def measure_sensor(prefixes: Sequence[str], samples: Sequence[EnvelopeSample],
-                   levels: tuple[float, ...] = LEVELS) -> Rates:
-    """Each controller (default calibration) on ``samples`` per :data:`SENSOR_VARIANTS`."""
+                   effects: Rates, levels: tuple[float, ...] = LEVELS) -> Rates:
+    """Each controller (default calibration) on ``samples`` per :data:`SENSOR_VARIANTS`.
+
+    The columns at the clutch are those runs of ``effects`` (:func:`measure_effects` on the
+    same ``samples`` and ``levels``); the ones at the valve are run here.
+    """
     out: Rates = {}
     for prefix in prefixes:
         out[prefix] = {}
         for label, sensor_at, no_filter in SENSOR_VARIANTS:
+            if sensor_at == "clutch":
+                out[prefix][label] = effects[prefix][_AT_THE_CLUTCH[no_filter]]
+                continue
             off = frozenset({"sensor filter"}) if no_filter else frozenset()
             rows = run_chunk(prefix, [without(s, off) for s in samples], levels=levels,
                              sensor_at=sensor_at)
@@ -114,13 +123,19 @@ def measure_sensor(prefixes: Sequence[str], samples: Sequence[EnvelopeSample],
 
 
 def sensor_summary(rates: Rates) -> str:
-    """What the sensor table says, from its own figures, per base."""
-    first, valve = SENSOR_VARIANTS[0][0], SENSOR_VARIANTS[2][0]
-    bare, both = SENSOR_VARIANTS[1][0], SENSOR_VARIANTS[3][0]
-    parts = [f"on the {b} base {_span(rates, first, b)} at the clutch, {_span(rates, bare, b)} "
+    """What the sensor table says, from its own figures, per base and per controller."""
+    (clutch, _, _), (bare, _, _), (valve, _, _), (both, _, _) = SENSOR_VARIANTS
+    parts = [f"on the {b} base {_span(rates, clutch, b)} at the clutch, {_span(rates, bare, b)} "
              f"there without the filter, {_span(rates, valve, b)} at the valve and "
              f"{_span(rates, both, b)} at the valve without it" for b in BASE_MODELS]
-    return "Over the controllers, the runs pass " + "; ".join(parts) + "."
+    behind = sorted(p for p, by in rates.items() for b in BASE_MODELS
+                    if by[valve][b] is not None and by[clutch][b] is not None
+                    and by[valve][b] <= by[clutch][b])
+    gain = ("At the valve every controller passes more than at the clutch on both bases."
+            if not behind else
+            "At the valve these pass no more than at the clutch on some base: "
+            + ", ".join(sorted(set(behind))) + ".")
+    return "Over the controllers, the runs pass " + "; ".join(parts) + ". " + gain
 
 
 def _cell(rates: Mapping[str, float | None]) -> str:

@@ -1,12 +1,18 @@
 from __future__ import annotations
 
+import argparse
 import json
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
-from k2gen.cli import main
+from k2gen.cli import checks, main
+
+#: the repository's root: files that exist wherever the tests run from
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
@@ -30,10 +36,11 @@ def _run(*args: str) -> subprocess.CompletedProcess:
     (("codegen-check", "--out", "no/such/folder"), "--out"),
     (("campaign", "--soak-s", "1e12"), "--soak-s"),
     # output paths are checked before minutes of work, not after
-    (("cmpc-validation", "--out", "no/such/folder/cmpc.md"), "--out"),
-    (("mmpc", "--img", "pyproject.toml"), "--img"),
-    (("identify", "README.md", "--out", "docs"), "--out"),
-    (("campaign", "--out", "pyproject.toml/x"), "--out"),
+    (("cmpc-validation", "--out", str(REPO / "pyproject.toml" / "cmpc.md")), "--out"),
+    (("mmpc", "--img", str(REPO / "pyproject.toml")), "--img"),
+    (("identify", str(REPO / "README.md"), "--out", str(REPO / "docs")), "--out"),
+    (("campaign", "--out", str(REPO / "pyproject.toml" / "x")), "--out"),
+    (("identify", str(REPO / "README.md"), "--out", "m.toml", "--u-max", "1e308"), "--u-max"),
     (("build", "--generated", "no/such/folder", "--controllers", "k2_ampc"), "--generated"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle) -> None:
@@ -71,14 +78,35 @@ def test_sources_the_compiler_refuses_and_a_readme_not_utf8_are_one_line(tmp_pat
     assert main(["build", "--generated", str(tmp_path / "gen"), "--controllers", "k2_ampc"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--generated" in err[0] and "error" in err[0]
-    # another folder than generated/ builds beside itself, never into build/
-    assert not list((tmp_path / "gen-build").rglob("*.so"))
     readme = tmp_path / "README.md"
     readme.write_bytes(b"\xff\xfe not utf-8")
     assert main(["readme", "--out", str(readme)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and str(readme) in err[0]
+    assert len(err) == 1 and f"--out {readme}" in err[0]
     assert readme.read_bytes() == b"\xff\xfe not utf-8"
+
+
+def test_another_generated_folder_builds_beside_itself(tmp_path, capsys) -> None:
+    from k2gen.native.build import BUILD_DIR, GENERATED_DIR
+
+    shutil.copytree(GENERATED_DIR / "k2_ampc", tmp_path / "gen" / "k2_ampc")
+    shipped = BUILD_DIR / "k2_ampc" / "libk2_ampc.so"
+    before = shipped.stat().st_mtime_ns if shipped.exists() else None
+    assert main(["build", "--generated", str(tmp_path / "gen"), "--controllers", "k2_ampc"]) == 0
+    assert (tmp_path / "gen-build" / "k2_ampc" / "libk2_ampc.so").is_file()
+    # before, it went to build/ and replaced the built-in controller's library
+    assert (shipped.stat().st_mtime_ns if shipped.exists() else None) == before
+
+
+def test_a_file_to_write_may_be_in_a_folder_yet_to_be_made(tmp_path) -> None:
+    assert checks.output_file(str(tmp_path / "new" / "page.md"))
+    (tmp_path / "afile").write_text("x")
+    for bad in (tmp_path / "afile" / "page.md", tmp_path):
+        with pytest.raises(argparse.ArgumentTypeError):
+            checks.output_file(str(bad))
+    with pytest.raises(argparse.ArgumentTypeError):
+        checks.output_dir(str(tmp_path / "afile" / "sub"))
+    assert checks.output_dir(str(tmp_path / "new" / "sub"))
 
 
 def test_a_campaign_refused_for_the_valve_leaves_no_folder(tmp_path, capsys) -> None:

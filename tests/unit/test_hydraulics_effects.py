@@ -90,27 +90,38 @@ def test_the_table_and_its_sentence_come_from_the_rates() -> None:
 def test_a_sensor_at_the_valve_reads_the_valve_and_leaves_the_plant_alone() -> None:
     sample = sample_envelope(1, 27, envelope="hydraulics")[0]
     quiet = dataclasses.replace(sample.pert, noise_sigma_bar=0.0, quant_step_bar=0.0,
-                                sensor_filter_s=0.0, fill_volume_ma_s=0.0)
+                                fill_volume_ma_s=0.0, sensor_filter_s=2e-3)
     assert quiet.line_freq_hz > 0.0
     at = {place: BatchPlant([(sample.model, quiet)], sensor_at=place)
           for place in ("clutch", "valve")}
-    for _ in range(30):
-        for plant in at.values():
-            plant.step(np.array([800.0]))
-    assert at["valve"].measure()[0] == at["valve"].p_valve_bar[0]
-    assert at["clutch"].measure()[0] == at["clutch"].p_bar[0]
+    pole = np.exp(-at["valve"].ts_s / quiet.sensor_filter_s)
+    seen = {"clutch": 0.0, "valve": 0.0}  # the first-order filter, on each place's pressure
+    for k in range(30):
+        for place, plant in at.items():
+            plant.step(np.array([800.0 if k < 20 else 300.0]))
+            here = plant.p_valve_bar[0] if place == "valve" else plant.p_bar[0]
+            seen[place] = pole * seen[place] + (1.0 - pole) * here
+            assert plant.measure()[0] == pytest.approx(seen[place], rel=1e-12)
     assert at["valve"].p_bar[0] == at["clutch"].p_bar[0] != at["valve"].p_valve_bar[0]
     with pytest.raises(K2GenError, match="sensor_at"):
         BatchPlant([(sample.model, quiet)], sensor_at="pump")
 
 
-def test_the_sensor_columns_are_the_runs_with_the_sensor_there() -> None:
+def test_the_sensor_columns_take_the_clutch_from_the_effects_and_run_the_valve() -> None:
     samples = sample_envelope(2, 27, envelope="hydraulics")
-    rates = measure_sensor(["k2_ampc"], samples, levels=(0.25,))["k2_ampc"]
-    for label, place, no_filter in SENSOR_VARIANTS:
+    effects = {"k2_ampc": {"every effect": {"single": 1.0, "three-region": 2.0},
+                           "without sensor filter": {"single": 3.0, "three-region": 4.0}}}
+    rates = measure_sensor(["k2_ampc"], samples, effects, levels=(0.25,))["k2_ampc"]
+    assert rates["at the clutch (§8)"] == effects["k2_ampc"]["every effect"]
+    assert rates["at the clutch, no filter"] == effects["k2_ampc"]["without sensor filter"]
+    clutch = run_chunk("k2_ampc", samples, levels=(0.25,))
+    for label, place, no_filter in SENSOR_VARIANTS[2:]:
         off = frozenset({"sensor filter"}) if no_filter else frozenset()
-        rows = [r for r in run_chunk("k2_ampc", [without(s, off) for s in samples],
-                                     levels=(0.25,), sensor_at=place) if r["reachable"]]
+        rows = run_chunk("k2_ampc", [without(s, off) for s in samples], levels=(0.25,),
+                         sensor_at=place)
+        if not no_filter:  # run_chunk measures elsewhere: the runs differ
+            assert [r["overshoot_pct"] for r in rows] != [r["overshoot_pct"] for r in clutch]
+        rows = [r for r in rows if r["reachable"]]
         for base, rate in rates[label].items():
             mine = [r for r in rows if r["base"] == base]
             want = (100.0 * sum(hydraulics_criterion(r) for r in mine) / len(mine)
@@ -124,3 +135,6 @@ def test_the_sensor_sentence_comes_from_the_rates() -> None:
     text = sensor_summary(rates)
     assert "three-region base 20-20 % at the clutch" in text
     assert "50-50 % at the valve without it" in text
+    assert "every controller passes more than at the clutch" in text
+    rates["k2_x"]["at the valve"]["single"] = 50.0
+    assert "no more than at the clutch on some base: k2_x." in sensor_summary(rates)
