@@ -26,6 +26,9 @@ if TYPE_CHECKING:  # the CLI reads ENGINES without loading the engines
     from k2gen.actuator.envelope import EnvelopeSample
     from k2gen.sil.suite import Generated
 
+#: the longest soak a campaign takes, s of simulated operation per controller (about 12
+#: days: 1e9 steps, hours of a machine's time); here, so that the CLI reads it unloaded
+SOAK_MAX_S = 1e6
 #: engine name -> the module whose ``run_chunk`` runs a chunk
 ENGINES = {"numpy": "k2gen.campaign.runner", "c": "k2gen.campaign.c_runner"}
 DEFAULT_ENGINE = "numpy"

@@ -10,8 +10,7 @@ from pathlib import Path
 
 from k2gen.actuator.envelope import ENVELOPES, sample_slice
 from k2gen.campaign.cluster import dask_client, run_all
-from k2gen.campaign.engine import DEFAULT_ENGINE, LEVELS, check_engine, run_chunk
-from k2gen.campaign.soak import SOAK_MAX_S
+from k2gen.campaign.engine import DEFAULT_ENGINE, LEVELS, SOAK_MAX_S, check_engine, run_chunk
 from k2gen.campaign.store import RESULTS, chunk_done, chunk_path, merge, run_key, write_chunk
 from k2gen.controllers import catalogue, get_spec
 from k2gen.errors import K2GenError

@@ -19,9 +19,6 @@ from k2gen.native.batch import BatchController
 from k2gen.sil.scenarios import fast_ramp, ramp, stairs, step
 
 HOSTILE_SHARE = 0.01
-#: the longest soak a campaign takes, s of simulated operation per controller (about 12
-#: days: 1e9 steps, hours of a machine's time)
-SOAK_MAX_S = 1e6
 HOSTILE_VALUES = (np.nan, np.inf, -np.inf, -50.0, 500.0)
 #: state entries that are estimates with a projection box: (entry, lower field, upper field);
 #: a lower field written "-name" is the negative of that field

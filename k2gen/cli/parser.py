@@ -10,8 +10,7 @@ import argparse
 import sys
 
 from k2gen.actuator.envelope import ENVELOPES
-from k2gen.campaign.engine import DEFAULT_ENGINE, ENGINES
-from k2gen.campaign.soak import SOAK_MAX_S
+from k2gen.campaign.engine import DEFAULT_ENGINE, ENGINES, SOAK_MAX_S
 from k2gen.cli import checks
 from k2gen.cli.commands import (
     DOC_PAGES,
