@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from k2gen.actuator.model import FirstOrderRegion, HammersteinModel, Limits
-from k2gen.errors import K2GenError
+from k2gen.actuator.model import GAIN_MAX_BAR_PER_MA, FirstOrderRegion, HammersteinModel, Limits
+from k2gen.errors import K2GenError, RefusedFitError
 from k2gen.identify.admissible import check_fit, check_log, region_count
 from k2gen.identify.logs import ActuatorLog
 from k2gen.identify.simulate import lag_pole_of, simulate_arrays
@@ -214,6 +214,12 @@ def _local_boundaries(log: ActuatorLog, settings: IdentifySettings, best: _Fit) 
 def _model_of(fit: _Fit, log: ActuatorLog, settings: IdentifySettings) -> HammersteinModel:
     n = len(fit.upper)
     dz, pole, gain, lag_pole = _unpack(fit.params, n)
+    for r in range(n):  # the fit searches further than a model file takes
+        if gain[r] > GAIN_MAX_BAR_PER_MA:
+            raise RefusedFitError(
+                f"region[{r}] gain, bar/mA", f"at most {GAIN_MAX_BAR_PER_MA:g} per sample, "
+                "the controllers' range: is the current logged in mA (--input)?",
+                float(f"{gain[r]:.4g}"))
     lag_s = -log.ts_s / math.log(lag_pole) if lag_pole > 0.0 else 0.0
     regions = tuple(FirstOrderRegion(float(dz[r]), float(pole[r]), float(gain[r]),
                                      p_upper_bar=float(fit.upper[r])) for r in range(n))
@@ -248,7 +254,8 @@ def identify(log: ActuatorLog, settings: IdentifySettings | None = None) -> Hamm
     K2GenError
         When the log cannot identify the model (``k2gen.identify.admissible.check_log``).
     RefusedFitError
-        When the fitted model's time constants are too long for the log to show.
+        When the fitted model's time constants are too long for the log to show, or a
+        region's gain beyond what a model file takes.
 
     """
     settings = settings or IdentifySettings()

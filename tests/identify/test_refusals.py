@@ -171,3 +171,20 @@ def test_a_model_written_over_its_own_log_is_refused(tmp_path, capsys) -> None:
     assert main(["identify", str(path), "--out", str(path)]) == 2
     assert "--out" in capsys.readouterr().err
     assert path.read_bytes() == before
+
+
+def test_a_gain_beyond_the_controllers_range_exits_3(tmp_path, capsys) -> None:
+    # a valve of 20 mA full scale, logged in mA: 2 bar/mA per sample, twice what a model
+    # file takes (the fit searches to 10 and wrote nothing, with a K2GenError, before)
+    from k2gen.identify.excitation import current_steps
+
+    u = 19.0 + current_steps(1e-3, u_max_ma=1.0)  # 19 .. 20 mA: the dead zone is 19.2
+    p = np.zeros_like(u)
+    for k in range(1, len(u)):
+        p[k] = 0.97 * p[k - 1] + 2.0 * max(0.0, u[k - 1] - 19.2)
+    log = write_csv(tmp_path / "log.csv", {"t_s": np.arange(len(u)) * 1e-3, "u_ma": u,
+                                           "p_bar": p})
+    out = tmp_path / "v.toml"
+    code, err = _run(capsys, log, "--out", out, "--u-max", 20, "--p-max", 60)
+    assert code == 3 and len(err) == 1, err
+    assert "region[0] gain, bar/mA" in err[0] and not out.exists()
