@@ -28,6 +28,17 @@ class K2GenError(ValueError):
         self.got = got
         super().__init__(f"{field} = {got!r} is invalid: allowed {allowed}")
 
+    def within(self, prefix: str) -> K2GenError:
+        """The same error with its field named inside ``prefix`` (an option, a file).
+
+        Examples
+        --------
+        >>> str(K2GenError("seed", "an integer", -1).within("--plant "))
+        '--plant seed = -1 is invalid: allowed an integer'
+
+        """
+        return type(self)(f"{prefix}{self.field}", self.allowed, self.got)
+
     def __reduce__(self) -> tuple[type, tuple[str, str, object]]:
         """Pickle by the three fields (a Dask or multiprocessing worker sends it back).
 

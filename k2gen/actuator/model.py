@@ -206,7 +206,7 @@ def _region_from_mapping(k: int, doc: Any, last: bool) -> FirstOrderRegion:
     try:
         return FirstOrderRegion(p_upper_bar=upper, **values)
     except K2GenError as exc:
-        raise K2GenError(f"{where}{exc.field}", exc.allowed, exc.got) from None
+        raise exc.within(where) from None
 
 
 def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> HammersteinModel:
@@ -264,7 +264,7 @@ def model_from_mapping(doc: Mapping[str, Any], source: str = "model") -> Hammers
                                 lag_s=_number(doc, "lag_s", ""),
                                 hydraulics=tuple(sorted(hyd.items())))
     except K2GenError as exc:
-        raise K2GenError(f"{source}: {exc.field}", exc.allowed, exc.got) from None
+        raise exc.within(f"{source}: ") from None
 
 
 def read_model_file(path: str | Path) -> HammersteinModel:

@@ -78,10 +78,13 @@ def nonempty(text: str) -> str:
     return text
 
 
-def _first_existing(path: Path) -> Path:
-    while not path.exists() and path != path.parent:
-        path = path.parent
-    return path
+def _no_file_above(text: str, folder: Path, allowed: str) -> None:
+    """Refuse ``text`` when ``folder``, or the nearest of its parents that exists, is a file."""
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if folder.exists() and not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed {allowed} "
+                                         f"({str(folder)!r} is a file)")
 
 
 def output_file(text: str) -> str:
@@ -93,20 +96,13 @@ def output_file(text: str) -> str:
     path = Path(nonempty(text))
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text!r} is a folder: allowed a file to write")
-    found = _first_existing(path.parent)
-    if found.exists() and not found.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a file in a folder "
-                                         f"({str(found)!r} is a file)")
+    _no_file_above(text, path.parent, "a file in a folder")
     return text
 
 
 def output_dir(text: str) -> str:
     """A folder to write into (made if missing): no file in its place or above it."""
-    path = Path(nonempty(text))
-    found = _first_existing(path)
-    if found.exists() and not found.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: allowed a folder "
-                                         f"({str(found)!r} is a file)")
+    _no_file_above(text, Path(nonempty(text)), "a folder")
     return text
 
 

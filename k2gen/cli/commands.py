@@ -169,7 +169,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
         except K2GenError as exc:  # a folder without the sources, or sources that fail
             if exc.field == "compiler":  # none on PATH: not the folder's fault
                 raise
-            raise K2GenError(f"--generated {exc.field}", exc.allowed, exc.got) from None
+            raise exc.within("--generated ") from None
         print(f"k2gen: built {built}")
     return 0
 
@@ -191,7 +191,7 @@ def _plant_case(doc: Mapping[str, Any], model=None):
     try:
         base, pert = bases[doc["base"]], Perturbations(**doc["pert"])
     except K2GenError as exc:  # a perturbation out of its range names its own field
-        raise K2GenError(f"--plant {exc.field}", exc.allowed, exc.got) from None
+        raise exc.within("--plant ") from None
     except (KeyError, TypeError, ValueError):
         raise K2GenError("--plant", allowed, doc) from None
     return PlantCase(f"{doc['base']} campaign plant", lambda: Plant(base, pert))
@@ -400,7 +400,7 @@ def _cmd_readme(args: argparse.Namespace) -> int:
     try:
         write_readme_table(Path(args.out))
     except K2GenError as exc:  # the file given is not a README this can rewrite
-        raise K2GenError(f"--out {exc.field}", exc.allowed, exc.got) from None
+        raise exc.within("--out ") from None
     print(f"k2gen: the controllers table of {args.out} rewritten from the catalogue")
     return 0
 
