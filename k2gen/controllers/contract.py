@@ -39,6 +39,10 @@ class Contract:
     limit_n: int = 0
     u_sent: float = 0.0
     _bounds: list[tuple[int, float, float]] = field(default_factory=list)
+    # the calibration checked last and its verdict: a tool writes rarely, so most samples
+    # read the same values again, and comparing them costs far less than the checks
+    _checked: dict[str, float] | None = None
+    _checked_ok: bool = False
 
     def __post_init__(self) -> None:
         self._bounds = [(i, s.lo, s.hi) for i, s in enumerate(self.spec.state) if s.bounded]
@@ -46,15 +50,17 @@ class Contract:
     def init(self, calibration: Mapping[str, float]) -> dict[str, float]:
         """``<prefix>_init``'s part: the calibration init reads, the flags reset."""
         read = dict(calibration)
-        self.valid = read if self.spec.calib_ok(read) else None
+        self.valid = read if self._ok(read) else None
         self.invalid_n, self.limit, self.limit_n, self.u_sent = 0, False, 0, 0.0
         return read
 
     def read(self, calibration: Mapping[str, float]) -> tuple[dict[str, float], float, int]:
         """Read the calibration of a sample: the one to use, its calib_ok input, status bits."""
         read = dict(calibration)
+        if read == self._checked:
+            read = self._checked
         status = 0
-        if self.spec.calib_ok(read):
+        if self._ok(read):
             self.valid, self.invalid_n = read, 0
         else:
             status |= CALIB_INVALID
@@ -62,6 +68,16 @@ class Contract:
         if self.valid is None:
             return read, 0.0, status
         return self.valid, 1.0, status
+
+    def _ok(self, read: dict[str, float]) -> bool:
+        """``spec.calib_ok(read)``, checked again only when the values changed.
+
+        Equal values give the same verdict: the checks are comparisons of the values alone
+        (a NaN compares equal only to the very same object, and fails either way).
+        """
+        if read is not self._checked:
+            self._checked, self._checked_ok = read, self.spec.calib_ok(read)
+        return self._checked_ok
 
     def state_ok(self, x: list[float]) -> bool:
         """Every entry finite and inside its range, and the last command a valid one.

@@ -37,6 +37,9 @@ class ReferenceController:
         self._from_state = [(o, names.index(st)) for o, st in self.spec.outputs_from_state]
         self._u_past_1 = names.index("u_past_1")
         self._contract = Contract(self.spec)
+        # the calibration vector of the step, built again only when the one in use changes
+        self._vector_of: dict[str, float] | None = None
+        self._vector: list[float] = []
         self.reset()
 
     def set_calibration(self, values: Mapping[str, float], validate: bool = True) -> None:
@@ -63,8 +66,9 @@ class ReferenceController:
             self._x = self._init_state(use)
             self._contract.restarted(use)
             status |= STATE_RESTARTED
-        res = self.spec.step(self._x, self.spec.calib_vector(use), calib_ok, p_meas_bar,
-                             p_ref_bar)
+        if use is not self._vector_of:
+            self._vector_of, self._vector = use, self.spec.calib_vector(use)
+        res = self.spec.step(self._x, self._vector, calib_ok, p_meas_bar, p_ref_bar)
         self._x = np.asarray(res[0], dtype=float).ravel()
         self._last = {n: float(v) for n, v in zip(self._out_names, res[1:], strict=True)}
         u_law = self._last["u"]

@@ -10,6 +10,7 @@ import pytest
 from k2gen.controllers import catalogue
 from k2gen.controllers.reference import ReferenceController
 from k2gen.native.ffi import CController
+from tests.conftest import tiered
 
 EDGE = [0.0, -0.0, 42.0, 46.2, 46.200000001, -2.1, -2.1000001, 1e300, -1e300,
         math.nan, math.inf, -math.inf, 5e-324, 21.0]
@@ -112,6 +113,28 @@ def test_invalid_calibration_equals_casadi(prefix: str, field: str, value: float
         else:  # the safe reaction: a ramp to 0 mA, never a jump
             assert sc & 8 and uc <= max(0.0, u_prev - ramp_ma) + 1e-9
         u_prev = uc
+
+
+@pytest.mark.parametrize("prefix", tiered(DOUBLE))
+def test_a_calibration_written_back_to_valid_equals_casadi(prefix: str) -> None:
+    """Valid, a broken field, the old value again, then a change in place of the mapping
+    the reference reads: every write is seen at the sample that follows it, as in C (the
+    reference checks a calibration again only when its values change)."""
+    c, ref = CController(prefix), ReferenceController(prefix)
+    field, bad = FRONT_END_INVALID[1]
+    good = c.calibration[field]
+    writes = {40: bad, 80: good, 120: bad}
+    for k, (p_meas, p_ref) in enumerate(_inputs(10, 200)):
+        if k in writes and k < 120:
+            for ctrl in (c, ref):
+                ctrl.set_calibration({field: writes[k]}, validate=False)
+        elif k == 120:
+            c.set_calibration({field: bad}, validate=False)
+            ref.calibration[field] = bad
+        uc, sc = c.step(p_meas, p_ref)
+        ur, sr = ref.step(p_meas, p_ref)
+        assert _same(uc, ur) and sc == sr and _equal_states(c, ref), k
+        assert bool(sc & 4) == (40 <= k < 80 or k >= 120), k
 
 
 @pytest.mark.parametrize("prefix,field,value",
