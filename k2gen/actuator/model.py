@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import math
 import re
+import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from k2gen.actuator.hydraulics import MODEL_FILE_KEYS, check_hydraulic
 from k2gen.errors import K2GenError

@@ -9,12 +9,12 @@ import hashlib
 import math
 import os
 import tempfile
+import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import tomli_w
-import tomllib
 
 from k2gen.actuator.model import HammersteinModel, model_from_mapping
 

@@ -7,11 +7,10 @@ import os
 import re
 import subprocess
 import tempfile
+import tomllib
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-
-import tomllib
 
 from k2gen.errors import K2GenError
 from k2gen.native.build import REPO_ROOT, controller_sources, require_tool

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
+import tomllib
 
 import pytest
-import tomllib
 
 from k2gen.actuator.model import (
     BUILTIN_DIR,
