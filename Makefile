@@ -114,7 +114,7 @@ qp-bench: build
 bench: build
 	$(PY) -m k2gen bench --out docs/bench.md
 
-# docs/hydraulics.md: every shipped controller on the clutch's own hydraulics (about 11 min on 2 cores)
+# docs/hydraulics.md: every shipped controller on the clutch's own hydraulics (about 15 min on 2 cores)
 hydraulics: build
 	$(PY) -m k2gen hydraulics --out docs/hydraulics.md
 
