@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import operator
+from array import array
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -39,9 +40,10 @@ class Contract:
     limit_n: int = 0
     u_sent: float = 0.0
     _bounds: list[tuple[int, float, float]] = field(default_factory=list)
-    # the calibration checked last and its verdict: a tool writes rarely, so most samples
-    # read the same values again, and comparing them costs far less than the checks
+    # the calibration checked last, its values' key and its verdict: a tool writes rarely, so
+    # most samples read the same values again, and comparing them costs far less than the checks
     _checked: dict[str, float] | None = None
+    _checked_key: tuple | None = None
     _checked_ok: bool = False
 
     def __post_init__(self) -> None:
@@ -57,7 +59,8 @@ class Contract:
     def read(self, calibration: Mapping[str, float]) -> tuple[dict[str, float], float, int]:
         """Read the calibration of a sample: the one to use, its calib_ok input, status bits."""
         read = dict(calibration)
-        if read == self._checked:
+        key = _values_key(read)
+        if key is not None and key == self._checked_key:
             read = self._checked
         status = 0
         if self._ok(read):
@@ -72,11 +75,11 @@ class Contract:
     def _ok(self, read: dict[str, float]) -> bool:
         """``spec.calib_ok(read)``, checked again only when the values changed.
 
-        Equal values give the same verdict: the checks are comparisons of the values alone
-        (a NaN compares equal only to the very same object, and fails either way).
+        The checks compare the values alone, so the same values give the same verdict.
         """
         if read is not self._checked:
-            self._checked, self._checked_ok = read, self.spec.calib_ok(read)
+            self._checked, self._checked_key = read, _values_key(read)
+            self._checked_ok = self.spec.calib_ok(read)
         return self._checked_ok
 
     def state_ok(self, x: list[float]) -> bool:
@@ -118,3 +121,16 @@ class Contract:
                 self.limit = False
         self.u_sent = u
         return u, status
+
+
+def _values_key(values: Mapping[str, float]) -> tuple | None:
+    """The names and the float64 bytes of ``values``: equal only for the very same numbers.
+
+    Bytes, not ``==``: -0.0 equals 0.0 and a NaN equals nothing, but the C copies each bit of
+    a field that is written, so a calibration counts as unchanged only when every bit is the
+    same. None when a value is no number (then it is checked as it comes).
+    """
+    try:
+        return tuple(values), array("d", values.values()).tobytes()
+    except TypeError:
+        return None

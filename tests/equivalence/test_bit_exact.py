@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from k2gen.controllers import catalogue
+from k2gen.controllers.contract import Contract
 from k2gen.controllers.reference import ReferenceController
 from k2gen.native.ffi import CController
 from tests.conftest import tiered
@@ -117,17 +118,18 @@ def test_invalid_calibration_equals_casadi(prefix: str, field: str, value: float
 
 @pytest.mark.parametrize("prefix", tiered(DOUBLE))
 def test_a_calibration_written_back_to_valid_equals_casadi(prefix: str) -> None:
-    """Valid, a broken field, the old value again, then a change in place of the mapping
-    the reference reads: every write is seen at the sample that follows it, as in C (the
-    reference checks a calibration again only when its values change)."""
+    """Valid, a broken field, the old value again, another valid value, then a change in
+    place of the mapping the reference reads: every write is seen at the sample that
+    follows it, as in C (the reference checks a calibration again, and builds its vector
+    again, only when its values change)."""
     c, ref = CController(prefix), ReferenceController(prefix)
     field, bad = FRONT_END_INVALID[1]
-    good = c.calibration[field]
-    writes = {40: bad, 80: good, 120: bad}
+    writes = {40: {field: bad}, 80: {field: c.calibration[field]},
+              100: {"bias_gain": 2.0 * c.calibration["bias_gain"]}}
     for k, (p_meas, p_ref) in enumerate(_inputs(10, 200)):
-        if k in writes and k < 120:
+        if k in writes:
             for ctrl in (c, ref):
-                ctrl.set_calibration({field: writes[k]}, validate=False)
+                ctrl.set_calibration(writes[k], validate=False)
         elif k == 120:
             c.set_calibration({field: bad}, validate=False)
             ref.calibration[field] = bad
@@ -135,6 +137,18 @@ def test_a_calibration_written_back_to_valid_equals_casadi(prefix: str) -> None:
         ur, sr = ref.step(p_meas, p_ref)
         assert _same(uc, ur) and sc == sr and _equal_states(c, ref), k
         assert bool(sc & 4) == (40 <= k < 80 or k >= 120), k
+
+
+def test_the_contract_takes_a_written_zero_with_its_sign() -> None:
+    """-0.0 equals 0.0, but the C copies the bits written: the calibration the contract
+    hands on is the one read, sign of a zero included, not the one it checked before."""
+    ref = ReferenceController("k2_ampc")
+    contract = Contract(ref.spec)
+    cal = contract.init(ref.calibration)
+    for value in (-0.0, 0.0, -0.0, 0):
+        use, calib_ok, _ = contract.read({**cal, "r_open_bar": value})
+        assert calib_ok == 1.0
+        assert math.copysign(1.0, use["r_open_bar"]) == math.copysign(1.0, value)
 
 
 @pytest.mark.parametrize("prefix,field,value",
