@@ -154,10 +154,11 @@ class StatusBit:
 
 @dataclass(frozen=True)
 class SolverStages:
-    """A step made of three CasADi functions, the middle one called a fixed number of times.
+    """A step made of three CasADi functions, the middle one called in a loop of ``n_iter``.
 
     ``prepare(x, calib, calib_ok, p_meas, p_ref) -> ([data,] carry, iterate)``,
-    ``iterate([data,] it) -> it`` (``n_iter`` times), and
+    ``iterate([data,] it) -> it`` (at most ``n_iter`` times: a QP solver's loop ends once its
+    problem is solved), and
     ``finish(x, carry, it, calib, calib_ok) -> (x_next, u, status, pred_error)``, ``calib``
     the calibration vector (every field, in the struct's order).
     ``data`` is what every iteration reads and none changes (k2_cmpc's QP); an iteration
