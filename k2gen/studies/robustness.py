@@ -280,7 +280,8 @@ def design_section() -> list[str]:
         "errors of all hypotheses decay to zero together). The move is continuous in the "
         "measurement: below the dead zone the model is linear, with no jump to 0 mA. "
         "`make sil-test` reports the twin's largest difference from float64 per "
-        "controller, below 0.1 mA for all four.",
+        "controller (its report's *float32 twin* line; `tests/sil/test_closed_loop.py` "
+        "holds it within one driver step, 1 mA).",
         "",
     ]
 
