@@ -51,19 +51,16 @@ class Contract:
 
     def init(self, calibration: Mapping[str, float]) -> dict[str, float]:
         """``<prefix>_init``'s part: the calibration init reads, the flags reset."""
-        read = dict(calibration)
-        self.valid = read if self._ok(read) else None
+        read, ok = self._checked_read(calibration)
+        self.valid = read if ok else None
         self.invalid_n, self.limit, self.limit_n, self.u_sent = 0, False, 0, 0.0
         return read
 
     def read(self, calibration: Mapping[str, float]) -> tuple[dict[str, float], float, int]:
         """Read the calibration of a sample: the one to use, its calib_ok input, status bits."""
-        read = dict(calibration)
-        key = _values_key(read)
-        if key is not None and key == self._checked_key:
-            read = self._checked
+        read, ok = self._checked_read(calibration)
         status = 0
-        if self._ok(read):
+        if ok:
             self.valid, self.invalid_n = read, 0
         else:
             status |= CALIB_INVALID
@@ -72,15 +69,19 @@ class Contract:
             return read, 0.0, status
         return self.valid, 1.0, status
 
-    def _ok(self, read: dict[str, float]) -> bool:
-        """``spec.calib_ok(read)``, checked again only when the values changed.
+    def _checked_read(self, calibration: Mapping[str, float]) -> tuple[dict[str, float], bool]:
+        """A copy of ``calibration`` and ``spec.calib_ok`` of it, checked again only on a change.
 
-        The checks compare the values alone, so the same values give the same verdict.
+        The checks compare the values alone, so the same values (:func:`_values_key`) give
+        the same verdict. Unchanged, the copy checked before is handed on: its identity
+        tells a caller the calibration did not change.
         """
-        if read is not self._checked:
-            self._checked, self._checked_key = read, _values_key(read)
+        read = dict(calibration)
+        key = _values_key(read)
+        if key is None or key != self._checked_key:
+            self._checked, self._checked_key = read, key
             self._checked_ok = self.spec.calib_ok(read)
-        return self._checked_ok
+        return self._checked, self._checked_ok
 
     def state_ok(self, x: list[float]) -> bool:
         """Every entry finite and inside its range, and the last command a valid one.
